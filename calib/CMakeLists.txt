@@ -31,6 +31,7 @@ rigcal_calib_component(core
     src/camera_model.cc
     src/refractive_projection.cc
     src/rig_initialization.cc
+    src/rig_reprojection_cost.cc
     src/rig_calibration.cc
     src/zhang_calibration.cc
   PUBLIC_DEPS rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)

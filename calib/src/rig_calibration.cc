@@ -14,6 +14,7 @@
 #include "rigcal/calib/refractive_projection.h"
 #include "rigcal/calib/reprojection_error.h"
 #include "rigcal/calib/rig_initialization.h"
+#include "rigcal/calib/rig_reprojection_cost.h"
 
 namespace rigcal {
 
@@ -359,6 +360,7 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
 
   std::unique_ptr<ceres::Problem> ceres_problem;
+  std::vector<ObservationResiduals> final_residuals;
   int num_corners = 0;
   double cost = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -387,11 +389,14 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
       auto add = [&]() {
         if (points.empty()) return;
         num_corners += static_cast<int>(points.size());
-        ceres_problem->AddResidualBlock(
-            make_rig_reprojection_error(options.refine_intrinsics, cam_block, glass, std::move(points),
-                                        std::move(pixels), problem.cameras[obs.camera].side,
-                                        params.intrinsics[obs.camera]),
-            loss.get(), blocks);
+        // Closed-form Jacobians where the intrinsics are fixed; autodiff when they are refined.
+        ceres::CostFunction* cost =
+            options.refine_intrinsics
+                ? make_rig_reprojection_error(true, cam_block, glass, std::move(points), std::move(pixels),
+                                              problem.cameras[obs.camera].side, params.intrinsics[obs.camera])
+                : new RigReprojectionCost(cam_block, glass, std::move(points), std::move(pixels),
+                                          problem.cameras[obs.camera].side, params.intrinsics[obs.camera]);
+        ceres_problem->AddResidualBlock(cost, loss.get(), blocks);
         points.clear();
         pixels.clear();
       };
@@ -447,7 +452,8 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     params.write(&sol.state);
 
     // Outliers: residual norms against a sigma from their median (Rayleigh: median = 1.1774 sigma).
-    const auto residuals = rig_residuals(problem, sol.state, options.model_refraction);
+    final_residuals = rig_residuals(problem, sol.state, options.model_refraction);
+    const auto& residuals = final_residuals;
     std::vector<double> norms;
     for (std::size_t o = 0; o < residuals.size(); ++o) {
       for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
@@ -471,8 +477,7 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   }
   sol.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
-  // Final residuals and statistics (eqs 15-16), outliers apart.
-  const auto final_residuals = rig_residuals(problem, sol.state, options.model_refraction);
+  // Final residuals (those of the last round's solution) and statistics (eqs 15-16), outliers apart.
   std::vector<std::vector<double>> cam_norms(num_cameras), set_norms(sol.state.set_ids.size());
   std::vector<int> cam_out(num_cameras, 0), set_out(sol.state.set_ids.size(), 0);
   std::vector<double> all_norms;

@@ -309,6 +309,10 @@ TrialOutcome run_trial(Kind kind, const RigTruth& rig, const ExperimentOptions& 
   so.outlier_sigmas = 0;  // Gaussian noise only: the plain maximum-likelihood estimate
   so.compute_covariance = false;
   so.num_threads = 1;
+  // Where n is barely determined (one or two far-side cameras) the cost has a flat valley along
+  // which Gauss-Newton converges only linearly (1 trial in ~900 needed over 100 iterations): let it
+  // finish instead of counting the trial as failed.
+  so.max_iterations = 1000;
 
   for (size_t level = 0; level < opt.noise_px.size(); ++level) {
     SimRng noise_rng(mix_seed(trial_seed, 1 + level));

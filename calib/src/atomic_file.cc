@@ -30,7 +30,7 @@ void fsync_directory(const std::string& dir) {
   ::close(fd);
 }
 
-void write_file_atomically(const std::string& path, std::string_view content) {
+void write_file_atomically(const std::string& path, std::string_view content, Durability durability) {
   // Unique per process and per call, so threads writing the same path never share a temporary.
   static std::atomic<unsigned long> counter{0};
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(++counter);
@@ -54,7 +54,7 @@ void write_file_atomically(const std::string& path, std::string_view content) {
     p += n;
     left -= static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0) fail("cannot fsync");
+  if (durability == Durability::kDurable && ::fsync(fd) != 0) fail("cannot fsync");
   if (::close(fd) != 0) {
     const int saved = errno;
     ::unlink(tmp.c_str());
@@ -67,6 +67,7 @@ void write_file_atomically(const std::string& path, std::string_view content) {
     errno = saved;
     throw_errno("cannot rename into place", path);
   }
+  if (durability == Durability::kAtomicOnly) return;
   std::filesystem::path parent = std::filesystem::path(path).parent_path();
   fsync_directory(parent.empty() ? "." : parent.string());
 }

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -38,16 +37,17 @@ struct Level {
   double sx = 1, sy = 1;  // small = full * s per axis (exact, after rounding the size)
 };
 
-Level make_level(const cv::Mat& gray, double factor) {
+// Reduction by an integer factor: the source is cropped to a multiple of it (at most factor - 1
+// rows and columns at the bottom and right) so that cv::resize takes its fast integer-area path.
+Level make_level(const cv::Mat& gray, int factor) {
   Level l;
   if (factor <= 1) {
     l.image = gray;
     return l;
   }
-  const cv::Size size(std::max(1, cvRound(gray.cols / factor)), std::max(1, cvRound(gray.rows / factor)));
-  cv::resize(gray, l.image, size, 0, 0, cv::INTER_AREA);
-  l.sx = static_cast<double>(l.image.cols) / gray.cols;
-  l.sy = static_cast<double>(l.image.rows) / gray.rows;
+  const cv::Size size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor));
+  cv::resize(gray(cv::Rect(0, 0, size.width * factor, size.height * factor)), l.image, size, 0, 0, cv::INTER_AREA);
+  l.sx = l.sy = 1.0 / factor;
   return l;
 }
 
@@ -61,25 +61,41 @@ std::vector<cv::Point2f> to_full(const std::vector<cv::Point2f>& pts, const Leve
   return out;
 }
 
-// Coarse localisation with the sector-based detector (findChessboardCornersSB) on a reduced
-// image: it copes with blur, noise and strong distortion, and its cost grows with the pixels it
-// sees. The classic detector is not used: on a partial board or a wrong board size its quad
-// search took over 8 s at 1000x800. First at 432 px on the long side (2592x2048 / 6), where SB
-// found every rendered board with squares down to ~8 px; SB fails expensively on smaller squares
-// (at 1/8, 150 ms for a board it then could not find), so the fallback for small, far boards is
-// one run at twice that resolution. Corners are refined at full size afterwards.
+// Coarse localisation on images reduced by integer factors, cheapest first:
+// 1. the classic detector (quadrangles of a histogram-thresholded image, with its fast check for a
+//    chessboard at all and its quad filter) at about 648 px on the long side (2592x2048 / 4):
+//    2-3 ms when it finds the board, at most ~16 ms when it does not (partial boards, wrong board
+//    sizes, clutter). Its adaptive-threshold mode is not used: it retries over dilations and its
+//    failures cost 50-350 ms at this size, seconds at 1000x800;
+// 2. the sector-based findChessboardCornersSB at about 432 px (/ 6), which copes better with blur,
+//    noise, uneven light and strong distortion, 15-40 ms;
+// 3. SB once more at twice that resolution for small, far boards, on which SB fails expensively
+//    at 1/6. Corners are refined at full size afterwards.
+constexpr double kClassicLongSide = 648;
 constexpr double kLocateLongSide = 432;
 
+int reduction_factor(const cv::Mat& gray, double long_side) {
+  return std::max(1, static_cast<int>(std::lround(std::max(gray.cols, gray.rows) / long_side)));
+}
+
 bool locate(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Point2f>* grid, std::string* method) {
-  const double first = std::max(1.0, std::max(gray.cols, gray.rows) / kLocateLongSide);
-  std::vector<double> factors{first};
-  if (first > 1) factors.push_back(std::max(1.0, first / 2));
+  const auto size_of = [](const Level& l) { return std::to_string(l.image.cols) + "x" + std::to_string(l.image.rows); };
   std::vector<cv::Point2f> pts;
-  for (double f : factors) {
+  const Level classic = make_level(gray, reduction_factor(gray, kClassicLongSide));
+  if (cv::findChessboardCorners(classic.image, pattern, pts,
+                                cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_FILTER_QUADS)) {
+    *grid = to_full(pts, classic);
+    *method = "classic@" + size_of(classic);
+    return true;
+  }
+  const int first = reduction_factor(gray, kLocateLongSide);
+  std::vector<int> factors{first};
+  if (first > 1) factors.push_back(std::max(1, first / 2));
+  for (int f : factors) {
     const Level level = make_level(gray, f);
     if (cv::findChessboardCornersSB(level.image, pattern, pts, cv::CALIB_CB_NORMALIZE_IMAGE)) {
       *grid = to_full(pts, level);
-      *method = "sb@" + std::to_string(level.image.cols) + "x" + std::to_string(level.image.rows);
+      *method = "sb@" + size_of(level);
       return true;
     }
   }
@@ -107,6 +123,7 @@ double neighbour_distance(const std::vector<cv::Point2f>& g, int cols, int rows,
 // first (sigma 1.5 px): on sharp edges cornerSubPix's gradient weighting locks to the pixel grid
 // (about 0.05 px on rendered views), a blur well below the window size removes that bias.
 constexpr double kRefineSigma = 1.5;
+constexpr int kMaxHalfWindow = 20;
 
 bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* grid, std::string* why) {
   const std::vector<cv::Point2f> start = *grid;
@@ -116,7 +133,7 @@ bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* g
   for (int k = 0; k < cols * rows; ++k) {
     const cv::Point2f p0 = start[static_cast<size_t>(k)];
     const double d = neighbour_distance(start, cols, rows, k);
-    const int win = std::clamp(static_cast<int>(d * 0.3), 2, 30);
+    const int win = std::clamp(static_cast<int>(d * 0.3), 2, kMaxHalfWindow);
     const int half = win + pad;
     const cv::Rect roi = cv::Rect(cvRound(p0.x) - half, cvRound(p0.y) - half, 2 * half + 1, 2 * half + 1) & whole;
     if (roi.width < 2 * win + 3 || roi.height < 2 * win + 3) {
@@ -127,7 +144,7 @@ bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* g
     const cv::Point2f offset(static_cast<float>(roi.x), static_cast<float>(roi.y));
     std::vector<cv::Point2f> p{p0 - offset};
     cv::cornerSubPix(smooth, p, cv::Size(win, win), cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
     p[0] += offset;
     if (cv::norm(p[0] - p0) > win) {
       *why = "corner refinement diverged at grid corner " + std::to_string(k);
@@ -168,6 +185,78 @@ double colour_score(const cv::Mat& gray, const std::vector<cv::Point2f>& g, int 
       }
     }
   return white / std::max(nw, 1) - black / std::max(nb, 1);
+}
+
+// True when the checker pattern continues beyond the detected grid, i.e. the board in the image
+// has more inner corners than asked for and the grid is a part of it (both detectors can return
+// such a sub-board, which would give every corner a wrong id). Along each side, the grid's outer
+// ring of squares (half a square outside the outer corners) alternates in colour. On a whole board
+// the positions one square further out are its margin or the background; on a larger board they
+// are squares of the opposite colour to their ring neighbour, all along the side.
+bool pattern_continues(const cv::Mat& gray, const std::vector<cv::Point2f>& grid, int cols, int rows) {
+  std::vector<cv::Point2f> lattice;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) lattice.emplace_back(static_cast<float>(c), static_cast<float>(r));
+  const cv::Mat H = cv::findHomography(lattice, grid, 0);
+  if (H.empty()) return false;
+  double spacing = 0;
+  for (int k = 0; k + 1 < cols; ++k) spacing += cv::norm(grid[static_cast<size_t>(k + 1)] - grid[static_cast<size_t>(k)]);
+  const int radius = std::clamp(static_cast<int>(0.15 * spacing / std::max(cols - 1, 1)), 1, 8);
+  const cv::Rect inside(radius, radius, gray.cols - 2 * radius, gray.rows - 2 * radius);
+  // Mean grey of the square centres from + k step, k < count; NaN outside the image.
+  auto sample = [&](cv::Point2f from, cv::Point2f step, int count) {
+    std::vector<cv::Point2f> pts, img;
+    for (int k = 0; k < count; ++k) pts.push_back(from + static_cast<float>(k) * step);
+    cv::perspectiveTransform(pts, img, H);
+    std::vector<double> v;
+    for (const cv::Point2f& p : img) {
+      v.push_back(inside.contains(cv::Point(cvRound(p.x), cvRound(p.y))) ? patch_mean(gray, p, radius)
+                                                                      : std::nan(""));
+    }
+    return v;
+  };
+  const float w = static_cast<float>(cols), h = static_cast<float>(rows);
+  struct Side {
+    cv::Point2f ring, beyond, step;
+    int count;
+  };
+  const Side sides[] = {{{-0.5f, -0.5f}, {-0.5f, -1.5f}, {1, 0}, cols + 1},
+                        {{-0.5f, h - 0.5f}, {-0.5f, h + 0.5f}, {1, 0}, cols + 1},
+                        {{-0.5f, -0.5f}, {-1.5f, -0.5f}, {0, 1}, rows + 1},
+                        {{w - 0.5f, -0.5f}, {w + 0.5f, -0.5f}, {0, 1}, rows + 1}};
+  for (const Side& side : sides) {
+    const std::vector<double> ring = sample(side.ring, side.step, side.count);
+    const std::vector<double> beyond = sample(side.beyond, side.step, side.count);
+    double contrast = 0, mid = 0;
+    int pairs = 0, seen = 0;
+    for (int k = 0; k < side.count; ++k) {
+      if (std::isnan(ring[k])) continue;
+      mid += ring[k];
+      ++seen;
+      if (k + 1 < side.count && !std::isnan(ring[k + 1])) {
+        contrast += std::abs(ring[k] - ring[k + 1]);
+        ++pairs;
+      }
+    }
+    if (pairs < 3) continue;
+    contrast /= pairs;
+    mid /= seen;
+    // Each further position opposite in colour to its ring square, and the further positions
+    // alternating among themselves (a uniform margin or background does neither all along).
+    int valid = 0, opposite = 0, valid_pairs = 0, alternating = 0;
+    for (int k = 0; k < side.count; ++k) {
+      if (std::isnan(ring[k]) || std::isnan(beyond[k])) continue;
+      ++valid;
+      if ((beyond[k] - mid) * (ring[k] - mid) < 0 && std::abs(beyond[k] - ring[k]) > 0.5 * contrast) ++opposite;
+      if (k + 1 < side.count && !std::isnan(ring[k + 1]) && !std::isnan(beyond[k + 1])) {
+        ++valid_pairs;
+        const double step = beyond[k + 1] - beyond[k];
+        if (step * (ring[k + 1] - ring[k]) < 0 && std::abs(step) > 0.5 * contrast) ++alternating;
+      }
+    }
+    if (valid >= 4 && valid_pairs >= 3 && opposite >= 0.8 * valid && alternating >= 0.8 * valid_pairs) return true;
+  }
+  return false;
 }
 
 // Estimated angle between the board normal and the optical axis from the board-to-image
@@ -341,6 +430,10 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   }
   det.method += "+subpix";
 
+  if (pattern_continues(gray, grid, o.cols, o.rows))
+    return finish("the board has more inner corners than " + std::to_string(o.cols) + "x" + std::to_string(o.rows) +
+                  " (its squares continue beyond the detected grid): is the board size right?");
+
   // Numbering: the grid comes as grid[r*cols + c]. Handedness fixes the mirror, colours fix the
   // half turn (docs/detection.md, "Numbering").
   const int cols = o.cols, rows = o.rows;
@@ -425,8 +518,11 @@ LoadedImage load_image(const std::string& path) {
     out.error = std::string("cannot open: ") + std::strerror(errno);
     return out;
   }
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) {
+  // One read of the known size: growing a string through a stream iterator cost as much as the
+  // detection itself on 3 MB PNGs.
+  std::string bytes(static_cast<std::size_t>(st.st_size), '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (in.bad() || in.gcount() != static_cast<std::streamsize>(bytes.size())) {
     out.error = "read error";
     return out;
   }

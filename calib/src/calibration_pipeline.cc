@@ -125,41 +125,49 @@ std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<FrameJob>& 
                                                    std::vector<double>* rms,
                                                    std::vector<std::vector<Eigen::Vector2d>>* corners,
                                                    Progress& progress) {
-  std::vector<CameraIntrinsics> out(rig.cameras.size());
-  for (size_t k = 0; k < rig.cameras.size(); ++k) {
-    const CameraConfig& cam = rig.cameras[k];
-    std::vector<PlanarView> views;
-    for (const FrameJob& job : jobs) {
-      if (job.kind != SetKind::kIntrinsic || job.camera != static_cast<int>(k) || !job.detection.found) continue;
-      PlanarView view;
-      for (int id = 0; id < board.num_corners(); ++id) {
-        view.board.push_back(board.corner(id));
-        const cv::Point2f& p = job.detection.corners[id];
-        view.pixels.emplace_back(p.x, p.y);
-        (*corners)[k].emplace_back(p.x, p.y);
-      }
-      views.push_back(std::move(view));
+  const size_t num_cameras = rig.cameras.size();
+  std::vector<std::vector<PlanarView>> views(num_cameras);
+  for (const FrameJob& job : jobs) {
+    if (job.kind != SetKind::kIntrinsic || !job.detection.found) continue;
+    PlanarView view;
+    for (int id = 0; id < board.num_corners(); ++id) {
+      view.board.push_back(board.corner(id));
+      const cv::Point2f& p = job.detection.corners[id];
+      view.pixels.emplace_back(p.x, p.y);
+      (*corners)[job.camera].emplace_back(p.x, p.y);
     }
-    if (static_cast<int>(views.size()) < kMinIntrinsicViews) {
-      throw PipelineError("camera " + cam.name + ": " + std::to_string(views.size()) +
+    views[job.camera].push_back(std::move(view));
+  }
+  for (size_t k = 0; k < num_cameras; ++k) {
+    if (static_cast<int>(views[k].size()) < kMinIntrinsicViews) {
+      throw PipelineError("camera " + rig.cameras[k].name + ": " + std::to_string(views[k].size()) +
                           " intrinsic sets with the whole board detected, at least " +
                           std::to_string(kMinIntrinsicViews) + " needed (capture more, or pass --intrinsics)");
     }
-    progress("intrinsics", static_cast<int>(k), static_cast<int>(rig.cameras.size()), cam.name);
+  }
+  // Cameras are independent: calibrated in parallel, errors collected and reported in camera order.
+  std::vector<CameraIntrinsics> out(num_cameras);
+  std::vector<std::string> errors(num_cameras);
+  std::atomic<int> done{0};
+  tbb::parallel_for(size_t{0}, num_cameras, [&](size_t k) {
+    const CameraConfig& cam = rig.cameras[k];
     ZhangOptions options;
     options.camera = cam.name;
     options.fix_aspect = rig.calibration.fix_aspect_ratio;
     options.fix_k3 = rig.calibration.fix_k3;
     options.fix_tangential = rig.calibration.fix_tangential;
-    ZhangResult z;
     try {
-      z = calibrate_zhang(views, cam.width, cam.height, options);
+      const ZhangResult z = calibrate_zhang(views[k], cam.width, cam.height, options);
+      out[k] = z.intrinsics;
+      (*sigma)[k].intrinsics = z.sigma;
+      (*rms)[k] = z.rms_px;
     } catch (const std::exception& e) {
-      throw PipelineError("camera " + cam.name + ": intrinsic calibration failed: " + e.what());
+      errors[k] = "camera " + cam.name + ": intrinsic calibration failed: " + e.what();
     }
-    out[k] = z.intrinsics;
-    (*sigma)[k].intrinsics = z.sigma;
-    (*rms)[k] = z.rms_px;
+    progress("intrinsics", ++done, static_cast<int>(num_cameras), cam.name);
+  });
+  for (const std::string& e : errors) {
+    if (!e.empty()) throw PipelineError(e);
   }
   return out;
 }
@@ -266,10 +274,14 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   std::vector<CameraSigma> sigma(rig.cameras.size());
   std::vector<double> intrinsic_rms(rig.cameras.size(), 0);
   std::vector<std::vector<Eigen::Vector2d>> intrinsic_corners(rig.cameras.size());
-  const std::vector<CameraIntrinsics> intrinsics =
-      options.intrinsics_path.empty()
-          ? intrinsics_from_sets(jobs, rig, board, &sigma, &intrinsic_rms, &intrinsic_corners, progress)
-          : intrinsics_from_file(options.intrinsics_path, rig, &sigma, &intrinsic_rms);
+  std::vector<CameraIntrinsics> intrinsics;
+  if (options.intrinsics_path.empty()) {
+    arena.execute([&] {
+      intrinsics = intrinsics_from_sets(jobs, rig, board, &sigma, &intrinsic_rms, &intrinsic_corners, progress);
+    });
+  } else {
+    intrinsics = intrinsics_from_file(options.intrinsics_path, rig, &sigma, &intrinsic_rms);
+  }
 
   // The global problem.
   RigProblem problem;

@@ -69,8 +69,10 @@ std::optional<BoardDetection> CornerCache::lookup(const std::string& key) const 
 }
 
 void CornerCache::store(const std::string& key, const BoardDetection& d) const {
-  const std::lock_guard<std::mutex> lock(*store_mutex_);
-  std::filesystem::create_directories(dir_);
+  {
+    const std::lock_guard<std::mutex> lock(*store_mutex_);
+    std::filesystem::create_directories(dir_);
+  }
   nlohmann::json corners = nlohmann::json::array();
   for (const auto& p : d.corners) corners.push_back({p.x, p.y});
   const nlohmann::json j = {{"key", key},
@@ -85,7 +87,7 @@ void CornerCache::store(const std::string& key, const BoardDetection& d) const {
                             {"luminance", d.luminance},
                             {"method", d.method},
                             {"elapsed_ms", d.elapsed_ms}};
-  write_file_atomically(dir_ + "/" + key + ".json", j.dump());
+  write_file_atomically(dir_ + "/" + key + ".json", j.dump(), Durability::kAtomicOnly);
 }
 
 BoardDetection detect_board_in_file(const std::string& path, const DetectorOptions& options,

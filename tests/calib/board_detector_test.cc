@@ -284,6 +284,22 @@ TEST(RealData, BouguetAllDetectedAndZhangMatchesOpenCVsPublishedResult) {
   EXPECT_NEAR(K.at<double>(1, 2), 235.57, 3.0);
 }
 
+// A smaller board size than the print: no view may yield a part of the 9x6 board as a 7x4 grid
+// (its ids would all be wrong). On left09 the classic detector does find such a sub-grid; the
+// squares continuing beyond it give it away.
+TEST(RealData, SubBoardOfALargerPrintIsRefused) {
+  const auto left = existing(bouguet("left"));
+  if (left.size() != 13) GTEST_SKIP() << "opencv-doc's example images are not installed";
+  const DetectorOptions o = options(7, 4);
+  int refused_as_larger = 0;
+  for (const auto& path : left) {
+    const BoardDetection d = detect_board(load_image(path).image, o);
+    EXPECT_FALSE(d.found) << path;
+    if (d.reason.find("more inner corners than 7x4") != std::string::npos) ++refused_as_larger;
+  }
+  EXPECT_GE(refused_as_larger, 1);
+}
+
 TEST(RealData, MrptDistortedStereoPairsAllDetected) {
   std::vector<std::string> paths;
   for (int k = 0; k < 4; ++k)

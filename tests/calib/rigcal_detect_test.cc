@@ -104,7 +104,7 @@ TEST_F(RigcalDetectTest, CacheServesTheRerun) {
   EXPECT_EQ(first.code, 0);
   EXPECT_EQ(second.code, 0);
   EXPECT_EQ(first.out.find("cached"), std::string::npos) << first.out;
-  EXPECT_NE(second.out.find("found (cached sb@"), std::string::npos) << second.out;
+  EXPECT_NE(second.out.find("found (cached "), std::string::npos) << second.out;
 }
 
 }  // namespace

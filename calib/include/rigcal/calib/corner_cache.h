@@ -22,8 +22,9 @@ class CornerCache {
   explicit CornerCache(std::string dir);  // created on first store
 
   std::optional<BoardDetection> lookup(const std::string& key) const;
-  // Throws on I/O error. Safe to call from several threads: write_file_atomically's temporary is
-  // named by the process id only, so stores are serialised.
+  // Throws on I/O error. Safe to call from several threads (write_file_atomically's temporaries
+  // are unique per call). Entries are written atomically but not fsynced: a crash can only lose
+  // an entry, which the next run recomputes.
   void store(const std::string& key, const BoardDetection& detection) const;
 
   const std::string& dir() const { return dir_; }

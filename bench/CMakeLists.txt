@@ -29,3 +29,9 @@ target_compile_definitions(acquisition_daemon_bench PRIVATE
   RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>")
 add_dependencies(acquisition_daemon_bench rigcal-acquire rigcal-ctl)
 rigcal_target_defaults(acquisition_daemon_bench)
+
+# rigcal-run's pipeline against decoding the same PNGs with the same threads (issue 8).
+add_executable(rigcal_run_bench rigcal_run_bench.cc)
+target_link_libraries(rigcal_run_bench PRIVATE rigcal::calib CLI11::CLI11 TBB::tbb opencv_imgcodecs)
+target_compile_definitions(rigcal_run_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rigcal_target_defaults(rigcal_run_bench)

@@ -392,8 +392,8 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
         // Closed-form Jacobians where the intrinsics are fixed; autodiff when they are refined.
         ceres::CostFunction* cost =
             options.refine_intrinsics
-                ? make_rig_reprojection_error(true, cam_block, glass, std::move(points), std::move(pixels),
-                                              problem.cameras[obs.camera].side, params.intrinsics[obs.camera])
+                ? make_rig_reprojection_error<true>(cam_block, glass, std::move(points), std::move(pixels),
+                                                    problem.cameras[obs.camera].side, params.intrinsics[obs.camera])
                 : new RigReprojectionCost(cam_block, glass, std::move(points), std::move(pixels),
                                           problem.cameras[obs.camera].side, params.intrinsics[obs.camera]);
         ceres_problem->AddResidualBlock(cost, loss.get(), blocks);

@@ -108,7 +108,7 @@ TEST_P(RigReprojectionCostTest, MatchesAutodiffAndCentralDifferences) {
     Fixture f = make_fixture(c, rng);
     const RigReprojectionCost cost(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics);
     const std::unique_ptr<ceres::CostFunction> reference(
-        make_rig_reprojection_error(false, c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics));
+        make_rig_reprojection_error<false>(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics));
     const std::vector<double*> blocks = blocks_of(f, c);
     const Evaluation ours = evaluate(cost, blocks);
     const Evaluation ad = evaluate(*reference, blocks);

@@ -133,24 +133,24 @@ class RigReprojectionError {
   bool pinhole_;
 };
 
-// Runtime dispatch to the instance with exactly these blocks.
-inline ceres::CostFunction* make_rig_reprojection_error(bool intrinsics, bool camera, bool glass,
-                                                        std::vector<Eigen::Vector3d> points,
-                                                        std::vector<Eigen::Vector2d> pixels, Side side,
-                                                        const std::array<double, kNumIntrinsics>& fixed_intrinsics) {
-  const int key = (intrinsics ? 4 : 0) + (camera ? 2 : 0) + (glass ? 1 : 0);
+// Runtime dispatch to the instance with exactly these blocks. Templated on whether the intrinsics
+// are a block so that a caller instantiates (and compiles) only the four functors it can use.
+template <bool kIntrinsics>
+ceres::CostFunction* make_rig_reprojection_error(bool camera, bool glass, std::vector<Eigen::Vector3d> points,
+                                                 std::vector<Eigen::Vector2d> pixels, Side side,
+                                                 const std::array<double, kNumIntrinsics>& fixed_intrinsics) {
   auto p = std::move(points);
   auto x = std::move(pixels);
-  switch (key) {
-    case 7: return RigReprojectionError<true, true, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
-    case 6: return RigReprojectionError<true, true, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
-    case 5: return RigReprojectionError<true, false, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
-    case 4: return RigReprojectionError<true, false, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
-    case 3: return RigReprojectionError<false, true, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
-    case 2: return RigReprojectionError<false, true, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
-    case 1: return RigReprojectionError<false, false, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
-    default: return RigReprojectionError<false, false, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
+  if (camera && glass) {
+    return RigReprojectionError<kIntrinsics, true, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
   }
+  if (camera) {
+    return RigReprojectionError<kIntrinsics, true, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
+  }
+  if (glass) {
+    return RigReprojectionError<kIntrinsics, false, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
+  }
+  return RigReprojectionError<kIntrinsics, false, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
 }
 
 }  // namespace rigcal

@@ -269,9 +269,12 @@ void App::frame() {
   ImGui::SetNextWindowPos(vp->WorkPos);
   ImGui::SetNextWindowSize(vp->WorkSize);
   ImGui::PushStyleVar(ImGuiStyleVar_WindowRounding, 0.0f);
+  // No background: the whole-window fill would blend over every pixel each frame, which software
+  // OpenGL pays for; the frame is cleared to the same colour instead (main.cc).
   ImGui::Begin("rigcal", nullptr,
                ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
-                   ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
+                   ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus |
+                   ImGuiWindowFlags_NoBackground);
   const float status_h = ImGui::GetFrameHeightWithSpacing() * 2.2f;
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   const float body_h = avail.y - status_h;

@@ -237,7 +237,6 @@ void App::take_over_analyses() {
   std::vector<std::string> names;
   for (const CameraConfig& c : rig_.cameras) names.push_back(c.name);
   coverage_ = compute_coverage(names, analyses_, thresholds_);
-  residuals_stale_ = true;
 }
 
 void App::take_over_calibration() {
@@ -247,7 +246,7 @@ void App::take_over_calibration() {
     residuals_stale_ = true;
   }
   if (residuals_stale_ && calibration_.result) {
-    residuals_ = compute_residuals(calibration_.result->calibration, rig_.board, analyses_);
+    residuals_ = residuals_by_camera(calibration_.result->calibration, calibration_.result->residuals);
     residuals_stale_ = false;
   }
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "app.h"
@@ -119,12 +120,16 @@ void draw_calibrate_panel(App& app) {
     float range = 0.5f;
     for (const CameraResiduals& r : residuals->cameras) range = std::max(range, static_cast<float>(r.max_px));
     range = std::ceil(range * 2.0f) / 2.0f;
-    ImGui::Text("residuals recomputed here over %d set(s); histogram of |r| in [0, %.1f] px, scatter +-%.1f px",
+    ImGui::Text("residuals at the solution over %d set(s), outliers apart; histogram of |r| in [0, %.1f] px, "
+                "scatter +-%.1f px",
                 residuals->sets_used, range, range);
     for (const CameraResiduals& r : residuals->cameras) {
       ImGui::PushID(r.camera.c_str());
       const std::vector<float> hist = residual_histogram(r.residuals, 24, range);
-      const std::string overlay = r.camera + " rms " + std::to_string(r.rms_px).substr(0, 5) + " px";
+      char rms[32];
+      std::snprintf(rms, sizeof rms, "%.3f", r.rms_px);  // rounded as in the table above
+      const std::string overlay = r.camera + " rms " + rms + " px" +
+                                  (r.outliers > 0 ? ", " + std::to_string(r.outliers) + " outliers" : "");
       ImGui::BeginGroup();
       ImGui::PlotHistogram("##hist", hist.data(), static_cast<int>(hist.size()), 0, overlay.c_str(), 0.0f, FLT_MAX,
                            ImVec2(ImGui::GetContentRegionAvail().x - 110.0f, 96));

@@ -1,46 +1,27 @@
 #include "residuals.h"
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
-#include "rigcal/calib/camera_model.h"
-#include "rigcal/calib/refractive_projection.h"
 
 namespace rigcal::app {
 
-ResidualSet compute_residuals(const CalibrationResult& cal, const BoardConfig& board,
-                              const std::map<int, SetAnalysis>& sets) {
+ResidualSet residuals_by_camera(const CalibrationResult& cal, const std::vector<ResidualSample>& samples) {
   ResidualSet out;
-  for (const CameraCalibration& c : cal.cameras) out.cameras.push_back({c.name, {}, 0, 0});
-  const double n = cal.refractive_index.value;
-  const double d = cal.thickness_mm.value;
-  for (const SetResult& sr : cal.sets) {
-    const auto it = sets.find(sr.id);
-    if (it == sets.end()) continue;
-    ++out.sets_used;
-    for (std::size_t ci = 0; ci < cal.cameras.size(); ++ci) {
-      const CameraCalibration& c = cal.cameras[ci];
-      const FrameAnalysis* frame = nullptr;
-      for (const FrameAnalysis& f : it->second.frames) {
-        if (f.camera == c.name && f.found) frame = &f;
-      }
-      if (!frame || frame->corners.size() != static_cast<std::size_t>(board.cols * board.rows)) continue;
-      // board -> master -> camera
-      const Eigen::Matrix3d R = c.R * sr.board_R;
-      const Eigen::Vector3d t = c.R * sr.board_t_mm + c.t_mm;
-      const BoardToCamera<double> b2c = make_board_to_camera<double>(R, t);
-      const CameraIntrinsics intr = CameraIntrinsics::from_K_dist(c.K, c.dist, c.width, c.height);
-      for (int j = 0; j < board.rows; ++j) {
-        for (int i = 0; i < board.cols; ++i) {
-          const Eigen::Vector3d P(i * board.square_mm, j * board.square_mm, 0.0);
-          Eigen::Vector2d px;
-          if (!project_board_point<double>(intr.p.data(), b2c, c.side, n, d, P, &px)) continue;
-          const cv::Point2f obs = frame->corners[static_cast<std::size_t>(j * board.cols + i)];
-          out.cameras[ci].residuals.emplace_back(static_cast<float>(obs.x - px.x()),
-                                                 static_cast<float>(obs.y - px.y()));
-        }
-      }
+  for (const CameraCalibration& c : cal.cameras) out.cameras.push_back({c.name, {}, 0, 0, 0});
+  std::set<int> sets;
+  for (const ResidualSample& s : samples) {
+    if (s.camera < 0 || s.camera >= static_cast<int>(out.cameras.size())) continue;
+    CameraResiduals& r = out.cameras[static_cast<std::size_t>(s.camera)];
+    sets.insert(s.set_id);
+    if (s.outlier) {
+      ++r.outliers;
+      continue;
     }
+    r.residuals.emplace_back(static_cast<float>(s.after.x()), static_cast<float>(s.after.y()));
   }
+  out.sets_used = static_cast<int>(sets.size());
   for (CameraResiduals& r : out.cameras) {
     double sum = 0;
     for (const cv::Point2f& e : r.residuals) {

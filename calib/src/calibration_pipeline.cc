@@ -308,9 +308,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   RigSolveOptions solve;
   solve.num_threads = threads;
   solve.refine_intrinsics = rig.calibration.refine_intrinsics;
-  solve.loss = rig.calibration.robust_loss == RobustLossKind::kHuber    ? RobustLoss::kHuber
-               : rig.calibration.robust_loss == RobustLossKind::kCauchy ? RobustLoss::kCauchy
-                                                                        : RobustLoss::kNone;
+  solve.loss = rig.calibration.robust_loss;
   solve.loss_scale_px = rig.calibration.loss_scale_px;
   solve.outlier_sigmas = rig.calibration.outlier_sigmas;
   solve.progress = [&](const SolveProgress& p) {
@@ -369,6 +367,22 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   out.quality_reason = quality_problem(cal, rig);
   out.quality_ok = out.quality_reason.empty();
 
+  // solution.residuals is parallel to problem.observations.
+  for (size_t i = 0; i < solution.residuals.size(); ++i) {
+    const ObservationResiduals& o = solution.residuals[i];
+    for (size_t k = 0; k < o.ids.size(); ++k) {
+      ResidualSample s;
+      s.set_id = o.set;
+      s.camera = o.camera;
+      s.corner = o.ids[k];
+      s.pixel = problem.observations[i].pixels[k];
+      s.before = o.before[k];
+      s.after = o.after[k];
+      s.outlier = o.outlier[k];
+      out.residuals.push_back(s);
+    }
+  }
+
   progress("report", 0, 1);
   save_calibration(calibration_path.string(), cal);
   out.calibration_path = calibration_path.string();
@@ -381,21 +395,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     report.warnings = out.warnings;
     report.intrinsic_corners = intrinsic_corners;
     report.quality_verdict = out.quality_ok ? "passed" : "failed: " + out.quality_reason;
-    // solution.residuals is parallel to problem.observations.
-    for (size_t i = 0; i < solution.residuals.size(); ++i) {
-      const ObservationResiduals& o = solution.residuals[i];
-      for (size_t k = 0; k < o.ids.size(); ++k) {
-        ResidualSample s;
-        s.set_id = o.set;
-        s.camera = o.camera;
-        s.corner = o.ids[k];
-        s.pixel = problem.observations[i].pixels[k];
-        s.before = o.before[k];
-        s.after = o.after[k];
-        s.outlier = o.outlier[k];
-        report.samples.push_back(s);
-      }
-    }
+    report.samples = out.residuals;
     out.report_path = write_report(report, (out_dir / "report").string());
   }
   if (options.write_exports) {

@@ -305,7 +305,7 @@ TrialOutcome run_trial(Kind kind, const RigTruth& rig, const ExperimentOptions& 
   const int ncam = static_cast<int>(rig.cameras.size());
   RigSolveOptions so;
   so.model_refraction = models_refraction(kind);
-  so.loss = RobustLoss::kNone;
+  so.loss = RobustLossKind::kNone;
   so.outlier_sigmas = 0;  // Gaussian noise only: the plain maximum-likelihood estimate
   so.compute_covariance = false;
   so.num_threads = 1;

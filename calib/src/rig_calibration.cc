@@ -356,8 +356,8 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   for (const RigObservation& obs : problem.observations) excluded.emplace_back(obs.ids.size(), false);
 
   std::unique_ptr<ceres::LossFunction> loss;
-  if (options.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
-  if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
+  if (options.loss == RobustLossKind::kHuber) loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
+  if (options.loss == RobustLossKind::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
 
   std::unique_ptr<ceres::Problem> ceres_problem;
   std::vector<ObservationResiduals> final_residuals;

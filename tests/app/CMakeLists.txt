@@ -18,3 +18,7 @@ rigcal_add_test(preview_feed_test
   SOURCES preview_feed_test.cc
   LIBS rigcal_app_core nlohmann_json::nlohmann_json
   LABELS "app;unit")
+rigcal_add_test(residuals_test
+  SOURCES residuals_test.cc
+  LIBS rigcal_app_core
+  LABELS "app;unit")

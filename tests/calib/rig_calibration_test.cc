@@ -162,7 +162,7 @@ TEST(RigCalibration, GrossOutliersAreReportedAndRemoved) {
     obs.pixels[j] += Eigen::Vector2d(4 + k, -3);  // a reflection, a misdetection
     planted.insert({obs.set, obs.camera, obs.ids[j]});
   }
-  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+  for (RobustLossKind loss : {RobustLossKind::kNone, RobustLossKind::kHuber, RobustLossKind::kCauchy}) {
     RigSolveOptions options;
     options.loss = loss;
     const RigSolution s = calibrate_rig(rig.problem, options);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rigcal/calib/calibration_file.h"
+#include "rigcal/calib/report.h"
 
 namespace rigcal {
 
@@ -38,6 +39,9 @@ struct PipelineResult {
   std::string calibration_path;
   std::string report_path;  // report/index.html
   std::vector<std::string> export_paths;
+  // Every corner of the global sets with its residual at the initial estimate and the solution
+  // (camera = index into calibration.cameras), outliers marked: what the report plots.
+  std::vector<ResidualSample> residuals;
   std::vector<std::string> warnings;  // skipped images, sets without a detection, ...
   bool quality_ok = true;
   std::string quality_reason;         // why the quality gate failed

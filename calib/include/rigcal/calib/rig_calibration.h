@@ -83,8 +83,6 @@ struct RigState {
   int set_position(int set_id) const;  // index into set_ids, -1 when absent
 };
 
-enum class RobustLoss { kNone, kHuber, kCauchy };
-
 struct SolveProgress {
   int round = 0;      // 0: first solve; 1, 2, ...: re-solves after removing outliers
   int iteration = 0;
@@ -96,7 +94,7 @@ struct SolveProgress {
 struct RigSolveOptions {
   bool refine_intrinsics = false;  // beyond the paper: all 10 intrinsics of every camera, jointly
   bool model_refraction = true;    // false: every camera projects directly (a plain pinhole tool)
-  RobustLoss loss = RobustLoss::kNone;
+  RobustLossKind loss = RobustLossKind::kNone;  // rig_config.h: the rig file names the same choice
   double loss_scale_px = 1.0;
   // After a solve, a corner whose residual norm exceeds outlier_sigmas * sigma (sigma from the
   // median residual norm, robust to the outliers themselves, but at least outlier_min_px) is an

@@ -502,7 +502,7 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   return finish("");
 }
 
-LoadedImage load_image(const std::string& path) {
+LoadedImage read_image_file(const std::string& path) {
   LoadedImage out;
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
@@ -539,17 +539,27 @@ LoadedImage load_image(const std::string& path) {
     out.error = std::string("truncated ") + format + " file";
     return out;
   }
-  try {
-    out.image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, bytes.data()),
-                             cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    out.image.release();
-  }
-  if (out.image.empty()) {
-    out.error = std::string("corrupt ") + format + " file (decoder failed)";
-    return out;
-  }
   out.bytes = std::move(bytes);
+  return out;
+}
+
+void decode_image(LoadedImage* img) {
+  if (!img->error.empty()) return;
+  try {
+    img->image = cv::imdecode(cv::Mat(1, static_cast<int>(img->bytes.size()), CV_8U, img->bytes.data()),
+                              cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    img->image.release();
+  }
+  if (img->image.empty()) {
+    img->error = std::string("corrupt ") + image_signature(img->bytes) + " file (decoder failed)";
+    img->bytes.clear();
+  }
+}
+
+LoadedImage load_image(const std::string& path) {
+  LoadedImage out = read_image_file(path);
+  decode_image(&out);
   return out;
 }
 

@@ -98,23 +98,29 @@ BoardDetection detect_board_in_file(const std::string& path, const DetectorOptio
   auto elapsed = [&] {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   };
-  LoadedImage img = load_image(path);
-  if (readable) *readable = img.error.empty();
-  if (!img.error.empty()) {
+  auto unreadable = [&](const std::string& why) {
+    if (readable) *readable = false;
     BoardDetection d;
-    d.reason = img.error;
+    d.reason = why;
     d.elapsed_ms = elapsed();
     return d;
-  }
+  };
+  // A hit needs the bytes only: entries are stored only for files that decoded.
+  LoadedImage img = read_image_file(path);
+  if (!img.error.empty()) return unreadable(img.error);
   std::string key;
   if (cache) {
     key = corner_cache_key(img.bytes, options, bayer_pattern);
     if (auto hit = cache->lookup(key)) {
+      if (readable) *readable = true;
       hit->method = "cached " + hit->method;
       hit->elapsed_ms = elapsed();
       return *hit;
     }
   }
+  decode_image(&img);
+  if (!img.error.empty()) return unreadable(img.error);
+  if (readable) *readable = true;
   BoardDetection d = detect_board(img.image, options, bayer_pattern);
   if (cache) cache->store(key, d);
   d.elapsed_ms = elapsed();

@@ -90,6 +90,13 @@ struct LoadedImage {
   std::string error;  // empty on success
   std::string bytes;  // the file's content (for the corner cache key); empty on a read failure
 };
-LoadedImage load_image(const std::string& path);
+LoadedImage load_image(const std::string& path);  // read_image_file, then decode_image
+
+// The file's bytes, checked to be a complete file of a known image format (signature, PNG/JPEG
+// trailer), not decoded: what the corner cache needs to answer a rerun without decoding.
+LoadedImage read_image_file(const std::string& path);
+// Decodes img->bytes into img->image, or sets img->error (and clears the bytes) when the decoder
+// fails; does nothing when img->error is already set.
+void decode_image(LoadedImage* img);
 
 }  // namespace rigcal

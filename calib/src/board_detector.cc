@@ -193,12 +193,9 @@ double colour_score(const cv::Mat& gray, const std::vector<cv::Point2f>& g, int 
 // ring of squares (half a square outside the outer corners) alternates in colour. On a whole board
 // the positions one square further out are its margin or the background; on a larger board they
 // are squares of the opposite colour to their ring neighbour, all along the side.
-bool pattern_continues(const cv::Mat& gray, const std::vector<cv::Point2f>& grid, int cols, int rows) {
-  std::vector<cv::Point2f> lattice;
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) lattice.emplace_back(static_cast<float>(c), static_cast<float>(r));
-  const cv::Mat H = cv::findHomography(lattice, grid, 0);
-  if (H.empty()) return false;
+// H maps lattice coordinates (c, r) of grid[r * cols + c] to the image.
+bool pattern_continues(const cv::Mat& gray, const std::vector<cv::Point2f>& grid, int cols, int rows,
+                       const cv::Mat& H) {
   double spacing = 0;
   for (int k = 0; k + 1 < cols; ++k) spacing += cv::norm(grid[static_cast<size_t>(k + 1)] - grid[static_cast<size_t>(k)]);
   const int radius = std::clamp(static_cast<int>(0.15 * spacing / std::max(cols - 1, 1)), 1, 8);
@@ -430,7 +427,13 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   }
   det.method += "+subpix";
 
-  if (pattern_continues(gray, grid, o.cols, o.rows))
+  // The grid's homography from lattice coordinates, for the whole-board check and the tilt (which a
+  // relabelling of the lattice by the numbering below does not change).
+  std::vector<cv::Point2f> lattice;
+  for (int r = 0; r < o.rows; ++r)
+    for (int c = 0; c < o.cols; ++c) lattice.emplace_back(static_cast<float>(c), static_cast<float>(r));
+  const cv::Mat H = cv::findHomography(lattice, grid, 0);
+  if (!H.empty() && pattern_continues(gray, grid, o.cols, o.rows, H))
     return finish("the board has more inner corners than " + std::to_string(o.cols) + "x" + std::to_string(o.rows) +
                   " (its squares continue beyond the detected grid): is the board size right?");
 
@@ -472,10 +475,6 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
                                       det.corners.back(),
                                       det.corners[static_cast<size_t>((rows - 1) * cols)]};
   det.area_fraction = std::abs(cv::contourArea(quad)) / (static_cast<double>(gray.cols) * gray.rows);
-  std::vector<cv::Point2f> board_pts;
-  for (int j = 0; j < rows; ++j)
-    for (int i = 0; i < cols; ++i) board_pts.emplace_back(static_cast<float>(i), static_cast<float>(j));
-  const cv::Mat H = cv::findHomography(board_pts, det.corners, 0);
   if (!H.empty()) det.tilt_deg = tilt_from_homography(H, gray.size(), o.focal_px);
   try {
     det.sharpness = cv::estimateChessboardSharpness(gray, pattern, det.corners)[0];

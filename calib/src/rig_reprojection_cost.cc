@@ -8,6 +8,7 @@
 #include <cmath>
 #include <utility>
 
+#include "rigcal/calib/camera_model.h"
 #include "rigcal/calib/refractive_projection.h"
 
 namespace rigcal {
@@ -24,23 +25,17 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   return S;
 }
 
-template <typename T>
-void pose_block(const T* p, Eigen::Matrix<T, 3, 3>* R, Eigen::Matrix<T, 3, 1>* t) {
-  ceres::AngleAxisToRotationMatrix(p, ceres::ColumnMajorAdapter3x3(R->data()));
-  *t = Eigen::Matrix<T, 3, 1>(p[3], p[4], p[5]);
-}
-
 // A = C_k B_i (camera == nullptr: the master, C_k = identity) and, when M is wanted, the
 // derivatives of its left perturbation (w, tau) with respect to the 12 pose parameters.
 void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eigen::Vector3d* t, Matrix6x12* M) {
   if (!M) {
-    pose_block(board, R, t);
+    const BoardToCamera<double> B = make_board_to_camera<double>(board);
+    *R = B.R;
+    *t = B.t;
     if (camera) {
-      Eigen::Matrix3d Rc;
-      Eigen::Vector3d tc;
-      pose_block(camera, &Rc, &tc);
-      *t = Rc * *t + tc;
-      *R = Rc * *R;
+      const BoardToCamera<double> C = make_board_to_camera<double>(camera);
+      *t = C.R * *t + C.t;
+      *R = C.R * *R;
     }
     return;
   }
@@ -49,12 +44,10 @@ void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eige
     b[i] = Jet12(board[i], i);
     c[i] = camera ? Jet12(camera[i], 6 + i) : Jet12(0.0);
   }
-  Eigen::Matrix<Jet12, 3, 3> Rb, Rc;
-  Eigen::Matrix<Jet12, 3, 1> tb, tc;
-  pose_block(b, &Rb, &tb);
-  pose_block(c, &Rc, &tc);
-  const Eigen::Matrix<Jet12, 3, 3> RA = Rc * Rb;
-  const Eigen::Matrix<Jet12, 3, 1> tA = Rc * tb + tc;
+  const BoardToCamera<Jet12> B = make_board_to_camera<Jet12>(b);
+  const BoardToCamera<Jet12> C = make_board_to_camera<Jet12>(c);
+  const Eigen::Matrix<Jet12, 3, 3> RA = C.R * B.R;
+  const Eigen::Matrix<Jet12, 3, 1> tA = C.R * B.t + C.t;
   for (int r = 0; r < 3; ++r) {
     (*t)(r) = tA(r).a;
     for (int k = 0; k < 3; ++k) (*R)(r, k) = RA(r, k).a;
@@ -71,31 +64,6 @@ void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eige
     const Eigen::Vector3d w = 0.5 * Eigen::Vector3d(W(2, 1) - W(1, 2), W(0, 2) - W(2, 0), W(1, 0) - W(0, 1));
     M->col(j) << w, dt - w.cross(*t);
   }
-}
-
-// Eqs (1)-(5) and, when J is wanted, d pixel / d X.
-bool project_with_jacobian(const double* k, const Eigen::Vector3d& X, Eigen::Vector2d* px,
-                           Eigen::Matrix<double, 2, 3>* J) {
-  if (!(X.z() > 0)) return false;
-  const double iz = 1 / X.z();
-  const double x = X.x() * iz, y = X.y() * iz;
-  const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (k[kK1] + r2 * (k[kK2] + r2 * k[kK3]));
-  const double xd = x * radial + 2 * k[kP1] * x * y + k[kP2] * (r2 + 2 * x * x);
-  const double yd = y * radial + k[kP1] * (r2 + 2 * y * y) + 2 * k[kP2] * x * y;
-  *px = Eigen::Vector2d(k[kFx] * xd + k[kSkew] * yd + k[kCx], k[kFy] * yd + k[kCy]);
-  if (!J) return true;
-  const double dradial = k[kK1] + r2 * (2 * k[kK2] + 3 * r2 * k[kK3]);  // d radial / d r2
-  const double cross = 2 * x * y * dradial + 2 * k[kP1] * x + 2 * k[kP2] * y;
-  Eigen::Matrix2d dd;  // d(xd, yd) / d(x, y)
-  dd << radial + 2 * x * x * dradial + 2 * k[kP1] * y + 6 * k[kP2] * x, cross,
-      cross, radial + 2 * y * y * dradial + 6 * k[kP1] * y + 2 * k[kP2] * x;
-  Eigen::Matrix<double, 2, 3> dn;  // d(x, y) / dX
-  dn << iz, 0, -x * iz, 0, iz, -y * iz;
-  Eigen::Matrix2d Kp;
-  Kp << k[kFx], k[kSkew], 0, k[kFy];
-  *J = Kp * dd * dn;
-  return true;
 }
 
 }  // namespace
@@ -142,7 +110,7 @@ bool RigReprojectionCost::Evaluate(double const* const* parameters, double* resi
   const int rows = num_residuals();
   const Eigen::Matrix3d t_skew = skew(t);
   const Eigen::Matrix3d tk_skew = camera_block_ ? skew(Eigen::Vector3d(parameters[camera_at] + 3)) : Eigen::Matrix3d::Zero();
-  const Eigen::Matrix3d& Rk = M.block<3, 3>(3, 3);  // d tau / d t_i
+  const Eigen::Matrix3d Rk = M.block<3, 3>(3, 3);  // d tau / d t_i
 
   for (std::size_t j = 0; j < points_.size(); ++j) {
     const Eigen::Vector3d& P = points_[j];
@@ -178,7 +146,7 @@ bool RigReprojectionCost::Evaluate(double const* const* parameters, double* resi
 
     Eigen::Vector2d px;
     Eigen::Matrix<double, 2, 3> Jp;  // d pixel / d X
-    if (!project_with_jacobian(intrinsics_.data(), X, &px, want ? &Jp : nullptr)) return false;
+    if (!project_camera_point_with_jacobian(intrinsics_.data(), X, &px, want ? &Jp : nullptr)) return false;
     residuals[2 * j] = pixels_[j](0) - px(0);
     residuals[2 * j + 1] = pixels_[j](1) - px(1);
     if (!want) continue;

@@ -60,6 +60,31 @@ bool project_camera_point(const T* intr, const Eigen::Matrix<T, 3, 1>& Xc, Eigen
   return true;
 }
 
+// project_camera_point<double> and, when J is given, d pixel / d Xc (eqs 1-5 differentiated by
+// hand: the closed-form Jacobian of the global solve, rig_reprojection_cost.h, which calls it per
+// corner and evaluation, hence inline).
+inline bool project_camera_point_with_jacobian(const double* k, const Eigen::Vector3d& Xc, Eigen::Vector2d* px,
+                                               Eigen::Matrix<double, 2, 3>* J) {
+  if (!project_camera_point<double>(k, Xc, px)) return false;
+  if (!J) return true;
+  const double iz = 1 / Xc.z();
+  const double x = Xc.x() * iz, y = Xc.y() * iz;
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k[kK1] + r2 * (k[kK2] + r2 * k[kK3]));
+  const double dradial = k[kK1] + r2 * (2 * k[kK2] + 3 * r2 * k[kK3]);  // d radial / d r2
+  const double cross = 2 * x * y * dradial + 2 * k[kP1] * x + 2 * k[kP2] * y;
+  Eigen::Matrix2d dd;  // d(x_d, y_d) / d(x, y), eqs (3)-(5)
+  dd << radial + 2 * x * x * dradial + 2 * k[kP1] * y + 6 * k[kP2] * x, cross,
+      cross, radial + 2 * y * y * dradial + 6 * k[kP1] * y + 2 * k[kP2] * x;
+  Eigen::Matrix<double, 2, 3> dn;  // d(x, y) / dXc
+  dn << iz, 0, -x * iz, 0, iz, -y * iz;
+  Eigen::Matrix2d Kp;  // eq. (2)
+  Kp << k[kFx], k[kSkew], 0, k[kFy];
+  *J = Kp * dd * dn;
+  return true;
+}
+
+
 // Inverse of normalized_to_pixel by Newton's method on the distortion; converges to ~1e-14 for
 // any lens whose distortion is monotonic over the image. Returns false if it does not converge.
 bool pixel_to_normalized(const double* intr, const Eigen::Vector2d& px, Eigen::Vector2d* xn);

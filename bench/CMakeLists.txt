@@ -18,7 +18,7 @@ rigcal_target_defaults(acquisition_bench)
 
 add_executable(board_detector_bench board_detector_bench.cc ${PROJECT_SOURCE_DIR}/tests/calib/checkerboard_render.cc)
 target_include_directories(board_detector_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
-target_link_libraries(board_detector_bench PRIVATE rigcal_calib_detect benchmark::benchmark)
+target_link_libraries(board_detector_bench PRIVATE rigcal_calib_detect rigcal_calib_sim benchmark::benchmark)
 rigcal_target_defaults(board_detector_bench)
 
 # rigcal-acquire through rigcal-ctl: trigger-to-committed, preview latency, memory (issue 7).

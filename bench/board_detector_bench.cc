@@ -1,9 +1,13 @@
 // Board detection on 2592x2048 frames (the acA2500's size) on one core: rigcal's detect_board
 // beside plain findChessboardCornersSB at full resolution, in the same run, on views with and
 // without a board. Prints Google Benchmark's table, then the median and worst time per image of
-// each method over all the views (the figures quoted in docs/detection.md).
+// each method over all the views (the figures quoted in docs/detection.md). Then the hard corpus
+// (detection_corpus.h), one row per class: found by ours / SB (EXHAUSTIVE | ACCURACY, full
+// resolution) / the classic detector (full resolution, OpenCV's default flags), the mean corner
+// error of ours and SB against the truth, and our median and worst time.
 //
-//   board_detector_bench [--sb=0]   (--sb=0 skips the ~0.7 s/image full-resolution SB runs)
+//   board_detector_bench [--sb=0] [--corpus=0]   (--sb=0 skips the seconds-per-image SB runs,
+//                                                 --corpus=0 the hard corpus)
 
 #include <benchmark/benchmark.h>
 
@@ -21,6 +25,7 @@
 
 #include "checkerboard_render.h"
 #include "rigcal/calib/board_detector.h"
+#include "rigcal/calib/detection_corpus.h"
 
 namespace {
 
@@ -141,15 +146,94 @@ void BM_findChessboardCornersSB_full(benchmark::State& state) {
   state.SetLabel(f.name + (found ? " found" : " not found"));
 }
 
+// Nearest-truth error: SB and the classic detector number the grid their own way.
+double mean_nearest_error(const std::vector<cv::Point2f>& found, const std::vector<cv::Point2f>& truth) {
+  double s = 0;
+  for (const auto& p : found) {
+    double best = 1e30;
+    for (const auto& q : truth) best = std::min(best, static_cast<double>(cv::norm(p - q)));
+    s += best;
+  }
+  return s / static_cast<double>(found.size());
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+void run_hard_corpus(bool with_sb) {
+  struct Row {
+    int views = 0, ours = 0, sb = 0, classic = 0;
+    std::vector<double> ours_ms, sb_ms, ours_err, sb_err;
+  };
+  std::map<std::string, Row> rows;
+  std::vector<std::string> order;
+  std::vector<double> all_ms;
+  for (const rigcal::CorpusCase& c : rigcal::render_detection_corpus(rigcal::CorpusOptions{})) {
+    rigcal::LoadedImage img;
+    img.bytes = c.file_bytes;
+    rigcal::decode_image(&img);
+    const cv::Mat gray = rigcal::to_gray8(img.image, "");
+    rigcal::DetectorOptions o;
+    o.cols = c.cols;
+    o.rows = c.rows;
+    o.side = c.side;
+    o.need_unique_orientation = rigcal::board_orientation_problem(c.cols, c.rows).empty();
+    if (!rows.count(c.cls)) order.push_back(c.cls);
+    Row& r = rows[c.cls];
+    ++r.views;
+    double c0 = cpu_ms();
+    const rigcal::BoardDetection d = rigcal::detect_board(img.image, o);
+    r.ours_ms.push_back(cpu_ms() - c0);
+    all_ms.push_back(r.ours_ms.back());
+    if (d.found) {
+      ++r.ours;
+      r.ours_err.push_back(mean_nearest_error(d.corners, c.truth));
+    }
+    std::vector<cv::Point2f> pts;
+    r.classic += cv::findChessboardCorners(gray, cv::Size(c.cols, c.rows), pts);
+    if (with_sb) {
+      c0 = cpu_ms();
+      const bool found = cv::findChessboardCornersSB(gray, cv::Size(c.cols, c.rows), pts,
+                                                     cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
+      r.sb_ms.push_back(cpu_ms() - c0);
+      if (found) {
+        ++r.sb;
+        r.sb_err.push_back(mean_nearest_error(pts, c.truth));
+      }
+    }
+  }
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+  };
+  std::printf("\nhard corpus, per image on one core (thread CPU)\n");
+  std::printf("| class | found ours / SB / classic | mean error ours | mean error SB | ours median ms | ours worst ms | SB median ms |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const std::string& cls : order) {
+    const Row& r = rows[cls];
+    std::printf("| %s | %d / %d / %d of %d | %.4f px | %.4f px | %.1f | %.1f | %.0f |\n", cls.c_str(), r.ours, r.sb,
+                r.classic, r.views, mean(r.ours_err), mean(r.sb_err), median(r.ours_ms),
+                *std::max_element(r.ours_ms.begin(), r.ours_ms.end()), median(r.sb_ms));
+  }
+  std::printf("hard corpus, detect_board over %zu images: median %.1f ms, worst %.1f ms\n", all_ms.size(), median(all_ms),
+              *std::max_element(all_ms.begin(), all_ms.end()));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   cv::setNumThreads(1);  // one core, as the figures ask
-  bool with_sb = true;
+  bool with_sb = true, with_corpus = true;
   std::vector<char*> args;
   for (int k = 0; k < argc; ++k) {
     if (std::strcmp(argv[k], "--sb=0") == 0)
       with_sb = false;
+    else if (std::strcmp(argv[k], "--corpus=0") == 0)
+      with_corpus = false;
     else
       args.push_back(argv[k]);
   }
@@ -170,6 +254,7 @@ int main(int argc, char** argv) {
     std::printf("%-32s per image over %zu frames of 2592x2048: median %.1f ms, worst %.1f ms\n",
                 method.c_str(), t.size(), t[t.size() / 2], t.back());
   }
+  if (with_corpus) run_hard_corpus(with_sb);
   benchmark::Shutdown();
   return 0;
 }

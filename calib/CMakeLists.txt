@@ -61,6 +61,7 @@ rigcal_calib_component(sim
     src/board_pose_sampler.cc
     src/board_renderer.cc
     src/sim_session.cc
+    src/detection_corpus.cc
   PUBLIC_DEPS rigcal_calib_core rigcal_calib_formats opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS TBB::tbb)
 
@@ -68,6 +69,7 @@ rigcal_calib_component(sim
 rigcal_calib_component(detect
   SOURCES
     src/board_detector.cc
+    src/board_locator.cc
     src/corners_vnl.cc
     src/corner_cache.cc
   PUBLIC_DEPS rigcal_calib_formats opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs

@@ -15,6 +15,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rigcal/calib/board_locator.h"
+
 namespace rigcal {
 namespace {
 
@@ -30,76 +32,6 @@ std::string fmt(double v, int digits = 1) {
   s.precision(digits);
   s << v;
   return s.str();
-}
-
-struct Level {
-  cv::Mat image;
-  double sx = 1, sy = 1;  // small = full * s per axis (exact, after rounding the size)
-};
-
-// Reduction by an integer factor: the source is cropped to a multiple of it (at most factor - 1
-// rows and columns at the bottom and right) so that cv::resize takes its fast integer-area path.
-Level make_level(const cv::Mat& gray, int factor) {
-  Level l;
-  if (factor <= 1) {
-    l.image = gray;
-    return l;
-  }
-  const cv::Size size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor));
-  cv::resize(gray(cv::Rect(0, 0, size.width * factor, size.height * factor)), l.image, size, 0, 0, cv::INTER_AREA);
-  l.sx = l.sy = 1.0 / factor;
-  return l;
-}
-
-// Pixel centres are at integer coordinates at every level (OpenCV convention).
-std::vector<cv::Point2f> to_full(const std::vector<cv::Point2f>& pts, const Level& l) {
-  std::vector<cv::Point2f> out;
-  out.reserve(pts.size());
-  for (const auto& p : pts)
-    out.emplace_back(static_cast<float>((p.x + 0.5) / l.sx - 0.5),
-                     static_cast<float>((p.y + 0.5) / l.sy - 0.5));
-  return out;
-}
-
-// Coarse localisation on images reduced by integer factors, cheapest first:
-// 1. the classic detector (quadrangles of a histogram-thresholded image, with its fast check for a
-//    chessboard at all and its quad filter) at about 648 px on the long side (2592x2048 / 4):
-//    2-3 ms when it finds the board, at most ~16 ms when it does not (partial boards, wrong board
-//    sizes, clutter). Its adaptive-threshold mode is not used: it retries over dilations and its
-//    failures cost 50-350 ms at this size, seconds at 1000x800;
-// 2. the sector-based findChessboardCornersSB at about 432 px (/ 6), which copes better with blur,
-//    noise, uneven light and strong distortion, 15-40 ms;
-// 3. SB once more at twice that resolution for small, far boards, on which SB fails expensively
-//    at 1/6. Corners are refined at full size afterwards.
-constexpr double kClassicLongSide = 648;
-constexpr double kLocateLongSide = 432;
-
-int reduction_factor(const cv::Mat& gray, double long_side) {
-  return std::max(1, static_cast<int>(std::lround(std::max(gray.cols, gray.rows) / long_side)));
-}
-
-bool locate(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Point2f>* grid, std::string* method) {
-  const auto size_of = [](const Level& l) { return std::to_string(l.image.cols) + "x" + std::to_string(l.image.rows); };
-  std::vector<cv::Point2f> pts;
-  const Level classic = make_level(gray, reduction_factor(gray, kClassicLongSide));
-  if (cv::findChessboardCorners(classic.image, pattern, pts,
-                                cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_FILTER_QUADS)) {
-    *grid = to_full(pts, classic);
-    *method = "classic@" + size_of(classic);
-    return true;
-  }
-  const int first = reduction_factor(gray, kLocateLongSide);
-  std::vector<int> factors{first};
-  if (first > 1) factors.push_back(std::max(1, first / 2));
-  for (int f : factors) {
-    const Level level = make_level(gray, f);
-    if (cv::findChessboardCornersSB(level.image, pattern, pts, cv::CALIB_CB_NORMALIZE_IMAGE)) {
-      *grid = to_full(pts, level);
-      *method = "sb@" + size_of(level);
-      return true;
-    }
-  }
-  return false;
 }
 
 // Smallest distance from grid corner k to its 4-neighbours.
@@ -119,13 +51,22 @@ double neighbour_distance(const std::vector<cv::Point2f>& g, int cols, int rows,
 }
 
 // Full-resolution refinement, each corner with a window fitted to its own squares so that the
-// window sees the four edges meeting there and no neighbouring corner. The window is smoothed
+// window sees the four edges meeting there and no other grid line. The window is smoothed
 // first (sigma 1.5 px): on sharp edges cornerSubPix's gradient weighting locks to the pixel grid
 // (about 0.05 px on rendered views), a blur well below the window size removes that bias.
 constexpr double kRefineSigma = 1.5;
 constexpr int kMaxHalfWindow = 20;
+// Half-window / distance to the nearest neighbour: 0.3, up to 20 px. Small squares get up to 0.7
+// of the distance (a window below a whole square sees only the two grid lines through its corner),
+// but no more than 6 px, i.e. squares of 20 px and more keep 0.3: the renders favour 0.7 at every
+// size (hard corpus, 16 px squares 0.018 px against 0.028, blur 0.018 against 0.033), Bouguet's
+// real images do not (0.7 put f 27 px off, a 10 px cap still 0.45 px and left02 at 0.39 px RMS:
+// lens curvature and JPEG over the larger windows).
+constexpr double kWindowFraction = 0.3;
+constexpr double kSmallWindowFraction = 0.7;
+constexpr double kSmallWindowCap = 6;
 
-bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* grid, std::string* why) {
+bool refine_corners(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* grid, std::string* why) {
   const std::vector<cv::Point2f> start = *grid;
   const cv::Rect whole(0, 0, gray.cols, gray.rows);
   const int pad = static_cast<int>(std::ceil(3 * kRefineSigma)) + 2;
@@ -133,13 +74,18 @@ bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* g
   for (int k = 0; k < cols * rows; ++k) {
     const cv::Point2f p0 = start[static_cast<size_t>(k)];
     const double d = neighbour_distance(start, cols, rows, k);
-    const int win = std::clamp(static_cast<int>(d * 0.3), 2, kMaxHalfWindow);
-    const int half = win + pad;
-    const cv::Rect roi = cv::Rect(cvRound(p0.x) - half, cvRound(p0.y) - half, 2 * half + 1, 2 * half + 1) & whole;
-    if (roi.width < 2 * win + 3 || roi.height < 2 * win + 3) {
+    // Near the image border the window shrinks to fit: cornerSubPix would otherwise read
+    // replicated border pixels as image content.
+    const int to_border = std::min({cvRound(p0.x), cvRound(p0.y), gray.cols - 1 - cvRound(p0.x), gray.rows - 1 - cvRound(p0.y)});
+    const double fitted = std::min({kSmallWindowFraction * d, std::max(kSmallWindowCap, kWindowFraction * d),
+                                    static_cast<double>(kMaxHalfWindow)});
+    const int win = std::min(std::max(static_cast<int>(fitted), 2), to_border - 2);
+    if (win < 2) {
       *why = "partial board: grid corner " + std::to_string(k) + " lies at the image border";
       return false;
     }
+    const int half = win + pad;
+    const cv::Rect roi = cv::Rect(cvRound(p0.x) - half, cvRound(p0.y) - half, 2 * half + 1, 2 * half + 1) & whole;
     cv::GaussianBlur(gray(roi), smooth, cv::Size(), kRefineSigma);
     const cv::Point2f offset(static_cast<float>(roi.x), static_cast<float>(roi.y));
     std::vector<cv::Point2f> p{p0 - offset};
@@ -153,6 +99,33 @@ bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* g
     (*grid)[static_cast<size_t>(k)] = p[0];
   }
   return true;
+}
+
+// Squares below this spacing are refined on the board's region enlarged by bicubic interpolation:
+// on the pixel grid itself their windows (2-4 px) and smoothing cover too few pixels, and the
+// mean error of 8 px squares was 0.06-0.09 px against SB's 0.04 (docs/detection.md).
+constexpr double kRefineSpacing = 16;
+
+bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* grid, std::string* why) {
+  std::vector<double> spacing;
+  for (int k = 0; k < cols * rows; ++k) spacing.push_back(neighbour_distance(*grid, cols, rows, k));
+  std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2), spacing.end());
+  const double d = spacing[spacing.size() / 2];
+  if (d >= kRefineSpacing) return refine_corners(gray, cols, rows, grid, why);
+  const int k = static_cast<int>(std::ceil(kRefineSpacing / std::max(d, 1.0)));
+  const cv::Rect box = cv::boundingRect(*grid);
+  const int pad = static_cast<int>(std::ceil(2 * d)) + 2;
+  const cv::Rect roi = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) &
+                       cv::Rect(0, 0, gray.cols, gray.rows);
+  cv::Mat big;
+  cv::resize(gray(roi), big, cv::Size(roi.width * k, roi.height * k), 0, 0, cv::INTER_CUBIC);
+  // Pixel centres map as in cv::resize: big = (full - roi + 0.5) * k - 0.5.
+  for (cv::Point2f& p : *grid)
+    p = cv::Point2f(static_cast<float>((p.x - roi.x + 0.5) * k - 0.5), static_cast<float>((p.y - roi.y + 0.5) * k - 0.5));
+  const bool ok = refine_corners(big, cols, rows, grid, why);
+  for (cv::Point2f& p : *grid)
+    p = cv::Point2f(static_cast<float>((p.x + 0.5) / k - 0.5 + roi.x), static_cast<float>((p.y + 0.5) / k - 0.5 + roi.y));
+  return ok;
 }
 
 float patch_mean(const cv::Mat& gray, cv::Point2f c, int radius) {
@@ -187,15 +160,23 @@ double colour_score(const cv::Mat& gray, const std::vector<cv::Point2f>& g, int 
   return white / std::max(nw, 1) - black / std::max(nb, 1);
 }
 
-// True when the checker pattern continues beyond the detected grid, i.e. the board in the image
+// Whether the checker pattern continues beyond the detected grid, i.e. the board in the image
 // has more inner corners than asked for and the grid is a part of it (both detectors can return
 // such a sub-board, which would give every corner a wrong id). Along each side, the grid's outer
 // ring of squares (half a square outside the outer corners) alternates in colour. On a whole board
 // the positions one square further out are its margin or the background; on a larger board they
-// are squares of the opposite colour to their ring neighbour, all along the side.
+// are squares of the opposite colour to their ring neighbour, all along the side. A side is
+// decided from its visible part (at least 4 positions of the ring and beyond, 3 neighbouring
+// pairs); where the image border cuts it off, it is undecided.
 // H maps lattice coordinates (c, r) of grid[r * cols + c] to the image.
-bool pattern_continues(const cv::Mat& gray, const std::vector<cv::Point2f>& grid, int cols, int rows,
-                       const cv::Mat& H) {
+struct WholeBoardCheck {
+  bool continues = false;
+  int undecided = 0;  // sides (of 4) whose outer squares the image border cuts off
+};
+
+WholeBoardCheck check_whole_board(const cv::Mat& gray, const std::vector<cv::Point2f>& grid, int cols, int rows,
+                                  const cv::Mat& H) {
+  WholeBoardCheck check;
   double spacing = 0;
   for (int k = 0; k + 1 < cols; ++k) spacing += cv::norm(grid[static_cast<size_t>(k + 1)] - grid[static_cast<size_t>(k)]);
   const int radius = std::clamp(static_cast<int>(0.15 * spacing / std::max(cols - 1, 1)), 1, 8);
@@ -235,7 +216,10 @@ bool pattern_continues(const cv::Mat& gray, const std::vector<cv::Point2f>& grid
         ++pairs;
       }
     }
-    if (pairs < 3) continue;
+    if (pairs < 3) {
+      ++check.undecided;
+      continue;
+    }
     contrast /= pairs;
     mid /= seen;
     // Each further position opposite in colour to its ring square, and the further positions
@@ -251,9 +235,42 @@ bool pattern_continues(const cv::Mat& gray, const std::vector<cv::Point2f>& grid
         if (step * (ring[k + 1] - ring[k]) < 0 && std::abs(step) > 0.5 * contrast) ++alternating;
       }
     }
-    if (valid >= 4 && valid_pairs >= 3 && opposite >= 0.8 * valid && alternating >= 0.8 * valid_pairs) return true;
+    if (valid < 4 || valid_pairs < 3) {
+      ++check.undecided;
+      continue;
+    }
+    if (opposite >= 0.8 * valid && alternating >= 0.8 * valid_pairs) {
+      check.continues = true;
+      return check;
+    }
   }
-  return false;
+  return check;
+}
+
+// cv::estimateChessboardSharpness's average 10-90 % edge width in px. It cannot measure squares
+// below ~14 px ("checkerboard too small"), so a small board is measured on its region enlarged
+// bilinearly and the width scaled back. 0 when it cannot be measured.
+double edge_width(const cv::Mat& gray, cv::Size pattern, const std::vector<cv::Point2f>& corners) {
+  double spacing = 1e30;
+  for (int k = 0; k + 1 < pattern.width; ++k)
+    spacing = std::min(spacing, static_cast<double>(cv::norm(corners[static_cast<size_t>(k + 1)] - corners[static_cast<size_t>(k)])));
+  constexpr double kMeasurable = 16;
+  try {
+    if (spacing >= kMeasurable) return cv::estimateChessboardSharpness(gray, pattern, corners)[0];
+    const int k = static_cast<int>(std::ceil(kMeasurable / std::max(spacing, 1.0)));
+    const cv::Rect box = cv::boundingRect(corners);
+    const int pad = static_cast<int>(2 * spacing) + 2;
+    const cv::Rect roi = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) &
+                         cv::Rect(0, 0, gray.cols, gray.rows);
+    cv::Mat big;
+    cv::resize(gray(roi), big, cv::Size(roi.width * k, roi.height * k), 0, 0, cv::INTER_LINEAR);
+    std::vector<cv::Point2f> scaled;
+    for (const cv::Point2f& p : corners)
+      scaled.emplace_back(static_cast<float>((p.x - roi.x + 0.5) * k - 0.5), static_cast<float>((p.y - roi.y + 0.5) * k - 0.5));
+    return cv::estimateChessboardSharpness(big, pattern, scaled)[0] / k;
+  } catch (const cv::Exception&) {
+    return 0;
+  }
 }
 
 // Estimated angle between the board normal and the optical axis from the board-to-image
@@ -417,7 +434,7 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
 
   std::vector<cv::Point2f> grid;
   try {
-    if (!locate(gray, pattern, &grid, &det.method))
+    if (!locate_board_grid(gray, pattern, &grid, &det.method))
       return finish("no " + std::to_string(o.cols) + "x" + std::to_string(o.rows) +
                     " board found (absent, partly outside the image, or a different board size)");
     std::string why;
@@ -433,9 +450,18 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   for (int r = 0; r < o.rows; ++r)
     for (int c = 0; c < o.cols; ++c) lattice.emplace_back(static_cast<float>(c), static_cast<float>(r));
   const cv::Mat H = cv::findHomography(lattice, grid, 0);
-  if (!H.empty() && pattern_continues(gray, grid, o.cols, o.rows, H))
-    return finish("the board has more inner corners than " + std::to_string(o.cols) + "x" + std::to_string(o.rows) +
-                  " (its squares continue beyond the detected grid): is the board size right?");
+  if (!H.empty()) {
+    const WholeBoardCheck whole = check_whole_board(gray, grid, o.cols, o.rows, H);
+    if (whole.continues)
+      return finish("the board has more inner corners than " + std::to_string(o.cols) + "x" + std::to_string(o.rows) +
+                    " (its squares continue beyond the detected grid): is the board size right?");
+    if (whole.undecided == 4)
+      return finish("cannot tell whether the board is whole: beyond its outer squares lies the image border on "
+                    "every side (a part of a larger board would look the same)");
+    if (whole.undecided > 0)
+      det.note = "whole-board check undecided on " + std::to_string(whole.undecided) +
+                 " side(s) cut by the image border, decided on the others";
+  }
 
   // Numbering: the grid comes as grid[r*cols + c]. Handedness fixes the mirror, colours fix the
   // half turn (docs/detection.md, "Numbering").
@@ -476,11 +502,7 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
                                       det.corners[static_cast<size_t>((rows - 1) * cols)]};
   det.area_fraction = std::abs(cv::contourArea(quad)) / (static_cast<double>(gray.cols) * gray.rows);
   if (!H.empty()) det.tilt_deg = tilt_from_homography(H, gray.size(), o.focal_px);
-  try {
-    det.sharpness = cv::estimateChessboardSharpness(gray, pattern, det.corners)[0];
-  } catch (const cv::Exception&) {
-    det.sharpness = 0;
-  }
+  det.sharpness = edge_width(gray, pattern, det.corners);
 
   for (size_t k = 0; k < det.corners.size(); ++k) {
     const cv::Point2f p = det.corners[k];

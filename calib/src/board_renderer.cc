@@ -247,6 +247,63 @@ void add_reflections(const PixelRays& rays, const Tracer& tracer, const Shader& 
   }
 }
 
+// The studio round the board: bright straight lines of random width (cables and truss edges lit
+// from the side) and Gaussian blobs (lamps), on a layer added to the background wherever the
+// print is not seen. Drawn antialiased in float so their edges are as soft as the optics make them.
+cv::Mat clutter_layer(cv::Size size, int count, std::uint64_t seed) {
+  SimRng rng(mix_seed(seed, 0xc1077e7ULL));
+  cv::Mat layer = cv::Mat::zeros(size, CV_32F);
+  const double w = size.width, h = size.height;
+  for (int k = 0; k < count; ++k) {
+    const double amplitude = rng.uniform(60, 200);
+    if (k % 3 == 2) {
+      const cv::Point2d c(rng.uniform(0, w), rng.uniform(0, h));
+      const double sigma = rng.uniform(2, 0.02 * std::max(w, h));
+      const int r = static_cast<int>(std::ceil(3 * sigma));
+      for (int y = std::max(0, static_cast<int>(c.y) - r); y <= std::min(size.height - 1, static_cast<int>(c.y) + r); ++y) {
+        float* row = layer.ptr<float>(y);
+        for (int x = std::max(0, static_cast<int>(c.x) - r); x <= std::min(size.width - 1, static_cast<int>(c.x) + r); ++x) {
+          const double d2 = ((x - c.x) * (x - c.x) + (y - c.y) * (y - c.y)) / (sigma * sigma);
+          row[x] += static_cast<float>(amplitude * std::exp(-0.5 * d2));
+        }
+      }
+      continue;
+    }
+    // A line through a random point at a random angle, across the whole frame; cv::line's
+    // fixed-point coordinates (4 fractional bits) place it to 1/16 px.
+    const double th = rng.uniform(0, 3.141592653589793);
+    const cv::Point2d c(rng.uniform(0, w), rng.uniform(0, h));
+    const double L = w + h;
+    constexpr int kShift = 4;
+    auto fixed = [](double v) { return static_cast<int>(std::lround(v * (1 << kShift))); };
+    const cv::Point a(fixed(c.x - L * std::cos(th)), fixed(c.y - L * std::sin(th)));
+    const cv::Point b(fixed(c.x + L * std::cos(th)), fixed(c.y + L * std::sin(th)));
+    const int thickness = static_cast<int>(rng.uniform(1, 7));
+    cv::line(layer, a, b, cv::Scalar(amplitude), thickness, cv::LINE_AA, kShift);
+  }
+  return layer;
+}
+
+// A box of `length` px along `deg`, normalised: the image of a point moving uniformly during the
+// exposure.
+cv::Mat motion_kernel(double length, double deg) {
+  const int half = static_cast<int>(std::ceil(0.5 * length)) + 1;
+  cv::Mat k = cv::Mat::zeros(2 * half + 1, 2 * half + 1, CV_32F);
+  const double c = std::cos(deg * 3.141592653589793 / 180), s = std::sin(deg * 3.141592653589793 / 180);
+  constexpr int kSteps = 64;
+  for (int i = 0; i <= kSteps; ++i) {
+    const double t = (static_cast<double>(i) / kSteps - 0.5) * length;
+    const double x = half + t * c, y = half + t * s;
+    const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+    k.at<float>(y0, x0) += (1 - fx) * (1 - fy);
+    k.at<float>(y0, x0 + 1) += fx * (1 - fy);
+    k.at<float>(y0 + 1, x0) += (1 - fx) * fy;
+    k.at<float>(y0 + 1, x0 + 1) += fx * fy;
+  }
+  return k / cv::sum(k)[0];
+}
+
 }  // namespace
 
 PixelRays::PixelRays(const CameraIntrinsics& intrinsics) : intr_(intrinsics) {
@@ -289,12 +346,15 @@ cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const B
                      const SensorOptions& options, std::uint64_t seed) {
   if (board.cols < 2 || board.rows < 2 || !(board.square_mm > 0))
     throw std::invalid_argument("render_board: the board needs >= 2x2 inner corners and a positive square size");
+  if (options.bit_depth < 8 || options.bit_depth > 16)
+    throw std::invalid_argument("render_board: bit depth " + std::to_string(options.bit_depth) + " is not in 8..16");
   const Tracer tracer(board_to_camera, board.thickness_mm, board.refractive_index);
   const bool through_glass = (board_to_camera.R.transpose() * board_to_camera.t).z() < 0;
   const Shader shader(board, through_glass && board.thickness_mm > 0 ? board.glass_transmittance : 1.0);
   const int w = rays.width(), h = rays.height(), gw = w + 1;
   cv::Mat radiance(h, w, CV_32F);
   tbb::enumerable_thread_specific<BandBuffers> buffers;
+  const cv::Mat clutter = options.clutter > 0 ? clutter_layer(cv::Size(w, h), options.clutter, seed) : cv::Mat();
 
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& range) {
     const int r0 = range.begin(), r1 = range.end();
@@ -324,12 +384,13 @@ cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const B
         const std::size_t k00 = static_cast<std::size_t>(j - r0) * gw + i;
         const std::size_t k10 = k00 + 1, k01 = k00 + gw, k11 = k01 + 1;
         const std::int64_t l = L[k00];
+        const float studio = clutter.empty() ? 0.f : clutter.ptr<float>(j)[i];
         if (l == L[k10] && l == L[k01] && l == L[k11]) {
-          out[i] = l == kMissed ? shader.background() : shader.value_of_label(l);
+          out[i] = l < 0 ? shader.background() + studio : shader.value_of_label(l);
           continue;
         }
         if (L[k00] == kMissed || L[k10] == kMissed || L[k01] == kMissed || L[k11] == kMissed) {
-          out[i] = shader.background();
+          out[i] = shader.background() + studio;
           continue;
         }
         footprint[0] = {X[k00], Y[k00]};
@@ -344,9 +405,15 @@ cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const B
   if (options.blur_sigma_px > 0)
     cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), options.blur_sigma_px, options.blur_sigma_px,
                      cv::BORDER_REPLICATE);
+  if (options.motion_blur_px > 0)
+    cv::filter2D(radiance, radiance, -1, motion_kernel(options.motion_blur_px, options.motion_blur_deg),
+                 cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
   if (options.reflections > 0) add_reflections(rays, tracer, shader, options.reflections, seed, &radiance);
 
-  cv::Mat image(h, w, CV_8UC1);
+  const bool wide = options.bit_depth > 8;
+  const double full_scale = (1 << options.bit_depth) - 1;
+  const double scale = full_scale / 255.0;
+  cv::Mat image(h, w, wide ? CV_16UC1 : CV_8UC1);
   const double cx = 0.5 * (w - 1), cy = 0.5 * (h - 1);
   const double inv_r2max = 1.0 / (cx * cx + cy * cy);
   // Response of the R, G, B filters to the grey print (no white balance on raw data).
@@ -356,7 +423,6 @@ cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const B
     for (int j = range.begin(); j < range.end(); ++j) {
       SimRng rng(mix_seed(seed, 0x100000000ULL + static_cast<std::uint64_t>(j)));
       const float* in = radiance.ptr<float>(j);
-      std::uint8_t* out = image.ptr<std::uint8_t>(j);
       for (int i = 0; i < w; ++i) {
         double v = in[i];
         if (options.vignetting > 0) {
@@ -368,7 +434,10 @@ cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const B
           const double shot = options.electrons_per_dn > 0 ? std::max(v, 0.0) / options.electrons_per_dn : 0.0;
           v += std::sqrt(options.read_noise_dn * options.read_noise_dn + shot) * rng.normal();
         }
-        out[i] = static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0) + 0.5);
+        if (wide)
+          image.ptr<std::uint16_t>(j)[i] = static_cast<std::uint16_t>(std::clamp(v * scale, 0.0, full_scale) + 0.5);
+        else
+          image.ptr<std::uint8_t>(j)[i] = static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0) + 0.5);
       }
     }
   });

@@ -61,6 +61,7 @@ std::optional<BoardDetection> CornerCache::lookup(const std::string& key) const 
     d.tilt_deg = j.at("tilt_deg").get<double>();
     d.luminance = j.at("luminance").get<std::string>();
     d.method = j.at("method").get<std::string>();
+    d.note = j.at("note").get<std::string>();
     d.elapsed_ms = j.at("elapsed_ms").get<double>();
     return d;
   } catch (const std::exception&) {
@@ -86,6 +87,7 @@ void CornerCache::store(const std::string& key, const BoardDetection& d) const {
                             {"tilt_deg", d.tilt_deg},
                             {"luminance", d.luminance},
                             {"method", d.method},
+                            {"note", d.note},
                             {"elapsed_ms", d.elapsed_ms}};
   write_file_atomically(dir_ + "/" + key + ".json", j.dump(), Durability::kAtomicOnly);
 }

@@ -27,3 +27,5 @@ rigcal_add_test(calib_session_render_test SOURCES session_render_test.cc LIBS ri
 rigcal_add_test(calib_mrcal_interop_test SOURCES mrcal_interop_test.cc checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_mrcal_interop_test rigcal-detect)
+rigcal_add_test(calib_board_locator_test SOURCES board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")
+rigcal_add_test(calib_board_detector_hard_corpus_test SOURCES board_detector_hard_corpus_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")

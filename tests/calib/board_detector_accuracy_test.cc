@@ -1,11 +1,14 @@
 // Accuracy against exact truth. On rendered 2592x2048 views rigcal's mean corner error must be no
 // worse than findChessboardCornersSB with CALIB_CB_ACCURACY on the same images (labelled slow: SB
-// with CALIB_CB_ACCURACY takes seconds per frame at this size). On a replica of Bouguet's left
-// camera, Zhang on our corners must give back the intrinsics the replica was rendered with.
+// with CALIB_CB_ACCURACY takes seconds per frame at this size). On the hard corpus rigcal must find
+// the board wherever SB (EXHAUSTIVE | ACCURACY, full resolution) does, with a mean error per class
+// no worse than SB's. On a replica of Bouguet's left camera, Zhang on our corners must give back
+// the intrinsics the replica was rendered with.
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -14,6 +17,7 @@
 #include "checkerboard_render.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/board_renderer.h"
+#include "rigcal/calib/detection_corpus.h"
 #include "rigcal/calib/pose.h"
 
 namespace rigcal {
@@ -78,6 +82,53 @@ TEST(BoardDetectorAccuracy, NoWorseThanSectorBasedDetectorWithAccuracyFlag) {
     sb_total += theirs;
   }
   EXPECT_LE(ours_total, sb_total);
+}
+
+TEST(BoardDetectorAccuracy, HardCorpusFoundWhereverSectorBasedDetectorFindsItAndNoLessAccurate) {
+  struct Tally {
+    int views = 0, ours = 0, sb = 0, both = 0;
+    double ours_error = 0, sb_error = 0;  // summed over the corners of views both found
+    int corners = 0;
+  };
+  std::map<std::string, Tally> by_class;
+  for (const CorpusCase& c : render_detection_corpus(CorpusOptions{})) {
+    LoadedImage img;
+    img.bytes = c.file_bytes;
+    decode_image(&img);
+    ASSERT_TRUE(img.error.empty()) << c.name;
+    const cv::Mat gray = to_gray8(img.image, "");
+    DetectorOptions o;
+    o.cols = c.cols;
+    o.rows = c.rows;
+    o.side = c.side;
+    o.need_unique_orientation = board_orientation_problem(c.cols, c.rows).empty();
+    const BoardDetection d = detect_board(img.image, o);
+    std::vector<cv::Point2f> sb;
+    const bool sb_found = cv::findChessboardCornersSB(gray, cv::Size(c.cols, c.rows), sb,
+                                                      cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
+    Tally& t = by_class[c.cls];
+    ++t.views;
+    t.ours += d.found;
+    t.sb += sb_found;
+    if (sb_found) {
+      EXPECT_TRUE(d.found) << c.name << ": SB finds the board, we do not (" << d.reason << ")";
+    }
+    if (d.found && sb_found) {
+      ++t.both;
+      // Both matched to the nearest true corner (ids are checked in board_detector_hard_corpus_test).
+      t.ours_error += sb_mean_error(d.corners, c.truth) * static_cast<double>(c.truth.size());
+      t.sb_error += sb_mean_error(sb, c.truth) * static_cast<double>(c.truth.size());
+      t.corners += static_cast<int>(c.truth.size());
+    }
+  }
+  std::printf("%-14s %6s %6s %6s %10s %10s\n", "class", "views", "ours", "SB", "ours px", "SB px");
+  for (const auto& [cls, t] : by_class) {
+    const double ours = t.corners ? t.ours_error / t.corners : 0, theirs = t.corners ? t.sb_error / t.corners : 0;
+    std::printf("%-14s %6d %6d %6d %10.4f %10.4f\n", cls.c_str(), t.views, t.ours, t.sb, ours, theirs);
+    RecordProperty(cls, "found ours " + std::to_string(t.ours) + " SB " + std::to_string(t.sb) + ", mean error ours " +
+                            std::to_string(ours) + " SB " + std::to_string(theirs));
+    EXPECT_LE(ours, theirs) << cls;
+  }
 }
 
 // The replica takes OpenCV's published calibration of Bouguet's left camera (left_intrinsics.yml

@@ -30,7 +30,7 @@
 namespace rigcal {
 
 // Bumped whenever a change can move a detected corner; part of the corner cache key.
-inline constexpr int kBoardDetectorVersion = 2;
+inline constexpr int kBoardDetectorVersion = 3;
 
 struct DetectorOptions {
   int cols = 0;  // inner corners along the board's x axis
@@ -59,7 +59,10 @@ struct BoardDetection {
   double area_fraction = 0;  // board's outer-corner quadrilateral / image area
   double tilt_deg = 0;       // angle between board normal and optical axis
   std::string luminance;     // how the pixels became 8-bit grey: "mono8", "mono16>>4", "bayer_rggb8->gray", "bgr8->gray"
-  std::string method;        // which detector path succeeded, e.g. "sb@432x341+subpix"
+  std::string method;        // which detector path succeeded, e.g. "classic@region 726x460 x2+subpix"
+  // What could not be checked on a found board, e.g. the whole-board check on sides cut by the
+  // image border; empty when everything was checked.
+  std::string note;
   double elapsed_ms = 0;     // wall time of detect_board
 };
 

@@ -8,8 +8,9 @@
 // of the print is uniform; for the others the footprint (the quadrilateral of the traced corners)
 // is cut along the cell boundaries it crosses and the pieces' radiances are averaged by area, so
 // edges are placed exactly whatever their angle to the pixel grid. Then optics
-// blur (Gaussian), optional specular reflections and vignetting, sensor noise (read + shot) and
-// 8-bit quantisation; optionally an RGGB Bayer mosaic.
+// blur (Gaussian, and optionally linear motion blur), optional specular reflections, clutter in the
+// background and vignetting, sensor noise (read + shot) and quantisation to 8 bits (or 10-16 bits
+// in 16-bit words, as Mono12 cameras deliver); optionally an RGGB Bayer mosaic.
 //
 // Whether a camera sees the print directly or through the glass follows from where its centre
 // lies (z < 0 or z > d), not from its side in the rig file: an intrinsic set turns the print
@@ -46,6 +47,15 @@ struct SensorOptions {
   double vignetting = 0;         // relative fall-off at the image corner (cos^4-like, quadratic in r)
   int reflections = 0;           // specular blobs to add on the board (the paper's outliers)
   bool bayer = false;            // RGGB mosaic of a grey scene seen through R, G, B filters
+  // Linear motion blur of this length in px along motion_blur_deg (image x towards y); 0: none.
+  double motion_blur_px = 0;
+  double motion_blur_deg = 0;
+  // Bright lines (cables, truss edges) and blobs (lamps) in the background round the board: a studio
+  // rather than a clean backdrop. Drawn only where the print is not seen.
+  int clutter = 0;
+  // 8: CV_8UC1. 10..16: CV_16UC1 with white at 2^bits - 1 times the 8-bit radiance scale (the read
+  // noise stays in 8-bit DN), as a Mono12 camera's 16-bit words.
+  int bit_depth = 8;
 };
 
 // The undistorted ray of every pixel corner of one camera, computed once and shared by all its
@@ -80,8 +90,9 @@ class PixelRays {
 bool trace_to_print(const Pose& board_to_camera, double thickness_mm, double refractive_index,
                     const Eigen::Vector2d& xn, Eigen::Vector2d* board_xy);
 
-// Renders the frame, CV_8UC1 (Mono8, or raw BayerRG8 when options.bayer). Noise and reflections
-// come from `seed` only: the same seed gives the same bytes with any number of threads. Runs in
+// Renders the frame, CV_8UC1 (Mono8, or raw BayerRG8 when options.bayer; CV_16UC1 for a bit depth
+// above 8). Throws std::invalid_argument for a bit depth outside 8..16. Noise, reflections and
+// clutter come from `seed` only: the same seed gives the same bytes with any number of threads. Runs in
 // the caller's TBB arena.
 cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const BoardAppearance& board,
                      const SensorOptions& options, std::uint64_t seed);

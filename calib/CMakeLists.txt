@@ -64,12 +64,15 @@ rigcal_calib_component(sim
   PUBLIC_DEPS rigcal_calib_core rigcal_calib_formats opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS TBB::tbb)
 
-# Board corner detection, numbering in the board frame, quality, corner cache, mrcal corners.vnl.
+# Board corner detection, numbering in the board frame, quality, corner cache, mrcal corners.vnl,
+# the rig's detector options and a session's detections.
 rigcal_calib_component(detect
   SOURCES
     src/board_detector.cc
     src/corners_vnl.cc
     src/corner_cache.cc
+    src/rig_detector_options.cc
+    src/session_detections.cc
   PUBLIC_DEPS rigcal_calib_formats opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs
   PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json OpenSSL::Crypto)
 

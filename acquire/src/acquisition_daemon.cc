@@ -17,6 +17,7 @@
 #include "rigcal/acquire/pixel_format.h"
 #include "rigcal/calib/atomic_file.h"
 #include "rigcal/calib/format_error.h"
+#include "rigcal/calib/rig_detector_options.h"
 
 namespace rigcal {
 
@@ -44,10 +45,11 @@ std::string iso_time(std::int64_t ns) {
   return buf;
 }
 
-json point_json(const cv::Point2f& p, double to_full, double from_full) {
+// A full-resolution position on the preview, which has scale full pixels per preview pixel.
+json point_json(const cv::Point2f& p, double scale) {
   // Pixel centres on both grids: x_full + 0.5 = (x_small + 0.5) * scale.
-  const double x = (p.x + 0.5) * to_full / from_full - 0.5;
-  const double y = (p.y + 0.5) * to_full / from_full - 0.5;
+  const double x = (p.x + 0.5) / scale - 0.5;
+  const double y = (p.y + 0.5) / scale - 0.5;
   return json::array({std::round(x * 100) / 100, std::round(y * 100) / 100});
 }
 
@@ -102,7 +104,7 @@ json sighting_quality(const Sighting& s, int expected) {
               {"reason", s.detection.reason},
               {"corners", s.detection.corners.size()},
               {"expected", expected},
-              {"sharpness_px", s.detection.sharpness * s.scale},
+              {"sharpness_px", s.detection.sharpness},
               {"tilt_deg", s.detection.tilt_deg}};
 }
 
@@ -520,16 +522,13 @@ json AcquisitionDaemon::reload() {
 }
 
 Sighting AcquisitionDaemon::detect(const Frame& frame, bool global) const {
+  // rigcal-run's decision on the full-resolution frame (docs/detection.md, "One decision
+  // everywhere"): shrinking it first would refuse boards of small squares and scale the blur gate.
   Sighting s;
-  DetectorOptions opts;
-  opts.cols = rig_.board.cols;
-  opts.rows = rig_.board.rows;
-  const int index = rig_.camera_index(frame.camera);
-  opts.side = index >= 0 ? rig_.cameras[static_cast<std::size_t>(index)].side : Side::kFront;
-  opts.need_unique_orientation = global && board_orientation_problem(opts.cols, opts.rows).empty();
+  const DetectorOptions opts =
+      rig_detector_options(rig_, rig_.camera_index(frame.camera), global ? SetKind::kGlobal : SetKind::kIntrinsic);
   try {
-    const cv::Mat small = shrink_to_gray8(frame, options_.detect_width, &s.scale);
-    s.detection = detect_board(small, opts);
+    s.detection = detect_board(frame.image, opts, pixel_format_info(frame.pixel_format).bayer_pattern);
   } catch (const std::exception& e) {
     s.detection.found = false;
     s.detection.reason = std::string("detector failed: ") + e.what();
@@ -591,7 +590,7 @@ json AcquisitionDaemon::capture(const Request& req) {
     return error_reply(req.id, "capture failed: " + set.reason + "; nothing stored");
   }
 
-  // The board check: the preview's detector on the captured frames, shrunk like the preview.
+  // The board check: rigcal-run's detection of each captured frame.
   std::vector<std::future<Sighting>> futures;
   for (const Frame& f : set.frames) {
     futures.push_back(std::async(std::launch::async, [this, &f, global] { return detect(f, global); }));
@@ -803,7 +802,7 @@ void AcquisitionDaemon::publish_preview(std::size_t index, const Frame& frame, c
         const BoardDetection& d = sighting->detection;
         json corners = json::array();
         if (d.found) {
-          for (const cv::Point2f& p : d.corners) corners.push_back(point_json(p, sighting->scale, scale));
+          for (const cv::Point2f& p : d.corners) corners.push_back(point_json(p, scale));
         }
         const bool have = d.found && static_cast<int>(d.corners.size()) == expected;
         detection = {{"found", d.found},

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "rigcal/calib/board_detector.h"
+#include "rigcal/calib/rig_detector_options.h"
 #include "rigcal/calib/session.h"
 
 namespace rigcal::app {
@@ -120,12 +121,7 @@ SetAnalysis SetAnalyzer::analyse(const std::string& session_dir, const RigConfig
       continue;
     }
     fa.image_size = loaded.image.size();
-    const int ci = rig.camera_index(f.camera);
-    DetectorOptions options;
-    options.cols = rig.board.cols;
-    options.rows = rig.board.rows;
-    options.side = ci >= 0 ? rig.cameras[ci].side : Side::kFront;
-    options.need_unique_orientation = record.kind == SetKind::kGlobal;
+    const DetectorOptions options = rig_detector_options(rig, rig.camera_index(f.camera), record.kind);
     cv::Mat gray;
     try {
       gray = to_gray8(loaded.image, f.bayer_pattern);

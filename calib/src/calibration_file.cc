@@ -154,7 +154,7 @@ Correlation parse_correlation(const Value& v) {
 }
 
 CalibrationInputs parse_inputs(const Value& v) {
-  const Map m = v.map({"session", "set_ids", "session_yaml_sha256", "rigcal_version", "intrinsics_file"});
+  const Map m = v.map({"session", "set_ids", "session_yaml_sha256", "rigcal_version", "intrinsics_file", "corners_file"});
   CalibrationInputs in;
   if (auto x = m.optional("session")) in.session = x->string();
   if (auto x = m.optional("set_ids")) {
@@ -169,6 +169,7 @@ CalibrationInputs parse_inputs(const Value& v) {
   }
   if (auto x = m.optional("rigcal_version")) in.rigcal_version = x->string();
   if (auto x = m.optional("intrinsics_file")) in.intrinsics_file = x->string();
+  if (auto x = m.optional("corners_file")) in.corners_file = x->string();
   return in;
 }
 
@@ -315,6 +316,8 @@ std::string calibration_to_yaml(const CalibrationResult& result) {
   emit_string(out, result.inputs.rigcal_version);
   emit_key(out, "intrinsics_file");
   emit_string(out, result.inputs.intrinsics_file);
+  emit_key(out, "corners_file");
+  emit_string(out, result.inputs.corners_file);
   out << YAML::EndMap;
   out << YAML::EndMap;
   return finish(out);

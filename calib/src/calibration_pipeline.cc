@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include "rigcal/calib/report.h"
 #include "rigcal/calib/rig_calibration.h"
 #include "rigcal/calib/session.h"
+#include "rigcal/calib/session_detections.h"
 #include "rigcal/calib/zhang_calibration.h"
 
 namespace rigcal {
@@ -30,16 +32,6 @@ namespace fs = std::filesystem;
 // Fewer views than this leave Zhang's closed form under-determined (with skew fixed, 2 suffice in
 // theory; 3 is the least that also gives a residual to judge by).
 constexpr int kMinIntrinsicViews = 3;
-
-struct FrameJob {
-  int set_id = 0;
-  SetKind kind = SetKind::kGlobal;
-  int camera = 0;
-  std::string path;
-  std::string bayer_pattern;
-  BoardDetection detection;
-  bool readable = true;
-};
 
 class Progress {
  public:
@@ -55,41 +47,35 @@ class Progress {
   std::mutex mutex_;
 };
 
-std::vector<FrameJob> collect_frames(const std::string& session_dir, const RigConfig& rig,
-                                     std::vector<int>* global_ids, std::vector<std::string>* warnings) {
-  std::vector<FrameJob> jobs;
-  const std::vector<int> ids = list_set_ids(session_dir);
-  if (ids.empty()) throw PipelineError(session_dir + ": the session has no sets (sets/NNNNNN/set.yaml)");
-  for (int id : ids) {
-    const std::string set_dir = (fs::path(session_dir) / "sets" / set_dir_name(id)).string();
-    SetRecord set;
-    try {
-      set = load_set_record(set_dir);
-    } catch (const FormatError& e) {
-      throw PipelineError(e.what());
+// The detections of every frame, from the detector (through the corner cache beside the result)
+// or, with --corners, from a corners.vnl: the one step between reading the session and calibrating.
+std::vector<SessionFrame> session_detections(const PipelineOptions& options, const RigConfig& rig,
+                                             const fs::path& out_dir, Progress& progress,
+                                             std::vector<std::string>* warnings) {
+  std::vector<SessionFrame> frames;
+  try {
+    frames = list_session_frames(options.session_dir, rig, warnings);
+    const bool any_global =
+        std::any_of(frames.begin(), frames.end(), [](const SessionFrame& f) { return f.kind == SetKind::kGlobal; });
+    const std::string ambiguous = board_orientation_problem(rig.board.cols, rig.board.rows);
+    if (any_global && !ambiguous.empty()) {
+      throw PipelineError("rig file board.inner_corners " + std::to_string(rig.board.cols) + "x" +
+                          std::to_string(rig.board.rows) + ": " + ambiguous);
     }
-    if (set.kind == SetKind::kGlobal) global_ids->push_back(id);
-    for (const FrameRecord& frame : set.frames) {
-      const int camera = rig.camera_index(frame.camera);
-      if (camera < 0) {
-        throw PipelineError(set_dir + "/set.yaml: frame of camera '" + frame.camera +
-                            "', which the rig file does not have");
-      }
-      const fs::path path = fs::path(set_dir) / frame.file;
-      if (!fs::exists(path)) {
-        warnings->push_back(set_dir + "/set.yaml names " + frame.file + ", which does not exist: skipped");
-        continue;
-      }
-      FrameJob job;
-      job.set_id = id;
-      job.kind = set.kind;
-      job.camera = camera;
-      job.path = path.string();
-      job.bayer_pattern = frame.bayer_pattern;
-      jobs.push_back(std::move(job));
+    fs::create_directories(out_dir);
+    if (!options.corners_path.empty()) {
+      progress("detect", 0, 1, "reading " + options.corners_path);
+      read_session_corners(&frames, options.session_dir, rig, options.corners_path);
+      progress("detect", 1, 1);
+      return frames;
     }
+  } catch (const FormatError& e) {
+    throw PipelineError(e.what());
   }
-  return jobs;
+  const CornerCache cache((out_dir / "corner-cache").string());
+  progress("detect", 0, static_cast<int>(frames.size()));
+  detect_session_frames(&frames, rig, &cache, [&](int done, int total) { progress("detect", done, total); });
+  return frames;
 }
 
 std::vector<CameraIntrinsics> intrinsics_from_file(const std::string& path, const RigConfig& rig,
@@ -120,14 +106,14 @@ std::vector<CameraIntrinsics> intrinsics_from_file(const std::string& path, cons
   return out;
 }
 
-std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<FrameJob>& jobs, const RigConfig& rig,
+std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<SessionFrame>& jobs, const RigConfig& rig,
                                                    const RigBoard& board, std::vector<CameraSigma>* sigma,
                                                    std::vector<Eigen::MatrixXd>* covariance, std::vector<double>* rms,
                                                    std::vector<std::vector<Eigen::Vector2d>>* corners,
                                                    Progress& progress) {
   const size_t num_cameras = rig.cameras.size();
   std::vector<std::vector<PlanarView>> views(num_cameras);
-  for (const FrameJob& job : jobs) {
+  for (const SessionFrame& job : jobs) {
     if (job.kind != SetKind::kIntrinsic || !job.detection.found) continue;
     PlanarView view;
     for (int id = 0; id < board.num_corners(); ++id) {
@@ -226,35 +212,12 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   board.rows = rig.board.rows;
   board.square_mm = rig.board.square_mm;
 
-  std::vector<int> global_ids;
-  std::vector<FrameJob> jobs = collect_frames(options.session_dir, rig, &global_ids, &out.warnings);
-  if (!global_ids.empty() && !board_orientation_problem(board.cols, board.rows).empty()) {
-    throw PipelineError("rig file board.inner_corners " + std::to_string(board.cols) + "x" +
-                        std::to_string(board.rows) + ": " + board_orientation_problem(board.cols, board.rows));
-  }
-
-  // Detection, parallel over images, through the corner cache beside the result.
-  fs::create_directories(out_dir);
-  const CornerCache cache((out_dir / "corner-cache").string());
   const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
-  std::atomic<int> done{0};
-  const int total = static_cast<int>(jobs.size());
-  progress("detect", 0, total);
   tbb::task_arena arena(threads);
-  arena.execute([&] {
-    tbb::parallel_for(0, total, [&](int k) {
-      FrameJob& job = jobs[k];
-      DetectorOptions d;
-      d.cols = board.cols;
-      d.rows = board.rows;
-      d.side = rig.cameras[job.camera].side;
-      d.need_unique_orientation = job.kind == SetKind::kGlobal;
-      job.detection = detect_board_in_file(job.path, d, job.bayer_pattern, &cache, &job.readable);
-      progress("detect", ++done, total);
-    });
-  });
+  std::vector<SessionFrame> jobs;
+  arena.execute([&] { jobs = session_detections(options, rig, out_dir, progress, &out.warnings); });
   std::vector<int> found_per_camera(rig.cameras.size(), 0);
-  for (const FrameJob& job : jobs) {
+  for (const SessionFrame& job : jobs) {
     if (!job.readable) {
       out.warnings.push_back(job.path + ": unreadable image skipped (" + job.detection.reason + ")");
     } else if (!job.detection.found) {
@@ -300,7 +263,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   problem.glass.index = rig.board.glass.refractive_index;
   problem.glass.estimate_index = rig.board.glass.estimate_index && rig.board.glass.thickness_mm > 0;
   problem.glass.estimate_thickness = rig.board.glass.estimate_thickness && rig.board.glass.thickness_mm > 0;
-  for (const FrameJob& job : jobs) {
+  for (const SessionFrame& job : jobs) {
     if (job.kind != SetKind::kGlobal || !job.detection.found) continue;
     RigObservation obs;
     obs.set = job.set_id;
@@ -372,6 +335,9 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   cal.inputs.rigcal_version = rigcal_version();
   if (!options.intrinsics_path.empty()) {
     cal.inputs.intrinsics_file = fs::absolute(options.intrinsics_path).lexically_normal().string();
+  }
+  if (!options.corners_path.empty()) {
+    cal.inputs.corners_file = fs::absolute(options.corners_path).lexically_normal().string();
   }
 
   out.quality_reason = quality_problem(cal, rig);

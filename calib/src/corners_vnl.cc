@@ -1,6 +1,7 @@
 #include "rigcal/calib/corners_vnl.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -33,12 +34,21 @@ double number(const std::string& s, const std::string& source, int line, const c
   throw FormatError(source, line, field, std::string(field) + " must be a number or '-', got '" + s + "'");
 }
 
+// Five decimals as mrgingham writes them, or as many digits as it takes for the float to read back
+// exactly (below 128 px five decimals can fall between two floats): a file rigcal writes gives
+// rigcal-run --corners the very corners it detected.
+std::string coordinate_text(float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.5f", static_cast<double>(v));
+  if (static_cast<float>(std::strtod(buf, nullptr)) != v) std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
+  return buf;
+}
+
 }  // namespace
 
 std::string corners_vnl_to_string(const std::vector<VnlEntry>& entries, int cols, int rows) {
   const size_t n = static_cast<size_t>(cols) * static_cast<size_t>(rows);
   std::string out = "# filename x y level\n";
-  char buf[64];
   for (const auto& e : entries) {
     if (e.filename.empty() || e.filename.find_first_of(" \t\n\r") != std::string::npos)
       throw std::invalid_argument("corners.vnl cannot hold the file name '" + e.filename +
@@ -56,9 +66,8 @@ std::string corners_vnl_to_string(const std::vector<VnlEntry>& entries, int cols
         out += e.filename + " - - -\n";
         continue;
       }
-      std::snprintf(buf, sizeof buf, " %.5f %.5f %d\n", static_cast<double>(e.corners[k].x),
-                    static_cast<double>(e.corners[k].y), level);
-      out += e.filename + buf;
+      out += e.filename + " " + coordinate_text(e.corners[k].x) + " " + coordinate_text(e.corners[k].y) + " " +
+             std::to_string(level) + "\n";
     }
   }
   return out;
@@ -79,8 +88,9 @@ std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::stri
     ++line_no;
     std::vector<std::string> w = split_ws(line);
     if (w.empty()) continue;
+    if (w[0].rfind("##", 0) == 0 || w[0].rfind("#!", 0) == 0) continue;  // vnlog comments (mrgingham's first line)
     if (w[0][0] == '#') {
-      // The first comment is vnlog's legend naming the columns; later ones are comments.
+      // The first other comment is vnlog's legend naming the columns; later ones are comments.
       if (seen_legend || !data.empty()) continue;
       seen_legend = true;
       if (w[0] == "#") w.erase(w.begin());
@@ -96,6 +106,8 @@ std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::stri
     if (!seen_legend)
       throw FormatError(source, line_no, "legend", "missing the legend '# filename x y level'");
     const size_t want = have_level ? 4 : 3;
+    // mrgingham writes an image without a detection as "filename - -" under a legend with level.
+    if (w.size() == 3 && have_level && w[1] == "-" && w[2] == "-") w.push_back("-");
     if (w.size() != want)
       throw FormatError(source, line_no, "", "expected " + std::to_string(want) + " fields, got " +
                                                  std::to_string(w.size()));
@@ -109,6 +121,7 @@ std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::stri
     const size_t count = end - start;
     VnlEntry e;
     e.filename = data[start].filename;
+    e.line = data[start].line;
     if (count == 1 && data[start].x == "-") {
       entries.push_back(std::move(e));
       start = end;

@@ -1,5 +1,7 @@
 // rigcal-detect: finds the board's inner corners in images, numbered in the board frame
 // (docs/detection.md), prints one line per image and optionally writes mrcal's corners.vnl.
+// With --session it detects every frame of a session exactly as rigcal-run does
+// (rig_detector_options), and the corners.vnl names the frames as rigcal-run --corners reads them.
 // Exit codes: 0 every image was read (boards found or not), 2 bad arguments or an unreadable
 // image, 1 other failures (writing the output).
 
@@ -19,8 +21,19 @@
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/corner_cache.h"
 #include "rigcal/calib/corners_vnl.h"
+#include "rigcal/calib/format_error.h"
+#include "rigcal/calib/rig_detector_options.h"
+#include "rigcal/calib/session_detections.h"
 
 namespace {
+
+// One image to detect: the name printed and written to corners.vnl, the file, how.
+struct Job {
+  std::string name;
+  std::string path;
+  rigcal::DetectorOptions options;
+  std::string bayer;
+};
 
 struct Result {
   rigcal::BoardDetection det;
@@ -32,30 +45,40 @@ struct Result {
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-detect: checkerboard corners numbered in the board frame"};
-  std::string board, side = "front", out, cache_dir, bayer;
+  std::string board, side = "front", out, cache_dir, bayer, session, rig_path;
   int threads = 0;
   bool intrinsic = false;
   std::vector<std::string> images;
   rigcal::DetectorOptions opt;
-  app.add_option("--board", board, "Inner corners COLSxROWS, e.g. 9x6")->required();
-  app.add_option("--side", side, "front: sees the print directly; back: through the glass (mirrored)")
+  auto* board_opt = app.add_option("--board", board, "Inner corners COLSxROWS, e.g. 9x6 (images)");
+  auto* session_opt = app.add_option("--session", session,
+                                     "Detect every frame of this session as rigcal-run does: board, sides and set kinds "
+                                     "from its rig; --out then names the frames relative to the session, for "
+                                     "rigcal-run --corners");
+  app.add_option("--config", rig_path, "With --session: the rig file to use instead of the one in session.yaml")
+      ->needs(session_opt);
+  auto* side_opt = app.add_option("--side", side, "front: sees the print directly; back: through the glass (mirrored)")
       ->capture_default_str()->check(CLI::IsMember({"front", "back"}));
   app.add_option("--out", out, "Write mrcal's corners.vnl here");
   app.add_option("--threads", threads, "Worker threads (0: all cores)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--cache", cache_dir, "Corner cache directory (reruns skip detection)");
-  app.add_option("--bayer", bayer, "Images are raw Bayer with this pattern")
+  auto* bayer_opt = app.add_option("--bayer", bayer, "Images are raw Bayer with this pattern")
       ->check(CLI::IsMember({"RGGB", "BGGR", "GRBG", "GBRG"}));
-  app.add_flag("--intrinsic", intrinsic,
+  auto* intrinsic_opt = app.add_flag("--intrinsic", intrinsic,
                "Intrinsic images: accept boards whose orientation is ambiguous (ids consistent per view)");
-  app.add_option("--max-edge-width", opt.max_edge_width_px, "Blur gate: largest edge width in px")
+  // The gates differ from rigcal-run's only when asked for, and never with --session.
+  auto* edge_opt = app.add_option("--max-edge-width", opt.max_edge_width_px, "Blur gate: largest edge width in px")
       ->capture_default_str();
-  app.add_option("--min-area", opt.min_area_fraction, "Smallest board area as a fraction of the image")
+  auto* area_opt = app.add_option("--min-area", opt.min_area_fraction, "Smallest board area as a fraction of the image")
       ->capture_default_str();
-  app.add_option("--max-tilt", opt.max_tilt_deg, "Largest board tilt in degrees")->capture_default_str();
-  app.add_option("--focal", opt.focal_px, "Focal length in px for the tilt estimate (0: estimate)")
+  auto* tilt_opt = app.add_option("--max-tilt", opt.max_tilt_deg, "Largest board tilt in degrees")->capture_default_str();
+  auto* focal_opt = app.add_option("--focal", opt.focal_px, "Focal length in px for the tilt estimate (0: estimate)")
       ->capture_default_str();
-  app.add_option("images", images, "Image files")->required();
+  auto* images_opt = app.add_option("images", images, "Image files");
+  for (CLI::Option* o : {board_opt, side_opt, bayer_opt, intrinsic_opt, edge_opt, area_opt, tilt_opt, focal_opt, images_opt}) {
+    session_opt->excludes(o);
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -63,36 +86,62 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
-  // COLSxROWS; parsed by hand (std::regex trips GCC 12's maybe-uninitialized under sanitizers).
-  const size_t x = board.find_first_of("xX");
-  const auto all_digits = [](const std::string& t) {
-    return !t.empty() && t.size() <= 4 && t.find_first_not_of("0123456789") == std::string::npos;
-  };
-  if (x == std::string::npos || !all_digits(board.substr(0, x)) || !all_digits(board.substr(x + 1))) {
-    std::fprintf(stderr, "rigcal-detect: --board must be COLSxROWS (e.g. 9x6), got '%s'\n", board.c_str());
-    return 2;
+  std::vector<Job> jobs;
+  int cols = 0, rows = 0;
+  if (!session.empty()) {
+    try {
+      const rigcal::RigConfig rig =
+          rig_path.empty() ? rigcal::load_session_info(session).rig : rigcal::load_rig_config(rig_path);
+      std::vector<std::string> warnings;
+      for (const rigcal::SessionFrame& f : rigcal::list_session_frames(session, rig, &warnings)) {
+        jobs.push_back({f.file, f.path, rigcal::rig_detector_options(rig, f.camera, f.kind), f.bayer_pattern});
+      }
+      for (const std::string& w : warnings) std::fprintf(stderr, "rigcal-detect: warning: %s\n", w.c_str());
+      cols = rig.board.cols;
+      rows = rig.board.rows;
+    } catch (const rigcal::FormatError& e) {
+      std::fprintf(stderr, "rigcal-detect: %s\n", e.what());
+      return 2;
+    }
+  } else {
+    if (board.empty() || images.empty()) {
+      std::fprintf(stderr, "rigcal-detect: give --board COLSxROWS and image files, or --session DIR\n");
+      return 2;
+    }
+    // COLSxROWS; parsed by hand (std::regex trips GCC 12's maybe-uninitialized under sanitizers).
+    const size_t x = board.find_first_of("xX");
+    const auto all_digits = [](const std::string& t) {
+      return !t.empty() && t.size() <= 4 && t.find_first_not_of("0123456789") == std::string::npos;
+    };
+    if (x == std::string::npos || !all_digits(board.substr(0, x)) || !all_digits(board.substr(x + 1))) {
+      std::fprintf(stderr, "rigcal-detect: --board must be COLSxROWS (e.g. 9x6), got '%s'\n", board.c_str());
+      return 2;
+    }
+    opt.cols = cols = std::stoi(board.substr(0, x));
+    opt.rows = rows = std::stoi(board.substr(x + 1));
+    opt.side = side == "back" ? rigcal::Side::kBack : rigcal::Side::kFront;
+    opt.need_unique_orientation = !intrinsic;
+    for (const std::string& image : images) jobs.push_back({image, image, opt, bayer});
   }
-  opt.cols = std::stoi(board.substr(0, x));
-  opt.rows = std::stoi(board.substr(x + 1));
-  opt.side = side == "back" ? rigcal::Side::kBack : rigcal::Side::kFront;
-  opt.need_unique_orientation = !intrinsic;
-  try {
-    rigcal::validate_detector_options(opt);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "rigcal-detect: %s\n", e.what());
-    return 2;
+  for (const Job& job : jobs) {
+    try {
+      rigcal::validate_detector_options(job.options);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "rigcal-detect: %s%s\n", session.empty() ? "" : (job.name + ": ").c_str(), e.what());
+      return 2;
+    }
   }
 
   // One image per worker; OpenCV's own threads would only compete with them.
   cv::setNumThreads(1);
   std::optional<rigcal::CornerCache> cache;
   if (!cache_dir.empty()) cache.emplace(cache_dir);
-  std::vector<Result> results(images.size());
+  std::vector<Result> results(jobs.size());
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(size_t{0}, images.size(), [&](size_t k) {
+    tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t k) {
       try {
-        results[k].det = rigcal::detect_board_in_file(images[k], opt, bayer,
+        results[k].det = rigcal::detect_board_in_file(jobs[k].path, jobs[k].options, jobs[k].bayer,
                                                       cache ? &*cache : nullptr, &results[k].readable);
       } catch (const std::exception& e) {
         results[k].error = e.what();
@@ -103,43 +152,43 @@ int main(int argc, char** argv) {
   int found = 0, unreadable = 0, failed = 0;
   std::vector<double> times;
   std::vector<rigcal::VnlEntry> vnl;
-  for (size_t k = 0; k < images.size(); ++k) {
+  for (size_t k = 0; k < jobs.size(); ++k) {
     const Result& r = results[k];
     const rigcal::BoardDetection& d = r.det;
     if (!r.error.empty()) {
-      std::printf("%s: error: %s\n", images[k].c_str(), r.error.c_str());
+      std::printf("%s: error: %s\n", jobs[k].name.c_str(), r.error.c_str());
       ++failed;
       continue;
     }
     times.push_back(d.elapsed_ms);
     if (!r.readable) {
-      std::printf("%s: unreadable: %s\n", images[k].c_str(), d.reason.c_str());
+      std::printf("%s: unreadable: %s\n", jobs[k].name.c_str(), d.reason.c_str());
       ++unreadable;
       continue;
     }
     rigcal::VnlEntry e;
-    e.filename = images[k];
+    e.filename = jobs[k].name;
     if (d.found) {
       ++found;
       e.corners = d.corners;
       e.levels.assign(d.corners.size(), 0);
       std::printf("%s: found (%s, %s) %.1f ms  edge %.2f px  area %.1f%%  tilt %.1f deg%s\n",
-                  images[k].c_str(), d.method.c_str(), d.luminance.c_str(), d.elapsed_ms,
+                  jobs[k].name.c_str(), d.method.c_str(), d.luminance.c_str(), d.elapsed_ms,
                   d.sharpness, 100 * d.area_fraction, d.tilt_deg,
                   d.orientation_unique ? "" : "  (ids consistent within the view only)");
     } else {
-      std::printf("%s: not found: %s (%.1f ms)\n", images[k].c_str(), d.reason.c_str(), d.elapsed_ms);
+      std::printf("%s: not found: %s (%.1f ms)\n", jobs[k].name.c_str(), d.reason.c_str(), d.elapsed_ms);
     }
     vnl.push_back(std::move(e));
   }
   std::sort(times.begin(), times.end());
   const double median = times.empty() ? 0 : times[times.size() / 2];
   std::printf("%zu images: %d found, %zu without board, %d unreadable; median %.1f ms, worst %.1f ms\n",
-              images.size(), found, images.size() - found - unreadable - failed, unreadable, median,
+              jobs.size(), found, jobs.size() - found - unreadable - failed, unreadable, median,
               times.empty() ? 0 : times.back());
   if (!out.empty()) {
     try {
-      rigcal::write_corners_vnl(out, vnl, opt.cols, opt.rows);
+      rigcal::write_corners_vnl(out, vnl, cols, rows);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "rigcal-detect: cannot write %s: %s\n", out.c_str(), e.what());
       return 1;

@@ -73,6 +73,9 @@ int main(int argc, char** argv) {
   app.add_option("--config", options.rig_path, "Rig file to use instead of the one recorded in session.yaml");
   app.add_option("--intrinsics", options.intrinsics_path,
                  "calibration.yaml whose K and dist to use instead of calibrating the intrinsic sets");
+  app.add_option("--corners", options.corners_path,
+                 "mrcal corners.vnl to take the detections from instead of detecting (rows name images by "
+                 "their path relative to the session, ids in the board frame; docs/detection.md)");
   app.add_option("--out", options.out_dir, "Output directory (default SESSION/calibration)");
   app.add_flag("--force", options.force, "Overwrite an earlier result in the output directory");
   app.add_flag("--json", json, "Print the summary as JSON");

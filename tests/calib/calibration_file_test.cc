@@ -67,6 +67,7 @@ CalibrationResult random_result(std::uint64_t seed) {
   r.inputs.session_yaml_sha256 = sha256_hex("session.yaml text");
   r.inputs.rigcal_version = "0.1.0";
   r.inputs.intrinsics_file = "/data/calibrations/lab-2026-11.yaml";
+  r.inputs.corners_file = "/data/sessions/20261214-032408/corners.vnl";
   return r;
 }
 
@@ -143,6 +144,7 @@ void expect_equal(const CalibrationResult& x, const CalibrationResult& y) {
   EXPECT_EQ(x.inputs.session_yaml_sha256, y.inputs.session_yaml_sha256);
   EXPECT_EQ(x.inputs.rigcal_version, y.inputs.rigcal_version);
   EXPECT_EQ(x.inputs.intrinsics_file, y.inputs.intrinsics_file);
+  EXPECT_EQ(x.inputs.corners_file, y.inputs.corners_file);
 }
 
 // The n-th (0-based) ```yaml block after heading in docs/formats.md: the documented examples

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -72,10 +73,20 @@ TEST(CornersVnl, RoundTrips) {
 }
 
 TEST(CornersVnl, ReadsMrcalStyleFilesWithCommentsAndNoLevelColumn) {
-  const std::string text =
-      "#! /usr/bin/vnl-filter\n"  // not the legend: a shebang-like first comment is refused below
-      "# filename x y\n";
-  EXPECT_THROW(parse_corners_vnl(text, "x.vnl", 2, 2), FormatError);
+  // vnlog: lines starting "##" or "#!" are comments, never the legend (mrgingham's first line is one).
+  const std::string commented =
+      "#! /usr/bin/vnl-filter\n"
+      "## generated with mrgingham --gridn 2 f*.jpg\n"
+      "# filename x y level\n"
+      "f0.jpg 1 2 0\nf0.jpg 3 4 1\nf0.jpg 5 6 0\nf0.jpg 7 8 2\n"
+      "f1.jpg - -\n";  // mrgingham's row for an image without a detection
+  const auto m = parse_corners_vnl(commented, "x.vnl", 2, 2);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m[0].levels, (std::vector<int>{0, 1, 0, 2}));
+  EXPECT_EQ(m[0].line, 4);
+  EXPECT_TRUE(m[1].corners.empty());
+  EXPECT_EQ(m[1].line, 8);
+  EXPECT_THROW(parse_corners_vnl("## only a comment\nf 1 2 0\n", "x.vnl", 1, 1), FormatError);  // no legend
   const std::string ok =
       "# filename x y\n"
       "f0.jpg 1 2\nf0.jpg 3 4\nf0.jpg 5 6\nf0.jpg 7 8\n"
@@ -86,6 +97,21 @@ TEST(CornersVnl, ReadsMrcalStyleFilesWithCommentsAndNoLevelColumn) {
   EXPECT_EQ(e[0].corners[3], cv::Point2f(7, 8));
   EXPECT_EQ(e[0].levels, (std::vector<int>{0, 0, 0, 0}));
   EXPECT_TRUE(e[1].corners.empty());
+}
+
+// A file rigcal writes gives back the very floats it was written from, small coordinates included.
+TEST(CornersVnl, CoordinatesReadBackExactly) {
+  VnlEntry e;
+  e.filename = "a.png";
+  for (float v : {0.000123f, 0.1f, 1.f / 3, 63.99999f, 100.123451f, 127.77777f, 1023.5f, 2591.9999f}) {
+    e.corners.emplace_back(v, std::nextafter(v, 0.f));
+  }
+  const auto out = parse_corners_vnl(corners_vnl_to_string({e}, 8, 1), "mem", 8, 1);
+  ASSERT_EQ(out.size(), 1u);
+  for (size_t k = 0; k < e.corners.size(); ++k) {
+    EXPECT_EQ(out[0].corners[k].x, e.corners[k].x) << k;
+    EXPECT_EQ(out[0].corners[k].y, e.corners[k].y) << k;
+  }
 }
 
 TEST(CornersVnl, ErrorsNameTheLine) {

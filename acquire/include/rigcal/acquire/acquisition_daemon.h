@@ -46,13 +46,11 @@ struct DaemonOptions {
   std::string socket_path;          // empty: daemon.socket of the rig file
   double detect_hz = 2;             // board detection per camera when nobody needs more
   double reconnect_period_s = 2;    // between attempts to reach a lost camera
-  int detect_width = 648;           // frames are shrunk to this width before detection
 };
 
-// The board detector's view of one frame, downscaled to at most detect_width.
+// The board detector's view of one full-resolution frame.
 struct Sighting {
   BoardDetection detection;
-  double scale = 1;        // full-resolution pixels per detection pixel
   std::uint64_t seq = 0;   // the preview frame it was computed on (0: a captured set's frame)
 };
 

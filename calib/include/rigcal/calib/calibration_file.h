@@ -70,6 +70,9 @@ struct CalibrationInputs {
   // calibrated from the session's intrinsic sets. Intrinsics from a file are taken as exact (unless
   // refined in the solve), Zhang's are carried into every sigma.
   std::string intrinsics_file;
+  // The corners.vnl the detections were taken from (rigcal-run --corners); empty when rigcal
+  // detected them.
+  std::string corners_file;
 };
 
 struct CalibrationResult {

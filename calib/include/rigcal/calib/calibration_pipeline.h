@@ -25,6 +25,7 @@ struct PipelineOptions {
   std::string session_dir;
   std::string rig_path;         // empty: the rig in session.yaml
   std::string intrinsics_path;  // empty: calibrate from the intrinsic sets
+  std::string corners_path;     // a corners.vnl to take the detections from; empty: detect (session_detections.h)
   std::string out_dir;          // empty: SESSION/calibration
   bool force = false;           // overwrite an earlier result in out_dir
   int threads = 0;              // 0: all cores

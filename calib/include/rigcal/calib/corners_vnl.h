@@ -14,6 +14,7 @@ struct VnlEntry {
   std::string filename;
   std::vector<cv::Point2f> corners;  // cols*rows, or empty: no detection
   std::vector<int> levels;           // same size as corners; -1 = ignore this corner
+  int line = 0;                      // parse_corners_vnl: the line of the entry's first row
 };
 
 // Throws std::invalid_argument when an entry has neither 0 nor cols*rows corners, or a filename

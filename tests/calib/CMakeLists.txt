@@ -16,6 +16,12 @@ rigcal_add_test(calib_experiment_test SOURCES experiment_test.cc LIBS rigcal_cal
 rigcal_add_test(calib_experiment_efficiency_test SOURCES experiment_efficiency_test.cc LIBS rigcal_calib_experiment LABELS "calib;slow")
 rigcal_add_test(calib_board_renderer_test SOURCES board_renderer_test.cc LIBS rigcal_calib_sim rigcal_calib_detect TBB::tbb LABELS "calib;unit")
 rigcal_add_test(calib_corners_vnl_test SOURCES corners_vnl_test.cc LIBS rigcal_calib_detect LABELS "calib;unit")
+rigcal_add_test(calib_session_detections_test SOURCES session_detections_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;integration")
+# rigcal-run --corners with rigcal-detect's, OpenCV's and mrgingham's corners.
+rigcal_add_test(calib_rigcal_run_corners_test SOURCES rigcal_run_corners_test.cc LIBS rigcal::calib LABELS "calib;integration")
+target_compile_definitions(calib_rigcal_run_corners_test PRIVATE
+  RIGCAL_RUN_EXE="$<TARGET_FILE:rigcal-run>" RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
+add_dependencies(calib_rigcal_run_corners_test rigcal-run rigcal-detect)
 rigcal_add_test(calib_corner_cache_test SOURCES corner_cache_test.cc checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_rigcal_detect_test SOURCES rigcal_detect_test.cc checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_rigcal_detect_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")

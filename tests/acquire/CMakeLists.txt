@@ -13,6 +13,7 @@ rigcal_add_test(acquisition_daemon_test SOURCES acquisition_daemon_test.cc
   LIBS rigcal_acquire_control rigcal_calib_formats PkgConfig::ARAVIS opencv_imgcodecs opencv_imgproc
   LABELS "acquire;integration;slow" TIMEOUT 900)
 target_compile_definitions(acquisition_daemon_test PRIVATE
-  RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>")
-add_dependencies(acquisition_daemon_test rigcal-acquire rigcal-ctl)
+  RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>"
+  RIGCAL_SIM_BIN="$<TARGET_FILE:rigcal-sim>" RIGCAL_RUN_BIN="$<TARGET_FILE:rigcal-run>")
+add_dependencies(acquisition_daemon_test rigcal-acquire rigcal-ctl rigcal-sim rigcal-run)
 rigcal_add_test(pixel_format_test SOURCES pixel_format_test.cc LIBS rigcal::acquire LABELS "acquire;unit")

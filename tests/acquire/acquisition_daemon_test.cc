@@ -18,6 +18,7 @@
 #include "drawn_board.h"
 #include "gv_emulator.h"
 #include "rigcal/acquire/control_protocol.h"
+#include "rigcal/calib/calibration_file.h"
 #include "rigcal/calib/rig_config.h"
 #include "rigcal/calib/session.h"
 #include "test_rig.h"
@@ -228,6 +229,76 @@ TEST_F(DaemonTest, RefusesACaptureWhenACameraDoesNotSeeTheBoard) {
   const bool first = std::abs(x - (249.5 + 0.5) / 4 + 0.5) < 1 && std::abs(y - (249.5 + 0.5) / 4 + 0.5) < 1;
   const bool second = std::abs(x - (329.5 + 0.5) / 4 + 0.5) < 1 && std::abs(y - (299.5 + 0.5) / 4 + 0.5) < 1;
   EXPECT_TRUE(first || second) << d.dump();
+}
+
+// The capture check is rigcal-run's detection on the full-resolution frame: a board whose squares
+// are 12 px (3 mm squares seen from 300-400 mm by 1296x1024 cameras with f ~ 1300 px; 6 px on the
+// 648 px frames the check used to shrink to) is captured in every set, and rigcal-run calibrates
+// the captured session.
+TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
+  constexpr double kSquareMm = 3.0;
+  RigConfig planned = test::fake_rig(scratch_.path(), {"cam1", "cam2"}, kWidth, kHeight);
+  planned.cameras[1].side = Side::kBack;
+  planned.board.cols = 14;
+  planned.board.rows = 13;
+  planned.board.square_mm = kSquareMm;
+  planned.board.glass.thickness_mm = 2;
+  const fs::path recorded = scratch_.path() / "recorded", truth = scratch_.path() / "truth.yaml";
+  save_rig_config((scratch_.path() / "planned.yaml").string(), planned);
+  test::RunResult r = test::run_program({RIGCAL_SIM_BIN, "render", "--rig", (scratch_.path() / "planned.yaml").string(),
+                                         "--out", recorded.string(), "--sets", "4", "--intrinsic-sets", "4", "--seed",
+                                         "3", "--truth", truth.string(), "--replay-rig", config()},
+                                        scratch_.str());
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  rig_ = load_rig_config(config());
+  rig_.daemon.socket = (scratch_.path() / "acq.sock").string();
+  rig_.trigger.timeout_ms = 2000;
+  save_rig_config(config(), rig_);
+  names_ = {"cam1", "cam2"};
+
+  // What the renderer drew: the squares' size in pixels from the truth (focal length x square /
+  // depth of the board centre), for the cameras of each set.
+  const CalibrationResult truth_cal = load_calibration(truth.string());
+  double min_px = 1e9, max_px = 0;
+  for (const SetResult& pose : truth_cal.sets) {
+    const SetRecord set = load_set_record((recorded / "sets" / set_dir_name(pose.id)).string());
+    for (const FrameRecord& frame : set.frames) {
+      const CameraCalibration& cam = truth_cal.cameras[static_cast<std::size_t>(rig_.camera_index(frame.camera))];
+      const Eigen::Vector3d centre = pose.board_R * Eigen::Vector3d(6.5 * kSquareMm, 6 * kSquareMm, 0) + pose.board_t_mm;
+      const double px = cam.K(0, 0) * kSquareMm / (cam.R * centre + cam.t_mm).z();
+      min_px = std::min(min_px, px);
+      max_px = std::max(max_px, px);
+    }
+  }
+  EXPECT_GT(min_px, 9.0);
+  EXPECT_LT(max_px, 15.0);
+
+  start_daemon();
+  for (int id : list_set_ids(recorded.string())) {
+    const SetRecord set = load_set_record((recorded / "sets" / set_dir_name(id)).string());
+    r = set.kind == SetKind::kGlobal ? ctl({"--json", "capture_global"}) : ctl({"--json", "capture_intrinsic", set.camera});
+    ASSERT_EQ(r.code, 0) << "recorded set " << id << ": " << r.err;
+    for (const json& f : json::parse(r.out)["set"]["frames"]) {
+      EXPECT_EQ(f["quality"]["found"], true) << "recorded set " << id << ": " << f.dump();
+    }
+  }
+  EXPECT_EQ(test::terminate(pid_), 0);
+  pid_ = -1;
+  expect_sets_whole();
+
+  const fs::path out = scratch_.path() / "calibration";
+  r = test::run_program({RIGCAL_RUN_BIN, session(), "--out", out.string(), "--no-report", "--no-exports"},
+                        scratch_.str());
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const CalibrationResult result = load_calibration((out / "calibration.yaml").string());
+  EXPECT_EQ(result.sets.size(), 4u);
+  ASSERT_EQ(result.cameras.size(), 2u);
+  const CameraCalibration& back = result.cameras[1];
+  const CameraCalibration& true_back = truth_cal.cameras[1];
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_LE(std::abs(back.t_mm(c) - true_back.t_mm(c)), 5 * back.sigma.t_mm(c) + 1e-3)
+        << "cam2 t_mm[" << c << "] " << back.t_mm(c) << " +- " << back.sigma.t_mm(c) << ", truth " << true_back.t_mm(c);
+  }
 }
 
 TEST_F(DaemonTest, SurvivesTenThousandMalformedRequests) {

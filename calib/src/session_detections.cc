@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 #include <opencv2/imgproc.hpp>
 
 #include "rigcal/calib/corners_vnl.h"
@@ -170,6 +172,7 @@ void read_session_corners(std::vector<SessionFrame>* frames, const std::string& 
     SessionFrame& f = (*frames)[k];
     const VnlEntry& e = *taken.at(k);
     BoardDetection& d = f.detection;
+    d.reason.clear();
     const std::string where = vnl_path + ":" + std::to_string(e.line);
     if (e.corners.empty()) {
       d.reason = "no detection in " + where;
@@ -182,14 +185,20 @@ void read_session_corners(std::vector<SessionFrame>* frames, const std::string& 
       return;
     }
     if (f.kind == SetKind::kGlobal) {
-      LoadedImage img = load_image(f.path);
-      if (!img.error.empty()) {
+      const LoadedImage img = load_image(f.path);
+      cv::Mat gray;
+      try {
+        if (img.error.empty()) gray = to_gray8(img.image, f.bayer_pattern);
+      } catch (const std::invalid_argument& err) {
+        d.reason = err.what();
+      }
+      if (gray.empty()) {
         f.readable = false;
-        d.reason = img.error;
+        if (d.reason.empty()) d.reason = img.error;
         return;
       }
-      const std::string problem = board_frame_numbering_problem(to_gray8(img.image, f.bayer_pattern), e.corners, cols,
-                                                                rows, rig.cameras[static_cast<size_t>(f.camera)].side);
+      const std::string problem =
+          board_frame_numbering_problem(gray, e.corners, cols, rows, rig.cameras[static_cast<size_t>(f.camera)].side);
       if (!problem.empty()) {
         problems[k] = e.filename + " (camera " + rig.cameras[static_cast<size_t>(f.camera)].name + ", " +
                       to_string(rig.cameras[static_cast<size_t>(f.camera)].side) + ", global set " +
@@ -199,7 +208,6 @@ void read_session_corners(std::vector<SessionFrame>* frames, const std::string& 
       }
     }
     d.found = true;
-    d.reason.clear();
     d.corners = e.corners;
     d.orientation_unique = f.kind == SetKind::kGlobal && board_orientation_problem(cols, rows).empty();
   });

@@ -95,6 +95,13 @@ TEST_F(RigcalDetectTest, BadArgumentsExitTwo) {
   EXPECT_EQ(ambiguous.code, 2);
   EXPECT_NE(ambiguous.out.find("one odd and one even"), std::string::npos) << ambiguous.out;
   EXPECT_EQ(run("--board 8x6 --intrinsic " + board_).code, 0);  // read fine, no 8x6 board in it
+  // --session takes the board, sides and set kinds from the rig, as rigcal-run does.
+  EXPECT_EQ(run("--session " + dir_.string() + " --board 9x6").code, 2);
+  EXPECT_EQ(run("--session " + dir_.string() + " --max-tilt 30").code, 2);
+  EXPECT_EQ(run("--config rig.yaml " + board_).code, 2);
+  const ToolRun not_session = run("--session " + dir_.string());
+  EXPECT_EQ(not_session.code, 2);
+  EXPECT_NE(not_session.out.find("session.yaml"), std::string::npos) << not_session.out;
 }
 
 TEST_F(RigcalDetectTest, CacheServesTheRerun) {

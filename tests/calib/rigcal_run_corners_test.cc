@@ -172,11 +172,10 @@ TEST_F(RunCorners, OpenCvCornersGiveTheSameCalibrationWithinOneSigma) {
   for (const SessionFrame& f : list_session_frames(*session_, *rig_, &warnings)) {
     const cv::Mat gray = to_gray8(load_image(f.path).image, "");
     std::vector<cv::Point2f> grid;
-    ASSERT_TRUE(cv::findChessboardCornersSB(gray, cv::Size(cols, rows), grid,
-                                            cv::CALIB_CB_ACCURACY))
-        << f.file;
-    // SB's own positions are 0.04-0.12 px RMS off on these 22 px squares, biased enough to move f by
-    // 0.5 % (docs/detection.md, "Interop"); OpenCV's saddle refinement takes them to the corners.
+    ASSERT_TRUE(cv::findChessboardCornersSB(gray, cv::Size(cols, rows), grid, cv::CALIB_CB_NORMALIZE_IMAGE)) << f.file;
+    // SB's own positions, even with CALIB_CB_ACCURACY (5x the time), are 0.04-0.12 px RMS off on
+    // these 22 px squares, biased enough to move f by 0.5 % (docs/detection.md, "Interop");
+    // OpenCV's saddle refinement takes them to the corners.
     cv::cornerSubPix(gray, grid, cv::Size(5, 5), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
     // An intrinsic set turns the print towards its camera, which then sees it as a front camera.

@@ -17,6 +17,21 @@ target_link_libraries(rigcal_acquire
 rigcal_target_defaults(rigcal_acquire)
 add_library(rigcal::acquire ALIAS rigcal_acquire)
 
+# rigcal-doctor's rules (pure functions over plain facts) and the collectors that read libusb,
+# /sys, /proc and Aravis (docs/acquisition.md, "Before the first capture").
+add_library(rigcal_acquire_doctor STATIC
+  src/doctor_checks.cc
+  src/usb_probe.cc
+  src/network_probe.cc
+  src/host_probe.cc
+  src/camera_probe.cc
+  src/doctor.cc)
+target_include_directories(rigcal_acquire_doctor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rigcal_acquire_doctor
+  PUBLIC rigcal_calib_formats nlohmann_json::nlohmann_json
+  PRIVATE rigcal_acquire PkgConfig::ARAVIS PkgConfig::LIBUSB)
+rigcal_target_defaults(rigcal_acquire_doctor)
+
 # The control protocol and its socket server (no camera code: unit-testable alone).
 add_library(rigcal_acquire_control STATIC
   src/control_protocol.cc
@@ -36,7 +51,11 @@ add_executable(rigcal-acquire tools/rigcal_acquire.cc)
 target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-acquire)
 
+add_executable(rigcal-doctor tools/rigcal_doctor.cc)
+target_link_libraries(rigcal-doctor PRIVATE rigcal_acquire_doctor CLI11::CLI11 spdlog::spdlog)
+rigcal_target_defaults(rigcal-doctor)
+
 add_executable(rigcal-ctl tools/rigcal_ctl.cc)
 target_link_libraries(rigcal-ctl PRIVATE rigcal_acquire_control rigcal_calib_formats CLI11::CLI11)
 rigcal_target_defaults(rigcal-ctl)
-install(TARGETS rigcal-acquire rigcal-ctl RUNTIME DESTINATION bin)
+install(TARGETS rigcal-acquire rigcal-ctl rigcal-doctor RUNTIME DESTINATION bin)

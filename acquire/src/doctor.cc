@@ -1,0 +1,191 @@
+#include "rigcal/acquire/doctor.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+
+#include "rigcal/acquire/camera_probe.h"
+#include "rigcal/acquire/host_probe.h"
+#include "rigcal/acquire/network_probe.h"
+#include "rigcal/acquire/usb_probe.h"
+
+namespace rigcal {
+
+namespace {
+
+const UsbDevice* usb_with_serial(const std::vector<UsbDevice>& devices, const std::string& serial) {
+  for (const auto& d : devices) {
+    if (!serial.empty() && d.serial == serial) return &d;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+RigConfig rig_of_devices(const std::vector<DiscoveredDevice>& devices) {
+  RigConfig rig;
+  rig.name = "every camera Aravis sees";
+  for (const auto& d : devices) {
+    CameraConfig c;
+    c.name = d.id;
+    c.device = d.id;
+    c.backend = Backend::kAravis;
+    c.exposure_us = 0;
+    rig.cameras.push_back(c);
+  }
+  if (!rig.cameras.empty()) rig.master = rig.cameras.front().name;
+  return rig;
+}
+
+DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptions& options, const CameraProber& prober) {
+  DoctorReport report;
+  auto add = [&](std::vector<Check> checks) {
+    for (auto& c : checks) report.checks.push_back(std::move(c));
+  };
+
+  const UsbProbe usb = probe_usb(options.sys_root, options.dev_root);
+  const std::vector<DiscoveredDevice> devices = discover_devices();
+  RigConfig rig = given ? *given : rig_of_devices(devices);
+  const bool adopt_current = !given;
+
+  if (!usb.ok) {
+    report.checks.push_back({CheckLevel::kWarning, "usb", "libusb", "enumeration",
+                             "cannot list USB devices: " + usb.error, "check that /dev/bus/usb is mounted (usbfs)"});
+  } else {
+    report.checks.push_back({CheckLevel::kOk, "usb", "libusb", "enumeration",
+                             std::to_string(usb.devices_on_bus) + " USB devices, " + std::to_string(usb.devices.size()) +
+                                 " of them Basler (vendor 2676)", ""});
+  }
+
+  std::vector<const CameraConfig*> cameras;
+  for (const auto& c : rig.cameras) {
+    if (c.backend == Backend::kAravis) {
+      cameras.push_back(&c);
+    } else {
+      report.checks.push_back({CheckLevel::kOk, "camera", c.name, "backend",
+                               "backend fake (replays " + c.device + "): nothing to check", ""});
+    }
+  }
+  if (!given && devices.empty() && usb.devices.empty()) {
+    report.checks.push_back({CheckLevel::kError, "camera", "(none)", "found",
+                             "no camera: Aravis lists no device and libusb no Basler USB device",
+                             "check cables and power; USB3 cameras need the udev rule and the group rigcal, GigE "
+                             "cameras an address in the subnet of the interface they are cabled to"});
+  }
+
+  // USB devices.
+  const UserFacts user = probe_current_user();
+  const bool rule = udev_rule_installed(options.etc_root);
+  for (const auto& d : usb.devices) add(check_usb_device(d, user, rule));
+
+  // Per camera: probe it.
+  std::vector<CameraProbe> probes;
+  for (const CameraConfig* c : cameras) {
+    const DiscoveredDevice* dev = find_device(devices, c->device);
+    CameraProbe p;
+    if (prober) {
+      p = prober(*c, dev);
+    } else if (options.probe_cameras) {
+      p = probe_camera(*c, rig.trigger, devices, adopt_current);
+    } else {
+      p.camera = c->name;
+      if (dev) p.device = *dev;
+      p.frame_bytes = stored_frame_bytes(*c);
+    }
+    probes.push_back(std::move(p));
+  }
+
+  // Without a rig file the camera's own settings are the ones judged.
+  std::vector<CameraConfig> effective;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    CameraConfig c = *cameras[i];
+    if (adopt_current && !probes[i].pixel_format.empty()) {
+      c.pixel_format = probes[i].pixel_format;
+      c.width = probes[i].width;
+      c.height = probes[i].height;
+    }
+    effective.push_back(c);
+  }
+
+  // usbfs: what the USB cameras need.
+  std::vector<UsbStreamNeed> needs;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    const CameraProbe& p = probes[i];
+    const bool is_usb = (p.device && p.device->is_usb()) || (!p.device && usb_with_serial(usb.devices, cameras[i]->device));
+    if (!is_usb) continue;
+    std::uint64_t bytes = stored_frame_bytes(effective[i]);
+    if (bytes == 0) bytes = p.frame_bytes;
+    needs.push_back({cameras[i]->name, bytes, options.n_buffers});
+  }
+  report.checks.push_back(check_usbfs_memory(read_usbfs_memory_mb(options.sys_root), needs));
+
+  // GigE: interfaces that reach a camera, then each camera.
+  const std::vector<NetInterface> interfaces = probe_interfaces(options.sys_root, options.proc_root);
+  const NetSysctls sysctls = read_net_sysctls(options.proc_root);
+  std::vector<GigeCamera> all_gige;
+  for (const auto& d : devices) {
+    if (d.is_gige()) all_gige.push_back({d.id, d.serial, d.address, 0});
+  }
+  std::vector<GigeCamera> rig_gige;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    const CameraProbe& p = probes[i];
+    if (!p.device || !p.device->is_gige()) continue;
+    std::uint64_t bytes = stored_frame_bytes(effective[i]);
+    if (bytes == 0) bytes = p.frame_bytes;
+    rig_gige.push_back({cameras[i]->name, p.device->serial, p.device->address, bytes});
+  }
+  std::map<std::string, std::vector<GigeCamera>> by_interface;
+  for (const auto& g : rig_gige) {
+    const auto a = parse_ipv4(g.address);
+    if (const NetInterface* i = a ? interface_for(interfaces, a->value) : nullptr) by_interface[i->name].push_back(g);
+  }
+  for (const auto& i : interfaces) {
+    if (auto it = by_interface.find(i.name); it != by_interface.end()) add(check_gige_interface(i, sysctls, it->second));
+  }
+  for (const auto& g : rig_gige) add(check_gige_camera(g, interfaces, all_gige));
+
+  // Per rig camera, then their timing together.
+  std::vector<CameraTiming> timings;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    add(check_rig_camera(effective[i], rig.trigger, probes[i], usb.devices, devices));
+    const CameraProbe& p = probes[i];
+    if (!p.device || !p.opened) continue;
+    CameraTiming t;
+    t.camera = cameras[i]->name;
+    t.exposure_us = p.exposure_us > 0 ? p.exposure_us : cameras[i]->exposure_us;
+    t.frame_bytes = p.frame_bytes;
+    t.link_bytes_per_s = link_bytes_per_s(p, interfaces, usb.devices);
+    if (p.frame_ok) t.measured_ms = p.frame_ms;
+    timings.push_back(t);
+  }
+  add(check_timing(timings, rig.trigger));
+
+  // Host.
+  report.checks.push_back(check_storage(probe_storage(rig.storage.root), effective));
+  ServiceUser service = probe_service_user(options.service_user);
+  if (!service.exists && !user.name.empty()) service = probe_service_user(user.name);
+  report.checks.push_back(
+      check_socket_dir(probe_dir(std::filesystem::path(rig.daemon.socket).parent_path().string()), service));
+  report.checks.push_back(check_rigcal_group(group_exists(kRigcalGroup), user));
+  return report;
+}
+
+nlohmann::json report_to_json(const DoctorReport& report) {
+  nlohmann::json checks = nlohmann::json::array();
+  for (const auto& c : report.checks) {
+    checks.push_back({{"level", to_string(c.level)},
+                      {"area", c.area},
+                      {"subject", c.subject},
+                      {"check", c.name},
+                      {"message", c.message},
+                      {"fix", c.fix}});
+  }
+  return {{"checks", checks},
+          {"errors", report.count(CheckLevel::kError)},
+          {"warnings", report.count(CheckLevel::kWarning)},
+          {"exit_code", report.exit_code()}};
+}
+
+}  // namespace rigcal

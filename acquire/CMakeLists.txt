@@ -29,7 +29,7 @@ add_library(rigcal_acquire_doctor STATIC
 target_include_directories(rigcal_acquire_doctor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rigcal_acquire_doctor
   PUBLIC rigcal_calib_formats nlohmann_json::nlohmann_json
-  PRIVATE rigcal_acquire PkgConfig::ARAVIS PkgConfig::LIBUSB)
+  PRIVATE rigcal_acquire PkgConfig::ARAVIS PkgConfig::LIBUSB spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_doctor)
 
 # The control protocol and its socket server (no camera code: unit-testable alone).
@@ -48,7 +48,7 @@ target_link_libraries(rigcal_acquire_daemon
 rigcal_target_defaults(rigcal_acquire_daemon)
 
 add_executable(rigcal-acquire tools/rigcal_acquire.cc)
-target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon rigcal_acquire_doctor CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-acquire)
 
 add_executable(rigcal-doctor tools/rigcal_doctor.cc)

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <map>
 
+#include <spdlog/spdlog.h>
+
 #include "rigcal/acquire/camera_probe.h"
 #include "rigcal/acquire/host_probe.h"
 #include "rigcal/acquire/network_probe.h"
@@ -46,7 +48,11 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
   };
 
   const UsbProbe usb = probe_usb(options.sys_root, options.dev_root);
-  const std::vector<DiscoveredDevice> devices = discover_devices();
+  // Discovery waits about a second for GigE answers: only when there is an Aravis camera to find.
+  const bool need_aravis = !given || std::any_of(given->cameras.begin(), given->cameras.end(), [](const CameraConfig& c) {
+                             return c.backend == Backend::kAravis;
+                           });
+  const std::vector<DiscoveredDevice> devices = need_aravis ? discover_devices() : std::vector<DiscoveredDevice>{};
   RigConfig rig = given ? *given : rig_of_devices(devices);
   const bool adopt_current = !given;
 
@@ -164,7 +170,7 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
 
   // Host.
   report.checks.push_back(check_storage(probe_storage(rig.storage.root), effective));
-  ServiceUser service = probe_service_user(options.service_user);
+  ServiceUser service = probe_service_user(options.service_user.empty() ? user.name : options.service_user);
   if (!service.exists && !user.name.empty()) service = probe_service_user(user.name);
   report.checks.push_back(
       check_socket_dir(probe_dir(std::filesystem::path(rig.daemon.socket).parent_path().string()), service));
@@ -186,6 +192,30 @@ nlohmann::json report_to_json(const DoctorReport& report) {
           {"errors", report.count(CheckLevel::kError)},
           {"warnings", report.count(CheckLevel::kWarning)},
           {"exit_code", report.exit_code()}};
+}
+
+void log_startup_doctor(const std::string& config_path, const std::string& socket_path,
+                        const std::string& session_dir) {
+  RigConfig rig;
+  try {
+    rig = load_rig_config(config_path);
+  } catch (const std::exception&) {
+    return;
+  }
+  if (!socket_path.empty()) rig.daemon.socket = socket_path;
+  if (!session_dir.empty()) rig.storage.root = session_dir;
+  DoctorOptions options;
+  options.probe_cameras = false;  // the daemon opens them next and says why one fails
+  options.service_user.clear();   // whoever runs the daemon
+  const DoctorReport report = run_doctor(rig, options);
+  for (const Check& c : report.checks) {
+    if (c.level == CheckLevel::kError) spdlog::error("doctor: {}", format_check(c));
+    else if (c.level == CheckLevel::kWarning) spdlog::warn("doctor: {}", format_check(c));
+  }
+  if (report.exit_code() != 0) {
+    spdlog::info("doctor: {} errors, {} warnings (rigcal-doctor --config {} for the whole report)",
+                 report.count(CheckLevel::kError), report.count(CheckLevel::kWarning), config_path);
+  }
 }
 
 }  // namespace rigcal

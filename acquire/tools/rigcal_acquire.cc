@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "rigcal/acquire/acquisition_daemon.h"
+#include "rigcal/acquire/doctor.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-acquire: owns the rig's cameras, captures sets on request (docs/protocol.md)"};
@@ -22,6 +23,8 @@ int main(int argc, char** argv) {
   }
   // Before any thread exists, so that only the signal thread sees SIGTERM/SIGHUP.
   rigcal::block_daemon_signals();
+  // What would stop a camera, said before the rig is opened (docs/acquisition.md, "Before the first capture").
+  rigcal::log_startup_doctor(options.config_path, options.socket_path, options.session_dir);
   try {
     rigcal::AcquisitionDaemon daemon(options);
     rigcal::run_with_signals(daemon);

@@ -18,8 +18,10 @@ add_dependencies(acquisition_daemon_test rigcal-acquire rigcal-ctl)
 rigcal_add_test(pixel_format_test SOURCES pixel_format_test.cc LIBS rigcal::acquire LABELS "acquire;unit")
 # rigcal-doctor's rules from recorded sysfs/procfs trees (data/doctor/) and plain facts.
 rigcal_add_test(doctor_checks_test SOURCES doctor_checks_test.cc LIBS rigcal_acquire_doctor LABELS "acquire;unit")
-# The rigcal-doctor binary against stock Aravis emulators in a network namespace (root).
+# The rigcal-doctor binary (and rigcal-acquire's start-up report) against stock Aravis emulators in a
+# network namespace (root).
 rigcal_add_test(rigcal_doctor_test SOURCES rigcal_doctor_test.cc LIBS nlohmann_json::nlohmann_json rigcal_calib_formats opencv_core
   LABELS "acquire;integration" TIMEOUT 300)
-target_compile_definitions(rigcal_doctor_test PRIVATE RIGCAL_DOCTOR_BIN="$<TARGET_FILE:rigcal-doctor>")
-add_dependencies(rigcal_doctor_test rigcal-doctor)
+target_compile_definitions(rigcal_doctor_test PRIVATE RIGCAL_DOCTOR_BIN="$<TARGET_FILE:rigcal-doctor>"
+  RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>")
+add_dependencies(rigcal_doctor_test rigcal-doctor rigcal-acquire)

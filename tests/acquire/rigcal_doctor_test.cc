@@ -44,9 +44,9 @@ class DoctorBinary : public ::testing::Test {
     if (std::system("unshare --net true 2>/dev/null") != 0) GTEST_SKIP() << "cannot create a network namespace";
   }
 
-  // Runs `rigcal-doctor args` in a new network namespace with lo up and `emulators` stock
-  // emulators on 127.0.0.11, .12, ... (serials RIGDOC1, ...).
-  DoctorRun run(int emulators, const std::string& args) {
+  // Runs `binary args` (rigcal-doctor by default) in a new network namespace with lo up and
+  // `emulators` stock emulators on 127.0.0.11, .12, ... (serials RIGDOC1, ...).
+  DoctorRun run(int emulators, const std::string& args, const std::string& binary = RIGCAL_DOCTOR_BIN) {
     const auto dir = scratch_.path();
     std::ofstream script(dir / "run.sh");
     script << "set -u\nip link set lo up\npids=\n";
@@ -58,7 +58,7 @@ class DoctorBinary : public ::testing::Test {
     // Wait until every emulator listens on its GVCP port (at most 10 s).
     script << "for t in $(seq 100); do [ $(ss -Hlun 'sport = :3956' | wc -l) -ge " << emulators
            << " ] && break; sleep 0.1; done\n"
-           << "'" << RIGCAL_DOCTOR_BIN << "' " << args << " > '" << (dir / "out.txt").string() << "' 2> '" << (dir / "err.txt").string() << "'\n"
+           << "'" << binary << "' " << args << " > '" << (dir / "out.txt").string() << "' 2> '" << (dir / "err.txt").string() << "'\n"
            << "rc=$?\n"
            << "for p in $pids; do kill $p; done\nwait\nexit $rc\n";
     script.close();
@@ -175,6 +175,21 @@ TEST_F(DoctorBinary, AMissingRigCameraIsAnErrorNamingIt) {
   EXPECT_THAT(missing[0], HasSubstr("cam2"));
   EXPECT_THAT(missing[0], HasSubstr("\"RIGDOC2\""));
   EXPECT_THAT(missing[0], HasSubstr("Aravis sees Aravis-Fake-RIGDOC1"));
+}
+
+TEST_F(DoctorBinary, RigcalAcquireLogsTheErrorsAtStart) {
+  const std::string rig = write_rig(2);
+  const DoctorRun r = run(1, "--config '" + rig + "' --socket '" + (scratch_.path() / "run" / "a.sock").string() + "'",
+                          RIGCAL_ACQUIRE_BIN);
+  const std::string log = r.out + r.err;
+  SCOPED_TRACE(log);
+  EXPECT_EQ(r.exit_code, 1);  // cam2 cannot be opened
+  const auto doctor = log.find("doctor: error   camera cam2  found");
+  const auto refusal = log.find("cannot open the rig");
+  ASSERT_NE(doctor, std::string::npos);
+  ASSERT_NE(refusal, std::string::npos);
+  EXPECT_LT(doctor, refusal);
+  EXPECT_EQ(log.find("doctor: error   camera cam1"), std::string::npos);  // found, and not opened by the doctor
 }
 
 }  // namespace

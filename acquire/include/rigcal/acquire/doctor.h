@@ -20,7 +20,9 @@ struct DoctorOptions {
   std::string proc_root = "/proc";
   std::string dev_root = "/dev";
   std::string etc_root = "/etc";
-  std::string service_user = "rigcal";  // the daemon's user (config/rigcal-acquire.service)
+  // The daemon's user (config/rigcal-acquire.service); empty: this process's user. Missing: this
+  // process's user too (who would run rigcal-acquire by hand).
+  std::string service_user = "rigcal";
   bool probe_cameras = true;            // open each camera and take a test frame
   int n_buffers = 8;                    // stream buffers per camera (AravisCamera's)
 };
@@ -37,5 +39,11 @@ DoctorReport run_doctor(const std::optional<RigConfig>& rig, const DoctorOptions
                         const CameraProber& prober = {});
 
 nlohmann::json report_to_json(const DoctorReport& report);
+
+// rigcal-acquire at start: the checks of the rig file at config_path that need no open camera,
+// for the socket and session it will use; the errors and warnings, logged. A rig file that does
+// not load is left to the daemon to report.
+void log_startup_doctor(const std::string& config_path, const std::string& socket_path,
+                        const std::string& session_dir);
 
 }  // namespace rigcal

@@ -222,7 +222,7 @@ void AcquisitionDaemon::on_line(ClientId client, std::string_view line) {
   }
   const Request& req = *parsed.request;
   const bool slow = req.cmd == Command::kCaptureGlobal || req.cmd == Command::kCaptureIntrinsic ||
-                    req.cmd == Command::kSetFeature || req.cmd == Command::kReload;
+                    req.cmd == Command::kSetFeature || req.cmd == Command::kReload || req.cmd == Command::kDoctor;
   if (!slow) {
     json reply;
     try {
@@ -692,6 +692,9 @@ void AcquisitionDaemon::capture_worker() {
             break;
           case Command::kSetFeature:
             reply = set_feature(job->request);
+            break;
+          case Command::kDoctor:
+            reply = doctor(job->request);
             break;
           default: {
             json body = reload();

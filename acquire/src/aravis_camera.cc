@@ -11,13 +11,12 @@
 
 namespace rigcal {
 
-namespace {
-
-// arv_update_device_list() rebuilds global state: one caller at a time.
 std::mutex& discovery_mutex() {
   static std::mutex m;
   return m;
 }
+
+namespace {
 
 FrameStatus to_frame_status(ArvBufferStatus s) {
   switch (s) {

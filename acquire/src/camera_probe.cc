@@ -61,6 +61,7 @@ void read_offers(const std::string& id, CameraProbe& p, CameraConfig& adopt, boo
 
 std::vector<DiscoveredDevice> discover_devices() {
   std::vector<DiscoveredDevice> out;
+  std::lock_guard<std::mutex> lock(discovery_mutex());
   arv_update_device_list();
   for (unsigned i = 0; i < arv_get_n_devices(); ++i) {
     out.push_back({text(arv_get_device_id(i)), text(arv_get_device_serial_nbr(i)), text(arv_get_device_model(i)),

@@ -32,6 +32,7 @@ const std::vector<CommandSpec>& command_specs() {
       {Command::kReload, "reload", {}},
       {Command::kPreview, "preview", {"cameras", "max_fps", "max_width", "stop"}},
       {Command::kWatch, "watch", {"stop"}},
+      {Command::kDoctor, "doctor", {}},
   };
   return specs;
 }
@@ -162,6 +163,7 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
     case Command::kCameras:
     case Command::kListSets:
     case Command::kReload:
+    case Command::kDoctor:
       break;
     case Command::kSetFeature: {
       req.camera = require_camera(object, "camera", names);
@@ -386,7 +388,7 @@ std::string join_names(const std::vector<std::string>& names) {
 
 json request_from_args(const std::vector<std::string>& args) {
   const std::string usage =
-      "commands: status | cameras | list_sets | reload | capture_global [--no-board-check] | "
+      "commands: status | cameras | list_sets | reload | doctor | capture_global [--no-board-check] | "
       "capture_intrinsic CAMERA [--no-board-check] | set_feature CAMERA exposure_us|gain_db VALUE | "
       "delete_set ID";
   if (args.empty()) throw std::invalid_argument("no command given; " + usage);
@@ -404,7 +406,7 @@ json request_from_args(const std::vector<std::string>& args) {
     if (rest.size() != n) throw std::invalid_argument("usage: " + form);
   };
   json req = {{"id", 1}, {"cmd", cmd}};
-  if (cmd == "status" || cmd == "cameras" || cmd == "list_sets" || cmd == "reload") {
+  if (cmd == "status" || cmd == "cameras" || cmd == "list_sets" || cmd == "reload" || cmd == "doctor") {
     expect(0, cmd);
   } else if (cmd == "capture_global") {
     expect(0, "capture_global [--no-board-check]");

@@ -186,7 +186,8 @@ nlohmann::json report_to_json(const DoctorReport& report) {
                       {"subject", c.subject},
                       {"check", c.name},
                       {"message", c.message},
-                      {"fix", c.fix}});
+                      {"fix", c.fix},
+                      {"line", format_check(c)}});
   }
   return {{"checks", checks},
           {"errors", report.count(CheckLevel::kError)},

@@ -446,7 +446,8 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
                          "image_size " + size + " exceeds the camera's " + max,
                          "set image_size to at most " + max + " in the rig file"));
     } else {
-      out.push_back(make(CheckLevel::kOk, "camera", subject, "image_size", size + " (camera max " + max + ")"));
+      out.push_back(make(CheckLevel::kOk, "camera", subject, "image_size",
+                         size + (probe.max_width > 0 ? " (camera max " + max + ")" : " (accepted by the camera)")));
     }
   }
 
@@ -475,7 +476,7 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
     const std::string limit = "trigger.timeout_ms " + std::to_string(trigger.timeout_ms);
     if (probe.frame_ok) {
       out.push_back(make(CheckLevel::kOk, "camera", subject, "test_frame",
-                         "one software-triggered frame in " + ms_text(probe.frame_ms) + " (" + limit + ")"));
+                         "one frame in " + ms_text(probe.frame_ms) + " (" + limit + ")"));
     } else {
       out.push_back(make(CheckLevel::kError, "camera", subject, "test_frame",
                          "no complete frame within " + limit + ": " + probe.frame_status,

@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-board-check", no_board_check, "capture_*: store the set even if a camera misses the board");
   app.add_option("--timeout", timeout_s, "seconds to wait for the reply")->check(CLI::PositiveNumber);
   app.add_option("command", words, "COMMAND [ARGS]: status, cameras, list_sets, reload, capture_global, "
-                                   "capture_intrinsic CAMERA, set_feature CAMERA FEATURE VALUE, delete_set ID")
+                                   "capture_intrinsic CAMERA, set_feature CAMERA FEATURE VALUE, delete_set ID, doctor")
       ->required();
   app.allow_extras(false);
   app.prefix_command(false);
@@ -109,6 +109,10 @@ int main(int argc, char** argv) {
       const bool ok = reply.value("ok", false);
       if (raw_json) {
         std::cout << reply.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+      } else if (ok && request["cmd"] == "doctor" && reply.contains("checks") && reply["checks"].is_array()) {
+        // The report as rigcal-doctor prints it: one line per check.
+        for (const auto& c : reply["checks"]) std::cout << c.value("line", std::string()) << "\n";
+        std::cout << reply.value("errors", 0) << " errors, " << reply.value("warnings", 0) << " warnings\n";
       } else {
         (ok ? std::cout : std::cerr) << rigcal::reply_to_text(reply);
       }

@@ -23,5 +23,5 @@ rigcal_add_test(doctor_checks_test SOURCES doctor_checks_test.cc LIBS rigcal_acq
 rigcal_add_test(rigcal_doctor_test SOURCES rigcal_doctor_test.cc LIBS nlohmann_json::nlohmann_json rigcal_calib_formats opencv_core
   LABELS "acquire;integration" TIMEOUT 300)
 target_compile_definitions(rigcal_doctor_test PRIVATE RIGCAL_DOCTOR_BIN="$<TARGET_FILE:rigcal-doctor>"
-  RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>")
-add_dependencies(rigcal_doctor_test rigcal-doctor rigcal-acquire)
+  RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>")
+add_dependencies(rigcal_doctor_test rigcal-doctor rigcal-acquire rigcal-ctl)

@@ -216,5 +216,12 @@ TEST(ControlProtocol, RepliesPrintAsReadableLines) {
   EXPECT_NE(text.find("set.frames[0].camera: cam1\n"), std::string::npos) << text;
 }
 
+TEST(ControlProtocol, DoctorTakesNoArguments) {
+  EXPECT_EQ(parse_ok(R"({"id":3,"cmd":"doctor"})").cmd, Command::kDoctor);
+  EXPECT_NE(parse_error(R"({"cmd":"doctor","camera":"cam1"})").find("doctor (it takes none)"), std::string::npos);
+  EXPECT_EQ(request_from_args({"doctor"})["cmd"], "doctor");
+  EXPECT_THROW(request_from_args({"doctor", "cam1"}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace rigcal

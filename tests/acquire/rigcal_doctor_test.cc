@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -175,6 +176,42 @@ TEST_F(DoctorBinary, AMissingRigCameraIsAnErrorNamingIt) {
   EXPECT_THAT(missing[0], HasSubstr("cam2"));
   EXPECT_THAT(missing[0], HasSubstr("\"RIGDOC2\""));
   EXPECT_THAT(missing[0], HasSubstr("Aravis sees Aravis-Fake-RIGDOC1"));
+}
+
+TEST_F(DoctorBinary, TheDaemonAnswersTheDoctorRequestWithItsOwnCameras) {
+  const std::string rig = write_rig(3);
+  const std::string sock = (scratch_.path() / "run" / "acquire.sock").string();
+  // The daemon owns the emulators; rigcal-ctl asks it for the report, then it is stopped.
+  std::ofstream(scratch_.path() / "with_daemon.sh")
+      << "'" << RIGCAL_ACQUIRE_BIN << "' --config '" << rig << "' > '" << (scratch_.path() / "daemon.log").string()
+      << "' 2>&1 &\nd=$!\n"
+      << "for t in $(seq 300); do [ -S '" << sock << "' ] && break; sleep 0.1; done\n"
+      << "'" << RIGCAL_CTL_BIN << "' --socket '" << sock << "' --timeout 120 \"$@\"\nrc=$?\n"
+      << "kill $d; wait $d\nexit $rc\n";
+  DoctorRun json_run = run(3, "'" + (scratch_.path() / "with_daemon.sh").string() + "' --json doctor", "sh");
+  const std::string daemon_log = read_text(scratch_.path() / "daemon.log");
+  SCOPED_TRACE(json_run.out + json_run.err + daemon_log);
+  ASSERT_EQ(json_run.exit_code, 0);
+  const auto reply = nlohmann::json::parse(json_run.out, nullptr, false);
+  ASSERT_FALSE(reply.is_discarded());
+  EXPECT_EQ(reply["ok"], true);
+  std::map<std::string, int> ok_by_check;
+  for (const auto& c : reply["checks"]) {
+    if (c["level"] == "ok") ++ok_by_check[c["check"].get<std::string>()];
+    EXPECT_FALSE(c["line"].get<std::string>().empty());
+  }
+  // Each camera found and a frame through the daemon's own connection (no second open).
+  EXPECT_EQ(ok_by_check["found"], 3);
+  EXPECT_EQ(ok_by_check["test_frame"], 3);
+  EXPECT_EQ(ok_by_check["mtu"], 1);
+  // Its own socket directory and session are the ones judged.
+  bool socket_checked = false;
+  for (const auto& c : reply["checks"]) {
+    if (c["check"] == "socket_dir") {
+      socket_checked = c["message"].get<std::string>().find((scratch_.path() / "run").string()) != std::string::npos;
+    }
+  }
+  EXPECT_TRUE(socket_checked);
 }
 
 TEST_F(DoctorBinary, RigcalAcquireLogsTheErrorsAtStart) {

@@ -123,6 +123,7 @@ class AcquisitionDaemon {
   nlohmann::json list_sets_reply();
   nlohmann::json set_feature(const Request& req);
   nlohmann::json delete_set(const Request& req);
+  nlohmann::json doctor(const Request& req);  // daemon_doctor.cc
 
   void capture_worker();
   nlohmann::json capture(const Request& req);

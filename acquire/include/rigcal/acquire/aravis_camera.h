@@ -19,6 +19,9 @@ struct _GError;
 
 namespace rigcal {
 
+// arv_update_device_list() rebuilds Aravis's global device list: whoever calls it holds this.
+std::mutex& discovery_mutex();
+
 class AravisCamera : public Camera {
  public:
   explicit AravisCamera(CameraConfig config, int n_buffers = 8);

@@ -27,6 +27,7 @@ enum class Command {
   kReload,
   kPreview,
   kWatch,
+  kDoctor,
 };
 const char* to_string(Command cmd);
 

@@ -26,6 +26,7 @@ add_executable(rigcal-app
   src/sets_panel.cc
   src/coverage_panel.cc
   src/calibrate_panel.cc
+  src/doctor_panel.cc
   src/status_bar.cc
   src/screenshot.cc)
 target_link_libraries(rigcal-app PRIVATE rigcal_app_core PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL

@@ -175,6 +175,13 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
   report.checks.push_back(
       check_socket_dir(probe_dir(std::filesystem::path(rig.daemon.socket).parent_path().string()), service));
   report.checks.push_back(check_rigcal_group(group_exists(kRigcalGroup), user));
+  // One block per area, in the order of the docs' table; within an area, the order checked.
+  const auto rank = [](const Check& c) {
+    static const std::vector<std::string> order = {"usb", "gige", "camera", "host"};
+    return std::find(order.begin(), order.end(), c.area) - order.begin();
+  };
+  std::stable_sort(report.checks.begin(), report.checks.end(),
+                   [&](const Check& a, const Check& b) { return rank(a) < rank(b); });
   return report;
 }
 

@@ -1,6 +1,7 @@
 #include "app.h"
 
 #include <algorithm>
+#include <ctime>
 #include <filesystem>
 
 #include <spdlog/spdlog.h>
@@ -9,6 +10,7 @@
 #include "camera_tile.h"
 #include "capture_panel.h"
 #include "coverage_panel.h"
+#include "doctor_panel.h"
 #include "rigcal/calib/session.h"
 #include "sets_panel.h"
 #include "status_bar.h"
@@ -134,6 +136,35 @@ void App::calibrate() {
 }
 
 void App::refresh_sets() { sets_dirty_ = true; }
+
+void App::run_doctor() {
+  if (doctor_.in_flight) return;
+  doctor_.in_flight = true;
+  // The daemon lists devices (about a second) and takes a frame per camera.
+  client_->request(json{{"cmd", "doctor"}}, [this](const Reply& reply) {
+    ui_.post([this, reply] {
+      doctor_.in_flight = false;
+      const std::time_t now = std::time(nullptr);
+      std::tm tm{};
+      localtime_r(&now, &tm);
+      char at[16];
+      std::strftime(at, sizeof at, "%H:%M:%S", &tm);
+      doctor_.made_at = at;
+      if (!reply.ok) {
+        doctor_.error = reply.error;
+        return;
+      }
+      try {
+        doctor_.result = parse_doctor(reply.body);
+        doctor_.has_result = true;
+        doctor_.error.clear();
+        spdlog::info("doctor: {} errors, {} warnings", doctor_.result.errors, doctor_.result.warnings);
+      } catch (const std::exception& e) {
+        doctor_.error = e.what();
+      }
+    });
+  });
+}
 
 bool App::all_previews_arrived() const {
   return std::all_of(rig_.cameras.begin(), rig_.cameras.end(), [&](const CameraConfig& c) {
@@ -300,6 +331,10 @@ void App::frame() {
     }
     if (ImGui::BeginTabItem("Calibrate", nullptr, tab_flags("calibrate"))) {
       draw_calibrate_panel(*this);
+      ImGui::EndTabItem();
+    }
+    if (ImGui::BeginTabItem("Doctor", nullptr, tab_flags("doctor"))) {
+      draw_doctor_panel(*this);
       ImGui::EndTabItem();
     }
     ImGui::EndTabBar();

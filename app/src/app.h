@@ -31,7 +31,7 @@ struct AppOptions {
   double preview_fps = 10;    // per camera, asked of the daemon
   int preview_width = 648;
   double status_period_s = 1.0;
-  std::string initial_tab;  // "sets", "coverage" or "calibrate": selected in the first frame
+  std::string initial_tab;  // "sets", "coverage", "calibrate" or "doctor": selected in the first frame
 };
 
 struct CameraView {
@@ -57,6 +57,15 @@ struct CaptureState {
   bool message_error = false;
 };
 
+// The Doctor tab: the last report the daemon made on request.
+struct DoctorState {
+  bool in_flight = false;
+  bool has_result = false;
+  DoctorResult result;
+  std::string error;    // why there is no report (not connected, refused, unreadable)
+  std::string made_at;  // local time of the reply, HH:MM:SS
+};
+
 struct UiRect {
   ImVec2 min;
   ImVec2 max;
@@ -79,6 +88,7 @@ class App {
   void request_delete(int set_id);
   void calibrate();
   void refresh_sets();
+  void run_doctor();  // asks the daemon for rigcal-doctor's report (the Doctor tab's button)
 
   // State for the panels (UI thread).
   const RigConfig& rig() const { return rig_; }
@@ -92,6 +102,7 @@ class App {
   const CoverageThresholds& thresholds() const { return thresholds_; }
   CameraView& view(const std::string& camera) { return views_[camera]; }
   CaptureState& capture_state() { return capture_; }
+  const DoctorState& doctor() const { return doctor_; }
   const CalibrationJob::Snapshot& calibration() const { return calibration_; }
   const std::optional<ResidualSet>& residuals() const { return residuals_; }
   PreviewTextures& textures() { return textures_; }
@@ -129,6 +140,7 @@ class App {
   bool sets_dirty_ = true;
   std::map<std::string, CameraView> views_;
   CaptureState capture_;
+  DoctorState doctor_;
   std::optional<int> pending_delete_;
   std::string delete_message_;
 

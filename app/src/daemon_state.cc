@@ -96,4 +96,18 @@ std::vector<SetSummary> parse_list_sets(const json& reply) {
   return sets;
 }
 
+DoctorResult parse_doctor(const json& r) {
+  return guarded("doctor reply", [&] {
+    DoctorResult d;
+    for (const json& c : r.at("checks")) {
+      d.checks.push_back({c.at("level").get<std::string>(), c.value("area", std::string()),
+                          c.value("subject", std::string()), c.value("check", std::string()),
+                          c.value("message", std::string()), c.value("fix", std::string())});
+    }
+    d.errors = r.value("errors", 0);
+    d.warnings = r.value("warnings", 0);
+    return d;
+  });
+}
+
 }  // namespace rigcal::app

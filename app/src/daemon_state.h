@@ -1,5 +1,5 @@
 #pragma once
-// What the daemon last told us (replies to status and list_sets, docs/protocol.md), as plain
+// What the daemon last told us (replies to status, list_sets and doctor, docs/protocol.md), as plain
 // structs for the panels.
 
 #include <cstdint>
@@ -60,9 +60,26 @@ struct SetSummary {
   std::vector<FrameQuality> frames;
 };
 
+// One line of the doctor reply (rigcal-doctor's report, made by the daemon).
+struct DoctorCheck {
+  std::string level;  // ok, warning, error
+  std::string area;   // usb, gige, camera, host
+  std::string subject;
+  std::string check;
+  std::string message;
+  std::string fix;
+};
+
+struct DoctorResult {
+  std::vector<DoctorCheck> checks;
+  int errors = 0;
+  int warnings = 0;
+};
+
 // Throw std::invalid_argument (nlohmann's type errors are turned into it) naming the member.
 DaemonStatus parse_status(const nlohmann::json& reply);
 SetSummary parse_set(const nlohmann::json& set);
 std::vector<SetSummary> parse_list_sets(const nlohmann::json& reply);
+DoctorResult parse_doctor(const nlohmann::json& reply);
 
 }  // namespace rigcal::app

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   int frames = 120;
   int capture_after = -1;
   int calibrate_after = -1;
+  int doctor_after = -1;
   double max_fps = 60;
   double timeout_s = 60;
   int width = 1600;
@@ -44,7 +45,9 @@ int main(int argc, char** argv) {
   cli.add_option("--calibrate-after", calibrate_after, "press Calibrate at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--tab", options.initial_tab, "side panel shown first")
-      ->check(CLI::IsMember({"sets", "coverage", "calibrate"}));
+      ->check(CLI::IsMember({"sets", "coverage", "calibrate", "doctor"}));
+  cli.add_option("--doctor-after", doctor_after, "press Run doctor at this frame (tests, screenshots)")
+      ->check(CLI::Range(0, 1000000));
   cli.add_option("--timeout", timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
       ->check(CLI::Range(1.0, 3600.0));
   cli.add_option("--max-fps", max_fps, "frame-rate cap, 0 = uncapped")->check(CLI::Range(0.0, 1000.0));
@@ -103,6 +106,7 @@ int main(int argc, char** argv) {
     int previews_frame = -1;
     int frame = 0;
     bool calibrate_pressed = false;
+    bool doctor_pressed = false;
     auto next_frame = Clock::now();
     while (!glfwWindowShouldClose(window)) {
       glfwPollEvents();
@@ -114,6 +118,10 @@ int main(int argc, char** argv) {
       if (calibrate_after >= 0 && frame >= calibrate_after && !calibrate_pressed && !app.status().session.empty()) {
         app.calibrate();
         calibrate_pressed = true;
+      }
+      if (doctor_after >= 0 && frame >= doctor_after && !doctor_pressed && app.client().connected()) {
+        app.run_doctor();
+        doctor_pressed = true;
       }
       app.frame();
       ImGui::Render();
@@ -136,7 +144,8 @@ int main(int argc, char** argv) {
         using State = rigcal::app::CalibrationJob::State;
         const bool calibrated = calibrate_after < 0 || job == State::kFailed ||
                                 (job == State::kDone && app.residuals().has_value());
-        const bool ready = app.all_previews_arrived() && captured && calibrated && app.sets_settled();
+        const bool doctored = doctor_after < 0 || (doctor_pressed && !app.doctor().in_flight);
+        const bool ready = app.all_previews_arrived() && captured && calibrated && doctored && app.sets_settled();
         const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
         if (ready || waited > timeout_s) {
           if (!ready) {
@@ -175,6 +184,15 @@ int main(int argc, char** argv) {
     }
     if (app.capture_state().requests > 0) {
       std::printf("rigcal-app: capture: %s\n", app.capture_state().message.c_str());
+    }
+    if (doctor_pressed) {
+      const rigcal::app::DoctorState& d = app.doctor();
+      if (d.has_result) {
+        std::printf("rigcal-app: doctor: %d errors, %d warnings, %zu checks\n", d.result.errors, d.result.warnings,
+                    d.result.checks.size());
+      } else {
+        std::printf("rigcal-app: doctor: no report: %s\n", d.error.c_str());
+      }
     }
   }
   ImGui_ImplOpenGL3_Shutdown();

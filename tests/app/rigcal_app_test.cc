@@ -2,6 +2,7 @@
 // the simulator; rigcal-app runs under Xvfb with Mesa's software OpenGL, presses its own capture
 // button (--capture-after) and saves a screenshot. The screenshot must show every camera tile
 // with the board overlay, and the captured set must be in the daemon's session on disk.
+// The Doctor tab shows the report of the control protocol's doctor request.
 
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -23,6 +24,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "control_client.h"
+#include "daemon_state.h"
 #include "rigcal/calib/session.h"
 
 extern char** environ;
@@ -214,6 +216,64 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
     cv::inRange(tile, cv::Scalar(0, 190, 220), cv::Scalar(60, 240, 255), yellow);
     EXPECT_GT(cv::countNonZero(green), 9 * 6 * 5) << "no green corner overlay";
     EXPECT_GT(cv::countNonZero(yellow), 20) << "no origin marker";
+  }
+  fs::remove_all(dir);
+}
+
+// The Doctor tab: the GUI asks the daemon for rigcal-doctor's report (the control protocol's
+// doctor request) and shows it; its counts are those of the same request sent directly.
+TEST(RigcalApp, DoctorTabShowsTheDaemonsReport) {
+  ASSERT_TRUE(fs::exists(kDaemon)) << kDaemon << " is not built";
+  ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
+  const fs::path dir = fs::temp_directory_path() / ("rigcal_app_doctor_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "frames");
+  for (int k = 0; k < 2; ++k) {
+    cv::Mat noise(512, 640, CV_8UC1);
+    cv::randu(noise, 0, 256);
+    cv::imwrite((dir / "frames" / ("f" + std::to_string(k) + ".png")).string(), noise);
+  }
+  const fs::path rig = dir / "rig.yaml";
+  write_file(rig, rig_yaml("    device: " + (dir / "frames").string() + "\n    backend: fake\n", dir));
+  Child daemon({kDaemon, "--config", rig.string()}, dir / "daemon.log");
+  ASSERT_TRUE(daemon.started());
+  rigcal::app::ControlClient client((dir / "acquire.sock").string());
+  client.start();
+  for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(client.connected()) << read_text(dir / "daemon.log");
+  const rigcal::app::Reply direct = ask(client, {{"cmd", "doctor"}});
+  ASSERT_TRUE(direct.ok) << direct.error;
+  const rigcal::app::DoctorResult expected = rigcal::app::parse_doctor(direct.body);
+  ASSERT_FALSE(expected.checks.empty());
+
+  const fs::path shot = dir / "doctor.png";
+  Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
+             shot.string(), "--frames", "10", "--tab", "doctor", "--doctor-after", "2", "--timeout", "90",
+             "--max-fps", "30"},
+            dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ASSERT_TRUE(app.started());
+  const int app_status = app.wait_for(std::chrono::seconds(150));
+  const std::string app_log = read_text(dir / "app.log");
+  ASSERT_EQ(app_status, 0) << app_log << "\ndaemon:\n" << read_text(dir / "daemon.log");
+  const std::string counts = "rigcal-app: doctor: " + std::to_string(expected.errors) + " errors, " +
+                             std::to_string(expected.warnings) + " warnings, " +
+                             std::to_string(expected.checks.size()) + " checks";
+  EXPECT_NE(app_log.find(counts), std::string::npos) << counts << "\n" << app_log;
+
+  // The side panel shows the lines in their verdicts' colours: ok lines green (0.4, 1, 0.4),
+  // errors red (1, 0.35, 0.35).
+  const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty()) << shot;
+  // The side panel: right of the camera tiles (62 % of the width, app.cc), above the status bar.
+  const cv::Mat side = img(cv::Rect(img.cols * 62 / 100, 0, img.cols * 38 / 100, img.rows * 9 / 10));
+  cv::Mat green, red;
+  cv::inRange(side, cv::Scalar(80, 230, 80), cv::Scalar(120, 255, 120), green);
+  cv::inRange(side, cv::Scalar(70, 70, 230), cv::Scalar(110, 110, 255), red);
+  EXPECT_GT(cv::countNonZero(green), 30) << "no ok line drawn";
+  if (expected.errors > 0) {
+    EXPECT_GT(cv::countNonZero(red), 30) << "no error line drawn";
   }
   fs::remove_all(dir);
 }

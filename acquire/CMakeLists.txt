@@ -21,6 +21,7 @@ add_library(rigcal::acquire ALIAS rigcal_acquire)
 # /sys, /proc and Aravis (docs/acquisition.md, "Before the first capture").
 add_library(rigcal_acquire_doctor STATIC
   src/doctor_checks.cc
+  src/sys_value.cc
   src/usb_probe.cc
   src/network_probe.cc
   src/host_probe.cc

@@ -8,33 +8,19 @@
 #include <algorithm>
 #include <bitset>
 
-#include "rigcal/acquire/usb_probe.h"
+#include "rigcal/acquire/sys_value.h"
 
 namespace rigcal {
 
-namespace {
-
-std::optional<long> read_long(const std::string& path) {
-  const auto text = read_sys_value(path);
-  if (!text) return std::nullopt;
-  try {
-    return std::stol(*text);
-  } catch (const std::exception&) {
-    return std::nullopt;
-  }
-}
-
-}  // namespace
-
 void read_interface_settings(NetInterface& i, const std::string& sys_root, const std::string& proc_root) {
   const std::string net = sys_root + "/class/net/" + i.name + "/";
-  i.mtu = static_cast<int>(read_long(net + "mtu").value_or(0));
+  i.mtu = static_cast<int>(read_sys_long(net + "mtu").value_or(0));
   // Reading speed fails (EINVAL) on links that have none: loopback, down or virtual interfaces.
-  if (auto s = read_long(net + "speed"); s && *s > 0) i.speed_mbps = static_cast<int>(*s);
-  if (auto type = read_long(net + "type"); type && *type == 772) i.loopback = true;  // ARPHRD_LOOPBACK
+  if (auto s = read_sys_long(net + "speed"); s && *s > 0) i.speed_mbps = static_cast<int>(*s);
+  if (auto type = read_sys_long(net + "type"); type && *type == 772) i.loopback = true;  // ARPHRD_LOOPBACK
   const std::string conf = proc_root + "/sys/net/ipv4/conf/";
-  const long all = read_long(conf + "all/rp_filter").value_or(0);
-  const long own = read_long(conf + i.name + "/rp_filter").value_or(0);
+  const long all = read_sys_long(conf + "all/rp_filter").value_or(0);
+  const long own = read_sys_long(conf + i.name + "/rp_filter").value_or(0);
   i.rp_filter = static_cast<int>(std::max(all, own));
 }
 
@@ -72,8 +58,8 @@ std::vector<NetInterface> probe_interfaces(const std::string& sys_root, const st
 
 NetSysctls read_net_sysctls(const std::string& proc_root) {
   NetSysctls s;
-  s.rmem_max = read_long(proc_root + "/sys/net/core/rmem_max");
-  s.rmem_default = read_long(proc_root + "/sys/net/core/rmem_default");
+  s.rmem_max = read_sys_long(proc_root + "/sys/net/core/rmem_max");
+  s.rmem_default = read_sys_long(proc_root + "/sys/net/core/rmem_default");
   return s;
 }
 

@@ -7,7 +7,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+
+#include "rigcal/acquire/sys_value.h"
 
 namespace rigcal {
 
@@ -49,28 +50,7 @@ void stat_devnode(UsbDevice& d) {
   else d.devnode_group = std::to_string(st.st_gid);
 }
 
-std::optional<long> parse_long(const std::optional<std::string>& text, int base = 10) {
-  if (!text) return std::nullopt;
-  try {
-    std::size_t used = 0;
-    const long v = std::stol(*text, &used, base);
-    if (used == 0) return std::nullopt;
-    return v;
-  } catch (const std::exception&) {
-    return std::nullopt;
-  }
-}
-
 }  // namespace
-
-std::optional<std::string> read_sys_value(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  if (!in || !std::getline(in, line)) return std::nullopt;
-  while (!line.empty() && (line.back() == ' ' || line.back() == '\n' || line.back() == '\r' || line.back() == '\t'))
-    line.pop_back();
-  return line;
-}
 
 void read_sysfs_usb_device(const std::string& sys_root, UsbDevice& d) {
   const std::string dir = sys_root + "/bus/usb/devices/" + d.port_path + "/";
@@ -79,8 +59,8 @@ void read_sysfs_usb_device(const std::string& sys_root, UsbDevice& d) {
   if (d.speed == UsbSpeed::kUnknown) {
     if (auto s = read_sys_value(dir + "speed")) d.speed = usb_speed_from_mbps(*s);
   }
-  if (d.bus == 0) d.bus = static_cast<int>(parse_long(read_sys_value(dir + "busnum")).value_or(0));
-  if (d.address == 0) d.address = static_cast<int>(parse_long(read_sys_value(dir + "devnum")).value_or(0));
+  if (d.bus == 0) d.bus = static_cast<int>(read_sys_long(dir + "busnum").value_or(0));
+  if (d.address == 0) d.address = static_cast<int>(read_sys_long(dir + "devnum").value_or(0));
 }
 
 std::vector<UsbDevice> usb_devices_from_sysfs(const std::string& sys_root, std::uint16_t vendor_id) {
@@ -88,12 +68,12 @@ std::vector<UsbDevice> usb_devices_from_sysfs(const std::string& sys_root, std::
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(sys_root + "/bus/usb/devices", ec)) {
     const std::string name = entry.path().filename().string();
-    const auto vendor = parse_long(read_sys_value(entry.path().string() + "/idVendor"), 16);
+    const auto vendor = read_sys_long(entry.path().string() + "/idVendor", 16);
     if (!vendor || *vendor != vendor_id || name.find(':') != std::string::npos) continue;
     UsbDevice d;
     d.port_path = name;
     d.vendor_id = vendor_id;
-    d.product_id = static_cast<std::uint16_t>(parse_long(read_sys_value(entry.path().string() + "/idProduct"), 16).value_or(0));
+    d.product_id = static_cast<std::uint16_t>(read_sys_long(entry.path().string() + "/idProduct", 16).value_or(0));
     read_sysfs_usb_device(sys_root, d);
     d.open_error = "not tried (recorded tree)";
     out.push_back(d);
@@ -103,7 +83,7 @@ std::vector<UsbDevice> usb_devices_from_sysfs(const std::string& sys_root, std::
 }
 
 std::optional<long> read_usbfs_memory_mb(const std::string& sys_root) {
-  return parse_long(read_sys_value(sys_root + "/module/usbcore/parameters/usbfs_memory_mb"));
+  return read_sys_long(sys_root + "/module/usbcore/parameters/usbfs_memory_mb");
 }
 
 UsbProbe probe_usb(const std::string& sys_root, const std::string& dev_root, std::uint16_t vendor_id) {

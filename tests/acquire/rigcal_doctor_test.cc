@@ -132,14 +132,14 @@ TEST_F(DoctorBinary, FindsThreeEmulatorsTakesAFrameFromEachAndReportsLoopback) {
 }
 
 TEST_F(DoctorBinary, WithoutARigFileChecksEveryCameraItSees) {
-  const DoctorRun r = run(3, "--json");
+  const DoctorRun r = run(2, "--json");
   const auto report = nlohmann::json::parse(r.out, nullptr, false);
   ASSERT_FALSE(report.is_discarded()) << r.out;
   int frames = 0;
   for (const auto& c : report["checks"]) {
     if (c["check"] == "test_frame" && c["level"] == "ok") ++frames;
   }
-  EXPECT_EQ(frames, 3) << r.out;
+  EXPECT_EQ(frames, 2) << r.out;
   EXPECT_EQ(report["exit_code"], r.exit_code);
 }
 

@@ -33,7 +33,4 @@ std::vector<UsbDevice> usb_devices_from_sysfs(const std::string& sys_root, std::
 // sys_root/module/usbcore/parameters/usbfs_memory_mb.
 std::optional<long> read_usbfs_memory_mb(const std::string& sys_root = "/sys");
 
-// One line of a sysfs/procfs file, trailing whitespace removed; nullopt when unreadable.
-std::optional<std::string> read_sys_value(const std::string& path);
-
 }  // namespace rigcal

@@ -148,7 +148,7 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
     if (const NetInterface* i = a ? interface_for(interfaces, a->value) : nullptr) by_interface[i->name].push_back(g);
   }
   for (const auto& i : interfaces) {
-    if (auto it = by_interface.find(i.name); it != by_interface.end()) add(check_gige_interface(i, sysctls, it->second));
+    if (auto it = by_interface.find(i.name); it != by_interface.end()) add(check_gige_interface(i, interfaces, sysctls, it->second));
   }
   for (const auto& g : rig_gige) add(check_gige_camera(g, interfaces, all_gige));
 

@@ -243,8 +243,8 @@ const NetInterface* interface_for(const std::vector<NetInterface>& interfaces, s
 
 int gige_packet_size_for_mtu(int mtu) { return std::clamp(mtu, 0, 65535); }
 
-std::vector<Check> check_gige_interface(const NetInterface& iface, const NetSysctls& sysctls,
-                                        const std::vector<GigeCamera>& cameras) {
+std::vector<Check> check_gige_interface(const NetInterface& iface, const std::vector<NetInterface>& interfaces,
+                                        const NetSysctls& sysctls, const std::vector<GigeCamera>& cameras) {
   std::vector<Check> out;
   const std::string& subject = iface.name;
   std::string names;
@@ -305,15 +305,32 @@ std::vector<Check> check_gige_interface(const NetInterface& iface, const NetSysc
     }
   }
 
-  if (iface.rp_filter == 1) {
+  // Strict filtering drops a packet whose source is routed out of another interface: harmless
+  // while the camera's subnet is reached through this interface alone, fatal when a second
+  // interface holds an address in that subnet and the route prefers it.
+  std::vector<std::string> shared;
+  for (const auto& other : interfaces) {
+    if (other.name == iface.name) continue;
+    bool overlaps = false;
+    for (const auto& c : cameras) {
+      const auto a = parse_ipv4(c.address);
+      for (const auto& o : other.addresses) overlaps = overlaps || (a && same_subnet(o, a->value));
+    }
+    if (overlaps) shared.push_back(other.name);
+  }
+  if (iface.rp_filter == 1 && !shared.empty()) {
     out.push_back(make(CheckLevel::kWarning, "gige", subject, "rp_filter",
-                       "strict reverse-path filtering (rp_filter 1): GVSP packets from a camera whose address is "
-                       "not routed back through " + iface.name + " are dropped",
-                       "sysctl -w net.ipv4.conf." + iface.name + ".rp_filter=2 net.ipv4.conf.all.rp_filter=2 (loose), "
-                       "or give every camera an address in the subnet of its interface"));
+                       "strict reverse-path filtering (rp_filter 1) and the cameras' subnet is also on " +
+                           join(shared) + ": GVSP packets arriving on the interface the route does not prefer are "
+                           "dropped",
+                       "sysctl -w net.ipv4.conf." + iface.name + ".rp_filter=2 (loose), or give each interface its "
+                       "own subnet"));
   } else {
     out.push_back(make(CheckLevel::kOk, "gige", subject, "rp_filter",
-                       "rp_filter " + std::to_string(iface.rp_filter) + (iface.rp_filter == 0 ? " (off)" : " (loose)")));
+                       "rp_filter " + std::to_string(iface.rp_filter) +
+                           (iface.rp_filter == 0 ? " (off)"
+                                                 : iface.rp_filter == 1 ? " (strict; the cameras' subnet is on no other interface)"
+                                                                        : " (loose)")));
   }
   return out;
 }

@@ -191,14 +191,14 @@ TEST(GigeRecordedTree, ReadsMtuSpeedAndEffectiveRpFilter) {
 TEST(GigeInterfaceRule, Mtu1500IsAWarningWithThePacketSizeAndTheFix) {
   const NetInterface eth1 = recorded_interface("eth1", kUntunedSys, kUntunedProc, "192.168.10.1", 24);
   const std::vector<GigeCamera> cams = {{"cam1", "1", "192.168.10.11", kFrame}};
-  const Check mtu = find(check_gige_interface(eth1, read_net_sysctls(kUntunedProc), cams), "mtu");
+  const Check mtu = find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kUntunedProc), cams), "mtu");
   EXPECT_EQ(mtu.level, CheckLevel::kWarning);
   EXPECT_THAT(mtu.message, HasSubstr("MTU 1500"));
   EXPECT_THAT(mtu.message, HasSubstr("1500 bytes (1464 of pixels)"));
   EXPECT_THAT(mtu.message, HasSubstr("cam1"));
   EXPECT_THAT(mtu.fix, HasSubstr("ip link set dev eth1 mtu 9000"));
   const NetInterface jumbo = recorded_interface("eth1", kTunedSys, kTunedProc, "192.168.10.1", 24);
-  const Check ok = find(check_gige_interface(jumbo, read_net_sysctls(kTunedProc), cams), "mtu");
+  const Check ok = find(check_gige_interface(jumbo, {jumbo}, read_net_sysctls(kTunedProc), cams), "mtu");
   EXPECT_EQ(ok.level, CheckLevel::kOk);
   EXPECT_THAT(ok.message, HasSubstr("9000 bytes (8964 of pixels)"));
 }
@@ -206,33 +206,49 @@ TEST(GigeInterfaceRule, Mtu1500IsAWarningWithThePacketSizeAndTheFix) {
 TEST(GigeInterfaceRule, KernelDefaultReceiveBufferIsBelowOneFrame) {
   const NetInterface eth1 = recorded_interface("eth1", kUntunedSys, kUntunedProc, "192.168.10.1", 24);
   const std::vector<GigeCamera> cams = {{"cam1", "1", "192.168.10.11", kFrame}};
-  const Check c = find(check_gige_interface(eth1, read_net_sysctls(kUntunedProc), cams), "receive_buffer");
+  const Check c = find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kUntunedProc), cams), "receive_buffer");
   EXPECT_EQ(c.level, CheckLevel::kWarning);
   EXPECT_THAT(c.message, HasSubstr("rmem_max 212992"));
   EXPECT_THAT(c.message, HasSubstr("5.1 MiB"));
   EXPECT_THAT(c.fix, HasSubstr("60-rigcal-gige.conf"));
-  EXPECT_EQ(find(check_gige_interface(eth1, read_net_sysctls(kTunedProc), cams), "receive_buffer").level,
+  EXPECT_EQ(find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kTunedProc), cams), "receive_buffer").level,
             CheckLevel::kOk);
   // A small frame fits even the default.
   const std::vector<GigeCamera> small = {{"cam1", "1", "192.168.10.11", 320 * 240}};
-  EXPECT_EQ(find(check_gige_interface(eth1, read_net_sysctls(kUntunedProc), small), "receive_buffer").level,
+  EXPECT_EQ(find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kUntunedProc), small), "receive_buffer").level,
             CheckLevel::kOk);
 }
 
-TEST(GigeInterfaceRule, StrictRpFilterWarnsAndSlowLinksAreErrors) {
+TEST(GigeInterfaceRule, StrictRpFilterWarnsWhenAnotherInterfaceSharesTheSubnet) {
+  const NetInterface eth1 = recorded_interface("eth1", kUntunedSys, kUntunedProc, "192.168.10.1", 24);
+  const std::vector<GigeCamera> cams = {{"cam1", "1", "192.168.10.11", kFrame}};
+  const NetSysctls s = read_net_sysctls(kTunedProc);
+  // Alone on the cameras' subnet, strict filtering passes their packets.
+  const Check alone = find(check_gige_interface(eth1, {eth1}, s, cams), "rp_filter");
+  EXPECT_EQ(alone.level, CheckLevel::kOk);
+  EXPECT_THAT(alone.message, HasSubstr("strict"));
+  // A second NIC on the same subnet: the route prefers one, packets arriving on the other are dropped.
+  NetInterface eth2;
+  eth2.name = "eth2";
+  eth2.addresses = {{parse_ipv4("192.168.10.2")->value, 24}};
+  const Check rp = find(check_gige_interface(eth1, {eth1, eth2}, s, cams), "rp_filter");
+  EXPECT_EQ(rp.level, CheckLevel::kWarning);
+  EXPECT_THAT(rp.message, HasSubstr("also on eth2"));
+  EXPECT_THAT(rp.fix, HasSubstr("net.ipv4.conf.eth1.rp_filter=2"));
+  // Loose filtering (the tuned tree: all 2) passes them either way.
+  const NetInterface tuned = recorded_interface("eth1", kTunedSys, kTunedProc, "192.168.10.1", 24);
+  EXPECT_EQ(find(check_gige_interface(tuned, {tuned, eth2}, s, cams), "rp_filter").level, CheckLevel::kOk);
+}
+
+TEST(GigeInterfaceRule, SlowLinksAreErrors) {
   NetInterface eth1 = recorded_interface("eth1", kUntunedSys, kUntunedProc, "192.168.10.1", 24);
   const std::vector<GigeCamera> cams = {{"cam1", "1", "192.168.10.11", kFrame}};
   const NetSysctls s = read_net_sysctls(kTunedProc);
-  const Check rp = find(check_gige_interface(eth1, s, cams), "rp_filter");
-  EXPECT_EQ(rp.level, CheckLevel::kWarning);
-  EXPECT_THAT(rp.fix, HasSubstr("net.ipv4.conf.eth1.rp_filter=2"));
-  EXPECT_EQ(find(check_gige_interface(eth1, s, cams), "link_speed").level, CheckLevel::kOk);
+  EXPECT_EQ(find(check_gige_interface(eth1, {eth1}, s, cams), "link_speed").level, CheckLevel::kOk);
   eth1.speed_mbps = 100;
-  const Check slow = find(check_gige_interface(eth1, s, cams), "link_speed");
+  const Check slow = find(check_gige_interface(eth1, {eth1}, s, cams), "link_speed");
   EXPECT_EQ(slow.level, CheckLevel::kError);
   EXPECT_THAT(slow.message, HasSubstr("100 Mb/s"));
-  const NetInterface tuned = recorded_interface("eth1", kTunedSys, kTunedProc, "192.168.10.1", 24);
-  EXPECT_EQ(find(check_gige_interface(tuned, s, cams), "rp_filter").level, CheckLevel::kOk);
 }
 
 TEST(GigeCameraRule, ACameraOnAnotherSubnetIsAnError) {

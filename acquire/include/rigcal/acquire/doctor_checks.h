@@ -128,9 +128,9 @@ const NetInterface* interface_for(const std::vector<NetInterface>& interfaces, s
 int gige_packet_size_for_mtu(int mtu);
 
 // MTU, link speed, socket receive buffers and reverse-path filtering of an interface that
-// reaches the given cameras.
-std::vector<Check> check_gige_interface(const NetInterface& interface, const NetSysctls& sysctls,
-                                        const std::vector<GigeCamera>& cameras);
+// reaches the given cameras (interfaces: all of the host's, for subnets shared with another).
+std::vector<Check> check_gige_interface(const NetInterface& interface, const std::vector<NetInterface>& interfaces,
+                                        const NetSysctls& sysctls, const std::vector<GigeCamera>& cameras);
 
 // Same subnet as one of the host's interfaces; no other device and no host interface on its
 // address (loopback addresses excepted: that is where emulators live).

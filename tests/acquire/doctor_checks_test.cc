@@ -8,8 +8,13 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/mount.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 
 #include "rigcal/acquire/doctor.h"
 #include "rigcal/acquire/host_probe.h"
@@ -451,6 +456,32 @@ TEST(StorageProbe, AsksTheNearestExistingAncestor) {
   EXPECT_EQ(s.probed, dir.str());
   ASSERT_TRUE(s.available_bytes);
   EXPECT_GT(*s.available_bytes, 0u);
+}
+
+// A real full disk: a 1 MB tmpfs filled to the last block (root only).
+TEST(StorageProbe, AFilledTmpfsHasRoomForNoSet) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root to mount a tmpfs";
+  test::ScratchDir dir("doctor-tmpfs");
+  const std::filesystem::path mnt = dir.path() / "mnt";
+  std::filesystem::create_directories(mnt);
+  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=1m") != 0) GTEST_SKIP() << "cannot mount tmpfs: " << strerror(errno);
+  struct Unmount {
+    std::filesystem::path p;
+    ~Unmount() { umount2(p.c_str(), MNT_DETACH); }
+  } unmount{mnt};
+  {
+    std::ofstream fill(mnt / "fill", std::ios::binary);
+    const std::string block(4096, 'x');
+    while (fill.write(block.data(), block.size()) && fill.flush()) {
+    }
+  }
+  const StorageFacts s = probe_storage((mnt / "sessions").string());
+  EXPECT_EQ(s.probed, mnt.string());
+  ASSERT_TRUE(s.available_bytes);
+  EXPECT_EQ(*s.available_bytes, 0u);
+  const Check c = check_storage(s, {acA2500("cam1", "1")});
+  EXPECT_EQ(c.level, CheckLevel::kError);
+  EXPECT_THAT(c.message, HasSubstr("room for 0 global sets"));
 }
 
 TEST(SocketDirRule, TheServiceUserMustBeAbleToCreateTheSocket) {

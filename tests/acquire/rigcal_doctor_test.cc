@@ -11,7 +11,6 @@
 
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -150,9 +149,15 @@ TEST_F(DoctorBinary, NoDeviceAtAllSaysSoAndExits2) {
   // libusb listed whatever the machine has, without error.
   const auto usb = lines(r.out, "ok", "enumeration");
   ASSERT_EQ(usb.size(), 1u);
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(usb[0], m, std::regex(R"((\d+) USB devices, (\d+) of them Basler)")));
-  if (m[2] == "0") {
+  // "enumeration: N USB devices, M of them Basler (vendor 2676)"
+  const auto devices_at = usb[0].find(" USB devices, ");
+  const auto basler_at = usb[0].find(" of them Basler");
+  ASSERT_NE(devices_at, std::string::npos);
+  ASSERT_NE(basler_at, std::string::npos);
+  const std::string basler = usb[0].substr(devices_at + 14, basler_at - devices_at - 14);
+  ASSERT_FALSE(basler.empty());
+  ASSERT_EQ(basler.find_first_not_of("0123456789"), std::string::npos) << basler;
+  if (basler == "0") {
     const auto none = lines(r.out, "error", "found");
     ASSERT_EQ(none.size(), 1u);
     EXPECT_THAT(none[0], HasSubstr("no camera: Aravis lists no device and libusb no Basler USB device"));

@@ -17,6 +17,22 @@ target_link_libraries(rigcal_acquire
 rigcal_target_defaults(rigcal_acquire)
 add_library(rigcal::acquire ALIAS rigcal_acquire)
 
+# rigcal-doctor's rules (pure functions over plain facts) and the collectors that read libusb,
+# /sys, /proc and Aravis (docs/acquisition.md, "Before the first capture").
+add_library(rigcal_acquire_doctor STATIC
+  src/doctor_checks.cc
+  src/sys_value.cc
+  src/usb_probe.cc
+  src/network_probe.cc
+  src/host_probe.cc
+  src/camera_probe.cc
+  src/doctor.cc)
+target_include_directories(rigcal_acquire_doctor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rigcal_acquire_doctor
+  PUBLIC rigcal_calib_formats nlohmann_json::nlohmann_json
+  PRIVATE rigcal_acquire PkgConfig::ARAVIS PkgConfig::LIBUSB spdlog::spdlog)
+rigcal_target_defaults(rigcal_acquire_doctor)
+
 # The control protocol and its socket server (no camera code: unit-testable alone).
 add_library(rigcal_acquire_control STATIC
   src/control_protocol.cc
@@ -26,17 +42,21 @@ target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json
 rigcal_target_defaults(rigcal_acquire_control)
 
 # The daemon's core: cameras + session + control server + preview/detection pump.
-add_library(rigcal_acquire_daemon STATIC src/acquisition_daemon.cc)
+add_library(rigcal_acquire_daemon STATIC src/acquisition_daemon.cc src/daemon_doctor.cc)
 target_link_libraries(rigcal_acquire_daemon
   PUBLIC rigcal_acquire rigcal_acquire_control rigcal_calib_detect rigcal_calib_formats opencv_core
-  PRIVATE PkgConfig::ARAVIS opencv_imgproc Threads::Threads spdlog::spdlog)
+  PRIVATE rigcal_acquire_doctor PkgConfig::ARAVIS opencv_imgproc Threads::Threads spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_daemon)
 
 add_executable(rigcal-acquire tools/rigcal_acquire.cc)
-target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon rigcal_acquire_doctor CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-acquire)
+
+add_executable(rigcal-doctor tools/rigcal_doctor.cc)
+target_link_libraries(rigcal-doctor PRIVATE rigcal_acquire_doctor CLI11::CLI11 spdlog::spdlog)
+rigcal_target_defaults(rigcal-doctor)
 
 add_executable(rigcal-ctl tools/rigcal_ctl.cc)
 target_link_libraries(rigcal-ctl PRIVATE rigcal_acquire_control rigcal_calib_formats CLI11::CLI11)
 rigcal_target_defaults(rigcal-ctl)
-install(TARGETS rigcal-acquire rigcal-ctl RUNTIME DESTINATION bin)
+install(TARGETS rigcal-acquire rigcal-ctl rigcal-doctor RUNTIME DESTINATION bin)

@@ -31,9 +31,11 @@ rigcal_calib_component(core
     src/camera_model.cc
     src/refractive_projection.cc
     src/rig_initialization.cc
+    src/lens_model.cc
     src/rig_reprojection_cost.cc
     src/rig_calibration.cc
     src/zhang_calibration.cc
+    src/intrinsics_initialization.cc
   PUBLIC_DEPS rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)
 
 # The paper's synthetic experiment (section 4.1): Monte Carlo trials of the rig solve (rigcal-sim experiment).

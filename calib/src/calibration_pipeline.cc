@@ -16,6 +16,7 @@
 #include "rigcal/calib/corner_cache.h"
 #include "rigcal/calib/exports.h"
 #include "rigcal/calib/format_error.h"
+#include "rigcal/calib/intrinsics_initialization.h"
 #include "rigcal/calib/report.h"
 #include "rigcal/calib/rig_calibration.h"
 #include "rigcal/calib/session.h"
@@ -173,6 +174,27 @@ std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<FrameJob>& 
   return out;
 }
 
+// The joint problem's direct views: every intrinsic set's whole-board detection, as an
+// observation of the intrinsic set (its own board pose relative to the camera).
+std::vector<RigObservation> intrinsic_observations(const std::vector<FrameJob>& jobs, const RigBoard& board,
+                                                   std::vector<std::vector<Eigen::Vector2d>>* corners) {
+  std::vector<RigObservation> out;
+  for (const FrameJob& job : jobs) {
+    if (job.kind != SetKind::kIntrinsic || !job.detection.found) continue;
+    RigObservation obs;
+    obs.set = job.set_id;
+    obs.camera = job.camera;
+    for (int id = 0; id < board.num_corners(); ++id) {
+      const cv::Point2f& p = job.detection.corners[id];
+      obs.ids.push_back(id);
+      obs.pixels.emplace_back(p.x, p.y);
+      (*corners)[job.camera].emplace_back(p.x, p.y);
+    }
+    out.push_back(std::move(obs));
+  }
+  return out;
+}
+
 std::string quality_problem(const CalibrationResult& result, const RigConfig& rig) {
   std::ostringstream why;
   if (static_cast<int>(result.sets.size()) < rig.quality.min_global_sets) {
@@ -271,28 +293,14 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     }
   }
 
-  // Intrinsics.
-  std::vector<CameraSigma> sigma(rig.cameras.size());
-  // Zhang's full covariance, carried into the global 1 sigma. A calibration.yaml given with
-  // --intrinsics holds only the 1 sigma, not the correlations, so its intrinsics are taken as exact.
-  std::vector<Eigen::MatrixXd> intrinsics_covariance;
-  std::vector<double> intrinsic_rms(rig.cameras.size(), 0);
-  std::vector<std::vector<Eigen::Vector2d>> intrinsic_corners(rig.cameras.size());
-  std::vector<CameraIntrinsics> intrinsics;
-  if (options.intrinsics_path.empty()) {
-    intrinsics_covariance.resize(rig.cameras.size());
-    arena.execute([&] {
-      intrinsics = intrinsics_from_sets(jobs, rig, board, &sigma, &intrinsics_covariance, &intrinsic_rms,
-                                        &intrinsic_corners, progress);
-    });
-  } else {
-    intrinsics = intrinsics_from_file(options.intrinsics_path, rig, &sigma, &intrinsic_rms);
-  }
-
-  // The global problem.
+  // The global problem; the intrinsics step fills in each camera's intrinsics (fixed, or the
+  // joint problem's start).
   RigProblem problem;
   for (size_t k = 0; k < rig.cameras.size(); ++k) {
-    problem.cameras.push_back({rig.cameras[k].name, rig.cameras[k].side, intrinsics[k]});
+    CameraIntrinsics size_only;
+    size_only.width = rig.cameras[k].width;
+    size_only.height = rig.cameras[k].height;
+    problem.cameras.push_back({rig.cameras[k].name, rig.cameras[k].side, size_only});
   }
   problem.master = rig.master_index();
   problem.board = board;
@@ -311,9 +319,55 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     }
     problem.observations.push_back(std::move(obs));
   }
+
+  // Intrinsics: the joint problem's start (the default), Zhang per camera (two-stage), or a file.
+  const bool joint = options.intrinsics_path.empty() && !options.two_stage &&
+                     rig.calibration.method == CalibrationMethod::kJoint;
+  std::vector<CameraSigma> sigma(rig.cameras.size());
+  // Zhang's full covariance, carried into the global 1 sigma. A calibration.yaml given with
+  // --intrinsics holds only the 1 sigma, not the correlations, so its intrinsics are taken as exact.
+  std::vector<Eigen::MatrixXd> intrinsics_covariance;
+  std::vector<double> intrinsic_rms(rig.cameras.size(), 0);
+  std::vector<std::vector<Eigen::Vector2d>> intrinsic_corners(rig.cameras.size());
+  std::vector<CameraIntrinsics> intrinsics;
+  if (joint) {
+    problem.intrinsic_observations = intrinsic_observations(jobs, board, &intrinsic_corners);
+    IntrinsicsInitOptions init;
+    init.zhang.fix_aspect = rig.calibration.fix_aspect_ratio;
+    init.zhang.fix_k3 = rig.calibration.fix_k3;
+    init.zhang.fix_tangential = rig.calibration.fix_tangential;
+    progress("intrinsics", 0, static_cast<int>(rig.cameras.size()));
+    std::vector<CameraIntrinsicsStart> starts;
+    try {
+      starts = initialize_intrinsics(problem, init);
+    } catch (const CalibrationInputError& e) {
+      throw PipelineError(e.what());
+    }
+    for (const CameraIntrinsicsStart& s : starts) {
+      intrinsics.push_back(s.intrinsics);
+      // Zhang on intrinsic sets (with or without global views) is the usual start; say the others.
+      if (s.how != IntrinsicsStart::kZhangDirect || s.intrinsic_views == 0) {
+        out.warnings.push_back(s.note);
+      }
+    }
+    progress("intrinsics", static_cast<int>(rig.cameras.size()), static_cast<int>(rig.cameras.size()));
+  } else if (options.intrinsics_path.empty()) {
+    intrinsics_covariance.resize(rig.cameras.size());
+    arena.execute([&] {
+      intrinsics = intrinsics_from_sets(jobs, rig, board, &sigma, &intrinsics_covariance, &intrinsic_rms,
+                                        &intrinsic_corners, progress);
+    });
+  } else {
+    intrinsics = intrinsics_from_file(options.intrinsics_path, rig, &sigma, &intrinsic_rms);
+  }
+  for (size_t k = 0; k < rig.cameras.size(); ++k) problem.cameras[k].intrinsics = intrinsics[k];
+
   RigSolveOptions solve;
   solve.num_threads = threads;
-  solve.refine_intrinsics = rig.calibration.refine_intrinsics;
+  solve.refine_intrinsics = joint || (rig.calibration.refine_intrinsics && options.intrinsics_path.empty());
+  solve.lens.fix_aspect = rig.calibration.fix_aspect_ratio;
+  solve.lens.fix_k3 = rig.calibration.fix_k3;
+  solve.lens.fix_tangential = rig.calibration.fix_tangential;
   solve.intrinsics_covariance = intrinsics_covariance;
   solve.loss = rig.calibration.robust_loss;
   solve.loss_scale_px = rig.calibration.loss_scale_px;
@@ -352,7 +406,9 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     c.sigma = solution.camera_sigma[k];
     if (!solve.refine_intrinsics) c.sigma.intrinsics = sigma[k].intrinsics;
     c.residuals = solution.per_camera[k];
-    c.intrinsic_rms_px = intrinsic_rms[k];
+    // Joint: the RMS over the camera's intrinsic-set corners at the solution (0 without any).
+    c.intrinsic_rms_px = joint ? (solution.per_camera_intrinsic.empty() ? 0.0 : solution.per_camera_intrinsic[k].rms_px)
+                               : intrinsic_rms[k];
     cal.cameras.push_back(c);
   }
   cal.residuals = solution.overall;

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <chrono>
@@ -14,7 +15,6 @@
 #include <sstream>
 
 #include "rigcal/calib/refractive_projection.h"
-#include "rigcal/calib/reprojection_error.h"
 #include "rigcal/calib/rig_initialization.h"
 #include "rigcal/calib/rig_reprojection_cost.h"
 
@@ -72,28 +72,35 @@ struct Params {
   double n = 1.5;
   double d = 0;
   std::vector<std::array<double, kNumIntrinsics>> intrinsics;
+  std::vector<std::array<double, 6>> intrinsic_board;  // per intrinsic observation, board -> camera
 
   explicit Params(const RigState& s) : n(s.index), d(s.thickness_mm) {
     for (const Pose& p : s.board_to_master) board.push_back(pose_to_params(p));
     for (const Pose& p : s.camera_from_master) camera.push_back(pose_to_params(p));
     for (const auto& c : s.intrinsics) intrinsics.push_back(c.p);
+    for (const Pose& p : s.intrinsic_board_to_camera) {
+      intrinsic_board.push_back(p.t.allFinite() ? pose_to_params(p) : std::array<double, 6>{});
+    }
   }
   void write(RigState* s) const {
     for (std::size_t k = 0; k < board.size(); ++k) s->board_to_master[k] = params_to_pose(board[k].data());
     for (std::size_t k = 0; k < camera.size(); ++k) s->camera_from_master[k] = params_to_pose(camera[k].data());
     for (std::size_t k = 0; k < intrinsics.size(); ++k) s->intrinsics[k].p = intrinsics[k];
+    for (std::size_t k = 0; k < intrinsic_board.size(); ++k) {
+      if (s->intrinsic_board_to_camera[k].t.allFinite()) {
+        s->intrinsic_board_to_camera[k] = params_to_pose(intrinsic_board[k].data());
+      }
+    }
     s->index = n;
     s->thickness_mm = d;
   }
 };
 
-// One observation's parameter blocks in the order of its error term (reprojection_error.h,
-// rig_reprojection_cost.h): [intrinsics,] board pose, [camera pose,] [n, d].
-std::vector<double*> observation_blocks(Params& params, int camera, int set_position, bool intrinsics,
-                                        bool cam_block, bool glass) {
-  std::vector<double*> blocks;
-  if (intrinsics) blocks.push_back(params.intrinsics[camera].data());
-  blocks.push_back(params.board[set_position].data());
+// One observation's parameter blocks in the order of its error term (rig_reprojection_cost.h):
+// intrinsics, board pose, [camera pose,] [n, d]. The intrinsics are always a block (constant when
+// fixed, so Ceres asks for no derivatives), which lets the covariance see their Jacobian.
+std::vector<double*> observation_blocks(Params& params, int camera, int set_position, bool cam_block, bool glass) {
+  std::vector<double*> blocks{params.intrinsics[camera].data(), params.board[set_position].data()};
   if (cam_block) blocks.push_back(params.camera[camera].data());
   if (glass) {
     blocks.push_back(&params.n);
@@ -102,68 +109,69 @@ std::vector<double*> observation_blocks(Params& params, int camera, int set_posi
   return blocks;
 }
 
-// What the fixed intrinsics' uncertainty adds to the covariance of the global parameters, to first
-// order. With the intrinsics I held at their estimate, the solution theta(I) zeroes the gradient
-// J_theta^T r(theta, I); differentiating that along I gives
-//   d theta / d I = S = -(J_theta^T J_theta)^-1 J_theta^T J_I,
-// so an estimate of I with covariance Sigma_I adds S Sigma_I S^T to sigma^2 (J_theta^T J_theta)^-1.
-// theta holds every free non-intrinsic parameter, board poses included, because an intrinsic error
-// moves the board poses too. Only the rows of the global parameters g (camera poses, n, d) are
-// needed, so the board poses b are eliminated as in the solve's Schur complement: with
-//   J_theta^T J_theta = [A C; C^T D] (A block diagonal, one 6x6 block per set),
-//   J_theta^T J_I = [B_b; B_g],
-//   S_g = -(D - C^T A^-1 C)^-1 (B_g - C^T A^-1 B_b),
-// linear in the number of sets. Cameras' intrinsics are independent estimates, so Sigma_I is
-// block diagonal. With a robust loss each corner's rows carry sqrt(rho'), the weight of the final
-// Gauss-Newton step. Returns the term in cov's layout.
-Eigen::MatrixXd intrinsics_covariance_term(const RigProblem& problem, const RigSolveOptions& options,
-                                           const RigState& state, const std::vector<std::vector<bool>>& excluded,
-                                           const RigCovariance& cov, bool estimate_n, bool estimate_d,
-                                           const ceres::LossFunction* loss) {
-  using Mat = Eigen::MatrixXd;
-  const int num_cameras = static_cast<int>(problem.cameras.size());
-  const int num_sets = static_cast<int>(state.set_ids.size());
-  const int num_intr = kNumIntrinsics * num_cameras;
-  int g = 0;  // global columns
-  std::vector<int> camera_col(num_cameras, -1);
-  for (int k = 0; k < num_cameras; ++k) {
-    if (cov.camera_offset[k] < 0) continue;
-    camera_col[k] = g;
-    g += 6;
-  }
-  const int n_col = estimate_n ? g++ : -1;
-  const int d_col = estimate_d ? g++ : -1;
-  std::vector<Mat> A(num_sets, Mat::Zero(6, 6)), C(num_sets, Mat::Zero(6, g)), B_b(num_sets, Mat::Zero(6, num_intr));
-  Mat D = Mat::Zero(g, g), B_g = Mat::Zero(g, num_intr);
+// What a parameter block is to the covariance: eliminated (a board pose: `eliminate` is its
+// elimination group), a global parameter (`col`, its first column among the global parameters,
+// in the tangent space `basis` maps to when it is not empty), or a fixed parameter whose
+// first-order effect is wanted (`extra`, its first column there), or nothing.
+struct BlockRole {
+  int eliminate = -1;
+  int col = -1;
+  int extra = -1;
+  Eigen::MatrixXd basis;  // ambient x tangent; empty: the identity
+};
 
-  Params params(state);
-  for (std::size_t o = 0; o < problem.observations.size(); ++o) {
-    const RigObservation& obs = problem.observations[o];
-    const int sp = state.set_position(obs.set);
-    if (sp < 0) continue;
-    const bool glass = through_glass(problem, options, obs.camera);
-    const bool cam_block = obs.camera != problem.master;
-    std::vector<Eigen::Vector3d> points;
-    std::vector<Eigen::Vector2d> pixels;
-    for (std::size_t k = 0; k < obs.ids.size(); ++k) {
-      if (excluded[o][k]) continue;
-      points.push_back(problem.board.corner(obs.ids[k]));
-      pixels.push_back(obs.pixels[k]);
+// The normal equations J^T J of the problem's residual blocks, reduced to the global parameters by
+// eliminating every board pose, as the solve's Schur complement does: with
+//   J^T J = [A C; C^T D]  (A block diagonal, one 6x6 block per eliminated pose),
+// H = D - C^T A^-1 C. Also the cross term to the `extra` columns, reduced the same way,
+// B = B_g - C^T A^-1 B_b. Each pose's block couples only the few global blocks its residuals
+// touch, so the cost is linear in the number of poses. With a robust loss each residual block
+// (one corner) is weighted by sqrt(rho'), the weight of the final Gauss-Newton step.
+struct ReducedNormalEquations {
+  Eigen::MatrixXd H;
+  Eigen::MatrixXd B;
+  bool ok = true;  // false: an eliminated pose is not determined by its residuals
+};
+
+ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
+                                               const std::map<const double*, BlockRole>& roles, int num_eliminated,
+                                               int num_global, int num_extra) {
+  using Mat = Eigen::MatrixXd;
+  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // Per eliminated pose: A, and its coupling to every global / extra block it touches.
+  struct Coupling {
+    int col;
+    Mat block;  // 6 x size
+  };
+  struct Eliminated {
+    Mat A = Mat::Zero(6, 6);
+    std::vector<Coupling> global;
+    std::vector<Coupling> extra;
+  };
+  auto add_coupling = [](std::vector<Coupling>* list, int col, const Mat& value) {
+    for (Coupling& c : *list) {
+      if (c.col == col) {
+        c.block += value;
+        return;
+      }
     }
-    if (points.empty()) continue;
-    const int rows = 2 * static_cast<int>(points.size());
-    const std::unique_ptr<ceres::CostFunction> cost(make_rig_reprojection_error<true>(
-        cam_block, glass, std::move(points), std::move(pixels), problem.cameras[obs.camera].side,
-        params.intrinsics[obs.camera]));
-    const std::vector<double*> blocks = observation_blocks(params, obs.camera, sp, true, cam_block, glass);
-    // Blocks 2, ... are global: the camera pose, n, d; their first global column, -1 when held fixed.
-    auto global_col = [&](const double* block) {
-      if (block == &params.n) return n_col;
-      if (block == &params.d) return d_col;
-      return camera_col[obs.camera];
-    };
+    list->push_back({col, value});
+  };
+  std::vector<Eliminated> elim(static_cast<std::size_t>(num_eliminated));
+  ReducedNormalEquations out;
+  out.H = Mat::Zero(num_global, num_global);
+  out.B = Mat::Zero(num_global, num_extra);
+
+  std::vector<ceres::ResidualBlockId> residual_blocks;
+  problem.GetResidualBlocks(&residual_blocks);
+  for (ceres::ResidualBlockId id : residual_blocks) {
+    const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
+    const ceres::LossFunction* loss = problem.GetLossFunctionForResidualBlock(id);
+    std::vector<double*> blocks;
+    problem.GetParameterBlocksForResidualBlock(id, &blocks);
+    const int rows = cost->num_residuals();
     const std::vector<int32_t>& sizes = cost->parameter_block_sizes();
-    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac;
+    std::vector<RowMat> jac;
     std::vector<double*> jac_ptr;
     for (int32_t size : sizes) {
       jac.emplace_back(rows, size);
@@ -171,49 +179,89 @@ Eigen::MatrixXd intrinsics_covariance_term(const RigProblem& problem, const RigS
     }
     Eigen::VectorXd residual(rows);
     if (!cost->Evaluate(blocks.data(), residual.data(), jac_ptr.data())) continue;
-
-    Mat J_I = jac[0], J_b = jac[1], J_g = Mat::Zero(rows, g);
-    for (std::size_t blk = 2; blk < blocks.size(); ++blk) {
-      if (global_col(blocks[blk]) >= 0) J_g.middleCols(global_col(blocks[blk]), sizes[blk]) = jac[blk];
-    }
+    double weight = 1;
     if (loss) {
-      for (int r = 0; r < rows; r += 2) {
-        double rho[3];
-        loss->Evaluate(residual.segment<2>(r).squaredNorm(), rho);
-        const double w = std::sqrt(std::max(rho[1], 0.0));
-        J_I.middleRows<2>(r) *= w;
-        J_b.middleRows<2>(r) *= w;
-        J_g.middleRows<2>(r) *= w;
+      double rho[3];
+      loss->Evaluate(residual.squaredNorm(), rho);
+      weight = std::sqrt(std::max(rho[1], 0.0));
+    }
+    // The block's Jacobians in the columns that matter.
+    int e = -1;
+    Mat J_e;
+    std::vector<std::pair<int, Mat>> J_g, J_x;
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+      const auto it = roles.find(blocks[b]);
+      if (it == roles.end()) continue;
+      const BlockRole& role = it->second;
+      if (role.eliminate >= 0) {
+        e = role.eliminate;
+        J_e = weight * jac[b];
+      } else if (role.col >= 0) {
+        J_g.emplace_back(role.col, role.basis.size() ? Mat(weight * jac[b] * role.basis) : Mat(weight * jac[b]));
+      } else if (role.extra >= 0) {
+        J_x.emplace_back(role.extra, weight * jac[b]);
       }
     }
-    const auto intr_cols = Eigen::seqN(static_cast<Eigen::Index>(kNumIntrinsics) * obs.camera, Eigen::Index{kNumIntrinsics});
-    A[sp] += J_b.transpose() * J_b;
-    C[sp] += J_b.transpose() * J_g;
-    B_b[sp](Eigen::all, intr_cols) += J_b.transpose() * J_I;
-    D += J_g.transpose() * J_g;
-    B_g(Eigen::all, intr_cols) += J_g.transpose() * J_I;
+    for (const auto& [ci, Ji] : J_g) {
+      for (const auto& [cj, Jj] : J_g) out.H.block(ci, cj, Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
+      for (const auto& [xj, Jj] : J_x) out.B.block(ci, xj, Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
+    }
+    if (e < 0) continue;
+    Eliminated& el = elim[static_cast<std::size_t>(e)];
+    el.A += J_e.transpose() * J_e;
+    for (const auto& [c, J] : J_g) add_coupling(&el.global, c, J_e.transpose() * J);
+    for (const auto& [x, J] : J_x) add_coupling(&el.extra, x, J_e.transpose() * J);
   }
 
-  for (int s = 0; s < num_sets; ++s) {
-    if (A[s].isZero()) continue;  // a set left without corners: nothing couples it
-    const Eigen::LDLT<Mat> A_s(A[s]);
-    D -= C[s].transpose() * A_s.solve(C[s]);
-    B_g -= C[s].transpose() * A_s.solve(B_b[s]);
+  for (const Eliminated& el : elim) {
+    if (el.global.empty() && el.extra.empty()) continue;  // couples nothing (or has no residuals)
+    const Eigen::LLT<Mat> A(el.A);
+    if (A.info() != Eigen::Success) {
+      out.ok = false;
+      continue;
+    }
+    std::vector<int> gi, xi;
+    for (const Coupling& c : el.global) {
+      for (int k = 0; k < c.block.cols(); ++k) gi.push_back(c.col + k);
+    }
+    for (const Coupling& c : el.extra) {
+      for (int k = 0; k < c.block.cols(); ++k) xi.push_back(c.col + k);
+    }
+    Mat C(6, static_cast<Eigen::Index>(gi.size())), Bb(6, static_cast<Eigen::Index>(xi.size()));
+    Eigen::Index at = 0;
+    for (const Coupling& c : el.global) {
+      C.middleCols(at, c.block.cols()) = c.block;
+      at += c.block.cols();
+    }
+    at = 0;
+    for (const Coupling& c : el.extra) {
+      Bb.middleCols(at, c.block.cols()) = c.block;
+      at += c.block.cols();
+    }
+    const Mat AiC = A.solve(C);
+    out.H(gi, gi) -= C.transpose() * AiC;
+    if (!xi.empty()) out.B(gi, xi) -= AiC.transpose() * Bb;
   }
-  const Mat S_g = -(D.ldlt().solve(B_g));
-  const int dim = static_cast<int>(cov.names.size());
-  Mat S = Mat::Zero(dim, num_intr);
-  for (int k = 0; k < num_cameras; ++k) {
-    if (camera_col[k] >= 0) S.middleRows<6>(cov.camera_offset[k]) = S_g.middleRows<6>(camera_col[k]);
-  }
-  if (n_col >= 0) S.row(cov.index_offset) = S_g.row(n_col);
-  if (d_col >= 0) S.row(cov.thickness_offset) = S_g.row(d_col);
-  Mat term = Mat::Zero(dim, dim);
-  for (int k = 0; k < num_cameras; ++k) {
-    const auto S_k = S.middleCols<kNumIntrinsics>(kNumIntrinsics * k);
-    term += S_k * options.intrinsics_covariance[static_cast<std::size_t>(k)] * S_k.transpose();
-  }
-  return term;
+  return out;
+}
+
+// Inverse of a symmetric positive semi-definite matrix, or its pseudo-inverse when it is singular
+// to working precision (then *regular is false). Scaled by its diagonal first, so that parameters
+// in mm and in radians compare.
+Eigen::MatrixXd symmetric_inverse(const Eigen::MatrixXd& H, bool* regular) {
+  const Eigen::Index n = H.rows();
+  Eigen::VectorXd scale(n);
+  for (Eigen::Index i = 0; i < n; ++i) scale(i) = H(i, i) > 0 ? 1 / std::sqrt(H(i, i)) : 1.0;
+  const Eigen::MatrixXd Hs = scale.asDiagonal() * H * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Hs);
+  const Eigen::VectorXd& values = eig.eigenvalues();
+  const double largest = n > 0 ? values.cwiseAbs().maxCoeff() : 0;
+  const double cutoff = 1e-14 * largest;
+  *regular = n == 0 || values.minCoeff() > cutoff;
+  Eigen::VectorXd inv(n);
+  for (Eigen::Index i = 0; i < n; ++i) inv(i) = values(i) > cutoff ? 1 / values(i) : 0;
+  const Eigen::MatrixXd V = eig.eigenvectors();
+  return scale.asDiagonal() * (V * inv.asDiagonal() * V.transpose()) * scale.asDiagonal();
 }
 
 class ProgressCallback : public ceres::IterationCallback {
@@ -261,13 +309,13 @@ double median_of(std::vector<double> v) {
   return v[mid];
 }
 
-double board_normal_spread_deg(const RigState& state) {
+double board_normal_spread_deg(const std::vector<Pose>& poses) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Pose& p : state.board_to_master) mean += p.R.col(2);
+  for (const Pose& p : poses) mean += p.R.col(2);
   if (mean.norm() == 0) return 180;
   mean.normalize();
   double spread = 0;
-  for (const Pose& p : state.board_to_master) {
+  for (const Pose& p : poses) {
     spread = std::max(spread, std::acos(std::clamp(p.R.col(2).dot(mean), -1.0, 1.0)) * 180 / M_PI);
   }
   return spread;
@@ -307,23 +355,23 @@ void validate_rig_problem(const RigProblem& problem) {
     }
   }
 
-  std::set<std::pair<int, int>> seen;
+  std::set<std::pair<int, int>> seen, seen_intrinsic;
   std::vector<int> views(num_cameras, 0);
   std::map<int, std::vector<int>> cameras_of_set;
-  for (const RigObservation& obs : problem.observations) {
+  auto check = [&](const RigObservation& obs, bool intrinsic) {
+    const std::string set_name = (intrinsic ? "intrinsic set " : "set ") + std::to_string(obs.set);
     if (obs.camera < 0 || obs.camera >= num_cameras) {
-      throw RigCalibrationError(RigErrorKind::kInvalidInput, "set " + std::to_string(obs.set) +
-                                                                 ": observation of unknown camera index " +
-                                                                 std::to_string(obs.camera));
+      throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                set_name + ": observation of unknown camera index " + std::to_string(obs.camera));
     }
     const RigCamera& cam = problem.cameras[obs.camera];
-    const std::string where = "set " + std::to_string(obs.set) + ", camera " + cam.name;
+    const std::string where = set_name + ", camera " + cam.name;
     if (obs.ids.size() != obs.pixels.size()) {
       throw RigCalibrationError(RigErrorKind::kInvalidInput, where + ": " + std::to_string(obs.ids.size()) +
                                                                  " ids but " + std::to_string(obs.pixels.size()) +
                                                                  " pixels", {cam.name});
     }
-    if (!seen.insert({obs.set, obs.camera}).second) {
+    if (!(intrinsic ? seen_intrinsic : seen).insert({obs.set, obs.camera}).second) {
       throw RigCalibrationError(RigErrorKind::kInvalidInput, where + ": observed twice", {cam.name});
     }
     std::set<int> ids;
@@ -346,11 +394,13 @@ void validate_rig_problem(const RigProblem& problem) {
         throw RigCalibrationError(RigErrorKind::kBadCorner, msg.str(), {cam.name});
       }
     }
-    if (obs.ids.size() >= 4) {
+    if (!intrinsic && obs.ids.size() >= 4) {
       ++views[obs.camera];
       cameras_of_set[obs.set].push_back(obs.camera);
     }
-  }
+  };
+  for (const RigObservation& obs : problem.observations) check(obs, false);
+  for (const RigObservation& obs : problem.intrinsic_observations) check(obs, true);
 
   std::vector<std::string> few;
   std::string detail;
@@ -427,6 +477,33 @@ std::vector<ObservationResiduals> rig_residuals(const RigProblem& problem, const
   return out;
 }
 
+std::vector<ObservationResiduals> rig_intrinsic_residuals(const RigProblem& problem, const RigState& state) {
+  std::vector<ObservationResiduals> out;
+  for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+    const RigObservation& obs = problem.intrinsic_observations[o];
+    ObservationResiduals r;
+    r.set = obs.set;
+    r.camera = obs.camera;
+    r.ids = obs.ids;
+    r.after.assign(obs.ids.size(), Eigen::Vector2d::Zero());
+    r.outlier.assign(obs.ids.size(), false);
+    r.projected.assign(obs.ids.size(), false);
+    if (o < state.intrinsic_board_to_camera.size() && state.intrinsic_board_to_camera[o].t.allFinite()) {
+      const Pose& A = state.intrinsic_board_to_camera[o];
+      const double* intr = state.intrinsics[obs.camera].p.data();
+      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+        Eigen::Vector2d px;
+        if (project_camera_point<double>(intr, A * problem.board.corner(obs.ids[k]), &px)) {
+          r.after[k] = obs.pixels[k] - px;
+          r.projected[k] = true;
+        }
+      }
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
 RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& options) {
   std::vector<std::string> warnings;
   const RigState start = initialize_rig(problem, &warnings);
@@ -458,6 +535,14 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
       static_cast<int>(start.intrinsics.size()) != num_cameras || start.set_ids.size() != start.board_to_master.size()) {
     throw RigCalibrationError(RigErrorKind::kInvalidInput, "start state does not match the rig");
   }
+  // Intrinsic views inform only the intrinsics: with them fixed they are left out.
+  const bool intrinsic_views = options.refine_intrinsics && !problem.intrinsic_observations.empty();
+  if (intrinsic_views && start.intrinsic_board_to_camera.size() != problem.intrinsic_observations.size()) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                              "start state has " + std::to_string(start.intrinsic_board_to_camera.size()) +
+                                  " intrinsic-set poses for " + std::to_string(problem.intrinsic_observations.size()) +
+                                  " intrinsic observations");
+  }
   RigSolution sol;
   sol.initial = start;
   sol.state = start;
@@ -470,21 +555,57 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     sol.warnings.push_back("n was requested but no back camera sees the print through glass of thickness > 0: "
                            "n is not estimated");
   }
-  const double spread = board_normal_spread_deg(start);
-  if (spread < options.min_view_spread_deg) {
-    std::ostringstream msg;
-    msg.precision(3);
-    msg << "all board orientations lie within " << spread << " deg of one another";
-    if (estimate_n || estimate_d || options.refine_intrinsics) {
-      msg << ": parallel views cannot determine " << (options.refine_intrinsics ? "the intrinsics" : "n or d")
-          << "; tilt the board between sets (by " << options.min_view_spread_deg << " deg or more)";
-      throw RigCalibrationError(RigErrorKind::kParallelViews, msg.str());
+  {
+    // n and d need tilt between the global sets; a camera's intrinsics need it between its views.
+    const double spread = board_normal_spread_deg(start.board_to_master);
+    std::string flat_camera;
+    double flat_spread = 180;
+    if (options.refine_intrinsics) {
+      for (int k = 0; k < num_cameras; ++k) {
+        std::vector<Pose> views;
+        for (const RigObservation& obs : problem.observations) {
+          const int sp = start.set_position(obs.set);
+          if (obs.camera == k && sp >= 0) views.push_back(start.camera_from_master[k] * start.board_to_master[sp]);
+        }
+        if (intrinsic_views) {
+          for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+            const Pose& A = start.intrinsic_board_to_camera[o];
+            if (problem.intrinsic_observations[o].camera == k && A.t.allFinite()) views.push_back(A);
+          }
+        }
+        const double camera_spread = board_normal_spread_deg(views);
+        if (camera_spread < flat_spread) {
+          flat_spread = camera_spread;
+          flat_camera = problem.cameras[k].name;
+        }
+      }
     }
-    sol.warnings.push_back(msg.str() + " (parallel views)");
+    const bool flat_glass = spread < options.min_view_spread_deg;
+    const bool flat_intrinsics = options.refine_intrinsics && flat_spread < options.min_view_spread_deg;
+    if (flat_glass || flat_intrinsics) {
+      std::ostringstream msg;
+      msg.precision(3);
+      if (flat_intrinsics && !(flat_glass && (estimate_n || estimate_d))) {
+        msg << "all views of camera " << flat_camera << " lie within " << flat_spread << " deg of one another";
+      } else {
+        msg << "all board orientations lie within " << spread << " deg of one another";
+      }
+      if ((flat_glass && (estimate_n || estimate_d)) || flat_intrinsics) {
+        msg << ": parallel views cannot determine " << (flat_intrinsics ? "the intrinsics" : "n or d")
+            << "; tilt the board between sets (by " << options.min_view_spread_deg << " deg or more)";
+        throw RigCalibrationError(RigErrorKind::kParallelViews, msg.str(),
+                                  flat_intrinsics ? std::vector<std::string>{flat_camera} : std::vector<std::string>{});
+      }
+      sol.warnings.push_back(msg.str() + " (parallel views)");
+    }
   }
 
   sol.residuals = rig_residuals(problem, start, options.model_refraction);
   for (auto& r : sol.residuals) r.before = r.after;
+  if (intrinsic_views) {
+    sol.intrinsic_residuals = rig_intrinsic_residuals(problem, start);
+    for (auto& r : sol.intrinsic_residuals) r.before = r.after;
+  }
   {
     double sum = 0;
     int count = 0;
@@ -499,61 +620,85 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   }
 
   Params params(start);
-  std::vector<std::vector<bool>> excluded;
+  // Corners left out: [0] global observations, [1] intrinsic observations.
+  std::vector<std::vector<bool>> excluded, excluded_intrinsic;
   for (const RigObservation& obs : problem.observations) excluded.emplace_back(obs.ids.size(), false);
+  for (const RigObservation& obs : problem.intrinsic_observations) excluded_intrinsic.emplace_back(obs.ids.size(), false);
 
   std::unique_ptr<ceres::LossFunction> loss;
   if (options.loss == RobustLossKind::kHuber) loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
   if (options.loss == RobustLossKind::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
+  LensModelManifold lens_manifold(options.lens);
 
   std::unique_ptr<ceres::Problem> ceres_problem;
-  std::vector<ObservationResiduals> final_residuals;
+  std::vector<ObservationResiduals> final_residuals, final_intrinsic_residuals;
   int num_corners = 0;
   double cost = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (int round = 0;; ++round) {
     ceres::Problem::Options popts;
     popts.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres_problem = std::make_unique<ceres::Problem>(popts);
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     num_corners = 0;
+    // One view's corners as residual blocks (one per corner with a robust loss, which must see
+    // each corner's residual alone); the closed-form Jacobian (rig_reprojection_cost.h).
+    auto add_view = [&](const RigObservation& obs, const std::vector<bool>& out, const std::vector<double*>& blocks,
+                        bool cam_block, bool glass, Side side) {
+      std::vector<Eigen::Vector3d> points;
+      std::vector<Eigen::Vector2d> pixels;
+      auto add = [&]() {
+        if (points.empty()) return;
+        num_corners += static_cast<int>(points.size());
+        ceres_problem->AddResidualBlock(new RigReprojectionCost(true, cam_block, glass, std::move(points),
+                                                                std::move(pixels), side, params.intrinsics[obs.camera]),
+                                        loss.get(), blocks);
+        points.clear();
+        pixels.clear();
+      };
+      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+        if (out[k]) continue;
+        points.push_back(problem.board.corner(obs.ids[k]));
+        pixels.push_back(obs.pixels[k]);
+        if (loss) add();
+      }
+      add();
+    };
     for (std::size_t o = 0; o < problem.observations.size(); ++o) {
       const RigObservation& obs = problem.observations[o];
       const int sp = start.set_position(obs.set);
       if (sp < 0) continue;
       const bool glass = through_glass(problem, options, obs.camera);
       const bool cam_block = obs.camera != problem.master;
-      const std::vector<double*> blocks =
-          observation_blocks(params, obs.camera, sp, options.refine_intrinsics, cam_block, glass);
-      std::vector<Eigen::Vector3d> points;
-      std::vector<Eigen::Vector2d> pixels;
-      auto add = [&]() {
-        if (points.empty()) return;
-        num_corners += static_cast<int>(points.size());
-        // Closed-form Jacobians where the intrinsics are fixed; autodiff when they are refined.
-        ceres::CostFunction* cost =
-            options.refine_intrinsics
-                ? make_rig_reprojection_error<true>(cam_block, glass, std::move(points), std::move(pixels),
-                                                    problem.cameras[obs.camera].side, params.intrinsics[obs.camera])
-                : new RigReprojectionCost(cam_block, glass, std::move(points), std::move(pixels),
-                                          problem.cameras[obs.camera].side, params.intrinsics[obs.camera]);
-        ceres_problem->AddResidualBlock(cost, loss.get(), blocks);
-        points.clear();
-        pixels.clear();
-      };
-      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
-        if (excluded[o][k]) continue;
-        points.push_back(problem.board.corner(obs.ids[k]));
-        pixels.push_back(obs.pixels[k]);
-        if (loss) add();  // the loss must see each corner alone
-      }
-      add();
+      add_view(obs, excluded[o], observation_blocks(params, obs.camera, sp, cam_block, glass), cam_block, glass,
+               problem.cameras[obs.camera].side);
       ordering->AddElementToGroup(params.board[sp].data(), 0);
+      ordering->AddElementToGroup(params.intrinsics[obs.camera].data(), 1);
       if (cam_block) ordering->AddElementToGroup(params.camera[obs.camera].data(), 1);
-      if (options.refine_intrinsics) ordering->AddElementToGroup(params.intrinsics[obs.camera].data(), 1);
       if (glass) {
         ordering->AddElementToGroup(&params.n, 1);
         ordering->AddElementToGroup(&params.d, 1);
+      }
+    }
+    if (intrinsic_views) {
+      // The print faces the camera: a direct view with a board pose of its own (board -> camera).
+      for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+        const RigObservation& obs = problem.intrinsic_observations[o];
+        if (!start.intrinsic_board_to_camera[o].t.allFinite()) continue;
+        const std::vector<double*> blocks{params.intrinsics[obs.camera].data(), params.intrinsic_board[o].data()};
+        add_view(obs, excluded_intrinsic[o], blocks, false, false, Side::kFront);
+        ordering->AddElementToGroup(params.intrinsic_board[o].data(), 0);
+        ordering->AddElementToGroup(params.intrinsics[obs.camera].data(), 1);
+      }
+    }
+    for (int k = 0; k < num_cameras; ++k) {
+      double* intr = params.intrinsics[k].data();
+      if (!ceres_problem->HasParameterBlock(intr)) continue;
+      if (options.refine_intrinsics) {
+        ceres_problem->SetManifold(intr, &lens_manifold);
+      } else {
+        ceres_problem->SetParameterBlockConstant(intr);
       }
     }
     if (ceres_problem->HasParameterBlock(&params.n) && !estimate_n) ceres_problem->SetParameterBlockConstant(&params.n);
@@ -594,26 +739,34 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
 
     // Outliers: residual norms against a sigma from their median (Rayleigh: median = 1.1774 sigma).
     final_residuals = rig_residuals(problem, sol.state, options.model_refraction);
-    const auto& residuals = final_residuals;
+    if (intrinsic_views) final_intrinsic_residuals = rig_intrinsic_residuals(problem, sol.state);
     std::vector<double> norms;
-    for (std::size_t o = 0; o < residuals.size(); ++o) {
-      for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
-        if (!excluded[o][k] && residuals[o].projected[k]) norms.push_back(residuals[o].after[k].norm());
+    auto collect = [&](const std::vector<ObservationResiduals>& residuals, const std::vector<std::vector<bool>>& out) {
+      for (std::size_t o = 0; o < residuals.size(); ++o) {
+        for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
+          if (!out[o][k] && residuals[o].projected[k]) norms.push_back(residuals[o].after[k].norm());
+        }
       }
-    }
+    };
+    collect(final_residuals, excluded);
+    collect(final_intrinsic_residuals, excluded_intrinsic);
     cost = 0;
     for (double x : norms) cost += 0.5 * x * x;
     if (options.outlier_sigmas <= 0) break;
     const double sigma = median_of(norms) / std::sqrt(2 * std::log(2.0));
     const double threshold = std::max(options.outlier_sigmas * sigma, options.outlier_min_px);
     bool found = false;
-    for (std::size_t o = 0; o < residuals.size(); ++o) {
-      for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
-        if (excluded[o][k] || !residuals[o].projected[k] || residuals[o].after[k].norm() <= threshold) continue;
-        excluded[o][k] = true;
-        found = true;
+    auto reject = [&](const std::vector<ObservationResiduals>& residuals, std::vector<std::vector<bool>>* out) {
+      for (std::size_t o = 0; o < residuals.size(); ++o) {
+        for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
+          if ((*out)[o][k] || !residuals[o].projected[k] || residuals[o].after[k].norm() <= threshold) continue;
+          (*out)[o][k] = true;
+          found = true;
+        }
       }
-    }
+    };
+    reject(final_residuals, &excluded);
+    reject(final_intrinsic_residuals, &excluded_intrinsic);
     if (!found || round >= options.max_outlier_rounds) break;
   }
   sol.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -650,80 +803,137 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   sol.final_rms_px = sol.overall.rms_px;
   for (int k = 0; k < num_cameras; ++k) sol.per_camera.push_back(stats_of(cam_norms[k], cam_out[k]));
   for (std::size_t s = 0; s < set_norms.size(); ++s) sol.per_set.push_back(stats_of(set_norms[s], set_out[s]));
+  int num_residual_corners = static_cast<int>(all_norms.size());
+  if (intrinsic_views) {
+    std::vector<std::vector<double>> intr_norms(num_cameras);
+    std::vector<int> intr_out(num_cameras, 0);
+    for (std::size_t o = 0; o < final_intrinsic_residuals.size(); ++o) {
+      ObservationResiduals& r = sol.intrinsic_residuals[o];
+      r.after = final_intrinsic_residuals[o].after;
+      r.projected = final_intrinsic_residuals[o].projected;
+      for (std::size_t k = 0; k < r.after.size(); ++k) {
+        r.outlier[k] = excluded_intrinsic[o][k];
+        if (!r.projected[k]) continue;
+        if (excluded_intrinsic[o][k]) {
+          ++intr_out[r.camera];
+        } else {
+          intr_norms[r.camera].push_back(r.after[k].norm());
+        }
+      }
+    }
+    for (int k = 0; k < num_cameras; ++k) {
+      sol.per_camera_intrinsic.push_back(stats_of(intr_norms[k], intr_out[k]));
+      num_residual_corners += static_cast<int>(intr_norms[k].size());
+    }
+  }
 
-  // Covariance of the global parameters, board poses marginalised.
+  // Covariance of the global parameters, board poses eliminated (marginalised, not held fixed).
   sol.camera_sigma.assign(num_cameras, CameraSigma{});
   sol.index = {sol.state.index, 0, estimate_n};
   sol.thickness_mm = {sol.state.thickness_mm, 0, estimate_d};
   RigCovariance& cov = sol.covariance;
   cov.camera_offset.assign(num_cameras, -1);
   cov.intrinsics_offset.assign(num_cameras, -1);
-  std::vector<const double*> blocks;
-  std::vector<int> block_size;
-  auto add_block = [&](const double* p, int size, const std::vector<std::string>& names) {
-    blocks.push_back(p);
-    block_size.push_back(size);
+  // Roles of the blocks: global columns in the tangent space (`tangent`), the reported layout
+  // (`cov.names`) in the ambient one; the intrinsics' basis maps one to the other.
+  std::map<const double*, BlockRole> roles;
+  const Eigen::MatrixXd lens_basis = lens_model_basis(options.lens);
+  int tangent = 0;
+  std::vector<std::pair<int, int>> tangent_to_ambient;  // per global block: (tangent col, ambient row)
+  std::vector<Eigen::MatrixXd> block_basis;
+  auto add_global = [&](const double* p, int size, const std::vector<std::string>& names, const Eigen::MatrixXd& basis) {
+    BlockRole role;
+    role.col = tangent;
+    role.basis = basis;
+    roles[p] = role;
+    tangent_to_ambient.emplace_back(tangent, static_cast<int>(cov.names.size()));
+    block_basis.push_back(basis.size() ? basis : Eigen::MatrixXd::Identity(size, size));
+    tangent += basis.size() ? static_cast<int>(basis.cols()) : size;
     cov.names.insert(cov.names.end(), names.begin(), names.end());
   };
   for (int k = 0; k < num_cameras; ++k) {
     if (k == problem.master || !ceres_problem->HasParameterBlock(params.camera[k].data())) continue;
     cov.camera_offset[k] = static_cast<int>(cov.names.size());
     const std::string& c = problem.cameras[k].name;
-    add_block(params.camera[k].data(), 6, {c + ".rx", c + ".ry", c + ".rz", c + ".tx", c + ".ty", c + ".tz"});
+    add_global(params.camera[k].data(), 6, {c + ".rx", c + ".ry", c + ".rz", c + ".tx", c + ".ty", c + ".tz"}, {});
   }
   if (estimate_n) {
     cov.index_offset = static_cast<int>(cov.names.size());
-    add_block(&params.n, 1, {"n"});
+    add_global(&params.n, 1, {"n"}, {});
   }
   if (estimate_d) {
     cov.thickness_offset = static_cast<int>(cov.names.size());
-    add_block(&params.d, 1, {"d"});
+    add_global(&params.d, 1, {"d"}, {});
   }
-  if (options.refine_intrinsics) {
-    static const char* kNames[kNumIntrinsics] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
-    for (int k = 0; k < num_cameras; ++k) {
-      if (!ceres_problem->HasParameterBlock(params.intrinsics[k].data())) continue;
+  static const char* kNames[kNumIntrinsics] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+  const bool intrinsics_term = !options.refine_intrinsics && !options.intrinsics_covariance.empty();
+  int num_extra = 0;
+  std::vector<int> extra_col(num_cameras, -1);
+  for (int k = 0; k < num_cameras; ++k) {
+    const double* intr = params.intrinsics[k].data();
+    if (!ceres_problem->HasParameterBlock(intr)) continue;
+    if (options.refine_intrinsics) {
       cov.intrinsics_offset[k] = static_cast<int>(cov.names.size());
       std::vector<std::string> names;
       for (const char* n : kNames) names.push_back(problem.cameras[k].name + "." + n);
-      add_block(params.intrinsics[k].data(), kNumIntrinsics, names);
+      add_global(intr, kNumIntrinsics, names, lens_basis);
+    } else if (intrinsics_term) {
+      BlockRole role;
+      role.extra = extra_col[k] = num_extra;
+      roles[intr] = role;
+      num_extra += kNumIntrinsics;
     }
+  }
+  int num_eliminated = 0;
+  for (auto& b : params.board) {
+    if (ceres_problem->HasParameterBlock(b.data())) roles[b.data()].eliminate = num_eliminated++;
+  }
+  for (auto& b : params.intrinsic_board) {
+    if (ceres_problem->HasParameterBlock(b.data())) roles[b.data()].eliminate = num_eliminated++;
   }
   int num_free = 0;
   {
     std::vector<double*> all;
     ceres_problem->GetParameterBlocks(&all);
     for (double* p : all) {
-      if (!ceres_problem->IsParameterBlockConstant(p)) num_free += ceres_problem->ParameterBlockSize(p);
+      if (!ceres_problem->IsParameterBlockConstant(p)) num_free += ceres_problem->ParameterBlockTangentSize(p);
     }
   }
-  const int dof = 2 * static_cast<int>(all_norms.size()) - num_free;
+  const int dof = 2 * num_residual_corners - num_free;
   cov.noise_px = options.noise_px > 0 ? options.noise_px : (dof > 0 ? std::sqrt(2 * cost / dof) : 0);
 
-  if (options.compute_covariance && !blocks.empty()) {
+  if (options.compute_covariance && !cov.names.empty()) {
     const int dim = static_cast<int>(cov.names.size());
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> unit(dim, dim);
-    ceres::Covariance::Options copts;
-    copts.num_threads = options.num_threads;
-    copts.algorithm_type = ceres::SPARSE_QR;
-    ceres::Covariance qr(copts);
-    bool ok = qr.Compute(blocks, ceres_problem.get()) && qr.GetCovarianceMatrix(blocks, unit.data());
-    cov.valid = ok;
-    if (!ok) {
-      // Rank deficient: the pseudo-inverse still shows which directions are free (huge sigma).
-      copts.algorithm_type = ceres::DENSE_SVD;
-      copts.null_space_rank = -1;
-      ceres::Covariance svd(copts);
-      ok = svd.Compute(blocks, ceres_problem.get()) && svd.GetCovarianceMatrix(blocks, unit.data());
+    const ReducedNormalEquations normal =
+        reduce_normal_equations(*ceres_problem, roles, num_eliminated, tangent, num_extra);
+    bool regular = false;
+    const Eigen::MatrixXd H_inv = symmetric_inverse(normal.H, &regular);
+    // Tangent -> reported (ambient) layout.
+    Eigen::MatrixXd T = Eigen::MatrixXd::Zero(dim, tangent);
+    for (std::size_t b = 0; b < tangent_to_ambient.size(); ++b) {
+      const auto [tc, ar] = tangent_to_ambient[b];
+      T.block(ar, tc, block_basis[b].rows(), block_basis[b].cols()) = block_basis[b];
+    }
+    const Eigen::MatrixXd unit = T * H_inv * T.transpose();
+    cov.valid = regular && normal.ok && unit.allFinite();
+    const bool ok = unit.allFinite();
+    if (!cov.valid) {
       sol.warnings.push_back("the Jacobian is rank deficient: the geometry does not determine every parameter" +
                              std::string(ok ? " (sigmas from the pseudo-inverse)" : ""));
     }
     if (ok) {
       cov.matrix = unit * (cov.noise_px * cov.noise_px);
-      if (!options.refine_intrinsics && !options.intrinsics_covariance.empty()) {
-        const Eigen::MatrixXd term = intrinsics_covariance_term(problem, options, sol.state, excluded, cov, estimate_n,
-                                                                estimate_d, loss.get());
-        if (term.allFinite()) {
+      if (intrinsics_term) {
+        // d theta / d I = -(J_theta^T J_theta)^-1 J_theta^T J_I, reduced to the global rows; the
+        // cameras' intrinsics are independent estimates, so Sigma_I is block diagonal.
+        const Eigen::MatrixXd S = -(T * H_inv * normal.B);
+        Eigen::MatrixXd term = Eigen::MatrixXd::Zero(dim, dim);
+        for (int k = 0; k < num_cameras; ++k) {
+          if (extra_col[k] < 0) continue;
+          const auto S_k = S.middleCols<kNumIntrinsics>(extra_col[k]);
+          term += S_k * options.intrinsics_covariance[static_cast<std::size_t>(k)] * S_k.transpose();
+        }
+        if (term.allFinite() && regular) {
           cov.matrix += term;
           cov.includes_intrinsics = true;
         } else {

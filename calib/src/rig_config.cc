@@ -175,9 +175,13 @@ QualityConfig parse_quality(const Value& v) {
 }
 
 CalibrationConfig parse_calibration(const Value& v) {
-  const Map m = v.map({"fix_aspect_ratio", "fix_k3", "fix_tangential", "refine_intrinsics", "robust_loss",
+  const Map m = v.map({"method", "fix_aspect_ratio", "fix_k3", "fix_tangential", "refine_intrinsics", "robust_loss",
                        "loss_scale_px", "outlier_sigmas"});
   CalibrationConfig c;
+  if (auto x = m.optional("method")) {
+    c.method = parse_enum<CalibrationMethod>(
+        *x, {{"joint", CalibrationMethod::kJoint}, {"two-stage", CalibrationMethod::kTwoStage}});
+  }
   if (auto x = m.optional("fix_aspect_ratio")) c.fix_aspect_ratio = x->boolean();
   if (auto x = m.optional("fix_k3")) c.fix_k3 = x->boolean();
   if (auto x = m.optional("fix_tangential")) c.fix_tangential = x->boolean();
@@ -205,6 +209,10 @@ std::string resolve(const std::filesystem::path& dir, const std::string& p) {
 }  // namespace
 
 const char* to_string(Side side) { return side == Side::kFront ? "front" : "back"; }
+const char* to_string(CalibrationMethod method) {
+  return method == CalibrationMethod::kJoint ? "joint" : "two-stage";
+}
+
 const char* to_string(RobustLossKind loss) {
   switch (loss) {
     case RobustLossKind::kNone:
@@ -393,6 +401,8 @@ void emit_rig_config(YAML::Emitter& out, const RigConfig& rig) {
   const CalibrationConfig& c = rig.calibration;
   emit_key(out, "calibration");
   out << YAML::BeginMap;
+  emit_key(out, "method");
+  emit_string(out, to_string(c.method));
   emit_key(out, "fix_aspect_ratio");
   out << c.fix_aspect_ratio;
   emit_key(out, "fix_k3");

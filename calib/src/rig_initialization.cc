@@ -74,90 +74,101 @@ Eigen::Vector3d component_median(std::vector<Eigen::Vector3d> vectors) {
   return out;
 }
 
+namespace {
+
+// Step 1 for one view; false (with a warning) when PnP fails.
+bool pnp_view(const RigProblem& problem, const RigObservation& obs, const std::string& set_name, ViewPose* out,
+              std::vector<std::string>* warnings) {
+  const RigCamera& cam = problem.cameras[obs.camera];
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> normalized;
+  bool undistorted = true;
+  for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+    const Eigen::Vector3d P = problem.board.corner(obs.ids[k]);
+    Eigen::Vector2d xn;
+    if (!pixel_to_normalized(cam.intrinsics.p.data(), obs.pixels[k], &xn)) {
+      undistorted = false;
+      break;
+    }
+    object.emplace_back(P.x(), P.y(), P.z());
+    normalized.emplace_back(xn.x(), xn.y());
+  }
+  std::ostringstream where;
+  where << set_name << " " << obs.set << ", camera " << cam.name;
+  if (!undistorted) {
+    if (warnings) warnings->push_back(where.str() + ": corners could not be undistorted; view skipped");
+    return false;
+  }
+  // Planar target: both IPPE solutions (one of them can be a mirror-like wrong pose, e.g. for a
+  // symmetric view), scored by the pixel residual; Levenberg-Marquardt only when neither fits,
+  // since it costs seven times IPPE and the bundle adjustment refines anyway.
+  const cv::Mat I = cv::Mat::eye(3, 3, CV_64F);
+  std::vector<Pose> candidates;
+  auto add_candidates = [&](const std::vector<cv::Mat>& rvecs, const std::vector<cv::Mat>& tvecs) {
+    for (std::size_t c = 0; c < rvecs.size(); ++c) {
+      const cv::Mat r = rvecs[c].reshape(1, 3), t = tvecs[c].reshape(1, 3);
+      Pose pose{angle_axis_to_rotation(Eigen::Vector3d(r.at<double>(0), r.at<double>(1), r.at<double>(2))),
+                Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2))};
+      if (pose.R.allFinite() && pose.t.allFinite()) candidates.push_back(pose);
+    }
+  };
+  auto pixel_rms = [&](const Pose& pose) {
+    double sum = 0;
+    int count = 0;
+    for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+      Eigen::Vector2d px;
+      if (!project_camera_point<double>(cam.intrinsics.p.data(), pose * problem.board.corner(obs.ids[k]), &px)) {
+        return std::numeric_limits<double>::infinity();
+      }
+      sum += (px - obs.pixels[k]).squaredNorm();
+      ++count;
+    }
+    return std::sqrt(sum / count);
+  };
+  ViewPose view;
+  view.set = obs.set;
+  view.camera = obs.camera;
+  view.rms_px = std::numeric_limits<double>::infinity();
+  auto pick = [&]() {
+    for (const Pose& c : candidates) {
+      const double rms = pixel_rms(c);
+      if (rms < view.rms_px) {
+        view.rms_px = rms;
+        view.board_to_camera = c;
+      }
+    }
+  };
+  try {
+    std::vector<cv::Mat> rvecs, tvecs;
+    cv::solvePnPGeneric(object, normalized, I, cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
+    add_candidates(rvecs, tvecs);
+    pick();
+    if (!(view.rms_px < 5.0)) {
+      std::vector<cv::Mat> rv, tv;
+      cv::solvePnPGeneric(object, normalized, I, cv::noArray(), rv, tv, false, cv::SOLVEPNP_ITERATIVE);
+      for (std::size_t c = 0; c < rv.size(); ++c) cv::solvePnPRefineLM(object, normalized, I, cv::noArray(), rv[c], tv[c]);
+      candidates.clear();
+      add_candidates(rv, tv);
+      pick();
+    }
+  } catch (const cv::Exception&) {
+    candidates.clear();
+  }
+  if (!std::isfinite(view.rms_px)) {
+    if (warnings) warnings->push_back(where.str() + ": PnP failed or put the board behind the camera; view skipped");
+    return false;
+  }
+  *out = view;
+  return true;
+}
+
+}  // namespace
+
 std::vector<ViewPose> pnp_views(const RigProblem& problem, std::vector<std::string>* warnings) {
   std::vector<ViewPose> views;
   for (const RigObservation& obs : problem.observations) {
-    if (obs.ids.size() < 4) continue;
-    const RigCamera& cam = problem.cameras[obs.camera];
-    std::vector<cv::Point3d> object;
-    std::vector<cv::Point2d> normalized;
-    bool undistorted = true;
-    for (std::size_t k = 0; k < obs.ids.size(); ++k) {
-      const Eigen::Vector3d P = problem.board.corner(obs.ids[k]);
-      Eigen::Vector2d xn;
-      if (!pixel_to_normalized(cam.intrinsics.p.data(), obs.pixels[k], &xn)) {
-        undistorted = false;
-        break;
-      }
-      object.emplace_back(P.x(), P.y(), P.z());
-      normalized.emplace_back(xn.x(), xn.y());
-    }
-    std::ostringstream where;
-    where << "set " << obs.set << ", camera " << cam.name;
-    if (!undistorted) {
-      if (warnings) warnings->push_back(where.str() + ": corners could not be undistorted; view skipped");
-      continue;
-    }
-    // Planar target: both IPPE solutions (one of them can be a mirror-like wrong pose, e.g. for a
-    // symmetric view), scored by the pixel residual; Levenberg-Marquardt only when neither fits,
-    // since it costs seven times IPPE and the bundle adjustment refines anyway.
-    const cv::Mat I = cv::Mat::eye(3, 3, CV_64F);
-    std::vector<Pose> candidates;
-    auto add_candidates = [&](const std::vector<cv::Mat>& rvecs, const std::vector<cv::Mat>& tvecs) {
-      for (std::size_t c = 0; c < rvecs.size(); ++c) {
-        const cv::Mat r = rvecs[c].reshape(1, 3), t = tvecs[c].reshape(1, 3);
-        Pose pose{angle_axis_to_rotation(Eigen::Vector3d(r.at<double>(0), r.at<double>(1), r.at<double>(2))),
-                  Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2))};
-        if (pose.R.allFinite() && pose.t.allFinite()) candidates.push_back(pose);
-      }
-    };
-    auto pixel_rms = [&](const Pose& pose) {
-      double sum = 0;
-      int count = 0;
-      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
-        Eigen::Vector2d px;
-        if (!project_camera_point<double>(cam.intrinsics.p.data(), pose * problem.board.corner(obs.ids[k]), &px)) {
-          return std::numeric_limits<double>::infinity();
-        }
-        sum += (px - obs.pixels[k]).squaredNorm();
-        ++count;
-      }
-      return std::sqrt(sum / count);
-    };
     ViewPose view;
-    view.set = obs.set;
-    view.camera = obs.camera;
-    view.rms_px = std::numeric_limits<double>::infinity();
-    auto pick = [&]() {
-      for (const Pose& c : candidates) {
-        const double rms = pixel_rms(c);
-        if (rms < view.rms_px) {
-          view.rms_px = rms;
-          view.board_to_camera = c;
-        }
-      }
-    };
-    try {
-      std::vector<cv::Mat> rvecs, tvecs;
-      cv::solvePnPGeneric(object, normalized, I, cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
-      add_candidates(rvecs, tvecs);
-      pick();
-      if (!(view.rms_px < 5.0)) {
-        std::vector<cv::Mat> rv, tv;
-        cv::solvePnPGeneric(object, normalized, I, cv::noArray(), rv, tv, false, cv::SOLVEPNP_ITERATIVE);
-        for (std::size_t c = 0; c < rv.size(); ++c) cv::solvePnPRefineLM(object, normalized, I, cv::noArray(), rv[c], tv[c]);
-        candidates.clear();
-        add_candidates(rv, tv);
-        pick();
-      }
-    } catch (const cv::Exception&) {
-      candidates.clear();
-    }
-    if (!std::isfinite(view.rms_px)) {
-      if (warnings) warnings->push_back(where.str() + ": PnP failed or put the board behind the camera; view skipped");
-      continue;
-    }
-    views.push_back(view);
+    if (obs.ids.size() >= 4 && pnp_view(problem, obs, "set", &view, warnings)) views.push_back(view);
   }
   return views;
 }
@@ -260,6 +271,14 @@ RigState initialize_rig(const RigProblem& problem, std::vector<std::string>* war
   state.index = problem.glass.index;
   state.thickness_mm = problem.glass.thickness_mm;
   for (const RigCamera& cam : problem.cameras) state.intrinsics.push_back(cam.intrinsics);
+  // Intrinsic sets: their own board -> camera, no rig involved.
+  for (const RigObservation& obs : problem.intrinsic_observations) {
+    ViewPose view;
+    const bool ok = obs.ids.size() >= 4 && pnp_view(problem, obs, "intrinsic set", &view, warnings);
+    state.intrinsic_board_to_camera.push_back(
+        ok ? view.board_to_camera
+           : Pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())});
+  }
   return state;
 }
 

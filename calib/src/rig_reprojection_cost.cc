@@ -68,16 +68,18 @@ void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eige
 
 }  // namespace
 
-RigReprojectionCost::RigReprojectionCost(bool camera_block, bool glass_blocks, std::vector<Eigen::Vector3d> points,
-                                         std::vector<Eigen::Vector2d> pixels, Side side,
-                                         const std::array<double, kNumIntrinsics>& intrinsics)
-    : camera_block_(camera_block),
+RigReprojectionCost::RigReprojectionCost(bool intrinsics_block, bool camera_block, bool glass_blocks,
+                                         std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector2d> pixels,
+                                         Side side, const std::array<double, kNumIntrinsics>& intrinsics)
+    : intrinsics_block_(intrinsics_block),
+      camera_block_(camera_block),
       glass_blocks_(glass_blocks),
       points_(std::move(points)),
       pixels_(std::move(pixels)),
       side_(side),
       intrinsics_(intrinsics) {
   set_num_residuals(static_cast<int>(2 * points_.size()));
+  if (intrinsics_block_) mutable_parameter_block_sizes()->push_back(kNumIntrinsics);
   mutable_parameter_block_sizes()->push_back(6);
   if (camera_block_) mutable_parameter_block_sizes()->push_back(6);
   if (glass_blocks_) {
@@ -87,11 +89,14 @@ RigReprojectionCost::RigReprojectionCost(bool camera_block, bool glass_blocks, s
 }
 
 bool RigReprojectionCost::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const int camera_at = camera_block_ ? 1 : -1;
-  const int glass_at = camera_block_ ? 2 : 1;
+  const int board_at = intrinsics_block_ ? 1 : 0;
+  const int camera_at = camera_block_ ? board_at + 1 : -1;
+  const int glass_at = camera_block_ ? board_at + 2 : board_at + 1;
+  const double* intr = intrinsics_block_ ? parameters[0] : intrinsics_.data();
   const double n = glass_blocks_ ? parameters[glass_at][0] : 1.0;
   const double d = glass_blocks_ ? parameters[glass_at + 1][0] : 0.0;
-  double* J_board = jacobians ? jacobians[0] : nullptr;
+  double* J_intr = jacobians && intrinsics_block_ ? jacobians[0] : nullptr;
+  double* J_board = jacobians ? jacobians[board_at] : nullptr;
   double* J_camera = jacobians && camera_block_ ? jacobians[camera_at] : nullptr;
   double* J_n = jacobians && glass_blocks_ ? jacobians[glass_at] : nullptr;
   double* J_d = jacobians && glass_blocks_ ? jacobians[glass_at + 1] : nullptr;
@@ -100,7 +105,7 @@ bool RigReprojectionCost::Evaluate(double const* const* parameters, double* resi
   Eigen::Matrix3d R;
   Eigen::Vector3d t;
   Matrix6x12 M = Matrix6x12::Zero();
-  compose(parameters[0], camera_block_ ? parameters[camera_at] : nullptr, &R, &t,
+  compose(parameters[board_at], camera_block_ ? parameters[camera_at] : nullptr, &R, &t,
           J_board || J_camera ? &M : nullptr);
   const Eigen::Vector3d C = -R.transpose() * t;
   // The camera must be on its side of the glass (board_point_in_camera).
@@ -146,9 +151,14 @@ bool RigReprojectionCost::Evaluate(double const* const* parameters, double* resi
 
     Eigen::Vector2d px;
     Eigen::Matrix<double, 2, 3> Jp;  // d pixel / d X
-    if (!project_camera_point_with_jacobian(intrinsics_.data(), X, &px, want ? &Jp : nullptr)) return false;
+    if (!project_camera_point_with_jacobian(intr, X, &px, want ? &Jp : nullptr)) return false;
     residuals[2 * j] = pixels_[j](0) - px(0);
     residuals[2 * j + 1] = pixels_[j](1) - px(1);
+    const int row = static_cast<int>(2 * j);
+    if (J_intr) {
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kNumIntrinsics, Eigen::RowMajor>>(J_intr, rows, kNumIntrinsics)
+          .middleRows<2>(row) = -projection_intrinsics_jacobian(intr, X);
+    }
     if (!want) continue;
 
     // e = x - pi, de = -Jp dX: E_w = Jp [X]x, E_tau = -Jp (I - R dQ/dC R^T), E_n = -Jp R dQ/dn, ...
@@ -163,7 +173,6 @@ bool RigReprojectionCost::Evaluate(double const* const* parameters, double* resi
     }
     // Through M's structure (compose): for the board's rotation tau = [t]x w, for the camera's
     // tau = [t_k]x w, and the translations enter tau alone.
-    const int row = static_cast<int>(2 * j);
     if (J_board) {
       auto J = Eigen::Map<RowMajorX6>(J_board, rows, 6).middleRows<2>(row);
       J.leftCols<3>() = (E_w + E_tau * t_skew) * M.block<3, 3>(0, 0);

@@ -287,8 +287,10 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
   }
   result.residual_sigma_px = std::sqrt(ssr / dof);
 
+  // Sparse QR: the views' poses couple only through the intrinsics, and a dense SVD of the whole
+  // Jacobian cost seconds for a few dozen views of a large board.
   ceres::Covariance::Options cov_options;
-  cov_options.algorithm_type = ceres::DENSE_SVD;
+  cov_options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(cov_options);
   std::vector<std::pair<const double*, const double*>> blocks{{intr, intr}};
   for (const auto& p : poses) blocks.emplace_back(p.data(), p.data());

@@ -65,14 +65,17 @@ void print_summary(const rigcal::PipelineResult& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"rigcal-run: calibrate a captured session (refractive global bundle adjustment)"};
+  CLI::App app{"rigcal-run: calibrate a captured session (joint refractive bundle adjustment)"};
   rigcal::PipelineOptions options;
   bool json = false;
   std::string truth_path;
   app.add_option("session", options.session_dir, "Session directory (session.yaml, sets/)")->required();
   app.add_option("--config", options.rig_path, "Rig file to use instead of the one recorded in session.yaml");
   app.add_option("--intrinsics", options.intrinsics_path,
-                 "calibration.yaml whose K and dist to use instead of calibrating the intrinsic sets");
+                 "calibration.yaml whose K and dist to use, fixed, instead of estimating the intrinsics");
+  app.add_flag("--two-stage", options.two_stage,
+               "Zhang per camera on its intrinsic sets, then the global solve with those intrinsics fixed "
+               "(the paper's method), instead of the joint solve over all views (rig file: calibration.method)");
   app.add_option("--out", options.out_dir, "Output directory (default SESSION/calibration)");
   app.add_flag("--force", options.force, "Overwrite an earlier result in the output directory");
   app.add_flag("--json", json, "Print the summary as JSON");

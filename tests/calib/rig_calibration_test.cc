@@ -8,6 +8,7 @@
 #include <random>
 #include <set>
 
+#include "rigcal/calib/intrinsics_initialization.h"
 #include "rigcal/calib/rig_initialization.h"
 #include "synthetic_rig.h"
 
@@ -390,6 +391,186 @@ TEST(RigCalibration, IgnoringRefractionBiasesTheBackCameras) {
   const double bias = (s.state.camera_from_master[3].t - rig.truth.camera_from_master[3].t).norm();
   EXPECT_GT(bias, 0.5);
   EXPECT_GT(s.final_rms_px, 0.05);
+}
+
+// The joint problem (every camera's intrinsics with the rig, from every view), started as
+// rigcal-run starts it: initialize_intrinsics (Zhang on the direct views, on the refracted ones
+// for a back camera without intrinsic sets), then initialize_rig.
+struct JointCase {
+  const char* name;
+  std::vector<testing::CameraPlacement> cameras;
+  int master = 0;
+  int intrinsic_sets = 0;
+};
+
+std::vector<testing::CameraPlacement> front_only() {
+  return {{"f1", Side::kFront, 20, 0, 350, 0}, {"f2", Side::kFront, 25, 180, 380, 5}, {"f3", Side::kFront, 15, 90, 360, -2}};
+}
+std::vector<testing::CameraPlacement> back_only() {
+  return {{"b1", Side::kBack, 20, 90, 330, -3}, {"b2", Side::kBack, 30, -90, 400, 2}, {"b3", Side::kBack, 15, 0, 360, 1}};
+}
+
+testing::SyntheticRigOptions joint_rig(const JointCase& c, double noise_px, unsigned seed) {
+  testing::SyntheticRigOptions o;
+  o.cameras = c.cameras;
+  o.master = c.master;
+  o.intrinsic_sets = c.intrinsic_sets;
+  o.noise_px = noise_px;
+  o.seed = seed;
+  o.intrinsics.p[kK1] = -0.08;
+  o.intrinsics.p[kK2] = 0.05;
+  o.intrinsics.p[kP1] = 0.0005;
+  o.intrinsics.p[kP2] = -0.0003;
+  return o;
+}
+
+RigSolution solve_joint(testing::SyntheticRig* rig) {
+  IntrinsicsInitOptions init;
+  const std::vector<CameraIntrinsicsStart> starts = initialize_intrinsics(rig->problem, init);
+  for (std::size_t k = 0; k < starts.size(); ++k) rig->problem.cameras[k].intrinsics = starts[k].intrinsics;
+  RigSolveOptions options;
+  options.refine_intrinsics = true;
+  return calibrate_rig(rig->problem, options);
+}
+
+class JointProblem : public ::testing::TestWithParam<JointCase> {};
+
+TEST_P(JointProblem, ZeroNoiseRecoversTheTruth) {
+  auto rig = testing::make_synthetic_rig(joint_rig(GetParam(), 0, 3));
+  const RigSolution s = solve_joint(&rig);
+  EXPECT_TRUE(s.converged);
+  expect_truth(s, rig.truth, 1e-9);
+  if (s.index.estimated) {
+    EXPECT_NEAR(s.state.index, 1.5, 1.5e-9);
+  }
+  const auto& truth = rig.truth.intrinsics[0].p;
+  for (std::size_t k = 0; k < rig.problem.cameras.size(); ++k) {
+    const auto& p = s.state.intrinsics[k].p;
+    for (int i : {kFx, kFy, kCx, kCy}) EXPECT_NEAR(p[i], truth[i], 1e-9 * truth[i]) << "camera " << k << " " << i;
+    for (int i : {kSkew, kK1, kK2, kP1, kP2, kK3}) EXPECT_NEAR(p[i], truth[i], 1e-9) << "camera " << k << " " << i;
+    EXPECT_GE(s.covariance.intrinsics_offset[k], 0);
+  }
+  for (std::size_t o = 0; o < rig.truth.intrinsic_board_to_camera.size(); ++o) {
+    EXPECT_LT(relative_translation_error(s.state.intrinsic_board_to_camera[o], rig.truth.intrinsic_board_to_camera[o]),
+              1e-9);
+  }
+  EXPECT_LT(s.final_rms_px, 1e-7);
+  EXPECT_EQ(s.per_camera_intrinsic.size(), GetParam().intrinsic_sets > 0 ? rig.problem.cameras.size() : 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Scenarios, JointProblem,
+    ::testing::Values(JointCase{"front_only_with_intrinsic_sets", front_only(), 0, 6},
+                      JointCase{"front_only_global_sets_only", front_only(), 0, 0},
+                      JointCase{"back_only_with_intrinsic_sets", back_only(), 0, 6},
+                      JointCase{"back_only_global_sets_only", back_only(), 0, 0},
+                      JointCase{"mixed_with_intrinsic_sets", testing::four_camera_placements(), 0, 6},
+                      JointCase{"mixed_global_sets_only", testing::four_camera_placements(), 0, 0}),
+    [](const ::testing::TestParamInfo<JointCase>& info) { return std::string(info.param.name); });
+
+// The joint covariance is the estimate's: over noisy trials the squared errors of the camera
+// poses, n and the intrinsics, each normalised by its reported variance, average to about 1.
+TEST(JointProblem, NoisyErrorsAreConsistentWithTheJointCovariance) {
+  const int trials = 8;
+  double sum_pose = 0, sum_intr = 0, sum_n = 0;
+  int n_pose = 0, n_intr = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    auto rig = testing::make_synthetic_rig(
+        joint_rig(JointCase{"mixed", testing::four_camera_placements(), 0, 6}, 0.3, 200 + trial));
+    const RigSolution s = solve_joint(&rig);
+    ASSERT_TRUE(s.covariance.valid);
+    EXPECT_NEAR(s.covariance.noise_px, 0.3, 0.01);
+    for (int k = 0; k < 4; ++k) {
+      if (k > 0) {
+        const auto est = pose_to_params(s.state.camera_from_master[k]);
+        const auto tru = pose_to_params(rig.truth.camera_from_master[k]);
+        const Eigen::Matrix<double, 6, 6> C = s.covariance.camera_pose(k);
+        for (int i = 0; i < 6; ++i) {
+          sum_pose += std::pow(est[i] - tru[i], 2) / C(i, i);
+          ++n_pose;
+        }
+      }
+      const int off = s.covariance.intrinsics_offset[k];
+      for (int i : {kFx, kFy, kCx, kCy, kK1, kK2, kP1, kP2, kK3}) {
+        const double var = s.covariance.matrix(off + i, off + i);
+        sum_intr += std::pow(s.state.intrinsics[k].p[i] - rig.truth.intrinsics[k].p[i], 2) / var;
+        ++n_intr;
+      }
+      EXPECT_EQ(s.covariance.matrix(off + kSkew, off + kSkew), 0.0);  // the lens model fixes the skew
+      EXPECT_NEAR(s.camera_sigma[k].intrinsics[kFx], std::sqrt(s.covariance.matrix(off + kFx, off + kFx)), 1e-15);
+    }
+    sum_n += std::pow(s.state.index - 1.5, 2) / std::pow(s.index.sigma, 2);
+  }
+  // 8 trials x 18 pose and 36 intrinsic components: mean z^2 is 1 within sampling error.
+  EXPECT_GT(sum_pose / n_pose, 0.5);
+  EXPECT_LT(sum_pose / n_pose, 1.6);
+  EXPECT_GT(sum_intr / n_intr, 0.6);
+  EXPECT_LT(sum_intr / n_intr, 1.5);
+  EXPECT_LT(sum_n / trials, 4.0);
+}
+
+// A fixed aspect ratio keeps fy = fx through the joint solve; a fixed k3 and tangential stay 0.
+TEST(JointProblem, LensModelSwitchesHoldTheirParameters) {
+  auto opts = joint_rig(JointCase{"mixed", testing::four_camera_placements(), 0, 4}, 0.2, 9);
+  opts.intrinsics.p[kP1] = opts.intrinsics.p[kP2] = 0;
+  auto rig = testing::make_synthetic_rig(opts);
+  IntrinsicsInitOptions init;
+  init.zhang.fix_aspect = init.zhang.fix_k3 = init.zhang.fix_tangential = true;
+  const auto starts = initialize_intrinsics(rig.problem, init);
+  for (std::size_t k = 0; k < starts.size(); ++k) rig.problem.cameras[k].intrinsics = starts[k].intrinsics;
+  RigSolveOptions options;
+  options.refine_intrinsics = true;
+  options.lens.fix_aspect = options.lens.fix_k3 = options.lens.fix_tangential = true;
+  const RigSolution s = calibrate_rig(rig.problem, options);
+  for (int k = 0; k < 4; ++k) {
+    const auto& p = s.state.intrinsics[k].p;
+    EXPECT_EQ(p[kFx], p[kFy]);
+    EXPECT_EQ(p[kK3], 0.0);
+    EXPECT_EQ(p[kP1], 0.0);
+    EXPECT_EQ(p[kP2], 0.0);
+    EXPECT_NEAR(p[kFx], 2604, 1.0);
+    const int off = s.covariance.intrinsics_offset[k];
+    EXPECT_NEAR(s.covariance.matrix(off + kFx, off + kFy), s.covariance.matrix(off + kFx, off + kFx), 1e-12);
+    EXPECT_EQ(s.covariance.matrix(off + kK3, off + kK3), 0.0);
+  }
+}
+
+// A camera with too few views for Zhang starts from the rig (the focal length of the cameras of its image size) and is then solved jointly.
+TEST(JointProblem, CameraWithTooFewViewsStartsFromTheRig) {
+  auto opts = joint_rig(JointCase{"front", front_only(), 0, 0}, 0.1, 5);
+  auto rig = testing::make_synthetic_rig(opts);
+  std::vector<RigObservation> kept;
+  for (RigObservation& obs : rig.problem.observations) {
+    if (obs.camera != 2 || obs.set < 3) kept.push_back(std::move(obs));
+  }
+  rig.problem.observations = std::move(kept);
+  IntrinsicsInitOptions init;
+  init.min_views = 4;  // f3's three views are too few for Zhang here
+  const auto starts = initialize_intrinsics(rig.problem, init);
+  ASSERT_EQ(starts[2].how, IntrinsicsStart::kFromRig);
+  EXPECT_NE(starts[2].note.find("f3"), std::string::npos);
+  EXPECT_EQ(starts[0].how, IntrinsicsStart::kZhangDirect);
+  for (std::size_t k = 0; k < starts.size(); ++k) rig.problem.cameras[k].intrinsics = starts[k].intrinsics;
+  RigSolveOptions options;
+  options.refine_intrinsics = true;
+  const RigSolution s = calibrate_rig(rig.problem, options);
+  EXPECT_NEAR(s.state.intrinsics[2].p[kFx], 2604, 0.01 * 2604);
+  EXPECT_LT(relative_translation_error(s.state.camera_from_master[2], rig.truth.camera_from_master[2]), 1e-2);
+}
+
+// Without any camera of its image size to borrow from, a camera without a usable Zhang is named.
+TEST(JointProblem, NoStartForACameraIsNamed) {
+  auto rig = testing::make_synthetic_rig(joint_rig(JointCase{"front", front_only(), 0, 0}, 0.1, 5));
+  rig.problem.observations.erase(std::remove_if(rig.problem.observations.begin(), rig.problem.observations.end(),
+                                                [](const RigObservation& o) { return o.camera == 1 && o.set >= 2; }),
+                                 rig.problem.observations.end());
+  rig.problem.cameras[1].intrinsics.width = 1000;
+  try {
+    initialize_intrinsics(rig.problem, IntrinsicsInitOptions{});
+    FAIL() << "no error";
+  } catch (const CalibrationInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("camera f2"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

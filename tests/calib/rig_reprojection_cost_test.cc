@@ -1,7 +1,7 @@
 // The closed-form Jacobians of RigReprojectionCost against two independent references: the
 // autodiff functor RigReprojectionError (same residuals, derivatives by Jets) and central
 // differences of the residuals, over front and back cameras, master and non-master blocks, with
-// and without distortion, at steep angles.
+// and without distortion, with the intrinsics fixed and as a block (the joint problem), at steep angles.
 #include "rigcal/calib/rig_reprojection_cost.h"
 
 #include <gtest/gtest.h>
@@ -21,6 +21,7 @@ struct Case {
   bool camera_block = true;
   bool distortion = false;
   double off_axis_mm = 0;  // camera centre offset from the board centre, sideways
+  bool intrinsics_block = false;
 };
 
 // Board -> camera pose for a camera at C (board frame) looking at the board centre.
@@ -71,7 +72,9 @@ Fixture make_fixture(const Case& c, std::mt19937_64& rng) {
 }
 
 std::vector<double*> blocks_of(Fixture& f, const Case& c) {
-  std::vector<double*> b{f.board.data()};
+  std::vector<double*> b;
+  if (c.intrinsics_block) b.push_back(f.intrinsics.data());
+  b.push_back(f.board.data());
   if (c.camera_block) b.push_back(f.camera.data());
   if (c.side == Side::kBack) {
     b.push_back(&f.n);
@@ -102,13 +105,15 @@ class RigReprojectionCostTest : public ::testing::TestWithParam<Case> {};
 
 TEST_P(RigReprojectionCostTest, MatchesAutodiffAndCentralDifferences) {
   const Case c = GetParam();
-  std::mt19937_64 rng(42 + static_cast<int>(c.side) + 2 * c.camera_block + 4 * c.distortion);
+  std::mt19937_64 rng(42 + static_cast<int>(c.side) + 2 * c.camera_block + 4 * c.distortion + 8 * c.intrinsics_block);
   const bool glass = c.side == Side::kBack;
   for (int trial = 0; trial < 20; ++trial) {
     Fixture f = make_fixture(c, rng);
-    const RigReprojectionCost cost(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics);
+    const RigReprojectionCost cost(c.intrinsics_block, c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics);
     const std::unique_ptr<ceres::CostFunction> reference(
-        make_rig_reprojection_error<false>(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics));
+        c.intrinsics_block
+            ? make_rig_reprojection_error<true>(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics)
+            : make_rig_reprojection_error<false>(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics));
     const std::vector<double*> blocks = blocks_of(f, c);
     const Evaluation ours = evaluate(cost, blocks);
     const Evaluation ad = evaluate(*reference, blocks);
@@ -148,7 +153,9 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{Side::kFront, false, false, 0}, Case{Side::kFront, true, true, 0},
                       Case{Side::kBack, false, false, 0}, Case{Side::kBack, true, false, 0},
                       Case{Side::kBack, true, true, 0}, Case{Side::kBack, true, false, 300},
-                      Case{Side::kBack, false, true, 450}));
+                      Case{Side::kBack, false, true, 450}, Case{Side::kFront, false, true, 0, true},
+                      Case{Side::kFront, true, false, 0, true}, Case{Side::kBack, true, true, 0, true},
+                      Case{Side::kBack, false, true, 300, true}));
 
 TEST(RigReprojectionCost, WrongSideOfTheGlassFailsLikeTheReference) {
   std::mt19937_64 rng(7);
@@ -157,7 +164,7 @@ TEST(RigReprojectionCost, WrongSideOfTheGlassFailsLikeTheReference) {
     const Case geometry{declared == Side::kBack ? Side::kFront : Side::kBack, true, false, 0};
     Fixture f = make_fixture(geometry, rng);
     const bool glass = declared == Side::kBack;
-    const RigReprojectionCost cost(true, glass, f.points, f.pixels, declared, f.intrinsics);
+    const RigReprojectionCost cost(false, true, glass, f.points, f.pixels, declared, f.intrinsics);
     std::vector<double*> blocks{f.board.data(), f.camera.data()};
     if (glass) {
       blocks.push_back(&f.n);
@@ -173,7 +180,7 @@ TEST(RigReprojectionCost, ResidualsWithoutJacobiansEqualThoseWith) {
   std::mt19937_64 rng(9);
   const Case c{Side::kBack, true, true, 200};
   Fixture f = make_fixture(c, rng);
-  const RigReprojectionCost cost(true, true, f.points, f.pixels, c.side, f.intrinsics);
+  const RigReprojectionCost cost(false, true, true, f.points, f.pixels, c.side, f.intrinsics);
   const std::vector<double*> blocks = blocks_of(f, c);
   std::vector<double> plain(cost.num_residuals());
   ASSERT_TRUE(cost.Evaluate(blocks.data(), plain.data(), nullptr));

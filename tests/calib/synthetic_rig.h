@@ -49,6 +49,10 @@ struct SyntheticRigOptions {
   double noise_px = 0;
   unsigned seed = 1;
   CameraIntrinsics intrinsics = paper_intrinsics();
+  // Per camera, views of the print facing it (RigProblem::intrinsic_observations), tilted by up
+  // to max_intrinsic_tilt_deg per axis.
+  int intrinsic_sets = 0;
+  double max_intrinsic_tilt_deg = 30;
 };
 
 struct SyntheticRig {
@@ -131,6 +135,30 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
         obs.pixels.push_back(px);
       }
       if (!obs.ids.empty()) p.observations.push_back(std::move(obs));
+    }
+  }
+  std::uniform_real_distribution<double> itilt(-o.max_intrinsic_tilt_deg, o.max_intrinsic_tilt_deg), unit(-1, 1);
+  for (std::size_t k = 0; k < o.cameras.size(); ++k) {
+    for (int v = 0; v < o.intrinsic_sets; ++v) {
+      // The board centre on the optical axis near the camera's rig distance, facing the camera.
+      const Eigen::Vector3d aa(itilt(rng) * M_PI / 180, itilt(rng) * M_PI / 180, unit(rng) * 0.3);
+      const Eigen::Matrix3d R = angle_axis_to_rotation(aa);
+      const Eigen::Vector3d at(15 * unit(rng), 15 * unit(rng), o.cameras[k].distance_mm * (1 + 0.1 * unit(rng)));
+      const Pose board_to_camera{R, at - R * centre};
+      RigObservation obs;
+      obs.set = 1000 + v;
+      obs.camera = static_cast<int>(k);
+      for (int id = 0; id < o.cols * o.rows; ++id) {
+        Eigen::Vector2d px;
+        if (!project_camera_point<double>(o.intrinsics.p.data(), board_to_camera * p.board.corner(id), &px)) continue;
+        px += o.noise_px * Eigen::Vector2d(noise(rng), noise(rng));
+        if (px.x() < 0 || px.y() < 0 || px.x() > o.intrinsics.width - 1 || px.y() > o.intrinsics.height - 1) continue;
+        obs.ids.push_back(id);
+        obs.pixels.push_back(px);
+      }
+      if (obs.ids.size() < 6) continue;
+      p.intrinsic_observations.push_back(std::move(obs));
+      rig.truth.intrinsic_board_to_camera.push_back(board_to_camera);
     }
   }
   return rig;

@@ -1,8 +1,10 @@
 #pragma once
 // The whole headless calibration of a captured session, as rigcal-run and the GUI's Calibrate
-// panel run it: read the session, detect corners (parallel, cached), Zhang intrinsics per camera
-// from its intrinsic sets (or given ones), initialise the rig, solve the refractive global bundle
-// adjustment, write calibration.yaml, the report and the exports.
+// panel run it: read the session, detect corners (parallel, cached), start every camera's
+// intrinsics (intrinsics_initialization.h), initialise the rig, solve the joint refractive bundle
+// adjustment over all views (or, two-stage, Zhang per camera on its intrinsic sets and the global
+// solve with them fixed; or given intrinsics, fixed), write calibration.yaml, the report and the
+// exports.
 
 #include <functional>
 #include <stdexcept>
@@ -24,7 +26,8 @@ struct PipelineProgress {
 struct PipelineOptions {
   std::string session_dir;
   std::string rig_path;         // empty: the rig in session.yaml
-  std::string intrinsics_path;  // empty: calibrate from the intrinsic sets
+  std::string intrinsics_path;  // empty: estimate them; else fixed at this calibration.yaml's
+  bool two_stage = false;       // the two-stage method whatever the rig file's calibration.method
   std::string out_dir;          // empty: SESSION/calibration
   bool force = false;           // overwrite an earlier result in out_dir
   int threads = 0;              // 0: all cores

@@ -84,6 +84,28 @@ inline bool project_camera_point_with_jacobian(const double* k, const Eigen::Vec
   return true;
 }
 
+// d pixel / d intrinsics (2 x 10, the block's layout) of a point in front of the camera: eq. (2)
+// is linear in fx, fy, cx, cy, skew, and eqs (3)-(5) are linear in the distortion coefficients.
+inline Eigen::Matrix<double, 2, kNumIntrinsics> projection_intrinsics_jacobian(const double* k,
+                                                                              const Eigen::Vector3d& Xc) {
+  const double x = Xc.x() / Xc.z(), y = Xc.y() / Xc.z();
+  const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+  const Eigen::Vector2d d = distort_normalized<double>(k, Eigen::Vector2d(x, y));
+  Eigen::Matrix<double, 2, 5> dd;  // d(x_d, y_d) / d(k1, k2, p1, p2, k3)
+  dd << x * r2, x * r4, 2 * x * y, r2 + 2 * x * x, x * r6,
+      y * r2, y * r4, r2 + 2 * y * y, 2 * x * y, y * r6;
+  Eigen::Matrix<double, 2, kNumIntrinsics> J = Eigen::Matrix<double, 2, kNumIntrinsics>::Zero();
+  J(0, kFx) = d.x();
+  J(0, kSkew) = d.y();
+  J(0, kCx) = 1;
+  J(1, kFy) = d.y();
+  J(1, kCy) = 1;
+  Eigen::Matrix2d Kp;
+  Kp << k[kFx], k[kSkew], 0, k[kFy];
+  J.rightCols<5>() = Kp * dd;
+  return J;
+}
+
 
 // Inverse of normalized_to_pixel by Newton's method on the distortion; converges to ~1e-14 for
 // any lens whose distortion is monotonic over the image. Returns false if it does not converge.

@@ -1,14 +1,19 @@
 #pragma once
 // The refractive global calibration of a rig (the paper's section 3, docs/method.md): given each
-// camera's intrinsics and the board corners every camera saw in every global set, estimate
+// camera's intrinsics (fixed, or a start when they are estimated) and the board corners every
+// camera saw in every global set, estimate
 //   - each non-master camera's pose relative to the master (X_cam = R X_master + t),
 //   - the board's pose in every set (X_master = R X_board + t),
-//   - the glass's refractive index n (and its thickness d, and all intrinsics, when asked),
+//   - the glass's refractive index n (and its thickness d when asked),
+//   - with refine_intrinsics, every camera's intrinsics (its lens model's free ones) from all its
+//     views: the global sets (through the refraction for a back camera) and its intrinsic sets,
+//     each of which adds one board pose relative to the camera (the joint problem),
 // by minimising the reprojection error of eq. (14) with the exact refractive projection
 // (refractive_projection.h), starting from the PnP initialisation of rig_initialization.h.
 // Afterwards: residual statistics (eqs 15-16), outliers, the 1 sigma of every estimated parameter
-// and the covariance blocks, from ceres::Covariance, plus, when the fixed intrinsics come with a
-// covariance, what their uncertainty adds (first order).
+// and the covariance of the global parameters (the board poses eliminated by their Schur
+// complement), plus, when fixed intrinsics come with a covariance, what their uncertainty adds
+// (first order).
 //
 // Typical use:
 //   RigProblem problem = ...;                        // cameras, board, glass, observations
@@ -27,6 +32,7 @@
 
 #include "rigcal/calib/calibration_file.h"
 #include "rigcal/calib/camera_model.h"
+#include "rigcal/calib/lens_model.h"
 #include "rigcal/calib/pose.h"
 #include "rigcal/calib/rig_config.h"
 
@@ -70,6 +76,11 @@ struct RigProblem {
   RigBoard board;
   RigGlass glass;
   std::vector<RigObservation> observations;
+  // Direct views of the print by one camera in its intrinsic sets (the print facing it, so even a
+  // back camera sees it unrefracted); `set` is the intrinsic set's id. Each has a board pose of
+  // its own relative to its camera. They inform only the intrinsics, so the solve uses them only
+  // when it estimates the intrinsics (RigSolveOptions::refine_intrinsics).
+  std::vector<RigObservation> intrinsic_observations;
 };
 
 // A state of every unknown: what the initialisation produces and the solver refines.
@@ -80,6 +91,9 @@ struct RigState {
   double index = 1.5;
   double thickness_mm = 0;
   std::vector<CameraIntrinsics> intrinsics;  // per camera
+  // Board -> camera per intrinsic observation, parallel to RigProblem::intrinsic_observations;
+  // a non-finite t marks a view without a pose (its PnP failed), which the solve leaves out.
+  std::vector<Pose> intrinsic_board_to_camera;
 
   int set_position(int set_id) const;  // index into set_ids, -1 when absent
 };
@@ -93,7 +107,10 @@ struct SolveProgress {
 };
 
 struct RigSolveOptions {
-  bool refine_intrinsics = false;  // beyond the paper: all 10 intrinsics of every camera, jointly
+  // Beyond the paper: every camera's intrinsics are parameters of the solve, from all its views
+  // (the joint problem). Which of the 10 are free is `lens`.
+  bool refine_intrinsics = false;
+  LensModel lens;
   bool model_refraction = true;    // false: every camera projects directly (a plain pinhole tool)
   RobustLossKind loss = RobustLossKind::kNone;  // rig_config.h: the rig file names the same choice
   double loss_scale_px = 1.0;
@@ -148,7 +165,8 @@ struct ObservationResiduals {
 // intrinsics (px, unitless). Board poses are marginalised out (they are nuisance parameters).
 // Layout: for each non-master camera k in order, 6 entries [rx, ry, rz, tx, ty, tz] of its
 // camera_from_master; then n (if estimated), d (if estimated); then, with refine_intrinsics, 10
-// intrinsics per camera. names[i] says what entry i is, e.g. "cam2.rx", "n", "d", "cam1.fx".
+// intrinsics per camera (those the lens model fixes have zero variance; with a fixed aspect fy's
+// row is fx's). names[i] says what entry i is, e.g. "cam2.rx", "n", "d", "cam1.fx".
 //
 // Without the intrinsics' covariance the matrix holds only what pixel noise does with the
 // intrinsics known exactly, which on a real rig is the smaller part: with Zhang's intrinsics from
@@ -182,6 +200,11 @@ struct RigSolution {
   std::vector<ResidualStats> per_set;     // parallel to state.set_ids
   std::vector<ObservationResiduals> residuals;  // parallel to RigProblem::observations
   std::vector<RigOutlier> outliers;
+  // With refine_intrinsics and intrinsic observations: their residuals at the solution (`before`
+  // at the start), parallel to RigProblem::intrinsic_observations, and their statistics per camera
+  // (outliers among them are flagged here, not listed in `outliers`).
+  std::vector<ObservationResiduals> intrinsic_residuals;
+  std::vector<ResidualStats> per_camera_intrinsic;
 
   // 1 sigma of every estimated parameter (zero for what was fixed): camera rotation in degrees of
   // the angle-axis components, translation in mm, intrinsics when refined.
@@ -233,5 +256,8 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
 // do not project (behind the camera, wrong side of the glass) have projected[k] == false.
 std::vector<ObservationResiduals> rig_residuals(const RigProblem& problem, const RigState& state,
                                                 bool model_refraction = true);
+
+// The same for the intrinsic observations (direct projection with their own board poses).
+std::vector<ObservationResiduals> rig_intrinsic_residuals(const RigProblem& problem, const RigState& state);
 
 }  // namespace rigcal

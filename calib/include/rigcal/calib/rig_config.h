@@ -84,12 +84,18 @@ struct QualityConfig {
 // How rigcal-run calibrates: the lens model of the intrinsics and the options of the global solve.
 enum class RobustLossKind { kNone, kHuber, kCauchy };
 const char* to_string(RobustLossKind loss);
+// joint: one problem estimates every camera's intrinsics with the rig from all views (global and
+// intrinsic sets); two-stage: Zhang per camera on its intrinsic sets, then the global solve with
+// them fixed (the paper's method; refine_intrinsics then refines them from the global sets).
+enum class CalibrationMethod { kJoint, kTwoStage };
+const char* to_string(CalibrationMethod method);
 
 struct CalibrationConfig {
+  CalibrationMethod method = CalibrationMethod::kJoint;
   bool fix_aspect_ratio = false;   // fy = fx in the intrinsics
   bool fix_k3 = false;
   bool fix_tangential = false;     // p1 = p2 = 0
-  bool refine_intrinsics = false;  // also refine every camera's intrinsics in the global solve
+  bool refine_intrinsics = false;  // two-stage only: also refine the intrinsics in the global solve
   RobustLossKind robust_loss = RobustLossKind::kNone;
   double loss_scale_px = 1.0;
   double outlier_sigmas = 5.0;     // residuals beyond this many robust sigmas are outliers; 0: keep all

@@ -1,7 +1,7 @@
 #pragma once
 // The error term of the global bundle adjustment (eq. 14) with its Jacobian in closed form. Same
 // parameter blocks and residuals as RigReprojectionError (reprojection_error.h), which stays the
-// autodiff reference the tests hold this one to and the form used when intrinsics are refined.
+// autodiff reference the tests hold this one to.
 //
 // Why a second form: with autodiff every corner carries Jets over all 14 parameters of its block
 // through the refraction, and that was most of the solve's time. Here the block's board -> camera
@@ -27,6 +27,9 @@
 // Finally e = x - pi(K, D, X) (eqs 1-5), de = -dpi/dX dX with dpi/dX in closed form. M has
 // structure the chain exploits: w depends only on the rotations, and tau = [t]x w for the board's
 // rotation (t_k for the camera's), tau = R_k dt_i and dt_k for the translations.
+// With the intrinsics as a block (the joint problem), de/dI = -dpi/dI: eq. (2) is linear in
+// fx, fy, cx, cy and the skew, eqs (3)-(5) in the distortion coefficients
+// (projection_intrinsics_jacobian, camera_model.h).
 
 #include <ceres/cost_function.h>
 
@@ -39,16 +42,18 @@
 
 namespace rigcal {
 
-// Parameter blocks, in this order: board(6) [camera(6)] [n(1) d(1)]; the intrinsics are fixed.
+// Parameter blocks, in this order: [intrinsics(10)] board(6) [camera(6)] [n(1) d(1)]; without the
+// intrinsics block they are fixed at `intrinsics`, with it `intrinsics` is unused.
 class RigReprojectionCost : public ceres::CostFunction {
  public:
-  RigReprojectionCost(bool camera_block, bool glass_blocks, std::vector<Eigen::Vector3d> points,
+  RigReprojectionCost(bool intrinsics_block, bool camera_block, bool glass_blocks, std::vector<Eigen::Vector3d> points,
                       std::vector<Eigen::Vector2d> pixels, Side side,
                       const std::array<double, kNumIntrinsics>& intrinsics);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
+  bool intrinsics_block_;
   bool camera_block_;
   bool glass_blocks_;
   std::vector<Eigen::Vector3d> points_;

@@ -63,6 +63,7 @@ rigcal_calib_component(sim
     src/board_pose_sampler.cc
     src/board_renderer.cc
     src/sim_session.cc
+    src/sim_scenario.cc
   PUBLIC_DEPS rigcal_calib_core rigcal_calib_formats opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS TBB::tbb)
 

@@ -2,9 +2,11 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "rigcal/calib/board_pose_sampler.h"
 #include "rigcal/calib/sim_random.h"
 
 namespace rigcal {
@@ -76,32 +78,53 @@ SimRig generate_sim_rig(const RigConfig& rig, std::uint64_t seed, const RigGener
 
   int count[2] = {0, 0};
   for (const CameraConfig& cam : rig.cameras) ++count[cam.side == Side::kBack];
-  int index[2] = {0, 0};
+  // Every camera placed at `distance_scale` times its drawn distance; the same draws at any scale.
   std::vector<Pose> from_board;
-  for (std::size_t k = 0; k < rig.cameras.size(); ++k) {
-    const CameraConfig& cfg = rig.cameras[k];
-    const int side = cfg.side == Side::kBack;
-    SimRng rng(mix_seed(seed, 1000 + k));
-    SimCamera cam;
-    cam.name = cfg.name;
-    cam.side = cfg.side;
-    cam.intrinsics = generate_intrinsics(cfg.width, cfg.height, mix_seed(seed, 2000 + k), options);
-    const double distance = rng.uniform(options.min_distance_mm, options.max_distance_mm);
-    const double off_axis = count[side] == 1
-                                ? rng.uniform(0.0, options.max_single_off_axis_deg)
-                                : rng.uniform(options.min_off_axis_deg, options.max_off_axis_deg);
-    // Back cameras are offset half a step in azimuth so that the two sides do not line up.
-    const double azimuth = 360.0 * (index[side] + 0.5 * side) / count[side] +
-                           rng.uniform(-options.azimuth_jitter_deg, options.azimuth_jitter_deg);
-    const double roll = rng.uniform(-options.max_roll_deg, options.max_roll_deg);
-    ++index[side];
-    const Eigen::Vector3d dir(std::sin(off_axis * kDeg) * std::cos(azimuth * kDeg),
-                              std::sin(off_axis * kDeg) * std::sin(azimuth * kDeg),
-                              (side ? 1.0 : -1.0) * std::cos(off_axis * kDeg));
-    const Eigen::Vector3d face = side ? Eigen::Vector3d(centre + Eigen::Vector3d(0, 0, out.thickness_mm)) : centre;
-    const Eigen::Vector3d C = face + distance * dir;
-    from_board.push_back(look_at(C, centre, roll * kDeg));
-    out.cameras.push_back(cam);
+  auto place = [&](double distance_scale) {
+    from_board.clear();
+    out.cameras.clear();
+    int index[2] = {0, 0};
+    for (std::size_t k = 0; k < rig.cameras.size(); ++k) {
+      const CameraConfig& cfg = rig.cameras[k];
+      const int side = cfg.side == Side::kBack;
+      SimRng rng(mix_seed(seed, 1000 + k));
+      SimCamera cam;
+      cam.name = cfg.name;
+      cam.side = cfg.side;
+      cam.intrinsics = generate_intrinsics(cfg.width, cfg.height, mix_seed(seed, 2000 + k), options);
+      const double distance = distance_scale * rng.uniform(options.min_distance_mm, options.max_distance_mm);
+      const double off_axis = count[side] == 1
+                                  ? rng.uniform(0.0, options.max_single_off_axis_deg)
+                                  : rng.uniform(options.min_off_axis_deg, options.max_off_axis_deg);
+      // Back cameras are offset half a step in azimuth so that the two sides do not line up.
+      const double azimuth = 360.0 * (index[side] + 0.5 * side) / count[side] +
+                             rng.uniform(-options.azimuth_jitter_deg, options.azimuth_jitter_deg);
+      const double roll = rng.uniform(-options.max_roll_deg, options.max_roll_deg);
+      ++index[side];
+      const Eigen::Vector3d dir(std::sin(off_axis * kDeg) * std::cos(azimuth * kDeg),
+                                std::sin(off_axis * kDeg) * std::sin(azimuth * kDeg),
+                                (side ? 1.0 : -1.0) * std::cos(off_axis * kDeg));
+      const Eigen::Vector3d face = side ? Eigen::Vector3d(centre + Eigen::Vector3d(0, 0, out.thickness_mm)) : centre;
+      const Eigen::Vector3d C = face + distance * dir;
+      from_board.push_back(look_at(C, centre, roll * kDeg));
+      out.cameras.push_back(cam);
+    }
+  };
+  // A board too large for the distance range moves every camera out, in 5 % steps, until each
+  // sees it at rest with room to tilt and shift: the print with its margin widened by
+  // rest_headroom of the board's larger side on every side.
+  SimRig roomy = out;
+  roomy.margin_mm += options.rest_headroom * std::max(out.cols + 1, out.rows + 1) * out.square_mm;
+  double distance_scale = 1;
+  for (int step = 0;; ++step) {
+    place(distance_scale);
+    roomy.cameras = out.cameras;
+    bool fits = true;
+    for (std::size_t k = 0; k < out.cameras.size() && fits; ++k) {
+      fits = print_fully_visible(roomy, static_cast<int>(k), from_board[k], 0, 90, &out.cameras[k].side);
+    }
+    if (fits || step == 100) break;  // beyond 130x: the sampler names the camera that cannot see it
+    distance_scale *= 1.05;
   }
   // The master's frame is the reference: the board's rest pose is where the master sees it.
   out.rest_board_to_master = from_board[master];

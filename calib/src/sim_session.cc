@@ -2,6 +2,7 @@
 
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -9,6 +10,7 @@
 #include "rigcal/calib/board_pose_sampler.h"
 #include "rigcal/calib/board_renderer.h"
 #include "rigcal/calib/rig_generator.h"
+#include "rigcal/calib/sim_scenario.h"
 #include "rigcal/calib/session_writer.h"
 #include "rigcal/calib/sim_random.h"
 
@@ -18,19 +20,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct PlannedSet {
-  SetKind kind = SetKind::kGlobal;
-  int camera = -1;  // intrinsic sets
-  Pose board_to_master;
-};
-
-SetRecord make_record(const RigConfig& rig, const PlannedSet& planned, int index, bool bayer) {
+SetRecord make_record(const RigConfig& rig, const PlannedSet& planned, const std::vector<bool>& seen, int index,
+                      bool bayer) {
   SetRecord set;
   set.kind = planned.kind;
   if (planned.kind == SetKind::kIntrinsic) set.camera = rig.cameras[planned.camera].name;
   set.created = now_iso8601();
   for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
-    if (planned.kind == SetKind::kIntrinsic && c != planned.camera) continue;
+    if (!seen[static_cast<std::size_t>(c)]) continue;
     const CameraConfig& cam = rig.cameras[c];
     FrameRecord f;
     f.camera = cam.name;
@@ -51,6 +48,18 @@ SetRecord make_record(const RigConfig& rig, const PlannedSet& planned, int index
 
 }  // namespace
 
+std::vector<PlannedSet> plan_session(const SimRig& sim, int global_sets, int intrinsic_sets, std::uint64_t seed) {
+  std::vector<PlannedSet> plan;
+  SimRng global_rng(mix_seed(seed, 1));
+  for (const Pose& p : sample_global_board_poses(sim, global_sets, global_rng)) plan.push_back({SetKind::kGlobal, -1, p});
+  for (int c = 0; c < static_cast<int>(sim.cameras.size()); ++c) {
+    SimRng rng(mix_seed(seed, 100 + static_cast<std::uint64_t>(c)));
+    for (const Pose& p : sample_intrinsic_board_poses(sim, c, intrinsic_sets, rng))
+      plan.push_back({SetKind::kIntrinsic, c, p});
+  }
+  return plan;
+}
+
 CalibrationResult render_session(const SimSessionOptions& options) {
   if (options.global_sets < 0 || options.intrinsic_sets < 0)
     throw std::invalid_argument("the numbers of sets must not be negative");
@@ -62,8 +71,20 @@ CalibrationResult render_session(const SimSessionOptions& options) {
       throw std::invalid_argument("output " + options.out_dir + " exists and is not empty: choose a new session directory");
   }
   RigConfig rig = load_rig_config(options.rig_path);
-  const SimRig sim = options.truth_in.empty() ? generate_sim_rig(rig, options.seed)
-                                              : sim_rig_from_truth(rig, load_calibration(options.truth_in));
+  SimScenario scenario;
+  if (options.scenario == "linear-array") {
+    if (options.intrinsic_sets != 0) throw std::invalid_argument("the linear-array scenario has no intrinsic sets");
+    if (!options.truth_in.empty()) throw std::invalid_argument("a scenario makes its own truth: no truth file with it");
+    LinearArrayOptions la;
+    la.positions = options.global_sets;
+    la.sparse_views = std::min(la.sparse_views, la.positions);
+    scenario = linear_array_scenario(rig, options.seed, la);
+  } else if (!options.scenario.empty()) {
+    throw std::invalid_argument("unknown scenario '" + options.scenario + "'");
+  }
+  const SimRig sim = !options.scenario.empty() ? scenario.rig
+                     : options.truth_in.empty() ? generate_sim_rig(rig, options.seed)
+                                                : sim_rig_from_truth(rig, load_calibration(options.truth_in));
   const int ncam = static_cast<int>(sim.cameras.size());
 
   BoardAppearance board;
@@ -85,14 +106,19 @@ CalibrationResult render_session(const SimSessionOptions& options) {
   arena.execute([&] {
     // Every pose is planned before anything is written: a rig that cannot be rendered leaves no
     // session behind.
-    std::vector<PlannedSet> plan;
-    SimRng global_rng(mix_seed(options.seed, 1));
-    for (const Pose& p : sample_global_board_poses(sim, options.global_sets, global_rng))
-      plan.push_back({SetKind::kGlobal, -1, p});
-    for (int c = 0; c < ncam; ++c) {
-      SimRng rng(mix_seed(options.seed, 100 + static_cast<std::uint64_t>(c)));
-      for (const Pose& p : sample_intrinsic_board_poses(sim, c, options.intrinsic_sets, rng))
-        plan.push_back({SetKind::kIntrinsic, c, p});
+    const std::vector<PlannedSet> plan = options.scenario.empty()
+                                             ? plan_session(sim, options.global_sets, options.intrinsic_sets, options.seed)
+                                             : scenario.sets;
+    // Which cameras record a frame of each set.
+    std::vector<std::vector<bool>> seen;
+    for (std::size_t k = 0; k < plan.size(); ++k) {
+      if (!options.scenario.empty()) {
+        seen.push_back(scenario.seen[k]);
+        continue;
+      }
+      std::vector<bool> s(static_cast<std::size_t>(ncam), plan[k].kind == SetKind::kGlobal);
+      if (plan[k].kind == SetKind::kIntrinsic) s[static_cast<std::size_t>(plan[k].camera)] = true;
+      seen.push_back(s);
     }
     std::vector<std::unique_ptr<PixelRays>> rays;
     for (const SimCamera& cam : sim.cameras) {
@@ -115,7 +141,7 @@ CalibrationResult render_session(const SimSessionOptions& options) {
       const std::uint64_t set_seed = mix_seed(options.seed, 0x10000 + k);
       std::vector<cv::Mat> images;
       for (int c = 0; c < ncam; ++c) {
-        if (planned.kind == SetKind::kIntrinsic && c != planned.camera) continue;
+        if (!seen[k][static_cast<std::size_t>(c)]) continue;
         const std::uint64_t frame_seed = mix_seed(set_seed, static_cast<std::uint64_t>(c));
         SensorOptions frame_sensor = sensor;
         if (options.reflections) {
@@ -126,7 +152,7 @@ CalibrationResult render_session(const SimSessionOptions& options) {
         images.push_back(render_board(*rays[c], sim.cameras[c].from_master * planned.board_to_master, board,
                                       frame_sensor, frame_seed));
       }
-      ids.push_back(writer.commit_set(make_record(rig, planned, static_cast<int>(k), options.bayer), images));
+      ids.push_back(writer.commit_set(make_record(rig, planned, seen[k], static_cast<int>(k), options.bayer), images));
       poses.push_back(planned.board_to_master);
     }
   });

@@ -11,6 +11,7 @@
 #include "rigcal/calib/atomic_file.h"
 #include "rigcal/calib/experiment.h"
 #include "rigcal/calib/format_error.h"
+#include "rigcal/calib/sim_scenario.h"
 #include "rigcal/calib/sim_session.h"
 
 namespace {
@@ -39,6 +40,10 @@ void add_render_command(CLI::App& app, rigcal::SimSessionOptions& opt) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   render->add_flag("--bayer", opt.bayer, "Write BayerRG8 (RGGB) frames instead of Mono8");
   render->add_flag("--reflections", opt.reflections, "Add specular reflections (outliers)");
+  render->add_option("--scenario", opt.scenario,
+                     "A scenario instead of the generated rig: linear-array (the rig file's cameras on a rail, "
+                     "global sets only, --sets board positions, default 5; docs/simulator.md)")
+      ->check(CLI::IsMember(rigcal::sim_scenario_names()));
 }
 
 struct ExperimentCommand {
@@ -87,6 +92,11 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("experiment")) run_experiment_command(experiment_cmd);
     if (app.got_subcommand("render")) {
+      const CLI::App* render = app.get_subcommand("render");
+      if (!render_opt.scenario.empty()) {
+        if (render->count("--sets") == 0) render_opt.global_sets = 5;
+        if (render->count("--intrinsic-sets") == 0) render_opt.intrinsic_sets = 0;
+      }
       const rigcal::CalibrationResult truth = rigcal::render_session(render_opt);
       std::printf("rendered %zu sets into %s\n", truth.sets.size(), render_opt.out_dir.c_str());
     }

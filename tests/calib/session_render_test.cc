@@ -9,7 +9,9 @@
 
 #include "rigcal/calib/atomic_file.h"
 #include "rigcal/calib/rig_generator.h"
+#include "rigcal/calib/board_pose_sampler.h"
 #include "rigcal/calib/session.h"
+#include "rigcal/calib/sim_scenario.h"
 #include "rigcal/calib/sim_session.h"
 #include "sim_test_rig.h"
 
@@ -128,6 +130,71 @@ TEST_F(SessionRenderTest, CameraPointingAwayIsNamedAndNothingIsWritten) {
 TEST_F(SessionRenderTest, ExistingSessionIsNotOverwritten) {
   fs::create_directories(dir_ / "used" / "sets");
   EXPECT_THROW(render_session(options("used")), std::invalid_argument);
+}
+
+// Every rig file the project ships renders for every seed: the sets of the default session
+// (20 global + 15 intrinsic per camera) can be planned at the rig's own image size, and a session
+// renders end to end (few sets, the images at an eighth of the size to keep it fast).
+TEST_F(SessionRenderTest, EveryShippedRigRendersForSeeds1To20) {
+  int rigs = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(RIGCAL_SOURCE_DIR) / "config")) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++rigs;
+    const RigConfig rig = load_rig_config(entry.path().string());
+    RigConfig small = rig;
+    for (CameraConfig& cam : small.cameras) {
+      cam.width /= 8;
+      cam.height /= 8;
+    }
+    const std::string name = entry.path().stem().string();
+    save_rig_config((dir_ / (name + ".yaml")).string(), small);
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      const std::string what = name + " seed " + std::to_string(seed);
+      EXPECT_NO_THROW(plan_session(generate_sim_rig(rig, seed), 20, 15, seed)) << what;
+      SimSessionOptions o;
+      o.rig_path = (dir_ / (name + ".yaml")).string();
+      o.out_dir = (dir_ / (name + "-" + std::to_string(seed))).string();
+      o.global_sets = 1;
+      o.intrinsic_sets = 1;
+      o.seed = seed;
+      o.threads = 1;
+      EXPECT_NO_THROW(render_session(o)) << what;
+      fs::remove_all(o.out_dir);
+    }
+  }
+  EXPECT_GE(rigs, 3);
+}
+
+// The linear-array scenario: cameras on a straight rail at the given spacing, global sets only,
+// every camera sees every position whole but the sparse one, which sees 3.
+TEST_F(SessionRenderTest, LinearArrayScenarioLaysTheCamerasOnARail) {
+  const RigConfig rig = load_rig_config((fs::path(RIGCAL_SOURCE_DIR) / "config" / "linear-array.yaml").string());
+  const SimScenario sc = linear_array_scenario(rig, 7);
+  ASSERT_EQ(sc.rig.cameras.size(), 20u);
+  ASSERT_EQ(sc.sets.size(), 5u);
+  std::vector<Eigen::Vector3d> centres;
+  for (const SimCamera& cam : sc.rig.cameras) centres.push_back(cam.from_master.inverse().t);
+  const Eigen::Vector3d dir = (centres.back() - centres.front()).normalized();
+  for (std::size_t k = 0; k < centres.size(); ++k) {
+    const Eigen::Vector3d off = centres[k] - centres.front();
+    EXPECT_LT((off - off.dot(dir) * dir).norm(), 1e-9) << k;
+    if (k > 0) {
+      EXPECT_NEAR((centres[k] - centres[k - 1]).norm(), 70, 1e-9) << k;
+    }
+    EXPECT_NEAR(sc.rig.cameras[k].intrinsics.p[kFx], 1050, 1050 * 0.021) << k;
+  }
+  int sparse_views = 0;
+  for (std::size_t s = 0; s < sc.sets.size(); ++s) {
+    for (int c = 0; c < 19; ++c) EXPECT_TRUE(sc.seen[s][static_cast<std::size_t>(c)]);
+    sparse_views += sc.seen[s][19];
+    for (int c = 0; c < 20; ++c) {
+      const Side front = Side::kFront;
+      EXPECT_TRUE(print_fully_visible(sc.rig, c, sc.rig.cameras[static_cast<std::size_t>(c)].from_master * sc.sets[s].board_to_master,
+                                      10, 65, &front))
+          << "set " << s << " camera " << c;
+    }
+  }
+  EXPECT_EQ(sparse_views, 3);
 }
 
 }  // namespace

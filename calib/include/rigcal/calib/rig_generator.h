@@ -11,6 +11,10 @@
 // the board centre with its image y axis along the board's +y (front cameras see the board
 // right-handed, back cameras mirrored) rolled by up to max_roll_deg: the paper's section 4.1
 // geometry (300-400 mm, angles within +-15 deg of the nominal view and spread between cameras).
+// A board too large for that range (some camera does not see it at rest with rest_headroom of
+// its size to spare on every side) moves every camera of the rig out by the same factor, in 5 %
+// steps, so that the board can still tilt and shift in view (the shipped opaque stereo rig's 9x6
+// board of 25 mm squares, and the 28x17 board of the 20-camera array).
 // Intrinsics scale the paper's camera (f = 2604 px at 2592 px width) to the image size, with
 // focal length, principal point and a small barrel distortion drawn per camera.
 
@@ -60,6 +64,7 @@ struct RigGeneratorOptions {
   double focal_spread = 0.02;        // relative, uniform +-
   double principal_spread = 0.01;    // of the image size, uniform +-
   double margin_squares = 1.0;       // white margin, in squares
+  double rest_headroom = 0.05;       // of the board's larger side, round the print at rest
 };
 
 // Intrinsics of one camera drawn for its image size (see the header comment).

@@ -7,6 +7,9 @@
 #include <string>
 
 #include "rigcal/calib/calibration_file.h"
+#include "rigcal/calib/pose.h"
+#include "rigcal/calib/rig_generator.h"
+#include "rigcal/calib/session.h"
 
 namespace rigcal {
 
@@ -25,7 +28,22 @@ struct SimSessionOptions {
   int threads = 0;             // 0: all cores
   bool bayer = false;          // BayerRG8 (RGGB) frames instead of Mono8
   bool reflections = false;    // specular blobs, the outliers of real glass
+  // A scenario of sim_scenario.h instead of the generator ("" : the generator): its rig and its
+  // sets (global_sets board positions; it has no intrinsic sets).
+  std::string scenario;
 };
+
+// One set of a session: its kind, the camera of an intrinsic set, the board's pose.
+struct PlannedSet {
+  SetKind kind = SetKind::kGlobal;
+  int camera = -1;  // intrinsic sets
+  Pose board_to_master;
+};
+
+// Every set's board pose, in the order render_session renders them (global sets, then each
+// camera's intrinsic sets), from the seed alone: the poses do not depend on the image effects.
+// Throws std::invalid_argument naming the camera when a set cannot be placed.
+std::vector<PlannedSet> plan_session(const SimRig& sim, int global_sets, int intrinsic_sets, std::uint64_t seed);
 
 // Throws std::invalid_argument for input that cannot be rendered (a camera that never sees the
 // board, a camera inside the glass) and FormatError for a bad rig or truth file.

@@ -5,7 +5,8 @@
 // linear-array: the rig file's cameras side by side on a straight rail `spacing_mm` apart, all
 // on the print side looking the same way (small random pitch, yaw and roll), `distance_mm` from
 // the board; global sets only: `positions` board poses, nearly fronto-parallel (tilted by up to
-// max_tilt_deg, shifted along the rail and in depth), each seen whole by every camera, except the
+// max_tilt_deg, shifted along the rail and to depths spread evenly over max_depth_shift_mm,
+// in another order), each seen whole by every camera, except the
 // `sparse_camera` (by default the last one), which sees only `sparse_views` of them (in the
 // others it is occluded and records no frame). The camera model is the generator's with the
 // focal length `focal_px` at 1920 px width: the multi-camera rig captured without intrinsic
@@ -27,9 +28,9 @@ struct LinearArrayOptions {
   double focal_px = 1050;             // at reference_width_px, scaled to the image width
   double reference_width_px = 1920;
   int positions = 5;
-  double max_tilt_deg = 6;
-  double max_shift_mm = 150;     // along the rail
-  double max_depth_shift_mm = 250;
+  double max_tilt_deg = 10;
+  double max_shift_mm = 150;        // along the rail
+  double max_depth_shift_mm = 500;  // the spread of depths
   int sparse_camera = -1;        // -1: the last camera
   int sparse_views = 3;
   int max_attempts = 2000;

@@ -171,11 +171,12 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
     problem.GetParameterBlocksForResidualBlock(id, &blocks);
     const int rows = cost->num_residuals();
     const std::vector<int32_t>& sizes = cost->parameter_block_sizes();
-    std::vector<RowMat> jac;
-    std::vector<double*> jac_ptr;
-    for (int32_t size : sizes) {
-      jac.emplace_back(rows, size);
-      jac_ptr.push_back(jac.back().data());
+    std::vector<RowMat> jac(sizes.size());
+    std::vector<double*> jac_ptr(sizes.size(), nullptr);
+    for (std::size_t b = 0; b < sizes.size(); ++b) {
+      if (roles.count(blocks[b]) == 0) continue;  // e.g. fixed intrinsics without a covariance
+      jac[b].resize(rows, sizes[b]);
+      jac_ptr[b] = jac[b].data();
     }
     Eigen::VectorXd residual(rows);
     if (!cost->Evaluate(blocks.data(), residual.data(), jac_ptr.data())) continue;
@@ -683,11 +684,16 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     }
     if (intrinsic_views) {
       // The print faces the camera: a direct view with a board pose of its own (board -> camera).
+      // A back camera's detector numbers the corners as if it looked through the glass, so its
+      // pose puts it beyond the print (z > 0): without glass either side projects directly, and
+      // the side only says where the camera must stay.
       for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
         const RigObservation& obs = problem.intrinsic_observations[o];
-        if (!start.intrinsic_board_to_camera[o].t.allFinite()) continue;
+        const Pose& A = start.intrinsic_board_to_camera[o];
+        if (!A.t.allFinite()) continue;
         const std::vector<double*> blocks{params.intrinsics[obs.camera].data(), params.intrinsic_board[o].data()};
-        add_view(obs, excluded_intrinsic[o], blocks, false, false, Side::kFront);
+        add_view(obs, excluded_intrinsic[o], blocks, false, false,
+                 A.inverse().t.z() < 0 ? Side::kFront : Side::kBack);
         ordering->AddElementToGroup(params.intrinsic_board[o].data(), 0);
         ordering->AddElementToGroup(params.intrinsics[obs.camera].data(), 1);
       }

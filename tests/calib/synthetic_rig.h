@@ -48,6 +48,7 @@ struct SyntheticRigOptions {
   double max_board_spin_deg = 0;    // about the board normal, on top of the tilt
   double noise_px = 0;
   unsigned seed = 1;
+  unsigned noise_seed = 0;  // 0: the noise comes from `seed`'s stream; else its own (same geometry)
   CameraIntrinsics intrinsics = paper_intrinsics();
   // Per camera, views of the print facing it (RigProblem::intrinsic_observations), tilted by up
   // to max_intrinsic_tilt_deg per axis.
@@ -109,7 +110,9 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
   std::mt19937 rng(o.seed);
   std::uniform_real_distribution<double> tilt(-o.max_board_tilt_deg, o.max_board_tilt_deg),
       shift(-o.max_board_shift_mm, o.max_board_shift_mm);
-  std::normal_distribution<double> noise(0, 1);
+  std::normal_distribution<double> unit_noise(0, 1);
+  std::mt19937 noise_rng(o.noise_seed);
+  auto noise = [&](std::mt19937&) { return o.noise_seed ? unit_noise(noise_rng) : unit_noise(rng); };
   for (int s = 0; s < o.sets; ++s) {
     // Board -> world: a rotation about the board centre and a shift.
     const Eigen::Vector3d aa(tilt(rng) * M_PI / 180, tilt(rng) * M_PI / 180, tilt(rng) * M_PI / 180);
@@ -141,8 +144,12 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
   for (std::size_t k = 0; k < o.cameras.size(); ++k) {
     for (int v = 0; v < o.intrinsic_sets; ++v) {
       // The board centre on the optical axis near the camera's rig distance, facing the camera.
+      // A back camera's corners are numbered as through the glass (board_detector.h), so its
+      // view of the turned-round print is that of a camera beyond it, at z > 0.
       const Eigen::Vector3d aa(itilt(rng) * M_PI / 180, itilt(rng) * M_PI / 180, unit(rng) * 0.3);
-      const Eigen::Matrix3d R = angle_axis_to_rotation(aa);
+      const Eigen::Matrix3d flip =
+          o.cameras[k].side == Side::kBack ? angle_axis_to_rotation(Eigen::Vector3d(M_PI, 0, 0)) : Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d R = angle_axis_to_rotation(aa) * flip;
       const Eigen::Vector3d at(15 * unit(rng), 15 * unit(rng), o.cameras[k].distance_mm * (1 + 0.1 * unit(rng)));
       const Pose board_to_camera{R, at - R * centre};
       RigObservation obs;

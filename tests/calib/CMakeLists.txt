@@ -14,6 +14,7 @@ rigcal_add_test(calib_corner_numbering_test SOURCES corner_numbering_test.cc che
 rigcal_add_test(calib_board_detector_test SOURCES board_detector_test.cc checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_experiment_test SOURCES experiment_test.cc LIBS rigcal_calib_experiment LABELS "calib;unit")
 rigcal_add_test(calib_experiment_efficiency_test SOURCES experiment_efficiency_test.cc LIBS rigcal_calib_experiment LABELS "calib;slow")
+rigcal_add_test(calib_joint_efficiency_test SOURCES joint_efficiency_test.cc LIBS rigcal_calib_core LABELS "calib;slow" TIMEOUT 1800)
 rigcal_add_test(calib_board_renderer_test SOURCES board_renderer_test.cc LIBS rigcal_calib_sim rigcal_calib_detect TBB::tbb LABELS "calib;unit")
 rigcal_add_test(calib_corners_vnl_test SOURCES corners_vnl_test.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_corner_cache_test SOURCES corner_cache_test.cc checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")

@@ -4,6 +4,7 @@ rigcal_add_test(calib_exports_test SOURCES exports_test.cc LIBS rigcal::calib LA
 rigcal_add_test(calib_zhang_calibration_test SOURCES zhang_calibration_test.cc LIBS rigcal_calib_core opencv_imgproc opencv_imgcodecs LABELS "calib;unit")
 rigcal_add_test(calib_refractive_projection_test SOURCES refractive_projection_test.cc LIBS rigcal_calib_core LABELS "calib;unit")
 rigcal_add_test(calib_calibration_pipeline_test SOURCES calibration_pipeline_test.cc LIBS rigcal::calib LABELS "calib;integration")
+rigcal_add_test(calib_rendered_rig_regression_test SOURCES rendered_rig_regression_test.cc LIBS rigcal::calib LABELS "calib;integration")
 rigcal_add_test(calib_rig_config_test SOURCES rig_config_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_session_test SOURCES session_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_calibration_file_test SOURCES calibration_file_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")

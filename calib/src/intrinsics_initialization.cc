@@ -7,9 +7,12 @@ namespace rigcal {
 
 const char* to_string(IntrinsicsStart start) {
   switch (start) {
-    case IntrinsicsStart::kZhangDirect: return "zhang";
-    case IntrinsicsStart::kZhangRefracted: return "zhang-refracted";
-    case IntrinsicsStart::kFromRig: return "rig";
+    case IntrinsicsStart::kZhangDirect:
+      return "zhang";
+    case IntrinsicsStart::kZhangRefracted:
+      return "zhang-refracted";
+    case IntrinsicsStart::kFromRig:
+      return "rig";
   }
   return "unknown";
 }
@@ -70,8 +73,8 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
         if (!(rel <= options.max_relative_focal_sigma)) {
           std::ostringstream msg;
           msg.precision(3);
-          msg << "Zhang on " << views.size() << " views gave f = " << z.intrinsics.p[kFx] << " px with 1 sigma "
-              << 100 * rel << " %";
+          msg << "Zhang on " << views.size() << " views gave f = " << z.intrinsics.p[kFx]
+              << " px with 1 sigma " << 100 * rel << " %";
           why_not[k] += (why_not[k].empty() ? "" : "; ") + msg.str();
           return false;
         }
@@ -86,9 +89,11 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
         note << "camera " << cam.name << ": intrinsics started from Zhang on ";
         if (how == IntrinsicsStart::kZhangDirect) {
           note << intrinsic_views << " intrinsic-set views";
-          if (views.size() > intrinsic_views) note << " and " << views.size() - intrinsic_views << " global views";
+          if (views.size() > intrinsic_views)
+            note << " and " << views.size() - intrinsic_views << " global views";
         } else {
-          note << views.size() << " refracted global views (refraction taken as distortion until the joint solve)";
+          note << views.size()
+               << " refracted global views (refraction taken as distortion until the joint solve)";
         }
         note << ", f = " << z.intrinsics.p[kFx] << " px";
         s.note = note.str();
@@ -99,7 +104,8 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
       }
     };
     determined[static_cast<std::size_t>(k)] =
-        attempt(direct, IntrinsicsStart::kZhangDirect) || (!direct_global && attempt(refracted, IntrinsicsStart::kZhangRefracted));
+        attempt(direct, IntrinsicsStart::kZhangDirect) ||
+        (!direct_global && attempt(refracted, IntrinsicsStart::kZhangRefracted));
   }
 
   for (int k = 0; k < num_cameras; ++k) {
@@ -118,10 +124,11 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
       donors += (donors.empty() ? "" : ", ") + other.name;
     }
     if (fx.empty()) {
-      throw CalibrationInputError("camera " + cam.name + ": no start for its intrinsics (" + why_not[k] +
-                                  ") and no other camera of its image size " + std::to_string(cam.intrinsics.width) +
-                                  "x" + std::to_string(cam.intrinsics.height) +
-                                  " to take a focal length from; capture intrinsic sets or pass --intrinsics");
+      throw CalibrationInputError(
+          "camera " + cam.name + ": no start for its intrinsics (" + why_not[k] +
+          ") and no other camera of its image size " + std::to_string(cam.intrinsics.width) + "x" +
+          std::to_string(cam.intrinsics.height) +
+          " to take a focal length from; capture intrinsic sets or pass --intrinsics");
     }
     CameraIntrinsicsStart& s = out[static_cast<std::size_t>(k)];
     s.how = IntrinsicsStart::kFromRig;
@@ -134,8 +141,8 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
     s.intrinsics.p[kCy] = 0.5 * (cam.intrinsics.height - 1);
     std::ostringstream note;
     note.precision(4);
-    note << "camera " << cam.name << ": intrinsics started from the rig (" << why_not[k] << "): f = "
-         << s.intrinsics.p[kFx] << " px, the median of " << donors
+    note << "camera " << cam.name << ": intrinsics started from the rig (" << why_not[k]
+         << "): f = " << s.intrinsics.p[kFx] << " px, the median of " << donors
          << ", principal point at the image centre, no distortion; its pose from PnP, then solved jointly";
     s.note = note.str();
   }

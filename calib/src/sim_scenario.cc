@@ -20,17 +20,21 @@ const std::vector<std::string>& sim_scenario_names() {
   return names;
 }
 
-SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed, const LinearArrayOptions& options) {
+SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed,
+                                  const LinearArrayOptions& options) {
   const int ncam = static_cast<int>(rig.cameras.size());
   if (ncam < 2) throw std::invalid_argument("the linear-array scenario needs at least two cameras");
   if (rig.board.glass.thickness_mm != 0) {
-    throw std::invalid_argument("the linear-array scenario is an opaque-board rig: set board.glass.thickness_mm: 0");
+    throw std::invalid_argument(
+        "the linear-array scenario is an opaque-board rig: set board.glass.thickness_mm: 0");
   }
   for (const CameraConfig& cam : rig.cameras) {
-    if (cam.side != Side::kFront) throw std::invalid_argument("camera " + cam.name + ": the linear array has front cameras only");
+    if (cam.side != Side::kFront)
+      throw std::invalid_argument("camera " + cam.name + ": the linear array has front cameras only");
   }
   const int master = rig.master_index();
-  if (master < 0) throw std::invalid_argument("the rig's master camera '" + rig.master + "' is not one of its cameras");
+  if (master < 0)
+    throw std::invalid_argument("the rig's master camera '" + rig.master + "' is not one of its cameras");
   const int sparse = options.sparse_camera >= 0 ? options.sparse_camera : ncam - 1;
   if (sparse >= ncam || options.sparse_views < 1 || options.sparse_views > options.positions) {
     throw std::invalid_argument("linear-array: sparse camera or views out of range");
@@ -59,8 +63,10 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed, cons
     SimCamera cam;
     cam.name = cfg.name;
     cam.side = Side::kFront;
-    cam.intrinsics = generate_intrinsics(cfg.width, cfg.height, mix_seed(seed, 2000 + static_cast<std::uint64_t>(k)), g);
-    const Eigen::Vector3d C = centre + Eigen::Vector3d((k - 0.5 * (ncam - 1)) * options.spacing_mm, 0, -options.distance_mm);
+    cam.intrinsics =
+        generate_intrinsics(cfg.width, cfg.height, mix_seed(seed, 2000 + static_cast<std::uint64_t>(k)), g);
+    const Eigen::Vector3d C =
+        centre + Eigen::Vector3d((k - 0.5 * (ncam - 1)) * options.spacing_mm, 0, -options.distance_mm);
     const Eigen::Matrix3d R = (Eigen::AngleAxisd(rng.uniform(-2, 2) * kDeg, Eigen::Vector3d::UnitZ()) *
                                Eigen::AngleAxisd(rng.uniform(-1, 1) * kDeg, Eigen::Vector3d::UnitY()) *
                                Eigen::AngleAxisd(rng.uniform(-1, 1) * kDeg, Eigen::Vector3d::UnitX()))
@@ -71,7 +77,8 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed, cons
   sim.rest_board_to_master = from_board[static_cast<std::size_t>(master)];
   const Pose master_from_board = from_board[static_cast<std::size_t>(master)];
   for (int k = 0; k < ncam; ++k) {
-    sim.cameras[static_cast<std::size_t>(k)].from_master = from_board[static_cast<std::size_t>(k)] * master_from_board.inverse();
+    sim.cameras[static_cast<std::size_t>(k)].from_master =
+        from_board[static_cast<std::size_t>(k)] * master_from_board.inverse();
   }
   sim.cameras[static_cast<std::size_t>(master)].from_master = Pose{};
 
@@ -86,20 +93,24 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed, cons
     for (int attempt = 0; attempt < options.max_attempts && !placed; ++attempt) {
       const double psi = rng.uniform(0, 2 * 3.14159265358979323846);
       const double tilt = rng.uniform(0.3, 1.0) * options.max_tilt_deg;
-      const Eigen::Matrix3d R = Eigen::AngleAxisd(tilt * kDeg, Eigen::Vector3d(std::cos(psi), std::sin(psi), 0)).toRotationMatrix();
+      const Eigen::Matrix3d R =
+          Eigen::AngleAxisd(tilt * kDeg, Eigen::Vector3d(std::cos(psi), std::sin(psi), 0)).toRotationMatrix();
       // Depths in another order than the positions along the rail: 0, 3/4, 1/4, 1, 1/2 of the
       // range for five.
-      const double depth = options.positions > 1
-                               ? static_cast<double>((3 * s) % options.positions) / (options.positions - 1) - 0.5
-                               : 0.0;
-      const Eigen::Vector3d shift((2 * a - 1) * options.max_shift_mm + rng.uniform(-10, 10), rng.uniform(-30, 30),
+      const double depth =
+          options.positions > 1
+              ? static_cast<double>((3 * s) % options.positions) / (options.positions - 1) - 0.5
+              : 0.0;
+      const Eigen::Vector3d shift((2 * a - 1) * options.max_shift_mm + rng.uniform(-10, 10),
+                                  rng.uniform(-30, 30),
                                   options.max_depth_shift_mm * depth + rng.uniform(-20, 20));
       const Pose rest_from_board{R, centre + shift - R * centre};
       const Pose board_to_master = sim.rest_board_to_master * rest_from_board;
       placed = true;
       for (int c = 0; c < ncam && placed; ++c) {
         const Side front = Side::kFront;
-        placed = print_fully_visible(sim, c, sim.cameras[static_cast<std::size_t>(c)].from_master * board_to_master,
+        placed = print_fully_visible(sim, c,
+                                     sim.cameras[static_cast<std::size_t>(c)].from_master * board_to_master,
                                      visible.margin_px, visible.max_view_angle_deg, &front, &why);
         if (!placed) why = "camera " + sim.cameras[static_cast<std::size_t>(c)].name + ": " + why;
       }

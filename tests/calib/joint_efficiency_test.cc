@@ -72,7 +72,8 @@ TEST(JointEfficiency, PaperRigErrorsMatchTheCovarianceAtTheTruthAndBeatTwoStage)
   // Errors of every camera pose component, n and every free intrinsic, per trial.
   std::vector<int> rows;
   for (std::size_t i = 0; i < cov.names.size(); ++i) {
-    if (cov.matrix(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)) > 0) rows.push_back(static_cast<int>(i));
+    if (cov.matrix(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)) > 0)
+      rows.push_back(static_cast<int>(i));
   }
   const int dim = static_cast<int>(rows.size());
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(dim), sum2 = Eigen::VectorXd::Zero(dim);
@@ -85,7 +86,8 @@ TEST(JointEfficiency, PaperRigErrorsMatchTheCovarianceAtTheTruthAndBeatTwoStage)
         for (int i = 0; i < 6; ++i) v(cov.camera_offset[k] + i) = p[static_cast<std::size_t>(i)];
       }
       if (cov.intrinsics_offset[k] >= 0) {
-        for (int i = 0; i < kNumIntrinsics; ++i) v(cov.intrinsics_offset[k] + i) = s.intrinsics[k].p[static_cast<std::size_t>(i)];
+        for (int i = 0; i < kNumIntrinsics; ++i)
+          v(cov.intrinsics_offset[k] + i) = s.intrinsics[k].p[static_cast<std::size_t>(i)];
       }
     }
     if (cov.index_offset >= 0) v(cov.index_offset) = s.index;
@@ -134,15 +136,19 @@ TEST(JointEfficiency, PaperRigErrorsMatchTheCovarianceAtTheTruthAndBeatTwoStage)
         pred2 += cov.matrix(i, i);
       }
     }
-    std::printf("camera %d: translation RMS error %.5f mm, predicted %.5f mm (ratio %.3f)\n", k, std::sqrt(err2),
-                std::sqrt(pred2), std::sqrt(err2 / pred2));
+    std::printf("camera %d: translation RMS error %.5f mm, predicted %.5f mm (ratio %.3f)\n", k,
+                std::sqrt(err2), std::sqrt(pred2), std::sqrt(err2 / pred2));
     EXPECT_LT(std::sqrt(err2 / pred2), 1.2) << k;
     EXPECT_GT(std::sqrt(err2 / pred2), 1 / 1.2) << k;
   }
-  const double far_joint = std::sqrt(far_joint2 / (2 * kTrials)), far_two = std::sqrt(far_two2 / (2 * kTrials));
-  std::printf("%d trials at %.2f px, %d parameters: RMS / predicted sigma %.3f (worst %s %.3f), |bias| / sigma %.3f\n",
-              kTrials, kNoisePx, dim, std::sqrt(mse), worst.c_str(), worst_ratio, std::sqrt(bias2));
-  std::printf("far-side cameras' translation RMS error: joint %.5f mm, two-stage %.5f mm\n", far_joint, far_two);
+  const double far_joint = std::sqrt(far_joint2 / (2 * kTrials)),
+               far_two = std::sqrt(far_two2 / (2 * kTrials));
+  std::printf(
+      "%d trials at %.2f px, %d parameters: RMS / predicted sigma %.3f (worst %s %.3f), |bias| / sigma "
+      "%.3f\n",
+      kTrials, kNoisePx, dim, std::sqrt(mse), worst.c_str(), worst_ratio, std::sqrt(bias2));
+  std::printf("far-side cameras' translation RMS error: joint %.5f mm, two-stage %.5f mm\n", far_joint,
+              far_two);
   EXPECT_LT(std::sqrt(mse), 1.2);
   EXPECT_GT(std::sqrt(mse), 1 / 1.2);
   EXPECT_LT(worst_ratio, 1.4);  // the largest of 55 parameters over 80 trials: sampling spread

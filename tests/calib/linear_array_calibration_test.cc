@@ -53,7 +53,8 @@ TEST(LinearArrayCalibration, GlobalSetsOnlyCalibrateEveryCameraAndAStraightRail)
   }
 
   const std::vector<CameraIntrinsicsStart> starts = initialize_intrinsics(problem, IntrinsicsInitOptions{});
-  for (int k = 0; k < ncam; ++k) problem.cameras[static_cast<std::size_t>(k)].intrinsics = starts[static_cast<std::size_t>(k)].intrinsics;
+  for (int k = 0; k < ncam; ++k)
+    problem.cameras[static_cast<std::size_t>(k)].intrinsics = starts[static_cast<std::size_t>(k)].intrinsics;
   RigSolveOptions options;
   options.refine_intrinsics = true;
   const RigSolution s = calibrate_rig(problem, options);

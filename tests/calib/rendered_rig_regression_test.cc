@@ -70,8 +70,8 @@ TEST(RenderedRigRegression, JointIsNoWorseThanTwoStageOnTheFarSide) {
     o.write_exports = false;
     const PipelineResult r = run_calibration_pipeline(o);
     const FarSide f = far_side(r.calibration, truth);
-    std::printf("%-26s far side: translation %.4f mm, rotation %.5f deg (RMS over cam3, cam4)\n", name.c_str(),
-                f.translation_mm, f.rotation_deg);
+    std::printf("%-26s far side: translation %.4f mm, rotation %.5f deg (RMS over cam3, cam4)\n",
+                name.c_str(), f.translation_mm, f.rotation_deg);
     return f;
   };
   const FarSide joint = run("joint", false, "rig.yaml");

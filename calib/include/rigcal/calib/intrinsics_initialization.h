@@ -23,18 +23,18 @@ enum class IntrinsicsStart { kZhangDirect, kZhangRefracted, kFromRig };
 const char* to_string(IntrinsicsStart start);
 
 struct IntrinsicsInitOptions {
-  ZhangOptions zhang;                     // lens model and iterations; `camera` is set per camera
+  ZhangOptions zhang;  // lens model and iterations; `camera` is set per camera
   double max_relative_focal_sigma = 0.02;
-  int min_views = 3;                      // fewer views than this: no Zhang
+  int min_views = 3;  // fewer views than this: no Zhang
 };
 
 struct CameraIntrinsicsStart {
   CameraIntrinsics intrinsics;
   IntrinsicsStart how = IntrinsicsStart::kZhangDirect;
-  int views = 0;         // the views Zhang used (0 from the rig)
+  int views = 0;            // the views Zhang used (0 from the rig)
   int intrinsic_views = 0;  // of which from intrinsic sets
-  double rms_px = 0;     // Zhang's RMS on them
-  std::string note;      // how and why, for the warnings
+  double rms_px = 0;        // Zhang's RMS on them
+  std::string note;         // how and why, for the warnings
 };
 
 // One start per camera of problem.cameras (whose intrinsics are ignored); glass as in the problem

@@ -15,7 +15,7 @@ namespace rigcal {
 
 struct LensModel {
   bool fix_skew = true;
-  bool fix_aspect = false;      // fy = fx
+  bool fix_aspect = false;  // fy = fx
   bool fix_k3 = false;
   bool fix_tangential = false;  // p1 = p2 = 0
 };

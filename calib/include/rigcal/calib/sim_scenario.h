@@ -25,13 +25,13 @@ namespace rigcal {
 struct LinearArrayOptions {
   double spacing_mm = 70;
   double distance_mm = 1500;
-  double focal_px = 1050;             // at reference_width_px, scaled to the image width
+  double focal_px = 1050;  // at reference_width_px, scaled to the image width
   double reference_width_px = 1920;
   int positions = 5;
   double max_tilt_deg = 10;
   double max_shift_mm = 150;        // along the rail
   double max_depth_shift_mm = 500;  // the spread of depths
-  int sparse_camera = -1;        // -1: the last camera
+  int sparse_camera = -1;           // -1: the last camera
   int sparse_views = 3;
   int max_attempts = 2000;
 };
@@ -46,6 +46,7 @@ const std::vector<std::string>& sim_scenario_names();  // "linear-array"
 
 // Throws std::invalid_argument for a rig the scenario cannot use (glass, back cameras, fewer than
 // two cameras, board positions that cannot be placed).
-SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed, const LinearArrayOptions& options = {});
+SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed,
+                                  const LinearArrayOptions& options = {});
 
 }  // namespace rigcal

@@ -91,8 +91,10 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed,
     bool placed = false;
     std::string why;
     for (int attempt = 0; attempt < options.max_attempts && !placed; ++attempt) {
+      // A pose that leaves some camera's view is tried again less tilted and further away.
+      const double retry = static_cast<double>(attempt) / options.max_attempts;
       const double psi = rng.uniform(0, 2 * 3.14159265358979323846);
-      const double tilt = rng.uniform(0.3, 1.0) * options.max_tilt_deg;
+      const double tilt = rng.uniform(0.3, 1.0) * options.max_tilt_deg * (1 - 0.7 * retry);
       const Eigen::Matrix3d R =
           Eigen::AngleAxisd(tilt * kDeg, Eigen::Vector3d(std::cos(psi), std::sin(psi), 0)).toRotationMatrix();
       // Depths in another order than the positions along the rail: 0, 3/4, 1/4, 1, 1/2 of the
@@ -103,7 +105,7 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed,
               : 0.0;
       const Eigen::Vector3d shift((2 * a - 1) * options.max_shift_mm + rng.uniform(-10, 10),
                                   rng.uniform(-30, 30),
-                                  options.max_depth_shift_mm * depth + rng.uniform(-20, 20));
+                                  options.max_depth_shift_mm * (depth + retry) + rng.uniform(-20, 20));
       const Pose rest_from_board{R, centre + shift - R * centre};
       const Pose board_to_master = sim.rest_board_to_master * rest_from_board;
       placed = true;

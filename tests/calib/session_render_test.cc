@@ -195,6 +195,9 @@ TEST_F(SessionRenderTest, LinearArrayScenarioLaysTheCamerasOnARail) {
     }
   }
   EXPECT_EQ(sparse_views, 3);
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    EXPECT_NO_THROW(linear_array_scenario(rig, seed)) << "seed " << seed;
+  }
 }
 
 }  // namespace

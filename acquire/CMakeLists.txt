@@ -8,6 +8,7 @@ add_library(rigcal_acquire STATIC
   src/action_command.cc
   src/fake_camera.cc
   src/aravis_camera.cc
+  src/frame_sync.cc
   src/rig_capture.cc
   src/session_store.cc)
 target_include_directories(rigcal_acquire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -173,6 +173,7 @@ AcquisitionDaemon::~AcquisitionDaemon() {
   request_stop();
   if (capture_thread_.joinable()) capture_thread_.join();
   if (pump_thread_.joinable()) pump_thread_.join();
+  if (reconnect_thread_.joinable()) reconnect_thread_.join();
   detect_cv_.notify_all();
   if (detect_thread_.joinable()) detect_thread_.join();
   server_.reset();
@@ -183,10 +184,12 @@ void AcquisitionDaemon::run() {
   detect_slots_.resize(cameras_.size());
   detect_thread_ = std::thread([this] { detect_worker(); });
   pump_thread_ = std::thread([this] { pump(); });
+  reconnect_thread_ = std::thread([this] { reconnect_worker(); });
   capture_thread_ = std::thread([this] { capture_worker(); });
   server_->run();
   capture_thread_.join();
   pump_thread_.join();
+  reconnect_thread_.join();
   detect_cv_.notify_all();
   detect_thread_.join();
   spdlog::info("stopped; session {} has {} sets, next set {}", store_->dir(), store_->set_ids().size(),
@@ -325,7 +328,8 @@ json AcquisitionDaemon::status_reply() {
                       {"missing", s.missing},
                       {"missing_packets", counters.missing_packets},
                       {"overflows", counters.overflows},
-                      {"disconnects", counters.disconnects}}},
+                      {"disconnects", counters.disconnects},
+                      {"resyncs", i < statuses.size() ? statuses[i].resyncs : 0}}},
                     {"last_error", s.connected ? "" : s.last_error}});
   }
   bool busy = false;
@@ -833,45 +837,16 @@ void AcquisitionDaemon::publish_preview(std::size_t index, const Frame& frame, c
 void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
   Camera& cam = capture_->camera(index);
   const std::string& name = rig_.cameras[index].name;
-  const bool connected = cam.connected();
   bool known_connected = false;
-  std::int64_t last_try = 0;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     known_connected = cameras_[index].connected;
-    last_try = cameras_[index].last_reconnect_try_ns;
   }
-  if (!connected || !known_connected) {
-    if (known_connected) note_connection(index, false, cam.last_error());
-    if (now - last_try < static_cast<std::int64_t>(options_.reconnect_period_s * kNsPerS)) return;
-    bool back = false;
-    {
-      std::lock_guard<std::mutex> rig_lock(rig_mutex_);
-      back = cam.connected() || cam.reconnect();
-      if (back) {
-        double exposure = 0, gain = 0;
-        {
-          std::lock_guard<std::mutex> lock(state_mutex_);
-          exposure = cameras_[index].exposure_us;
-          gain = cameras_[index].gain_db;
-        }
-        try {
-          apply_feature(index, Feature::kExposureUs, exposure, nullptr);
-          apply_feature(index, Feature::kGainDb, gain, nullptr);
-        } catch (const std::exception& e) {
-          spdlog::warn("camera {}: reapplying exposure/gain after reconnect: {}", name, e.what());
-        }
-      }
-    }
-    {
-      std::lock_guard<std::mutex> lock(state_mutex_);
-      cameras_[index].last_reconnect_try_ns = host_time_ns();
-      if (!back && !cam.last_error().empty()) {
-        cameras_[index].last_error = "lost at " + iso_time(cameras_[index].lost_at_ns) + ": " + cam.last_error() +
-                                     "; reconnecting every " + seconds_text(options_.reconnect_period_s);
-      }
-    }
-    if (back) note_connection(index, true, "");
+  // A lost camera is the reconnect worker's: it is not touched here, so that previews of the
+  // others go on while it is retried.
+  if (!known_connected) return;
+  if (!cam.connected()) {
+    note_connection(index, false, cam.last_error());
     return;
   }
 
@@ -939,6 +914,58 @@ void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
     sighting = cameras_[index].sighting;
   }
   publish_preview(index, frame, sighting);
+}
+
+void AcquisitionDaemon::reconnect_camera(std::size_t index) {
+  // No rig-wide lock: nothing else uses a camera known to be disconnected (captures of it are
+  // refused, the pump skips it), and the attempt may take seconds (discovery, a close that waits
+  // for the heartbeat thread).
+  const bool back = capture_->reconnect(index);
+  if (back) {
+    double exposure = 0, gain = 0;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      exposure = cameras_[index].exposure_us;
+      gain = cameras_[index].gain_db;
+    }
+    try {
+      apply_feature(index, Feature::kExposureUs, exposure, nullptr);
+      apply_feature(index, Feature::kGainDb, gain, nullptr);
+    } catch (const std::exception& e) {
+      spdlog::warn("camera {}: reapplying exposure/gain after reconnect: {}", rig_.cameras[index].name, e.what());
+    }
+  }
+  const std::string error = capture_->status()[index].last_error;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    cameras_[index].last_reconnect_try_ns = host_time_ns();
+    if (!back && !error.empty()) {
+      cameras_[index].last_error = "lost at " + iso_time(cameras_[index].lost_at_ns) + ": " + error +
+                                   "; reconnecting every " + seconds_text(options_.reconnect_period_s);
+    }
+  }
+  if (back) note_connection(index, true, "");
+}
+
+void AcquisitionDaemon::reconnect_worker() {
+  const auto period = static_cast<std::int64_t>(options_.reconnect_period_s * kNsPerS);
+  while (!stopping_) {
+    for (std::size_t i = 0; i < cameras_.size() && !stopping_; ++i) {
+      bool due = false;
+      {
+        std::lock_guard<std::mutex> lock(state_mutex_);
+        due = !cameras_[i].connected && host_time_ns() - cameras_[i].last_reconnect_try_ns >= period;
+      }
+      if (!due) continue;
+      try {
+        reconnect_camera(i);
+      } catch (const std::exception& e) {
+        spdlog::warn("reconnecting {}: {}", rig_.cameras[i].name, e.what());
+      }
+    }
+    std::unique_lock<std::mutex> lock(pump_mutex_);
+    pump_cv_.wait_for(lock, std::chrono::milliseconds(50), [&] { return stopping_.load(); });
+  }
 }
 
 void AcquisitionDaemon::detect_worker() {

@@ -99,19 +99,25 @@ void AravisCamera::open() {
     if (s) serial = s;
     g_clear_error(&err);
   }
-  serial_ = serial.empty() ? config_.device : serial;
   const char* model = arv_camera_get_model_name(cam, &err);
-  model_ = model ? model : "";
+  const std::string model_name = model ? model : "";
   g_clear_error(&err);
-  address_.clear();
+  std::string address;
   if (arv_camera_is_gv_device(cam)) {
     GSocketAddress* sa = arv_gv_device_get_device_address(ARV_GV_DEVICE(arv_camera_get_device(cam)));
     if (sa && G_IS_INET_SOCKET_ADDRESS(sa)) {
       gchar* text = g_inet_address_to_string(g_inet_socket_address_get_address(G_INET_SOCKET_ADDRESS(sa)));
-      address_ = text;
+      address = text;
       g_free(text);
     }
   }
+  {
+    std::lock_guard<std::mutex> q(queue_mutex_);
+    serial_ = serial.empty() ? config_.device : serial;
+    model_ = model_name;
+    address_ = address;
+  }
+  open_ = true;
   g_signal_connect(arv_camera_get_device(cam), "control-lost", G_CALLBACK(on_control_lost_cb), this);
   exposure_feature_ = probe(cam, {"ExposureTime", "ExposureTimeAbs", "ExposureTimeRaw"});
   gain_feature_ = probe(cam, {"Gain", "GainAbs", "GainRaw"});
@@ -120,7 +126,9 @@ void AravisCamera::open() {
     have_id_ = false;
     queue_.clear();
   }
-  connected_ = true;
+  // Not connected yet: that is streaming, which start() (or reconnect()) establishes. A camera
+  // that opens but refuses its configuration must not be announced back.
+  connected_ = false;
   ++generation_;
 }
 
@@ -139,6 +147,7 @@ void AravisCamera::stop_locked() {
     std::lock_guard<std::mutex> q(queue_mutex_);
     base_underruns_ += underruns;
     if (ARV_IS_GV_STREAM(stream)) base_missing_ += arv_stream_get_info_uint64_by_name(stream, "n_missing_packets");
+    stream_underruns_ = stream_missing_ = 0;
     g_object_unref(stream);
     stream_ = nullptr;
   }
@@ -161,14 +170,12 @@ void AravisCamera::close() {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   g_object_unref(device);
   camera_ = nullptr;
+  open_ = false;
   connected_ = false;
   queue_cv_.notify_all();
 }
 
-bool AravisCamera::is_open() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return camera_ != nullptr;
-}
+bool AravisCamera::is_open() const { return open_; }
 
 bool AravisCamera::connected() const { return connected_; }
 
@@ -199,22 +206,24 @@ bool AravisCamera::reconnect() {
       rearm_ = true;
       return false;
     }
+  } else {
+    connected_ = true;
   }
   return true;
 }
 
 std::string AravisCamera::serial() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<std::mutex> q(queue_mutex_);
   return serial_;
 }
 
 std::string AravisCamera::model() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<std::mutex> q(queue_mutex_);
   return model_;
 }
 
 std::string AravisCamera::gige_address() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<std::mutex> q(queue_mutex_);
   return address_;
 }
 
@@ -344,6 +353,7 @@ void AravisCamera::start() {
   stop_reader_ = false;
   acquiring_ = true;
   reader_ = std::thread([this] { reader(); });
+  connected_ = true;
 }
 
 void AravisCamera::stop() {
@@ -365,6 +375,15 @@ void AravisCamera::reader() {
   const std::size_t max_queue = static_cast<std::size_t>(2 * n_buffers_);
   while (!stop_reader_) {
     ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream, 100000);
+    {
+      guint64 completed = 0, failures = 0, underruns = 0;
+      arv_stream_get_statistics(stream, &completed, &failures, &underruns);
+      const guint64 missing =
+          ARV_IS_GV_STREAM(stream) ? arv_stream_get_info_uint64_by_name(stream, "n_missing_packets") : 0;
+      std::lock_guard<std::mutex> q(queue_mutex_);
+      stream_underruns_ = underruns;
+      stream_missing_ = missing;
+    }
     if (!buffer) continue;
     Frame f;
     f.camera = config_.name;
@@ -434,21 +453,12 @@ int AravisCamera::drain() {
 }
 
 CameraCounters AravisCamera::counters() const {
-  CameraCounters c;
-  guint64 underruns = 0, missing = 0;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (stream_) {
-      ArvStream* stream = reinterpret_cast<ArvStream*>(stream_);
-      guint64 completed = 0, failures = 0;
-      arv_stream_get_statistics(stream, &completed, &failures, &underruns);
-      if (ARV_IS_GV_STREAM(stream)) missing = arv_stream_get_info_uint64_by_name(stream, "n_missing_packets");
-    }
-  }
+  // From what the reader thread published: never waits on the camera (mutex_ is held across
+  // discovery and close, seconds when the camera is unreachable).
   std::lock_guard<std::mutex> q(queue_mutex_);
-  c = counters_;
-  c.underruns = base_underruns_ + underruns;
-  c.missing_packets = base_missing_ + missing;
+  CameraCounters c = counters_;
+  c.underruns = base_underruns_ + stream_underruns_;
+  c.missing_packets = base_missing_ + stream_missing_;
   return c;
 }
 

@@ -122,7 +122,15 @@ bool FakeCamera::connected() const {
 bool FakeCamera::reconnect() {
   std::unique_lock<std::mutex> lock(mutex_);
   if (!plugged_) {
+    if (unreachable_delay_.count() > 0) std::this_thread::sleep_for(unreachable_delay_);
     last_error_ = "fake camera unplugged";
+    return false;
+  }
+  if (!configuration_failure_.empty()) {
+    open_ = true;
+    connected_ = false;
+    last_error_ = configuration_failure_;
+    configuration_failure_.clear();
     return false;
   }
   // A lost camera keeps its configuration and arming, as the Aravis backend restores them.
@@ -187,6 +195,10 @@ void FakeCamera::stop() {
 void FakeCamera::trigger(TriggerPurpose purpose) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!connected_ || !acquiring_) return;  // an unarmed camera ignores triggers
+  if (ignore_triggers_ > 0) {
+    --ignore_triggers_;
+    return;
+  }
   const std::int64_t now = host_time_ns();
   const std::uint64_t id = ++frame_counter_;
   const std::size_t index = next_image_;
@@ -269,6 +281,21 @@ void FakeCamera::delay_next_frame(std::chrono::milliseconds latency) {
 void FakeCamera::fail_next_frame(FrameStatus status) {
   std::lock_guard<std::mutex> lock(mutex_);
   next_status_ = status;
+}
+
+void FakeCamera::ignore_next_triggers(int n) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ignore_triggers_ = n;
+}
+
+void FakeCamera::fail_next_configuration(const std::string& message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  configuration_failure_ = message;
+}
+
+void FakeCamera::set_unreachable_delay(std::chrono::milliseconds delay) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  unreachable_delay_ = delay;
 }
 
 std::size_t FakeCamera::next_image_index() const {

@@ -30,6 +30,8 @@ void add_problem(CapturedSet& set, const std::string& camera, RejectCause cause,
 RigCapture::RigCapture(RigConfig rig) : rig_(std::move(rig)) {
   for (const CameraConfig& c : rig_.cameras) cameras_.push_back(make_camera(c));
   tracks_.resize(cameras_.size());
+  published_.resize(cameras_.size());
+  for (std::size_t i = 0; i < cameras_.size(); ++i) published_[i].name = cameras_[i]->name();
 }
 
 RigCapture::RigCapture(RigConfig rig, std::vector<std::unique_ptr<Camera>> cameras)
@@ -38,6 +40,8 @@ RigCapture::RigCapture(RigConfig rig, std::vector<std::unique_ptr<Camera>> camer
     throw std::invalid_argument("RigCapture: " + std::to_string(cameras_.size()) + " cameras for " +
                                 std::to_string(rig_.cameras.size()) + " in the rig file");
   tracks_.resize(cameras_.size());
+  published_.resize(cameras_.size());
+  for (std::size_t i = 0; i < cameras_.size(); ++i) published_[i].name = cameras_[i]->name();
 }
 
 RigCapture::~RigCapture() { close(); }
@@ -50,13 +54,34 @@ void RigCapture::open() {
     if (!cam.is_open()) cam.open();
     cam.configure(rig_.trigger);
     cam.start();
-    tracks_[i] = Track{cam.generation(), std::nullopt};
+    tracks_[i] = FrameTrack{};
+    tracks_[i].generation = cam.generation();
+    publish(i);
   }
 }
 
 void RigCapture::close() {
   std::lock_guard<std::mutex> lock(capture_mutex_);
-  for (auto& cam : cameras_) cam->close();
+  for (std::size_t i = 0; i < cameras_.size(); ++i) {
+    cameras_[i]->close();
+    publish(i);
+  }
+}
+
+bool RigCapture::reconnect(std::size_t index) {
+  Camera& cam = *cameras_.at(index);
+  publish(index);  // the loss, before the attempt holds the camera
+  const bool back = cam.reconnect();
+  publish(index);
+  return back;
+}
+
+void RigCapture::publish(std::size_t index) {
+  const Camera& cam = *cameras_[index];
+  CameraStatus s{cam.name(), cam.serial(), cam.is_open(), cam.connected(), cam.counters(), 0, cam.last_error()};
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  s.resyncs = tracks_[index].resyncs;
+  published_[index] = std::move(s);
 }
 
 Camera* RigCapture::find_camera(const std::string& name) {
@@ -66,11 +91,8 @@ Camera* RigCapture::find_camera(const std::string& name) {
 }
 
 std::vector<CameraStatus> RigCapture::status() const {
-  std::vector<CameraStatus> out;
-  for (const auto& cam : cameras_)
-    out.push_back(CameraStatus{cam->name(), cam->serial(), cam->is_open(), cam->connected(),
-                               cam->counters(), cam->last_error()});
-  return out;
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  return published_;
 }
 
 void RigCapture::fire(const std::vector<std::size_t>& targets, TriggerPurpose purpose, CapturedSet& out) {
@@ -121,18 +143,33 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
     }
   }
 
+  // The published status follows every set of its cameras, whichever way the set ends.
+  struct Publish {
+    RigCapture& rig;
+    const std::vector<std::size_t>& targets;
+    ~Publish() {
+      for (std::size_t i : targets) rig.publish(i);
+    }
+  } publish_after{*this, targets};
+
   for (std::size_t i : targets) {
     Camera& cam = *cameras_[i];
-    if (cam.connected()) continue;
-    if (!cam.reconnect())
-      add_problem(out, cam.name(), RejectCause::kDisconnected, "disconnected (" + cam.last_error() + ")");
+    if (!cam.connected())
+      add_problem(out, cam.name(), RejectCause::kDisconnected,
+                  "disconnected" + (cam.last_error().empty() ? std::string() : " (" + cam.last_error() + ")"));
   }
   if (!out.problems.empty()) return out;
 
-  for (std::size_t i = 0; i < cameras_.size(); ++i) {
+  for (std::size_t i : targets) {
     out.stale_frames += cameras_[i]->drain();
-    if (cameras_[i]->generation() != tracks_[i].generation)
-      tracks_[i] = Track{cameras_[i]->generation(), std::nullopt};
+    if (cameras_[i]->generation() != tracks_[i].generation) {
+      // Frame ids restart with the connection; the resync count is the camera's, kept.
+      std::lock_guard<std::mutex> status_lock(status_mutex_);
+      const std::uint64_t resyncs = tracks_[i].resyncs;
+      tracks_[i] = FrameTrack{};
+      tracks_[i].generation = cameras_[i]->generation();
+      tracks_[i].resyncs = resyncs;
+    }
   }
 
   out.trigger_time_ns = host_time_ns();
@@ -140,9 +177,10 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
   if (!out.problems.empty()) return out;
 
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(rig_.trigger.timeout_ms);
+  for (std::size_t i : targets) begin_trigger(tracks_[i], out.trigger_time_ns);
   for (std::size_t i : targets) {
     Camera& cam = *cameras_[i];
-    Track& track = tracks_[i];
+    FrameTrack& track = tracks_[i];
     for (;;) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
           deadline - std::chrono::steady_clock::now());
@@ -153,17 +191,17 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
         else
           add_problem(out, cam.name(), RejectCause::kMissing,
                       "no frame within " + std::to_string(rig_.trigger.timeout_ms) + " ms");
-        // The camera may still have spent a frame id on this trigger: its late frame must not
-        // be taken for the next trigger's.
-        if (track.expected_frame_id) ++*track.expected_frame_id;
+        miss_frame(track);
         break;
       }
-      const bool older_id = track.expected_frame_id && f->frame_id < *track.expected_frame_id;
-      if (older_id || f->system_timestamp_ns < out.trigger_time_ns) {
+      if (match_frame(track, *f) == FrameMatch::kEarlierTrigger) {
         ++out.stale_frames;
         continue;
       }
-      track.expected_frame_id = f->frame_id + 1;
+      {
+        std::lock_guard<std::mutex> status_lock(status_mutex_);
+        accept_frame(track, *f);
+      }
       f->camera = cam.name();
       if (f->status != FrameStatus::kSuccess)
         add_problem(out, cam.name(), RejectCause::kBadStatus,

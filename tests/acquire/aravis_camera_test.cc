@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "gv_emulator.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
@@ -114,6 +116,41 @@ TEST_F(AravisEmulators, EmulatorStoppedMidCaptureIsReportedAndNoPartialSetStored
   for (const CameraProblem& p : lost.problems) EXPECT_EQ(p.camera, "b") << p.message;
   EXPECT_THROW(store.commit(lost), std::invalid_argument);
   EXPECT_EQ(list_set_ids((dir.path() / "s").string()), (std::vector<int>{1}));
+}
+
+TEST_F(AravisEmulators, ReconnectWhoseConfigurationFailsStaysDisconnectedUntilItStreams) {
+  test::ScratchDir dir("aravis-refuse");
+  RigCapture capture(rig_);
+  capture.open();
+  ASSERT_TRUE(capture.capture().complete);
+
+  // Camera b comes back (power cycle) as a camera that refuses TriggerSource=Software, once.
+  std::string xml = emulators_[1]->genicam_xml();
+  const std::string entry = "<EnumEntry Name=\"Software\"";
+  ASSERT_NE(xml.find(entry), std::string::npos);
+  xml.replace(xml.find(entry), entry.size(), "<EnumEntry Name=\"Internal\"");
+  const std::string refusing = (dir.path() / "refusing.xml").string();
+  std::ofstream(refusing) << xml;
+  const std::string address = addresses_[1]->address();
+  emulators_[1].reset();  // one emulator per address: the old one must let go of the port first
+  emulators_[1] = std::make_unique<test::GvEmulator>(address, serials_[1], kW, kH,
+                                                     test::recorded_frames(3, 3, kW, kH), refusing);
+  ASSERT_TRUE(emulators_[1]->running());
+  EXPECT_FALSE(capture.reconnect(1));
+  EXPECT_FALSE(capture.camera(1).connected()) << "announced back though it does not stream";
+  EXPECT_FALSE(capture.status()[1].connected);
+  EXPECT_NE(capture.status()[1].last_error.find("TriggerSource"), std::string::npos) << capture.status()[1].last_error;
+  const CapturedSet refused = capture.capture();
+  ASSERT_EQ(refused.problems.size(), 1u) << refused.reason;
+  EXPECT_EQ(refused.problems[0].cause, RejectCause::kDisconnected);
+
+  emulators_[1].reset();
+  emulators_[1] = std::make_unique<test::GvEmulator>(address, serials_[1], kW, kH, test::recorded_frames(3, 3, kW, kH));
+  ASSERT_TRUE(emulators_[1]->running());
+  ASSERT_TRUE(capture.reconnect(1)) << capture.status()[1].last_error;
+  EXPECT_TRUE(capture.camera(1).connected());
+  const CapturedSet back = capture.capture();
+  EXPECT_TRUE(back.complete) << back.reason;
 }
 
 TEST_F(AravisEmulators, HardwareTriggerThatNeverArrivesTimesOutPerCamera) {

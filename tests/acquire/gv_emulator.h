@@ -69,9 +69,10 @@ inline std::vector<cv::Mat> recorded_frames(int first, int n, int width, int hei
 class GvEmulator {
  public:
   GvEmulator(const std::string& address, const std::string& serial, int width, int height,
-             std::vector<cv::Mat> frames)
+             std::vector<cv::Mat> frames, const std::string& genicam_file = {})
       : frames_(std::move(frames)), width_(width), height_(height) {
-    camera_ = arv_gv_fake_camera_new_full(address.c_str(), serial.c_str(), nullptr);
+    camera_ = arv_gv_fake_camera_new_full(address.c_str(), serial.c_str(),
+                                          genicam_file.empty() ? nullptr : genicam_file.c_str());
     if (!camera_) return;
     ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
     arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, width);
@@ -91,6 +92,13 @@ class GvEmulator {
     camera_ = nullptr;
   }
   int frames_filled() const { return filled_; }
+  // The GenICam description the emulator serves (a test edits it to make a camera that refuses
+  // part of its configuration, and passes it back as genicam_file).
+  std::string genicam_xml() const {
+    size_t size = 0;
+    const char* xml = arv_fake_camera_get_genicam_xml(arv_gv_fake_camera_get_fake_camera(camera_), &size);
+    return xml ? std::string(xml, size) : std::string();
+  }
   // The recorded image the k-th frame (0-based) carries.
   const cv::Mat& frame(int k) const { return frames_[std::size_t(k) % frames_.size()]; }
 

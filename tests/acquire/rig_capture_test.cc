@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <thread>
 
 #include "rigcal/acquire/fake_camera.h"
@@ -143,17 +144,109 @@ TEST(RigCapture, CameraLostMidSetAndComingBack) {
   EXPECT_EQ(lost.problems[0].cause, RejectCause::kDisconnected);
   EXPECT_FALSE(f.fakes[1]->connected());
 
-  const CapturedSet still = f.capture->capture();  // reconnecting fails while unplugged
+  EXPECT_FALSE(f.capture->reconnect(1));  // unplugged
+  const CapturedSet still = f.capture->capture();
   EXPECT_FALSE(still.complete);
   ASSERT_EQ(still.problems.size(), 1u);
   EXPECT_EQ(still.problems[0].cause, RejectCause::kDisconnected);
 
   f.fakes[1]->set_plugged(true);
+  EXPECT_TRUE(f.capture->reconnect(1));
   const CapturedSet back = f.capture->capture();
   ASSERT_TRUE(back.complete) << back.reason;
   EXPECT_TRUE(f.fakes[1]->connected());
   const auto status = f.capture->status();
   EXPECT_EQ(status[1].counters.disconnects, 1u);
+}
+
+TEST(RigCapture, TriggerIgnoredWithoutSpendingAnIdIsResyncedAndTheNextSetCaptured) {
+  Fixture f;
+  ASSERT_TRUE(f.capture->capture().complete);
+  f.fakes[1]->ignore_next_triggers(1);  // busy, or its action packet lost: no frame, no id spent
+  const CapturedSet missed = f.capture->capture();
+  EXPECT_FALSE(missed.complete);
+  ASSERT_EQ(missed.problems.size(), 1u);
+  EXPECT_EQ(missed.problems[0].camera, "cam1");
+  EXPECT_EQ(missed.problems[0].cause, RejectCause::kMissing);
+  // Every later set is whole: cam1's frames carry the id the missed trigger would have had.
+  for (int k = 2; k < 6; ++k) {
+    const CapturedSet next = f.capture->capture();
+    ASSERT_TRUE(next.complete) << "set " << k << ": " << next.reason;
+    ASSERT_EQ(next.frames.size(), kCameras.size());
+    EXPECT_EQ(next.stale_frames, 0);
+    // cam1 served one image fewer: it never saw the ignored trigger.
+    EXPECT_TRUE(test::same_pixels(next.frames[1].image, f.recorded[1][(k - 1) % kFrames])) << "set " << k;
+    EXPECT_TRUE(test::same_pixels(next.frames[0].image, f.recorded[0][k % kFrames])) << "set " << k;
+  }
+  const auto status = f.capture->status();
+  EXPECT_EQ(status[1].resyncs, 1u);
+  EXPECT_EQ(status[0].resyncs, 0u);
+}
+
+TEST(RigCapture, TwoIgnoredTriggersThenALateFrameAreAllSortedOut) {
+  Fixture f([](RigConfig& rig) { rig.trigger.max_spread_ms = 1000; });
+  ASSERT_TRUE(f.capture->capture().complete);
+  f.fakes[2]->ignore_next_triggers(2);
+  EXPECT_FALSE(f.capture->capture().complete);
+  EXPECT_FALSE(f.capture->capture().complete);
+  // cam2's next frame comes after the timeout, during the following trigger's wait: it is that
+  // (third) trigger's frame, not the fourth's, although its id is the one expected two sets ago.
+  f.fakes[2]->delay_next_frame(std::chrono::milliseconds(450));
+  EXPECT_FALSE(f.capture->capture().complete);
+  f.fakes[2]->delay_next_frame(std::chrono::milliseconds(200));
+  const CapturedSet next = f.capture->capture();
+  ASSERT_TRUE(next.complete) << next.reason;
+  EXPECT_EQ(next.stale_frames, 1);
+  EXPECT_TRUE(test::same_pixels(next.frames[2].image, f.recorded[2][2 % kFrames]));
+  EXPECT_TRUE(test::same_pixels(next.frames[0].image, f.recorded[0][4]));  // cam0's fifth trigger
+}
+
+TEST(RigCapture, ReconnectWhoseConfigurationFailsLeavesTheCameraDisconnected) {
+  Fixture f([](RigConfig& rig) { rig.cameras[1].fake.disconnect_after = 1; });
+  ASSERT_TRUE(f.capture->capture().complete);
+  EXPECT_FALSE(f.capture->capture().complete);  // cam1 lost
+  f.fakes[1]->set_plugged(true);
+  f.fakes[1]->fail_next_configuration("TriggerSource refused");
+  EXPECT_FALSE(f.capture->reconnect(1));
+  EXPECT_FALSE(f.fakes[1]->connected());
+  const auto status = f.capture->status();
+  EXPECT_FALSE(status[1].connected);
+  EXPECT_NE(status[1].last_error.find("TriggerSource refused"), std::string::npos) << status[1].last_error;
+  const CapturedSet refused = f.capture->capture();
+  ASSERT_EQ(refused.problems.size(), 1u);
+  EXPECT_EQ(refused.problems[0].cause, RejectCause::kDisconnected);
+  EXPECT_TRUE(f.capture->reconnect(1));
+  EXPECT_TRUE(f.capture->status()[1].connected);
+  const CapturedSet back = f.capture->capture();
+  EXPECT_TRUE(back.complete) << back.reason;
+}
+
+TEST(RigCapture, StatusAndOtherCamerasDoNotWaitForAReconnect) {
+  Fixture f;
+  f.fakes[1]->set_unreachable_delay(std::chrono::milliseconds(1500));
+  f.fakes[1]->set_plugged(false);
+  std::atomic<bool> done{false};
+  std::thread retry([&] {
+    EXPECT_FALSE(f.capture->reconnect(1));
+    done = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  int sets = 0;
+  double slowest_status_ms = 0;
+  while (!done) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto status = f.capture->status();
+    slowest_status_ms = std::max(
+        slowest_status_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    EXPECT_FALSE(status[1].connected);
+    const CapturedSet set = f.capture->capture("cam0", TriggerPurpose::kPreview);
+    EXPECT_TRUE(set.complete) << set.reason;
+    sets += set.complete;
+  }
+  retry.join();
+  // The reconnect attempt held cam1 for 1.5 s; a status or a set waiting on it would take that.
+  EXPECT_LT(slowest_status_ms, 500.0);
+  EXPECT_GE(sets, 3);
 }
 
 TEST(RigCapture, IntrinsicSetTriggersOnlyItsCamera) {

@@ -3,10 +3,11 @@
 // serves the control protocol (docs/protocol.md) on a ControlServer, keeps previews and board
 // detections flowing, reconnects lost cameras and reports them.
 //
-// Threads: the server loop (run(), answers quick commands inline), one capture worker (one set
-// at a time, so that status and previews go on while a set is taken), the preview pump (previews,
-// reconnects) and the preview detector (the latest frame of each camera). Every use of the cameras holds rig_mutex_; the pump yields to a waiting
-// capture.
+// Threads: the server loop (run(), answers quick commands inline from published state, never
+// waiting on a camera), one capture worker (one set at a time, so that status and previews go on
+// while a set is taken), the preview pump (previews of the connected cameras), the reconnect
+// worker (lost cameras, outside rig_mutex_) and the preview detector (the latest frame of each
+// camera). Every use of a connected camera holds rig_mutex_; the pump yields to a waiting capture.
 
 #include <atomic>
 #include <condition_variable>
@@ -129,6 +130,8 @@ class AcquisitionDaemon {
   void pump();
   void detect_worker();
   void pump_camera(std::size_t index, std::int64_t now_ns);
+  void reconnect_worker();
+  void reconnect_camera(std::size_t index);
   void note_connection(std::size_t index, bool connected, const std::string& reason);
   void publish_preview(std::size_t index, const Frame& frame, const std::optional<Sighting>& sighting);
   void broadcast_event(const nlohmann::json& event);
@@ -166,6 +169,7 @@ class AcquisitionDaemon {
   std::atomic<bool> reload_requested_{false};
   std::thread capture_thread_;
   std::thread pump_thread_;
+  std::thread reconnect_thread_;
 
   // Detection is slow (tens to hundreds of ms): its own thread, the latest frame per camera.
   struct DetectSlot {

@@ -60,23 +60,24 @@ class AravisCamera : public Camera {
   void apply_config_locked(const TriggerConfig& trigger);
   [[noreturn]] void fail(const std::string& what, ::_GError* err);
 
-  mutable std::mutex mutex_;  // guards the Aravis objects and the configuration state
+  mutable std::mutex mutex_;  // guards the Aravis objects and the configuration state (held across I/O)
   _ArvCamera* camera_ = nullptr;
   _ArvStream* stream_ = nullptr;
   int n_buffers_;
   std::thread reader_;
   std::atomic<bool> stop_reader_{false};
+  std::atomic<bool> open_{false};
   std::atomic<bool> connected_{false};
   std::atomic<std::uint64_t> generation_{0};
   std::optional<TriggerConfig> trigger_;
   bool acquiring_ = false;
   bool rearm_ = false;  // lost while armed: arm again once reconnected
-  std::string serial_, model_, address_;
+  std::string serial_, model_, address_;  // written under queue_mutex_, read under either
   std::string exposure_feature_, gain_feature_;
   double exposure_us_ = 0, gain_ = 0;
   std::string pixel_format_;
 
-  // Reader thread -> pop_frame.
+  // Reader thread -> pop_frame, and everything status reads (never held across camera I/O).
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
   std::deque<Frame> queue_;
@@ -85,6 +86,7 @@ class AravisCamera : public Camera {
   bool have_id_ = false;
   CameraCounters counters_;
   std::uint64_t base_underruns_ = 0, base_missing_ = 0;  // from streams already destroyed
+  std::uint64_t stream_underruns_ = 0, stream_missing_ = 0;  // the current stream's, per the reader
   std::string last_error_;
 };
 

@@ -86,10 +86,12 @@ class Camera {
   virtual void open() = 0;
   virtual void close() = 0;  // idempotent; stops acquisition first
   virtual bool is_open() const = 0;
-  // False once the control channel is lost (cable pulled, emulator stopped); thread-safe.
+  // True once the camera streams (opened, configured, armed by start() or reconnect()); false
+  // once the control channel is lost (cable pulled, emulator stopped) and after a reconnect()
+  // that could not configure or arm it. Thread-safe.
   virtual bool connected() const = 0;
-  // Closes and opens again, re-applying the last configure(); false (with last_error()) if the
-  // camera is still not reachable.
+  // Closes and opens again, re-applying the last configure() and arming; false (with
+  // last_error()) if the camera is still not reachable or refuses its configuration.
   virtual bool reconnect() = 0;
   // Increments on every successful open: frame ids restart after a reconnect.
   virtual std::uint64_t generation() const = 0;

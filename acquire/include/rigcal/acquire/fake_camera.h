@@ -58,6 +58,15 @@ class FakeCamera : public Camera {
   void delay_next_frame(std::chrono::milliseconds latency);
   // The next triggered frame arrives with this status and no image.
   void fail_next_frame(FrameStatus status);
+  // The next n triggers are ignored without spending a frame id (a trigger arriving while the
+  // camera is busy, a lost action packet).
+  void ignore_next_triggers(int n);
+  // The next reconnect() reaches the camera but its configuration is refused (as a real camera
+  // may refuse a feature right after a power cycle): it stays disconnected, reconnect() is false.
+  void fail_next_configuration(const std::string& message);
+  // reconnect() takes this long while the camera is unplugged, holding the camera as Aravis's
+  // discovery and close do (a camera that is unreachable is slow to give up on).
+  void set_unreachable_delay(std::chrono::milliseconds delay);
   // Index (into fake_camera_sources) of the image the next trigger will serve.
   std::size_t next_image_index() const;
 
@@ -88,6 +97,9 @@ class FakeCamera : public Camera {
   int disconnect_after_ = -1;
   std::optional<std::chrono::milliseconds> next_latency_;
   std::optional<FrameStatus> next_status_;
+  int ignore_triggers_ = 0;
+  std::string configuration_failure_;
+  std::chrono::milliseconds unreachable_delay_{0};
   std::map<std::string, std::string> features_;
   std::deque<Pending> pending_;  // triggered, not yet due, ordered by trigger
   std::deque<Frame> ready_;

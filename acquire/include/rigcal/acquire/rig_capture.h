@@ -18,6 +18,7 @@
 
 #include "rigcal/acquire/action_command.h"
 #include "rigcal/acquire/camera.h"
+#include "rigcal/acquire/frame_sync.h"
 #include "rigcal/calib/rig_config.h"
 #include "rigcal/calib/session.h"
 
@@ -59,6 +60,7 @@ struct CameraStatus {
   bool open = false;
   bool connected = false;
   CameraCounters counters;
+  std::uint64_t resyncs = 0;  // frames matched to their trigger against the id sequence (frame_sync.h)
   std::string last_error;
 };
 
@@ -78,27 +80,34 @@ class RigCapture {
   void close();
 
   // A global set (all cameras), or with only_camera an intrinsic set of that camera alone.
-  // Cameras found disconnected are reconnected first. Never throws for camera faults: they are
-  // the set's problems. Calls are serialised.
-  // Previews (purpose kPreview) are sets that are looked at, never stored.
+  // A disconnected camera is a problem of the set (kDisconnected), never reconnected here: a
+  // reconnect takes seconds and must not hold up the sets of the other cameras. Only the cameras
+  // of the set are touched. Never throws for camera faults: they are the set's problems. Calls
+  // are serialised. Previews (purpose kPreview) are sets that are looked at, never stored.
   CapturedSet capture(const std::string& only_camera = {}, TriggerPurpose purpose = TriggerPurpose::kCapture);
+
+  // Closes and reopens camera index (re-applying its configuration and arming); true when it
+  // streams again. Not serialised with capture(): call it from one thread per camera, for a
+  // camera no set is being taken of (the daemon only captures cameras it knows connected).
+  bool reconnect(std::size_t index);
 
   const RigConfig& rig() const { return rig_; }
   std::size_t camera_count() const { return cameras_.size(); }
   Camera& camera(std::size_t index) { return *cameras_.at(index); }
   Camera* find_camera(const std::string& name);
-  std::vector<CameraStatus> status() const;  // thread-safe
+  // Thread-safe and never waits on a camera: what the threads working with each camera last
+  // published (after open, every set of it and every reconnect attempt).
+  std::vector<CameraStatus> status() const;
 
  private:
-  struct Track {
-    std::uint64_t generation = 0;
-    std::optional<std::uint64_t> expected_frame_id;  // next id this camera should deliver
-  };
+  void publish(std::size_t index);
   void fire(const std::vector<std::size_t>& targets, TriggerPurpose purpose, CapturedSet& out);
 
   RigConfig rig_;
   std::vector<std::unique_ptr<Camera>> cameras_;
-  std::vector<Track> tracks_;
+  std::vector<FrameTrack> tracks_;
+  mutable std::mutex status_mutex_;  // guards published_ and every track's resyncs when read
+  std::vector<CameraStatus> published_;
   std::unique_ptr<ActionSender> action_;
   std::mutex capture_mutex_;
   std::uint64_t trigger_seq_ = 0;

@@ -16,3 +16,6 @@ target_compile_definitions(acquisition_daemon_test PRIVATE
   RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>")
 add_dependencies(acquisition_daemon_test rigcal-acquire rigcal-ctl)
 rigcal_add_test(pixel_format_test SOURCES pixel_format_test.cc LIBS rigcal::acquire LABELS "acquire;unit")
+# The daemon in-process over fake cameras with injected faults (no binaries, no emulators).
+rigcal_add_test(daemon_faults_test SOURCES daemon_faults_test.cc
+  LIBS rigcal_acquire_daemon LABELS "acquire;integration")

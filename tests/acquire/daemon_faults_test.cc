@@ -1,0 +1,100 @@
+// The daemon under camera and client faults, in-process over fake cameras: a lost camera being
+// retried must not hold up status or the previews of the others; no client can lock others out.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "daemon_process.h"
+#include "in_process_daemon.h"
+
+namespace rigcal {
+namespace {
+
+using nlohmann::json;
+using test::ProtocolClient;
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// Waits until status reports camera `index` connected or not.
+bool wait_connected(ProtocolClient& client, std::size_t index, bool connected, int timeout_ms) {
+  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (Clock::now() < deadline) {
+    auto reply = client.request({{"cmd", "status"}});
+    if (reply && (*reply)["cameras"][index]["connected"] == connected) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCameraIsRetried) {
+  test::InProcessDaemon d({"cam0", "cam1", "cam2"}, {}, [](DaemonOptions& o) { o.reconnect_period_s = 0.2; });
+  ProtocolClient control;
+  ASSERT_TRUE(control.connect(d.socket()));
+  // cam1 becomes unreachable: every reconnect attempt holds it 1.5 s, as Aravis's discovery and
+  // close do for a camera that does not answer.
+  d.fakes[1]->set_unreachable_delay(std::chrono::milliseconds(1500));
+  d.fakes[1]->set_plugged(false);
+  ASSERT_TRUE(wait_connected(control, 1, false, 5000));
+
+  ProtocolClient viewer;
+  ASSERT_TRUE(viewer.connect(d.socket()));
+  ASSERT_TRUE(viewer.request({{"cmd", "preview"}, {"cameras", {"cam0", "cam2"}}, {"max_fps", 20}, {"max_width", 64}}));
+  std::mutex seen_mutex;
+  std::map<std::string, std::vector<double>> seen_ms;  // preview arrivals per camera
+  std::atomic<bool> stop{false};
+  const auto t0 = Clock::now();
+  std::thread reader([&] {
+    while (!stop) {
+      auto line = viewer.read_line(100);
+      if (!line) continue;
+      const json event = json::parse(*line, nullptr, false);
+      if (event.is_object() && event.value("event", "") == "preview") {
+        std::lock_guard<std::mutex> lock(seen_mutex);
+        seen_ms[event["camera"].get<std::string>()].push_back(ms_since(t0));
+      }
+    }
+  });
+
+  std::vector<double> latencies;
+  for (int k = 0; k < 200; ++k) {
+    const auto start = Clock::now();
+    auto reply = control.request({{"cmd", "status"}}, 10000);
+    latencies.push_back(ms_since(start));
+    ASSERT_TRUE(reply && reply->value("ok", false));
+    EXPECT_FALSE((*reply)["cameras"][1]["connected"].get<bool>());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const double window_ms = ms_since(t0);
+  stop = true;
+  reader.join();
+  std::sort(latencies.begin(), latencies.end());
+  const double p99 = latencies[latencies.size() * 99 / 100];
+  std::printf("status while cam1 is retried: median %.2f ms, p99 %.2f ms, max %.2f ms over %zu requests\n",
+              latencies[latencies.size() / 2], p99, latencies.back(), latencies.size());
+  // A status that waited on the retried camera would take most of its 1.5 s attempts.
+  EXPECT_LT(p99, 500.0);
+
+  std::lock_guard<std::mutex> lock(seen_mutex);
+  for (const char* name : {"cam0", "cam2"}) {
+    std::vector<double> t = seen_ms[name];
+    ASSERT_GE(t.size(), 3u) << name << " stopped previewing";
+    t.push_back(window_ms);
+    double gap = 0;
+    for (std::size_t k = 1; k < t.size(); ++k) gap = std::max(gap, t[k] - t[k - 1]);
+    std::printf("%s: %zu previews in %.0f ms, longest gap %.0f ms\n", name, t.size() - 1, window_ms, gap);
+    // A preview waiting for the rig-wide lock behind a reconnect would pause 1.5 s.
+    EXPECT_LT(gap, 1000.0) << name;
+  }
+  EXPECT_TRUE(seen_ms["cam1"].empty());
+}
+
+}  // namespace
+}  // namespace rigcal

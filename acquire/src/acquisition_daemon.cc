@@ -111,7 +111,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   try {
     rig_ = load_rig_config(options_.config_path);
   } catch (const std::exception& e) {
-    throw DaemonError(std::string("cannot load the rig file: ") + e.what());
+    throw DaemonError(std::string("cannot load the rig file: ") + e.what(), 2);
   }
   for (const auto& c : rig_.cameras) names_.push_back(c.name);
 

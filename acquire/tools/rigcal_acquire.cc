@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
     rigcal::run_with_signals(daemon);
   } catch (const rigcal::DaemonError& e) {
     spdlog::error("{}", e.what());
-    return 1;
+    return e.exit_status();
   } catch (const std::exception& e) {
     spdlog::error("rigcal-acquire: {}", e.what());
     return 1;

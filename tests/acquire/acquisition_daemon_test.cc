@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <map>
 #include <set>
@@ -427,6 +428,18 @@ TEST_F(DaemonTest, StartupNamesAMissingCamera) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE((r.out + r.err).find("camera cam2"), std::string::npos) << r.out << r.err;
   EXPECT_FALSE(fs::exists(socket()));
+}
+
+TEST_F(DaemonTest, BadRigFileExitsTwoNamingTheKeyAndTheUnitDoesNotRestartOnIt) {
+  write_rig({{"cam1", true}});
+  std::ofstream(config(), std::ios::app) << "trigger_typo: 1\n";
+  const test::RunResult r = test::run_program({RIGCAL_ACQUIRE_BIN, "--config", config()}, scratch_.str());
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE((r.out + r.err).find("trigger_typo"), std::string::npos) << r.out << r.err;
+  EXPECT_FALSE(fs::exists(socket()));
+  const std::string unit = test::slurp(std::string(RIGCAL_SOURCE_DIR) + "/config/rigcal-acquire.service");
+  EXPECT_NE(unit.find("\nRestart=on-failure"), std::string::npos);
+  EXPECT_NE(unit.find("\nRestartPreventExitStatus=2\n"), std::string::npos);
 }
 
 // Over Aravis's GigE Vision emulators on loopback addresses: the real protocol, a camera lost

@@ -35,10 +35,16 @@
 
 namespace rigcal {
 
-// Start-up failure with the message to print (rigcal-acquire exits 1 with it).
+// Start-up failure with the message to print and the exit status: 2 for a bad rig file (as every
+// rigcal tool, docs/formats.md; systemd does not restart on it), 1 for anything else.
 class DaemonError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit DaemonError(const std::string& what, int exit_status = 1)
+      : std::runtime_error(what), exit_status_(exit_status) {}
+  int exit_status() const { return exit_status_; }
+
+ private:
+  int exit_status_;
 };
 
 struct DaemonOptions {

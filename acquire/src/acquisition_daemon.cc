@@ -65,6 +65,12 @@ std::string number_text(double v) {
   return os.str();
 }
 
+ControlServerOptions server_options(const DaemonOptions& options) {
+  ControlServerOptions o;
+  o.idle_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(options.idle_timeout_s * 1000));
+  return o;
+}
+
 }  // namespace
 
 std::string describe_aravis_devices() {
@@ -159,7 +165,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
 
   try {
     server_ = std::make_unique<ControlServer>(
-        options_.socket_path.empty() ? rig_.daemon.socket : options_.socket_path, ControlServerOptions{},
+        options_.socket_path.empty() ? rig_.daemon.socket : options_.socket_path, server_options(options_),
         [this](ClientId c, std::string_view line) { on_line(c, line); }, [this](ClientId c) { on_disconnect(c); });
   } catch (const std::exception& e) {
     capture_->close();
@@ -268,15 +274,17 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
     case Command::kCameras:
       return ok_reply(req.id, cameras_reply());
     case Command::kListSets:
-      return ok_reply(req.id, list_sets_reply());
+      return ok_reply(req.id, list_sets_reply(req.offset, req.limit));
     case Command::kDeleteSet:
       return delete_set(req);
     case Command::kPreview: {
       std::lock_guard<std::mutex> lock(subs_mutex_);
       if (req.stop) {
         subs_.erase(client);
+        server_->set_listening(client, false);
         return ok_reply(req.id, {{"stopped", true}});
       }
+      server_->set_listening(client, true);
       Subscription& s = subs_[client];
       s.preview = true;
       s.events = true;
@@ -292,10 +300,14 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
     case Command::kWatch: {
       std::lock_guard<std::mutex> lock(subs_mutex_);
       if (req.stop) {
-        if (auto it = subs_.find(client); it != subs_.end()) it->second.events = false;
+        if (auto it = subs_.find(client); it != subs_.end()) {
+          it->second.events = false;
+          server_->set_listening(client, it->second.preview);
+        }
         return ok_reply(req.id, {{"stopped", true}});
       }
       subs_[client].events = true;
+      server_->set_listening(client, true);
       return ok_reply(req.id);
     }
     default:
@@ -369,10 +381,14 @@ json AcquisitionDaemon::cameras_reply() {
   return json{{"cameras", cams}};
 }
 
-json AcquisitionDaemon::list_sets_reply() {
+json AcquisitionDaemon::list_sets_reply(int offset, int limit) {
   json sets = json::array();
   std::lock_guard<std::mutex> lock(state_mutex_);
-  for (const auto& [id, rec] : sets_) {
+  auto first = sets_.begin();
+  std::advance(first, std::min<std::size_t>(static_cast<std::size_t>(offset), sets_.size()));
+  int taken = 0;
+  for (auto it = first; it != sets_.end() && taken < limit; ++it, ++taken) {
+    const auto& [id, rec] = *it;
     const json* quality = nullptr;
     if (auto q = quality_.find(std::to_string(id)); q != quality_.end()) quality = &*q;
     json frames = json::array();
@@ -388,7 +404,7 @@ json AcquisitionDaemon::list_sets_reply() {
                     {"spread_ms", rec.spread_ms},
                     {"frames", frames}});
   }
-  return json{{"next_set_id", store_->next_set_id()}, {"sets", sets}};
+  return json{{"next_set_id", store_->next_set_id()}, {"total", sets_.size()}, {"offset", offset}, {"sets", sets}};
 }
 
 json AcquisitionDaemon::delete_set(const Request& req) {

@@ -27,7 +27,7 @@ const std::vector<CommandSpec>& command_specs() {
       {Command::kSetFeature, "set_feature", {"camera", "feature", "value"}},
       {Command::kCaptureGlobal, "capture_global", {"check_board"}},
       {Command::kCaptureIntrinsic, "capture_intrinsic", {"camera", "check_board"}},
-      {Command::kListSets, "list_sets", {}},
+      {Command::kListSets, "list_sets", {"offset", "limit"}},
       {Command::kDeleteSet, "delete_set", {"set"}},
       {Command::kReload, "reload", {}},
       {Command::kPreview, "preview", {"cameras", "max_fps", "max_width", "stop"}},
@@ -160,9 +160,25 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
   switch (spec.cmd) {
     case Command::kStatus:
     case Command::kCameras:
-    case Command::kListSets:
     case Command::kReload:
       break;
+    case Command::kListSets: {
+      long long v = 0;
+      if (auto o = object.find("offset"); o != object.end()) {
+        if (!integral_in_range(*o, 0, 999999, v)) {
+          throw RequestError("offset must be an integer in [0, 999999], got " + quote_value(*o));
+        }
+        req.offset = static_cast<int>(v);
+      }
+      if (auto l = object.find("limit"); l != object.end()) {
+        if (!integral_in_range(*l, 1, kMaxListSetsLimit, v)) {
+          throw RequestError("limit must be an integer in [1, " + std::to_string(kMaxListSetsLimit) + "], got " +
+                             quote_value(*l));
+        }
+        req.limit = static_cast<int>(v);
+      }
+      break;
+    }
     case Command::kSetFeature: {
       req.camera = require_camera(object, "camera", names);
       auto f = object.find("feature");
@@ -386,7 +402,7 @@ std::string join_names(const std::vector<std::string>& names) {
 
 json request_from_args(const std::vector<std::string>& args) {
   const std::string usage =
-      "commands: status | cameras | list_sets | reload | capture_global [--no-board-check] | "
+      "commands: status | cameras | list_sets [OFFSET [LIMIT]] | reload | capture_global [--no-board-check] | "
       "capture_intrinsic CAMERA [--no-board-check] | set_feature CAMERA exposure_us|gain_db VALUE | "
       "delete_set ID";
   if (args.empty()) throw std::invalid_argument("no command given; " + usage);
@@ -404,8 +420,21 @@ json request_from_args(const std::vector<std::string>& args) {
     if (rest.size() != n) throw std::invalid_argument("usage: " + form);
   };
   json req = {{"id", 1}, {"cmd", cmd}};
-  if (cmd == "status" || cmd == "cameras" || cmd == "list_sets" || cmd == "reload") {
+  if (cmd == "status" || cmd == "cameras" || cmd == "reload") {
     expect(0, cmd);
+  } else if (cmd == "list_sets") {
+    if (rest.size() > 2) throw std::invalid_argument("usage: list_sets [OFFSET [LIMIT]]");
+    for (std::size_t k = 0; k < rest.size(); ++k) {
+      std::size_t used = 0;
+      long long v = -1;
+      try {
+        v = std::stoll(rest[k], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != rest[k].size()) throw std::invalid_argument("list_sets: OFFSET and LIMIT must be integers, got " + rest[k]);
+      req[k == 0 ? "offset" : "limit"] = v;
+    }
   } else if (cmd == "capture_global") {
     expect(0, "capture_global [--no-board-check]");
     if (!check_board) req["check_board"] = false;

@@ -8,8 +8,11 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <vector>
@@ -83,6 +86,7 @@ ControlServer::ControlServer(std::string path, ControlServerOptions options, Lin
     errno = e;
     throw errno_error("listen() on " + path_);
   }
+  spare_fd_ = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
   if (wake_fd_ < 0) {
     const int e = errno;
@@ -98,6 +102,7 @@ ControlServer::~ControlServer() {
   clients_.clear();
   if (listen_fd_ >= 0) ::close(listen_fd_);
   if (wake_fd_ >= 0) ::close(wake_fd_);
+  if (spare_fd_ >= 0) ::close(spare_fd_);
   ::unlink(path_.c_str());
 }
 
@@ -152,10 +157,38 @@ void ControlServer::close_after_flush(ClientId id) {
   wake();
 }
 
+void ControlServer::set_listening(ClientId id, bool listening) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = clients_.find(id);
+  if (it != clients_.end()) it->second.listening = listening;
+}
+
+// Out of descriptors, a pending connection keeps the listening socket readable and poll() would
+// return at once forever: give up the spare descriptor to accept it, refuse it, take it back.
+void ControlServer::shed_connection() {
+  if (spare_fd_ >= 0) {
+    ::close(spare_fd_);
+    spare_fd_ = -1;
+  }
+  const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
+  if (fd >= 0) {
+    const std::string line = to_line(error_reply(nullptr, "the daemon is out of file descriptors; retry later"));
+    [[maybe_unused]] ssize_t n = ::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    ::close(fd);
+  }
+  spare_fd_ = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+}
+
 void ControlServer::accept_clients() {
   for (;;) {
     const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK);
-    if (fd < 0) return;  // EAGAIN, or a transient error (EMFILE): try again at the next poll
+    if (fd < 0) {
+      if (errno == EMFILE || errno == ENFILE) {
+        shed_connection();
+        if (spare_fd_ < 0) accept_paused_ = true;  // not even the spare back: stop polling for a while
+      }
+      return;  // EAGAIN or a transient error: try again at the next poll
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     if (static_cast<int>(clients_.size()) >= options_.max_clients) {
       const std::string line = to_line(error_reply(nullptr, "too many clients (" + std::to_string(options_.max_clients) +
@@ -166,6 +199,7 @@ void ControlServer::accept_clients() {
     }
     Client c;
     c.fd = fd;
+    c.last_request = std::chrono::steady_clock::now();
     clients_.emplace(next_id_++, std::move(c));
   }
 }
@@ -184,10 +218,11 @@ void ControlServer::read_client(ClientId id) {
   std::vector<std::string> lines;
   bool too_long = false;
   bool gone = false;
+  bool finished = false;
   while (budget > 0) {
     const ssize_t n = ::recv(client->fd, buffer, sizeof(buffer), MSG_DONTWAIT);
     if (n == 0) {
-      gone = true;
+      finished = true;  // it sends no more; it may still read the replies
       break;
     }
     if (n < 0) {
@@ -216,9 +251,15 @@ void ControlServer::read_client(ClientId id) {
       break;
     }
   }
+  if (!lines.empty()) client->last_request = std::chrono::steady_clock::now();
   for (auto& line : lines) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
+    {
+      // A client dropped for not reading gets no more work done for it.
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (client->dead) break;
+    }
     on_line_(id, line);
   }
   if (too_long) {
@@ -231,6 +272,8 @@ void ControlServer::read_client(ClientId id) {
   if (gone) {
     std::lock_guard<std::mutex> lock(mutex_);
     client->dead = true;
+  } else if (finished) {
+    close_after_flush(id);
   }
 }
 
@@ -271,13 +314,52 @@ void ControlServer::reap() {
   for (ClientId id : gone) on_disconnect_(id);
 }
 
+void ControlServer::expire_idle(std::chrono::steady_clock::time_point now) {
+  std::vector<ClientId> idle;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& [id, c] : clients_) {
+      if (c.dead || c.closing || (c.listening && c.input.empty())) continue;
+      if (now - c.last_request >= options_.idle_timeout) idle.push_back(id);
+    }
+  }
+  const auto seconds = std::chrono::duration<double>(options_.idle_timeout).count();
+  for (ClientId id : idle) {
+    std::ostringstream os;
+    os << "no complete request for " << seconds << " s; connection closed";
+    send(id, to_line(error_reply(nullptr, os.str())));
+    close_after_flush(id);
+  }
+}
+
+int ControlServer::poll_timeout_ms(std::chrono::steady_clock::time_point now) const {
+  std::optional<std::chrono::steady_clock::time_point> next;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [id, c] : clients_) {
+      if (c.dead || c.closing || (c.listening && c.input.empty())) continue;
+      const auto due = c.last_request + options_.idle_timeout;
+      if (!next || due < *next) next = due;
+    }
+  }
+  int timeout = -1;
+  if (next) {
+    const auto left = std::chrono::ceil<std::chrono::milliseconds>(*next - now).count();
+    timeout = static_cast<int>(std::clamp<long long>(left, 0, 60'000));
+  }
+  if (accept_paused_) timeout = timeout < 0 ? 100 : std::min(timeout, 100);
+  return timeout;
+}
+
 void ControlServer::run() {
   std::vector<pollfd> fds;
   std::vector<ClientId> ids;
   while (!stopping_) {
     fds.clear();
     ids.clear();
-    fds.push_back({listen_fd_, POLLIN, 0});
+    if (accept_paused_ && spare_fd_ < 0) spare_fd_ = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+    accept_paused_ = spare_fd_ < 0;
+    fds.push_back({listen_fd_, static_cast<short>(accept_paused_ ? 0 : POLLIN), 0});
     fds.push_back({wake_fd_, POLLIN, 0});
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -289,7 +371,7 @@ void ControlServer::run() {
         ids.push_back(id);
       }
     }
-    if (::poll(fds.data(), fds.size(), -1) < 0) {
+    if (::poll(fds.data(), fds.size(), poll_timeout_ms(std::chrono::steady_clock::now())) < 0) {
       if (errno == EINTR) continue;
       throw errno_error("poll() on the control socket");
     }
@@ -300,8 +382,17 @@ void ControlServer::run() {
     if (fds[0].revents & POLLIN) accept_clients();
     for (std::size_t k = 0; k < ids.size(); ++k) {
       const short rev = fds[k + 2].revents;
-      if (rev & (POLLIN | POLLHUP | POLLERR)) read_client(ids[k]);
+      if (rev & (POLLHUP | POLLERR)) {
+        // The peer closed both directions: nobody will read a reply, so whatever it sent before
+        // going (a burst of requests) is dropped unhandled. A half-close (shutdown of its
+        // sending side, as `socat` does) is no hangup: its requests are still answered.
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (auto it = clients_.find(ids[k]); it != clients_.end()) it->second.dead = true;
+      } else if (rev & POLLIN) {
+        read_client(ids[k]);
+      }
     }
+    expire_idle(std::chrono::steady_clock::now());
     {
       std::lock_guard<std::mutex> lock(mutex_);
       for (auto& [id, c] : clients_) {

@@ -15,6 +15,11 @@ int main(int argc, char** argv) {
   app.add_option("--socket", options.socket_path, "control socket (default: daemon.socket of the rig file)");
   app.add_option("--detect-hz", options.detect_hz, "board detections per camera and second")
       ->check(CLI::Range(0.1, 30.0));
+  app.add_option("--idle-timeout", options.idle_timeout_s,
+                 "seconds a client may stay connected without a complete request (subscribers: while "
+                 "they have no partial request pending)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 86400.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

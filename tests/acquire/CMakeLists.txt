@@ -5,6 +5,7 @@ rigcal_add_test(session_store_test SOURCES session_store_test.cc LIBS rigcal::ac
 rigcal_add_test(action_command_test SOURCES action_command_test.cc LIBS rigcal::acquire LABELS "acquire;integration")
 rigcal_add_test(aravis_camera_test SOURCES aravis_camera_test.cc LIBS rigcal::acquire PkgConfig::ARAVIS LABELS "acquire;integration;slow")
 rigcal_add_test(control_protocol_test SOURCES control_protocol_test.cc LIBS rigcal_acquire_control LABELS "acquire;unit")
+rigcal_add_test(control_server_test SOURCES control_server_test.cc LIBS rigcal_acquire_control rigcal::acquire LABELS "acquire;unit")
 # 100 SIGKILLed writer processes: seconds in the release pass, over five minutes under ASan, where it
 # adds nothing (the property is what reaches the disk), hence "slow": not in the sanitizer pass.
 rigcal_add_test(session_crash_test SOURCES session_crash_test.cc LIBS rigcal::acquire LABELS "acquire;integration;slow")

@@ -96,5 +96,32 @@ TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCameraIsRetried)
   EXPECT_TRUE(seen_ms["cam1"].empty());
 }
 
+TEST(DaemonFaults, ListSetsIsPagedInIdOrder) {
+  test::InProcessDaemon d({"cam0", "cam1"});
+  ProtocolClient c;
+  ASSERT_TRUE(c.connect(d.socket()));
+  for (int k = 0; k < 7; ++k) {
+    auto reply = c.request({{"cmd", "capture_global"}, {"check_board", false}});
+    ASSERT_TRUE(reply && reply->value("ok", false)) << (reply ? reply->dump() : "no reply");
+  }
+  auto all = c.request({{"cmd", "list_sets"}});
+  ASSERT_TRUE(all && all->value("ok", false));
+  EXPECT_EQ((*all)["total"], 7);
+  EXPECT_EQ((*all)["sets"].size(), 7u);
+  auto page = c.request({{"cmd", "list_sets"}, {"offset", 2}, {"limit", 3}});
+  ASSERT_TRUE(page && page->value("ok", false)) << page->dump();
+  EXPECT_EQ((*page)["total"], 7);
+  EXPECT_EQ((*page)["offset"], 2);
+  ASSERT_EQ((*page)["sets"].size(), 3u);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ((*page)["sets"][k]["id"], 3 + k);
+  auto past = c.request({{"cmd", "list_sets"}, {"offset", 50}});
+  ASSERT_TRUE(past && past->value("ok", false));
+  EXPECT_TRUE((*past)["sets"].empty());
+  auto too_many = c.request({{"cmd", "list_sets"}, {"limit", 1001}});
+  ASSERT_TRUE(too_many);
+  EXPECT_FALSE(too_many->value("ok", true));
+  EXPECT_NE(too_many->value("error", "").find("limit must be an integer in [1, 1000]"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace rigcal

@@ -54,6 +54,7 @@ struct DaemonOptions {
   double detect_hz = 2;             // board detection per camera when nobody needs more
   double reconnect_period_s = 2;    // between attempts to reach a lost camera
   int detect_width = 648;           // frames are shrunk to this width before detection
+  double idle_timeout_s = 60;       // a client without a complete request this long is closed
 };
 
 // The board detector's view of one frame, downscaled to at most detect_width.
@@ -127,7 +128,7 @@ class AcquisitionDaemon {
   nlohmann::json handle(ClientId client, const Request& req);  // quick commands
   nlohmann::json status_reply();
   nlohmann::json cameras_reply();
-  nlohmann::json list_sets_reply();
+  nlohmann::json list_sets_reply(int offset, int limit);
   nlohmann::json set_feature(const Request& req);
   nlohmann::json delete_set(const Request& req);
 

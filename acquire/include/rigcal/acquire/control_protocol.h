@@ -40,6 +40,9 @@ inline constexpr double kMaxGainDb = 48;
 inline constexpr double kMaxPreviewFps = 30;
 inline constexpr int kMinPreviewWidth = 16;
 inline constexpr int kMaxPreviewWidth = 4096;
+// list_sets pages: a page of 1000 sets of a few cameras is well under a MiB, far from the 16 MiB
+// a client may have queued.
+inline constexpr int kMaxListSetsLimit = 1000;
 
 // One validated request; only the members of its command are meaningful.
 struct Request {
@@ -50,6 +53,8 @@ struct Request {
   double value = 0;                 // set_feature
   bool check_board = true;          // capture_*
   int set_id = 0;                   // delete_set
+  int offset = 0;                   // list_sets: sets skipped (in id order)
+  int limit = kMaxListSetsLimit;    // list_sets: at most this many
   std::vector<std::string> cameras; // preview; empty = every camera
   double max_fps = 5;               // preview
   int max_width = 648;              // preview

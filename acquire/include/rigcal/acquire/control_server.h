@@ -4,6 +4,7 @@
 // garbage, a huge line, never read) can block the loop or another client.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -22,6 +23,10 @@ struct ControlServerOptions {
   std::size_t hard_limit = 16u << 20;          // any message beyond this backlog closes the client
   int max_clients = 64;
   unsigned socket_mode = 0660;
+  // A connection without a complete request for this long is closed (with an error line), so
+  // that idle or trickling clients cannot hold the connection slots. Listeners (set_listening)
+  // are exempt while they have no partial request pending.
+  std::chrono::milliseconds idle_timeout{60000};
 };
 
 class ControlServer {
@@ -53,6 +58,10 @@ class ControlServer {
   // Thread-safe. Flushes what can be written without blocking, then closes.
   void close_after_flush(ClientId client);
 
+  // Thread-safe. A listening client (subscribed to previews or events) waits for what the daemon
+  // sends and need not send requests to stay connected.
+  void set_listening(ClientId client, bool listening);
+
   std::size_t client_count() const;
   std::size_t pending_bytes() const;  // queued, not yet written, over all clients
 
@@ -65,6 +74,8 @@ class ControlServer {
     std::size_t backlog = 0;
     bool closing = false;  // close once output is flushed
     bool dead = false;     // close now
+    bool listening = false;
+    std::chrono::steady_clock::time_point last_request;  // or the connection, before the first
   };
 
   void wake();
@@ -72,6 +83,9 @@ class ControlServer {
   void read_client(ClientId id);
   void write_client(Client& client);
   void reap();
+  void expire_idle(std::chrono::steady_clock::time_point now);
+  int poll_timeout_ms(std::chrono::steady_clock::time_point now) const;
+  void shed_connection();
 
   std::string path_;
   ControlServerOptions options_;
@@ -79,7 +93,9 @@ class ControlServer {
   DisconnectHandler on_disconnect_;
   int listen_fd_ = -1;
   int wake_fd_ = -1;  // eventfd
+  int spare_fd_ = -1;  // given up to accept (and refuse) a connection when out of descriptors
   std::atomic<bool> stopping_{false};
+  bool accept_paused_ = false;  // loop thread only
   mutable std::mutex mutex_;  // guards clients_ (the loop thread holds it only briefly)
   std::map<ClientId, Client> clients_;
   ClientId next_id_ = 1;

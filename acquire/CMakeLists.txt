@@ -10,6 +10,7 @@ add_library(rigcal_acquire STATIC
   src/aravis_camera.cc
   src/frame_sync.cc
   src/rig_capture.cc
+  src/session_lock.cc
   src/session_store.cc)
 target_include_directories(rigcal_acquire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rigcal_acquire

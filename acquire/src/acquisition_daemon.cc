@@ -1,7 +1,9 @@
 #include "rigcal/acquire/acquisition_daemon.h"
 
 #include <arv.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -63,6 +65,26 @@ std::string number_text(double v) {
   os.precision(10);
   os << v;
   return os.str();
+}
+
+void append_line_synced(const std::string& path, const std::string& line) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::system_error(errno, std::generic_category(), "cannot open");
+  std::size_t done = 0;
+  while (done < line.size()) {
+    const ssize_t n = ::write(fd, line.data() + done, line.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw std::system_error(err, std::generic_category(), "cannot append");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  const bool synced = ::fsync(fd) == 0;
+  const int err = errno;
+  ::close(fd);
+  if (!synced) throw std::system_error(err, std::generic_category(), "cannot fsync");
 }
 
 ControlServerOptions server_options(const DaemonOptions& options) {
@@ -145,9 +167,20 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   }
 
   try {
+    server_ = std::make_unique<ControlServer>(
+        options_.socket_path.empty() ? rig_.daemon.socket : options_.socket_path, server_options(options_),
+        [this](ClientId c, std::string_view line) { on_line(c, line); }, [this](ClientId c) { on_disconnect(c); });
+  } catch (const std::exception& e) {
+    capture_->close();
+    throw DaemonError(std::string("cannot serve the control socket: ") + e.what());
+  }
+  // Last, so that a start that fails (a camera, the socket) leaves no empty session behind: under
+  // Restart=on-failure that would be one more every few seconds.
+  try {
     const std::string dir = options_.session_dir.empty() ? new_session_dir(rig_.storage.root) : options_.session_dir;
     store_ = std::make_unique<SessionStore>(dir, rig_);
   } catch (const std::exception& e) {
+    server_.reset();
     capture_->close();
     throw DaemonError(std::string("cannot open the session: ") + e.what());
   }
@@ -163,14 +196,6 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   }
   load_quality();
 
-  try {
-    server_ = std::make_unique<ControlServer>(
-        options_.socket_path.empty() ? rig_.daemon.socket : options_.socket_path, server_options(options_),
-        [this](ClientId c, std::string_view line) { on_line(c, line); }, [this](ClientId c) { on_disconnect(c); });
-  } catch (const std::exception& e) {
-    capture_->close();
-    throw DaemonError(std::string("cannot serve the control socket: ") + e.what());
-  }
   spdlog::info("rig {}: {} cameras open; session {} (next set {}); listening on {}", rig_.name, rig_.cameras.size(),
                store_->dir(), store_->next_set_id(), server_->path());
 }
@@ -635,8 +660,14 @@ json AcquisitionDaemon::capture(const Request& req) {
 
   const auto t_checked = Clock::now();
   int id = 0;
+  std::string not_durable;
   try {
     id = store_->commit(set);
+  } catch (const SetNotDurable& e) {
+    // Visible in sets/ and in list_sets: say so, never "nothing stored".
+    id = e.id();
+    not_durable = e.what();
+    spdlog::error("{}", not_durable);
   } catch (const std::exception& e) {
     return error_reply(req.id, std::string("capture failed: cannot write set: ") + e.what() + "; nothing stored");
   }
@@ -671,13 +702,16 @@ json AcquisitionDaemon::capture(const Request& req) {
     frames.push_back({{"camera", f.camera}, {"file", f.file}, {"status", f.status},
                       {"quality", frame_quality.value(f.camera, json(nullptr))}});
   }
-  return ok_reply(req.id, {{"set",
-                            {{"id", id},
-                             {"kind", to_string(rec.kind)},
-                             {"camera", rec.camera},
-                             {"created", rec.created},
-                             {"spread_ms", set.spread_ms},
-                             {"frames", frames}}}});
+  json reply = {{"set",
+                 {{"id", id},
+                  {"kind", to_string(rec.kind)},
+                  {"camera", rec.camera},
+                  {"created", rec.created},
+                  {"spread_ms", set.spread_ms},
+                  {"frames", frames}}},
+                {"durable", not_durable.empty()}};
+  if (!not_durable.empty()) reply["warning"] = not_durable + " (it may be lost if the host loses power now)";
+  return ok_reply(req.id, std::move(reply));
 }
 
 void AcquisitionDaemon::capture_worker() {
@@ -1037,26 +1071,42 @@ void AcquisitionDaemon::pump() {
 
 // ---- quality cache --------------------------------------------------------------------------
 
+// SESSION/quality.jsonl: one line per set ({"set":ID,"frames":{...}}), appended and synced, so
+// that the cost per set does not grow with the session. The last line for an id wins.
 void AcquisitionDaemon::remember_quality(int id, const json& frames) {
-  std::string text;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     quality_[std::to_string(id)] = frames;
-    text = quality_.dump(1);
   }
+  const std::string path = store_->dir() + "/quality.jsonl";
   try {
-    write_file_atomically(store_->dir() + "/quality.json", text);
+    append_line_synced(path, to_line(json{{"set", id}, {"frames", frames}}));
   } catch (const std::exception& e) {
-    spdlog::warn("quality.json not written: {}", e.what());
+    spdlog::warn("{}: quality of set {} not recorded: {}", path, id, e.what());
   }
 }
 
 void AcquisitionDaemon::load_quality() {
+  // Sessions of older daemons kept one object rewritten whole: read it first, the log overrides.
   try {
     json q = json::parse(read_file(store_->dir() + "/quality.json"));
     if (q.is_object()) quality_ = std::move(q);
   } catch (const std::exception&) {
-    // no cache yet (new session) or unreadable: qualities of earlier sets are simply unknown
+    // none: a session of this daemon, or a new one
+  }
+  std::string text;
+  try {
+    text = read_file(store_->dir() + "/quality.jsonl");
+  } catch (const std::exception&) {
+    return;  // no set recorded yet
+  }
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    // A line cut by a crash mid-append is not JSON: that set's quality is simply unknown.
+    const json entry = json::parse(line, nullptr, false);
+    if (entry.is_object() && entry.contains("set") && entry["set"].is_number_integer() && entry.contains("frames")) {
+      quality_[std::to_string(entry["set"].get<int>())] = entry["frames"];
+    }
   }
 }
 

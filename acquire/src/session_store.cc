@@ -61,7 +61,7 @@ SessionInfo make_info(const RigConfig& rig) {
 }  // namespace
 
 SessionStore::SessionStore(const std::string& session_dir, const RigConfig& rig)
-    : writer_(session_dir, make_info(rig)) {}
+    : lock_(session_dir), writer_(session_dir, make_info(rig)) {}
 
 int SessionStore::commit(const CapturedSet& set) {
   if (!set.complete)

@@ -158,7 +158,12 @@ int SessionWriter::commit_set(SetRecord set, const std::vector<cv::Mat>& images)
   }
   // The set is visible from here on: its id is consumed even if the fsync below fails.
   ++next_id_;
-  fsync_directory(sets.string());
+  try {
+    if (sync_directory_) sync_directory_(sets.string());
+    else fsync_directory(sets.string());
+  } catch (const std::system_error& e) {
+    throw SetNotDurable(set.id, e);
+  }
   return set.id;
 }
 

@@ -442,6 +442,33 @@ TEST_F(DaemonTest, BadRigFileExitsTwoNamingTheKeyAndTheUnitDoesNotRestartOnIt) {
   EXPECT_NE(unit.find("\nRestartPreventExitStatus=2\n"), std::string::npos);
 }
 
+TEST_F(DaemonTest, SecondDaemonOnTheSameSessionIsRefusedByItsLock) {
+  write_rig({{"cam1", true}});
+  start_daemon();
+  const std::string other_socket = (scratch_.path() / "other.sock").string();
+  const pid_t second = test::spawn({RIGCAL_ACQUIRE_BIN, "--config", config(), "--session", session(), "--socket",
+                                    other_socket},
+                                   (scratch_.path() / "second.log").string());
+  const int code = test::terminate_after(second, 20000);
+  const std::string log = test::slurp((scratch_.path() / "second.log").string());
+  EXPECT_EQ(code, 1) << log;
+  EXPECT_NE(log.find("session " + session() + " is in use by another rigcal-acquire (pid " + std::to_string(pid_) + ")"),
+            std::string::npos)
+      << log;
+  EXPECT_FALSE(fs::exists(other_socket));
+  EXPECT_EQ(ctl({"capture_global"}).code, 0);  // the first is unharmed
+}
+
+TEST_F(DaemonTest, FailedStartLeavesNoSessionBehind) {
+  write_rig({{"cam1", true}});
+  rig_.daemon.socket = (scratch_.path() / "no-such-dir" / "acq.sock").string();
+  save_rig_config(config(), rig_);
+  const test::RunResult r = test::run_program({RIGCAL_ACQUIRE_BIN, "--config", config()}, scratch_.str());
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE((r.out + r.err).find("control socket"), std::string::npos) << r.out << r.err;
+  EXPECT_TRUE(entries(rig_.storage.root).empty()) << "a failed start created a session";
+}
+
 // Over Aravis's GigE Vision emulators on loopback addresses: the real protocol, a camera lost
 // mid-session and coming back.
 TEST_F(DaemonTest, EmulatorLostMidSessionIsRefusedByNameThenComesBack) {

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -121,6 +123,41 @@ TEST(DaemonFaults, ListSetsIsPagedInIdOrder) {
   ASSERT_TRUE(too_many);
   EXPECT_FALSE(too_many->value("ok", true));
   EXPECT_NE(too_many->value("error", "").find("limit must be an integer in [1, 1000]"), std::string::npos);
+}
+
+TEST(DaemonFaults, QualityIsAppendedOneLinePerSetAndReadBackOnReopen) {
+  std::string before;
+  test::InProcessDaemon d({"cam0", "cam1"});
+  const std::string session = d.session();
+  {
+    ProtocolClient c;
+    ASSERT_TRUE(c.connect(d.socket()));
+    for (int k = 1; k <= 3; ++k) {
+      auto reply = c.request({{"cmd", "capture_global"}, {"check_board", false}});
+      ASSERT_TRUE(reply && reply->value("ok", false)) << (reply ? reply->dump() : "no reply");
+      const std::string log = test::slurp(session + "/quality.jsonl");
+      // What was there stays byte for byte; one line is added: the cost of a set is its own line.
+      EXPECT_EQ(log.compare(0, before.size(), before), 0) << "set " << k << " rewrote earlier lines";
+      EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), k);
+      const json last = json::parse(log.substr(before.size()));
+      EXPECT_EQ(last["set"], k);
+      EXPECT_FALSE(last["frames"]["cam1"]["found"].get<bool>());  // noise: no board
+      before = log;
+    }
+  }
+  d.stop();
+  EXPECT_FALSE(std::filesystem::exists(session + "/quality.json"));
+  // A crash mid-append leaves a cut last line: it costs that set's quality, nothing else.
+  std::ofstream(session + "/quality.jsonl", std::ios::app) << R"({"set":4,"fra)";
+  test::InProcessDaemon again({"cam0", "cam1"}, {}, [&](DaemonOptions& o) { o.session_dir = session; });
+  ProtocolClient c;
+  ASSERT_TRUE(c.connect(again.socket()));
+  auto sets = c.request({{"cmd", "list_sets"}});
+  ASSERT_TRUE(sets && sets->value("ok", false));
+  ASSERT_EQ((*sets)["sets"].size(), 3u);
+  for (const json& set : (*sets)["sets"]) {
+    EXPECT_EQ(set["frames"][0]["quality"]["expected"], 54) << set.dump();
+  }
 }
 
 }  // namespace

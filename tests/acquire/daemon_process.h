@@ -202,4 +202,18 @@ inline int terminate(pid_t pid, int timeout_ms = 10000) {
   return -1;
 }
 
+// Exit status of a process expected to end by itself within timeout_ms; -1 (after SIGKILL) if it
+// did not.
+inline int terminate_after(pid_t pid, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  return -1;
+}
+
 }  // namespace rigcal::test

@@ -43,9 +43,13 @@ struct InProcessDaemon {
     daemon = std::make_unique<AcquisitionDaemon>(options, std::move(cams));
     loop = std::thread([this] { daemon->run(); });
   }
-  ~InProcessDaemon() {
+  ~InProcessDaemon() { stop(); }
+  // Stops and destroys the daemon (releasing its session), keeping the scratch directory.
+  void stop() {
+    if (!daemon) return;
     daemon->request_stop();
     loop.join();
+    daemon.reset();
   }
   std::string config() const { return (dir.path() / "rig.yaml").string(); }
   std::string session() const { return (dir.path() / "session").string(); }

@@ -88,12 +88,14 @@ TEST(SessionStore, NumbersWithoutGapsAndContinuesAfterReopen) {
   }
   EXPECT_TRUE(fs::is_regular_file(session / "session.yaml"));
   EXPECT_EQ(load_session_info(session.string()).rig.cameras.size(), kCameras.size());
-  SessionStore again(session.string(), store_rig(dir.path()));
-  EXPECT_EQ(again.next_set_id(), 4);
-  again.delete_set(3);  // moved to trash: its id is never handed out again
-  EXPECT_EQ(again.set_ids(), (std::vector<int>{1, 2}));
-  sets.push_back(make_set(3));
-  EXPECT_EQ(again.commit(sets.back()), 4);
+  {
+    SessionStore again(session.string(), store_rig(dir.path()));
+    EXPECT_EQ(again.next_set_id(), 4);
+    again.delete_set(3);  // moved to trash: its id is never handed out again
+    EXPECT_EQ(again.set_ids(), (std::vector<int>{1, 2}));
+    sets.push_back(make_set(3));
+    EXPECT_EQ(again.commit(sets.back()), 4);
+  }
   SessionStore third(session.string(), store_rig(dir.path()));
   EXPECT_EQ(third.next_set_id(), 5);
   EXPECT_EQ(third.set_ids(), (std::vector<int>{1, 2, 4}));
@@ -101,6 +103,48 @@ TEST(SessionStore, NumbersWithoutGapsAndContinuesAfterReopen) {
   for (int id : {1, 2}) expect_stored(session, id, sets[id - 1]);
   expect_stored(session, 4, sets[3]);
   EXPECT_THROW(third.delete_set(3), std::invalid_argument);
+}
+
+TEST(SessionStore, OneStorePerSessionTheSecondIsRefusedNamingTheHolder) {
+  ScratchDir dir("store-lock");
+  const fs::path session = dir.path() / "s";
+  {
+    SessionStore first(session.string(), store_rig(dir.path()));
+    try {
+      SessionStore second(session.string(), store_rig(dir.path()));
+      FAIL() << "a second store opened the session";
+    } catch (const std::runtime_error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("is in use by another rigcal-acquire (pid " + std::to_string(::getpid()) + ")"),
+                std::string::npos) << msg;
+      EXPECT_NE(msg.find(session.string()), std::string::npos) << msg;
+    }
+    EXPECT_EQ(first.commit(make_set(0)), 1);
+  }
+  SessionStore after(session.string(), store_rig(dir.path()));  // released with the first
+  EXPECT_EQ(after.next_set_id(), 2);
+}
+
+TEST(SessionStore, FailedSyncAfterTheRenameIsStoredButNotDurable) {
+  ScratchDir dir("store-sync");
+  const fs::path session = dir.path() / "s";
+  SessionStore store(session.string(), store_rig(dir.path()));
+  store.set_directory_sync([](const std::string& d) {
+    throw std::system_error(EIO, std::generic_category(), "cannot fsync " + d);
+  });
+  const CapturedSet set = make_set(0);
+  try {
+    store.commit(set);
+    FAIL() << "the failed sync was not reported";
+  } catch (const SetNotDurable& e) {
+    EXPECT_EQ(e.id(), 1);
+    EXPECT_NE(std::string(e.what()).find("set 1 is stored but not durable"), std::string::npos) << e.what();
+  }
+  // It is there, whole, and its id is spent: what the daemon reports must agree with the disk.
+  EXPECT_EQ(store.set_ids(), (std::vector<int>{1}));
+  expect_stored(session, 1, set);
+  store.set_directory_sync({});
+  EXPECT_EQ(store.commit(make_set(1)), 2);
 }
 
 TEST(SessionStore, LeftoverTemporaryIsInvisibleAndRemovedOnReopen) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rigcal/acquire/rig_capture.h"
+#include "rigcal/acquire/session_lock.h"
 #include "rigcal/calib/session_writer.h"
 
 namespace rigcal {
@@ -23,19 +24,24 @@ std::string new_session_dir(const std::string& root);
 
 class SessionStore {
  public:
-  // Creates the session (session.yaml records rig) or reopens it (numbering continues).
+  // Creates the session (session.yaml records rig) or reopens it (numbering continues), holding
+  // its lock (session_lock.h) for the lifetime of the store.
   SessionStore(const std::string& session_dir, const RigConfig& rig);
 
   const std::string& dir() const { return writer_.dir(); }
   int next_set_id() const { return writer_.next_set_id(); }
 
   // Commits a complete set; returns its id. std::invalid_argument for a rejected set;
-  // std::system_error (disk full, ...) leaves no partial set and does not consume the id.
+  // std::system_error (disk full, ...) leaves no partial set and does not consume the id;
+  // SetNotDurable: the set is stored (visible, id consumed) but its directory sync failed.
   int commit(const CapturedSet& set);
+  // Fault injection for tests (SessionWriter::set_directory_sync).
+  void set_directory_sync(std::function<void(const std::string&)> sync) { writer_.set_directory_sync(std::move(sync)); }
   void delete_set(int id) { writer_.delete_set(id); }
   std::vector<int> set_ids() const;
 
  private:
+  SessionLock lock_;  // before writer_: the writer cleans up temporaries only under the lock
   SessionWriter writer_;
 };
 

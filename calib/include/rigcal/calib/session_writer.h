@@ -4,8 +4,10 @@
 // leaves either no trace of the set or the whole set. Ids never repeat and leave no gaps, also
 // across reopening (deleted sets move to trash/ and keep their id).
 
+#include <functional>
 #include <mutex>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -13,6 +15,19 @@
 #include "rigcal/calib/session.h"
 
 namespace rigcal {
+
+// The set was renamed into place (it is visible and its id consumed) but syncing sets/ failed:
+// it may not survive a power cut. Report it as stored but not durable, never as "nothing stored".
+class SetNotDurable : public std::system_error {
+ public:
+  SetNotDurable(int id, const std::system_error& cause)
+      : std::system_error(cause.code(), "set " + std::to_string(id) + " is stored but not durable: " + cause.what()),
+        id_(id) {}
+  int id() const { return id_; }
+
+ private:
+  int id_;
+};
 
 class SessionWriter {
  public:
@@ -25,8 +40,11 @@ class SessionWriter {
 
   // Writes images[k] (PNG, 16-bit for >8-bit data) as set.frames[k].file, then set.yaml; assigns
   // and returns the id. Throws std::system_error (disk full, ...) leaving no partial set and not
-  // consuming the id.
+  // consuming the id, or SetNotDurable when only the final directory sync failed.
   int commit_set(SetRecord set, const std::vector<cv::Mat>& images);
+
+  // Fault injection for tests: replaces fsync_directory() for the sync that makes a commit durable.
+  void set_directory_sync(std::function<void(const std::string&)> sync) { sync_directory_ = std::move(sync); }
 
   // Moves sets/NNNNNN to trash/NNNNNN. Throws std::invalid_argument if no such set.
   void delete_set(int id);
@@ -36,6 +54,7 @@ class SessionWriter {
   int png_compression_;
   mutable std::mutex mutex_;
   int next_id_;
+  std::function<void(const std::string&)> sync_directory_;
 };
 
 }  // namespace rigcal

@@ -11,6 +11,7 @@ endif()
 
 option(RIGCAL_WERROR "Treat warnings in rigcal's own code as errors" OFF)
 option(RIGCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RIGCAL_TSAN "Build with ThreadSanitizer (exclusive with RIGCAL_SANITIZE)" OFF)
 option(RIGCAL_BUILD_APP "Build the operator GUI rigcal-app" ON)
 option(RIGCAL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RIGCAL_BUILD_BENCH "Build the benchmarks" ON)

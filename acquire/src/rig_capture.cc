@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <sstream>
 
 namespace rigcal {
 
@@ -23,6 +24,14 @@ void add_problem(CapturedSet& set, const std::string& camera, RejectCause cause,
   set.problems.push_back(CameraProblem{camera, cause, message});
   if (!set.reason.empty()) set.reason += "; ";
   set.reason += camera.empty() ? message : "camera " + camera + ": " + message;
+}
+
+// 7.2, 5, 0.35: what a person reads in a message (std::to_string gives 7.200000).
+std::string short_number(double v) {
+  std::ostringstream os;
+  os.precision(3);
+  os << v;
+  return os.str();
 }
 
 }  // namespace
@@ -190,7 +199,7 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
           add_problem(out, cam.name(), RejectCause::kDisconnected, "connection lost waiting for the frame");
         else
           add_problem(out, cam.name(), RejectCause::kMissing,
-                      "no frame within " + std::to_string(rig_.trigger.timeout_ms) + " ms");
+                      "no frame within " + std::to_string(rig_.trigger.timeout_ms) + " ms of the trigger");
         miss_frame(track);
         break;
       }
@@ -220,8 +229,8 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
   }
   if (out.spread_ms > rig_.trigger.max_spread_ms)
     add_problem(out, "", RejectCause::kSpread,
-                "frames spread over " + std::to_string(out.spread_ms) + " ms (max_spread_ms " +
-                    std::to_string(rig_.trigger.max_spread_ms) + ")");
+                "frames spread over " + short_number(out.spread_ms) + " ms (trigger.max_spread_ms " +
+                    short_number(rig_.trigger.max_spread_ms) + ")");
   out.complete = out.problems.empty() && out.frames.size() == targets.size();
   return out;
 }

@@ -193,21 +193,35 @@ void App::poll_status() {
   if (sets_dirty_ && !sets_in_flight_) {
     sets_dirty_ = false;
     sets_in_flight_ = true;
-    client_->request(json{{"cmd", "list_sets"}}, [this](const Reply& reply) {
-      ui_.post([this, reply] {
-        sets_in_flight_ = false;
-        if (!reply.ok) return;
-        try {
-          sets_ = parse_list_sets(reply.body);
-          std::vector<int> ids;
-          for (const SetSummary& s : sets_) ids.push_back(s.id);
-          analyzer_.sync(ids);
-        } catch (const std::exception& e) {
-          spdlog::warn("{}", e.what());
-        }
-      });
-    });
+    fetch_sets(0, std::make_shared<std::vector<SetSummary>>());
   }
+}
+
+// list_sets is paged (docs/protocol.md): ask for the next page until every set is in.
+void App::fetch_sets(std::size_t offset, std::shared_ptr<std::vector<SetSummary>> sets) {
+  client_->request(json{{"cmd", "list_sets"}, {"offset", offset}}, [this, offset, sets](const Reply& reply) {
+    ui_.post([this, offset, sets, reply] {
+      if (!reply.ok) {
+        sets_in_flight_ = false;
+        return;
+      }
+      try {
+        const std::vector<SetSummary> page = parse_list_sets(reply.body);
+        sets->insert(sets->end(), page.begin(), page.end());
+        if (!page.empty() && sets->size() < reply.body.value("total", std::size_t{0})) {
+          fetch_sets(offset + page.size(), sets);
+          return;
+        }
+        sets_ = std::move(*sets);
+        std::vector<int> ids;
+        for (const SetSummary& s : sets_) ids.push_back(s.id);
+        analyzer_.sync(ids);
+      } catch (const std::exception& e) {
+        spdlog::warn("{}", e.what());
+      }
+      sets_in_flight_ = false;
+    });
+  });
 }
 
 void App::take_over_previews() {

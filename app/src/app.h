@@ -108,6 +108,7 @@ class App {
  private:
   void take_over_previews();
   void poll_status();
+  void fetch_sets(std::size_t offset, std::shared_ptr<std::vector<SetSummary>> sets);
   void take_over_analyses();
   void take_over_calibration();
 

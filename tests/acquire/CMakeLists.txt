@@ -20,3 +20,16 @@ rigcal_add_test(pixel_format_test SOURCES pixel_format_test.cc LIBS rigcal::acqu
 # The daemon in-process over fake cameras with injected faults (no binaries, no emulators).
 rigcal_add_test(daemon_faults_test SOURCES daemon_faults_test.cc
   LIBS rigcal_acquire_daemon LABELS "acquire;integration")
+# The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
+rigcal_add_test(daemon_soak_test SOURCES daemon_soak_test.cc
+  LIBS rigcal_acquire_daemon opencv_imgcodecs opencv_imgproc LABELS "acquire;integration")
+add_test(NAME daemon_soak_long_test COMMAND daemon_soak_test)
+set_tests_properties(daemon_soak_long_test PROPERTIES
+  LABELS "acquire;integration;slow" TIMEOUT 900 ENVIRONMENT RIGCAL_SOAK_SETS=2000)
+
+# The threaded acquisition code under ThreadSanitizer (scripts/test builds only these, with
+# RIGCAL_TSAN): capture, the control server and protocol, the session store, the daemon in-process.
+set(RIGCAL_THREAD_TESTS rig_capture_test control_server_test control_protocol_test session_store_test
+  daemon_faults_test daemon_soak_test)
+add_custom_target(acquire_thread_tests DEPENDS ${RIGCAL_THREAD_TESTS})
+set_property(TEST ${RIGCAL_THREAD_TESTS} APPEND PROPERTY LABELS threads)

@@ -75,7 +75,7 @@ TEST(RigCapture, DroppedFrameRejectsTheSetNamingTheCamera) {
   ASSERT_EQ(set.problems.size(), 1u);
   EXPECT_EQ(set.problems[0].camera, "cam1");
   EXPECT_EQ(set.problems[0].cause, RejectCause::kMissing);
-  EXPECT_NE(set.reason.find("cam1"), std::string::npos);
+  EXPECT_NE(set.reason.find("camera cam1: no frame within 300 ms of the trigger"), std::string::npos) << set.reason;
 }
 
 TEST(RigCapture, LateFrameRejectsItsSetAndIsNotTakenForTheNext) {
@@ -105,6 +105,9 @@ TEST(RigCapture, SpreadWiderThanAllowedIsRejected) {
   ASSERT_EQ(set.problems.size(), 1u);
   EXPECT_EQ(set.problems[0].cause, RejectCause::kSpread);
   EXPECT_GT(set.spread_ms, 100.0);
+  // The message docs/protocol.md shows: short numbers, the rig file's key.
+  EXPECT_NE(set.reason.find(" ms (trigger.max_spread_ms 50)"), std::string::npos) << set.reason;
+  EXPECT_EQ(set.reason.find("000 ms"), std::string::npos) << set.reason;
   EXPECT_EQ(set.frames.size(), kCameras.size());
 }
 

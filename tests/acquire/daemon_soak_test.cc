@@ -1,5 +1,6 @@
 // A long session through the daemon: sets captured through four fake cameras with dropped and
-// late frames and one camera lost and back every 200 sets. Nothing lost or half-written, ids
+// late frames, lost triggers and one camera lost and back every 200 sets. Nothing lost or
+// half-written, ids
 // contiguous, descriptors and memory flat, list_sets and status as fast at the end as at the
 // start. RIGCAL_SOAK_SETS sets the length (default 100, the reduced variant of the normal pass;
 // daemon_soak_long_test runs 2000).
@@ -122,7 +123,7 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
 
   // One camera lost and back every 200 sets of the full soak (every tenth of a reduced one).
   const int reconnect_every = std::clamp(total / 10, 10, 200);
-  int stored = 0, failed = 0, refused = 0, reconnects = 0;
+  int stored = 0, failed = 0, refused = 0, reconnects = 0, lost_triggers = 0;
   const auto start = Clock::now();
   while (stored < total) {
     if (stored > 0 && stored % reconnect_every == 0 && reconnects < stored / reconnect_every) {
@@ -138,6 +139,10 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
       lost->set_plugged(true);
     }
     if (rng() % 100 == 0) d.fakes[rng() % cams.size()]->delay_next_frame(std::chrono::milliseconds(200));  // late
+    if (rng() % 100 == 0) {  // a lost trigger: no frame, no id spent
+      d.fakes[rng() % cams.size()]->ignore_next_triggers(1);
+      ++lost_triggers;
+    }
     auto reply = c.request({{"cmd", "capture_global"}, {"check_board", false}}, 20000);
     ASSERT_TRUE(reply) << "no reply after " << stored << " sets";
     if (reply->value("ok", false)) {
@@ -157,28 +162,39 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
     }
   }
   const double elapsed_s = ms_since(start) / 1000;
+  auto final_status = c.request({{"cmd", "status"}});
+  ASSERT_TRUE(final_status);
+  std::uint64_t resyncs = 0;
+  for (const json& cam : (*final_status)["cameras"]) resyncs += cam["counters"]["resyncs"].get<std::uint64_t>();
   stop = true;
   reader.join();
 
-  std::printf("%d sets in %.1f s (%d rejected for dropped/late frames, %d refused while a camera was lost, %d "
-              "reconnects, %d previews)\n",
-              stored, elapsed_s, failed, refused, reconnects, previews.load());
+  std::printf("%d sets in %.1f s (%d rejected for dropped/late frames or lost triggers, %d refused while a camera "
+              "was lost, %d reconnects, %d lost triggers, %llu resyncs, %d previews)\n",
+              stored, elapsed_s, failed, refused, reconnects, lost_triggers,
+              static_cast<unsigned long long>(resyncs), previews.load());
   std::printf("%8s %6s %8s %10s %10s\n", "sets", "fds", "RSS MB", "list ms", "status ms");
   for (const Sample& s : samples)
     std::printf("%8d %6zu %8.1f %10.2f %10.2f\n", s.sets, s.fds, s.rss_mb, s.list_ms, s.status_ms);
 
   EXPECT_GT(previews.load(), 0);
+  // Each lost trigger is resynchronised (unless a reconnect restarted the ids first).
+  if (lost_triggers >= 3) {
+    EXPECT_GT(resyncs, 0u);
+  }
   EXPECT_EQ(reconnects, (total - 1) / reconnect_every);
   if (reconnects > 0) {
     EXPECT_GT(refused, 0);
   }
-  // Flat: after the first hundred sets (caches, buffers, threads settled) nothing grows per set.
+  // Flat: over the second half of the run (caches, buffers and the largest list_sets page, which
+  // grows to 1000 sets, settled by then) descriptors do not grow, and memory grows only by the
+  // per-set records kept for list_sets (~7 kB a set: the set and its quality).
   ASSERT_FALSE(samples.empty());
-  const Sample& settled = samples.size() > 1 ? samples[1] : samples.front();
+  const Sample& settled = samples[samples.size() / 2];
   const Sample& last = samples.back();
-  EXPECT_LE(last.fds, settled.fds + 4) << "descriptors leak";
-  // A leaked frame per set would be 4 x 19 kB per set; the per-set records are ~2 kB.
-  EXPECT_LT(last.rss_mb - settled.rss_mb, 24.0 + 0.005 * (last.sets - settled.sets)) << "memory grows per set";
+  EXPECT_LE(last.fds, samples.front().fds + 4) << "descriptors leak";
+  // A leaked frame per set would be 4 x 19 kB a set.
+  EXPECT_LT(last.rss_mb - settled.rss_mb, 16.0 + 0.012 * (last.sets - settled.sets)) << "memory grows per set";
   double worst_list = 0, worst_status = 0;
   for (const Sample& s : samples) {
     worst_list = std::max(worst_list, s.list_ms);

@@ -1,7 +1,8 @@
 #pragma once
 // Captures synchronized sets from the cameras of a rig file. A set is one frame per camera from
-// the same trigger: frames are matched by each camera's frame counter (one id per trigger) and
-// must have arrived after the trigger; the set is complete only if every camera delivered a
+// the same trigger: frames are matched to the trigger by each camera's frame counter and, where
+// the counter cannot tell (a trigger the camera ignored), its device timestamp (frame_sync.h),
+// and must have arrived after the trigger; the set is complete only if every camera delivered a
 // frame with status success within trigger.timeout_ms and the host arrival timestamps spread no
 // wider than trigger.max_spread_ms. Anything else is a rejected set with a reason, never stored.
 //

@@ -1,7 +1,9 @@
 #include "rigcal/acquire/acquisition_daemon.h"
 
 #include <arv.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -67,6 +69,32 @@ std::string number_text(double v) {
   return os.str();
 }
 
+void append_line_synced(const std::string& path, const std::string& line) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::system_error(errno, std::generic_category(), "cannot open");
+  std::size_t done = 0;
+  while (done < line.size()) {
+    const ssize_t n = ::write(fd, line.data() + done, line.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw std::system_error(err, std::generic_category(), "cannot append");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  const bool synced = ::fsync(fd) == 0;
+  const int err = errno;
+  ::close(fd);
+  if (!synced) throw std::system_error(err, std::generic_category(), "cannot fsync");
+}
+
+ControlServerOptions server_options(const DaemonOptions& options) {
+  ControlServerOptions o;
+  o.idle_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(options.idle_timeout_s * 1000));
+  return o;
+}
+
 }  // namespace
 
 std::string describe_aravis_devices() {
@@ -113,7 +141,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   try {
     rig_ = load_rig_config(options_.config_path);
   } catch (const std::exception& e) {
-    throw DaemonError(std::string("cannot load the rig file: ") + e.what());
+    throw DaemonError(std::string("cannot load the rig file: ") + e.what(), 2);
   }
   for (const auto& c : rig_.cameras) names_.push_back(c.name);
 
@@ -141,9 +169,20 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   }
 
   try {
+    server_ = std::make_unique<ControlServer>(
+        options_.socket_path.empty() ? rig_.daemon.socket : options_.socket_path, server_options(options_),
+        [this](ClientId c, std::string_view line) { on_line(c, line); }, [this](ClientId c) { on_disconnect(c); });
+  } catch (const std::exception& e) {
+    capture_->close();
+    throw DaemonError(std::string("cannot serve the control socket: ") + e.what());
+  }
+  // Last, so that a start that fails (a camera, the socket) leaves no empty session behind: under
+  // Restart=on-failure that would be one more every few seconds.
+  try {
     const std::string dir = options_.session_dir.empty() ? new_session_dir(rig_.storage.root) : options_.session_dir;
     store_ = std::make_unique<SessionStore>(dir, rig_);
   } catch (const std::exception& e) {
+    server_.reset();
     capture_->close();
     throw DaemonError(std::string("cannot open the session: ") + e.what());
   }
@@ -159,14 +198,6 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   }
   load_quality();
 
-  try {
-    server_ = std::make_unique<ControlServer>(
-        options_.socket_path.empty() ? rig_.daemon.socket : options_.socket_path, ControlServerOptions{},
-        [this](ClientId c, std::string_view line) { on_line(c, line); }, [this](ClientId c) { on_disconnect(c); });
-  } catch (const std::exception& e) {
-    capture_->close();
-    throw DaemonError(std::string("cannot serve the control socket: ") + e.what());
-  }
   spdlog::info("rig {}: {} cameras open; session {} (next set {}); listening on {}", rig_.name, rig_.cameras.size(),
                store_->dir(), store_->next_set_id(), server_->path());
 }
@@ -175,6 +206,7 @@ AcquisitionDaemon::~AcquisitionDaemon() {
   request_stop();
   if (capture_thread_.joinable()) capture_thread_.join();
   if (pump_thread_.joinable()) pump_thread_.join();
+  if (reconnect_thread_.joinable()) reconnect_thread_.join();
   detect_cv_.notify_all();
   if (detect_thread_.joinable()) detect_thread_.join();
   server_.reset();
@@ -185,10 +217,12 @@ void AcquisitionDaemon::run() {
   detect_slots_.resize(cameras_.size());
   detect_thread_ = std::thread([this] { detect_worker(); });
   pump_thread_ = std::thread([this] { pump(); });
+  reconnect_thread_ = std::thread([this] { reconnect_worker(); });
   capture_thread_ = std::thread([this] { capture_worker(); });
   server_->run();
   capture_thread_.join();
   pump_thread_.join();
+  reconnect_thread_.join();
   detect_cv_.notify_all();
   detect_thread_.join();
   spdlog::info("stopped; session {} has {} sets, next set {}", store_->dir(), store_->set_ids().size(),
@@ -267,15 +301,17 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
     case Command::kCameras:
       return ok_reply(req.id, cameras_reply());
     case Command::kListSets:
-      return ok_reply(req.id, list_sets_reply());
+      return ok_reply(req.id, list_sets_reply(req.offset, req.limit));
     case Command::kDeleteSet:
       return delete_set(req);
     case Command::kPreview: {
       std::lock_guard<std::mutex> lock(subs_mutex_);
       if (req.stop) {
         subs_.erase(client);
+        server_->set_listening(client, false);
         return ok_reply(req.id, {{"stopped", true}});
       }
+      server_->set_listening(client, true);
       Subscription& s = subs_[client];
       s.preview = true;
       s.events = true;
@@ -291,10 +327,14 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
     case Command::kWatch: {
       std::lock_guard<std::mutex> lock(subs_mutex_);
       if (req.stop) {
-        if (auto it = subs_.find(client); it != subs_.end()) it->second.events = false;
+        if (auto it = subs_.find(client); it != subs_.end()) {
+          it->second.events = false;
+          server_->set_listening(client, it->second.preview);
+        }
         return ok_reply(req.id, {{"stopped", true}});
       }
       subs_[client].events = true;
+      server_->set_listening(client, true);
       return ok_reply(req.id);
     }
     default:
@@ -327,7 +367,8 @@ json AcquisitionDaemon::status_reply() {
                       {"missing", s.missing},
                       {"missing_packets", counters.missing_packets},
                       {"overflows", counters.overflows},
-                      {"disconnects", counters.disconnects}}},
+                      {"disconnects", counters.disconnects},
+                      {"resyncs", i < statuses.size() ? statuses[i].resyncs : 0}}},
                     {"last_error", s.connected ? "" : s.last_error}});
   }
   bool busy = false;
@@ -367,10 +408,14 @@ json AcquisitionDaemon::cameras_reply() {
   return json{{"cameras", cams}};
 }
 
-json AcquisitionDaemon::list_sets_reply() {
+json AcquisitionDaemon::list_sets_reply(int offset, int limit) {
   json sets = json::array();
   std::lock_guard<std::mutex> lock(state_mutex_);
-  for (const auto& [id, rec] : sets_) {
+  auto first = sets_.begin();
+  std::advance(first, std::min<std::size_t>(static_cast<std::size_t>(offset), sets_.size()));
+  int taken = 0;
+  for (auto it = first; it != sets_.end() && taken < limit; ++it, ++taken) {
+    const auto& [id, rec] = *it;
     const json* quality = nullptr;
     if (auto q = quality_.find(std::to_string(id)); q != quality_.end()) quality = &*q;
     json frames = json::array();
@@ -386,7 +431,7 @@ json AcquisitionDaemon::list_sets_reply() {
                     {"spread_ms", rec.spread_ms},
                     {"frames", frames}});
   }
-  return json{{"next_set_id", store_->next_set_id()}, {"sets", sets}};
+  return json{{"next_set_id", store_->next_set_id()}, {"total", sets_.size()}, {"offset", offset}, {"sets", sets}};
 }
 
 json AcquisitionDaemon::delete_set(const Request& req) {
@@ -614,8 +659,14 @@ json AcquisitionDaemon::capture(const Request& req) {
 
   const auto t_checked = Clock::now();
   int id = 0;
+  std::string not_durable;
   try {
     id = store_->commit(set);
+  } catch (const SetNotDurable& e) {
+    // Visible in sets/ and in list_sets: say so, never "nothing stored".
+    id = e.id();
+    not_durable = e.what();
+    spdlog::error("{}", not_durable);
   } catch (const std::exception& e) {
     return error_reply(req.id, std::string("capture failed: cannot write set: ") + e.what() + "; nothing stored");
   }
@@ -650,13 +701,16 @@ json AcquisitionDaemon::capture(const Request& req) {
     frames.push_back({{"camera", f.camera}, {"file", f.file}, {"status", f.status},
                       {"quality", frame_quality.value(f.camera, json(nullptr))}});
   }
-  return ok_reply(req.id, {{"set",
-                            {{"id", id},
-                             {"kind", to_string(rec.kind)},
-                             {"camera", rec.camera},
-                             {"created", rec.created},
-                             {"spread_ms", set.spread_ms},
-                             {"frames", frames}}}});
+  json reply = {{"set",
+                 {{"id", id},
+                  {"kind", to_string(rec.kind)},
+                  {"camera", rec.camera},
+                  {"created", rec.created},
+                  {"spread_ms", set.spread_ms},
+                  {"frames", frames}}},
+                {"durable", not_durable.empty()}};
+  if (!not_durable.empty()) reply["warning"] = not_durable + " (it may be lost if the host loses power now)";
+  return ok_reply(req.id, std::move(reply));
 }
 
 void AcquisitionDaemon::capture_worker() {
@@ -835,45 +889,16 @@ void AcquisitionDaemon::publish_preview(std::size_t index, const Frame& frame, c
 void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
   Camera& cam = capture_->camera(index);
   const std::string& name = rig_.cameras[index].name;
-  const bool connected = cam.connected();
   bool known_connected = false;
-  std::int64_t last_try = 0;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     known_connected = cameras_[index].connected;
-    last_try = cameras_[index].last_reconnect_try_ns;
   }
-  if (!connected || !known_connected) {
-    if (known_connected) note_connection(index, false, cam.last_error());
-    if (now - last_try < static_cast<std::int64_t>(options_.reconnect_period_s * kNsPerS)) return;
-    bool back = false;
-    {
-      std::lock_guard<std::mutex> rig_lock(rig_mutex_);
-      back = cam.connected() || cam.reconnect();
-      if (back) {
-        double exposure = 0, gain = 0;
-        {
-          std::lock_guard<std::mutex> lock(state_mutex_);
-          exposure = cameras_[index].exposure_us;
-          gain = cameras_[index].gain_db;
-        }
-        try {
-          apply_feature(index, Feature::kExposureUs, exposure, nullptr);
-          apply_feature(index, Feature::kGainDb, gain, nullptr);
-        } catch (const std::exception& e) {
-          spdlog::warn("camera {}: reapplying exposure/gain after reconnect: {}", name, e.what());
-        }
-      }
-    }
-    {
-      std::lock_guard<std::mutex> lock(state_mutex_);
-      cameras_[index].last_reconnect_try_ns = host_time_ns();
-      if (!back && !cam.last_error().empty()) {
-        cameras_[index].last_error = "lost at " + iso_time(cameras_[index].lost_at_ns) + ": " + cam.last_error() +
-                                     "; reconnecting every " + seconds_text(options_.reconnect_period_s);
-      }
-    }
-    if (back) note_connection(index, true, "");
+  // A lost camera is the reconnect worker's: it is not touched here, so that previews of the
+  // others go on while it is retried.
+  if (!known_connected) return;
+  if (!cam.connected()) {
+    note_connection(index, false, cam.last_error());
     return;
   }
 
@@ -943,6 +968,58 @@ void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
   publish_preview(index, frame, sighting);
 }
 
+void AcquisitionDaemon::reconnect_camera(std::size_t index) {
+  // No rig-wide lock: nothing else uses a camera known to be disconnected (captures of it are
+  // refused, the pump skips it), and the attempt may take seconds (discovery, a close that waits
+  // for the heartbeat thread).
+  const bool back = capture_->reconnect(index);
+  if (back) {
+    double exposure = 0, gain = 0;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      exposure = cameras_[index].exposure_us;
+      gain = cameras_[index].gain_db;
+    }
+    try {
+      apply_feature(index, Feature::kExposureUs, exposure, nullptr);
+      apply_feature(index, Feature::kGainDb, gain, nullptr);
+    } catch (const std::exception& e) {
+      spdlog::warn("camera {}: reapplying exposure/gain after reconnect: {}", rig_.cameras[index].name, e.what());
+    }
+  }
+  const std::string error = capture_->status()[index].last_error;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    cameras_[index].last_reconnect_try_ns = host_time_ns();
+    if (!back && !error.empty()) {
+      cameras_[index].last_error = "lost at " + iso_time(cameras_[index].lost_at_ns) + ": " + error +
+                                   "; reconnecting every " + seconds_text(options_.reconnect_period_s);
+    }
+  }
+  if (back) note_connection(index, true, "");
+}
+
+void AcquisitionDaemon::reconnect_worker() {
+  const auto period = static_cast<std::int64_t>(options_.reconnect_period_s * kNsPerS);
+  while (!stopping_) {
+    for (std::size_t i = 0; i < cameras_.size() && !stopping_; ++i) {
+      bool due = false;
+      {
+        std::lock_guard<std::mutex> lock(state_mutex_);
+        due = !cameras_[i].connected && host_time_ns() - cameras_[i].last_reconnect_try_ns >= period;
+      }
+      if (!due) continue;
+      try {
+        reconnect_camera(i);
+      } catch (const std::exception& e) {
+        spdlog::warn("reconnecting {}: {}", rig_.cameras[i].name, e.what());
+      }
+    }
+    std::unique_lock<std::mutex> lock(pump_mutex_);
+    pump_cv_.wait_for(lock, std::chrono::milliseconds(50), [&] { return stopping_.load(); });
+  }
+}
+
 void AcquisitionDaemon::detect_worker() {
   std::size_t next = 0;
   for (;;) {
@@ -996,26 +1073,42 @@ void AcquisitionDaemon::pump() {
 
 // ---- quality cache --------------------------------------------------------------------------
 
+// SESSION/quality.jsonl: one line per set ({"set":ID,"frames":{...}}), appended and synced, so
+// that the cost per set does not grow with the session. The last line for an id wins.
 void AcquisitionDaemon::remember_quality(int id, const json& frames) {
-  std::string text;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     quality_[std::to_string(id)] = frames;
-    text = quality_.dump(1);
   }
+  const std::string path = store_->dir() + "/quality.jsonl";
   try {
-    write_file_atomically(store_->dir() + "/quality.json", text);
+    append_line_synced(path, to_line(json{{"set", id}, {"frames", frames}}));
   } catch (const std::exception& e) {
-    spdlog::warn("quality.json not written: {}", e.what());
+    spdlog::warn("{}: quality of set {} not recorded: {}", path, id, e.what());
   }
 }
 
 void AcquisitionDaemon::load_quality() {
+  // Sessions of older daemons kept one object rewritten whole: read it first, the log overrides.
   try {
     json q = json::parse(read_file(store_->dir() + "/quality.json"));
     if (q.is_object()) quality_ = std::move(q);
   } catch (const std::exception&) {
-    // no cache yet (new session) or unreadable: qualities of earlier sets are simply unknown
+    // none: a session of this daemon, or a new one
+  }
+  std::string text;
+  try {
+    text = read_file(store_->dir() + "/quality.jsonl");
+  } catch (const std::exception&) {
+    return;  // no set recorded yet
+  }
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    // A line cut by a crash mid-append is not JSON: that set's quality is simply unknown.
+    const json entry = json::parse(line, nullptr, false);
+    if (entry.is_object() && entry.contains("set") && entry["set"].is_number_integer() && entry.contains("frames")) {
+      quality_[std::to_string(entry["set"].get<int>())] = entry["frames"];
+    }
   }
 }
 

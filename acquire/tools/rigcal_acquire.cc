@@ -16,6 +16,11 @@ int main(int argc, char** argv) {
   app.add_option("--socket", options.socket_path, "control socket (default: daemon.socket of the rig file)");
   app.add_option("--detect-hz", options.detect_hz, "board detections per camera and second")
       ->check(CLI::Range(0.1, 30.0));
+  app.add_option("--idle-timeout", options.idle_timeout_s,
+                 "seconds a client may stay connected without a complete request (subscribers: while "
+                 "they have no partial request pending)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 86400.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -30,7 +35,7 @@ int main(int argc, char** argv) {
     rigcal::run_with_signals(daemon);
   } catch (const rigcal::DaemonError& e) {
     spdlog::error("{}", e.what());
-    return 1;
+    return e.exit_status();
   } catch (const std::exception& e) {
     spdlog::error("rigcal-acquire: {}", e.what());
     return 1;

@@ -5,6 +5,7 @@ rigcal_add_test(session_store_test SOURCES session_store_test.cc LIBS rigcal::ac
 rigcal_add_test(action_command_test SOURCES action_command_test.cc LIBS rigcal::acquire LABELS "acquire;integration")
 rigcal_add_test(aravis_camera_test SOURCES aravis_camera_test.cc LIBS rigcal::acquire PkgConfig::ARAVIS LABELS "acquire;integration;slow")
 rigcal_add_test(control_protocol_test SOURCES control_protocol_test.cc LIBS rigcal_acquire_control LABELS "acquire;unit")
+rigcal_add_test(control_server_test SOURCES control_server_test.cc LIBS rigcal_acquire_control rigcal::acquire LABELS "acquire;unit")
 # 100 SIGKILLed writer processes: seconds in the release pass, over five minutes under ASan, where it
 # adds nothing (the property is what reaches the disk), hence "slow": not in the sanitizer pass.
 rigcal_add_test(session_crash_test SOURCES session_crash_test.cc LIBS rigcal::acquire LABELS "acquire;integration;slow")
@@ -26,3 +27,19 @@ rigcal_add_test(rigcal_doctor_test SOURCES rigcal_doctor_test.cc LIBS nlohmann_j
 target_compile_definitions(rigcal_doctor_test PRIVATE RIGCAL_DOCTOR_BIN="$<TARGET_FILE:rigcal-doctor>"
   RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>")
 add_dependencies(rigcal_doctor_test rigcal-doctor rigcal-acquire rigcal-ctl)
+# The daemon in-process over fake cameras with injected faults (no binaries, no emulators).
+rigcal_add_test(daemon_faults_test SOURCES daemon_faults_test.cc
+  LIBS rigcal_acquire_daemon LABELS "acquire;integration")
+# The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
+rigcal_add_test(daemon_soak_test SOURCES daemon_soak_test.cc
+  LIBS rigcal_acquire_daemon opencv_imgcodecs opencv_imgproc LABELS "acquire;integration")
+add_test(NAME daemon_soak_long_test COMMAND daemon_soak_test)
+set_tests_properties(daemon_soak_long_test PROPERTIES
+  LABELS "acquire;integration;slow" TIMEOUT 900 ENVIRONMENT RIGCAL_SOAK_SETS=2000)
+
+# The threaded acquisition code under ThreadSanitizer (scripts/test builds only these, with
+# RIGCAL_TSAN): capture, the control server and protocol, the session store, the daemon in-process.
+set(RIGCAL_THREAD_TESTS rig_capture_test control_server_test control_protocol_test session_store_test
+  daemon_faults_test daemon_soak_test)
+add_custom_target(acquire_thread_tests DEPENDS ${RIGCAL_THREAD_TESTS})
+set_property(TEST ${RIGCAL_THREAD_TESTS} APPEND PROPERTY LABELS threads)

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <map>
 #include <set>
@@ -498,6 +499,45 @@ TEST_F(DaemonTest, StartupNamesAMissingCamera) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE((r.out + r.err).find("camera cam2"), std::string::npos) << r.out << r.err;
   EXPECT_FALSE(fs::exists(socket()));
+}
+
+TEST_F(DaemonTest, BadRigFileExitsTwoNamingTheKeyAndTheUnitDoesNotRestartOnIt) {
+  write_rig({{"cam1", true}});
+  std::ofstream(config(), std::ios::app) << "trigger_typo: 1\n";
+  const test::RunResult r = test::run_program({RIGCAL_ACQUIRE_BIN, "--config", config()}, scratch_.str());
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE((r.out + r.err).find("trigger_typo"), std::string::npos) << r.out << r.err;
+  EXPECT_FALSE(fs::exists(socket()));
+  const std::string unit = test::slurp(std::string(RIGCAL_SOURCE_DIR) + "/config/rigcal-acquire.service");
+  EXPECT_NE(unit.find("\nRestart=on-failure"), std::string::npos);
+  EXPECT_NE(unit.find("\nRestartPreventExitStatus=2\n"), std::string::npos);
+}
+
+TEST_F(DaemonTest, SecondDaemonOnTheSameSessionIsRefusedByItsLock) {
+  write_rig({{"cam1", true}});
+  start_daemon();
+  const std::string other_socket = (scratch_.path() / "other.sock").string();
+  const pid_t second = test::spawn({RIGCAL_ACQUIRE_BIN, "--config", config(), "--session", session(), "--socket",
+                                    other_socket},
+                                   (scratch_.path() / "second.log").string());
+  const int code = test::terminate_after(second, 20000);
+  const std::string log = test::slurp((scratch_.path() / "second.log").string());
+  EXPECT_EQ(code, 1) << log;
+  EXPECT_NE(log.find("session " + session() + " is in use by another rigcal-acquire (pid " + std::to_string(pid_) + ")"),
+            std::string::npos)
+      << log;
+  EXPECT_FALSE(fs::exists(other_socket));
+  EXPECT_EQ(ctl({"capture_global"}).code, 0);  // the first is unharmed
+}
+
+TEST_F(DaemonTest, FailedStartLeavesNoSessionBehind) {
+  write_rig({{"cam1", true}});
+  rig_.daemon.socket = (scratch_.path() / "no-such-dir" / "acq.sock").string();
+  save_rig_config(config(), rig_);
+  const test::RunResult r = test::run_program({RIGCAL_ACQUIRE_BIN, "--config", config()}, scratch_.str());
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE((r.out + r.err).find("control socket"), std::string::npos) << r.out << r.err;
+  EXPECT_TRUE(entries(rig_.storage.root).empty()) << "a failed start created a session";
 }
 
 // Over Aravis's GigE Vision emulators on loopback addresses: the real protocol, a camera lost

@@ -3,10 +3,11 @@
 // serves the control protocol (docs/protocol.md) on a ControlServer, keeps previews and board
 // detections flowing, reconnects lost cameras and reports them.
 //
-// Threads: the server loop (run(), answers quick commands inline), one capture worker (one set
-// at a time, so that status and previews go on while a set is taken), the preview pump (previews,
-// reconnects) and the preview detector (the latest frame of each camera). Every use of the cameras holds rig_mutex_; the pump yields to a waiting
-// capture.
+// Threads: the server loop (run(), answers quick commands inline from published state, never
+// waiting on a camera), one capture worker (one set at a time, so that status and previews go on
+// while a set is taken), the preview pump (previews of the connected cameras), the reconnect
+// worker (lost cameras, outside rig_mutex_) and the preview detector (the latest frame of each
+// camera). Every use of a connected camera holds rig_mutex_; the pump yields to a waiting capture.
 
 #include <atomic>
 #include <condition_variable>
@@ -34,10 +35,16 @@
 
 namespace rigcal {
 
-// Start-up failure with the message to print (rigcal-acquire exits 1 with it).
+// Start-up failure with the message to print and the exit status: 2 for a bad rig file (as every
+// rigcal tool, docs/formats.md; systemd does not restart on it), 1 for anything else.
 class DaemonError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit DaemonError(const std::string& what, int exit_status = 1)
+      : std::runtime_error(what), exit_status_(exit_status) {}
+  int exit_status() const { return exit_status_; }
+
+ private:
+  int exit_status_;
 };
 
 struct DaemonOptions {
@@ -46,6 +53,7 @@ struct DaemonOptions {
   std::string socket_path;          // empty: daemon.socket of the rig file
   double detect_hz = 2;             // board detection per camera when nobody needs more
   double reconnect_period_s = 2;    // between attempts to reach a lost camera
+  double idle_timeout_s = 60;       // a client without a complete request this long is closed
 };
 
 // The board detector's view of one full-resolution frame.
@@ -118,7 +126,7 @@ class AcquisitionDaemon {
   nlohmann::json handle(ClientId client, const Request& req);  // quick commands
   nlohmann::json status_reply();
   nlohmann::json cameras_reply();
-  nlohmann::json list_sets_reply();
+  nlohmann::json list_sets_reply(int offset, int limit);
   nlohmann::json set_feature(const Request& req);
   nlohmann::json delete_set(const Request& req);
   nlohmann::json doctor(const Request& req);  // daemon_doctor.cc
@@ -128,6 +136,8 @@ class AcquisitionDaemon {
   void pump();
   void detect_worker();
   void pump_camera(std::size_t index, std::int64_t now_ns);
+  void reconnect_worker();
+  void reconnect_camera(std::size_t index);
   void note_connection(std::size_t index, bool connected, const std::string& reason);
   void publish_preview(std::size_t index, const Frame& frame, const std::optional<Sighting>& sighting);
   void broadcast_event(const nlohmann::json& event);
@@ -165,6 +175,7 @@ class AcquisitionDaemon {
   std::atomic<bool> reload_requested_{false};
   std::thread capture_thread_;
   std::thread pump_thread_;
+  std::thread reconnect_thread_;
 
   // Detection is slow (tens to hundreds of ms): its own thread, the latest frame per camera.
   struct DetectSlot {

@@ -66,7 +66,10 @@ constexpr double kWindowFraction = 0.3;
 constexpr double kSmallWindowFraction = 0.7;
 constexpr double kSmallWindowCap = 6;
 
-bool refine_corners(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* grid, std::string* why) {
+// `scale`: image pixels per full-resolution pixel (the enlargement of small boards), so that the
+// window cap holds in the frame's own pixels.
+bool refine_corners(const cv::Mat& gray, int cols, int rows, double scale, std::vector<cv::Point2f>* grid,
+                    std::string* why) {
   const std::vector<cv::Point2f> start = *grid;
   const cv::Rect whole(0, 0, gray.cols, gray.rows);
   const int pad = static_cast<int>(std::ceil(3 * kRefineSigma)) + 2;
@@ -77,7 +80,7 @@ bool refine_corners(const cv::Mat& gray, int cols, int rows, std::vector<cv::Poi
     // Near the image border the window shrinks to fit: cornerSubPix would otherwise read
     // replicated border pixels as image content.
     const int to_border = std::min({cvRound(p0.x), cvRound(p0.y), gray.cols - 1 - cvRound(p0.x), gray.rows - 1 - cvRound(p0.y)});
-    const double fitted = std::min({kSmallWindowFraction * d, std::max(kSmallWindowCap, kWindowFraction * d),
+    const double fitted = std::min({kSmallWindowFraction * d, std::max(kSmallWindowCap * scale, kWindowFraction * d),
                                     static_cast<double>(kMaxHalfWindow)});
     const int win = std::min(std::max(static_cast<int>(fitted), 2), to_border - 2);
     if (win < 2) {
@@ -111,7 +114,7 @@ bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* g
   for (int k = 0; k < cols * rows; ++k) spacing.push_back(neighbour_distance(*grid, cols, rows, k));
   std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2), spacing.end());
   const double d = spacing[spacing.size() / 2];
-  if (d >= kRefineSpacing) return refine_corners(gray, cols, rows, grid, why);
+  if (d >= kRefineSpacing) return refine_corners(gray, cols, rows, 1, grid, why);
   const int k = static_cast<int>(std::ceil(kRefineSpacing / std::max(d, 1.0)));
   const cv::Rect box = cv::boundingRect(*grid);
   const int pad = static_cast<int>(std::ceil(2 * d)) + 2;
@@ -122,7 +125,7 @@ bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* g
   // Pixel centres map as in cv::resize: big = (full - roi + 0.5) * k - 0.5.
   for (cv::Point2f& p : *grid)
     p = cv::Point2f(static_cast<float>((p.x - roi.x + 0.5) * k - 0.5), static_cast<float>((p.y - roi.y + 0.5) * k - 0.5));
-  const bool ok = refine_corners(big, cols, rows, grid, why);
+  const bool ok = refine_corners(big, cols, rows, k, grid, why);
   for (cv::Point2f& p : *grid)
     p = cv::Point2f(static_cast<float>((p.x + 0.5) / k - 0.5 + roi.x), static_cast<float>((p.y + 0.5) / k - 0.5 + roi.y));
   return ok;

@@ -287,7 +287,18 @@ bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Po
   //    squares measure 16-32 px: small far boards are enlarged, large ones reduced, and clutter
   //    beyond the region is not searched.
   const std::vector<BoardRegion> regions = find_board_regions(gray, pattern.width * pattern.height / 2);
-  for (const BoardRegion& r : regions) {
+  for (BoardRegion r : regions) {
+    // A lattice broken by low contrast or glare covers part of the board: its region grows about
+    // its centre by the square root of the junctions missing.
+    const int expected = pattern.width * pattern.height;
+    if (r.junctions < expected) {
+      const double g = std::sqrt(static_cast<double>(expected) / r.junctions);
+      const cv::Point2d c(r.box.x + 0.5 * r.box.width, r.box.y + 0.5 * r.box.height);
+      const cv::Size2d size(g * r.box.width, g * r.box.height);
+      r.box = cv::Rect(cv::Point(static_cast<int>(c.x - 0.5 * size.width), static_cast<int>(c.y - 0.5 * size.height)),
+                       cv::Size(static_cast<int>(size.width), static_cast<int>(size.height))) &
+              cv::Rect(0, 0, gray.cols, gray.rows);
+    }
     const cv::Point2d offset(r.box.x - kEdgePad, r.box.y - kEdgePad);
     const cv::Mat crop = padded_at_frame_edges(gray, r);
     Level level;

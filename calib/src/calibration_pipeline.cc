@@ -162,10 +162,10 @@ std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<SessionFram
 
 // The joint problem's direct views: every intrinsic set's whole-board detection, as an
 // observation of the intrinsic set (its own board pose relative to the camera).
-std::vector<RigObservation> intrinsic_observations(const std::vector<FrameJob>& jobs, const RigBoard& board,
+std::vector<RigObservation> intrinsic_observations(const std::vector<SessionFrame>& jobs, const RigBoard& board,
                                                    std::vector<std::vector<Eigen::Vector2d>>* corners) {
   std::vector<RigObservation> out;
-  for (const FrameJob& job : jobs) {
+  for (const SessionFrame& job : jobs) {
     if (job.kind != SetKind::kIntrinsic || !job.detection.found) continue;
     RigObservation obs;
     obs.set = job.set_id;

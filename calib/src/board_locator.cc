@@ -106,7 +106,7 @@ std::vector<Junction> strongest_junctions(const cv::Mat& level, std::size_t coun
   cv::GaussianBlur(f, f, cv::Size(0, 0), 1.0);
   // Central differences on the smoothed image, in one pass: three Sobel images and their products
   // through cv::Mat expressions cost ten times as much at 1920x1200.
-  cv::Mat saddle = cv::Mat::zeros(f.size(), CV_32F);
+  cv::Mat saddle(f.size(), CV_32F, cv::Scalar(0));
   for (int y = 1; y + 1 < f.rows; ++y) {
     const float* up = f.ptr<float>(y - 1);
     const float* row = f.ptr<float>(y);

@@ -122,9 +122,12 @@ class RunCorners : public ::testing::Test {
   }
   void SetUp() override { ASSERT_EQ(detected_->code, 0) << detected_->out; }
 
+  // Two-stage: the joint solve adds its observations in the order the frames are read, so a run from
+  // a corners file sums in another order than a detecting run and differs in the last digits
+  // (1e-15); what these tests compare is the detections, not the solver.
   static std::string rigcal_run(const std::string& corners, const std::string& out) {
     return std::string(RIGCAL_RUN_EXE) + " " + *session_ + (corners.empty() ? "" : " --corners " + corners) +
-           " --out " + (*dir_ / out).string() + " --threads 1 --no-report --no-exports";
+           " --out " + (*dir_ / out).string() + " --two-stage --threads 1 --no-report --no-exports";
   }
   static std::string calibration(const std::string& out) { return (*dir_ / out / "calibration.yaml").string(); }
 

@@ -52,27 +52,34 @@ double neighbour_distance(const std::vector<cv::Point2f>& g, int cols, int rows,
 
 // Full-resolution refinement, each corner with a window fitted to its own squares so that the
 // window sees the four edges meeting there and no other grid line. The window is smoothed
-// first (sigma 1.5 px): on sharp edges cornerSubPix's gradient weighting locks to the pixel grid
-// (about 0.05 px on rendered views), a blur well below the window size removes that bias.
+// first: on sharp edges cornerSubPix's gradient weighting locks to the pixel grid (about 0.05 px
+// on rendered views), a blur well below the window size removes that bias.
 constexpr double kRefineSigma = 1.5;
 constexpr int kMaxHalfWindow = 20;
 // Half-window / distance to the nearest neighbour: 0.3, up to 20 px. Small squares get up to 0.7
 // of the distance (a window below a whole square sees only the two grid lines through its corner),
-// but no more than 6 px, i.e. squares of 20 px and more keep 0.3: the renders favour 0.7 at every
-// size (hard corpus, 16 px squares 0.018 px against 0.028, blur 0.018 against 0.033), Bouguet's
-// real images do not (0.7 put f 27 px off, a 10 px cap still 0.45 px and left02 at 0.39 px RMS:
-// lens curvature and JPEG over the larger windows).
+// but no more than 12 px inside the board and 6 px on its outer ring of corners, beyond which lie
+// the board's margin and the scene. Measured (docs/detection.md): on the hard corpus 12 px beats 6
+// in every class (16 px squares 0.017 px against 0.024, blur 0.024 against 0.033), 20 px picks up
+// the glare on back views (0.057 px against 0.042). On Bouguet's real images 0.7 everywhere moved
+// f by 27 px, a 10 px limit on every corner still by 0.45 px with one view at 0.39 px RMS; with
+// the outer ring at 6 px, f moves by 0.1 px and every view's RMS stays as it was.
 constexpr double kWindowFraction = 0.3;
 constexpr double kSmallWindowFraction = 0.7;
-constexpr double kSmallWindowCap = 6;
+constexpr double kSmallWindowInner = 12;
+constexpr double kSmallWindowOuter = 6;
 
 // `scale`: image pixels per full-resolution pixel (the enlargement of small boards), so that the
-// window cap holds in the frame's own pixels.
+// window limits hold in the frame's own pixels. The smoothing grows with the square root of the
+// enlargement: the pixel grid it must hide grows with it, the squares it must not wash out are
+// 16-32 px at every enlargement (8 px squares: 0.027 px, against 0.031 with sigma 1.5 and 0.040
+// with sigma 1.5 x the enlargement).
 bool refine_corners(const cv::Mat& gray, int cols, int rows, double scale, std::vector<cv::Point2f>* grid,
                     std::string* why) {
   const std::vector<cv::Point2f> start = *grid;
   const cv::Rect whole(0, 0, gray.cols, gray.rows);
-  const int pad = static_cast<int>(std::ceil(3 * kRefineSigma)) + 2;
+  const double sigma = kRefineSigma * std::sqrt(scale);
+  const int pad = static_cast<int>(std::ceil(3 * sigma)) + 2;
   cv::Mat smooth;
   for (int k = 0; k < cols * rows; ++k) {
     const cv::Point2f p0 = start[static_cast<size_t>(k)];
@@ -80,7 +87,9 @@ bool refine_corners(const cv::Mat& gray, int cols, int rows, double scale, std::
     // Near the image border the window shrinks to fit: cornerSubPix would otherwise read
     // replicated border pixels as image content.
     const int to_border = std::min({cvRound(p0.x), cvRound(p0.y), gray.cols - 1 - cvRound(p0.x), gray.rows - 1 - cvRound(p0.y)});
-    const double fitted = std::min({kSmallWindowFraction * d, std::max(kSmallWindowCap * scale, kWindowFraction * d),
+    const bool outer = k % cols == 0 || k % cols == cols - 1 || k / cols == 0 || k / cols == rows - 1;
+    const double small_cap = (outer ? kSmallWindowOuter : kSmallWindowInner) * scale;
+    const double fitted = std::min({kSmallWindowFraction * d, std::max(small_cap, kWindowFraction * d),
                                     static_cast<double>(kMaxHalfWindow)});
     const int win = std::min(std::max(static_cast<int>(fitted), 2), to_border - 2);
     if (win < 2) {
@@ -89,7 +98,7 @@ bool refine_corners(const cv::Mat& gray, int cols, int rows, double scale, std::
     }
     const int half = win + pad;
     const cv::Rect roi = cv::Rect(cvRound(p0.x) - half, cvRound(p0.y) - half, 2 * half + 1, 2 * half + 1) & whole;
-    cv::GaussianBlur(gray(roi), smooth, cv::Size(), kRefineSigma);
+    cv::GaussianBlur(gray(roi), smooth, cv::Size(), sigma);
     const cv::Point2f offset(static_cast<float>(roi.x), static_cast<float>(roi.y));
     std::vector<cv::Point2f> p{p0 - offset};
     cv::cornerSubPix(smooth, p, cv::Size(win, win), cv::Size(-1, -1),

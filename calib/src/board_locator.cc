@@ -83,11 +83,16 @@ bool classic(const Level& level, cv::Size pattern, std::vector<cv::Point2f>* gri
   return true;
 }
 
-bool sector_based(const Level& level, cv::Size pattern, std::vector<cv::Point2f>* grid) {
+// `also_unnormalised`: when SB fails on the equalised image, once more on the image as it is.
+// Saturated glare takes the top of the histogram, so equalisation can spread the board's own
+// greys apart unevenly; on the hard corpus each way fails on a glare view the other finds
+// (seeds 1 and 2, docs/detection.md), at 200-450 ms per try on a board's region.
+bool sector_based(const Level& level, cv::Size pattern, std::vector<cv::Point2f>* grid, bool also_unnormalised) {
   std::vector<cv::Point2f> pts;
-  if (!cv::findChessboardCornersSB(level.image, pattern, pts, cv::CALIB_CB_NORMALIZE_IMAGE) ||
-      !smooth_lattice(pts, pattern))
-    return false;
+  const auto found = [&](int flags) {
+    return cv::findChessboardCornersSB(level.image, pattern, pts, flags) && smooth_lattice(pts, pattern);
+  };
+  if (!found(cv::CALIB_CB_NORMALIZE_IMAGE) && !(also_unnormalised && found(0))) return false;
   *grid = to_full(pts, level);
   return true;
 }
@@ -314,7 +319,7 @@ bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Po
       *method = "classic@" + where;
       return true;
     }
-    if (sector_based(level, pattern, grid)) {
+    if (sector_based(level, pattern, grid, true)) {
       *method = "sb@" + where;
       return true;
     }
@@ -324,7 +329,7 @@ bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Po
   //    Skipped when the lattice found in 2. says its squares would be too small there for SB.
   const Level sector = reduce(gray, reduction_factor(gray, kSectorLongSide));
   const bool too_small = !regions.empty() && regions.front().square_px * sector.scale < kSmallestSectorSquare;
-  if (!too_small && sector_based(sector, pattern, grid)) {
+  if (!too_small && sector_based(sector, pattern, grid, false)) {
     *method = "sb@" + size_of(sector.image);
     return true;
   }

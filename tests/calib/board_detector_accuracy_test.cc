@@ -2,8 +2,8 @@
 // worse than findChessboardCornersSB with CALIB_CB_ACCURACY on the same images (labelled slow: SB
 // with CALIB_CB_ACCURACY takes seconds per frame at this size). On the hard corpus rigcal must find
 // the board wherever SB (EXHAUSTIVE | ACCURACY, full resolution) does, with a mean error no worse
-// than SB's over the corpus and within 1.25x of it in every class. On a replica of Bouguet's left camera, Zhang on our corners must give back
-// the intrinsics the replica was rendered with.
+// than SB's in every class. On a replica of Bouguet's left camera, Zhang on our corners must give
+// back the intrinsics the replica was rendered with.
 
 #include <gtest/gtest.h>
 
@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "checkerboard_render.h"
+#include "corpus_case_image.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/board_renderer.h"
 #include "rigcal/calib/detection_corpus.h"
@@ -22,18 +23,6 @@
 
 namespace rigcal {
 namespace {
-
-// SB numbers the grid its own way: each of its corners is matched to the nearest true corner
-// (neighbours are >= 50 px apart here, errors are < 1 px).
-double sb_mean_error(const std::vector<cv::Point2f>& found, const std::vector<cv::Point2f>& truth) {
-  double s = 0;
-  for (const auto& p : found) {
-    double best = 1e30;
-    for (const auto& q : truth) best = std::min(best, static_cast<double>(cv::norm(p - q)));
-    s += best;
-  }
-  return s / static_cast<double>(found.size());
-}
 
 TEST(BoardDetectorAccuracy, NoWorseThanSectorBasedDetectorWithAccuracyFlag) {
   struct View {
@@ -73,7 +62,7 @@ TEST(BoardDetectorAccuracy, NoWorseThanSectorBasedDetectorWithAccuracyFlag) {
     std::vector<cv::Point2f> sb;
     ASSERT_TRUE(cv::findChessboardCornersSB(img, cv::Size(14, 13), sb,
                                             cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY));
-    const double theirs = sb_mean_error(sb, r.truth);
+    const double theirs = test::mean_nearest_error(sb, r.truth);
     RecordProperty("view_" + std::to_string(&w - views.data()),
                    "ours " + std::to_string(ours) + " px, SB+ACCURACY " + std::to_string(theirs) + " px");
     std::printf("view %td: mean corner error ours %.4f px, SB+ACCURACY %.4f px\n", &w - views.data(), ours, theirs);
@@ -91,11 +80,8 @@ TEST(BoardDetectorAccuracy, HardCorpusFoundWhereverSectorBasedDetectorFindsItAnd
     int corners = 0;
   };
   std::map<std::string, Tally> by_class;
-  double ours_total = 0, sb_total = 0;
   for (const CorpusCase& c : render_detection_corpus(CorpusOptions{})) {
-    LoadedImage img;
-    img.bytes = c.file_bytes;
-    decode_image(&img);
+    const LoadedImage img = test::decode_case(c);
     ASSERT_TRUE(img.error.empty()) << c.name;
     const cv::Mat gray = to_gray8(img.image, "");
     DetectorOptions o;
@@ -117,8 +103,8 @@ TEST(BoardDetectorAccuracy, HardCorpusFoundWhereverSectorBasedDetectorFindsItAnd
     if (d.found && sb_found) {
       ++t.both;
       // Both matched to the nearest true corner (ids are checked in board_detector_hard_corpus_test).
-      t.ours_error += sb_mean_error(d.corners, c.truth) * static_cast<double>(c.truth.size());
-      t.sb_error += sb_mean_error(sb, c.truth) * static_cast<double>(c.truth.size());
+      t.ours_error += test::mean_nearest_error(d.corners, c.truth) * static_cast<double>(c.truth.size());
+      t.sb_error += test::mean_nearest_error(sb, c.truth) * static_cast<double>(c.truth.size());
       t.corners += static_cast<int>(c.truth.size());
     }
   }
@@ -128,13 +114,8 @@ TEST(BoardDetectorAccuracy, HardCorpusFoundWhereverSectorBasedDetectorFindsItAnd
     std::printf("%-14s %6d %6d %6d %10.4f %10.4f\n", cls.c_str(), t.views, t.ours, t.sb, ours, theirs);
     RecordProperty(cls, "found ours " + std::to_string(t.ours) + " SB " + std::to_string(t.sb) + ", mean error ours " +
                             std::to_string(ours) + " SB " + std::to_string(theirs));
-    // As for the views above: within 1.25x on every class, and no worse over the whole corpus.
-    // (16 px squares and blur measure 1.2x and 1.15x SB's error: docs/detection.md.)
-    EXPECT_LE(ours, 1.25 * theirs) << cls;
-    ours_total += t.ours_error;
-    sb_total += t.sb_error;
+    EXPECT_LE(ours, theirs) << cls;
   }
-  EXPECT_LE(ours_total, sb_total);
 }
 
 // The replica takes OpenCV's published calibration of Bouguet's left camera (left_intrinsics.yml
@@ -210,7 +191,7 @@ TEST(BoardDetectorAccuracy, BouguetReplicaGivesBackTheIntrinsicsItWasRenderedWit
       ours_error += cv::norm(d.corners[k] - true_corners[k]);
     }
     EXPECT_LT(worst, 0.2) << "view " << v;
-    reference_error += sb_mean_error(theirs, true_corners) * static_cast<double>(theirs.size());
+    reference_error += test::mean_nearest_error(theirs, true_corners) * static_cast<double>(theirs.size());
     ours.push_back(d.corners);
     reference.push_back(theirs);
     objects.push_back(object);

@@ -30,7 +30,7 @@
 namespace rigcal {
 
 // Bumped whenever a change can move a detected corner; part of the corner cache key.
-inline constexpr int kBoardDetectorVersion = 3;
+inline constexpr int kBoardDetectorVersion = 4;
 
 struct DetectorOptions {
   int cols = 0;  // inner corners along the board's x axis

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "checkerboard_render.h"
+#include "corpus_case_image.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/detection_corpus.h"
 
@@ -146,17 +147,6 @@ void BM_findChessboardCornersSB_full(benchmark::State& state) {
   state.SetLabel(f.name + (found ? " found" : " not found"));
 }
 
-// Nearest-truth error: SB and the classic detector number the grid their own way.
-double mean_nearest_error(const std::vector<cv::Point2f>& found, const std::vector<cv::Point2f>& truth) {
-  double s = 0;
-  for (const auto& p : found) {
-    double best = 1e30;
-    for (const auto& q : truth) best = std::min(best, static_cast<double>(cv::norm(p - q)));
-    s += best;
-  }
-  return s / static_cast<double>(found.size());
-}
-
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -172,9 +162,7 @@ void run_hard_corpus(bool with_sb) {
   std::vector<std::string> order;
   std::vector<double> all_ms;
   for (const rigcal::CorpusCase& c : rigcal::render_detection_corpus(rigcal::CorpusOptions{})) {
-    rigcal::LoadedImage img;
-    img.bytes = c.file_bytes;
-    rigcal::decode_image(&img);
+    const rigcal::LoadedImage img = rigcal::test::decode_case(c);
     const cv::Mat gray = rigcal::to_gray8(img.image, "");
     rigcal::DetectorOptions o;
     o.cols = c.cols;
@@ -190,7 +178,7 @@ void run_hard_corpus(bool with_sb) {
     all_ms.push_back(r.ours_ms.back());
     if (d.found) {
       ++r.ours;
-      r.ours_err.push_back(mean_nearest_error(d.corners, c.truth));
+      r.ours_err.push_back(rigcal::test::mean_nearest_error(d.corners, c.truth));
     }
     std::vector<cv::Point2f> pts;
     r.classic += cv::findChessboardCorners(gray, cv::Size(c.cols, c.rows), pts);
@@ -201,7 +189,7 @@ void run_hard_corpus(bool with_sb) {
       r.sb_ms.push_back(cpu_ms() - c0);
       if (found) {
         ++r.sb;
-        r.sb_err.push_back(mean_nearest_error(pts, c.truth));
+        r.sb_err.push_back(rigcal::test::mean_nearest_error(pts, c.truth));
       }
     }
   }

@@ -8,6 +8,7 @@
 
 #include <map>
 
+#include "corpus_case_image.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/detection_corpus.h"
 
@@ -20,9 +21,7 @@ const std::vector<CorpusCase>& corpus() {
 }
 
 cv::Mat decoded(const CorpusCase& c) {
-  LoadedImage img;
-  img.bytes = c.file_bytes;
-  decode_image(&img);
+  const LoadedImage img = test::decode_case(c);
   EXPECT_TRUE(img.error.empty()) << c.name << ": " << img.error;
   return img.image;
 }

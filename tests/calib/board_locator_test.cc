@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "corpus_case_image.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/detection_corpus.h"
 
@@ -13,9 +14,7 @@ namespace rigcal {
 namespace {
 
 cv::Mat decoded_gray(const CorpusCase& c) {
-  LoadedImage img;
-  img.bytes = c.file_bytes;
-  decode_image(&img);
+  const LoadedImage img = test::decode_case(c);
   EXPECT_TRUE(img.error.empty()) << c.name << ": " << img.error;
   return to_gray8(img.image, "");
 }

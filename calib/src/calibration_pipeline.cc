@@ -282,6 +282,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     }
     problem.observations.push_back(std::move(obs));
   }
+  sort_observations(&problem);
 
   // Intrinsics: the joint problem's start (the default), Zhang per camera (two-stage), or a file.
   const bool joint = options.intrinsics_path.empty() && !options.two_stage &&
@@ -295,6 +296,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   std::vector<CameraIntrinsics> intrinsics;
   if (joint) {
     problem.intrinsic_observations = intrinsic_observations(jobs, board, &intrinsic_corners);
+    sort_observations(&problem);
     IntrinsicsInitOptions init;
     init.zhang.fix_aspect = rig.calibration.fix_aspect_ratio;
     init.zhang.fix_k3 = rig.calibration.fix_k3;

@@ -65,46 +65,76 @@ BoardToCamera<double> view_transform(const RigState& state, int camera, int set_
   return make_board_to_camera<double>(A.R, A.t);
 }
 
-// Ceres' mutable copy of a state.
-struct Params {
-  std::vector<std::array<double, 6>> board;
-  std::vector<std::array<double, 6>> camera;
-  double n = 1.5;
-  double d = 0;
-  std::vector<std::array<double, kNumIntrinsics>> intrinsics;
-  std::vector<std::array<double, 6>> intrinsic_board;  // per intrinsic observation, board -> camera
-
-  explicit Params(const RigState& s) : n(s.index), d(s.thickness_mm) {
-    for (const Pose& p : s.board_to_master) board.push_back(pose_to_params(p));
-    for (const Pose& p : s.camera_from_master) camera.push_back(pose_to_params(p));
-    for (const auto& c : s.intrinsics) intrinsics.push_back(c.p);
-    for (const Pose& p : s.intrinsic_board_to_camera) {
-      intrinsic_board.push_back(p.t.allFinite() ? pose_to_params(p) : std::array<double, 6>{});
+// Ceres' mutable copy of a state, every block in one buffer in a fixed order: board poses (by
+// set), intrinsic-set poses, camera poses, intrinsics (by camera), n, d. Ceres orders the blocks
+// of an elimination group by address, so separate allocations would make the solve's sums (and
+// its last digits) depend on where the heap put them, i.e. on whatever ran before.
+class Params {
+ public:
+  explicit Params(const RigState& s)
+      : num_board_(s.board_to_master.size()),
+        num_intrinsic_board_(s.intrinsic_board_to_camera.size()),
+        num_cameras_(s.camera_from_master.size()),
+        num_intrinsics_(s.intrinsics.size()),
+        buffer_(6 * (num_board_ + num_intrinsic_board_ + num_cameras_) + kNumIntrinsics * num_intrinsics_ + 2) {
+    for (std::size_t k = 0; k < num_board_; ++k) set_pose(board(k), s.board_to_master[k]);
+    for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
+      const Pose& p = s.intrinsic_board_to_camera[k];
+      if (p.t.allFinite()) set_pose(intrinsic_board(k), p);
     }
+    for (std::size_t k = 0; k < num_cameras_; ++k) set_pose(camera(k), s.camera_from_master[k]);
+    for (std::size_t k = 0; k < num_intrinsics_; ++k) std::copy_n(s.intrinsics[k].p.data(), kNumIntrinsics, intrinsics(k));
+    *n() = s.index;
+    *d() = s.thickness_mm;
   }
-  void write(RigState* s) const {
-    for (std::size_t k = 0; k < board.size(); ++k) s->board_to_master[k] = params_to_pose(board[k].data());
-    for (std::size_t k = 0; k < camera.size(); ++k) s->camera_from_master[k] = params_to_pose(camera[k].data());
-    for (std::size_t k = 0; k < intrinsics.size(); ++k) s->intrinsics[k].p = intrinsics[k];
-    for (std::size_t k = 0; k < intrinsic_board.size(); ++k) {
+  Params(const Params&) = delete;
+  Params& operator=(const Params&) = delete;
+
+  double* board(std::size_t k) { return buffer_.data() + 6 * k; }
+  double* intrinsic_board(std::size_t k) { return board(num_board_ + k); }
+  double* camera(std::size_t k) { return board(num_board_ + num_intrinsic_board_ + k); }
+  double* intrinsics(std::size_t k) { return camera(num_cameras_) + kNumIntrinsics * k; }
+  std::array<double, kNumIntrinsics> intrinsics_value(std::size_t k) {
+    std::array<double, kNumIntrinsics> out;
+    std::copy_n(intrinsics(k), kNumIntrinsics, out.data());
+    return out;
+  }
+  double* n() { return intrinsics(num_intrinsics_); }
+  double* d() { return n() + 1; }
+  std::size_t num_board() const { return num_board_; }
+  std::size_t num_intrinsic_board() const { return num_intrinsic_board_; }
+
+  void write(RigState* s) {
+    for (std::size_t k = 0; k < num_board_; ++k) s->board_to_master[k] = params_to_pose(board(k));
+    for (std::size_t k = 0; k < num_cameras_; ++k) s->camera_from_master[k] = params_to_pose(camera(k));
+    for (std::size_t k = 0; k < num_intrinsics_; ++k) std::copy_n(intrinsics(k), kNumIntrinsics, s->intrinsics[k].p.data());
+    for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
       if (s->intrinsic_board_to_camera[k].t.allFinite()) {
-        s->intrinsic_board_to_camera[k] = params_to_pose(intrinsic_board[k].data());
+        s->intrinsic_board_to_camera[k] = params_to_pose(intrinsic_board(k));
       }
     }
-    s->index = n;
-    s->thickness_mm = d;
+    s->index = *n();
+    s->thickness_mm = *d();
   }
+
+ private:
+  static void set_pose(double* out, const Pose& p) {
+    const std::array<double, 6> v = pose_to_params(p);
+    std::copy(v.begin(), v.end(), out);
+  }
+  std::size_t num_board_, num_intrinsic_board_, num_cameras_, num_intrinsics_;
+  std::vector<double> buffer_;
 };
 
 // One observation's parameter blocks in the order of its error term (rig_reprojection_cost.h):
 // intrinsics, board pose, [camera pose,] [n, d]. The intrinsics are always a block (constant when
 // fixed, so Ceres asks for no derivatives), which lets the covariance see their Jacobian.
 std::vector<double*> observation_blocks(Params& params, int camera, int set_position, bool cam_block, bool glass) {
-  std::vector<double*> blocks{params.intrinsics[camera].data(), params.board[set_position].data()};
-  if (cam_block) blocks.push_back(params.camera[camera].data());
+  std::vector<double*> blocks{params.intrinsics(camera), params.board(set_position)};
+  if (cam_block) blocks.push_back(params.camera(camera));
   if (glass) {
-    blocks.push_back(&params.n);
-    blocks.push_back(&params.d);
+    blocks.push_back(params.n());
+    blocks.push_back(params.d());
   }
   return blocks;
 }
@@ -323,6 +353,16 @@ double board_normal_spread_deg(const std::vector<Pose>& poses) {
 }
 
 }  // namespace
+
+void sort_observations(RigProblem* problem) {
+  auto by = [](auto key) {
+    return [key](const RigObservation& a, const RigObservation& b) { return key(a) < key(b); };
+  };
+  std::stable_sort(problem->observations.begin(), problem->observations.end(),
+                   by([](const RigObservation& o) { return std::make_pair(o.set, o.camera); }));
+  std::stable_sort(problem->intrinsic_observations.begin(), problem->intrinsic_observations.end(),
+                   by([](const RigObservation& o) { return std::make_pair(o.camera, o.set); }));
+}
 
 void validate_rig_problem(const RigProblem& problem) {
   const int num_cameras = static_cast<int>(problem.cameras.size());
@@ -653,7 +693,7 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
         if (points.empty()) return;
         num_corners += static_cast<int>(points.size());
         ceres_problem->AddResidualBlock(new RigReprojectionCost(true, cam_block, glass, std::move(points),
-                                                                std::move(pixels), side, params.intrinsics[obs.camera]),
+                                                                std::move(pixels), side, params.intrinsics_value(obs.camera)),
                                         loss.get(), blocks);
         points.clear();
         pixels.clear();
@@ -674,12 +714,12 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
       const bool cam_block = obs.camera != problem.master;
       add_view(obs, excluded[o], observation_blocks(params, obs.camera, sp, cam_block, glass), cam_block, glass,
                problem.cameras[obs.camera].side);
-      ordering->AddElementToGroup(params.board[sp].data(), 0);
-      ordering->AddElementToGroup(params.intrinsics[obs.camera].data(), 1);
-      if (cam_block) ordering->AddElementToGroup(params.camera[obs.camera].data(), 1);
+      ordering->AddElementToGroup(params.board(sp), 0);
+      ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
+      if (cam_block) ordering->AddElementToGroup(params.camera(obs.camera), 1);
       if (glass) {
-        ordering->AddElementToGroup(&params.n, 1);
-        ordering->AddElementToGroup(&params.d, 1);
+        ordering->AddElementToGroup(params.n(), 1);
+        ordering->AddElementToGroup(params.d(), 1);
       }
     }
     if (intrinsic_views) {
@@ -691,15 +731,15 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
         const RigObservation& obs = problem.intrinsic_observations[o];
         const Pose& A = start.intrinsic_board_to_camera[o];
         if (!A.t.allFinite()) continue;
-        const std::vector<double*> blocks{params.intrinsics[obs.camera].data(), params.intrinsic_board[o].data()};
+        const std::vector<double*> blocks{params.intrinsics(obs.camera), params.intrinsic_board(o)};
         add_view(obs, excluded_intrinsic[o], blocks, false, false,
                  A.inverse().t.z() < 0 ? Side::kFront : Side::kBack);
-        ordering->AddElementToGroup(params.intrinsic_board[o].data(), 0);
-        ordering->AddElementToGroup(params.intrinsics[obs.camera].data(), 1);
+        ordering->AddElementToGroup(params.intrinsic_board(o), 0);
+        ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
       }
     }
     for (int k = 0; k < num_cameras; ++k) {
-      double* intr = params.intrinsics[k].data();
+      double* intr = params.intrinsics(k);
       if (!ceres_problem->HasParameterBlock(intr)) continue;
       if (options.refine_intrinsics) {
         ceres_problem->SetManifold(intr, &lens_manifold);
@@ -707,10 +747,10 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
         ceres_problem->SetParameterBlockConstant(intr);
       }
     }
-    if (ceres_problem->HasParameterBlock(&params.n) && !estimate_n) ceres_problem->SetParameterBlockConstant(&params.n);
-    if (ceres_problem->HasParameterBlock(&params.d) && !estimate_d) ceres_problem->SetParameterBlockConstant(&params.d);
-    if (ceres_problem->HasParameterBlock(&params.n)) ceres_problem->SetParameterLowerBound(&params.n, 0, 1.0);
-    if (ceres_problem->HasParameterBlock(&params.d)) ceres_problem->SetParameterLowerBound(&params.d, 0, 1e-6);
+    if (ceres_problem->HasParameterBlock(params.n()) && !estimate_n) ceres_problem->SetParameterBlockConstant(params.n());
+    if (ceres_problem->HasParameterBlock(params.d()) && !estimate_d) ceres_problem->SetParameterBlockConstant(params.d());
+    if (ceres_problem->HasParameterBlock(params.n())) ceres_problem->SetParameterLowerBound(params.n(), 0, 1.0);
+    if (ceres_problem->HasParameterBlock(params.d())) ceres_problem->SetParameterLowerBound(params.d(), 0, 1e-6);
 
     if (options.max_iterations > 0) {
       ceres::Solver::Options sopts;
@@ -858,25 +898,25 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     cov.names.insert(cov.names.end(), names.begin(), names.end());
   };
   for (int k = 0; k < num_cameras; ++k) {
-    if (k == problem.master || !ceres_problem->HasParameterBlock(params.camera[k].data())) continue;
+    if (k == problem.master || !ceres_problem->HasParameterBlock(params.camera(k))) continue;
     cov.camera_offset[k] = static_cast<int>(cov.names.size());
     const std::string& c = problem.cameras[k].name;
-    add_global(params.camera[k].data(), 6, {c + ".rx", c + ".ry", c + ".rz", c + ".tx", c + ".ty", c + ".tz"}, {});
+    add_global(params.camera(k), 6, {c + ".rx", c + ".ry", c + ".rz", c + ".tx", c + ".ty", c + ".tz"}, {});
   }
   if (estimate_n) {
     cov.index_offset = static_cast<int>(cov.names.size());
-    add_global(&params.n, 1, {"n"}, {});
+    add_global(params.n(), 1, {"n"}, {});
   }
   if (estimate_d) {
     cov.thickness_offset = static_cast<int>(cov.names.size());
-    add_global(&params.d, 1, {"d"}, {});
+    add_global(params.d(), 1, {"d"}, {});
   }
   static const char* kNames[kNumIntrinsics] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
   const bool intrinsics_term = !options.refine_intrinsics && !options.intrinsics_covariance.empty();
   int num_extra = 0;
   std::vector<int> extra_col(num_cameras, -1);
   for (int k = 0; k < num_cameras; ++k) {
-    const double* intr = params.intrinsics[k].data();
+    const double* intr = params.intrinsics(k);
     if (!ceres_problem->HasParameterBlock(intr)) continue;
     if (options.refine_intrinsics) {
       cov.intrinsics_offset[k] = static_cast<int>(cov.names.size());
@@ -891,11 +931,12 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     }
   }
   int num_eliminated = 0;
-  for (auto& b : params.board) {
-    if (ceres_problem->HasParameterBlock(b.data())) roles[b.data()].eliminate = num_eliminated++;
+  for (std::size_t k = 0; k < params.num_board(); ++k) {
+    if (ceres_problem->HasParameterBlock(params.board(k))) roles[params.board(k)].eliminate = num_eliminated++;
   }
-  for (auto& b : params.intrinsic_board) {
-    if (ceres_problem->HasParameterBlock(b.data())) roles[b.data()].eliminate = num_eliminated++;
+  for (std::size_t k = 0; k < params.num_intrinsic_board(); ++k) {
+    double* b = params.intrinsic_board(k);
+    if (ceres_problem->HasParameterBlock(b)) roles[b].eliminate = num_eliminated++;
   }
   int num_free = 0;
   {

@@ -112,6 +112,7 @@ class RunCorners : public ::testing::Test {
     rig_ = new RigConfig(test::sim_test_rig({Side::kFront, Side::kBack}));
     session_ = new std::string(render(*dir_, *rig_, 6, 6));
     detected_ = new ToolRun(run(rigcal_run("", "detected")));
+    detected_two_stage_ = new ToolRun(run(rigcal_run("", "detected-two-stage", true)));
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -119,15 +120,19 @@ class RunCorners : public ::testing::Test {
     delete rig_;
     delete session_;
     delete detected_;
+    delete detected_two_stage_;
   }
-  void SetUp() override { ASSERT_EQ(detected_->code, 0) << detected_->out; }
+  void SetUp() override {
+    ASSERT_EQ(detected_->code, 0) << detected_->out;
+    ASSERT_EQ(detected_two_stage_->code, 0) << detected_two_stage_->out;
+  }
 
-  // Two-stage: the joint solve adds its observations in the order the frames are read, so a run from
-  // a corners file sums in another order than a detecting run and differs in the last digits
-  // (1e-15); what these tests compare is the detections, not the solver.
-  static std::string rigcal_run(const std::string& corners, const std::string& out) {
+  // The joint solve by default: its problem is built in a canonical order (sort_observations),
+  // so a run from a corners file gives the same bits as a detecting run.
+  static std::string rigcal_run(const std::string& corners, const std::string& out, bool two_stage = false) {
     return std::string(RIGCAL_RUN_EXE) + " " + *session_ + (corners.empty() ? "" : " --corners " + corners) +
-           " --out " + (*dir_ / out).string() + " --two-stage --threads 1 --no-report --no-exports";
+           " --out " + (*dir_ / out).string() + (two_stage ? " --two-stage" : "") +
+           " --threads 1 --no-report --no-exports";
   }
   static std::string calibration(const std::string& out) { return (*dir_ / out / "calibration.yaml").string(); }
 
@@ -135,6 +140,7 @@ class RunCorners : public ::testing::Test {
   static inline RigConfig* rig_ = nullptr;
   static inline std::string* session_ = nullptr;
   static inline ToolRun* detected_ = nullptr;
+  static inline ToolRun* detected_two_stage_ = nullptr;
 };
 
 TEST_F(RunCorners, OwnDetectionsRoundTripToTheIdenticalCalibration) {
@@ -193,10 +199,13 @@ TEST_F(RunCorners, OpenCvCornersGiveTheSameCalibrationWithinOneSigma) {
   }
   const std::string vnl = (*dir_ / "opencv.vnl").string();
   write_corners_vnl(vnl, entries, cols, rows);
-  const ToolRun r = run(rigcal_run(vnl, "opencv"));
+  // The detector comparison runs the two-stage solve, on which its 1 sigma rule was set: the joint
+  // solve's 1 sigma are about half as large, and there SB's corner bias (docs/detection.md) shows
+  // as an RMS z of 1.08.
+  const ToolRun r = run(rigcal_run(vnl, "opencv", true));
   ASSERT_EQ(r.code, 0) << r.out;
 
-  const CalibrationResult ours = load_calibration(calibration("detected"));
+  const CalibrationResult ours = load_calibration(calibration("detected-two-stage"));
   const CalibrationResult theirs = load_calibration(calibration("opencv"));
   ASSERT_EQ(theirs.cameras.size(), ours.cameras.size());
   const char* names[] = {"fx", "fy", "cx", "cy"};

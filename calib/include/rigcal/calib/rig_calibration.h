@@ -242,6 +242,11 @@ class RigCalibrationError : public std::runtime_error {
   std::vector<std::string> cameras_;
 };
 
+// Sorts the observations by (set, camera) and the intrinsic observations by (camera, set): the
+// problem's canonical form. The solve's sums follow the order of the observations, so a problem
+// built in this order gives the same bits however its frames were read.
+void sort_observations(RigProblem* problem);
+
 // Throws RigCalibrationError for every degenerate-input class that can be seen before solving
 // (all but kParallelViews, which needs the initial board poses, and kSolveFailed).
 void validate_rig_problem(const RigProblem& problem);

@@ -36,6 +36,7 @@ rigcal_calib_component(core
     src/rig_calibration.cc
     src/zhang_calibration.cc
     src/intrinsics_initialization.cc
+    src/cross_validation.cc
   PUBLIC_DEPS rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)
 
 # The paper's synthetic experiment (section 4.1): Monte Carlo trials of the rig solve (rigcal-sim experiment).

@@ -19,18 +19,24 @@ namespace rigcal {
 
 namespace {
 
-// The ray of a camera in board coordinates, and where it meets the print.
+// The ray of a camera in board coordinates, and where it meets the print. The glass's far face
+// is the plane through (wedge_x_mm, *, d) tilted by wedge_deg about the board's y axis, so the
+// glass is d + (x - wedge_x_mm) tan(wedge_deg) thick (0: the parallel slab of the model).
 class Tracer {
  public:
-  Tracer(const Pose& board_to_camera, double thickness_mm, double refractive_index)
+  Tracer(const Pose& board_to_camera, double thickness_mm, double refractive_index, double wedge_deg = 0,
+         double wedge_x_mm = 0)
       : Rt_(board_to_camera.R.transpose()),
         C_(-(board_to_camera.R.transpose() * board_to_camera.t)),
         d_(thickness_mm),
-        eta_(1.0 / refractive_index) {
-    if (C_.z() >= 0 && C_.z() <= d_)
+        eta_(1.0 / refractive_index),
+        face_normal_(-std::sin(wedge_deg * M_PI / 180), 0, std::cos(wedge_deg * M_PI / 180)),
+        face_point_(wedge_x_mm, 0, thickness_mm) {
+    const double above_face = face_normal_.dot(C_ - face_point_);
+    if (C_.z() >= 0 && above_face <= 0)
       throw std::invalid_argument("camera centre at z = " + std::to_string(C_.z()) +
                                   " mm lies inside the glass (0 <= z <= " + std::to_string(d_) + ")");
-    through_glass_ = C_.z() > d_;
+    through_glass_ = above_face > 0;
   }
 
   bool trace(double x, double y, double* X, double* Y) const {
@@ -42,21 +48,21 @@ class Tracer {
       *Y = C_.y() + s * dir.y();
       return true;
     }
-    if (!(dir.z() < 0)) return false;
-    const double s = (d_ - C_.z()) / dir.z();
-    const double qx = C_.x() + s * dir.x();
-    const double qy = C_.y() + s * dir.y();
+    const double towards_face = face_normal_.dot(dir);
+    if (!(towards_face < 0)) return false;
+    const Eigen::Vector3d q = C_ + (face_normal_.dot(face_point_ - C_) / towards_face) * dir;
     if (d_ == 0) {
-      *X = qx;
-      *Y = qy;
+      *X = q.x();
+      *Y = q.y();
       return true;
     }
-    // Eq. (8) at the face z = d, whose normal +z points back towards the camera.
+    // Eq. (8) at the far face, whose normal points back towards the camera.
     Eigen::Vector3d t;
-    if (!refract<double>(dir.normalized(), Eigen::Vector3d::UnitZ(), eta_, &t)) return false;
-    const double s2 = -d_ / t.z();
-    *X = qx + s2 * t.x();
-    *Y = qy + s2 * t.y();
+    if (!refract<double>(dir.normalized(), face_normal_, eta_, &t)) return false;
+    if (!(t.z() < 0) || !(q.z() > 0)) return false;
+    const double s2 = -q.z() / t.z();
+    *X = q.x() + s2 * t.x();
+    *Y = q.y() + s2 * t.y();
     return true;
   }
 
@@ -65,6 +71,8 @@ class Tracer {
   Eigen::Vector3d C_;
   double d_;
   double eta_;
+  Eigen::Vector3d face_normal_;
+  Eigen::Vector3d face_point_;
   bool through_glass_ = false;
 };
 
@@ -348,7 +356,8 @@ cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const B
     throw std::invalid_argument("render_board: the board needs >= 2x2 inner corners and a positive square size");
   if (options.bit_depth < 8 || options.bit_depth > 16)
     throw std::invalid_argument("render_board: bit depth " + std::to_string(options.bit_depth) + " is not in 8..16");
-  const Tracer tracer(board_to_camera, board.thickness_mm, board.refractive_index);
+  const Tracer tracer(board_to_camera, board.thickness_mm, board.refractive_index, board.wedge_deg,
+                      0.5 * (board.cols - 1) * board.square_mm);
   const bool through_glass = (board_to_camera.R.transpose() * board_to_camera.t).z() < 0;
   const Shader shader(board, through_glass && board.thickness_mm > 0 ? board.glass_transmittance : 1.0);
   const int w = rays.width(), h = rays.height(), gw = w + 1;

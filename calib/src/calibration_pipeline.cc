@@ -351,6 +351,22 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     throw PipelineError(std::string("global calibration: ") + e.what());
   }
   for (const std::string& w : solution.warnings) out.warnings.push_back(w);
+  if (options.validate_folds > 0) {
+    if (solution.covariance.includes_intrinsics) {
+      throw PipelineError("--validate compares the folds' spread with the 1 sigma, and the two-stage 1 sigma carries "
+                          "Zhang's uncertainty of the intrinsic sets, which the folds do not resample: validate the "
+                          "joint solve (without --two-stage) or fixed --intrinsics");
+    }
+    RigSolveOptions fold = solve;
+    fold.progress = nullptr;
+    try {
+      out.validation = cross_validate(problem, fold, solution, options.validate_folds, [&](int done, int total) {
+        progress("validate", done, total);
+      });
+    } catch (const RigCalibrationError& e) {
+      throw PipelineError(std::string("--validate: ") + e.what());
+    }
+  }
 
   // The result in the calibration.yaml shape.
   CalibrationResult& cal = out.calibration;

@@ -3,6 +3,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -94,6 +95,9 @@ CalibrationResult render_session(const SimSessionOptions& options) {
   board.margin_mm = sim.margin_mm;
   board.thickness_mm = sim.thickness_mm;
   board.refractive_index = sim.refractive_index;
+  if (!std::isfinite(options.wedge_deg) || std::abs(options.wedge_deg) > 5)
+    throw std::invalid_argument("the glass wedge must be within +-5 deg");
+  board.wedge_deg = options.wedge_deg;
   SensorOptions sensor;
   sensor.read_noise_dn = options.noise_sigma;
   sensor.blur_sigma_px = options.blur_sigma_px;

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -36,7 +37,50 @@ nlohmann::json to_json(const rigcal::PipelineResult& r) {
                             {"t_mm", {cam.t_mm(0), cam.t_mm(1), cam.t_mm(2)}},
                             {"t_sigma_mm", {cam.sigma.t_mm(0), cam.sigma.t_mm(1), cam.sigma.t_mm(2)}}});
   }
+  if (r.validation) {
+    const rigcal::CrossValidation& v = *r.validation;
+    nlohmann::json jv;
+    jv["folds"] = v.folds;
+    jv["spread_dof"] = v.spread_dof;
+    jv["held_out_sets"] = v.held_out_sets;
+    jv["in_sample_rms_px"] = v.in_sample.rms_px;
+    jv["held_out_rms_px"] = v.held_out.rms_px;
+    for (std::size_t k = 0; k < v.cameras.size(); ++k) {
+      const rigcal::CameraValidation& cv = v.cameras[k];
+      auto vec = [](const Eigen::Vector3d& x) { return nlohmann::json{x(0), x(1), x(2)}; };
+      jv["cameras"].push_back({{"name", c.cameras[k].name},
+                               {"in_sample_rms_px", cv.in_sample.rms_px},
+                               {"held_out_rms_px", cv.held_out.rms_px},
+                               {"held_out_count", cv.held_out.count},
+                               {"spread_ratio", cv.spread_ratio},
+                               {"rotation_spread_deg", vec(cv.rotation_spread_deg)},
+                               {"rotation_sigma_deg", vec(cv.rotation_sigma_deg)},
+                               {"t_spread_mm", vec(cv.t_spread_mm)},
+                               {"t_sigma_mm", vec(cv.t_sigma_mm)}});
+    }
+    j["validation"] = jv;
+  }
   return j;
+}
+
+void print_validation(const rigcal::PipelineResult& r) {
+  const rigcal::CrossValidation& v = *r.validation;
+  std::printf("\nvalidation, %d folds (spread: jackknife 1 sigma of the %d fold fits / the full fit's 1 sigma; "
+              "about 1 +- %.2f when the model is right):\n",
+              v.folds, v.folds, 1 / std::sqrt(2.0 * v.spread_dof));
+  std::printf("%-10s %12s %12s %8s %12s\n", "camera", "in-sample px", "held-out px", "ratio", "pose spread");
+  for (std::size_t k = 0; k < v.cameras.size(); ++k) {
+    const rigcal::CameraValidation& cv = v.cameras[k];
+    std::printf("%-10s %12.4f %12.4f %8.3f ", r.calibration.cameras[k].name.c_str(), cv.in_sample.rms_px,
+                cv.held_out.rms_px, cv.in_sample.rms_px > 0 ? cv.held_out.rms_px / cv.in_sample.rms_px : 0.0);
+    if (cv.spread_ratio > 0) {
+      std::printf("%12.3f\n", cv.spread_ratio);
+    } else {
+      std::printf("%12s\n", "(master)");
+    }
+  }
+  std::printf("%-10s %12.4f %12.4f %8.3f\n", "all", v.in_sample.rms_px, v.held_out.rms_px,
+              v.in_sample.rms_px > 0 ? v.held_out.rms_px / v.in_sample.rms_px : 0.0);
 }
 
 void print_summary(const rigcal::PipelineResult& r) {
@@ -59,6 +103,7 @@ void print_summary(const rigcal::PipelineResult& r) {
                 rigcal::to_string(cam.side), cam.residuals.rms_px, cam.t_mm(0), cam.t_mm(1), cam.t_mm(2),
                 cam.sigma.t_mm(0), cam.sigma.t_mm(1), cam.sigma.t_mm(2));
   }
+  if (r.validation) print_validation(r);
   for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
 }
 
@@ -83,6 +128,10 @@ int main(int argc, char** argv) {
   app.add_flag("--force", options.force, "Overwrite an earlier result in the output directory");
   app.add_flag("--json", json, "Print the summary as JSON");
   app.add_option("--threads", options.threads, "Worker threads (default: all cores)");
+  app.add_option("--validate", options.validate_folds,
+                 "Validate on data the fit never saw: fit K more times, each without one of K folds of the sets, "
+                 "and report held-out against in-sample RMS and the pose spread against the 1 sigma")
+      ->check(CLI::Range(2, 1000));
   app.add_option("--truth", truth_path, "A truth.yaml (rigcal-sim render) to print the result beside");
   bool no_report = false, no_exports = false;
   app.add_flag("--no-report", no_report, "Skip the HTML report");

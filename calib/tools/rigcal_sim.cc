@@ -40,6 +40,10 @@ void add_render_command(CLI::App& app, rigcal::SimSessionOptions& opt) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   render->add_flag("--bayer", opt.bayer, "Write BayerRG8 (RGGB) frames instead of Mono8");
   render->add_flag("--reflections", opt.reflections, "Add specular reflections (outliers)");
+  render->add_option("--wedge", opt.wedge_deg,
+                     "Glass wedge in deg: the far face tilted about the board's y axis, a model error the "
+                     "calibration does not know of (default 0: parallel faces)")
+      ->capture_default_str();
   render->add_option("--scenario", opt.scenario,
                      "A scenario instead of the generated rig: linear-array (the rig file's cameras on a rail, "
                      "global sets only, --sets board positions, default 5; docs/simulator.md)")

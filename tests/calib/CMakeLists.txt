@@ -10,6 +10,8 @@ rigcal_add_test(calib_session_test SOURCES session_test.cc LIBS rigcal_calib_for
 rigcal_add_test(calib_calibration_file_test SOURCES calibration_file_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_atomic_file_test SOURCES atomic_file_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_rig_calibration_test SOURCES rig_calibration_test.cc LIBS rigcal_calib_core LABELS "calib;unit")
+rigcal_add_test(calib_cross_validation_test SOURCES cross_validation_test.cc LIBS rigcal_calib_core LABELS "calib;unit")
+rigcal_add_test(calib_rigcal_run_validate_test SOURCES rigcal_run_validate_test.cc LIBS rigcal::calib rigcal_calib_sim LABELS "calib;slow")
 rigcal_add_test(calib_rig_reprojection_cost_test SOURCES rig_reprojection_cost_test.cc LIBS rigcal_calib_core LABELS "calib;unit")
 rigcal_add_test(calib_corner_numbering_test SOURCES corner_numbering_test.cc checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_board_detector_test SOURCES board_detector_test.cc checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")

@@ -34,6 +34,11 @@ struct BoardAppearance {
   double margin_mm = 0;  // white margin round the (cols+1) x (rows+1) squares
   double thickness_mm = 0;
   double refractive_index = 1.5;
+  // A glass wedge: the far face tilted by this angle about the board's y axis through the
+  // pattern's centre, so the glass is thickness_mm thick there and thicker towards +x. 0: the
+  // parallel slab the calibration models; a few hundredths of a degree: a model error to test
+  // validation with (docs/simulator.md).
+  double wedge_deg = 0;
   double black_dn = 30;       // radiance of the print's black, white and of the background, in
   double white_dn = 215;      // 8-bit digital numbers before vignetting and noise
   double background_dn = 90;

@@ -7,17 +7,19 @@
 // exports.
 
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "rigcal/calib/calibration_file.h"
+#include "rigcal/calib/cross_validation.h"
 #include "rigcal/calib/report.h"
 
 namespace rigcal {
 
 struct PipelineProgress {
-  std::string stage;  // "detect", "intrinsics", "initialise", "solve", "report"
+  std::string stage;  // "detect", "intrinsics", "initialise", "solve", "validate", "report"
   int done = 0;
   int total = 0;
   std::string message;
@@ -31,6 +33,10 @@ struct PipelineOptions {
   std::string corners_path;     // a corners.vnl to take the detections from; empty: detect (session_detections.h)
   std::string out_dir;          // empty: SESSION/calibration
   bool force = false;           // overwrite an earlier result in out_dir
+  // K > 0: also fit K times, each without one of K folds of the sets, and compare with the full
+  // fit (cross_validation.h); needs a 1 sigma without Zhang's intrinsics term (joint, or
+  // --intrinsics).
+  int validate_folds = 0;
   int threads = 0;              // 0: all cores
   bool write_report = true;
   bool write_exports = true;
@@ -46,6 +52,7 @@ struct PipelineResult {
   // Every corner of the global sets with its residual at the initial estimate and the solution
   // (camera = index into calibration.cameras), outliers marked: what the report plots.
   std::vector<ResidualSample> residuals;
+  std::optional<CrossValidation> validation;  // with validate_folds
   std::vector<std::string> warnings;  // skipped images, sets without a detection, ...
   bool quality_ok = true;
   std::string quality_reason;         // why the quality gate failed

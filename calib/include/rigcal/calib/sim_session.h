@@ -28,6 +28,9 @@ struct SimSessionOptions {
   int threads = 0;             // 0: all cores
   bool bayer = false;          // BayerRG8 (RGGB) frames instead of Mono8
   bool reflections = false;    // specular blobs, the outliers of real glass
+  // Glass wedge (board_renderer.h, BoardAppearance::wedge_deg): the far face tilted by this angle,
+  // a model error the calibration does not know of. 0: parallel faces.
+  double wedge_deg = 0;
   // A scenario of sim_scenario.h instead of the generator ("" : the generator): its rig and its
   // sets (global_sets board positions; it has no intrinsic sets).
   std::string scenario;

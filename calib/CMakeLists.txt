@@ -51,6 +51,7 @@ rigcal_calib_component(pipeline
   SOURCES
     src/calibration_pipeline.cc
     src/calibration_comparison.cc
+    src/calibration_difference.cc
     src/exports.cc
     src/plot.cc
     src/report.cc

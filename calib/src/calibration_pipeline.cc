@@ -223,6 +223,25 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     throw PipelineError(e.what());
   }
 
+  // The file to compare with is read first, so that a bad one fails before any work.
+  std::optional<CalibrationResult> other;
+  if (!options.compare_path.empty()) {
+    try {
+      other = load_calibration(options.compare_path);
+    } catch (const FormatError& e) {
+      throw PipelineError(std::string("--compare: ") + e.what());
+    }
+    for (const CameraConfig& cam : rig.cameras) {
+      const bool found = std::any_of(other->cameras.begin(), other->cameras.end(),
+                                     [&](const CameraCalibration& c) { return c.name == cam.name; });
+      if (!found) throw PipelineError("--compare " + options.compare_path + ": no camera " + cam.name);
+    }
+    if (other->master != rig.master) {
+      throw PipelineError("--compare " + options.compare_path + ": its master is " + other->master + ", the rig's " +
+                          rig.master);
+    }
+  }
+
   const fs::path out_dir = options.out_dir.empty() ? session / "calibration" : fs::path(options.out_dir);
   const fs::path calibration_path = out_dir / "calibration.yaml";
   if (fs::exists(calibration_path) && !options.force) {
@@ -414,6 +433,8 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     cal.inputs.corners_file = fs::absolute(options.corners_path).lexically_normal().string();
   }
 
+  if (other) out.comparison = calibration_difference(cal, *other);
+
   out.quality_reason = quality_problem(cal, rig);
   out.quality_ok = out.quality_reason.empty();
 
@@ -447,6 +468,9 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     report.quality_verdict = out.quality_ok ? "passed" : "failed: " + out.quality_reason;
     report.sigma_includes_intrinsics = solve.refine_intrinsics || solution.covariance.includes_intrinsics;
     report.samples = out.residuals;
+    report.validation = out.validation;
+    report.comparison = out.comparison;
+    report.comparison_path = options.compare_path;
     out.report_path = write_report(report, (out_dir / "report").string());
   }
   if (options.write_exports) {

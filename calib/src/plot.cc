@@ -165,4 +165,41 @@ cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_widt
   return f.canvas;
 }
 
+cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<RatioSeries>& series, double band_lo,
+                    double band_hi, const std::string& title, const std::string& y_label) {
+  double top = std::max({band_hi, 1.0});
+  for (const RatioSeries& r : series) {
+    for (double v : r.values) {
+      if (std::isfinite(v)) top = std::max(top, v);
+    }
+  }
+  const int n = std::max<int>(1, static_cast<int>(labels.size()));
+  const int width = std::max(360, 80 * n + 120);
+  PlotFrame f = make_plot(width, 360, -0.5, n - 0.5, 0, 1.15 * top, title, "", y_label);
+  // The band, drawn over the grid but under the dots.
+  cv::Mat band = f.canvas.clone();
+  const cv::Point2d lo = f.to_pixel(-0.5, band_lo), hi = f.to_pixel(n - 0.5, band_hi);
+  cv::rectangle(band, cv::Point(int(lo.x) + 1, int(hi.y)), cv::Point(int(hi.x) - 1, int(lo.y)), cv::Scalar(200, 235, 200),
+                -1);
+  cv::addWeighted(band, 0.6, f.canvas, 0.4, 0, f.canvas);
+  cv::line(f.canvas, f.to_pixel(-0.5, 1), f.to_pixel(n - 0.5, 1), kInk, 1, cv::LINE_AA);
+  const cv::Scalar colours[] = {kBlue, kRed, cv::Scalar(40, 140, 40)};
+  for (std::size_t s = 0; s < series.size(); ++s) {
+    const cv::Scalar& c = colours[s % 3];
+    const double offset = series.size() > 1 ? (static_cast<double>(s) / (series.size() - 1) - 0.5) * 0.3 : 0;
+    for (std::size_t i = 0; i < series[s].values.size() && i < labels.size(); ++i) {
+      const double v = series[s].values[i];
+      if (!std::isfinite(v)) continue;
+      cv::circle(f.canvas, f.to_pixel(static_cast<double>(i) + offset, std::min(v, 1.15 * top)), 5, c, -1,
+                 cv::LINE_AA);
+    }
+    text(f.canvas, series[s].name, {f.area.x + 6, f.area.y + 16 + 16 * static_cast<int>(s)}, 0.42, c);
+  }
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const cv::Point2d p = f.to_pixel(static_cast<double>(i), 0);
+    text(f.canvas, labels[i], {int(p.x) - 4 * static_cast<int>(labels[i].size()), f.area.y + f.area.height + 34}, 0.42);
+  }
+  return f.canvas;
+}
+
 }  // namespace rigcal

@@ -49,6 +49,86 @@ void save_png(const std::filesystem::path& path, const cv::Mat& image) {
   if (!cv::imwrite(path.string(), image)) throw std::runtime_error("cannot write " + path.string());
 }
 
+// rigcal-run --validate (cross_validation.h, docs/method.md "Validation").
+void write_validation(std::ostringstream& html, const CrossValidation& v, const CalibrationResult& cal,
+                      const std::filesystem::path& dir) {
+  // Under the right model spread_ratio^2 ~ chi2(dof) / dof: the ratio's 1 sigma is about 1/sqrt(2 dof).
+  const double sd = v.spread_dof > 0 ? 1 / std::sqrt(2.0 * v.spread_dof) : 0;
+  html << "<h2>Validation on held-out sets (" << v.folds << " folds)</h2>\n"
+       << "<p>The global sets were split into " << v.folds << " interleaved folds (each camera's intrinsic sets "
+       << "too when the intrinsics are estimated) and the rig fitted " << v.folds << " more times, each time "
+       << "without one fold. <b>Held-out RMS</b>: the corners of each fold's sets at the rig fitted without them "
+       << "(their board poses fitted with that rig fixed), against the full fit's RMS; well above 1, the model "
+       << "does not predict views it has not seen. <b>Pose spread</b>: the jackknife 1&sigma; of the " << v.folds
+       << " fold estimates of the camera's pose (their scatter times (K&minus;1)/&radic;K, since each fold holds "
+       << "(K&minus;1)/K of the data and the folds share most of it) against the full fit's 1&sigma;, over the 6 "
+       << "pose parameters. With the right model it is 1 &plusmn; " << fixed(sd, 2) << " (" << v.spread_dof
+       << " degrees of freedom); far above 1, the model misses something (glass not flat, board not flat, "
+       << "refractive index wrong) and the reported 1&sigma; is too small.</p>\n";
+  html << "<table><tr><th class=l>camera</th><th>in-sample RMS px</th><th>held-out RMS px</th><th>ratio</th>"
+       << "<th>pose spread / 1&sigma;</th><th>t spread [mm]</th><th>t 1&sigma; [mm]</th><th>rotation spread [deg]"
+       << "</th><th>rotation 1&sigma; [deg]</th></tr>\n";
+  auto vec = [](const Eigen::Vector3d& x, int d) { return fixed(x(0), d) + ", " + fixed(x(1), d) + ", " + fixed(x(2), d); };
+  std::vector<std::string> labels;
+  RatioSeries held{"held-out / in-sample RMS", {}}, spread{"pose spread / 1 sigma", {}};
+  for (std::size_t k = 0; k < v.cameras.size() && k < cal.cameras.size(); ++k) {
+    const CameraValidation& c = v.cameras[k];
+    const double ratio = c.in_sample.rms_px > 0 ? c.held_out.rms_px / c.in_sample.rms_px : 0;
+    const bool master = c.spread_ratio == 0;
+    const bool far = !master && std::abs(c.spread_ratio - 1) > 3 * sd;
+    html << "<tr><td class=l>" << html_escape(cal.cameras[k].name) << "</td><td>" << fixed(c.in_sample.rms_px, 4)
+         << "</td><td>" << fixed(c.held_out.rms_px, 4) << "</td><td>" << fixed(ratio, 3) << "</td><td"
+         << (far ? " class=bad" : "") << ">" << (master ? "master" : fixed(c.spread_ratio, 3)) << "</td><td>"
+         << (master ? "" : vec(c.t_spread_mm, 4)) << "</td><td>" << (master ? "" : vec(c.t_sigma_mm, 4)) << "</td><td>"
+         << (master ? "" : vec(c.rotation_spread_deg, 5)) << "</td><td>"
+         << (master ? "" : vec(c.rotation_sigma_deg, 5)) << "</td></tr>\n";
+    labels.push_back(cal.cameras[k].name);
+    held.values.push_back(ratio);
+    spread.values.push_back(master ? std::nan("") : c.spread_ratio);
+  }
+  html << "<tr><th class=l>all</th><th>" << fixed(v.in_sample.rms_px, 4) << "</th><th>" << fixed(v.held_out.rms_px, 4)
+       << "</th><th>" << fixed(v.in_sample.rms_px > 0 ? v.held_out.rms_px / v.in_sample.rms_px : 0, 3)
+       << "</th><th colspan=5></th></tr></table>\n";
+  save_png(dir / "validation.png", plot_ratios(labels, {held, spread}, 1 - 2 * sd, 1 + 2 * sd,
+                                               "Validation (band: 1 +- 2 sd)", "ratio"));
+  html << "<img src=\"validation.png\">\n";
+}
+
+// rigcal-run --compare (calibration_difference.h, docs/method.md "Comparing calibrations").
+void write_comparison(std::ostringstream& html, const CalibrationDifference& d, const std::string& path,
+                      const std::filesystem::path& dir) {
+  html << "<h2>Beside " << html_escape(path) << "</h2>\n"
+       << "<p>This calibration minus that one, per camera: the differences of the rotation vector and the "
+       << "translation components with the 1&sigma; of each difference, &radic;(&sigma;<sub>a</sub>&sup2; + "
+       << "&sigma;<sub>b</sub>&sup2;) from both files (the two estimates taken as independent, as two sessions "
+       << "are). &chi;&sup2; sums the squared normalised differences; it averages its degrees of freedom when "
+       << "both 1&sigma; are right and the rig did not move. Overall &chi;&sup2; " << fixed(d.chi2, 1) << " for "
+       << d.dof << " degrees of freedom (&chi;&sup2;/dof " << fixed(d.dof > 0 ? d.chi2 / d.dof : 0, 2) << ").</p>\n";
+  html << "<table><tr><th class=l>camera</th><th>rotation diff [deg]</th><th>1&sigma; [deg]</th><th>angle [deg]"
+       << "</th><th>t diff [mm]</th><th>1&sigma; [mm]</th><th>|t diff| [mm]</th><th>&chi;&sup2; / dof</th></tr>\n";
+  auto vec = [](const Eigen::Vector3d& x, int n) { return fixed(x(0), n) + ", " + fixed(x(1), n) + ", " + fixed(x(2), n); };
+  std::vector<std::string> labels;
+  RatioSeries z{"sqrt(chi2 / dof)", {}};
+  for (const CameraDifference& c : d.cameras) {
+    if (c.dof == 0) continue;  // the master
+    const double r = c.chi2 / c.dof;
+    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td>" << vec(c.rotation_deg, 5) << "</td><td>"
+         << vec(c.rotation_sigma_deg, 5) << "</td><td>" << fixed(c.angle_deg, 5) << "</td><td>" << vec(c.t_mm, 4)
+         << "</td><td>" << vec(c.t_sigma_mm, 4) << "</td><td>" << fixed(c.distance_mm, 4) << "</td><td"
+         << (r > 3 ? " class=bad" : "") << ">" << fixed(c.chi2, 1) << " / " << c.dof << "</td></tr>\n";
+    labels.push_back(c.name);
+    z.values.push_back(std::sqrt(r));
+  }
+  if (d.index_sigma > 0) {
+    html << "<tr><td class=l>n</td><td colspan=6>" << fixed(d.index, 6) << " &plusmn; " << fixed(d.index_sigma, 6)
+         << "</td><td>" << fixed(std::pow(d.index / d.index_sigma, 2), 1) << " / 1</td></tr>\n";
+  }
+  html << "</table>\n";
+  save_png(dir / "comparison.png",
+           plot_ratios(labels, {z}, 0, 1.5, "Difference / its 1 sigma (RMS over the 6 components)", "ratio"));
+  html << "<img src=\"comparison.png\">\n";
+}
+
 }  // namespace
 
 cv::Mat plot_rig_view(const CalibrationResult& calibration, int board_cols, int board_rows, double square_mm,
@@ -181,6 +261,9 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     }
     html << "</table>\n";
   }
+
+  if (input.validation) write_validation(html, *input.validation, cal, tmp);
+  if (input.comparison) write_comparison(html, *input.comparison, input.comparison_path, tmp);
 
   html << "<h2>The rig</h2>\n";
   save_png(tmp / "rig_above.png", plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, true));

@@ -60,6 +60,27 @@ nlohmann::json to_json(const rigcal::PipelineResult& r) {
     }
     j["validation"] = jv;
   }
+  if (r.comparison) {
+    const rigcal::CalibrationDifference& d = *r.comparison;
+    nlohmann::json jc;
+    auto vec = [](const Eigen::Vector3d& x) { return nlohmann::json{x(0), x(1), x(2)}; };
+    jc["chi2"] = d.chi2;
+    jc["dof"] = d.dof;
+    jc["refractive_index"] = {{"difference", d.index}, {"sigma", d.index_sigma}};
+    for (const rigcal::CameraDifference& c : d.cameras) {
+      jc["cameras"].push_back({{"name", c.name},
+                               {"rotation_deg", vec(c.rotation_deg)},
+                               {"rotation_sigma_deg", vec(c.rotation_sigma_deg)},
+                               {"angle_deg", c.angle_deg},
+                               {"t_mm", vec(c.t_mm)},
+                               {"t_sigma_mm", vec(c.t_sigma_mm)},
+                               {"distance_mm", c.distance_mm},
+                               {"centre_distance_mm", c.centre_distance_mm},
+                               {"chi2", c.chi2},
+                               {"dof", c.dof}});
+    }
+    j["comparison"] = jc;
+  }
   return j;
 }
 
@@ -83,7 +104,23 @@ void print_validation(const rigcal::PipelineResult& r) {
               v.in_sample.rms_px > 0 ? v.held_out.rms_px / v.in_sample.rms_px : 0.0);
 }
 
-void print_summary(const rigcal::PipelineResult& r) {
+void print_comparison(const rigcal::PipelineResult& r, const std::string& path) {
+  const rigcal::CalibrationDifference& d = *r.comparison;
+  std::printf("\nbeside %s (this minus that; 1 sigma of the difference from both files, taken as independent):\n",
+              path.c_str());
+  std::printf("%-10s %11s %11s %28s %28s %10s\n", "camera", "angle deg", "|dt| mm", "dt [mm]", "1 sigma [mm]",
+              "chi2/dof");
+  for (const rigcal::CameraDifference& c : d.cameras) {
+    if (c.dof == 0) continue;
+    std::printf("%-10s %11.5f %11.4f %9.4f %9.4f %9.4f %9.4f %9.4f %9.4f %6.1f/%d\n", c.name.c_str(), c.angle_deg,
+                c.distance_mm, c.t_mm(0), c.t_mm(1), c.t_mm(2), c.t_sigma_mm(0), c.t_sigma_mm(1), c.t_sigma_mm(2),
+                c.chi2, c.dof);
+  }
+  if (d.index_sigma > 0) std::printf("n: %+.6f +- %.6f\n", d.index, d.index_sigma);
+  std::printf("chi2 %.1f for %d degrees of freedom\n", d.chi2, d.dof);
+}
+
+void print_summary(const rigcal::PipelineResult& r, const std::string& compare_path) {
   const rigcal::CalibrationResult& c = r.calibration;
   std::printf("calibration: %s\n", r.calibration_path.c_str());
   if (!r.report_path.empty()) std::printf("report:      %s\n", r.report_path.c_str());
@@ -104,6 +141,7 @@ void print_summary(const rigcal::PipelineResult& r) {
                 cam.sigma.t_mm(0), cam.sigma.t_mm(1), cam.sigma.t_mm(2));
   }
   if (r.validation) print_validation(r);
+  if (r.comparison) print_comparison(r, compare_path);
   for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
 }
 
@@ -132,6 +170,10 @@ int main(int argc, char** argv) {
                  "Validate on data the fit never saw: fit K more times, each without one of K folds of the sets, "
                  "and report held-out against in-sample RMS and the pose spread against the 1 sigma")
       ->check(CLI::Range(2, 1000));
+  app.add_option("--compare", options.compare_path,
+                 "A calibration.yaml of the same rig (e.g. from another session): print and report every camera's "
+                 "pose difference with its 1 sigma from both files")
+      ->check(CLI::ExistingFile);
   app.add_option("--truth", truth_path, "A truth.yaml (rigcal-sim render) to print the result beside");
   bool no_report = false, no_exports = false;
   app.add_flag("--no-report", no_report, "Skip the HTML report");
@@ -163,7 +205,7 @@ int main(int argc, char** argv) {
   if (json) {
     std::cout << to_json(result).dump(2) << "\n";
   } else {
-    print_summary(result);
+    print_summary(result, options.compare_path);
   }
   if (!truth_path.empty()) {
     try {

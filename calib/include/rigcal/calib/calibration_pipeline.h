@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "rigcal/calib/calibration_difference.h"
 #include "rigcal/calib/calibration_file.h"
 #include "rigcal/calib/cross_validation.h"
 #include "rigcal/calib/report.h"
@@ -37,6 +38,7 @@ struct PipelineOptions {
   // fit (cross_validation.h); needs a 1 sigma without Zhang's intrinsics term (joint, or
   // --intrinsics).
   int validate_folds = 0;
+  std::string compare_path;     // a calibration.yaml of the same rig to set the result beside
   int threads = 0;              // 0: all cores
   bool write_report = true;
   bool write_exports = true;
@@ -53,6 +55,7 @@ struct PipelineResult {
   // (camera = index into calibration.cameras), outliers marked: what the report plots.
   std::vector<ResidualSample> residuals;
   std::optional<CrossValidation> validation;  // with validate_folds
+  std::optional<CalibrationDifference> comparison;  // with compare_path: this result - that file
   std::vector<std::string> warnings;  // skipped images, sets without a detection, ...
   bool quality_ok = true;
   std::string quality_reason;         // why the quality gate failed

@@ -39,4 +39,15 @@ cv::Mat plot_residual_vectors(const std::vector<Eigen::Vector2d>& pixels, const 
 cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height, int cells_x,
                       int cells_y, const std::string& title);
 
+// One series of a ratio plot: a value per label (NaN: none for that label).
+struct RatioSeries {
+  std::string name;
+  std::vector<double> values;
+};
+
+// Ratios per label (e.g. per camera) as dots, one colour per series (at most 3), with the band
+// [band_lo, band_hi] shaded (where the ratio lies when all is well) and a line at 1.
+cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<RatioSeries>& series, double band_lo,
+                    double band_hi, const std::string& title, const std::string& y_label);
+
 }  // namespace rigcal

@@ -3,12 +3,15 @@
 // REPORT_DIR/index.html (self-contained, no scripts) with PNG plots beside it.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "rigcal/calib/calibration_difference.h"
 #include "rigcal/calib/calibration_file.h"
+#include "rigcal/calib/cross_validation.h"
 
 namespace rigcal {
 
@@ -36,6 +39,11 @@ struct ReportInput {
   // The 1 sigma covers the intrinsics' uncertainty (Zhang's carried in, or the intrinsics refined);
   // false: the intrinsics were taken as exact (RigCovariance::includes_intrinsics).
   bool sigma_includes_intrinsics = true;
+  // rigcal-run --validate: cameras parallel to calibration.cameras.
+  std::optional<CrossValidation> validation;
+  // rigcal-run --compare: this calibration minus the file's.
+  std::optional<CalibrationDifference> comparison;
+  std::string comparison_path;
 };
 
 // Writes the report into report_dir (replacing an earlier one only once the new one is complete)

@@ -764,6 +764,10 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
       sopts.gradient_tolerance = options.gradient_tolerance;
       sopts.num_threads = options.num_threads;
       sopts.logging_type = ceres::SILENT;
+      // Start as Gauss-Newton: from PnP (and Zhang) starts every step of the default radius (1e4)
+      // was accepted with a ratio of 1 while the radius only tripled, so the joint paper rig took 8
+      // iterations instead of 3 to the same minimum. A step that does not pay still shrinks it.
+      sopts.initial_trust_region_radius = 1e8;
       ProgressCallback callback(options.progress, round, num_corners);
       if (options.progress) sopts.callbacks.push_back(&callback);
       ceres::Solver::Summary summary;

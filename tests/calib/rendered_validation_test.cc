@@ -146,5 +146,35 @@ TEST_F(RenderedValidation, CompareFindsAKnownMoveAndNothingElse) {
   EXPECT_TRUE(fs::exists(fs::path(r.report_path).parent_path() / "comparison.png"));
 }
 
+TEST_F(RenderedValidation, RefusesTwoStageValidationAndACompareFileOfAnotherRigBeforeWritingAResult) {
+  PipelineOptions run;
+  run.session_dir = session("flat");
+  run.out_dir = (*dir_ / "refused").string();
+  run.write_exports = false;
+  run.two_stage = true;
+  run.validate_folds = 10;
+  try {
+    run_calibration_pipeline(run);
+    ADD_FAILURE() << "two-stage validation accepted";
+  } catch (const PipelineError& e) {
+    EXPECT_NE(std::string(e.what()).find("--validate"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(*dir_ / "refused" / "calibration.yaml"));
+
+  CalibrationResult other = flat_->calibration;
+  other.cameras.pop_back();
+  save_calibration((*dir_ / "other.yaml").string(), other);
+  run.two_stage = false;
+  run.validate_folds = 0;
+  run.compare_path = (*dir_ / "other.yaml").string();
+  try {
+    run_calibration_pipeline(run);
+    ADD_FAILURE() << "a compare file without cam3 accepted";
+  } catch (const PipelineError& e) {
+    EXPECT_NE(std::string(e.what()).find("no camera cam3"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(*dir_ / "refused" / "calibration.yaml"));
+}
+
 }  // namespace
 }  // namespace rigcal

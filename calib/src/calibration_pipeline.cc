@@ -223,6 +223,25 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     throw PipelineError(e.what());
   }
 
+  // The file to compare with is read first, so that a bad one fails before any work.
+  std::optional<CalibrationResult> other;
+  if (!options.compare_path.empty()) {
+    try {
+      other = load_calibration(options.compare_path);
+    } catch (const FormatError& e) {
+      throw PipelineError(std::string("--compare: ") + e.what());
+    }
+    for (const CameraConfig& cam : rig.cameras) {
+      const bool found = std::any_of(other->cameras.begin(), other->cameras.end(),
+                                     [&](const CameraCalibration& c) { return c.name == cam.name; });
+      if (!found) throw PipelineError("--compare " + options.compare_path + ": no camera " + cam.name);
+    }
+    if (other->master != rig.master) {
+      throw PipelineError("--compare " + options.compare_path + ": its master is " + other->master + ", the rig's " +
+                          rig.master);
+    }
+  }
+
   const fs::path out_dir = options.out_dir.empty() ? session / "calibration" : fs::path(options.out_dir);
   const fs::path calibration_path = out_dir / "calibration.yaml";
   if (fs::exists(calibration_path) && !options.force) {
@@ -282,6 +301,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     }
     problem.observations.push_back(std::move(obs));
   }
+  sort_observations(&problem);
 
   // Intrinsics: the joint problem's start (the default), Zhang per camera (two-stage), or a file.
   const bool joint = options.intrinsics_path.empty() && !options.two_stage &&
@@ -295,6 +315,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   std::vector<CameraIntrinsics> intrinsics;
   if (joint) {
     problem.intrinsic_observations = intrinsic_observations(jobs, board, &intrinsic_corners);
+    sort_observations(&problem);
     IntrinsicsInitOptions init;
     init.zhang.fix_aspect = rig.calibration.fix_aspect_ratio;
     init.zhang.fix_k3 = rig.calibration.fix_k3;
@@ -349,6 +370,22 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     throw PipelineError(std::string("global calibration: ") + e.what());
   }
   for (const std::string& w : solution.warnings) out.warnings.push_back(w);
+  if (options.validate_folds > 0) {
+    if (solution.covariance.includes_intrinsics) {
+      throw PipelineError("--validate compares the folds' spread with the 1 sigma, and the two-stage 1 sigma carries "
+                          "Zhang's uncertainty of the intrinsic sets, which the folds do not resample: validate the "
+                          "joint solve (without --two-stage) or fixed --intrinsics");
+    }
+    RigSolveOptions fold = solve;
+    fold.progress = nullptr;
+    try {
+      out.validation = cross_validate(problem, fold, solution, options.validate_folds, [&](int done, int total) {
+        progress("validate", done, total);
+      });
+    } catch (const RigCalibrationError& e) {
+      throw PipelineError(std::string("--validate: ") + e.what());
+    }
+  }
 
   // The result in the calibration.yaml shape.
   CalibrationResult& cal = out.calibration;
@@ -396,6 +433,8 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     cal.inputs.corners_file = fs::absolute(options.corners_path).lexically_normal().string();
   }
 
+  if (other) out.comparison = calibration_difference(cal, *other);
+
   out.quality_reason = quality_problem(cal, rig);
   out.quality_ok = out.quality_reason.empty();
 
@@ -429,6 +468,9 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     report.quality_verdict = out.quality_ok ? "passed" : "failed: " + out.quality_reason;
     report.sigma_includes_intrinsics = solve.refine_intrinsics || solution.covariance.includes_intrinsics;
     report.samples = out.residuals;
+    report.validation = out.validation;
+    report.comparison = out.comparison;
+    report.comparison_path = options.compare_path;
     out.report_path = write_report(report, (out_dir / "report").string());
   }
   if (options.write_exports) {

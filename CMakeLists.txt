@@ -17,8 +17,14 @@ option(RIGCAL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RIGCAL_BUILD_BENCH "Build the benchmarks" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
 include(RigcalDependencies)
 include(RigcalWarnings)
+
+# rigcal/version.h: the version of project() above, for every tool and file format.
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/rigcal/version.h @ONLY)
+add_library(rigcal_version INTERFACE)
+target_include_directories(rigcal_version INTERFACE ${PROJECT_BINARY_DIR}/generated)
 
 add_subdirectory(calib)
 add_subdirectory(acquire)

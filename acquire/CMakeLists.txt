@@ -51,14 +51,15 @@ target_link_libraries(rigcal_acquire_daemon
 rigcal_target_defaults(rigcal_acquire_daemon)
 
 add_executable(rigcal-acquire tools/rigcal_acquire.cc)
-target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon rigcal_acquire_doctor CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon rigcal_acquire_doctor
+  rigcal_version CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-acquire)
 
 add_executable(rigcal-doctor tools/rigcal_doctor.cc)
-target_link_libraries(rigcal-doctor PRIVATE rigcal_acquire_doctor CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(rigcal-doctor PRIVATE rigcal_acquire_doctor rigcal_version CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-doctor)
 
 add_executable(rigcal-ctl tools/rigcal_ctl.cc)
-target_link_libraries(rigcal-ctl PRIVATE rigcal_acquire_control rigcal_calib_formats CLI11::CLI11)
+target_link_libraries(rigcal-ctl PRIVATE rigcal_acquire_control rigcal_calib_formats rigcal_version CLI11::CLI11)
 rigcal_target_defaults(rigcal-ctl)
-install(TARGETS rigcal-acquire rigcal-ctl rigcal-doctor RUNTIME DESTINATION bin)
+install(TARGETS rigcal-acquire rigcal-ctl rigcal-doctor RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -30,6 +30,6 @@ add_executable(rigcal-app
   src/status_bar.cc
   src/screenshot.cc)
 target_link_libraries(rigcal-app PRIVATE rigcal_app_core PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL
-  CLI11::CLI11 spdlog::spdlog opencv_imgcodecs)
+  rigcal_version CLI11::CLI11 spdlog::spdlog opencv_imgcodecs)
 rigcal_target_defaults(rigcal-app)
-install(TARGETS rigcal-app RUNTIME DESTINATION bin)
+install(TARGETS rigcal-app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

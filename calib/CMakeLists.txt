@@ -6,7 +6,6 @@ function(rigcal_calib_component name)
   add_library(rigcal_calib_${name} STATIC ${ARG_SOURCES})
   target_include_directories(rigcal_calib_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(rigcal_calib_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
-  target_compile_definitions(rigcal_calib_${name} PRIVATE RIGCAL_VERSION="${PROJECT_VERSION}")
   rigcal_target_defaults(rigcal_calib_${name})
   set_property(GLOBAL APPEND PROPERTY RIGCAL_CALIB_COMPONENTS rigcal_calib_${name})
 endfunction()
@@ -22,7 +21,7 @@ rigcal_calib_component(formats
     src/session_writer.cc
     src/calibration_file.cc
   PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgcodecs
-  PRIVATE_DEPS yaml-cpp OpenSSL::Crypto)
+  PRIVATE_DEPS yaml-cpp OpenSSL::Crypto rigcal_version)
 
 # Geometry and the calibration core (camera model, refraction, Zhang, rig solve).
 rigcal_calib_component(core
@@ -88,14 +87,14 @@ add_library(rigcal::calib ALIAS rigcal_calib)
 
 # Headless tools: thin front ends over the library.
 add_executable(rigcal-sim tools/rigcal_sim.cc)
-target_link_libraries(rigcal-sim PRIVATE rigcal_calib_sim CLI11::CLI11)
-target_link_libraries(rigcal-sim PRIVATE rigcal_calib_experiment)
+target_link_libraries(rigcal-sim PRIVATE rigcal_calib_sim rigcal_calib_experiment rigcal_version CLI11::CLI11)
 rigcal_target_defaults(rigcal-sim)
 
 add_executable(rigcal-detect tools/rigcal_detect.cc)
-target_link_libraries(rigcal-detect PRIVATE rigcal_calib_detect CLI11::CLI11 TBB::tbb opencv_core)
+target_link_libraries(rigcal-detect PRIVATE rigcal_calib_detect rigcal_version CLI11::CLI11 TBB::tbb opencv_core)
 rigcal_target_defaults(rigcal-detect)
 
 add_executable(rigcal-run tools/rigcal_run.cc)
-target_link_libraries(rigcal-run PRIVATE rigcal_calib_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(rigcal-run PRIVATE rigcal_calib_pipeline rigcal_version CLI11::CLI11 nlohmann_json::nlohmann_json)
 rigcal_target_defaults(rigcal-run)
+install(TARGETS rigcal-run rigcal-detect rigcal-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,9 +6,11 @@
 
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/doctor.h"
+#include "rigcal/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-acquire: owns the rig's cameras, captures sets on request (docs/protocol.md)"};
+  app.set_version_flag("--version", std::string("rigcal-acquire ") + rigcal::kVersion);
   rigcal::DaemonOptions options;
   app.add_option("--config", options.config_path, "rig.yaml")->required();
   app.add_option("--session", options.session_dir,

@@ -17,6 +17,7 @@
 
 #include "rigcal/acquire/control_protocol.h"
 #include "rigcal/calib/rig_config.h"
+#include "rigcal/version.h"
 
 namespace {
 
@@ -29,6 +30,7 @@ int unreachable(const std::string& socket, const std::string& why) {
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-ctl: one request to rigcal-acquire, the reply on stdout"};
+  app.set_version_flag("--version", std::string("rigcal-ctl ") + rigcal::kVersion);
   std::string config, socket_path;
   bool raw_json = false;
   double timeout_s = 60;

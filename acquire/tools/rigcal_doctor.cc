@@ -10,10 +10,12 @@
 
 #include "rigcal/acquire/doctor.h"
 #include "rigcal/calib/rig_config.h"
+#include "rigcal/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-doctor: checks USB3 ports and permissions, GigE interfaces, each camera and the host "
                "(exit 0 all ok, 1 warnings, 2 errors)"};
+  app.set_version_flag("--version", std::string("rigcal-doctor ") + rigcal::kVersion);
   std::string config;
   rigcal::DoctorOptions options;
   bool json = false;

@@ -16,6 +16,7 @@
 #include "app.h"
 #include "rigcal/calib/format_error.h"
 #include "rigcal/calib/rig_config.h"
+#include "rigcal/version.h"
 #include "screenshot.h"
 
 namespace {
@@ -26,6 +27,7 @@ void glfw_error(int code, const char* what) { spdlog::error("GLFW error {}: {}",
 
 int main(int argc, char** argv) {
   CLI::App cli{"rigcal-app: operator GUI for rigcal-acquire (docs/gui.md)"};
+  cli.set_version_flag("--version", std::string("rigcal-app ") + rigcal::kVersion);
   rigcal::app::AppOptions options;
   std::string screenshot;
   int frames = 120;

@@ -12,6 +12,7 @@
 #include "rig_config_yaml.h"
 #include "rigcal/calib/atomic_file.h"
 #include "rigcal/calib/format_error.h"
+#include "rigcal/version.h"
 #include "yaml_io.h"
 
 namespace rigcal {
@@ -282,6 +283,6 @@ std::string now_iso8601() {
   return buf;
 }
 
-std::string rigcal_version() { return RIGCAL_VERSION; }
+std::string rigcal_version() { return kVersion; }
 
 }  // namespace rigcal

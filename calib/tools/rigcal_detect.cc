@@ -24,6 +24,7 @@
 #include "rigcal/calib/format_error.h"
 #include "rigcal/calib/rig_detector_options.h"
 #include "rigcal/calib/session_detections.h"
+#include "rigcal/version.h"
 
 namespace {
 
@@ -45,6 +46,7 @@ struct Result {
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-detect: checkerboard corners numbered in the board frame"};
+  app.set_version_flag("--version", std::string("rigcal-detect ") + rigcal::kVersion);
   std::string board, side = "front", out, cache_dir, bayer, session, rig_path;
   int threads = 0;
   bool intrinsic = false;

@@ -12,6 +12,7 @@
 #include "rigcal/calib/calibration_pipeline.h"
 #include "rigcal/calib/format_error.h"
 #include "rigcal/calib/pose.h"
+#include "rigcal/version.h"
 
 namespace {
 
@@ -66,6 +67,7 @@ void print_summary(const rigcal::PipelineResult& r) {
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-run: calibrate a captured session (joint refractive bundle adjustment)"};
+  app.set_version_flag("--version", std::string("rigcal-run ") + rigcal::kVersion);
   rigcal::PipelineOptions options;
   bool json = false;
   std::string truth_path;

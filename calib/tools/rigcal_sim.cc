@@ -13,6 +13,7 @@
 #include "rigcal/calib/format_error.h"
 #include "rigcal/calib/sim_scenario.h"
 #include "rigcal/calib/sim_session.h"
+#include "rigcal/version.h"
 
 namespace {
 
@@ -78,6 +79,7 @@ void run_experiment_command(const ExperimentCommand& cmd) {
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-sim: simulated sessions of the glass-board rig with ground truth"};
+  app.set_version_flag("--version", std::string("rigcal-sim ") + rigcal::kVersion);
   app.require_subcommand(1);
   rigcal::SimSessionOptions render_opt;
   add_render_command(app, render_opt);

@@ -50,8 +50,15 @@ target_link_libraries(rigcal_acquire_daemon
   PRIVATE rigcal_acquire_doctor PkgConfig::ARAVIS opencv_imgproc Threads::Threads spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_daemon)
 
+# The daemon under systemd: READY=1 and WATCHDOG=1 pings while it makes progress (sd_notify).
+add_library(rigcal_acquire_service STATIC src/service_notify.cc)
+target_link_libraries(rigcal_acquire_service
+  PUBLIC rigcal_acquire_daemon
+  PRIVATE rigcal_acquire_control PkgConfig::LIBSYSTEMD nlohmann_json::nlohmann_json spdlog::spdlog)
+rigcal_target_defaults(rigcal_acquire_service)
+
 add_executable(rigcal-acquire tools/rigcal_acquire.cc)
-target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_daemon rigcal_acquire_doctor
+target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_service rigcal_acquire_daemon rigcal_acquire_doctor
   rigcal_version CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-acquire)
 

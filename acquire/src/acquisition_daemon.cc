@@ -251,6 +251,7 @@ void AcquisitionDaemon::request_reload() {
 // ---- requests -------------------------------------------------------------------------------
 
 void AcquisitionDaemon::on_line(ClientId client, std::string_view line) {
+  if (options_.before_request) options_.before_request();
   ParsedRequest parsed = parse_request(line, names_);
   if (!parsed.request) {
     server_->send(client, to_line(parsed.error_reply));
@@ -1002,6 +1003,7 @@ void AcquisitionDaemon::reconnect_camera(std::size_t index) {
 void AcquisitionDaemon::reconnect_worker() {
   const auto period = static_cast<std::int64_t>(options_.reconnect_period_s * kNsPerS);
   while (!stopping_) {
+    progress_.reconnect.beat();
     for (std::size_t i = 0; i < cameras_.size() && !stopping_; ++i) {
       bool due = false;
       {
@@ -1058,6 +1060,7 @@ void AcquisitionDaemon::detect_worker() {
 
 void AcquisitionDaemon::pump() {
   while (!stopping_) {
+    progress_.pump.beat();
     for (std::size_t i = 0; i < cameras_.size() && !stopping_; ++i) {
       while (captures_waiting_ > 0 && !stopping_) std::this_thread::sleep_for(std::chrono::milliseconds(2));
       try {

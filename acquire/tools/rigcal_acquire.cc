@@ -6,6 +6,7 @@
 
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/doctor.h"
+#include "rigcal/acquire/service_notify.h"
 #include "rigcal/version.h"
 
 int main(int argc, char** argv) {
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   rigcal::log_startup_doctor(options.config_path, options.socket_path, options.session_dir);
   try {
     rigcal::AcquisitionDaemon daemon(options);
+    const rigcal::ServiceWatchdog watchdog(daemon);  // READY=1: the socket is bound
     rigcal::run_with_signals(daemon);
   } catch (const rigcal::DaemonError& e) {
     spdlog::error("{}", e.what());

@@ -30,6 +30,9 @@ add_dependencies(rigcal_doctor_test rigcal-doctor rigcal-acquire rigcal-ctl)
 # The daemon in-process over fake cameras with injected faults (no binaries, no emulators).
 rigcal_add_test(daemon_faults_test SOURCES daemon_faults_test.cc
   LIBS rigcal_acquire_daemon LABELS "acquire;integration")
+# The daemon's READY=1 and watchdog pings through a fake NOTIFY_SOCKET, with its loops stalled by test hooks.
+rigcal_add_test(service_notify_test SOURCES service_notify_test.cc
+  LIBS rigcal_acquire_service LABELS "acquire;integration")
 # The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
 rigcal_add_test(daemon_soak_test SOURCES daemon_soak_test.cc
   LIBS rigcal_acquire_daemon opencv_imgcodecs opencv_imgproc LABELS "acquire;integration")
@@ -40,6 +43,6 @@ set_tests_properties(daemon_soak_long_test PROPERTIES
 # The threaded acquisition code under ThreadSanitizer (scripts/test builds only these, with
 # RIGCAL_TSAN): capture, the control server and protocol, the session store, the daemon in-process.
 set(RIGCAL_THREAD_TESTS rig_capture_test control_server_test control_protocol_test session_store_test
-  daemon_faults_test daemon_soak_test)
+  daemon_faults_test daemon_soak_test service_notify_test)
 add_custom_target(acquire_thread_tests DEPENDS ${RIGCAL_THREAD_TESTS})
 set_property(TEST ${RIGCAL_THREAD_TESTS} APPEND PROPERTY LABELS threads)

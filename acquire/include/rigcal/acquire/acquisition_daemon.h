@@ -13,6 +13,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -28,6 +29,7 @@
 
 #include "rigcal/acquire/control_protocol.h"
 #include "rigcal/acquire/control_server.h"
+#include "rigcal/acquire/loop_progress.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
 #include "rigcal/calib/board_detector.h"
@@ -54,6 +56,7 @@ struct DaemonOptions {
   double detect_hz = 2;             // board detection per camera when nobody needs more
   double reconnect_period_s = 2;    // between attempts to reach a lost camera
   double idle_timeout_s = 60;       // a client without a complete request this long is closed
+  std::function<void()> before_request;  // test hook: runs on the control loop before each request
 };
 
 // The board detector's view of one full-resolution frame.
@@ -83,6 +86,8 @@ class AcquisitionDaemon {
 
   const std::string& session_dir() const { return store_->dir(); }
   const std::string& socket_path() const { return server_->path(); }
+  // Rounds of the periodic threads, for the service watchdog (service_notify.h).
+  const DaemonProgress& progress() const { return progress_; }
 
   // Serves until request_stop(); a capture in flight is finished and answered first.
   void run();
@@ -173,6 +178,7 @@ class AcquisitionDaemon {
   std::condition_variable pump_cv_;
   std::atomic<bool> stopping_{false};
   std::atomic<bool> reload_requested_{false};
+  DaemonProgress progress_;
   std::thread capture_thread_;
   std::thread pump_thread_;
   std::thread reconnect_thread_;

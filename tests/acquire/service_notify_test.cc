@@ -1,0 +1,261 @@
+// The daemon under systemd's notify protocol, with a fake NOTIFY_SOCKET (a datagram socket this
+// test binds, as systemd does): READY=1 once the control socket is bound, WATCHDOG=1 while the
+// daemon makes progress, none while its control loop or a camera call is stalled (test hooks),
+// pings again once it is released.
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "opencv_threads.h"
+#include "rigcal/acquire/fake_camera.h"
+#include "rigcal/acquire/service_notify.h"
+#include "test_rig.h"
+
+namespace rigcal {
+namespace {
+
+using namespace std::chrono_literals;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+// What systemd listens on: one datagram per sd_notify() call.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const std::string& path) : path_(path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
+    if (fd_ < 0 || ::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+      ADD_FAILURE() << "cannot bind " << path;
+    }
+  }
+  ~NotifySocket() { ::close(fd_); }
+  const std::string& path() const { return path_; }
+
+  // The next message, or nothing within timeout.
+  std::optional<std::string> receive(std::chrono::milliseconds timeout) {
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(timeout.count())) <= 0) return std::nullopt;
+    char buf[4096];
+    const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+    if (n < 0) return std::nullopt;
+    return std::string(buf, static_cast<std::size_t>(n));
+  }
+  // Waits for a message that starts with `what`, skipping others, until timeout.
+  bool wait_for(const std::string& what, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return false;
+      const std::optional<std::string> m = receive(left);
+      if (m && m->rfind(what, 0) == 0) return true;
+    }
+  }
+  int count(const std::string& what, std::chrono::milliseconds during) {
+    const auto deadline = std::chrono::steady_clock::now() + during;
+    int n = 0;
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return n;
+      const std::optional<std::string> m = receive(left);
+      if (m && m->rfind(what, 0) == 0) ++n;
+    }
+  }
+  void drain() {
+    while (receive(0ms)) {
+    }
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+// Blocks whoever calls hold() while engaged, until released.
+class Stall {
+ public:
+  void hold() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!engaged_) return;
+    ++entered_;
+    cv_.notify_all();
+    cv_.wait(lock, [&] { return !engaged_; });
+  }
+  void engage() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    engaged_ = true;
+    entered_ = 0;
+  }
+  bool wait_entered(std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] { return entered_ > 0; });
+  }
+  void release() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    engaged_ = false;
+    cv_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool engaged_ = false;
+  int entered_ = 0;
+};
+
+// A fake camera whose trigger hangs while the stall is engaged, as a driver call that never returns.
+class HangingCamera : public FakeCamera {
+ public:
+  HangingCamera(CameraConfig config, Stall& stall) : FakeCamera(std::move(config)), stall_(stall) {}
+  void trigger(TriggerPurpose purpose) override {
+    stall_.hold();
+    FakeCamera::trigger(purpose);
+  }
+
+ private:
+  Stall& stall_;
+};
+
+// systemd's environment for a service with WatchdogSec= (watchdog_usec 0: none asked for).
+class ServiceEnvironment {
+ public:
+  ServiceEnvironment(const std::string& notify_socket, std::chrono::microseconds watchdog) {
+    ::setenv("NOTIFY_SOCKET", notify_socket.c_str(), 1);
+    ::unsetenv("WATCHDOG_PID");
+    if (watchdog.count() > 0) {
+      ::setenv("WATCHDOG_USEC", std::to_string(watchdog.count()).c_str(), 1);
+    } else {
+      ::unsetenv("WATCHDOG_USEC");
+    }
+  }
+  ~ServiceEnvironment() {
+    ::unsetenv("NOTIFY_SOCKET");
+    ::unsetenv("WATCHDOG_USEC");
+  }
+};
+
+// Checks every 0.5 s, with 250 ms for the status reply: quick, and still ample under sanitizers.
+constexpr std::chrono::microseconds kWatchdog = 1500ms;
+constexpr auto kCheckPeriod = 600ms;  // a third of kWatchdog, and some
+
+struct Service {
+  test::ScratchDir dir{"notify"};
+  NotifySocket notify{(dir.path() / "notify").string()};
+  Stall control_stall;
+  Stall camera_stall;
+  std::optional<ServiceEnvironment> env;  // read by every sd_notify(): kept until the watchdog is gone
+  std::unique_ptr<AcquisitionDaemon> daemon;
+  std::thread loop;
+  std::unique_ptr<ServiceWatchdog> watchdog;
+
+  explicit Service(std::chrono::microseconds watchdog_interval = kWatchdog) {
+    const std::vector<std::string> names{"cam1", "cam2"};
+    test::write_recordings(dir.path() / "rec", names, 3, 64, 48);
+    RigConfig rig = test::fake_rig(dir.path() / "rec", names, 64, 48);
+    rig.storage.root = (dir.path() / "sessions").string();
+    rig.daemon.socket = (dir.path() / "acq.sock").string();
+    save_rig_config((dir.path() / "rig.yaml").string(), rig);
+    std::vector<std::unique_ptr<Camera>> cameras;
+    for (const CameraConfig& c : rig.cameras) cameras.push_back(std::make_unique<HangingCamera>(c, camera_stall));
+    DaemonOptions options;
+    options.config_path = (dir.path() / "rig.yaml").string();
+    options.session_dir = (dir.path() / "session").string();
+    options.before_request = [this] { control_stall.hold(); };
+    daemon = std::make_unique<AcquisitionDaemon>(options, std::move(cameras));
+    env.emplace(notify.path(), watchdog_interval);
+    watchdog = std::make_unique<ServiceWatchdog>(*daemon);
+    loop = std::thread([this] { daemon->run(); });
+  }
+  ~Service() {
+    control_stall.release();
+    camera_stall.release();
+    watchdog.reset();
+    daemon->request_stop();
+    loop.join();
+  }
+};
+
+TEST(ServiceWatchdogTest, ReadyOnceTheSocketIsUpThenPingsWhileTheDaemonMakesProgress) {
+  Service service;
+  const std::optional<std::string> first = service.notify.receive(5000ms);
+  ASSERT_TRUE(first.has_value()) << "no READY=1";
+  EXPECT_THAT(*first, StartsWith("READY=1"));
+  EXPECT_THAT(*first, HasSubstr(service.daemon->socket_path()));
+  // Ready means a client gets answers now.
+  EXPECT_EQ(probe_control_socket(service.daemon->socket_path(), 5000ms), "");
+  EXPECT_EQ(service.watchdog->interval(), kWatchdog);
+  // A check every 0.5 s: 6 pings in 3 s, at least 3 on a loaded host.
+  EXPECT_GE(service.notify.count("WATCHDOG=1", 3000ms), 3);
+  service.watchdog.reset();
+  EXPECT_TRUE(service.notify.wait_for("STOPPING=1", 2000ms));
+}
+
+TEST(ServiceWatchdogTest, NoPingsWhileTheControlLoopIsStalledAndPingsAgainAfter) {
+  Service service;
+  ASSERT_TRUE(service.notify.wait_for("WATCHDOG=1", 5000ms));
+  // The watchdog's own status request is what runs into the stall.
+  service.control_stall.engage();
+  ASSERT_TRUE(service.control_stall.wait_entered(5000ms)) << "no request reached the control loop";
+  std::this_thread::sleep_for(kCheckPeriod);  // a check under way when the stall began may still ping
+  service.notify.drain();
+  EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while the control loop was stalled";
+  service.control_stall.release();
+  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 3000ms)) << "no ping after the control loop went on";
+}
+
+TEST(ServiceWatchdogTest, NoPingsWhileACameraCallHangsAndPingsAgainAfter) {
+  Service service;
+  ASSERT_TRUE(service.notify.wait_for("WATCHDOG=1", 5000ms));
+  // The preview pump triggers each camera for its board detection (2 Hz): it hangs in there,
+  // holding the cameras; the control loop still answers status.
+  service.camera_stall.engage();
+  ASSERT_TRUE(service.camera_stall.wait_entered(5000ms)) << "no camera was triggered";
+  std::this_thread::sleep_for(kCheckPeriod);  // a check under way when the stall began may still ping
+  service.notify.drain();
+  EXPECT_EQ(probe_control_socket(service.daemon->socket_path(), 5000ms), "");
+  EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while a camera call hung";
+  service.camera_stall.release();
+  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 3000ms)) << "no ping after the camera call returned";
+}
+
+TEST(ServiceWatchdogTest, ReadyButNoPingsWhenSystemdAsksForNoWatchdog) {
+  Service service(std::chrono::microseconds(0));
+  EXPECT_TRUE(service.notify.wait_for("READY=1", 5000ms));
+  EXPECT_EQ(service.watchdog->interval().count(), 0);
+  EXPECT_EQ(service.notify.count("WATCHDOG=1", 1000ms), 0);
+}
+
+TEST(ProbeControlSocketTest, NamesWhyThereIsNoAnswer) {
+  test::ScratchDir dir("probe");
+  EXPECT_THAT(probe_control_socket((dir.path() / "none.sock").string(), 200ms), HasSubstr("connect"));
+  // A listening socket whose owner never accepts: the connection is queued, no reply comes.
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  const std::string path = (dir.path() / "mute.sock").string();
+  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
+  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(fd, 4), 0);
+  EXPECT_THAT(probe_control_socket(path, 200ms), HasSubstr("no reply within 200 ms"));
+  ::close(fd);
+}
+
+}  // namespace
+}  // namespace rigcal

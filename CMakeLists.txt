@@ -38,3 +38,6 @@ endif()
 if(RIGCAL_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# Install rules for what is not a target (udev, systemd, sysctl, docs) and the Debian package.
+include(RigcalPackage)

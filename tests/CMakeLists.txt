@@ -1,7 +1,7 @@
 # One GoogleTest executable per tested concept, named after it, registered with ctest.
 # Labels: "unit" (fast, no processes or network: `ctest -L unit`), "integration" (processes,
-# sockets, emulators), "slow"; plus the module (calib, acquire, app) so the sanitizer build can
-# pick the calib and acquire suites.
+# sockets, emulators), "slow"; plus the module (calib, acquire, app, package) so the sanitizer
+# build can pick the calib and acquire suites.
 function(rigcal_add_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -19,6 +19,7 @@ endfunction()
 add_subdirectory(calib)
 add_subdirectory(acquire)
 add_subdirectory(system)
+add_subdirectory(package)
 if(RIGCAL_BUILD_APP)
   add_subdirectory(app)
 endif()

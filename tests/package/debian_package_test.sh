@@ -1,0 +1,121 @@
+#!/usr/bin/env bash
+# The Debian package built from this build directory (scripts/package): its name and version, its
+# contents (every tool, the udev rule, the systemd unit, the sysctl file, docs), its maintainer
+# scripts, lintian with no error, and the extracted package itself: every tool's --version, the
+# unit through systemd-analyze verify, and the fake-rig demo's calibration step run with the
+# extracted rigcal-run on a session rendered by the extracted rigcal-sim.
+#
+#   debian_package_test.sh SOURCE_DIR BUILD_DIR VERSION TOOL...
+set -euo pipefail
+src=$1 build=$2 version=$3
+shift 3
+tools=("$@")
+work=$(mktemp -d "${TMPDIR:-/tmp}/rigcal-package-XXXXXX")
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+step() { echo "== $*"; }
+seconds() { echo "$(( $(date +%s%N) / 1000000 ))"; }
+
+step "scripts/package $build"
+t0=$(seconds)
+deb=$("$src/scripts/package" "$build" "$work/out" | tail -n 1)
+echo "built $(basename "$deb") in $(( ($(seconds) - t0) / 1000 )) s"
+arch=$(dpkg --print-architecture)
+[ "$(basename "$deb")" = "rigcal_${version}_${arch}.deb" ] || fail "package file name $(basename "$deb")"
+[ "$(dpkg-deb -f "$deb" Package)" = rigcal ] || fail "Package: $(dpkg-deb -f "$deb" Package)"
+[ "$(dpkg-deb -f "$deb" Version)" = "$version" ] || fail "Version: $(dpkg-deb -f "$deb" Version), project() says $version"
+depends=$(dpkg-deb -f "$deb" Depends)
+echo "Depends: $depends"
+# dpkg-shlibdeps' libraries (libc6 is in every one) beside the postinst's adduser.
+for dep in adduser libc6 libaravis-0.8-0 libopencv-core406 libsystemd0; do
+  grep -Eq "(^|, )$dep( |,|$)" <<< "$depends" || fail "Depends lacks $dep"
+done
+
+step "dpkg-deb -c"
+dpkg-deb -c "$deb" > "$work/contents"
+paths=$(awk '{print $6}' "$work/contents")
+expect_file() {
+  local path=$1 mode=$2
+  local line
+  line=$(awk -v p="$path" '$6 == p' "$work/contents")
+  [ -n "$line" ] || { fail "$path is not in the package"; return; }
+  [ "${line%% *}" = "$mode" ] || fail "$path has mode ${line%% *}, not $mode"
+  grep -q ' root/root ' <<< "$line" || fail "$path is not owned by root/root"
+}
+for tool in "${tools[@]}"; do expect_file "./usr/bin/$tool" -rwxr-xr-x; done
+shipped_tools=$(grep '^\./usr/bin/.' <<< "$paths" | sed 's|^\./usr/bin/||' | sort | tr '\n' ' ')
+wanted_tools=$(printf '%s\n' "${tools[@]}" | sort | tr '\n' ' ')
+[ "$shipped_tools" = "$wanted_tools" ] || fail "usr/bin holds [$shipped_tools], the build has [$wanted_tools]"
+for f in ./usr/lib/udev/rules.d/70-rigcal-basler-usb.rules ./usr/lib/systemd/system/rigcal-acquire.service \
+         ./usr/lib/sysctl.d/60-rigcal-gige.conf ./usr/lib/modprobe.d/rigcal-usbfs.conf \
+         ./usr/share/doc/rigcal/copyright ./usr/share/doc/rigcal/changelog.gz ./usr/share/doc/rigcal/README.md \
+         ./usr/share/doc/rigcal/docs/daemon.md ./usr/share/doc/rigcal/docs/install.md \
+         ./usr/share/doc/rigcal/examples/paper-rig.yaml; do
+  expect_file "$f" -rw-r--r--
+done
+dpkg-deb -e "$deb" "$work/control"
+for script in postinst prerm postrm; do
+  [ -x "$work/control/$script" ] || fail "maintainer script $script missing or not executable"
+  sh -n "$work/control/$script" || fail "maintainer script $script does not parse"
+done
+
+step "lintian"
+t0=$(seconds)
+status=0
+lintian --fail-on error --display-info "$deb" > "$work/lintian.txt" 2>&1 || status=$?
+echo "lintian: $(grep -c '^E:' "$work/lintian.txt" || true) errors, $(grep -c '^W:' "$work/lintian.txt" || true) warnings," \
+  "$(grep -c '^I:' "$work/lintian.txt" || true) notes in $(( ($(seconds) - t0) / 1000 )) s"
+sed 's/^/  /' "$work/lintian.txt"
+[ "$status" -eq 0 ] || fail "lintian exit status $status"
+
+step "dpkg-deb -x; --version of every tool"
+dpkg-deb -x "$deb" "$work/root"
+bin=$work/root/usr/bin
+for tool in "${tools[@]}"; do
+  out=$("$bin/$tool" --version 2>&1) || fail "$tool --version: exit status $?"
+  [ "$out" = "$tool $version" ] || fail "$tool --version printed '$out', not '$tool $version'"
+done
+
+step "systemd-analyze verify"
+if command -v systemd-analyze > /dev/null; then
+  # The extracted unit, its ExecStart= pointed at the extracted binary (verify checks that it is
+  # executable); it prints unknown or misspelt settings but exits 0 on them: any output fails.
+  unit=$work/root/usr/lib/systemd/system/rigcal-acquire.service
+  mkdir -p "$work/verify"
+  sed "s|^ExecStart=/usr/bin/rigcal-acquire |ExecStart=$bin/rigcal-acquire |" "$unit" > "$work/verify/rigcal-acquire.service"
+  grep -q "^ExecStart=$bin/rigcal-acquire " "$work/verify/rigcal-acquire.service" ||
+    fail "the unit's ExecStart= does not start /usr/bin/rigcal-acquire"
+  status=0
+  systemd-analyze verify "$work/verify/rigcal-acquire.service" > "$work/verify.txt" 2>&1 || status=$?
+  if [ "$status" -ne 0 ] || [ -s "$work/verify.txt" ]; then
+    fail "systemd-analyze verify (exit status $status): $(cat "$work/verify.txt")"
+  else
+    echo "accepted"
+  fi
+else
+  echo "skipped: systemd-analyze is not installed (Debian package systemd)"
+fi
+
+step "the demo's calibration step with the extracted rigcal-run"
+# scripts/demo's step 3 (rigcal-run SESSION --out DIR --truth truth.yaml) on a session of the
+# packaged example rig, rendered with fewer sets than the demo's: rendering is most of the time.
+examples=$work/root/usr/share/doc/rigcal/examples
+"$bin/rigcal-sim" render --rig "$examples/paper-rig.yaml" --out "$work/session" --sets 8 --intrinsic-sets 4 \
+  --seed 1 --truth "$work/truth.yaml" > "$work/sim.log" 2>&1 || { cat "$work/sim.log"; fail "rigcal-sim render"; }
+t0=$(seconds)
+status=0
+"$bin/rigcal-run" "$work/session" --out "$work/calibration" --truth "$work/truth.yaml" > "$work/run.log" 2>&1 || status=$?
+cat "$work/run.log"
+echo "rigcal-run: exit status $status after $(( ($(seconds) - t0) / 1000 )) s"
+[ "$status" -eq 0 ] || fail "rigcal-run exit status $status"
+# The one version, recorded by the extracted tools in the files they wrote.
+for f in "$work/session/session.yaml" "$work/calibration/calibration.yaml"; do
+  grep -Eq "^ *rigcal_version: \"?$version\"?$" "$f" || fail "$f does not record rigcal_version $version"
+done
+
+if [ "$failures" -gt 0 ]; then
+  echo "$failures failures" >&2
+  exit 1
+fi
+echo "all checks passed"

@@ -6,6 +6,7 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -79,8 +80,10 @@ std::string probe_control_socket(const std::string& socket_path, std::chrono::mi
     buffer.append(chunk, static_cast<std::size_t>(n));
     const std::size_t nl = buffer.find('\n');
     if (nl == std::string::npos) continue;
+    // An error reply (too many clients, out of descriptors) comes from a running loop as well:
+    // clients crowding the daemon must not get it restarted.
     const nlohmann::json reply = nlohmann::json::parse(buffer.substr(0, nl), nullptr, false);
-    if (reply.is_object() && reply.value("ok", false)) return "";
+    if (reply.is_object() && reply.contains("ok")) return "";
     return "unexpected reply: " + buffer.substr(0, std::min<std::size_t>(nl, 200));
   }
 }

@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -233,6 +234,26 @@ TEST(ServiceWatchdogTest, NoPingsWhileACameraCallHangsAndPingsAgainAfter) {
   EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while a camera call hung";
   service.camera_stall.release();
   EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 3000ms)) << "no ping after the camera call returned";
+}
+
+// 64 idle clients hold every connection slot: the probe is refused with an error line, which a
+// running loop writes; crowding the daemon must not get it restarted.
+TEST(ServiceWatchdogTest, PingsWhileClientsHoldEveryConnectionSlot) {
+  Service service;
+  ASSERT_TRUE(service.notify.wait_for("WATCHDOG=1", 5000ms));
+  std::vector<int> clients;
+  for (int i = 0; i < 64; ++i) {
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", service.daemon->socket_path().c_str());
+    ASSERT_EQ(::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
+    clients.push_back(fd);
+  }
+  std::this_thread::sleep_for(kCheckPeriod);
+  service.notify.drain();
+  EXPECT_GE(service.notify.count("WATCHDOG=1", 2000ms), 2);
+  for (int fd : clients) ::close(fd);
 }
 
 TEST(ServiceWatchdogTest, ReadyButNoPingsWhenSystemdAsksForNoWatchdog) {

@@ -17,8 +17,8 @@
 
 namespace rigcal {
 
-// Empty when the control loop behind socket_path answers {"cmd":"status"} within timeout,
-// otherwise what went wrong ("no reply within 250 ms", "connect: ...").
+// Empty when the control loop behind socket_path replies to {"cmd":"status"} within timeout (an
+// error reply counts: the loop runs), otherwise what went wrong ("no reply within 250 ms", ...).
 std::string probe_control_socket(const std::string& socket_path, std::chrono::milliseconds timeout);
 
 class ServiceWatchdog {

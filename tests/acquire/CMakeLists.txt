@@ -33,6 +33,8 @@ rigcal_add_test(daemon_faults_test SOURCES daemon_faults_test.cc
 # The daemon's READY=1 and watchdog pings through a fake NOTIFY_SOCKET, with its loops stalled by test hooks.
 rigcal_add_test(service_notify_test SOURCES service_notify_test.cc
   LIBS rigcal_acquire_service LABELS "acquire;integration")
+target_compile_definitions(service_notify_test PRIVATE RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>")
+add_dependencies(service_notify_test rigcal-acquire)
 # The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
 rigcal_add_test(daemon_soak_test SOURCES daemon_soak_test.cc
   LIBS rigcal_acquire_daemon opencv_imgcodecs opencv_imgproc LABELS "acquire;integration")

@@ -23,6 +23,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "daemon_process.h"
 #include "opencv_threads.h"
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/acquire/service_notify.h"
@@ -261,6 +262,33 @@ TEST(ServiceWatchdogTest, ReadyButNoPingsWhenSystemdAsksForNoWatchdog) {
   EXPECT_TRUE(service.notify.wait_for("READY=1", 5000ms));
   EXPECT_EQ(service.watchdog->interval().count(), 0);
   EXPECT_EQ(service.notify.count("WATCHDOG=1", 1000ms), 0);
+}
+
+// The binary as systemd runs it: main() wires the watchdog in.
+TEST(RigcalAcquireServiceTest, TellsSystemdReadyPingsAndStopping) {
+  test::ScratchDir dir("notify-bin");
+  NotifySocket notify((dir.path() / "notify").string());
+  const std::vector<std::string> names{"cam1", "cam2"};
+  test::write_recordings(dir.path() / "rec", names, 3, 64, 48);
+  RigConfig rig = test::fake_rig(dir.path() / "rec", names, 64, 48);
+  rig.storage.root = (dir.path() / "sessions").string();
+  rig.daemon.socket = (dir.path() / "acq.sock").string();
+  save_rig_config((dir.path() / "rig.yaml").string(), rig);
+  pid_t pid = -1;
+  {
+    const ServiceEnvironment env(notify.path(), kWatchdog);  // inherited by the child
+    pid = test::spawn({RIGCAL_ACQUIRE_BIN, "--config", (dir.path() / "rig.yaml").string()},
+                      (dir.path() / "acquire.log").string());
+  }
+  ASSERT_GT(pid, 0);
+  EXPECT_TRUE(notify.wait_for("READY=1", 60000ms)) << test::slurp((dir.path() / "acquire.log").string());
+  EXPECT_EQ(probe_control_socket(rig.daemon.socket, 5000ms), "");
+  EXPECT_TRUE(notify.wait_for("WATCHDOG=1", 5000ms));
+  ::kill(pid, SIGTERM);
+  EXPECT_TRUE(notify.wait_for("STOPPING=1", 30000ms));
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << test::slurp((dir.path() / "acquire.log").string());
 }
 
 TEST(ProbeControlSocketTest, NamesWhyThereIsNoAnswer) {

@@ -266,6 +266,10 @@ TEST(ServiceWatchdogTest, ReadyButNoPingsWhenSystemdAsksForNoWatchdog) {
 
 // The binary as systemd runs it: main() wires the watchdog in.
 TEST(RigcalAcquireServiceTest, TellsSystemdReadyPingsAndStopping) {
+#if defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the binary's start-up doctor runs Aravis' discovery threads, which TSan cannot see into; "
+                  "the in-process tests above cover the watchdog's threads";
+#endif
   test::ScratchDir dir("notify-bin");
   NotifySocket notify((dir.path() / "notify").string());
   const std::vector<std::string> names{"cam1", "cam2"};

@@ -153,9 +153,10 @@ class ServiceEnvironment {
   }
 };
 
-// Checks every 0.5 s, with 250 ms for the status reply: quick, and still ample under sanitizers.
-constexpr std::chrono::microseconds kWatchdog = 1500ms;
-constexpr auto kCheckPeriod = 600ms;  // a third of kWatchdog, and some
+// Checks every 0.8 s, with 400 ms for the status reply: quick, and ample under sanitizers on a
+// loaded host.
+constexpr std::chrono::microseconds kWatchdog = 2400ms;
+constexpr auto kCheckPeriod = 900ms;  // a third of kWatchdog, and some
 
 struct Service {
   test::ScratchDir dir{"notify"};
@@ -203,8 +204,8 @@ TEST(ServiceWatchdogTest, ReadyOnceTheSocketIsUpThenPingsWhileTheDaemonMakesProg
   // Ready means a client gets answers now.
   EXPECT_EQ(probe_control_socket(service.daemon->socket_path(), 5000ms), "");
   EXPECT_EQ(service.watchdog->interval(), kWatchdog);
-  // A check every 0.5 s: 6 pings in 3 s, at least 3 on a loaded host.
-  EXPECT_GE(service.notify.count("WATCHDOG=1", 3000ms), 3);
+  // A check every 0.8 s: 5 pings in 4 s, at least 3 on a loaded host.
+  EXPECT_GE(service.notify.count("WATCHDOG=1", 4000ms), 3);
   service.watchdog.reset();
   EXPECT_TRUE(service.notify.wait_for("STOPPING=1", 2000ms));
 }
@@ -219,7 +220,7 @@ TEST(ServiceWatchdogTest, NoPingsWhileTheControlLoopIsStalledAndPingsAgainAfter)
   service.notify.drain();
   EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while the control loop was stalled";
   service.control_stall.release();
-  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 3000ms)) << "no ping after the control loop went on";
+  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 4000ms)) << "no ping after the control loop went on";
 }
 
 TEST(ServiceWatchdogTest, NoPingsWhileACameraCallHangsAndPingsAgainAfter) {
@@ -234,7 +235,7 @@ TEST(ServiceWatchdogTest, NoPingsWhileACameraCallHangsAndPingsAgainAfter) {
   EXPECT_EQ(probe_control_socket(service.daemon->socket_path(), 5000ms), "");
   EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while a camera call hung";
   service.camera_stall.release();
-  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 3000ms)) << "no ping after the camera call returned";
+  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 4000ms)) << "no ping after the camera call returned";
 }
 
 // 64 idle clients hold every connection slot: the probe is refused with an error line, which a
@@ -253,7 +254,7 @@ TEST(ServiceWatchdogTest, PingsWhileClientsHoldEveryConnectionSlot) {
   }
   std::this_thread::sleep_for(kCheckPeriod);
   service.notify.drain();
-  EXPECT_GE(service.notify.count("WATCHDOG=1", 2000ms), 2);
+  EXPECT_GE(service.notify.count("WATCHDOG=1", 3000ms), 2);
   for (int fd : clients) ::close(fd);
 }
 

@@ -6,9 +6,12 @@
 
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/doctor.h"
+#include "rigcal/acquire/service_notify.h"
+#include "rigcal/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-acquire: owns the rig's cameras, captures sets on request (docs/protocol.md)"};
+  app.set_version_flag("--version", std::string("rigcal-acquire ") + rigcal::kVersion);
   rigcal::DaemonOptions options;
   app.add_option("--config", options.config_path, "rig.yaml")->required();
   app.add_option("--session", options.session_dir,
@@ -32,6 +35,7 @@ int main(int argc, char** argv) {
   rigcal::log_startup_doctor(options.config_path, options.socket_path, options.session_dir);
   try {
     rigcal::AcquisitionDaemon daemon(options);
+    const rigcal::ServiceWatchdog watchdog(daemon);  // READY=1: the socket is bound
     rigcal::run_with_signals(daemon);
   } catch (const rigcal::DaemonError& e) {
     spdlog::error("{}", e.what());

@@ -6,9 +6,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
-#include <future>
+#include <fstream>
 #include <sstream>
 #include <system_error>
 
@@ -145,6 +146,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   }
   for (const auto& c : rig_.cameras) names_.push_back(c.name);
 
+  board_checks_ = std::make_unique<WorkerPool>(rig_.cameras.size());
   capture_ = cameras.empty() ? std::make_unique<RigCapture>(rig_) : std::make_unique<RigCapture>(rig_, std::move(cameras));
   try {
     capture_->open();
@@ -186,17 +188,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
     capture_->close();
     throw DaemonError(std::string("cannot open the session: ") + e.what());
   }
-  for (int id : store_->set_ids()) {
-    SetRecord rec;
-    try {
-      rec = load_set_record(store_->dir() + "/sets/" + set_dir_name(id));
-    } catch (const std::exception& e) {
-      spdlog::warn("set {}: {}", id, e.what());
-    }
-    rec.id = id;
-    sets_[id] = std::move(rec);
-  }
-  load_quality();
+  load_sets();
 
   spdlog::info("rig {}: {} cameras open; session {} (next set {}); listening on {}", rig_.name, rig_.cameras.size(),
                store_->dir(), store_->next_set_id(), server_->path());
@@ -409,44 +401,25 @@ json AcquisitionDaemon::cameras_reply() {
 }
 
 json AcquisitionDaemon::list_sets_reply(int offset, int limit) {
-  json sets = json::array();
   std::lock_guard<std::mutex> lock(state_mutex_);
-  auto first = sets_.begin();
-  std::advance(first, std::min<std::size_t>(static_cast<std::size_t>(offset), sets_.size()));
-  int taken = 0;
-  for (auto it = first; it != sets_.end() && taken < limit; ++it, ++taken) {
-    const auto& [id, rec] = *it;
-    const json* quality = nullptr;
-    if (auto q = quality_.find(std::to_string(id)); q != quality_.end()) quality = &*q;
-    json frames = json::array();
-    for (const FrameRecord& f : rec.frames) {
-      json q = nullptr;
-      if (quality && quality->contains(f.camera)) q = (*quality)[f.camera];
-      frames.push_back({{"camera", f.camera}, {"file", f.file}, {"status", f.status}, {"quality", q}});
-    }
-    sets.push_back({{"id", id},
-                    {"kind", to_string(rec.kind)},
-                    {"camera", rec.camera},
-                    {"created", rec.created},
-                    {"spread_ms", rec.spread_ms},
-                    {"frames", frames}});
-  }
-  return json{{"next_set_id", store_->next_set_id()}, {"total", sets_.size()}, {"offset", offset}, {"sets", sets}};
+  return json{{"next_set_id", store_->next_set_id()},
+              {"total", sets_.size()},
+              {"offset", offset},
+              {"sets", sets_.page(static_cast<std::size_t>(offset), static_cast<std::size_t>(limit))}};
 }
 
 json AcquisitionDaemon::delete_set(const Request& req) {
-  SetRecord rec;
+  json set;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    auto it = sets_.find(req.set_id);
-    if (it == sets_.end()) {
+    if (!sets_.contains(req.set_id)) {
       std::string range = sets_.empty() ? "the session has no sets"
-                                        : "ids are " + std::to_string(sets_.begin()->first) + ".." +
-                                              std::to_string(sets_.rbegin()->first);
+                                        : "ids are " + std::to_string(sets_.first_id()) + ".." +
+                                              std::to_string(sets_.last_id());
       return error_reply(req.id, "no set " + std::to_string(req.set_id) + " in this session (" + range +
                                      "; deleted sets are in trash/)");
     }
-    rec = it->second;
+    set = sets_.entry(req.set_id);
   }
   try {
     store_->delete_set(req.set_id);
@@ -463,8 +436,8 @@ json AcquisitionDaemon::delete_set(const Request& req) {
   broadcast_event({{"event", "sets"},
                    {"action", "deleted"},
                    {"set", req.set_id},
-                   {"kind", to_string(rec.kind)},
-                   {"camera", rec.camera},
+                   {"kind", set["kind"]},
+                   {"camera", set["camera"]},
                    {"next_set_id", store_->next_set_id()},
                    {"sets", count}});
   return ok_reply(req.id, {{"set", req.set_id}, {"moved_to", "trash/" + set_dir_name(req.set_id)}});
@@ -635,16 +608,14 @@ json AcquisitionDaemon::capture(const Request& req) {
     return error_reply(req.id, "capture failed: " + set.reason + "; nothing stored");
   }
 
-  // The board check: rigcal-run's detection of each captured frame.
-  std::vector<std::future<Sighting>> futures;
-  for (const Frame& f : set.frames) {
-    futures.push_back(std::async(std::launch::async, [this, &f, global] { return detect(f, global); }));
-  }
+  // The board check: rigcal-run's detection of each captured frame, all frames at once.
+  std::vector<Sighting> sightings(set.frames.size());
+  board_checks_->run(set.frames.size(), [&](std::size_t k) { sightings[k] = detect(set.frames[k], global); });
   json frame_quality = json::object();
   std::vector<std::string> blind;
   const int expected = rig_.board.cols * rig_.board.rows;
   for (std::size_t k = 0; k < set.frames.size(); ++k) {
-    const Sighting s = futures[k].get();
+    const Sighting& s = sightings[k];
     frame_quality[set.frames[k].camera] = sighting_quality(s, expected);
     if (!s.detection.found) {
       blind.push_back("camera " + set.frames[k].camera + " does not see the whole board: " +
@@ -679,12 +650,14 @@ json AcquisitionDaemon::capture(const Request& req) {
   }
   rec.id = id;
   std::size_t count = 0;
+  json entry;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    sets_[id] = rec;
+    sets_.put(rec, frame_quality);
+    entry = sets_.entry(id);
     count = sets_.size();
   }
-  remember_quality(id, frame_quality);
+  record_quality(id, frame_quality);
   auto ms = [](Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
   spdlog::info("set {} ({}{}) committed, spread {:.2f} ms; capture {:.0f} ms, board check {:.0f} ms, write {:.0f} ms", id,
                to_string(rec.kind), rec.camera.empty() ? "" : " " + rec.camera, set.spread_ms, ms(t_captured - t_start),
@@ -696,19 +669,8 @@ json AcquisitionDaemon::capture(const Request& req) {
                    {"camera", rec.camera},
                    {"next_set_id", store_->next_set_id()},
                    {"sets", count}});
-  json frames = json::array();
-  for (const FrameRecord& f : rec.frames) {
-    frames.push_back({{"camera", f.camera}, {"file", f.file}, {"status", f.status},
-                      {"quality", frame_quality.value(f.camera, json(nullptr))}});
-  }
-  json reply = {{"set",
-                 {{"id", id},
-                  {"kind", to_string(rec.kind)},
-                  {"camera", rec.camera},
-                  {"created", rec.created},
-                  {"spread_ms", set.spread_ms},
-                  {"frames", frames}}},
-                {"durable", not_durable.empty()}};
+  // The set as list_sets shows it.
+  json reply = {{"set", std::move(entry)}, {"durable", not_durable.empty()}};
   if (!not_durable.empty()) reply["warning"] = not_durable + " (it may be lost if the host loses power now)";
   return ok_reply(req.id, std::move(reply));
 }
@@ -1071,15 +1033,11 @@ void AcquisitionDaemon::pump() {
   }
 }
 
-// ---- quality cache --------------------------------------------------------------------------
+// ---- the sets' index ------------------------------------------------------------------------
 
 // SESSION/quality.jsonl: one line per set ({"set":ID,"frames":{...}}), appended and synced, so
 // that the cost per set does not grow with the session. The last line for an id wins.
-void AcquisitionDaemon::remember_quality(int id, const json& frames) {
-  {
-    std::lock_guard<std::mutex> lock(state_mutex_);
-    quality_[std::to_string(id)] = frames;
-  }
+void AcquisitionDaemon::record_quality(int id, const json& frames) {
   const std::string path = store_->dir() + "/quality.jsonl";
   try {
     append_line_synced(path, to_line(json{{"set", id}, {"frames", frames}}));
@@ -1088,26 +1046,38 @@ void AcquisitionDaemon::remember_quality(int id, const json& frames) {
   }
 }
 
-void AcquisitionDaemon::load_quality() {
+// Every set.yaml of the session, then the board checks the daemons that captured them recorded.
+void AcquisitionDaemon::load_sets() {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  for (int id : store_->set_ids()) {
+    SetRecord rec;
+    try {
+      rec = load_set_record(store_->dir() + "/sets/" + set_dir_name(id));
+    } catch (const std::exception& e) {
+      spdlog::warn("set {}: {}", id, e.what());
+    }
+    rec.id = id;
+    sets_.put(rec);
+  }
   // Sessions of older daemons kept one object rewritten whole: read it first, the log overrides.
   try {
-    json q = json::parse(read_file(store_->dir() + "/quality.json"));
-    if (q.is_object()) quality_ = std::move(q);
+    const json q = json::parse(read_file(store_->dir() + "/quality.json"));
+    if (q.is_object()) {
+      for (const auto& [key, frames] : q.items()) {
+        int id = 0;
+        const auto [end, error] = std::from_chars(key.data(), key.data() + key.size(), id);
+        if (error == std::errc() && end == key.data() + key.size()) sets_.set_quality(id, frames);
+      }
+    }
   } catch (const std::exception&) {
     // none: a session of this daemon, or a new one
   }
-  std::string text;
-  try {
-    text = read_file(store_->dir() + "/quality.jsonl");
-  } catch (const std::exception&) {
-    return;  // no set recorded yet
-  }
-  std::istringstream lines(text);
-  for (std::string line; std::getline(lines, line);) {
+  std::ifstream log(store_->dir() + "/quality.jsonl");
+  for (std::string line; std::getline(log, line);) {
     // A line cut by a crash mid-append is not JSON: that set's quality is simply unknown.
     const json entry = json::parse(line, nullptr, false);
     if (entry.is_object() && entry.contains("set") && entry["set"].is_number_integer() && entry.contains("frames")) {
-      quality_[std::to_string(entry["set"].get<int>())] = entry["frames"];
+      sets_.set_quality(entry["set"].get<int>(), entry["frames"]);
     }
   }
 }

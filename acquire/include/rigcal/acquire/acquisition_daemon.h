@@ -6,8 +6,9 @@
 // Threads: the server loop (run(), answers quick commands inline from published state, never
 // waiting on a camera), one capture worker (one set at a time, so that status and previews go on
 // while a set is taken), the preview pump (previews of the connected cameras), the reconnect
-// worker (lost cameras, outside rig_mutex_) and the preview detector (the latest frame of each
-// camera). Every use of a connected camera holds rig_mutex_; the pump yields to a waiting capture.
+// worker (lost cameras, outside rig_mutex_), the preview detector (the latest frame of each
+// camera) and the board check's pool (the frames of a captured set). Every use of a connected
+// camera holds rig_mutex_; the pump yields to a waiting capture.
 
 #include <atomic>
 #include <condition_variable>
@@ -30,6 +31,8 @@
 #include "rigcal/acquire/control_server.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
+#include "rigcal/acquire/set_index.h"
+#include "rigcal/acquire/worker_pool.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/rig_config.h"
 
@@ -143,8 +146,8 @@ class AcquisitionDaemon {
   void broadcast_event(const nlohmann::json& event);
   Sighting detect(const Frame& frame, bool global) const;
   void apply_feature(std::size_t index, Feature feature, double value, double* read_back);
-  void remember_quality(int id, const nlohmann::json& frames);
-  void load_quality();
+  void record_quality(int id, const nlohmann::json& frames);
+  void load_sets();
 
   DaemonOptions options_;
   RigConfig rig_;
@@ -152,13 +155,13 @@ class AcquisitionDaemon {
   std::unique_ptr<RigCapture> capture_;
   std::unique_ptr<SessionStore> store_;
   std::unique_ptr<ControlServer> server_;
+  std::unique_ptr<WorkerPool> board_checks_;  // one thread a camera, for the frames of a set
 
   std::mutex rig_mutex_;                 // every use of the cameras
   std::atomic<int> captures_waiting_{0};  // the pump yields while > 0
-  mutable std::mutex state_mutex_;       // cameras_, sets_, quality_
+  mutable std::mutex state_mutex_;       // cameras_, sets_
   std::vector<CameraState> cameras_;
-  std::map<int, SetRecord> sets_;
-  nlohmann::json quality_ = nlohmann::json::object();  // set id (string) -> frames quality
+  SetIndex sets_;                        // what list_sets shows, with each frame's board check
 
   std::mutex subs_mutex_;
   std::map<ClientId, Subscription> subs_;

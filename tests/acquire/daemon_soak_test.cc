@@ -1,9 +1,9 @@
 // A long session through the daemon: sets captured through four fake cameras with dropped and
 // late frames, lost triggers and one camera lost and back every 200 sets. Nothing lost or
-// half-written, ids
-// contiguous, descriptors and memory flat, list_sets and status as fast at the end as at the
-// start. RIGCAL_SOAK_SETS sets the length (default 100, the reduced variant of the normal pass;
-// daemon_soak_long_test runs 2000).
+// half-written, ids contiguous (on disk and through list_sets), descriptors and memory flat,
+// list_sets and status as fast at the end as at the start. RIGCAL_SOAK_SETS sets the length
+// (default 100, the reduced variant of the normal pass; daemon_soak_long_test runs 2000: only
+// that one is long enough for a leak of a few kB a set to stand out of the noise).
 
 #include <gtest/gtest.h>
 
@@ -19,6 +19,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "daemon_process.h"
+#include "heap_bytes.h"
 #include "in_process_daemon.h"
 #include "rigcal/calib/session.h"
 
@@ -54,6 +55,22 @@ double rss_mb() {
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
+struct Latency {
+  double median = 0, p99 = 0;
+};
+
+Latency latency(std::vector<double> ms) {
+  std::sort(ms.begin(), ms.end());
+  return {ms[ms.size() / 2], ms[std::min(ms.size() - 1, ms.size() * 99 / 100)]};
+}
+
+// The latencies of a window: status, and list_sets of one page of the same size in every window
+// (the last page, where a reply whose cost grew with the session would show it).
+struct Window {
+  int sets = 0;
+  Latency status, list;
+};
+
 // Flat frames with one distinct row per camera and index: tiny PNGs (thousands of sets stay a
 // few MB on disk) that the board check dismisses at once, so the soak measures the daemon.
 void write_flat_recordings(const fs::path& dir, const std::vector<std::string>& cameras) {
@@ -71,8 +88,7 @@ struct Sample {
   int sets;
   std::size_t fds;
   double rss_mb;
-  double list_ms;
-  double status_ms;
+  double heap_mb;  // allocated and not freed (heap_bytes.h)
 };
 
 TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) {
@@ -109,16 +125,34 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
   });
 
   std::mt19937 rng(2026);
+  const int sample_every = std::max(1, total / 20);
+  const int first_window = std::max(10, total / 10);
+  const int page = std::min(100, first_window);
   std::vector<Sample> samples;
   auto sample = [&](int sets) {
-    const auto t0 = Clock::now();
-    auto list = c.request({{"cmd", "list_sets"}, {"offset", std::max(0, sets - 1000)}});
-    const double list_ms = ms_since(t0);
-    const auto t1 = Clock::now();
-    auto status = c.request({{"cmd", "status"}});
-    const double status_ms = ms_since(t1);
-    ASSERT_TRUE(list && status && (*list)["total"] == sets && (*status)["sets"] == sets);
-    samples.push_back({sets, open_fds(), rss_mb(), list_ms, status_ms});
+    {
+      auto list = c.request({{"cmd", "list_sets"}, {"offset", std::max(0, sets - 100)}, {"limit", 100}});
+      auto status = c.request({{"cmd", "status"}});
+      ASSERT_TRUE(list && status && (*list)["total"] == sets && (*status)["sets"] == sets);
+    }  // the replies are freed before memory is read
+    samples.push_back({sets, open_fds(), rss_mb(), test::heap_in_use_bytes() / (1 << 20)});
+  };
+  std::vector<Window> windows;
+  auto time_window = [&](int sets) {
+    std::vector<double> status_ms, list_ms;
+    for (int k = 0; k < 60; ++k) {
+      const auto t0 = Clock::now();
+      auto status = c.request({{"cmd", "status"}});
+      status_ms.push_back(ms_since(t0));
+      ASSERT_TRUE(status && (*status)["sets"] == sets);
+      if (k % 3 == 0) {
+        const auto t1 = Clock::now();
+        auto list = c.request({{"cmd", "list_sets"}, {"offset", sets - page}, {"limit", page}});
+        list_ms.push_back(ms_since(t1));
+        ASSERT_TRUE(list && (*list)["sets"].size() == static_cast<std::size_t>(page));
+      }
+    }
+    windows.push_back({sets, latency(status_ms), latency(list_ms)});
   };
 
   // One camera lost and back every 200 sets of the full soak (every tenth of a reduced one).
@@ -149,7 +183,9 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
       ++stored;
       ASSERT_EQ((*reply)["set"]["id"], stored) << "ids must be contiguous";
       ASSERT_TRUE((*reply)["durable"].get<bool>());
-      if (stored == 1 || stored % 100 == 0) sample(stored);
+      if (stored == 1 || stored % sample_every == 0) sample(stored);
+      if (stored == first_window) time_window(stored);
+      if (stored == total) time_window(stored);
       continue;
     }
     const std::string error = reply->value("error", "");
@@ -173,9 +209,13 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
               "was lost, %d reconnects, %d lost triggers, %llu resyncs, %d previews)\n",
               stored, elapsed_s, failed, refused, reconnects, lost_triggers,
               static_cast<unsigned long long>(resyncs), previews.load());
-  std::printf("%8s %6s %8s %10s %10s\n", "sets", "fds", "RSS MB", "list ms", "status ms");
-  for (const Sample& s : samples)
-    std::printf("%8d %6zu %8.1f %10.2f %10.2f\n", s.sets, s.fds, s.rss_mb, s.list_ms, s.status_ms);
+  std::printf("%8s %6s %8s %8s\n", "sets", "fds", "RSS MB", "heap MB");
+  for (const Sample& s : samples) std::printf("%8d %6zu %8.1f %8.2f\n", s.sets, s.fds, s.rss_mb, s.heap_mb);
+  for (const Window& w : windows) {
+    std::printf("after %d sets: status median %.2f ms, p99 %.2f ms (60); list_sets of %d sets median %.2f ms, "
+                "p99 %.2f ms (20)\n",
+                w.sets, w.status.median, w.status.p99, page, w.list.median, w.list.p99);
+  }
 
   EXPECT_GT(previews.load(), 0);
   // Each lost trigger is resynchronised (unless a reconnect restarted the ids first).
@@ -186,24 +226,44 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
   if (reconnects > 0) {
     EXPECT_GT(refused, 0);
   }
-  // Flat: over the second half of the run (caches, buffers and the largest list_sets page, which
-  // grows to 1000 sets, settled by then) descriptors do not grow, and memory grows only by the
-  // per-set records kept for list_sets (~7 kB a set: the set and its quality).
-  ASSERT_FALSE(samples.empty());
-  const Sample& settled = samples[samples.size() / 2];
+  // Flat, from a tenth of the run (caches, buffers and arenas settled by then) to its end. The
+  // daemon keeps ~350 bytes a set for list_sets (set_index.h); the SetRecords and quality objects
+  // it kept before took ~4.5 kB a set and a board-check thread per frame leaked 0.8 kB more, which
+  // over the 1800 sets after the baseline of the long soak is 12 MB: heap and RSS would both fail.
+  ASSERT_GE(samples.size(), 3u);
+  const Sample& settled = *std::find_if(samples.begin(), samples.end(), [&](const Sample& s) { return s.sets >= first_window; });
   const Sample& last = samples.back();
+  const int later_sets = last.sets - settled.sets;
   EXPECT_LE(last.fds, samples.front().fds + 4) << "descriptors leak";
-  // A leaked frame per set would be 4 x 19 kB a set.
-  EXPECT_LT(last.rss_mb - settled.rss_mb, 16.0 + 0.012 * (last.sets - settled.sets)) << "memory grows per set";
-  double worst_list = 0, worst_status = 0;
-  for (const Sample& s : samples) {
-    worst_list = std::max(worst_list, s.list_ms);
-    worst_status = std::max(worst_status, s.status_ms);
+  EXPECT_LT(last.heap_mb - settled.heap_mb, 1.0 + 1e-3 * later_sets)
+      << "the heap grows by more than 1 kB a set (" << later_sets << " sets)";
+  // RSS also moves by a few MB as glibc returns the top of its heaps or not; under the sanitizers
+  // it holds their quarantine and shadow: there the heap figure above is the measure.
+  if (!test::kSanitizedHeap) {
+    EXPECT_LT(last.rss_mb - settled.rss_mb, 6.0 + 1e-3 * later_sets) << "RSS grows (" << later_sets << " sets)";
   }
-  // Generous bounds (sanitizers, a loaded host): a reply that grew with the session would not
-  // stay within them; the figures are printed above.
-  EXPECT_LT(worst_list, 2000.0);
-  EXPECT_LT(worst_status, 500.0);
+  // As fast at the end as at the start, as medians (a loaded CI host moves single requests, not the
+  // middle of 60): generous ratios, with a floor of a few ms for sub-millisecond replies. A reply
+  // that read the session from disk or scanned it would grow with it; absolute figures: the bench.
+  ASSERT_EQ(windows.size(), 2u);
+  const Window& early = windows.front();
+  const Window& late = windows.back();
+  EXPECT_LT(late.status.median, 3 * early.status.median + 5.0) << "status slows down as the session grows";
+  EXPECT_LT(late.list.median, 3 * early.list.median + 20.0) << "list_sets slows down as the session grows";
+
+  // list_sets, page after page as a client walks it, lists every set once, in order.
+  int listed = 0;
+  for (int offset = 0;; offset += 1000) {
+    auto page = c.request({{"cmd", "list_sets"}, {"offset", offset}});
+    ASSERT_TRUE(page && page->value("ok", false));
+    ASSERT_EQ((*page)["total"], total);
+    for (const json& set : (*page)["sets"]) {
+      ASSERT_EQ(set["id"], ++listed);
+      ASSERT_EQ(set["frames"].size(), cams.size());
+    }
+    if (offset + static_cast<int>((*page)["sets"].size()) >= total) break;
+  }
+  EXPECT_EQ(listed, total);
 
   d.stop();
   // Every set on disk, whole, contiguous from 1.

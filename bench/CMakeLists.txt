@@ -24,7 +24,7 @@ rigcal_target_defaults(board_detector_bench)
 # rigcal-acquire through rigcal-ctl: trigger-to-committed, preview latency, memory (issue 7).
 add_executable(acquisition_daemon_bench acquisition_daemon_bench.cc)
 target_include_directories(acquisition_daemon_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/acquire)
-target_link_libraries(acquisition_daemon_bench PRIVATE rigcal_calib_formats nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs CLI11::CLI11)
+target_link_libraries(acquisition_daemon_bench PRIVATE rigcal_acquire_daemon rigcal_calib_formats nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs CLI11::CLI11)
 target_compile_definitions(acquisition_daemon_bench PRIVATE
   RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>")
 add_dependencies(acquisition_daemon_bench rigcal-acquire rigcal-ctl)

@@ -1,8 +1,10 @@
 // Figures of rigcal-acquire as operators see it (issue 7): trigger-to-committed time of a global
 // set through rigcal-ctl with 4 fake cameras at 2592x2048, preview latency, and the daemon's
-// resident memory after 200 sets. Runs the real binaries in a scratch directory.
+// resident memory after 200 sets. Runs the real binaries in a scratch directory. Then (issue 15)
+// status latency while one camera is unreachable and retried, with the daemon in this process
+// (fake cameras whose reconnect attempts hold the camera as long as an unanswered one does).
 //
-//   acquisition_daemon_bench [--cameras 4] [--ctl-sets 50] [--sets 200] [--keep]
+//   acquisition_daemon_bench [--cameras 4] [--ctl-sets 50] [--sets 200] [--keep] [--status-only]
 
 #include <algorithm>
 #include <chrono>
@@ -10,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -17,6 +20,7 @@
 
 #include "daemon_process.h"
 #include "drawn_board.h"
+#include "in_process_daemon.h"
 #include "rigcal/calib/rig_config.h"
 
 namespace {
@@ -26,7 +30,7 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 struct Stats {
-  double median = 0, p95 = 0, worst = 0;
+  double median = 0, p95 = 0, p99 = 0, worst = 0;
   std::size_t n = 0;
 };
 
@@ -37,6 +41,7 @@ Stats stats(std::vector<double> v) {
   s.n = v.size();
   s.median = v[v.size() / 2];
   s.p95 = v[std::min(v.size() - 1, v.size() * 95 / 100)];
+  s.p99 = v[std::min(v.size() - 1, v.size() * 99 / 100)];
   s.worst = v.back();
   return s;
 }
@@ -50,6 +55,38 @@ long status_kb(pid_t pid, const std::string& key) {
   return -1;
 }
 
+// status requests 10 ms apart on one connection, while a GUI-like client watches previews of
+// every camera; with retried, camera 2 is unplugged and every reconnect attempt (each 2 s) holds
+// it 1.5 s, as Aravis's discovery and close do for a camera that does not answer.
+Stats status_latency(int n_cameras, int requests, bool retried) {
+  std::vector<std::string> names;
+  for (int k = 0; k < n_cameras; ++k) names.push_back("cam" + std::to_string(k + 1));
+  rigcal::test::InProcessDaemon d(names, {}, [](rigcal::DaemonOptions& o) { o.reconnect_period_s = 2; });
+  rigcal::test::ProtocolClient control, viewer;
+  control.connect(d.socket());
+  viewer.connect(d.socket());
+  viewer.request({{"cmd", "preview"}, {"max_fps", 10}, {"max_width", 648}});
+  if (retried) {
+    d.fakes[1]->set_unreachable_delay(std::chrono::milliseconds(1500));
+    d.fakes[1]->set_plugged(false);
+    for (int k = 0; k < 500; ++k) {
+      auto s = control.request({{"cmd", "status"}});
+      if (s && !(*s)["cameras"][1]["connected"].get<bool>()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  std::vector<double> ms;
+  for (int k = 0; k < requests; ++k) {
+    viewer.read_line(0);  // keep the viewer's socket drained
+    const auto t0 = Clock::now();
+    auto reply = control.request({{"cmd", "status"}}, 60000);
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    if (!reply) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return stats(ms);
+}
+
 std::int64_t realtime_ns() {
   timespec ts{};
   clock_gettime(CLOCK_REALTIME, &ts);
@@ -61,14 +98,25 @@ std::int64_t realtime_ns() {
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-acquire figures: trigger-to-committed through rigcal-ctl, preview latency, memory"};
   int n_cameras = 4, ctl_sets = 50, total_sets = 200, width = 2592, height = 2048;
-  bool keep = false;
+  bool keep = false, status_only = false;
+  int status_requests = 200;
   app.add_option("--cameras", n_cameras)->check(CLI::Range(1, 16));
   app.add_option("--ctl-sets", ctl_sets, "sets timed through rigcal-ctl")->check(CLI::Range(1, 10000));
   app.add_option("--sets", total_sets, "sets in the session when memory is read")->check(CLI::Range(1, 100000));
   app.add_option("--width", width);
   app.add_option("--height", height);
   app.add_flag("--keep", keep, "keep the scratch directory");
+  app.add_option("--status-requests", status_requests, "status requests timed per case")->check(CLI::Range(10, 100000));
+  app.add_flag("--status-only", status_only, "only the status latency with a camera retried");
   CLI11_PARSE(app, argc, argv);
+
+  const Stats calm = status_latency(n_cameras, status_requests, false);
+  const Stats retried = status_latency(n_cameras, status_requests, true);
+  std::printf("status, %d fake cameras previewed at 10 fps, %zu requests 10 ms apart: all connected median %.2f ms, "
+              "p99 %.2f ms, worst %.2f ms; cam2 unreachable and retried every 2 s (1.5 s an attempt) median "
+              "%.2f ms, p99 %.2f ms, worst %.2f ms\n",
+              n_cameras, retried.n, calm.median, calm.p99, calm.worst, retried.median, retried.p99, retried.worst);
+  if (status_only) return 0;
 
   const fs::path dir = fs::temp_directory_path() / ("rigcal-daemon-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);

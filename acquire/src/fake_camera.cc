@@ -68,6 +68,7 @@ FakeCamera::FakeCamera(CameraConfig config)
 }
 
 FakeCamera::~FakeCamera() {
+  hold_reconnects(false);
   close();
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -121,6 +122,13 @@ bool FakeCamera::connected() const {
 
 bool FakeCamera::reconnect() {
   std::unique_lock<std::mutex> lock(mutex_);
+  {
+    std::unique_lock<std::mutex> gate(gate_mutex_);
+    ++reconnects_held_;
+    gate_cv_.notify_all();
+    gate_cv_.wait(gate, [&] { return !hold_reconnects_; });
+    --reconnects_held_;
+  }
   if (!plugged_) {
     if (unreachable_delay_.count() > 0) std::this_thread::sleep_for(unreachable_delay_);
     last_error_ = "fake camera unplugged";
@@ -296,6 +304,17 @@ void FakeCamera::fail_next_configuration(const std::string& message) {
 void FakeCamera::set_unreachable_delay(std::chrono::milliseconds delay) {
   std::lock_guard<std::mutex> lock(mutex_);
   unreachable_delay_ = delay;
+}
+
+void FakeCamera::hold_reconnects(bool hold) {
+  std::lock_guard<std::mutex> gate(gate_mutex_);
+  hold_reconnects_ = hold;
+  gate_cv_.notify_all();
+}
+
+bool FakeCamera::wait_reconnect_held(std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> gate(gate_mutex_);
+  return gate_cv_.wait_for(gate, timeout, [&] { return hold_reconnects_ && reconnects_held_ > 0; });
 }
 
 std::size_t FakeCamera::next_image_index() const {

@@ -15,6 +15,7 @@
 
 #include "daemon_process.h"
 #include "in_process_daemon.h"
+#include "stuck_reconnect.h"
 
 namespace rigcal {
 namespace {
@@ -36,23 +37,24 @@ bool wait_connected(ProtocolClient& client, std::size_t index, bool connected, i
   return false;
 }
 
-TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCameraIsRetried) {
+TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCamerasReconnectIsStuck) {
   test::InProcessDaemon d({"cam0", "cam1", "cam2"}, {}, [](DaemonOptions& o) { o.reconnect_period_s = 0.2; });
   ProtocolClient control;
   ASSERT_TRUE(control.connect(d.socket()));
-  // cam1 becomes unreachable: every reconnect attempt holds it 1.5 s, as Aravis's discovery and
-  // close do for a camera that does not answer.
-  d.fakes[1]->set_unreachable_delay(std::chrono::milliseconds(1500));
   d.fakes[1]->set_plugged(false);
   ASSERT_TRUE(wait_connected(control, 1, false, 5000));
+  // The daemon's next attempt to reach cam1 gets stuck inside the camera, as Aravis's discovery
+  // and close can for seconds. A status or a preview that waited for it (the camera's lock, the
+  // rig-wide lock) would sit until the attempt is let go after 30 s, and the checks below fail.
+  test::StuckReconnect stuck(*d.fakes[1], std::chrono::seconds(30));
+  ASSERT_TRUE(stuck.attempt_held(std::chrono::seconds(5)));
 
   ProtocolClient viewer;
   ASSERT_TRUE(viewer.connect(d.socket()));
   ASSERT_TRUE(viewer.request({{"cmd", "preview"}, {"cameras", {"cam0", "cam2"}}, {"max_fps", 20}, {"max_width", 64}}));
   std::mutex seen_mutex;
-  std::map<std::string, std::vector<double>> seen_ms;  // preview arrivals per camera
+  std::map<std::string, int> seen;  // previews per camera
   std::atomic<bool> stop{false};
-  const auto t0 = Clock::now();
   std::thread reader([&] {
     while (!stop) {
       auto line = viewer.read_line(100);
@@ -60,7 +62,7 @@ TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCameraIsRetried)
       const json event = json::parse(*line, nullptr, false);
       if (event.is_object() && event.value("event", "") == "preview") {
         std::lock_guard<std::mutex> lock(seen_mutex);
-        seen_ms[event["camera"].get<std::string>()].push_back(ms_since(t0));
+        seen[event["camera"].get<std::string>()]++;
       }
     }
   });
@@ -68,34 +70,53 @@ TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCameraIsRetried)
   std::vector<double> latencies;
   for (int k = 0; k < 200; ++k) {
     const auto start = Clock::now();
-    auto reply = control.request({{"cmd", "status"}}, 10000);
+    auto reply = control.request({{"cmd", "status"}}, 60000);
     latencies.push_back(ms_since(start));
     ASSERT_TRUE(reply && reply->value("ok", false));
     EXPECT_FALSE((*reply)["cameras"][1]["connected"].get<bool>());
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    EXPECT_NE((*reply)["cameras"][1]["last_error"].get<std::string>().find("lost at "), std::string::npos);
   }
-  const double window_ms = ms_since(t0);
+  // Previews of the others go on: enough of them, whatever the load, while the attempt is stuck.
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  auto previewed = [&] {
+    std::lock_guard<std::mutex> lock(seen_mutex);
+    return seen["cam0"] >= 5 && seen["cam2"] >= 5;
+  };
+  while (!previewed() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const bool held = stuck.still_held();
   stop = true;
   reader.join();
   std::sort(latencies.begin(), latencies.end());
-  const double p99 = latencies[latencies.size() * 99 / 100];
-  std::printf("status while cam1 is retried: median %.2f ms, p99 %.2f ms, max %.2f ms over %zu requests\n",
-              latencies[latencies.size() / 2], p99, latencies.back(), latencies.size());
-  // A status that waited on the retried camera would take most of its 1.5 s attempts.
-  EXPECT_LT(p99, 500.0);
-
+  std::printf("status while cam1's reconnect is stuck: median %.2f ms, p99 %.2f ms over %zu requests "
+              "(figures: acquisition_daemon_bench)\n",
+              latencies[latencies.size() / 2], latencies[latencies.size() * 99 / 100], latencies.size());
+  EXPECT_TRUE(held) << "status or previews waited for cam1's reconnect attempt";
   std::lock_guard<std::mutex> lock(seen_mutex);
-  for (const char* name : {"cam0", "cam2"}) {
-    std::vector<double> t = seen_ms[name];
-    ASSERT_GE(t.size(), 3u) << name << " stopped previewing";
-    t.push_back(window_ms);
-    double gap = 0;
-    for (std::size_t k = 1; k < t.size(); ++k) gap = std::max(gap, t[k] - t[k - 1]);
-    std::printf("%s: %zu previews in %.0f ms, longest gap %.0f ms\n", name, t.size() - 1, window_ms, gap);
-    // A preview waiting for the rig-wide lock behind a reconnect would pause 1.5 s.
-    EXPECT_LT(gap, 1000.0) << name;
+  EXPECT_GE(seen["cam0"], 5);
+  EXPECT_GE(seen["cam2"], 5);
+  EXPECT_EQ(seen["cam1"], 0);
+}
+
+TEST(DaemonFaults, ALostCameraComesBackWhenItsReconnectIsLetGo) {
+  test::InProcessDaemon d({"cam0", "cam1"}, {}, [](DaemonOptions& o) { o.reconnect_period_s = 0.1; });
+  ProtocolClient control;
+  ASSERT_TRUE(control.connect(d.socket()));
+  d.fakes[1]->set_plugged(false);
+  ASSERT_TRUE(wait_connected(control, 1, false, 5000));
+  {
+    test::StuckReconnect stuck(*d.fakes[1], std::chrono::seconds(30));
+    ASSERT_TRUE(stuck.attempt_held(std::chrono::seconds(5)));
+    // Refused at once, not queued behind the attempt.
+    auto refused = control.request({{"cmd", "capture_global"}, {"check_board", false}});
+    ASSERT_TRUE(refused);
+    EXPECT_EQ(refused->value("error", "").rfind("refused: camera cam1 is disconnected", 0), 0u) << refused->dump();
+    EXPECT_TRUE(stuck.still_held());
   }
-  EXPECT_TRUE(seen_ms["cam1"].empty());
+  // The attempt let go fails (still unplugged); the retries go on and find the camera back.
+  d.fakes[1]->set_plugged(true);
+  ASSERT_TRUE(wait_connected(control, 1, true, 5000));
+  auto stored = control.request({{"cmd", "capture_global"}, {"check_board", false}});
+  ASSERT_TRUE(stored && stored->value("ok", false)) << (stored ? stored->dump() : "no reply");
 }
 
 TEST(DaemonFaults, ListSetsIsPagedInIdOrder) {

@@ -10,6 +10,7 @@
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/acquire/session_store.h"
 #include "rigcal/calib/session.h"
+#include "stuck_reconnect.h"
 #include "test_rig.h"
 
 namespace rigcal {
@@ -226,30 +227,26 @@ TEST(RigCapture, ReconnectWhoseConfigurationFailsLeavesTheCameraDisconnected) {
 
 TEST(RigCapture, StatusAndOtherCamerasDoNotWaitForAReconnect) {
   Fixture f;
-  f.fakes[1]->set_unreachable_delay(std::chrono::milliseconds(1500));
+  // cam1's reconnect attempt is stuck inside the camera (as Aravis's discovery and close can be
+  // for seconds): status and sets of cam0 must not wait for it. Code that did would sit until
+  // the stuck attempt is let go after 20 s, and then fail the last check.
   f.fakes[1]->set_plugged(false);
-  std::atomic<bool> done{false};
-  std::thread retry([&] {
-    EXPECT_FALSE(f.capture->reconnect(1));
-    done = true;
-  });
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  int sets = 0;
-  double slowest_status_ms = 0;
-  while (!done) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto status = f.capture->status();
-    slowest_status_ms = std::max(
-        slowest_status_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    EXPECT_FALSE(status[1].connected);
-    const CapturedSet set = f.capture->capture("cam0", TriggerPurpose::kPreview);
-    EXPECT_TRUE(set.complete) << set.reason;
-    sets += set.complete;
+  std::thread retry;
+  {
+    test::StuckReconnect stuck(*f.fakes[1], std::chrono::seconds(20));
+    retry = std::thread([&] { EXPECT_FALSE(f.capture->reconnect(1)); });
+    // No ASSERT before the join below: the thread must not outlive the test.
+    const bool held = stuck.attempt_held(std::chrono::seconds(5));
+    EXPECT_TRUE(held);
+    for (int k = 0; held && k < 5; ++k) {
+      const auto status = f.capture->status();
+      EXPECT_FALSE(status[1].connected);
+      const CapturedSet set = f.capture->capture("cam0", TriggerPurpose::kPreview);
+      EXPECT_TRUE(set.complete) << set.reason;
+    }
+    EXPECT_TRUE(stuck.still_held()) << "status or a set of cam0 waited for cam1's reconnect";
   }
   retry.join();
-  // The reconnect attempt held cam1 for 1.5 s; a status or a set waiting on it would take that.
-  EXPECT_LT(slowest_status_ms, 500.0);
-  EXPECT_GE(sets, 3);
 }
 
 TEST(RigCapture, IntrinsicSetTriggersOnlyItsCamera) {

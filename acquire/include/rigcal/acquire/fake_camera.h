@@ -67,6 +67,10 @@ class FakeCamera : public Camera {
   // reconnect() takes this long while the camera is unplugged, holding the camera as Aravis's
   // discovery and close do (a camera that is unreachable is slow to give up on).
   void set_unreachable_delay(std::chrono::milliseconds delay);
+  // While held, reconnect() waits inside, holding the camera, until released: an attempt stuck
+  // for as long as a test needs. wait_reconnect_held() is true once an attempt waits there.
+  void hold_reconnects(bool hold);
+  bool wait_reconnect_held(std::chrono::milliseconds timeout) const;
   // Index (into fake_camera_sources) of the image the next trigger will serve.
   std::size_t next_image_index() const;
 
@@ -100,6 +104,11 @@ class FakeCamera : public Camera {
   int ignore_triggers_ = 0;
   std::string configuration_failure_;
   std::chrono::milliseconds unreachable_delay_{0};
+  // The reconnect gate, apart from mutex_, which a held reconnect() keeps.
+  mutable std::mutex gate_mutex_;
+  mutable std::condition_variable gate_cv_;
+  bool hold_reconnects_ = false;
+  int reconnects_held_ = 0;
   std::map<std::string, std::string> features_;
   std::deque<Pending> pending_;  // triggered, not yet due, ordered by trigger
   std::deque<Frame> ready_;

@@ -1,4 +1,5 @@
-// rigcal-ctl: sends one request to rigcal-acquire and prints the reply (docs/protocol.md).
+// rigcal-ctl: sends one request to rigcal-acquire and prints the reply (docs/protocol.md);
+// list_sets without OFFSET fetches every page and prints them as one reply.
 // Exit 0 on ok, 1 on an error reply, 2 when the daemon cannot be reached or the command is wrong.
 
 #include <poll.h>
@@ -9,6 +10,7 @@
 #include <chrono>
 #include <cstring>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,47 @@ int unreachable(const std::string& socket, const std::string& why) {
   return 2;
 }
 
+// One request on an open connection: its reply (lines that are events or replies to other ids,
+// as a subscribed connection carries, are skipped), or the reason there is none in *why.
+std::optional<nlohmann::json> request_reply(int fd, const nlohmann::json& request, std::string& buffer,
+                                       std::chrono::steady_clock::time_point deadline, double timeout_s,
+                                       std::string* why) {
+  const std::string line = rigcal::to_line(request);
+  for (std::size_t sent = 0; sent < line.size();) {
+    const ssize_t n = ::send(fd, line.data() + sent, line.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) {
+      *why = std::strerror(errno);
+      return std::nullopt;
+    }
+    sent += static_cast<std::size_t>(n);
+  }
+  for (;;) {
+    std::size_t nl;
+    while ((nl = buffer.find('\n')) != std::string::npos) {
+      const std::string reply_line = buffer.substr(0, nl);
+      buffer.erase(0, nl + 1);
+      nlohmann::json reply = nlohmann::json::parse(reply_line, nullptr, false);
+      if (reply.is_discarded() || !reply.is_object() || reply.contains("event")) continue;
+      if (reply.value("id", nlohmann::json()) != request["id"] && !reply["id"].is_null()) continue;
+      return reply;
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      *why = "no reply within " + std::to_string(timeout_s) + " s";
+      return std::nullopt;
+    }
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
+    char chunk[65536];
+    const ssize_t n = ::recv(fd, chunk, sizeof(chunk), 0);
+    if (n <= 0) {
+      *why = "the daemon closed the connection without replying";
+      return std::nullopt;
+    }
+    buffer.append(chunk, static_cast<std::size_t>(n));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -39,8 +82,10 @@ int main(int argc, char** argv) {
   bool no_board_check = false;
   app.add_flag("--no-board-check", no_board_check, "capture_*: store the set even if a camera misses the board");
   app.add_option("--timeout", timeout_s, "seconds to wait for the reply")->check(CLI::PositiveNumber);
-  app.add_option("command", words, "COMMAND [ARGS]: status, cameras, list_sets, reload, capture_global, "
-                                   "capture_intrinsic CAMERA, set_feature CAMERA FEATURE VALUE, delete_set ID, doctor")
+  app.add_option("command", words,
+                 "COMMAND [ARGS]: status, cameras, list_sets [OFFSET [LIMIT]] (without OFFSET: every set, all "
+                 "pages as one reply), reload, capture_global, capture_intrinsic CAMERA, "
+                 "set_feature CAMERA FEATURE VALUE, delete_set ID, doctor")
       ->required();
   app.allow_extras(false);
   app.prefix_command(false);
@@ -79,44 +124,43 @@ int main(int argc, char** argv) {
   if (fd < 0 || ::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0) {
     return unreachable(socket_path, std::strerror(errno));
   }
-  const std::string line = rigcal::to_line(request);
-  for (std::size_t sent = 0; sent < line.size();) {
-    const ssize_t n = ::send(fd, line.data() + sent, line.size() - sent, MSG_NOSIGNAL);
-    if (n <= 0) return unreachable(socket_path, std::strerror(errno));
-    sent += static_cast<std::size_t>(n);
-  }
-
-  // Read lines until the reply to our id (a subscribed connection could carry events first).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
   std::string buffer;
-  for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) return unreachable(socket_path, "no reply within " + std::to_string(timeout_s) + " s");
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-    char chunk[65536];
-    const ssize_t n = ::recv(fd, chunk, sizeof(chunk), 0);
-    if (n <= 0) return unreachable(socket_path, "the daemon closed the connection without replying");
-    buffer.append(chunk, static_cast<std::size_t>(n));
-    std::size_t nl;
-    while ((nl = buffer.find('\n')) != std::string::npos) {
-      const std::string reply_line = buffer.substr(0, nl);
-      buffer.erase(0, nl + 1);
-      nlohmann::json reply = nlohmann::json::parse(reply_line, nullptr, false);
-      if (reply.is_discarded() || !reply.is_object() || reply.contains("event")) continue;
-      if (reply.value("id", nlohmann::json()) != request["id"] && !reply["id"].is_null()) continue;
-      ::close(fd);
-      const bool ok = reply.value("ok", false);
-      if (raw_json) {
-        std::cout << reply.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-      } else if (ok && request["cmd"] == "doctor" && reply.contains("checks") && reply["checks"].is_array()) {
-        // The report as rigcal-doctor prints it: one line per check.
-        for (const auto& c : reply["checks"]) std::cout << c.value("line", std::string()) << "\n";
-        std::cout << reply.value("errors", 0) << " errors, " << reply.value("warnings", 0) << " warnings\n";
-      } else {
-        (ok ? std::cout : std::cerr) << rigcal::reply_to_text(reply);
+  std::string why;
+  std::optional<nlohmann::json> reply = request_reply(fd, request, buffer, deadline, timeout_s, &why);
+  if (!reply) return unreachable(socket_path, why);
+  // list_sets without OFFSET: every page, fetched back to back on this connection, as one reply
+  // (a set stored or deleted meanwhile may be missed).
+  if (request["cmd"] == "list_sets" && !request.contains("offset")) {
+    while (reply->value("ok", false) && (*reply)["sets"].is_array() && !(*reply)["sets"].empty() &&
+           (*reply)["sets"].size() < reply->value("total", std::size_t{0})) {
+      nlohmann::json next = request;
+      next["id"] = request["id"].get<int>() + 1;
+      next["offset"] = (*reply)["sets"].size();
+      std::optional<nlohmann::json> page = request_reply(fd, next, buffer, deadline, timeout_s, &why);
+      if (!page) return unreachable(socket_path, why);
+      if (!page->value("ok", false)) {
+        reply = std::move(page);
+        break;
       }
-      return ok ? 0 : 1;
+      if ((*page)["sets"].empty()) break;
+      for (auto& set : (*page)["sets"]) (*reply)["sets"].push_back(std::move(set));
+      (*reply)["total"] = (*page)["total"];
+      (*reply)["next_set_id"] = (*page)["next_set_id"];
+      request = std::move(next);
     }
   }
+  ::close(fd);
+  const bool ok = reply->value("ok", false);
+  if (raw_json) {
+    std::cout << reply->dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  } else if (ok && request["cmd"] == "doctor" && reply->contains("checks") && (*reply)["checks"].is_array()) {
+    // The report as rigcal-doctor prints it: one line per check.
+    for (const auto& c : (*reply)["checks"]) std::cout << c.value("line", std::string()) << "\n";
+    std::cout << reply->value("errors", 0) << " errors, " << reply->value("warnings", 0) << " warnings\n";
+  } else {
+    (ok ? std::cout : std::cerr) << rigcal::reply_to_text(*reply);
+  }
+  return ok ? 0 : 1;
 }

@@ -188,6 +188,52 @@ TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
   EXPECT_NE(r.err.find("cannot reach rigcal-acquire"), std::string::npos) << r.err;
 }
 
+TEST_F(DaemonTest, CtlListSetsFetchesEveryPage) {
+  write_rig({{"cam1", false}, {"cam2", false}});
+  // A session of more than two pages (1000 sets a reply), written as session readers see it.
+  constexpr int kSets = 2100;
+  for (int id = 1; id <= kSets; ++id) {
+    SetRecord rec;
+    rec.id = id;
+    rec.created = "2026-12-16T09:00:00Z";
+    rec.spread_ms = 0.5;
+    for (const std::string& name : names_) {
+      FrameRecord f;
+      f.camera = name;
+      f.file = name + ".png";
+      rec.frames.push_back(f);
+    }
+    const fs::path dir = fs::path(session()) / "sets" / set_dir_name(id);
+    fs::create_directories(dir);
+    std::ofstream(dir / "set.yaml") << set_record_to_yaml(rec);
+  }
+  start_daemon();
+
+  test::RunResult r = ctl({"--json", "list_sets"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  json all = json::parse(r.out);
+  EXPECT_EQ(all["total"], kSets);
+  ASSERT_EQ(all["sets"].size(), static_cast<std::size_t>(kSets));
+  for (int k = 0; k < kSets; ++k) ASSERT_EQ(all["sets"][k]["id"], k + 1);
+  EXPECT_EQ(all["sets"][kSets - 1]["frames"].size(), 2u);
+  r = ctl({"list_sets"});  // the readable form lists them all too
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("sets[2100].id: 2100"), std::string::npos) << r.out.substr(0, 400);  // 1-based
+
+  // OFFSET [LIMIT]: that page alone.
+  r = ctl({"--json", "list_sets", "2000"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  json page = json::parse(r.out);
+  EXPECT_EQ(page["offset"], 2000);
+  ASSERT_EQ(page["sets"].size(), 100u);
+  EXPECT_EQ(page["sets"][0]["id"], 2001);
+  r = ctl({"--json", "list_sets", "10", "5"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  page = json::parse(r.out);
+  ASSERT_EQ(page["sets"].size(), 5u);
+  EXPECT_EQ(page["sets"][0]["id"], 11);
+}
+
 TEST_F(DaemonTest, RefusesACaptureWhenACameraDoesNotSeeTheBoard) {
   write_rig({{"cam1", true}, {"cam2", true}, {"cam3", false}});
   start_daemon();

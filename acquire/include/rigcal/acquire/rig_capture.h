@@ -43,7 +43,7 @@ struct CameraProblem {
 
 struct CapturedSet {
   bool complete = false;
-  std::string reason;                  // empty when complete: "camera left: no frame within 1000 ms; ..."
+  std::string reason;                  // empty when complete: "camera cam2: no frame within 1000 ms of the trigger; ..."
   std::vector<CameraProblem> problems;  // one per failing camera (or one for the whole set: kSpread)
   SetKind kind = SetKind::kGlobal;
   std::string camera;                  // intrinsic sets: the camera

@@ -3,7 +3,7 @@
 // texts that repeat from set to set (camera and file names, frame statuses, the detector's
 // reasons) are stored once and referred to by number, numbers are stored as numbers. A page is
 // built from memory (the server loop answers list_sets without touching the disk), and a
-// session of tens of thousands of sets costs a few MB, not the ~7 kB a set that SetRecords and
+// session of tens of thousands of sets costs a few MB, not the ~4.5 kB a set that SetRecords and
 // the quality objects as JSON trees cost.
 //
 // Not thread-safe: the daemon guards it with its state mutex.

@@ -11,8 +11,7 @@ add_library(rigcal_acquire STATIC
   src/frame_sync.cc
   src/rig_capture.cc
   src/session_lock.cc
-  src/session_store.cc
-  src/worker_pool.cc)
+  src/session_store.cc)
 target_include_directories(rigcal_acquire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rigcal_acquire
   PUBLIC rigcal_calib_formats opencv_core
@@ -47,7 +46,7 @@ rigcal_target_defaults(rigcal_acquire_control)
 # The daemon's core: cameras + session + control server + preview/detection pump.
 add_library(rigcal_acquire_daemon STATIC src/acquisition_daemon.cc src/daemon_doctor.cc src/set_index.cc)
 target_link_libraries(rigcal_acquire_daemon
-  PUBLIC rigcal_acquire rigcal_acquire_control rigcal_calib_detect rigcal_calib_formats opencv_core
+  PUBLIC rigcal_acquire rigcal_acquire_control rigcal_calib_detect rigcal_calib_formats opencv_core TBB::tbb
   PRIVATE rigcal_acquire_doctor PkgConfig::ARAVIS opencv_imgproc Threads::Threads spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_daemon)
 

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <system_error>
 
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
@@ -146,7 +148,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   }
   for (const auto& c : rig_.cameras) names_.push_back(c.name);
 
-  board_checks_ = std::make_unique<WorkerPool>(rig_.cameras.size());
+  board_checks_.initialize(std::max(1, static_cast<int>(rig_.cameras.size())));
   capture_ = cameras.empty() ? std::make_unique<RigCapture>(rig_) : std::make_unique<RigCapture>(rig_, std::move(cameras));
   try {
     capture_->open();
@@ -610,7 +612,14 @@ json AcquisitionDaemon::capture(const Request& req) {
 
   // The board check: rigcal-run's detection of each captured frame, all frames at once.
   std::vector<Sighting> sightings(set.frames.size());
-  board_checks_->run(set.frames.size(), [&](std::size_t k) { sightings[k] = detect(set.frames[k], global); });
+  board_checks_.execute([&] {
+    oneapi::tbb::parallel_for(
+        oneapi::tbb::blocked_range<std::size_t>(0, set.frames.size(), 1),
+        [&](const oneapi::tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t k = r.begin(); k != r.end(); ++k) sightings[k] = detect(set.frames[k], global);
+        },
+        oneapi::tbb::simple_partitioner());
+  });
   json frame_quality = json::object();
   std::vector<std::string> blind;
   const int expected = rig_.board.cols * rig_.board.rows;

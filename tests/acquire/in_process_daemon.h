@@ -7,7 +7,7 @@
 #include <thread>
 #include <vector>
 
-#include "opencv_threads.h"
+#include "third_party_threads.h"
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/calib/rig_config.h"

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <oneapi/tbb/task_arena.h>
 #include <opencv2/core.hpp>
 
 #include "rigcal/acquire/control_protocol.h"
@@ -32,7 +33,6 @@
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
 #include "rigcal/acquire/set_index.h"
-#include "rigcal/acquire/worker_pool.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/rig_config.h"
 
@@ -155,7 +155,13 @@ class AcquisitionDaemon {
   std::unique_ptr<RigCapture> capture_;
   std::unique_ptr<SessionStore> store_;
   std::unique_ptr<ControlServer> server_;
-  std::unique_ptr<WorkerPool> board_checks_;  // one thread a camera, for the frames of a set
+  // The board check of a set's frames, one task a frame, on the capture thread and TBB's workers:
+  // at most one thread a camera, and no more than the cores (TBB's default worker count). TBB's workers live as long as the process, unlike a
+  // thread started per frame (std::async): OpenCV keeps the thread-local data of every thread
+  // that ran one of its parallel loops (~0.8 kB) after the thread has ended, a leak of 3 kB a set
+  // of four cameras. And not cv::parallel_for_: OpenCV runs a parallel loop started while another
+  // one runs anywhere in the process (the preview detector's) serially, one frame after the other.
+  oneapi::tbb::task_arena board_checks_;
 
   std::mutex rig_mutex_;                 // every use of the cameras
   std::atomic<int> captures_waiting_{0};  // the pump yields while > 0

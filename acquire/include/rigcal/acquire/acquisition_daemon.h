@@ -6,8 +6,9 @@
 // Threads: the server loop (run(), answers quick commands inline from published state, never
 // waiting on a camera), one capture worker (one set at a time, so that status and previews go on
 // while a set is taken), the preview pump (previews of the connected cameras), the reconnect
-// worker (lost cameras, outside rig_mutex_) and the preview detector (the latest frame of each
-// camera). Every use of a connected camera holds rig_mutex_; the pump yields to a waiting capture.
+// worker (lost cameras, outside rig_mutex_), the preview detector (the latest frame of each
+// camera) and the board check's pool (the frames of a captured set). Every use of a connected
+// camera holds rig_mutex_; the pump yields to a waiting capture.
 
 #include <atomic>
 #include <condition_variable>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <oneapi/tbb/task_arena.h>
 #include <opencv2/core.hpp>
 
 #include "rigcal/acquire/control_protocol.h"
@@ -32,6 +34,7 @@
 #include "rigcal/acquire/loop_progress.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
+#include "rigcal/acquire/set_index.h"
 #include "rigcal/calib/board_detector.h"
 #include "rigcal/calib/rig_config.h"
 
@@ -148,8 +151,8 @@ class AcquisitionDaemon {
   void broadcast_event(const nlohmann::json& event);
   Sighting detect(const Frame& frame, bool global) const;
   void apply_feature(std::size_t index, Feature feature, double value, double* read_back);
-  void remember_quality(int id, const nlohmann::json& frames);
-  void load_quality();
+  void record_quality(int id, const nlohmann::json& frames);
+  void load_sets();
 
   DaemonOptions options_;
   RigConfig rig_;
@@ -157,13 +160,19 @@ class AcquisitionDaemon {
   std::unique_ptr<RigCapture> capture_;
   std::unique_ptr<SessionStore> store_;
   std::unique_ptr<ControlServer> server_;
+  // The board check of a set's frames, one task a frame, on the capture thread and TBB's workers:
+  // at most one thread a camera, and no more than the cores (TBB's default worker count). TBB's workers live as long as the process, unlike a
+  // thread started per frame (std::async): OpenCV keeps the thread-local data of every thread
+  // that ran one of its parallel loops (~0.8 kB) after the thread has ended, a leak of 3 kB a set
+  // of four cameras. And not cv::parallel_for_: OpenCV runs a parallel loop started while another
+  // one runs anywhere in the process (the preview detector's) serially, one frame after the other.
+  oneapi::tbb::task_arena board_checks_;
 
   std::mutex rig_mutex_;                 // every use of the cameras
   std::atomic<int> captures_waiting_{0};  // the pump yields while > 0
-  mutable std::mutex state_mutex_;       // cameras_, sets_, quality_
+  mutable std::mutex state_mutex_;       // cameras_, sets_
   std::vector<CameraState> cameras_;
-  std::map<int, SetRecord> sets_;
-  nlohmann::json quality_ = nlohmann::json::object();  // set id (string) -> frames quality
+  SetIndex sets_;                        // what list_sets shows, with each frame's board check
 
   std::mutex subs_mutex_;
   std::map<ClientId, Subscription> subs_;

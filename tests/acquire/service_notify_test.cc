@@ -24,7 +24,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon_process.h"
-#include "opencv_threads.h"
+#include "third_party_threads.h"
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/acquire/service_notify.h"
 #include "test_rig.h"

@@ -60,6 +60,9 @@ std::string probe_control_socket(const std::string& socket_path, std::chrono::mi
       sent += static_cast<std::size_t>(n);
       continue;
     }
+    // A crowded daemon writes its refusal and closes at once, maybe before the request is out:
+    // the reply is then already waiting to be read.
+    if (n < 0 && (errno == EPIPE || errno == ECONNRESET)) break;
     if (n < 0 && errno != EAGAIN && errno != EINTR) return errno_text("send");
     pollfd p{fd.get(), POLLOUT, 0};
     if (::poll(&p, 1, left_ms()) == 0) return "request not taken within " + std::to_string(timeout.count()) + " ms";

@@ -3,7 +3,7 @@
 // without a board. Prints Google Benchmark's table, then the median and worst time per image of
 // each method over all the views (the figures quoted in docs/detection.md). Then the hard corpus
 // (detection_corpus.h), one row per class: found by ours / SB (EXHAUSTIVE | ACCURACY, full
-// resolution) / the classic detector (full resolution, OpenCV's default flags and its fast check), the mean corner
+// resolution) / the classic detector (full resolution, CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_FAST_CHECK), the mean corner
 // error of ours and SB against the truth, and our median and worst time.
 //
 //   board_detector_bench [--sb=0] [--corpus=0]   (--sb=0 skips the seconds-per-image SB runs,
@@ -181,10 +181,10 @@ void run_hard_corpus(bool with_sb) {
       r.ours_err.push_back(rigcal::test::mean_nearest_error(d.corners, c.truth));
     }
     std::vector<cv::Point2f> pts;
-    // OpenCV's default flags plus its fast check, as a live view would call it: without the check a
-    // view it cannot find costs it up to minutes at these sizes.
+    // Without the adaptive threshold of OpenCV's default flags, with its fast check, as a live view
+    // would call it: with the default flags some of these views cost it minutes at full size.
     r.classic += cv::findChessboardCorners(gray, cv::Size(c.cols, c.rows), pts,
-                                           cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+                                           cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
     if (with_sb) {
       c0 = cpu_ms();
       const bool found = cv::findChessboardCornersSB(gray, cv::Size(c.cols, c.rows), pts,

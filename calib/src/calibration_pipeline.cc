@@ -306,6 +306,11 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   // Intrinsics: the joint problem's start (the default), Zhang per camera (two-stage), or a file.
   const bool joint = options.intrinsics_path.empty() && !options.two_stage &&
                      rig.calibration.method == CalibrationMethod::kJoint;
+  if (options.validate_folds > 0 && !joint && options.intrinsics_path.empty()) {
+    throw PipelineError("--validate compares the folds' spread with the 1 sigma, and the two-stage 1 sigma carries "
+                        "Zhang's uncertainty of the intrinsic sets, which the folds do not resample: validate the "
+                        "joint solve (without --two-stage) or fixed --intrinsics");
+  }
   std::vector<CameraSigma> sigma(rig.cameras.size());
   // Zhang's full covariance, carried into the global 1 sigma. A calibration.yaml given with
   // --intrinsics holds only the 1 sigma, not the correlations, so its intrinsics are taken as exact.
@@ -371,11 +376,6 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   }
   for (const std::string& w : solution.warnings) out.warnings.push_back(w);
   if (options.validate_folds > 0) {
-    if (solution.covariance.includes_intrinsics) {
-      throw PipelineError("--validate compares the folds' spread with the 1 sigma, and the two-stage 1 sigma carries "
-                          "Zhang's uncertainty of the intrinsic sets, which the folds do not resample: validate the "
-                          "joint solve (without --two-stage) or fixed --intrinsics");
-    }
     RigSolveOptions fold = solve;
     fold.progress = nullptr;
     try {

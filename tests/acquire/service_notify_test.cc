@@ -17,6 +17,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <functional>
 #include <thread>
 #include <vector>
 
@@ -204,38 +205,40 @@ TEST(ServiceWatchdogTest, ReadyOnceTheSocketIsUpThenPingsWhileTheDaemonMakesProg
   // Ready means a client gets answers now.
   EXPECT_EQ(probe_control_socket(service.daemon->socket_path(), 5000ms), "");
   EXPECT_EQ(service.watchdog->interval(), kWatchdog);
-  // A check every 0.8 s: 5 pings in 4 s, at least 3 on a loaded host.
-  EXPECT_GE(service.notify.count("WATCHDOG=1", 6000ms), 2);  // 6 checks: ample for a loaded host
+  // A check every 0.8 s: 7 in 6 s, of which a loaded host under the sanitizers may lose most.
+  EXPECT_GE(service.notify.count("WATCHDOG=1", 6000ms), 2);
   service.watchdog.reset();
   EXPECT_TRUE(service.notify.wait_for("STOPPING=1", 2000ms));
 }
 
-TEST(ServiceWatchdogTest, NoPingsWhileTheControlLoopIsStalledAndPingsAgainAfter) {
-  Service service;
+// Engages `stall` on a pinging service: no ping while it holds (`during` runs then), pings again
+// once it is released.
+void expect_no_pings_while_stalled(Service& service, Stall& stall, const std::string& what,
+                                   const std::function<void()>& during = [] {}) {
   ASSERT_TRUE(service.notify.wait_for("WATCHDOG=1", 10000ms));
-  // The watchdog's own status request is what runs into the stall.
-  service.control_stall.engage();
-  ASSERT_TRUE(service.control_stall.wait_entered(5000ms)) << "no request reached the control loop";
+  stall.engage();
+  ASSERT_TRUE(stall.wait_entered(5000ms)) << "the " << what << " never reached the stall";
   std::this_thread::sleep_for(kCheckPeriod);  // a check under way when the stall began may still ping
   service.notify.drain();
-  EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while the control loop was stalled";
-  service.control_stall.release();
-  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 10000ms)) << "no ping after the control loop went on";
+  during();
+  EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while the " << what << " was stalled";
+  stall.release();
+  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 10000ms)) << "no ping after the " << what << " went on";
+}
+
+TEST(ServiceWatchdogTest, NoPingsWhileTheControlLoopIsStalledAndPingsAgainAfter) {
+  Service service;
+  // The watchdog's own status request is what runs into the stall.
+  expect_no_pings_while_stalled(service, service.control_stall, "control loop");
 }
 
 TEST(ServiceWatchdogTest, NoPingsWhileACameraCallHangsAndPingsAgainAfter) {
   Service service;
-  ASSERT_TRUE(service.notify.wait_for("WATCHDOG=1", 10000ms));
   // The preview pump triggers each camera for its board detection (2 Hz): it hangs in there,
   // holding the cameras; the control loop still answers status.
-  service.camera_stall.engage();
-  ASSERT_TRUE(service.camera_stall.wait_entered(5000ms)) << "no camera was triggered";
-  std::this_thread::sleep_for(kCheckPeriod);  // a check under way when the stall began may still ping
-  service.notify.drain();
-  EXPECT_EQ(probe_control_socket(service.daemon->socket_path(), 5000ms), "");
-  EXPECT_EQ(service.notify.count("WATCHDOG=1", 2000ms), 0) << "pinged while a camera call hung";
-  service.camera_stall.release();
-  EXPECT_TRUE(service.notify.wait_for("WATCHDOG=1", 10000ms)) << "no ping after the camera call returned";
+  expect_no_pings_while_stalled(service, service.camera_stall, "camera call", [&] {
+    EXPECT_EQ(probe_control_socket(service.daemon->socket_path(), 5000ms), "");
+  });
 }
 
 // 64 idle clients hold every connection slot: the probe is refused with an error line, which a

@@ -166,12 +166,29 @@ StorageConfig parse_storage(const Value& v) {
 }
 
 QualityConfig parse_quality(const Value& v) {
-  const Map m = v.map({"max_rms_px", "min_global_sets", "min_intrinsic_sets"});
+  const Map m = v.map({"max_rms_px", "min_global_sets", "min_intrinsic_sets", "target_sigma_mm", "target_sigma_deg",
+                       "target_sigma_index", "target_sigma_focal_px", "target_sigma_principal_px"});
   QualityConfig q;
   if (auto x = m.optional("max_rms_px")) q.max_rms_px = x->number_above(0);
   if (auto x = m.optional("min_global_sets")) q.min_global_sets = x->integer_at_least(1);
   if (auto x = m.optional("min_intrinsic_sets")) q.min_intrinsic_sets = x->integer_at_least(0);
+  if (auto x = m.optional("target_sigma_mm")) q.target_sigma_mm = x->number_above(0);
+  if (auto x = m.optional("target_sigma_deg")) q.target_sigma_deg = x->number_above(0);
+  if (auto x = m.optional("target_sigma_index")) q.target_sigma_index = x->number_above(0);
+  if (auto x = m.optional("target_sigma_focal_px")) q.target_sigma_focal_px = x->number_above(0);
+  if (auto x = m.optional("target_sigma_principal_px")) q.target_sigma_principal_px = x->number_above(0);
   return q;
+}
+
+AutoCaptureConfig parse_auto_capture(const Value& v) {
+  const Map m = v.map({"enabled", "still_s", "still_px", "min_distance_mm", "min_distance_deg"});
+  AutoCaptureConfig a;
+  if (auto x = m.optional("enabled")) a.enabled = x->boolean();
+  if (auto x = m.optional("still_s")) a.still_s = x->number_above(0);
+  if (auto x = m.optional("still_px")) a.still_px = x->number_above(0);
+  if (auto x = m.optional("min_distance_mm")) a.min_distance_mm = x->number_at_least(0);
+  if (auto x = m.optional("min_distance_deg")) a.min_distance_deg = x->number_at_least(0);
+  return a;
 }
 
 CalibrationConfig parse_calibration(const Value& v) {
@@ -245,7 +262,8 @@ int RigConfig::camera_index(const std::string& camera_name) const {
 }
 
 RigConfig rig_config_from_value(const Value& doc) {
-  const Map top = doc.map({"rig", "cameras", "board", "trigger", "storage", "daemon", "quality", "calibration"});
+  const Map top = doc.map({"rig", "cameras", "board", "trigger", "storage", "daemon", "quality", "auto_capture",
+                                 "calibration"});
   RigConfig rig;
   const Map r = top.required("rig").map({"name", "master"});
   rig.name = name_value(r.required("name"));
@@ -277,6 +295,7 @@ RigConfig rig_config_from_value(const Value& doc) {
     if (auto s = m.optional("socket")) rig.daemon.socket = nonempty_string(*s);
   }
   if (auto x = top.optional("quality")) rig.quality = parse_quality(*x);
+  if (auto x = top.optional("auto_capture")) rig.auto_capture = parse_auto_capture(*x);
   if (auto x = top.optional("calibration")) rig.calibration = parse_calibration(*x);
   return rig;
 }
@@ -396,6 +415,33 @@ void emit_rig_config(YAML::Emitter& out, const RigConfig& rig) {
   out << rig.quality.min_global_sets;
   emit_key(out, "min_intrinsic_sets");
   out << rig.quality.min_intrinsic_sets;
+  // Targets are written only when set, so a rig file without them reads back without them.
+  const std::pair<const char*, double> targets[] = {
+      {"target_sigma_mm", rig.quality.target_sigma_mm},
+      {"target_sigma_deg", rig.quality.target_sigma_deg},
+      {"target_sigma_index", rig.quality.target_sigma_index},
+      {"target_sigma_focal_px", rig.quality.target_sigma_focal_px},
+      {"target_sigma_principal_px", rig.quality.target_sigma_principal_px}};
+  for (const auto& [key, value] : targets) {
+    if (value <= 0) continue;
+    emit_key(out, key);
+    emit_double(out, value);
+  }
+  out << YAML::EndMap;
+
+  const AutoCaptureConfig& a = rig.auto_capture;
+  emit_key(out, "auto_capture");
+  out << YAML::BeginMap;
+  emit_key(out, "enabled");
+  out << a.enabled;
+  emit_key(out, "still_s");
+  emit_double(out, a.still_s);
+  emit_key(out, "still_px");
+  emit_double(out, a.still_px);
+  emit_key(out, "min_distance_mm");
+  emit_double(out, a.min_distance_mm);
+  emit_key(out, "min_distance_deg");
+  emit_double(out, a.min_distance_deg);
   out << YAML::EndMap;
 
   const CalibrationConfig& c = rig.calibration;

@@ -71,6 +71,16 @@ RigConfig unusual_rig() {
   rig.quality.max_rms_px = 0.35;
   rig.quality.min_global_sets = 12;
   rig.quality.min_intrinsic_sets = 0;
+  rig.quality.target_sigma_mm = 0.02;
+  rig.quality.target_sigma_deg = 0.003;
+  rig.quality.target_sigma_index = 1e-4;
+  rig.quality.target_sigma_focal_px = 0.25;
+  rig.quality.target_sigma_principal_px = 0.4;
+  rig.auto_capture.enabled = true;
+  rig.auto_capture.still_s = 0.75;
+  rig.auto_capture.still_px = 0.5;
+  rig.auto_capture.min_distance_mm = 0;
+  rig.auto_capture.min_distance_deg = 7.5;
   rig.calibration.fix_aspect_ratio = true;
   rig.calibration.fix_k3 = true;
   rig.calibration.fix_tangential = true;
@@ -133,6 +143,16 @@ void expect_equal(const RigConfig& x, const RigConfig& y) {
   expect_same(x.quality.max_rms_px, y.quality.max_rms_px, "max_rms_px");
   EXPECT_EQ(x.quality.min_global_sets, y.quality.min_global_sets);
   EXPECT_EQ(x.quality.min_intrinsic_sets, y.quality.min_intrinsic_sets);
+  expect_same(x.quality.target_sigma_mm, y.quality.target_sigma_mm, "target_sigma_mm");
+  expect_same(x.quality.target_sigma_deg, y.quality.target_sigma_deg, "target_sigma_deg");
+  expect_same(x.quality.target_sigma_index, y.quality.target_sigma_index, "target_sigma_index");
+  expect_same(x.quality.target_sigma_focal_px, y.quality.target_sigma_focal_px, "target_sigma_focal_px");
+  expect_same(x.quality.target_sigma_principal_px, y.quality.target_sigma_principal_px, "target_sigma_principal_px");
+  EXPECT_EQ(x.auto_capture.enabled, y.auto_capture.enabled);
+  expect_same(x.auto_capture.still_s, y.auto_capture.still_s, "still_s");
+  expect_same(x.auto_capture.still_px, y.auto_capture.still_px, "still_px");
+  expect_same(x.auto_capture.min_distance_mm, y.auto_capture.min_distance_mm, "min_distance_mm");
+  expect_same(x.auto_capture.min_distance_deg, y.auto_capture.min_distance_deg, "min_distance_deg");
   EXPECT_EQ(x.calibration.fix_aspect_ratio, y.calibration.fix_aspect_ratio);
   EXPECT_EQ(x.calibration.fix_k3, y.calibration.fix_k3);
   EXPECT_EQ(x.calibration.fix_tangential, y.calibration.fix_tangential);
@@ -403,6 +423,16 @@ TEST(RigConfigErrors, OutOfRangeValues) {
                      "quality.min_global_sets", "must be >= 1, got 0");
   expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nquality:\n  max_rms_px: -1", "quality.max_rms_px",
                      "must be > 0");
+  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nquality:\n  target_sigma_mm: 0",
+                     "quality.target_sigma_mm", "must be > 0, got 0");
+  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nquality:\n  target_sigma_index: -1e-4",
+                     "quality.target_sigma_index", "must be > 0");
+  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nauto_capture:\n  still_s: 0", "auto_capture.still_s",
+                     "must be > 0, got 0");
+  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nauto_capture:\n  min_distance_deg: -1",
+                     "auto_capture.min_distance_deg", "must be >= 0");
+  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nauto_capture:\n  enabled: maybe",
+                     "auto_capture.enabled", "must be true or false");
   expect_value_error("    thickness_mm: 4", "    thickness_mm: 0\n    estimate_thickness: true",
                      "board.glass.estimate_thickness", "must be false");
 }

@@ -74,11 +74,34 @@ struct DaemonConfig {
   std::string socket = "/run/rigcal/acquire.sock";
 };
 
-// What rigcal-run demands of a result before exiting 0 (otherwise exit 3).
+// What rigcal-run demands of a result before exiting 0 (otherwise exit 3), and the 1 sigma the
+// operator captures towards (docs/guidance.md): 0 means no target for that parameter. The session
+// has "enough" sets when every target that is set is met.
 struct QualityConfig {
   double max_rms_px = 1.0;
   int min_global_sets = 3;
   int min_intrinsic_sets = 3;
+  double target_sigma_mm = 0;         // every non-master camera's position, its largest axis
+  double target_sigma_deg = 0;        // every non-master camera's orientation, its largest axis
+  double target_sigma_index = 0;      // the glass's refractive index n (when estimated)
+  double target_sigma_focal_px = 0;   // every camera's fx and fy (when estimated)
+  double target_sigma_principal_px = 0;  // every camera's cx and cy (when estimated)
+  bool has_targets() const {
+    return target_sigma_mm > 0 || target_sigma_deg > 0 || target_sigma_index > 0 || target_sigma_focal_px > 0 ||
+           target_sigma_principal_px > 0;
+  }
+};
+
+// Capture without a button press (docs/guidance.md): a set is taken when every camera concerned
+// sees the whole board, the board has been still for still_s (no corner moved more than still_px
+// between two detections) and its pose is not a near-duplicate of a set already taken (closer
+// than min_distance_mm in position and min_distance_deg in orientation).
+struct AutoCaptureConfig {
+  bool enabled = false;  // the daemon's starting state; the GUI and rigcal-ctl can toggle it
+  double still_s = 1.0;
+  double still_px = 1.0;
+  double min_distance_mm = 20;
+  double min_distance_deg = 5;
 };
 
 // How rigcal-run calibrates: the lens model of the intrinsics and the options of the global solve.
@@ -110,6 +133,7 @@ struct RigConfig {
   StorageConfig storage;
   DaemonConfig daemon;
   QualityConfig quality;
+  AutoCaptureConfig auto_capture;
   CalibrationConfig calibration;
 
   // -1 when absent.

@@ -36,6 +36,7 @@ rigcal_calib_component(core
     src/zhang_calibration.cc
     src/intrinsics_initialization.cc
     src/cross_validation.cc
+    src/rig_solve_setup.cc
   PUBLIC_DEPS rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)
 
 # The paper's synthetic experiment (section 4.1): Monte Carlo trials of the rig solve (rigcal-sim experiment).
@@ -68,6 +69,14 @@ rigcal_calib_component(sim
     src/detection_corpus.cc
   PUBLIC_DEPS rigcal_calib_core rigcal_calib_formats opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS TBB::tbb)
+
+# The operator's guidance: the live estimate after every set, the covariance predicted after
+# adding a pose, the next pose to show (docs/guidance.md).
+rigcal_calib_component(guidance
+  SOURCES
+    src/predicted_covariance.cc
+    src/live_estimate.cc
+  PUBLIC_DEPS rigcal_calib_core rigcal_calib_sim)
 
 # Board corner detection, numbering in the board frame, quality, corner cache, mrcal corners.vnl,
 # the rig's detector options and a session's detections.

@@ -20,6 +20,7 @@
 #include "rigcal/calib/intrinsics_initialization.h"
 #include "rigcal/calib/report.h"
 #include "rigcal/calib/rig_calibration.h"
+#include "rigcal/calib/rig_solve_setup.h"
 #include "rigcal/calib/session.h"
 #include "rigcal/calib/session_detections.h"
 #include "rigcal/calib/zhang_calibration.h"
@@ -248,10 +249,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     throw PipelineError(calibration_path.string() + " exists: an earlier result is never overwritten without --force");
   }
 
-  RigBoard board;
-  board.cols = rig.board.cols;
-  board.rows = rig.board.rows;
-  board.square_mm = rig.board.square_mm;
+  const RigBoard board = rig_board(rig);
 
   const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
@@ -277,19 +275,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
 
   // The global problem; the intrinsics step fills in each camera's intrinsics (fixed, or the
   // joint problem's start).
-  RigProblem problem;
-  for (size_t k = 0; k < rig.cameras.size(); ++k) {
-    CameraIntrinsics size_only;
-    size_only.width = rig.cameras[k].width;
-    size_only.height = rig.cameras[k].height;
-    problem.cameras.push_back({rig.cameras[k].name, rig.cameras[k].side, size_only});
-  }
-  problem.master = rig.master_index();
-  problem.board = board;
-  problem.glass.thickness_mm = rig.board.glass.thickness_mm;
-  problem.glass.index = rig.board.glass.refractive_index;
-  problem.glass.estimate_index = rig.board.glass.estimate_index && rig.board.glass.thickness_mm > 0;
-  problem.glass.estimate_thickness = rig.board.glass.estimate_thickness && rig.board.glass.thickness_mm > 0;
+  RigProblem problem = rig_problem_frame(rig);
   for (const SessionFrame& job : jobs) {
     if (job.kind != SetKind::kGlobal || !job.detection.found) continue;
     RigObservation obs;
@@ -321,10 +307,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   if (joint) {
     problem.intrinsic_observations = intrinsic_observations(jobs, board, &intrinsic_corners);
     sort_observations(&problem);
-    IntrinsicsInitOptions init;
-    init.zhang.fix_aspect = rig.calibration.fix_aspect_ratio;
-    init.zhang.fix_k3 = rig.calibration.fix_k3;
-    init.zhang.fix_tangential = rig.calibration.fix_tangential;
+    const IntrinsicsInitOptions init = rig_intrinsics_init_options(rig);
     progress("intrinsics", 0, static_cast<int>(rig.cameras.size()));
     std::vector<CameraIntrinsicsStart> starts;
     try {
@@ -351,16 +334,10 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   }
   for (size_t k = 0; k < rig.cameras.size(); ++k) problem.cameras[k].intrinsics = intrinsics[k];
 
-  RigSolveOptions solve;
+  RigSolveOptions solve =
+      rig_solve_options(rig, joint || (rig.calibration.refine_intrinsics && options.intrinsics_path.empty()));
   solve.num_threads = threads;
-  solve.refine_intrinsics = joint || (rig.calibration.refine_intrinsics && options.intrinsics_path.empty());
-  solve.lens.fix_aspect = rig.calibration.fix_aspect_ratio;
-  solve.lens.fix_k3 = rig.calibration.fix_k3;
-  solve.lens.fix_tangential = rig.calibration.fix_tangential;
   solve.intrinsics_covariance = intrinsics_covariance;
-  solve.loss = rig.calibration.robust_loss;
-  solve.loss_scale_px = rig.calibration.loss_scale_px;
-  solve.outlier_sigmas = rig.calibration.outlier_sigmas;
   solve.progress = [&](const SolveProgress& p) {
     std::ostringstream msg;
     msg << "round " << p.round << " iteration " << p.iteration << " rms " << p.rms_px << " px";

@@ -276,25 +276,6 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
   return out;
 }
 
-// Inverse of a symmetric positive semi-definite matrix, or its pseudo-inverse when it is singular
-// to working precision (then *regular is false). Scaled by its diagonal first, so that parameters
-// in mm and in radians compare.
-Eigen::MatrixXd symmetric_inverse(const Eigen::MatrixXd& H, bool* regular) {
-  const Eigen::Index n = H.rows();
-  Eigen::VectorXd scale(n);
-  for (Eigen::Index i = 0; i < n; ++i) scale(i) = H(i, i) > 0 ? 1 / std::sqrt(H(i, i)) : 1.0;
-  const Eigen::MatrixXd Hs = scale.asDiagonal() * H * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Hs);
-  const Eigen::VectorXd& values = eig.eigenvalues();
-  const double largest = n > 0 ? values.cwiseAbs().maxCoeff() : 0;
-  const double cutoff = 1e-14 * largest;
-  *regular = n == 0 || values.minCoeff() > cutoff;
-  Eigen::VectorXd inv(n);
-  for (Eigen::Index i = 0; i < n; ++i) inv(i) = values(i) > cutoff ? 1 / values(i) : 0;
-  const Eigen::MatrixXd V = eig.eigenvectors();
-  return scale.asDiagonal() * (V * inv.asDiagonal() * V.transpose()) * scale.asDiagonal();
-}
-
 class ProgressCallback : public ceres::IterationCallback {
  public:
   ProgressCallback(const std::function<bool(const SolveProgress&)>& fn, int round, int corners)
@@ -353,6 +334,22 @@ double board_normal_spread_deg(const std::vector<Pose>& poses) {
 }
 
 }  // namespace
+
+Eigen::MatrixXd symmetric_inverse(const Eigen::MatrixXd& H, bool* regular) {
+  const Eigen::Index n = H.rows();
+  Eigen::VectorXd scale(n);
+  for (Eigen::Index i = 0; i < n; ++i) scale(i) = H(i, i) > 0 ? 1 / std::sqrt(H(i, i)) : 1.0;
+  const Eigen::MatrixXd Hs = scale.asDiagonal() * H * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Hs);
+  const Eigen::VectorXd& values = eig.eigenvalues();
+  const double largest = n > 0 ? values.cwiseAbs().maxCoeff() : 0;
+  const double cutoff = 1e-14 * largest;
+  *regular = n == 0 || values.minCoeff() > cutoff;
+  Eigen::VectorXd inv(n);
+  for (Eigen::Index i = 0; i < n; ++i) inv(i) = values(i) > cutoff ? 1 / values(i) : 0;
+  const Eigen::MatrixXd V = eig.eigenvectors();
+  return scale.asDiagonal() * (V * inv.asDiagonal() * V.transpose()) * scale.asDiagonal();
+}
 
 void sort_observations(RigProblem* problem) {
   auto by = [](auto key) {
@@ -884,6 +881,8 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   RigCovariance& cov = sol.covariance;
   cov.camera_offset.assign(num_cameras, -1);
   cov.intrinsics_offset.assign(num_cameras, -1);
+  cov.camera_tangent.assign(num_cameras, -1);
+  cov.intrinsics_tangent.assign(num_cameras, -1);
   // Roles of the blocks: global columns in the tangent space (`tangent`), the reported layout
   // (`cov.names`) in the ambient one; the intrinsics' basis maps one to the other.
   std::map<const double*, BlockRole> roles;
@@ -904,15 +903,18 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   for (int k = 0; k < num_cameras; ++k) {
     if (k == problem.master || !ceres_problem->HasParameterBlock(params.camera(k))) continue;
     cov.camera_offset[k] = static_cast<int>(cov.names.size());
+    cov.camera_tangent[k] = tangent;
     const std::string& c = problem.cameras[k].name;
     add_global(params.camera(k), 6, {c + ".rx", c + ".ry", c + ".rz", c + ".tx", c + ".ty", c + ".tz"}, {});
   }
   if (estimate_n) {
     cov.index_offset = static_cast<int>(cov.names.size());
+    cov.index_tangent = tangent;
     add_global(params.n(), 1, {"n"}, {});
   }
   if (estimate_d) {
     cov.thickness_offset = static_cast<int>(cov.names.size());
+    cov.thickness_tangent = tangent;
     add_global(params.d(), 1, {"d"}, {});
   }
   static const char* kNames[kNumIntrinsics] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
@@ -924,6 +926,7 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     if (!ceres_problem->HasParameterBlock(intr)) continue;
     if (options.refine_intrinsics) {
       cov.intrinsics_offset[k] = static_cast<int>(cov.names.size());
+      cov.intrinsics_tangent[k] = tangent;
       std::vector<std::string> names;
       for (const char* n : kNames) names.push_back(problem.cameras[k].name + "." + n);
       add_global(intr, kNumIntrinsics, names, lens_basis);
@@ -966,6 +969,8 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
       T.block(ar, tc, block_basis[b].rows(), block_basis[b].cols()) = block_basis[b];
     }
     const Eigen::MatrixXd unit = T * H_inv * T.transpose();
+    cov.information = normal.H;
+    cov.tangent_to_layout = T;
     cov.valid = regular && normal.ok && unit.allFinite();
     const bool ok = unit.allFinite();
     if (!cov.valid) {

@@ -41,3 +41,4 @@ target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$
 add_dependencies(calib_mrcal_interop_test rigcal-detect)
 rigcal_add_test(calib_board_locator_test SOURCES board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")
 rigcal_add_test(calib_board_detector_hard_corpus_test SOURCES board_detector_hard_corpus_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")
+rigcal_add_test(calib_live_estimate_test SOURCES live_estimate_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")

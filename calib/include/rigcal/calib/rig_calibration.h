@@ -181,6 +181,17 @@ struct RigCovariance {
   int index_offset = -1;              // row of n, -1 when fixed
   int thickness_offset = -1;          // row of d, -1 when fixed
   std::vector<int> intrinsics_offset; // per camera: first row of its intrinsics, -1 when fixed
+  // The normal equations behind `matrix`, for predictions (predicted_covariance.h): the reduced
+  // information H = J^T J (board poses eliminated) at 1 px of noise, in the solve's tangent space
+  // (the lens model's free directions for the intrinsics), and the map T from that space to the
+  // layout above, so that matrix = noise_px^2 T H^-1 T^T (plus the fixed intrinsics' term). The
+  // *_tangent members are the first tangent column of each block, -1 where the layout has none.
+  Eigen::MatrixXd information;
+  Eigen::MatrixXd tangent_to_layout;
+  std::vector<int> camera_tangent;
+  int index_tangent = -1;
+  int thickness_tangent = -1;
+  std::vector<int> intrinsics_tangent;
 
   Eigen::Matrix<double, 6, 6> camera_pose(int camera) const;  // zero for the master
 };
@@ -256,6 +267,11 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
 
 // The bundle adjustment from a given start (e.g. the truth, for a covariance prediction).
 RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& options, const RigState& start);
+
+// Inverse of a symmetric positive semi-definite matrix (normal equations), or its pseudo-inverse
+// when it is singular to working precision (then *regular is false). Scaled by its diagonal first,
+// so that parameters in mm and in radians compare.
+Eigen::MatrixXd symmetric_inverse(const Eigen::MatrixXd& H, bool* regular);
 
 // Reprojection residual (measured - predicted) of every corner at a state, in `after`; corners that
 // do not project (behind the camera, wrong side of the glass) have projected[k] == false.

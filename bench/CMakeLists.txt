@@ -35,3 +35,10 @@ add_executable(rigcal_run_bench rigcal_run_bench.cc)
 target_link_libraries(rigcal_run_bench PRIVATE rigcal::calib CLI11::CLI11 TBB::tbb opencv_imgcodecs)
 target_compile_definitions(rigcal_run_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rigcal_target_defaults(rigcal_run_bench)
+
+# The live estimate's update and the next-pose suggestion on the paper rig, one core (issue 18).
+add_executable(live_estimate_bench live_estimate_bench.cc)
+target_include_directories(live_estimate_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
+target_link_libraries(live_estimate_bench PRIVATE rigcal_calib_guidance CLI11::CLI11)
+target_compile_definitions(live_estimate_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rigcal_target_defaults(live_estimate_bench)

@@ -9,6 +9,7 @@
 #include "rigcal/calib/board_pose_sampler.h"
 #include "rigcal/calib/intrinsics_initialization.h"
 #include "rigcal/calib/predicted_covariance.h"
+#include "rigcal/calib/refractive_projection.h"
 #include "rigcal/calib/rig_generator.h"
 #include "rigcal/calib/rig_initialization.h"
 #include "rigcal/calib/rig_solve_setup.h"
@@ -114,23 +115,6 @@ LiveUncertainty uncertainty_of(const RigConfig& rig, const RigProblem& problem, 
   return u;
 }
 
-// sum over the estimated parameters of (predicted variance / current variance): the normalised
-// trace of docs/guidance.md, which no unit dominates. `rows` restricts it (empty: all).
-double normalised_trace(const RigCovariance& current, const RigCovariance& predicted, const std::vector<int>& rows) {
-  double sum = 0;
-  const Eigen::Index n = current.matrix.rows();
-  auto term = [&](Eigen::Index i) {
-    const double c = current.matrix(i, i);
-    if (c > 0 && predicted.matrix.rows() == n) sum += predicted.matrix(i, i) / c;
-  };
-  if (rows.empty()) {
-    for (Eigen::Index i = 0; i < n; ++i) term(i);
-  } else {
-    for (int i : rows) term(i);
-  }
-  return sum;
-}
-
 // The score of a global candidate (lower is better; docs/guidance.md, "Scoring").
 double global_score(const RigConfig& rig, const LiveUncertainty& predicted, const RigCovariance& current,
                     const RigCovariance& predicted_cov) {
@@ -163,11 +147,23 @@ const char* to_string(LiveState state) {
   return "failed";
 }
 
+BoardPoseSamplerOptions suggestion_sampler_options() {
+  BoardPoseSamplerOptions o;
+  o.max_tilt_deg = 40;
+  o.max_shift_mm = 40;
+  o.max_depth_shift_mm = 50;
+  return o;
+}
+
 LiveEstimator::LiveEstimator(const RigConfig& rig)
-    : rig_(rig), options_(rig_solve_options(rig, /*refine_intrinsics=*/true)) {
+    : rig_(rig), options_(rig_solve_options(rig, /*refine_intrinsics=*/true)), sampler_(suggestion_sampler_options()) {
   // One core; outlier rounds each re-solve, so one round at most (docs/guidance.md).
   options_.num_threads = 1;
   options_.max_outlier_rounds = std::min(options_.max_outlier_rounds, 1);
+  // A warm start is a step or two from the minimum: stop when the cost changes by less than 1e-9
+  // of itself (rigcal-run's 1e-14 polishes digits far below the 1 sigma the operator sees).
+  options_.function_tolerance = 1e-9;
+  options_.parameter_tolerance = 1e-10;
   last_.message = "no sets yet";
   problem_ = rig_problem_frame(rig_);
 }
@@ -332,20 +328,23 @@ LiveUncertainty LiveEstimator::update() {
 }
 
 RigCovariance LiveEstimator::predicted_global_covariance(const Pose& board_to_master) const {
+  if (!solution_ || solution_->covariance.information.size() == 0) return {};
   const RigState& s = solution_->state;
   PlannedSet planned;
   planned.board = board_to_master;
   for (std::size_t k = 0; k < problem_.cameras.size(); ++k) {
     const Pose A = s.camera_from_master[k] * board_to_master;
-    // A camera sees the print only from its own side of the glass.
-    const bool beyond = A.inverse().t.z() > problem_.glass.thickness_mm;
-    if (beyond != (problem_.cameras[k].side == Side::kBack)) continue;
+    // The solve's own projection (refraction for a back camera); a camera sees the print only
+    // from its own side of the glass, which it checks.
     const CameraIntrinsics& intr = s.intrinsics[k];
+    const BoardToCamera<double> cam = make_board_to_camera<double>(A.R, A.t);
     std::vector<int> ids;
     for (int id = 0; id < problem_.board.num_corners(); ++id) {
       Eigen::Vector2d px;
-      const Eigen::Vector2d xy = problem_.board.corner(id).head<2>();
-      if (!project_print_point(intr, A, problem_.glass.thickness_mm, s.index, xy, &px)) continue;
+      if (!project_board_point<double>(intr.p.data(), cam, problem_.cameras[k].side, s.index,
+                                       problem_.glass.thickness_mm, problem_.board.corner(id), &px)) {
+        continue;
+      }
       if (px.x() < 0 || px.y() < 0 || px.x() > intr.width - 1 || px.y() > intr.height - 1) continue;
       ids.push_back(id);
     }
@@ -368,22 +367,38 @@ LiveUncertainty LiveEstimator::predict_global(const Pose& board_to_master) const
   return u;
 }
 
+RigCovariance LiveEstimator::predicted_intrinsic_covariance(int camera, const Pose& board_to_camera) const {
+  if (!solution_ || solution_->covariance.information.size() == 0) return {};
+  if (camera < 0 || camera >= static_cast<int>(problem_.cameras.size())) return {};
+  const RigState& s = solution_->state;
+  PlannedSet planned;
+  planned.intrinsic = true;
+  planned.board = board_to_camera;
+  const CameraIntrinsics& intr = s.intrinsics[static_cast<std::size_t>(camera)];
+  std::vector<int> ids;
+  for (int id = 0; id < problem_.board.num_corners(); ++id) {
+    Eigen::Vector2d px;
+    // The print faces the camera: a direct view.
+    if (!project_print_point(intr, board_to_camera, 0, 1, problem_.board.corner(id).head<2>(), &px)) continue;
+    if (px.x() < 0 || px.y() < 0 || px.x() > intr.width - 1 || px.y() > intr.height - 1) continue;
+    ids.push_back(id);
+  }
+  planned.views.emplace_back(camera, std::move(ids));
+  return predicted_covariance(solution_->covariance,
+                              added_information(problem_, options_, s, solution_->covariance, planned));
+}
+
 LiveUncertainty LiveEstimator::predict_intrinsic(int camera, const Pose& board_to_camera) const {
   LiveUncertainty u;
   if (!solution_ || solution_->covariance.information.size() == 0) {
     u.message = "no solution yet";
     return u;
   }
-  const RigState& s = solution_->state;
-  PlannedSet planned;
-  planned.intrinsic = true;
-  planned.board = board_to_camera;
-  std::vector<int> ids(static_cast<std::size_t>(problem_.board.num_corners()));
-  for (int id = 0; id < problem_.board.num_corners(); ++id) ids[static_cast<std::size_t>(id)] = id;
-  planned.views.emplace_back(camera, std::move(ids));
-  const RigCovariance cov = predicted_covariance(
-      solution_->covariance, added_information(problem_, options_, s, solution_->covariance, planned));
-  u = uncertainty_of(rig_, problem_, s, cov);
+  if (camera < 0 || camera >= static_cast<int>(problem_.cameras.size())) {
+    u.message = "no camera index " + std::to_string(camera);
+    return u;
+  }
+  u = uncertainty_of(rig_, problem_, solution_->state, predicted_intrinsic_covariance(camera, board_to_camera));
   u.global_sets = last_.global_sets;
   u.intrinsic_sets = last_.intrinsic_sets + 1;
   u.rms_px = last_.rms_px;
@@ -427,7 +442,7 @@ PoseSuggestion LiveEstimator::suggest_global(int candidates, std::uint64_t seed)
   SimRng rng(seed);
   std::vector<Pose> poses;
   try {
-    poses = sample_global_board_poses(sim, candidates, rng);
+    poses = sample_global_board_poses(sim, candidates, rng, sampler_);
   } catch (const std::exception& e) {
     best.predicted.message = e.what();
     return best;
@@ -481,7 +496,7 @@ PoseSuggestion LiveEstimator::suggest_intrinsic(int camera, int candidates, std:
   SimRng rng(seed);
   std::vector<Pose> poses;
   try {
-    poses = sample_intrinsic_board_poses(sim, camera, candidates, rng);
+    poses = sample_intrinsic_board_poses(sim, camera, candidates, rng, sampler_);
   } catch (const std::exception& e) {
     best.predicted.message = e.what();
     return best;
@@ -493,14 +508,7 @@ PoseSuggestion LiveEstimator::suggest_intrinsic(int camera, int candidates, std:
   double best_score = std::numeric_limits<double>::infinity();
   for (const Pose& pose : poses) {
     const Pose A = s.camera_from_master[static_cast<std::size_t>(camera)] * pose;
-    PlannedSet planned;
-    planned.intrinsic = true;
-    planned.board = A;
-    std::vector<int> ids(static_cast<std::size_t>(problem_.board.num_corners()));
-    for (int id = 0; id < problem_.board.num_corners(); ++id) ids[static_cast<std::size_t>(id)] = id;
-    planned.views.emplace_back(camera, std::move(ids));
-    const RigCovariance cov =
-        predicted_covariance(current, added_information(problem_, options_, s, current, planned));
+    const RigCovariance cov = predicted_intrinsic_covariance(camera, A);
     const double score = normalised_trace(current, cov, rows);
     if (score < best_score) {
       best_score = score;

@@ -50,26 +50,31 @@ Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptio
       sizes.push_back(1);
       sizes.push_back(1);
     }
-    // One corner at a time, so that a corner that does not project drops alone.
-    for (int id : ids) {
-      const RigReprojectionCost cost(options.refine_intrinsics, cam_block, glass, {problem.board.corner(id)},
-                                     {Eigen::Vector2d::Zero()}, side, intr.p);
+    // The view's corners in one block; when one of them does not project the block fails, and
+    // the corners go one at a time so that only that one drops.
+    auto add_corners = [&](const std::vector<int>& corner_ids) {
+      std::vector<Eigen::Vector3d> points;
+      for (int id : corner_ids) points.push_back(problem.board.corner(id));
+      const Eigen::Index rows = 2 * static_cast<Eigen::Index>(points.size());
+      const RigReprojectionCost cost(options.refine_intrinsics, cam_block, glass, std::move(points),
+                                     std::vector<Eigen::Vector2d>(corner_ids.size(), Eigen::Vector2d::Zero()), side,
+                                     intr.p);
       std::vector<RowMat> jac(sizes.size());
       std::vector<double*> jac_ptr(sizes.size());
       for (std::size_t b = 0; b < sizes.size(); ++b) {
-        jac[b].resize(2, sizes[b]);
+        jac[b].resize(rows, sizes[b]);
         jac_ptr[b] = jac[b].data();
       }
-      Eigen::Vector2d residual;
-      if (!cost.Evaluate(params.data(), residual.data(), jac_ptr.data()) || !residual.allFinite()) continue;
-      Eigen::MatrixXd G = Eigen::MatrixXd::Zero(2, dim);
+      Eigen::VectorXd residual(rows);
+      if (!cost.Evaluate(params.data(), residual.data(), jac_ptr.data()) || !residual.allFinite()) return false;
+      Eigen::MatrixXd G = Eigen::MatrixXd::Zero(rows, dim);
       std::size_t b = 0;
       if (options.refine_intrinsics) {
         const int col = covariance.intrinsics_tangent[static_cast<std::size_t>(camera)];
         if (col >= 0) G.middleCols(col, lens_basis.cols()) = jac[b] * lens_basis;
         ++b;
       }
-      const Eigen::MatrixXd B = jac[b++];
+      Eigen::MatrixXd B = jac[b++];
       if (cam_block) {
         const int col = covariance.camera_tangent[static_cast<std::size_t>(camera)];
         if (col >= 0) G.middleCols(col, 6) = jac[b];
@@ -80,22 +85,45 @@ Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptio
         if (covariance.thickness_tangent >= 0) G.col(covariance.thickness_tangent) = jac[b + 1];
       }
       G_rows.push_back(std::move(G));
-      B_rows.push_back(B);
-      rows_total += 2;
+      B_rows.push_back(std::move(B));
+      rows_total += rows;
+      return true;
+    };
+    if (!add_corners(ids)) {
+      for (int id : ids) add_corners({id});
     }
   }
   Eigen::MatrixXd G(rows_total, dim), B(rows_total, 6);
   Eigen::Index at = 0;
-  for (std::size_t k = 0; k < G_rows.size(); ++k, at += 2) {
-    G.middleRows(at, 2) = G_rows[k];
-    B.middleRows(at, 2) = B_rows[k];
+  for (std::size_t k = 0; k < G_rows.size(); ++k) {
+    G.middleRows(at, G_rows[k].rows()) = G_rows[k];
+    B.middleRows(at, B_rows[k].rows()) = B_rows[k];
+    at += G_rows[k].rows();
   }
-  const Eigen::MatrixXd GtG = G.transpose() * G;
   if (rows_total < 6) return Eigen::MatrixXd::Zero(dim, dim);  // too few corners to fix its own pose
+  Eigen::MatrixXd GtG = Eigen::MatrixXd::Zero(dim, dim);
+  GtG.selfadjointView<Eigen::Lower>().rankUpdate(G.transpose());
+  GtG = GtG.selfadjointView<Eigen::Lower>();
   const Eigen::LDLT<Eigen::MatrixXd> BtB(B.transpose() * B);
   if (BtB.info() != Eigen::Success) return Eigen::MatrixXd::Zero(dim, dim);
   const Eigen::MatrixXd BtG = B.transpose() * G;
   return GtG - BtG.transpose() * BtB.solve(BtG);
+}
+
+double normalised_trace(const RigCovariance& reference, const RigCovariance& covariance, const std::vector<int>& rows) {
+  const Eigen::Index n = reference.matrix.rows();
+  if (covariance.matrix.rows() != n) return 0;
+  double sum = 0;
+  auto term = [&](Eigen::Index i) {
+    const double r = reference.matrix(i, i);
+    if (r > 0) sum += covariance.matrix(i, i) / r;
+  };
+  if (rows.empty()) {
+    for (Eigen::Index i = 0; i < n; ++i) term(i);
+  } else {
+    for (int i : rows) term(i);
+  }
+  return sum;
 }
 
 RigCovariance predicted_covariance(const RigCovariance& current, const Eigen::MatrixXd& added) {

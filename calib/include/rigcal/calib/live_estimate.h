@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "rigcal/calib/board_pose_sampler.h"
 #include "rigcal/calib/pose.h"
 #include "rigcal/calib/rig_calibration.h"
 #include "rigcal/calib/rig_config.h"
@@ -81,6 +82,11 @@ struct PoseSuggestion {
   double score = 0;          // the candidate's score (lower is better; docs/guidance.md, "Scoring")
 };
 
+// The candidates' ranges: wider than the simulator's defaults (tilt up to 40 deg, shifts up to
+// 40 mm in the plane and 50 mm along the normal), as long as every camera sees the whole print: the
+// poses an operator would not think of are the ones a suggestion can add.
+BoardPoseSamplerOptions suggestion_sampler_options();
+
 // Guards the last solution so that every update starts from it (warm start).
 class LiveEstimator {
  public:
@@ -106,16 +112,22 @@ class LiveEstimator {
   // solution. And the current solution itself.
   LiveUncertainty predict_global(const Pose& board_to_master) const;
   LiveUncertainty predict_intrinsic(int camera, const Pose& board_to_camera) const;
+  // The same as full covariances (the layout of the solution's RigCovariance; invalid before a
+  // first solution).
+  RigCovariance predicted_global_covariance(const Pose& board_to_master) const;
+  RigCovariance predicted_intrinsic_covariance(int camera, const Pose& board_to_camera) const;
   const std::optional<RigSolution>& solution() const { return solution_; }
+  // The pose sampler's ranges for the candidates (suggestion_sampler_options() by default).
+  void set_sampler_options(const BoardPoseSamplerOptions& options) { sampler_ = options; }
   const RigProblem& problem() const { return problem_; }
 
  private:
   RigProblem build_problem() const;
   RigState warm_start(const RigProblem& problem) const;
-  RigCovariance predicted_global_covariance(const Pose& board_to_master) const;
 
   RigConfig rig_;
   RigSolveOptions options_;
+  BoardPoseSamplerOptions sampler_;
   std::map<std::pair<int, bool>, LiveSet> sets_;
   RigProblem problem_;                  // of the last solution
   std::optional<RigSolution> solution_;

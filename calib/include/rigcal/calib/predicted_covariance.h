@@ -38,4 +38,11 @@ Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptio
 // `current` carries no normal equations.
 RigCovariance predicted_covariance(const RigCovariance& current, const Eigen::MatrixXd& added_information);
 
+// The trace of `covariance` with every parameter in units of its 1 sigma in `reference` (same
+// layout): sum_i covariance_ii / reference_ii over the parameters reference estimates (variance
+// > 0), or over `rows` when given. reference itself scores its number of estimated parameters, a
+// set that halves every variance half that; no unit (mm, rad, px, n) dominates.
+double normalised_trace(const RigCovariance& reference, const RigCovariance& covariance,
+                        const std::vector<int>& rows = {});
+
 }  // namespace rigcal

@@ -6,9 +6,17 @@
 // points. The figures the operator would see (worst 1 sigma) are printed beside.
 // Corners: exact projections of the simulator's truth plus 0.2 px Gaussian noise.
 //
+// With --operator N, instead: the simulated operator of next_pose_test over N seeds, with the
+// targets given (the test's by default), adding (a) the suggested pose, (b) a random pose from the
+// pose sampler at its defaults, (c) a random pose from the sampler at the suggestions' wider
+// ranges, until the targets are met; prints the sets each needed and the medians, so that the
+// gain of the choice (a vs c) and of the range (c vs b) can be told apart.
+//
 //   live_estimate_bench [--global 20] [--intrinsic 15] [--candidates 32] [--seed 1]
+//   live_estimate_bench --operator 10 [--candidates 16] [--target-mm 0.15] [--target-deg 0.02] [--target-index 1.5e-3]
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -36,6 +44,35 @@ void print_row(const rigcal::LiveUncertainty& u, const char* what) {
               principal, u.state == rigcal::LiveState::kSolved ? "" : u.message.c_str());
 }
 
+double median(std::vector<int> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int run_operator(rigcal::RigConfig rig, int seeds, int candidates, double mm, double deg, double index) {
+  using rigcal::test::OperatorStrategy;
+  rig.quality.target_sigma_mm = mm;
+  rig.quality.target_sigma_deg = deg;
+  rig.quality.target_sigma_index = index;
+  constexpr int kCap = 40;
+  std::printf("simulated operator, paper rig, targets %g mm, %g deg, n %g; %d candidates per suggestion; cap %d\n", mm,
+              deg, index, candidates, kCap);
+  std::vector<int> a, b, c;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const auto s = static_cast<std::uint64_t>(seed);
+    std::string why;
+    a.push_back(rigcal::test::simulated_operator(rig, s, OperatorStrategy::kSuggested, candidates, kCap, 0.2, &why));
+    b.push_back(rigcal::test::simulated_operator(rig, s, OperatorStrategy::kRandom, candidates, kCap, 0.2, &why));
+    c.push_back(rigcal::test::simulated_operator(rig, s, OperatorStrategy::kRandomWide, candidates, kCap, 0.2, &why));
+    std::printf("seed %2d: (a) suggested %2d, (b) random %2d, (c) random wide %2d %s\n", seed, a.back(), b.back(), c.back(),
+                why.c_str());
+  }
+  std::printf("medians: (a) suggested %.1f, (b) random %.1f, (c) random wide %.1f; a/b %.2f, a/c %.2f\n", median(a),
+              median(b), median(c), median(a) / median(b), median(a) / median(c));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -46,9 +83,17 @@ int main(int argc, char** argv) {
   app.add_option("--intrinsic", intrinsic, "intrinsic sets per camera")->check(CLI::Range(0, 1000));
   app.add_option("--candidates", candidates, "candidate poses per suggestion")->check(CLI::Range(1, 10000));
   app.add_option("--seed", seed, "simulation seed");
+  int operator_seeds = 0;
+  double target_mm = 0.15, target_deg = 0.02, target_index = 1.5e-3;
+  app.add_option("--operator", operator_seeds, "run the simulated operator over this many seeds instead")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--target-mm", target_mm, "--operator: quality.target_sigma_mm");
+  app.add_option("--target-deg", target_deg, "--operator: quality.target_sigma_deg");
+  app.add_option("--target-index", target_index, "--operator: quality.target_sigma_index");
   CLI11_PARSE(app, argc, argv);
 
   const rigcal::RigConfig rig = rigcal::load_rig_config(std::string(RIGCAL_SOURCE_DIR) + "/config/paper-rig.yaml");
+  if (operator_seeds > 0) return run_operator(rig, operator_seeds, candidates, target_mm, target_deg, target_index);
   const rigcal::SimRig truth = rigcal::generate_sim_rig(rig, seed);
   rigcal::SimRng rng(rigcal::mix_seed(seed, 1));
   const std::vector<rigcal::Pose> global_poses = rigcal::sample_global_board_poses(truth, global, rng);
@@ -68,7 +113,7 @@ int main(int argc, char** argv) {
     auto update = [&](const char* what) {
       const rigcal::LiveUncertainty u = live.update();
       print_row(u, what);
-      if (live.solution()) std::printf("   iterations %d solve %.1f ms\n", live.solution()->iterations, live.solution()->solve_ms);
+
       if (u.state == rigcal::LiveState::kSolved) {
         worst_ms = std::max(worst_ms, u.solve_ms);
         total_ms += u.solve_ms;

@@ -13,7 +13,6 @@
 #include "rigcal/calib/rig_generator.h"
 #include "rigcal/calib/rig_initialization.h"
 #include "rigcal/calib/rig_solve_setup.h"
-#include "rigcal/calib/zhang_calibration.h"
 
 namespace rigcal {
 
@@ -263,12 +262,16 @@ LiveUncertainty LiveEstimator::update() {
   const auto t0 = std::chrono::steady_clock::now();
   LiveUncertainty out;
   RigProblem problem = build_problem();
-  {
-    std::vector<int> global_ids, intrinsic_ids;
-    for (const auto& [key, set] : sets_) (key.second ? intrinsic_ids : global_ids).push_back(key.first);
-    out.global_sets = static_cast<int>(global_ids.size());
-    out.intrinsic_sets = static_cast<int>(intrinsic_ids.size());
+  for (const auto& [key, set] : sets_) ++(key.second ? out.intrinsic_sets : out.global_sets);
+  // Before a solution the cameras are listed all the same (names, no figures), targets unmet.
+  for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
+    LiveCameraSigma c;
+    c.name = problem.cameras[k].name;
+    c.master = static_cast<int>(k) == problem.master;
+    c.met = !rig_.quality.has_targets();
+    out.cameras.push_back(c);
   }
+  out.has_targets = rig_.quality.has_targets();
   auto finish = [&](LiveUncertainty u) {
     u.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     last_ = u;

@@ -5,8 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "live_set_simulation.h"
 #include "rigcal/calib/live_estimate.h"
+#include "rigcal/calib/predicted_covariance.h"
 #include "rigcal/calib/rig_config.h"
 
 namespace rigcal {
@@ -104,6 +108,125 @@ TEST(LiveEstimate, TargetsSayWhatLimits) {
   ASSERT_EQ(u.state, LiveState::kSolved) << u.message;
   EXPECT_TRUE(u.enough);
   EXPECT_TRUE(u.limiting.empty()) << u.limiting;
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// A solved paper rig (6 global, 2 intrinsic sets per camera) and its truth.
+struct Solved {
+  RigConfig rig;
+  SimRig truth;
+  LiveEstimator live;
+};
+
+Solved solved_paper_rig(std::uint64_t seed, bool targets = true) {
+  RigConfig rig = paper_rig();
+  if (targets) rig.quality.target_sigma_mm = 0.05;
+  Solved s{rig, generate_sim_rig(rig, seed), LiveEstimator(rig)};
+  SimRng rng(seed + 1);
+  int id = 1;
+  for (const Pose& p : sample_global_board_poses(s.truth, 6, rng)) {
+    s.live.add(test::simulated_global_set(s.truth, id++, p, kNoisePx, rng));
+  }
+  for (std::size_t k = 0; k < s.truth.cameras.size(); ++k) {
+    for (const Pose& p : sample_intrinsic_board_poses(s.truth, static_cast<int>(k), 2, rng)) {
+      s.live.add(test::simulated_intrinsic_set(s.truth, id++, static_cast<int>(k), s.truth.cameras[k].from_master * p,
+                                               kNoisePx, rng));
+    }
+  }
+  return s;
+}
+
+// The suggestion's outline is where the truth's cameras would see the board's outer corners, in
+// order (the estimate from 6 sets is off the truth by 0.2 mm and 0.03 deg per camera, a few px at
+// 2592 px), and its predicted figures improve on the current ones.
+TEST(LiveEstimate, SuggestionOutlineIsWhereTheCamerasWouldSeeTheBoard) {
+  Solved s = solved_paper_rig(9);
+  ASSERT_EQ(s.live.update().state, LiveState::kSolved);
+  const PoseSuggestion g = s.live.suggest_global(8, 3);
+  ASSERT_TRUE(g.valid) << g.predicted.message;
+  EXPECT_FALSE(g.intrinsic);
+  ASSERT_EQ(g.outline.size(), s.truth.cameras.size());
+  const int cols = s.truth.cols, rows = s.truth.rows;
+  const int corner_ids[4] = {0, cols - 1, cols * rows - 1, (rows - 1) * cols};
+  SimRng rng(1);
+  const LiveSet shown = test::simulated_global_set(s.truth, 1000, g.board_to_master, 0.0, rng);
+  ASSERT_EQ(shown.views.size(), s.truth.cameras.size());  // every camera sees the suggested pose
+  for (const RigObservation& v : shown.views) {
+    const std::vector<Eigen::Vector2d>& outline = g.outline[static_cast<std::size_t>(v.camera)];
+    ASSERT_EQ(outline.size(), 4u) << s.truth.cameras[static_cast<std::size_t>(v.camera)].name;
+    for (int c = 0; c < 4; ++c) {
+      const auto at = std::find(v.ids.begin(), v.ids.end(), corner_ids[c]);
+      ASSERT_NE(at, v.ids.end());
+      EXPECT_LT((v.pixels[static_cast<std::size_t>(at - v.ids.begin())] - outline[static_cast<std::size_t>(c)]).norm(), 6.0)
+          << s.truth.cameras[static_cast<std::size_t>(v.camera)].name << " corner " << c;
+    }
+  }
+  // Its prediction is no worse than the current figures, and at least one of them shrinks.
+  const LiveUncertainty& now = s.live.last();
+  EXPECT_EQ(g.predicted.global_sets, now.global_sets + 1);
+  for (std::size_t k = 1; k < now.cameras.size(); ++k) {
+    EXPECT_LE(g.predicted.cameras[k].position_mm, now.cameras[k].position_mm);
+  }
+  EXPECT_LT(g.predicted.index_sigma, now.index_sigma);
+
+  const PoseSuggestion in = s.live.suggest_intrinsic(2, 8, 3);
+  ASSERT_TRUE(in.valid) << in.predicted.message;
+  EXPECT_TRUE(in.intrinsic);
+  EXPECT_EQ(in.camera, 2);
+  EXPECT_EQ(in.outline[2].size(), 4u);
+  EXPECT_TRUE(in.outline[0].empty());
+  EXPECT_LT(in.predicted.cameras[2].focal_px, now.cameras[2].focal_px);
+  EXPECT_FALSE(s.live.suggest_intrinsic(7, 8, 3).valid);
+}
+
+// Without targets a suggestion's score is the normalised trace of its predicted covariance, and
+// the best of 12 candidates beats a random pose from the simulator's sampler.
+TEST(LiveEstimate, WithoutTargetsTheScoreIsTheNormalisedTrace) {
+  int beaten = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    Solved s = solved_paper_rig(seed, /*targets=*/false);
+    ASSERT_EQ(s.live.update().state, LiveState::kSolved);
+    const PoseSuggestion best = s.live.suggest_global(12, seed);
+    ASSERT_TRUE(best.valid) << best.predicted.message;
+    const RigCovariance& now = s.live.solution()->covariance;
+    EXPECT_NEAR(best.score, normalised_trace(now, s.live.predicted_global_covariance(best.board_to_master)),
+                1e-9 * best.score);
+    EXPECT_LT(best.score, normalised_trace(now, now));
+    SimRng rng(seed + 50);
+    const Pose random = sample_global_board_poses(s.truth, 1, rng).front();
+    if (best.score < normalised_trace(now, s.live.predicted_global_covariance(random))) ++beaten;
+  }
+  EXPECT_GE(beaten, 2);
+}
+
+// Bad corners never throw: the update fails, naming the camera.
+TEST(LiveEstimate, BadCornersFailNamingTheCamera) {
+  Solved s = solved_paper_rig(5);
+  ASSERT_EQ(s.live.update().state, LiveState::kSolved);
+  LiveSet bad;
+  bad.set = 500;
+  RigObservation v;
+  v.camera = 3;
+  for (int id = 0; id < 10; ++id) {
+    v.ids.push_back(id);
+    v.pixels.emplace_back(100 + id, std::nan(""));
+  }
+  bad.views.push_back(v);
+  s.live.add(bad);
+  const LiveUncertainty u = s.live.update();
+  EXPECT_EQ(u.state, LiveState::kFailed);
+  EXPECT_NE(u.message.find("cam4"), std::string::npos) << u.message;
+  ASSERT_EQ(u.cameras.size(), 4u);
+  EXPECT_FALSE(u.enough);
+  // The last solution still serves suggestions; removing the bad set recovers.
+  EXPECT_TRUE(s.live.suggest_global(4, 1).valid);
+  s.live.remove(500);
+  EXPECT_EQ(s.live.update().state, LiveState::kSolved);
 }
 
 }  // namespace

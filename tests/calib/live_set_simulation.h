@@ -6,6 +6,7 @@
 // seconds, and the detector's own accuracy is tested elsewhere (board_detector_accuracy_test).
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "rigcal/calib/board_pose_sampler.h"
@@ -63,6 +64,55 @@ inline LiveSet simulated_intrinsic_set(const SimRig& rig, int id, int camera, co
   obs.set = id;
   set.views.push_back(std::move(obs));
   return set;
+}
+
+// The simulated operator: from 4 random global sets and 2 intrinsic sets per camera, add global
+// sets until the rig file's targets are met; returns the number added (cap + 1 when the cap is
+// reached first). How the next board pose is chosen:
+enum class OperatorStrategy {
+  kSuggested,    // LiveEstimator::suggest_global's pose
+  kRandom,       // a random pose from the pose sampler at its defaults
+  kRandomWide,   // a random pose from the sampler at the suggestions' ranges (suggestion_sampler_options)
+};
+
+inline int simulated_operator(const RigConfig& rig, std::uint64_t seed, OperatorStrategy strategy, int candidates,
+                              int cap, double noise_px = 0.2, std::string* failure = nullptr) {
+  const SimRig truth = generate_sim_rig(rig, seed);
+  SimRng rng(mix_seed(seed, 1));
+  LiveEstimator live(rig);
+  int id = 1;
+  for (const Pose& p : sample_global_board_poses(truth, 4, rng)) {
+    live.add(simulated_global_set(truth, id++, p, noise_px, rng));
+  }
+  for (std::size_t k = 0; k < truth.cameras.size(); ++k) {
+    for (const Pose& p : sample_intrinsic_board_poses(truth, static_cast<int>(k), 2, rng)) {
+      live.add(simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].from_master * p, noise_px,
+                                       rng));
+    }
+  }
+  for (int added = 0; added <= cap; ++added) {
+    const LiveUncertainty u = live.update();
+    if (u.state != LiveState::kSolved) {
+      if (failure) *failure = u.message;
+      return cap + 1;
+    }
+    if (u.enough) return added;
+    Pose next;
+    if (strategy == OperatorStrategy::kSuggested) {
+      const PoseSuggestion s = live.suggest_global(candidates, mix_seed(seed, 100 + static_cast<std::uint64_t>(added)));
+      if (!s.valid) {
+        if (failure) *failure = s.predicted.message;
+        return cap + 1;
+      }
+      next = s.board_to_master;
+    } else {
+      const BoardPoseSamplerOptions options =
+          strategy == OperatorStrategy::kRandomWide ? suggestion_sampler_options() : BoardPoseSamplerOptions{};
+      next = sample_global_board_poses(truth, 1, rng, options).front();
+    }
+    live.add(simulated_global_set(truth, id++, next, noise_px, rng));
+  }
+  return cap + 1;
 }
 
 }  // namespace rigcal::test

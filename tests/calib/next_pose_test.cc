@@ -1,9 +1,11 @@
 // The simulated operator at the library level: on the paper rig (config/paper-rig.yaml) with
 // targets on every camera's pose and on n, starting from a few random sets, an operator who shows
-// the suggested pose each time (LiveEstimator::suggest_global) reaches the targets in fewer sets
-// than one who shows random poses from the simulator's pose sampler: over 10 seeds the median
-// number of sets added is at most 0.7 x the random one's. Corners are exact projections of the
-// truth plus 0.2 px Gaussian noise (live_set_simulation.h), so the test runs in seconds.
+// the suggested pose each time (LiveEstimator::suggest_global, 16 candidates) reaches the targets
+// in fewer sets than one who shows random poses from the simulator's pose sampler: over 10 seeds
+// the median number of sets added is at most 0.7 x the random one's. Corners are exact
+// projections of the truth plus 0.2 px Gaussian noise (live_set_simulation.h); no image is
+// rendered. How much of the gain is the wider range the suggestions sample from, and how much the
+// choice among them: live_estimate_bench --operator (docs/guidance.md).
 
 #include <gtest/gtest.h>
 
@@ -29,41 +31,6 @@ RigConfig targeted_paper_rig() {
   return rig;
 }
 
-// Sets added until the targets are met.
-int sets_to_targets(const RigConfig& rig, std::uint64_t seed, bool guided) {
-  const SimRig truth = generate_sim_rig(rig, seed);
-  SimRng rng(mix_seed(seed, 1));
-  LiveEstimator live(rig);
-  int id = 1;
-  for (const Pose& p : sample_global_board_poses(truth, 4, rng)) {
-    live.add(test::simulated_global_set(truth, id++, p, kNoisePx, rng));
-  }
-  for (std::size_t k = 0; k < truth.cameras.size(); ++k) {
-    for (const Pose& p : sample_intrinsic_board_poses(truth, static_cast<int>(k), 2, rng)) {
-      live.add(test::simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].from_master * p,
-                                             kNoisePx, rng));
-    }
-  }
-  for (int added = 0; added <= kCap; ++added) {
-    const LiveUncertainty u = live.update();
-    EXPECT_EQ(u.state, LiveState::kSolved) << u.message;
-    if (added == 0 && guided) std::printf("  seed %d after the first sets: %s\n", static_cast<int>(seed), u.limiting.c_str());
-    if (u.enough) return added;
-    if (guided && added > 0 && added % 4 == 0) std::printf("    %d added: %s\n", added, u.limiting.c_str());
-    Pose next;
-    if (guided) {
-      const PoseSuggestion s = live.suggest_global(kCandidates, mix_seed(seed, 100 + added));
-      EXPECT_TRUE(s.valid) << s.predicted.message;
-      if (!s.valid) return kCap + 1;
-      next = s.board_to_master;
-    } else {
-      next = sample_global_board_poses(truth, 1, rng).front();
-    }
-    live.add(test::simulated_global_set(truth, id++, next, kNoisePx, rng));
-  }
-  return kCap + 1;
-}
-
 double median(std::vector<int> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
@@ -74,8 +41,13 @@ TEST(NextPose, SuggestedPosesReachTheTargetsInFewerSets) {
   const RigConfig rig = targeted_paper_rig();
   std::vector<int> guided, random;
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    guided.push_back(sets_to_targets(rig, static_cast<std::uint64_t>(seed), true));
-    random.push_back(sets_to_targets(rig, static_cast<std::uint64_t>(seed), false));
+    std::string failure;
+    guided.push_back(test::simulated_operator(rig, static_cast<std::uint64_t>(seed), test::OperatorStrategy::kSuggested,
+                                              kCandidates, kCap, kNoisePx, &failure));
+    EXPECT_TRUE(failure.empty()) << failure;
+    random.push_back(test::simulated_operator(rig, static_cast<std::uint64_t>(seed), test::OperatorStrategy::kRandom,
+                                              kCandidates, kCap, kNoisePx, &failure));
+    EXPECT_TRUE(failure.empty()) << failure;
     std::printf("seed %d: suggested %d sets, random %d sets\n", seed, guided.back(), random.back());
   }
   const double a = median(guided), b = median(random);

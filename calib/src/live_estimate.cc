@@ -39,20 +39,20 @@ struct TargetRatio {
 
 std::vector<TargetRatio> target_ratios(const LiveUncertainty& u, const QualityConfig& q) {
   std::vector<TargetRatio> out;
-  auto add = [&](const std::string& who, const char* what, double sigma, double target, const char* unit) {
+  auto add = [&](const std::string& what, double sigma, double target, const std::string& unit) {
     if (!(target > 0)) return;
-    out.push_back({who + " " + what + " " + format(sigma) + " " + unit + " (target " + format(target) + " " + unit + ")",
-                   sigma / target});
+    const std::string u = unit.empty() ? "" : " " + unit;
+    out.push_back({what + " " + format(sigma) + u + " (target " + format(target) + u + ")", sigma / target});
   };
   for (const LiveCameraSigma& c : u.cameras) {
     if (!c.master) {
-      add(c.name, "position", c.position_mm, q.target_sigma_mm, "mm");
-      add(c.name, "orientation", c.orientation_deg, q.target_sigma_deg, "deg");
+      add(c.name + " position", c.position_mm, q.target_sigma_mm, "mm");
+      add(c.name + " orientation", c.orientation_deg, q.target_sigma_deg, "deg");
     }
-    if (c.focal_px > 0) add(c.name, "focal length", c.focal_px, q.target_sigma_focal_px, "px");
-    if (c.principal_px > 0) add(c.name, "principal point", c.principal_px, q.target_sigma_principal_px, "px");
+    if (c.focal_px > 0) add(c.name + " focal length", c.focal_px, q.target_sigma_focal_px, "px");
+    if (c.principal_px > 0) add(c.name + " principal point", c.principal_px, q.target_sigma_principal_px, "px");
   }
-  if (u.index_estimated) add("glass", "index", u.index_sigma, q.target_sigma_index, "");
+  if (u.index_estimated) add("n", u.index_sigma, q.target_sigma_index, "");
   return out;
 }
 
@@ -298,7 +298,7 @@ LiveUncertainty LiveEstimator::update() {
         }
         solution = calibrate_rig(problem, options_, warm_start(problem));
         solved = solution.covariance.valid;
-      } catch (const RigCalibrationError&) {
+      } catch (const std::exception&) {
         solved = false;  // e.g. a new set that PnP could not place: start afresh below
       }
     }

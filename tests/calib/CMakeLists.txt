@@ -43,4 +43,6 @@ rigcal_add_test(calib_board_locator_test SOURCES board_locator_test.cc LIBS rigc
 rigcal_add_test(calib_board_detector_hard_corpus_test SOURCES board_detector_hard_corpus_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")
 rigcal_add_test(calib_live_estimate_test SOURCES live_estimate_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")
 rigcal_add_test(calib_predicted_covariance_test SOURCES predicted_covariance_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")
-rigcal_add_test(calib_next_pose_test SOURCES next_pose_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")
+# 10 seeds x ~30 live updates: 15 s in a release build, 5 min under the sanitizers, hence slow; the
+# suggestions themselves run under the sanitizers in calib_live_estimate_test.
+rigcal_add_test(calib_next_pose_test SOURCES next_pose_test.cc LIBS rigcal_calib_guidance LABELS "calib;slow" TIMEOUT 900)

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "live_set_simulation.h"
 #include "rigcal/calib/live_estimate.h"
@@ -202,6 +203,34 @@ TEST(LiveEstimate, WithoutTargetsTheScoreIsTheNormalisedTrace) {
     if (best.score < normalised_trace(now, s.live.predicted_global_covariance(random))) ++beaten;
   }
   EXPECT_GE(beaten, 2);
+}
+
+// The suggested intrinsic pose narrows that camera's intrinsics more, once captured and solved,
+// than random intrinsic poses from the simulator's sampler do.
+TEST(LiveEstimate, SuggestedIntrinsicPoseNarrowsTheIntrinsicsMost) {
+  Solved s = solved_paper_rig(6);
+  ASSERT_EQ(s.live.update().state, LiveState::kSolved);
+  constexpr int kCamera = 3;  // a back camera
+  const RigCovariance now = s.live.solution()->covariance;
+  std::vector<int> rows;
+  for (int i = 0; i < kNumIntrinsics; ++i) rows.push_back(now.intrinsics_offset[kCamera] + i);
+  auto after = [&](const Pose& board_to_camera, std::uint64_t seed) {
+    LiveEstimator live = s.live;
+    SimRng rng(seed);
+    live.add(test::simulated_intrinsic_set(s.truth, 900, kCamera, board_to_camera, kNoisePx, rng));
+    EXPECT_EQ(live.update().state, LiveState::kSolved);
+    return normalised_trace(now, live.solution()->covariance, rows);
+  };
+  const PoseSuggestion best = s.live.suggest_intrinsic(kCamera, 16, 2);
+  ASSERT_TRUE(best.valid) << best.predicted.message;
+  const double suggested = after(best.board_to_master, 1);
+  SimRng rng(8);
+  const std::vector<Pose> random = sample_intrinsic_board_poses(s.truth, kCamera, 4, rng);
+  for (std::size_t k = 0; k < random.size(); ++k) {
+    const double r = after(s.truth.cameras[kCamera].from_master * random[k], 10 + k);
+    std::printf("intrinsics of cam4, normalised trace after the set: suggested %.3f, random %.3f\n", suggested, r);
+    EXPECT_LT(suggested, r);
+  }
 }
 
 // Bad corners never throw: the update fails, naming the camera.

@@ -41,8 +41,8 @@ std::vector<TargetRatio> target_ratios(const LiveUncertainty& u, const QualityCo
   std::vector<TargetRatio> out;
   auto add = [&](const std::string& what, double sigma, double target, const std::string& unit) {
     if (!(target > 0)) return;
-    const std::string u = unit.empty() ? "" : " " + unit;
-    out.push_back({what + " " + format(sigma) + u + " (target " + format(target) + u + ")", sigma / target});
+    const std::string suffix = unit.empty() ? "" : " " + unit;
+    out.push_back({what + " " + format(sigma) + suffix + " (target " + format(target) + suffix + ")", sigma / target});
   };
   for (const LiveCameraSigma& c : u.cameras) {
     if (!c.master) {
@@ -114,6 +114,20 @@ LiveUncertainty uncertainty_of(const RigConfig& rig, const RigProblem& problem, 
   return u;
 }
 
+// Before a solution: the cameras listed all the same (names, no figures), targets unmet.
+LiveUncertainty unsolved(const RigConfig& rig, const RigProblem& problem) {
+  LiveUncertainty u;
+  u.has_targets = rig.quality.has_targets();
+  for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
+    LiveCameraSigma c;
+    c.name = problem.cameras[k].name;
+    c.master = static_cast<int>(k) == problem.master;
+    c.met = !u.has_targets;
+    u.cameras.push_back(c);
+  }
+  return u;
+}
+
 // The score of a global candidate (lower is better; docs/guidance.md, "Scoring").
 double global_score(const RigConfig& rig, const LiveUncertainty& predicted, const RigCovariance& current,
                     const RigCovariance& predicted_cov) {
@@ -163,8 +177,9 @@ LiveEstimator::LiveEstimator(const RigConfig& rig)
   // of itself (rigcal-run's 1e-14 polishes digits far below the 1 sigma the operator sees).
   options_.function_tolerance = 1e-9;
   options_.parameter_tolerance = 1e-10;
-  last_.message = "no sets yet";
   problem_ = rig_problem_frame(rig_);
+  last_ = unsolved(rig_, problem_);
+  last_.message = "no sets yet";
 }
 
 void LiveEstimator::add(LiveSet set) {
@@ -260,18 +275,9 @@ RigState LiveEstimator::warm_start(const RigProblem& problem) const {
 
 LiveUncertainty LiveEstimator::update() {
   const auto t0 = std::chrono::steady_clock::now();
-  LiveUncertainty out;
   RigProblem problem = build_problem();
+  LiveUncertainty out = unsolved(rig_, problem);
   for (const auto& [key, set] : sets_) ++(key.second ? out.intrinsic_sets : out.global_sets);
-  // Before a solution the cameras are listed all the same (names, no figures), targets unmet.
-  for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
-    LiveCameraSigma c;
-    c.name = problem.cameras[k].name;
-    c.master = static_cast<int>(k) == problem.master;
-    c.met = !rig_.quality.has_targets();
-    out.cameras.push_back(c);
-  }
-  out.has_targets = rig_.quality.has_targets();
   auto finish = [&](LiveUncertainty u) {
     u.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     last_ = u;

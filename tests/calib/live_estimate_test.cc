@@ -27,6 +27,9 @@ TEST(LiveEstimate, WaitsNamingTheCameraThenSolvesAndNarrows) {
   SimRng rng(11);
   const std::vector<Pose> poses = sample_global_board_poses(truth, 12, rng);
   LiveEstimator live(rig);
+  EXPECT_EQ(live.last().state, LiveState::kWaiting);
+  ASSERT_EQ(live.last().cameras.size(), 4u);
+  EXPECT_EQ(live.last().cameras[2].name, "cam3");
   EXPECT_EQ(live.update().state, LiveState::kWaiting);
   int id = 1;
   for (int k = 0; k < 2; ++k) live.add(test::simulated_global_set(truth, id++, poses[k], kNoisePx, rng));

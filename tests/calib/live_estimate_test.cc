@@ -13,6 +13,7 @@
 #include "rigcal/calib/live_estimate.h"
 #include "rigcal/calib/predicted_covariance.h"
 #include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/rig_solve_setup.h"
 
 namespace rigcal {
 namespace {
@@ -65,6 +66,20 @@ TEST(LiveEstimate, WaitsNamingTheCameraThenSolvesAndNarrows) {
     EXPECT_LT(err.cwiseAbs().maxCoeff(), 5 * u.cameras[k].position_mm + 1e-3) << truth.cameras[k].name;
   }
   EXPECT_LT(std::abs(s.state.index - truth.refractive_index), 5 * u.index_sigma + 1e-6);
+
+  // The warm start: the same minimum as a solve from the initialisation, in fewer iterations.
+  {
+    RigProblem cold = live.problem();
+    const std::vector<CameraIntrinsicsStart> starts = initialize_intrinsics(cold, rig_intrinsics_init_options(rig));
+    for (std::size_t k = 0; k < cold.cameras.size(); ++k) cold.cameras[k].intrinsics = starts[k].intrinsics;
+    const RigSolution fresh = calibrate_rig(cold, rig_solve_options(rig, true));
+    EXPECT_LT(s.iterations, fresh.iterations);
+    for (std::size_t k = 1; k < truth.cameras.size(); ++k) {
+      const double dt = (s.state.camera_from_master[k].t - fresh.state.camera_from_master[k].t).norm();
+      EXPECT_LT(dt, 0.05 * u.cameras[k].position_mm) << truth.cameras[k].name;
+    }
+    EXPECT_LT(std::abs(s.state.index - fresh.state.index), 0.05 * u.index_sigma);
+  }
 
   // A board pose found from the corners agrees with the solved one.
   const std::vector<std::pair<int, Pose>> sets = live.global_set_poses();

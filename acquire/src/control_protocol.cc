@@ -33,6 +33,7 @@ const std::vector<CommandSpec>& command_specs() {
       {Command::kPreview, "preview", {"cameras", "max_fps", "max_width", "stop"}},
       {Command::kWatch, "watch", {"stop"}},
       {Command::kDoctor, "doctor", {}},
+      {Command::kAutoCapture, "auto_capture", {"enabled", "kind", "camera"}},
   };
   return specs;
 }
@@ -254,6 +255,30 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
     case Command::kWatch:
       req.stop = optional_bool(object, "stop", false);
       break;
+    case Command::kAutoCapture: {
+      auto e = object.find("enabled");
+      if (e == object.end() || !e->is_boolean()) {
+        throw RequestError("auto_capture needs \"enabled\": true or false" +
+                           (e == object.end() ? std::string() : ", got " + quote_value(*e)));
+      }
+      req.enabled = e->get<bool>();
+      std::string kind = "global";
+      if (auto k = object.find("kind"); k != object.end()) {
+        if (!k->is_string() || (*k != "global" && *k != "intrinsic")) {
+          throw RequestError("kind must be global or intrinsic, got " + quote_value(*k));
+        }
+        kind = k->get<std::string>();
+      }
+      req.intrinsic = kind == "intrinsic";
+      const bool has_camera = object.contains("camera") && !object["camera"].is_null();
+      if (req.intrinsic) {
+        if (!has_camera) throw RequestError("auto_capture of intrinsic sets needs \"camera\"; cameras are " + join_names(names));
+        req.camera = require_camera(object, "camera", names);
+      } else if (has_camera) {
+        throw RequestError("auto_capture of global sets takes no camera (kind intrinsic takes one)");
+      }
+      break;
+    }
   }
   return req;
 }
@@ -406,7 +431,7 @@ json request_from_args(const std::vector<std::string>& args) {
   const std::string usage =
       "commands: status | cameras | list_sets [OFFSET [LIMIT]] | reload | doctor | capture_global [--no-board-check] | "
       "capture_intrinsic CAMERA [--no-board-check] | set_feature CAMERA exposure_us|gain_db VALUE | "
-      "delete_set ID";
+      "delete_set ID | auto-capture on|off [--intrinsic CAMERA]";
   if (args.empty()) throw std::invalid_argument("no command given; " + usage);
   const std::string& cmd = args[0];
   std::vector<std::string> rest(args.begin() + 1, args.end());
@@ -468,6 +493,19 @@ json request_from_args(const std::vector<std::string>& args) {
     }
     if (used != rest[0].size()) throw std::invalid_argument("delete_set: ID must be a set number, got " + rest[0]);
     req["set"] = id;
+  } else if (cmd == "auto-capture" || cmd == "auto_capture") {
+    const std::string form = "auto-capture on|off [--intrinsic CAMERA]";
+    std::string camera;
+    if (rest.size() == 3 && rest[1] == "--intrinsic") {
+      camera = rest[2];
+      rest.resize(1);
+    }
+    expect(1, form);
+    if (rest[0] != "on" && rest[0] != "off") throw std::invalid_argument("usage: " + form + " (got " + rest[0] + ")");
+    req["cmd"] = "auto_capture";
+    req["enabled"] = rest[0] == "on";
+    req["kind"] = camera.empty() ? "global" : "intrinsic";
+    if (!camera.empty()) req["camera"] = camera;
   } else {
     throw std::invalid_argument("unknown command \"" + cmd + "\"; " + usage);
   }

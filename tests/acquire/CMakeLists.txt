@@ -3,6 +3,7 @@
 rigcal_add_test(rig_capture_test SOURCES rig_capture_test.cc LIBS rigcal::acquire LABELS "acquire;unit")
 rigcal_add_test(session_store_test SOURCES session_store_test.cc LIBS rigcal::acquire LABELS "acquire;unit")
 rigcal_add_test(set_index_test SOURCES set_index_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
+rigcal_add_test(auto_capture_test SOURCES auto_capture_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
 rigcal_add_test(action_command_test SOURCES action_command_test.cc LIBS rigcal::acquire LABELS "acquire;integration")
 rigcal_add_test(aravis_camera_test SOURCES aravis_camera_test.cc LIBS rigcal::acquire PkgConfig::ARAVIS LABELS "acquire;integration;slow")
 rigcal_add_test(control_protocol_test SOURCES control_protocol_test.cc LIBS rigcal_acquire_control LABELS "acquire;unit")
@@ -46,6 +47,6 @@ set_tests_properties(daemon_soak_long_test PROPERTIES
 # The threaded acquisition code under ThreadSanitizer (scripts/test builds only these, with
 # RIGCAL_TSAN): capture, the control server and protocol, the session store, the daemon in-process.
 set(RIGCAL_THREAD_TESTS rig_capture_test control_server_test control_protocol_test session_store_test
-  daemon_faults_test daemon_soak_test service_notify_test)
+  auto_capture_test daemon_faults_test daemon_soak_test service_notify_test)
 add_custom_target(acquire_thread_tests DEPENDS ${RIGCAL_THREAD_TESTS})
 set_property(TEST ${RIGCAL_THREAD_TESTS} APPEND PROPERTY LABELS threads)

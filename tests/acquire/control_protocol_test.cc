@@ -225,3 +225,45 @@ TEST(ControlProtocol, DoctorTakesNoArguments) {
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+TEST(ControlProtocol, AutoCaptureTakesAKindAndForIntrinsicACamera) {
+  Request r = parse_ok(R"({"id":4,"cmd":"auto_capture","enabled":true,"kind":"global"})");
+  EXPECT_EQ(r.cmd, Command::kAutoCapture);
+  EXPECT_TRUE(r.enabled);
+  EXPECT_FALSE(r.intrinsic);
+  r = parse_ok(R"({"cmd":"auto_capture","enabled":true,"kind":"intrinsic","camera":"cam2"})");
+  EXPECT_TRUE(r.intrinsic);
+  EXPECT_EQ(r.camera, "cam2");
+  r = parse_ok(R"({"cmd":"auto_capture","enabled":false})");
+  EXPECT_FALSE(r.enabled);
+  EXPECT_FALSE(r.intrinsic);
+  EXPECT_NE(parse_error(R"({"cmd":"auto_capture"})").find("needs \"enabled\""), std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":1})").find("got 1"), std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"both"})").find("global or intrinsic"),
+            std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"intrinsic"})").find("cameras are cam1, cam2, cam3"),
+            std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"intrinsic","camera":"cam9"})").find("cam9"),
+            std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"camera":"cam1"})").find("takes no camera"),
+            std::string::npos);
+
+  json c = request_from_args({"auto-capture", "on"});
+  EXPECT_EQ(c["cmd"], "auto_capture");
+  EXPECT_EQ(c["enabled"], true);
+  EXPECT_EQ(c["kind"], "global");
+  c = request_from_args({"auto-capture", "off", "--intrinsic", "cam3"});
+  EXPECT_EQ(c["enabled"], false);
+  EXPECT_EQ(c["kind"], "intrinsic");
+  EXPECT_EQ(c["camera"], "cam3");
+  EXPECT_TRUE(parse_request(to_line(c), kCams).request.has_value());
+  EXPECT_THROW(request_from_args({"auto-capture"}), std::invalid_argument);
+  EXPECT_THROW(request_from_args({"auto-capture", "maybe"}), std::invalid_argument);
+  EXPECT_THROW(request_from_args({"auto-capture", "on", "--intrinsic"}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace rigcal

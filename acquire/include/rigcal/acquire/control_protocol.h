@@ -28,6 +28,7 @@ enum class Command {
   kPreview,
   kWatch,
   kDoctor,
+  kAutoCapture,
 };
 const char* to_string(Command cmd);
 
@@ -60,6 +61,8 @@ struct Request {
   double max_fps = 5;               // preview
   int max_width = 648;              // preview
   bool stop = false;                // preview, watch
+  bool enabled = false;             // auto_capture
+  bool intrinsic = false;           // auto_capture: kind intrinsic (camera) rather than global
 };
 
 // Either a request or the error reply to send back. Never throws, whatever the bytes.

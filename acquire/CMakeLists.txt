@@ -44,10 +44,12 @@ target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json
 rigcal_target_defaults(rigcal_acquire_control)
 
 # The daemon's core: cameras + session + control server + preview/detection pump.
+# The live guidance (the live estimate after every set) and auto-capture ride along.
 add_library(rigcal_acquire_daemon STATIC src/acquisition_daemon.cc src/daemon_doctor.cc src/set_index.cc
-  src/auto_capture.cc)
+  src/auto_capture.cc src/live_guidance.cc)
 target_link_libraries(rigcal_acquire_daemon
-  PUBLIC rigcal_acquire rigcal_acquire_control rigcal_calib_detect rigcal_calib_formats opencv_core TBB::tbb
+  PUBLIC rigcal_acquire rigcal_acquire_control rigcal_calib_detect rigcal_calib_guidance rigcal_calib_formats opencv_core
+    TBB::tbb
   PRIVATE rigcal_acquire_doctor PkgConfig::ARAVIS opencv_imgproc Threads::Threads spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_daemon)
 

@@ -35,3 +35,11 @@ add_executable(rigcal_run_bench rigcal_run_bench.cc)
 target_link_libraries(rigcal_run_bench PRIVATE rigcal::calib CLI11::CLI11 TBB::tbb opencv_imgcodecs)
 target_compile_definitions(rigcal_run_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rigcal_target_defaults(rigcal_run_bench)
+
+# The simulated operator through the daemon: sets to the targets, suggested against random poses,
+# and capture-to-guidance latency (issue 18).
+add_executable(operator_guidance_bench operator_guidance_bench.cc)
+target_include_directories(operator_guidance_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/acquire)
+target_link_libraries(operator_guidance_bench PRIVATE rigcal_acquire_daemon rigcal_calib_sim nlohmann_json::nlohmann_json
+  opencv_imgcodecs CLI11::CLI11 spdlog::spdlog)
+rigcal_target_defaults(operator_guidance_bench)

@@ -19,6 +19,7 @@
 #include <spdlog/spdlog.h>
 
 #include "rigcal/acquire/aravis_camera.h"
+#include "rigcal/acquire/live_guidance.h"
 #include "rigcal/acquire/pixel_format.h"
 #include "rigcal/calib/atomic_file.h"
 #include "rigcal/calib/format_error.h"
@@ -192,6 +193,14 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   }
   load_sets();
 
+  LiveGuidanceOptions guidance_options;
+  guidance_options.global_candidates = options_.guidance_global_candidates;
+  guidance_options.intrinsic_candidates = options_.guidance_intrinsic_candidates;
+  guidance_ = std::make_unique<LiveGuidance>(
+      rig_, [this](const json& g) { broadcast_event({{"event", "guidance"}, {"guidance", g}}); }, guidance_options);
+  auto_ = std::make_unique<AutoCapture>(rig_.auto_capture, names_, rig_.board.cols * rig_.board.rows);
+  if (rig_.auto_capture.enabled) auto_->set_mode({true, false, -1});
+
   spdlog::info("rig {}: {} cameras open; session {} (next set {}); listening on {}", rig_.name, rig_.cameras.size(),
                store_->dir(), store_->next_set_id(), server_->path());
 }
@@ -203,11 +212,20 @@ AcquisitionDaemon::~AcquisitionDaemon() {
   if (reconnect_thread_.joinable()) reconnect_thread_.join();
   detect_cv_.notify_all();
   if (detect_thread_.joinable()) detect_thread_.join();
+  guidance_.reset();
   server_.reset();
   capture_->close();
 }
 
 void AcquisitionDaemon::run() {
+  {
+    std::vector<int> existing;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      existing = store_->set_ids();
+    }
+    guidance_->start(store_->dir(), existing);
+  }
   detect_slots_.resize(cameras_.size());
   detect_thread_ = std::thread([this] { detect_worker(); });
   pump_thread_ = std::thread([this] { pump(); });
@@ -219,6 +237,7 @@ void AcquisitionDaemon::run() {
   reconnect_thread_.join();
   detect_cv_.notify_all();
   detect_thread_.join();
+  guidance_->stop();
   spdlog::info("stopped; session {} has {} sets, next set {}", store_->dir(), store_->set_ids().size(),
                store_->next_set_id());
 }
@@ -332,10 +351,36 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
       server_->set_listening(client, true);
       return ok_reply(req.id);
     }
+    case Command::kAutoCapture: {
+      AutoCaptureMode mode;
+      mode.enabled = req.enabled;
+      mode.intrinsic = req.intrinsic;
+      mode.camera = req.intrinsic ? rig_.camera_index(req.camera) : -1;
+      auto_->set_mode(mode);
+      spdlog::info("auto-capture {}{}", req.enabled ? "on for " : "off", req.enabled ? (req.intrinsic ? "intrinsic sets of " + req.camera : std::string("global sets")) : std::string());
+      pump_cv_.notify_all();
+      return ok_reply(req.id, {{"auto_capture", auto_capture_json()}});
+    }
     default:
       return error_reply(req.id, std::string("internal error: ") + to_string(req.cmd) + " is not a quick command");
   }
 }
+
+json AcquisitionDaemon::auto_capture_json() const {
+  const AutoCaptureStatus a = auto_->status();
+  const bool has_camera = a.mode.intrinsic && a.mode.camera >= 0 && a.mode.camera < static_cast<int>(names_.size());
+  return {{"enabled", a.mode.enabled},
+          {"kind", a.mode.intrinsic ? "intrinsic" : "global"},
+          {"camera", has_camera ? json(names_[static_cast<std::size_t>(a.mode.camera)]) : json(nullptr)},
+          {"still_s", a.config.still_s},
+          {"still_px", a.config.still_px},
+          {"min_distance_mm", a.config.min_distance_mm},
+          {"min_distance_deg", a.config.min_distance_deg},
+          {"state", to_string(a.state)},
+          {"message", a.message}};
+}
+
+std::uint64_t AcquisitionDaemon::guidance_updates() const { return guidance_->updates(); }
 
 json AcquisitionDaemon::status_reply() {
   const std::vector<CameraStatus> statuses = capture_->status();
@@ -380,7 +425,9 @@ json AcquisitionDaemon::status_reply() {
               {"capturing", busy},
               {"rig_complete", complete},
               {"board", {{"cols", rig_.board.cols}, {"rows", rig_.board.rows}, {"square_mm", rig_.board.square_mm}}},
-              {"cameras", cams}};
+              {"cameras", cams},
+              {"guidance", guidance_->guidance()},
+              {"auto_capture", auto_capture_json()}};
 }
 
 json AcquisitionDaemon::cameras_reply() {
@@ -435,6 +482,7 @@ json AcquisitionDaemon::delete_set(const Request& req) {
     sets_.erase(req.set_id);
     count = sets_.size();
   }
+  guidance_->remove(req.set_id);
   spdlog::info("set {} moved to trash/", req.set_id);
   broadcast_event({{"event", "sets"},
                    {"action", "deleted"},
@@ -668,6 +716,27 @@ json AcquisitionDaemon::capture(const Request& req) {
     count = sets_.size();
   }
   record_quality(id, frame_quality);
+  {
+    LiveSet live;
+    live.set = id;
+    live.intrinsic = !global;
+    live.camera = global ? -1 : rig_.camera_index(req.camera);
+    const std::size_t corners = static_cast<std::size_t>(rig_.board.cols * rig_.board.rows);
+    for (std::size_t k = 0; k < set.frames.size(); ++k) {
+      const BoardDetection& d = sightings[k].detection;
+      const int camera = rig_.camera_index(set.frames[k].camera);
+      if (!d.found || d.corners.size() != corners || camera < 0) continue;
+      RigObservation v;
+      v.set = id;
+      v.camera = camera;
+      for (std::size_t c = 0; c < corners; ++c) {
+        v.ids.push_back(static_cast<int>(c));
+        v.pixels.emplace_back(d.corners[c].x, d.corners[c].y);
+      }
+      live.views.push_back(std::move(v));
+    }
+    guidance_->add(std::move(live));
+  }
   auto ms = [](Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
   spdlog::info("set {} ({}{}) committed, spread {:.2f} ms; capture {:.0f} ms, board check {:.0f} ms, write {:.0f} ms", id,
                to_string(rec.kind), rec.camera.empty() ? "" : " " + rec.camera, set.spread_ms, ms(t_captured - t_start),
@@ -736,7 +805,11 @@ void AcquisitionDaemon::capture_worker() {
         job_running_ = false;
         capturing_set_ = 0;
       }
-      server_->send(job->client, to_line(reply));
+      if (job->automatic) {
+        announce_auto_capture(*job, reply);
+      } else {
+        server_->send(job->client, to_line(reply));
+      }
       continue;
     }
     std::lock_guard<std::mutex> lock(job_mutex_);
@@ -890,7 +963,9 @@ void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     last_detect = cameras_[index].last_detect_ns;
   }
-  bool want_detect = now - last_detect >= static_cast<std::int64_t>(kNsPerS / options_.detect_hz);
+  const double detect_hz =
+      auto_->status().mode.enabled ? std::max(options_.detect_hz, options_.auto_capture_detect_hz) : options_.detect_hz;
+  bool want_detect = now - last_detect >= static_cast<std::int64_t>(kNsPerS / detect_hz);
   if (want_detect) {
     std::lock_guard<std::mutex> lock(detect_mutex_);
     want_detect = !detect_slots_[index].busy && !detect_slots_[index].frame;
@@ -1018,8 +1093,12 @@ void AcquisitionDaemon::detect_worker() {
       seq = slot.seq;
       slot.busy = true;
     }
-    Sighting fresh = detect(frame, false);
+    // Auto-capture of global sets needs the ids in the board frame (its pose check), as the set's
+    // board check will number them.
+    const AutoCaptureMode mode = auto_->status().mode;
+    Sighting fresh = detect(frame, mode.enabled && !mode.intrinsic);
     fresh.seq = seq;
+    on_sighting(index, frame.system_timestamp_ns, fresh);
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
       if (cameras_[index].connected) cameras_[index].sighting = std::move(fresh);
@@ -1043,6 +1122,63 @@ void AcquisitionDaemon::pump() {
     std::unique_lock<std::mutex> lock(pump_mutex_);
     pump_cv_.wait_for(lock, std::chrono::milliseconds(10), [&] { return stopping_.load(); });
   }
+}
+
+// ---- auto-capture ---------------------------------------------------------------------------
+
+void AcquisitionDaemon::on_sighting(std::size_t index, std::int64_t time_ns, const Sighting& sighting) {
+  std::vector<Eigen::Vector2d> corners;
+  const BoardDetection& d = sighting.detection;
+  if (d.found) {
+    corners.reserve(d.corners.size());
+    for (const cv::Point2f& p : d.corners) corners.emplace_back(p.x, p.y);
+  }
+  std::optional<AutoCaptureFire> fire =
+      auto_->observe(static_cast<int>(index), time_ns, d.found, corners,
+                     [this, mode = auto_->status().mode](const std::vector<RigObservation>& views) {
+                       return guidance_->check_duplicate(views, mode);
+                     });
+  if (!fire) return;
+  CaptureJob job;
+  job.automatic = true;
+  job.still_s = fire->still_s;
+  job.request.cmd = fire->mode.intrinsic ? Command::kCaptureIntrinsic : Command::kCaptureGlobal;
+  if (fire->mode.intrinsic) job.request.camera = names_[static_cast<std::size_t>(fire->mode.camera)];
+  std::string refusal;
+  {
+    std::lock_guard<std::mutex> lock(job_mutex_);
+    if (stopping_) {
+      refusal = "the daemon is shutting down";
+    } else if (job_running_ || job_.has_value()) {
+      refusal = "busy: another capture or camera command was in progress";
+    } else {
+      job_ = std::move(job);
+      capturing_set_ = store_->next_set_id();
+      job_cv_.notify_all();
+    }
+  }
+  if (!refusal.empty()) auto_->failed(refusal);
+}
+
+void AcquisitionDaemon::announce_auto_capture(const CaptureJob& job, const json& reply) {
+  const bool intrinsic = job.request.cmd == Command::kCaptureIntrinsic;
+  if (!reply.value("ok", false)) {
+    const std::string why = reply.value("error", std::string("capture failed"));
+    spdlog::warn("auto-capture: {}", why);
+    auto_->failed(why);
+    return;
+  }
+  const int id = reply["set"].value("id", 0);
+  const std::string message = "auto-captured " + std::string(intrinsic ? "intrinsic" : "global") + " set " +
+                              std::to_string(id) + (intrinsic ? " of " + job.request.camera : std::string()) +
+                              " (board still for " + seconds_text(job.still_s) + ")";
+  spdlog::info("{}", message);
+  auto_->captured(message);
+  broadcast_event({{"event", "auto_capture"},
+                   {"set", id},
+                   {"kind", intrinsic ? "intrinsic" : "global"},
+                   {"camera", intrinsic ? json(job.request.camera) : json(nullptr)},
+                   {"message", message}});
 }
 
 // ---- the sets' index ------------------------------------------------------------------------

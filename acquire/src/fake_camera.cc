@@ -235,6 +235,15 @@ void FakeCamera::trigger(TriggerPurpose purpose) {
   if (next_status_) {
     f.status = *next_status_;
     next_status_.reset();
+  } else if (!shown_.empty()) {
+    f.image = shown_;
+    f.width = f.image.cols;
+    f.height = f.image.rows;
+  } else if (replay_period_ns_ > 0) {
+    const std::int64_t k = std::max<std::int64_t>(0, (now - replay_start_ns_) / replay_period_ns_);
+    f.image = image_at(static_cast<std::size_t>(k) % sources_.size());
+    f.width = f.image.cols;
+    f.height = f.image.rows;
   } else {
     f.image = image_at(index);
     f.width = f.image.cols;
@@ -320,6 +329,19 @@ bool FakeCamera::wait_reconnect_held(std::chrono::milliseconds timeout) const {
 std::size_t FakeCamera::next_image_index() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return next_image_;
+}
+
+void FakeCamera::replay_by_time(std::int64_t start_ns, std::chrono::nanoseconds period) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  replay_start_ns_ = start_ns;
+  replay_period_ns_ = period.count();
+}
+
+void FakeCamera::show(const cv::Mat& image) {
+  cv::Mat converted = image.empty() ? cv::Mat() : convert_for(image, pixel_format_info(config_.pixel_format));
+  if (converted.data == image.data) converted = image.clone();  // the caller may reuse its buffer
+  std::lock_guard<std::mutex> lock(mutex_);
+  shown_ = std::move(converted);
 }
 
 void FakeCamera::lose_connection_locked() {

@@ -7,8 +7,9 @@
 // waiting on a camera), one capture worker (one set at a time, so that status and previews go on
 // while a set is taken), the preview pump (previews of the connected cameras), the reconnect
 // worker (lost cameras, outside rig_mutex_), the preview detector (the latest frame of each
-// camera) and the board check's pool (the frames of a captured set). Every use of a connected
-// camera holds rig_mutex_; the pump yields to a waiting capture.
+// camera; it also feeds auto-capture), the board check's pool (the frames of a captured set) and
+// the live guidance's worker (live_guidance.h: the live estimate after every committed set).
+// Every use of a connected camera holds rig_mutex_; the pump yields to a waiting capture.
 
 #include <atomic>
 #include <condition_variable>
@@ -29,6 +30,7 @@
 #include <oneapi/tbb/task_arena.h>
 #include <opencv2/core.hpp>
 
+#include "rigcal/acquire/auto_capture.h"
 #include "rigcal/acquire/control_protocol.h"
 #include "rigcal/acquire/control_server.h"
 #include "rigcal/acquire/loop_progress.h"
@@ -39,6 +41,8 @@
 #include "rigcal/calib/rig_config.h"
 
 namespace rigcal {
+
+class LiveGuidance;
 
 // Start-up failure with the message to print and the exit status: 2 for a bad rig file (as every
 // rigcal tool, docs/formats.md; systemd does not restart on it), 1 for anything else.
@@ -57,6 +61,9 @@ struct DaemonOptions {
   std::string session_dir;          // empty: a new directory under storage.root
   std::string socket_path;          // empty: daemon.socket of the rig file
   double detect_hz = 2;             // board detection per camera when nobody needs more
+  double auto_capture_detect_hz = 5;  // at least this while auto-capture is on
+  int guidance_global_candidates = 64;     // candidate poses of a global suggestion
+  int guidance_intrinsic_candidates = 32;  // of each camera's intrinsic suggestion
   double reconnect_period_s = 2;    // between attempts to reach a lost camera
   double idle_timeout_s = 60;       // a client without a complete request this long is closed
   std::function<void()> before_request;  // test hook: runs on the control loop before each request
@@ -100,6 +107,9 @@ class AcquisitionDaemon {
   // reload: the reply body.
   nlohmann::json reload();
 
+  // Updates of the live guidance so far (tests and benchmarks wait on it).
+  std::uint64_t guidance_updates() const;
+
  private:
   struct CameraState {
     std::string name;
@@ -127,6 +137,8 @@ class AcquisitionDaemon {
   struct CaptureJob {
     ClientId client = 0;
     Request request;
+    bool automatic = false;  // fired by auto-capture: announced, no client to reply to
+    double still_s = 0;
   };
 
   void on_line(ClientId client, std::string_view line);
@@ -153,6 +165,9 @@ class AcquisitionDaemon {
   void apply_feature(std::size_t index, Feature feature, double value, double* read_back);
   void record_quality(int id, const nlohmann::json& frames);
   void load_sets();
+  nlohmann::json auto_capture_json() const;
+  void on_sighting(std::size_t index, std::int64_t time_ns, const Sighting& sighting);
+  void announce_auto_capture(const CaptureJob& job, const nlohmann::json& reply);
 
   DaemonOptions options_;
   RigConfig rig_;
@@ -173,6 +188,10 @@ class AcquisitionDaemon {
   mutable std::mutex state_mutex_;       // cameras_, sets_
   std::vector<CameraState> cameras_;
   SetIndex sets_;                        // what list_sets shows, with each frame's board check
+
+  // The live guidance (its own worker thread) and auto-capture (fed by the preview detector).
+  std::unique_ptr<LiveGuidance> guidance_;
+  std::unique_ptr<AutoCapture> auto_;
 
   std::mutex subs_mutex_;
   std::map<ClientId, Subscription> subs_;

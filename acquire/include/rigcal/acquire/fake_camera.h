@@ -73,6 +73,14 @@ class FakeCamera : public Camera {
   bool wait_reconnect_held(std::chrono::milliseconds timeout) const;
   // Index (into fake_camera_sources) of the image the next trigger will serve.
   std::size_t next_image_index() const;
+  // A live scene instead of one recorded frame per set. replay_by_time: every trigger (preview
+  // or capture) serves the recorded image due at that host time, image k from start_ns +
+  // k * period on (cycling), as a camera filming a board that moves as recorded; a zero period
+  // returns to one image per captured set. show: every trigger serves `image` (converted as a
+  // recorded frame is) until show() with an empty image returns to the recording; a script
+  // renders what the camera would see and shows it.
+  void replay_by_time(std::int64_t start_ns, std::chrono::nanoseconds period);
+  void show(const cv::Mat& image);
 
  private:
   struct Pending {
@@ -110,6 +118,9 @@ class FakeCamera : public Camera {
   bool hold_reconnects_ = false;
   int reconnects_held_ = 0;
   std::map<std::string, std::string> features_;
+  std::int64_t replay_start_ns_ = 0;
+  std::int64_t replay_period_ns_ = 0;
+  cv::Mat shown_;
   std::deque<Pending> pending_;  // triggered, not yet due, ordered by trigger
   std::deque<Frame> ready_;
   CameraCounters counters_;

@@ -1,0 +1,371 @@
+#include "rigcal/acquire/live_guidance.h"
+
+#include <algorithm>
+#include <set>
+#include <sstream>
+
+#include <oneapi/tbb/task_arena.h>
+#include <spdlog/spdlog.h>
+
+#include "rigcal/calib/session_detections.h"
+
+namespace rigcal {
+
+using nlohmann::json;
+
+namespace {
+
+std::string fixed(double v, int digits) {
+  std::ostringstream os;
+  os.precision(digits);
+  os << std::fixed << v;
+  return os.str();
+}
+
+json target_json(double target) { return target > 0 ? json(target) : json(nullptr); }
+
+json pose_json(const Pose& p) {
+  json r = json::array();
+  for (int i = 0; i < 3; ++i) r.push_back({p.R(i, 0), p.R(i, 1), p.R(i, 2)});
+  return {{"R", r}, {"t_mm", {p.t.x(), p.t.y(), p.t.z()}}};
+}
+
+// The worst camera's figures (the master's pose sigmas are 0 by definition).
+struct Worst {
+  double position_mm = 0, orientation_deg = 0, focal_px = 0, principal_px = 0;
+};
+Worst worst_of(const LiveUncertainty& u) {
+  Worst w;
+  for (const LiveCameraSigma& c : u.cameras) {
+    w.position_mm = std::max(w.position_mm, c.position_mm);
+    w.orientation_deg = std::max(w.orientation_deg, c.orientation_deg);
+    w.focal_px = std::max(w.focal_px, c.focal_px);
+    w.principal_px = std::max(w.principal_px, c.principal_px);
+  }
+  return w;
+}
+
+RigObservation observation(int set, int camera, const std::vector<cv::Point2f>& corners) {
+  RigObservation v;
+  v.set = set;
+  v.camera = camera;
+  v.ids.reserve(corners.size());
+  v.pixels.reserve(corners.size());
+  for (std::size_t k = 0; k < corners.size(); ++k) {
+    v.ids.push_back(static_cast<int>(k));
+    v.pixels.emplace_back(corners[k].x, corners[k].y);
+  }
+  return v;
+}
+
+}  // namespace
+
+LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const json&)> publish, LiveGuidanceOptions options)
+    : rig_(rig), publish_(std::move(publish)), options_(options), estimator_(rig) {
+  g_ = figures_json(LiveUncertainty{});
+  g_["message"] = "no set yet";
+  g_["update"] = 0;
+}
+
+LiveGuidance::~LiveGuidance() { stop(); }
+
+void LiveGuidance::start(const std::string& session_dir, const std::vector<int>& existing_sets) {
+  thread_ = std::thread([this, session_dir, existing_sets] { worker(session_dir, existing_sets); });
+}
+
+void LiveGuidance::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void LiveGuidance::add(LiveSet set) {
+  if (set.views.empty()) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  sets_[{set.set, set.intrinsic}] = set;
+  ops_.push_back({false, set.set, std::move(set)});
+  cv_.notify_all();
+}
+
+void LiveGuidance::remove(int set) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  sets_.erase({set, false});
+  sets_.erase({set, true});
+  deleted_.insert(set);
+  ops_.push_back({true, set, {}});
+  cv_.notify_all();
+}
+
+json LiveGuidance::guidance() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return g_;
+}
+
+bool LiveGuidance::ops_pending() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return !ops_.empty() || stopping_;
+}
+
+json LiveGuidance::figures_json(const LiveUncertainty& u) const {
+  const QualityConfig& q = rig_.quality;
+  json index = nullptr;
+  if (u.index_estimated) {
+    index = {{"value", u.index},
+             {"sigma", u.index_sigma},
+             {"target", target_json(q.target_sigma_index)},
+             {"met", q.target_sigma_index <= 0 || u.index_sigma <= q.target_sigma_index}};
+  }
+  json thickness = nullptr;
+  if (u.thickness_estimated) {
+    thickness = {{"value", u.thickness_mm}, {"sigma", u.thickness_sigma_mm}, {"target", nullptr}, {"met", true}};
+  }
+  json cameras = json::array();
+  for (const LiveCameraSigma& c : u.cameras) {
+    cameras.push_back({{"name", c.name},
+                       {"master", c.master},
+                       {"position_mm", c.position_mm},
+                       {"orientation_deg", c.orientation_deg},
+                       {"focal_px", c.focal_px},
+                       {"principal_px", c.principal_px},
+                       {"met", c.met}});
+  }
+  return {{"state", to_string(u.state)},
+          {"message", u.message},
+          {"global_sets", u.global_sets},
+          {"intrinsic_sets", u.intrinsic_sets},
+          {"rms_px", u.rms_px},
+          {"solve_ms", u.solve_ms},
+          {"index", index},
+          {"thickness_mm", thickness},
+          {"targets",
+           {{"position_mm", target_json(q.target_sigma_mm)},
+            {"orientation_deg", target_json(q.target_sigma_deg)},
+            {"index", target_json(q.target_sigma_index)},
+            {"focal_px", target_json(q.target_sigma_focal_px)},
+            {"principal_px", target_json(q.target_sigma_principal_px)}}},
+          {"cameras", cameras},
+          {"has_targets", u.has_targets},
+          {"enough", u.enough},
+          {"limiting", u.limiting},
+          {"history", json::array()},
+          {"suggestion", nullptr},
+          {"intrinsic_suggestions", json::array()}};
+}
+
+json LiveGuidance::suggestion_json(const PoseSuggestion& s) const {
+  const LiveUncertainty& p = s.predicted;
+  double position = 0, orientation = 0, focal = 0, principal = 0;
+  if (s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(p.cameras.size())) {
+    const LiveCameraSigma& c = p.cameras[static_cast<std::size_t>(s.camera)];
+    position = c.position_mm;
+    orientation = c.orientation_deg;
+    focal = c.focal_px;
+    principal = c.principal_px;
+  } else {
+    const Worst w = worst_of(p);
+    position = w.position_mm;
+    orientation = w.orientation_deg;
+    focal = w.focal_px;
+    principal = w.principal_px;
+  }
+  json outline = json::object();
+  for (std::size_t c = 0; c < s.outline.size() && c < rig_.cameras.size(); ++c) {
+    if (s.outline[c].empty()) continue;
+    json pts = json::array();
+    for (const Eigen::Vector2d& x : s.outline[c]) pts.push_back({x.x(), x.y()});
+    outline[rig_.cameras[c].name] = pts;
+  }
+  const bool has_camera = s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(rig_.cameras.size());
+  return {{"kind", s.intrinsic ? "intrinsic" : "global"},
+          {"camera", has_camera ? json(rig_.cameras[static_cast<std::size_t>(s.camera)].name) : json(nullptr)},
+          {"predicted",
+           {{"position_mm", position},
+            {"orientation_deg", orientation},
+            {"index", p.index_estimated ? json(p.index_sigma) : json(nullptr)},
+            {"focal_px", focal},
+            {"principal_px", principal},
+            {"enough", p.enough}}},
+          {"outline", outline},
+          {"pose", pose_json(s.board_to_master)}};
+}
+
+void LiveGuidance::load_existing(const std::string& session_dir, const std::vector<int>& existing) {
+  std::vector<SessionFrame> frames;
+  try {
+    std::vector<std::string> warnings;
+    frames = list_session_frames(session_dir, rig_, &warnings);
+    for (const std::string& w : warnings) spdlog::warn("live guidance: {}", w);
+  } catch (const std::exception& e) {
+    spdlog::warn("live guidance: the session's sets are not used: {}", e.what());
+    return;
+  }
+  const std::set<int> wanted(existing.begin(), existing.end());
+  frames.erase(std::remove_if(frames.begin(), frames.end(), [&](const SessionFrame& f) { return !wanted.count(f.set_id); }),
+               frames.end());
+  if (frames.empty()) return;
+  const std::string what = "detecting the board in the " + std::to_string(wanted.size()) + " sets already in the session";
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    g_["message"] = what;
+  }
+  // One thread: the background must leave the cores to the captures' board checks.
+  oneapi::tbb::task_arena one(1);
+  one.execute([&] {
+    detect_session_frames(&frames, rig_, nullptr, [&](int done, int total) {
+      if (done % 8 != 0) return;
+      std::lock_guard<std::mutex> lock(mutex_);
+      g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
+    });
+  });
+  std::map<std::pair<int, bool>, LiveSet> loaded;
+  for (const SessionFrame& f : frames) {
+    if (!f.detection.found || static_cast<int>(f.detection.corners.size()) != rig_.board.cols * rig_.board.rows) {
+      continue;
+    }
+    const bool intrinsic = f.kind == SetKind::kIntrinsic;
+    LiveSet& s = loaded[{f.set_id, intrinsic}];
+    s.set = f.set_id;
+    s.intrinsic = intrinsic;
+    if (intrinsic) s.camera = f.camera;
+    s.views.push_back(observation(f.set_id, f.camera, f.detection.corners));
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  // Before whatever was queued meanwhile: a deletion queued then must win.
+  for (auto it = loaded.rbegin(); it != loaded.rend(); ++it) {
+    if (deleted_.count(it->second.set) || sets_.count(it->first)) continue;
+    sets_[it->first] = it->second;
+    ops_.push_front({false, it->second.set, it->second});
+  }
+  spdlog::info("live guidance: {} sets of the session detected", loaded.size());
+  cv_.notify_all();
+}
+
+void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
+  if (!session_dir.empty() && !existing.empty()) load_existing(session_dir, existing);
+  for (;;) {
+    std::deque<Op> ops;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait(lock, [&] { return stopping_ || !ops_.empty(); });
+      if (stopping_) return;
+      ops.swap(ops_);
+      if (g_["state"] != "waiting") g_["state"] = "solving";
+    }
+    LiveUncertainty u;
+    {
+      std::lock_guard<std::mutex> est(estimator_mutex_);
+      for (Op& op : ops) {
+        if (op.remove) {
+          estimator_.remove(op.set);
+        } else {
+          estimator_.add(std::move(op.live));
+        }
+      }
+      u = estimator_.update();
+    }
+    const std::uint64_t n = updates_ + 1;
+    json g = figures_json(u);
+    g["update"] = n;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (u.state == LiveState::kSolved) {
+        const Worst w = worst_of(u);
+        history_.push_back({{"global_sets", u.global_sets},
+                            {"intrinsic_sets", u.intrinsic_sets},
+                            {"position_mm", w.position_mm},
+                            {"orientation_deg", w.orientation_deg},
+                            {"index", u.index_estimated ? json(u.index_sigma) : json(nullptr)},
+                            {"focal_px", w.focal_px},
+                            {"principal_px", w.principal_px}});
+      }
+      g["history"] = history_;
+      g_ = g;
+    }
+    updates_ = n;
+    publish_(g);
+    if (u.state != LiveState::kSolved || ops_pending()) continue;
+
+    // The figures are out; now the next poses, cut short by new sets.
+    const std::uint64_t seed = options_.seed + 1000003ULL * n;
+    PoseSuggestion global;
+    {
+      std::lock_guard<std::mutex> est(estimator_mutex_);
+      global = estimator_.suggest_global(options_.global_candidates, seed);
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!ops_.empty() || stopping_) continue;
+      g_["suggestion"] = global.valid ? suggestion_json(global) : json(nullptr);
+      g = g_;
+    }
+    publish_(g);
+    if (!options_.intrinsic_suggestions) continue;
+    json intrinsic = json::array();
+    bool cut = false;
+    for (std::size_t c = 0; c < u.cameras.size() && !cut; ++c) {
+      if (u.cameras[c].focal_px <= 0) continue;  // intrinsics fixed: nothing to suggest
+      PoseSuggestion s;
+      {
+        std::lock_guard<std::mutex> est(estimator_mutex_);
+        s = estimator_.suggest_intrinsic(static_cast<int>(c), options_.intrinsic_candidates, seed + c + 1);
+      }
+      if (s.valid) intrinsic.push_back(suggestion_json(s));
+      cut = ops_pending();
+    }
+    if (cut || intrinsic.empty()) continue;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!ops_.empty() || stopping_) continue;
+      g_["intrinsic_suggestions"] = intrinsic;
+      g = g_;
+    }
+    publish_(g);
+  }
+}
+
+DuplicateVerdict LiveGuidance::check_duplicate(const std::vector<RigObservation>& views,
+                                               const AutoCaptureMode& mode) const {
+  const AutoCaptureConfig& a = rig_.auto_capture;
+  const int cols = rig_.board.cols, rows = rig_.board.rows;
+  auto image_space = [&](bool intrinsic, int camera, const std::string& why) -> DuplicateVerdict {
+    std::vector<std::vector<RigObservation>> taken;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& [key, s] : sets_) {
+        if (s.intrinsic != intrinsic || (intrinsic && s.camera != camera)) continue;
+        taken.push_back(s.views);
+      }
+    }
+    double rms = 0;
+    const int id = image_space_duplicate(views, taken, cols, rows, rig_.board.square_mm, a.min_distance_mm, &rms);
+    if (id < 0) return {};
+    return {DuplicateVerdict::kDuplicate,
+            "near-duplicate of set " + std::to_string(id) + " (corners " + fixed(rms, 1) + " px from it; " + why + ")"};
+  };
+  if (mode.intrinsic) return image_space(true, mode.camera, "compared in the image");
+
+  std::unique_lock<std::mutex> est(estimator_mutex_, std::try_to_lock);
+  if (!est.owns_lock()) return {DuplicateVerdict::kDeferred, "waiting for the live estimate to check for a near-duplicate"};
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!ops_.empty()) return {DuplicateVerdict::kDeferred, "waiting for the live estimate to check for a near-duplicate"};
+  }
+  const std::optional<Pose> now = estimator_.locate_board(views);
+  if (!now) return image_space(false, -1, "no live estimate yet, compared in the image");
+  const Eigen::Vector3d centre(0.5 * (cols - 1) * rig_.board.square_mm, 0.5 * (rows - 1) * rig_.board.square_mm, 0);
+  const Eigen::Vector3d c_now = *now * centre;
+  for (const auto& [id, pose] : estimator_.global_set_poses()) {
+    const double mm = (pose * centre - c_now).norm();
+    const double deg = rotation_distance_deg(pose.R, now->R);
+    if (mm < a.min_distance_mm && deg < a.min_distance_deg) {
+      return {DuplicateVerdict::kDuplicate, "near-duplicate of set " + std::to_string(id) + " (" + fixed(mm, 1) + " mm, " +
+                                                fixed(deg, 1) + " deg from it)"};
+    }
+  }
+  return {};
+}
+
+}  // namespace rigcal

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -540,7 +541,103 @@ void flatten(const json& v, const std::string& prefix, std::ostringstream& os) {
   }
 }
 
+// A figure with 3 significant digits, "-" for null.
+std::string figure(const json& v) {
+  if (!v.is_number()) return "-";
+  std::ostringstream os;
+  os.precision(3);
+  os << v.get<double>();
+  return os.str();
+}
+
+// "0.031 (target 0.02)" or "0.031".
+std::string against(const json& value, const json& target) {
+  std::string out = figure(value);
+  if (target.is_number()) out += " / " + figure(target);
+  return out;
+}
+
+std::string predicted_text(const json& p) {
+  if (!p.is_object()) return "";
+  std::string out = "position " + figure(p.value("position_mm", json())) + " mm, orientation " +
+                    figure(p.value("orientation_deg", json())) + " deg";
+  if (p.contains("index") && p["index"].is_number()) out += ", n " + figure(p["index"]);
+  out += ", focal " + figure(p.value("focal_px", json())) + " px, principal " + figure(p.value("principal_px", json())) +
+         " px" + (p.value("enough", false) ? " (enough)" : "");
+  return out;
+}
+
 }  // namespace
+
+std::string guidance_to_text(const json& g, const json& a) {
+  std::ostringstream os;
+  if (g.is_object()) {
+    const std::string state = g.value("state", std::string("?"));
+    os << "guidance: " << state << ", " << g.value("global_sets", 0) << " global and " << g.value("intrinsic_sets", 0)
+       << " intrinsic sets";
+    if (state == "solved" || state == "solving") {
+      os << ", rms " << figure(g.value("rms_px", json())) << " px, update " << figure(g.value("solve_ms", json())) << " ms";
+    }
+    os << "\n";
+    if (!g.value("message", std::string()).empty()) os << "  " << g["message"].get<std::string>() << "\n";
+    const json t = g.value("targets", json::object());
+    if (g.contains("cameras") && g["cameras"].is_array() && !g["cameras"].empty()) {
+      char line[256];
+      std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", "1 sigma", "position mm",
+                    "orientation deg", "focal px", "principal px", "");
+      os << line;
+      for (const json& c : g["cameras"]) {
+        const bool master = c.value("master", false);
+        const std::string name = c.value("name", std::string("?")) + (master ? " (master)" : "");
+        const std::string pos = master ? "-" : against(c.value("position_mm", json()), t.value("position_mm", json()));
+        const std::string ori =
+            master ? "-" : against(c.value("orientation_deg", json()), t.value("orientation_deg", json()));
+        std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", name.c_str(), pos.c_str(), ori.c_str(),
+                      against(c.value("focal_px", json()), t.value("focal_px", json())).c_str(),
+                      against(c.value("principal_px", json()), t.value("principal_px", json())).c_str(),
+                      c.value("met", true) ? "met" : "NOT MET");
+        os << line;
+      }
+    }
+    for (const char* key : {"index", "thickness_mm"}) {
+      const json v = g.value(key, json());
+      if (!v.is_object()) continue;
+      os << "  " << (std::string(key) == "index" ? "n" : "d mm") << " " << figure(v.value("value", json())) << ", 1 sigma "
+         << against(v.value("sigma", json()), v.value("target", json())) << (v.value("met", true) ? " met" : " NOT MET")
+         << "\n";
+    }
+    if (!g.value("has_targets", false)) {
+      os << "  no targets in the rig file (quality.target_sigma_*)\n";
+    } else if (g.value("enough", false)) {
+      os << "  ENOUGH: every target is met\n";
+    } else {
+      os << "  not enough yet; limiting: " << g.value("limiting", std::string("?")) << "\n";
+    }
+    if (g.contains("suggestion") && g["suggestion"].is_object()) {
+      os << "  next global set, predicted: " << predicted_text(g["suggestion"].value("predicted", json())) << "\n";
+    }
+    if (g.contains("intrinsic_suggestions") && g["intrinsic_suggestions"].is_array()) {
+      for (const json& s : g["intrinsic_suggestions"]) {
+        os << "  next intrinsic set of " << (s["camera"].is_string() ? s["camera"].get<std::string>() : "?")
+           << ", predicted: " << predicted_text(s.value("predicted", json())) << "\n";
+      }
+    }
+  }
+  if (a.is_object()) {
+    os << "auto-capture: ";
+    if (!a.value("enabled", false)) {
+      os << "off\n";
+    } else {
+      os << "on for " << (a.value("kind", std::string()) == "intrinsic" && a["camera"].is_string()
+                              ? "intrinsic sets of " + a["camera"].get<std::string>()
+                              : std::string("global sets"))
+         << ", " << a.value("state", std::string("?"));
+      if (!a.value("message", std::string()).empty()) os << ": " << a["message"].get<std::string>();
+      os << "\n";
+    }
+  }
+  return os.str();
+}
 
 std::string reply_to_text(const json& reply) {
   if (!reply.is_object()) return scalar_text(reply) + "\n";
@@ -548,9 +645,15 @@ std::string reply_to_text(const json& reply) {
   json body = reply;
   body.erase("id");
   body.erase("ok");
-  if (body.empty()) return "ok\n";
+  const bool guided = body.contains("guidance") || body.contains("auto_capture");
+  const json g = body.value("guidance", json());
+  const json a = body.value("auto_capture", json());
+  body.erase("guidance");
+  body.erase("auto_capture");
+  if (body.empty() && !guided) return "ok\n";
   std::ostringstream os;
   flatten(body, "", os);
+  if (guided) os << guidance_to_text(g, a);
   return os.str();
 }
 

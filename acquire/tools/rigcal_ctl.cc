@@ -83,11 +83,16 @@ int main(int argc, char** argv) {
   app.add_flag("--json", raw_json, "print the reply as pretty JSON");
   bool no_board_check = false;
   app.add_flag("--no-board-check", no_board_check, "capture_*: store the set even if a camera misses the board");
+  std::string intrinsic_camera;
+  app.add_option("--intrinsic", intrinsic_camera, "auto-capture: of intrinsic sets of this camera (default: global sets)");
   app.add_option("--timeout", timeout_s, "seconds to wait for the reply")->check(CLI::PositiveNumber);
   app.add_option("command", words,
                  "COMMAND [ARGS]: status, cameras, list_sets [OFFSET [LIMIT]] (without OFFSET: every set, all "
                  "pages as one reply), reload, capture_global, capture_intrinsic CAMERA, "
-                 "set_feature CAMERA FEATURE VALUE, delete_set ID, doctor")
+                 "set_feature CAMERA FEATURE VALUE, delete_set ID, doctor, auto-capture on|off [--intrinsic CAMERA]. "
+                 "status prints the live guidance: per camera the 1 sigma of position, orientation, focal length and "
+                 "principal point against the rig file's targets (value / target), the sets used, enough or what "
+                 "limits, and the next suggested pose's predicted sigma")
       ->required();
   app.allow_extras(false);
   app.prefix_command(false);
@@ -98,6 +103,10 @@ int main(int argc, char** argv) {
   }
 
   if (no_board_check) words.push_back("--no-board-check");
+  if (!intrinsic_camera.empty()) {
+    words.push_back("--intrinsic");
+    words.push_back(intrinsic_camera);
+  }
   nlohmann::json request;
   try {
     request = rigcal::request_from_args(words);

@@ -267,3 +267,35 @@ TEST(ControlProtocol, AutoCaptureTakesAKindAndForIntrinsicACamera) {
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+TEST(ControlProtocol, StatusPrintsTheGuidanceAsATable) {
+  const json g = json::parse(R"J({"state":"solved","message":"","global_sets":12,"intrinsic_sets":30,"rms_px":0.11,
+    "solve_ms":420.5,"index":{"value":1.5163,"sigma":2.1e-5,"target":1e-4,"met":true},"thickness_mm":null,
+    "targets":{"position_mm":0.02,"orientation_deg":0.005,"index":1e-4,"focal_px":null,"principal_px":null},
+    "cameras":[{"name":"cam1","master":true,"position_mm":0,"orientation_deg":0,"focal_px":0.21,"principal_px":0.30,"met":true},
+               {"name":"cam3","master":false,"position_mm":0.031,"orientation_deg":0.004,"focal_px":0.25,"principal_px":0.31,"met":false}],
+    "has_targets":true,"enough":false,"limiting":"cam3 position 0.031 mm (target 0.020 mm)","history":[],
+    "suggestion":{"kind":"global","camera":null,"predicted":{"position_mm":0.025,"orientation_deg":0.0041,"index":1.9e-5,
+      "focal_px":0.2,"principal_px":0.3,"enough":false},"outline":{}},"intrinsic_suggestions":[]})J");
+  const json a = {{"enabled", true}, {"kind", "global"}, {"camera", nullptr}, {"state", "moving"},
+                  {"message", "board moving (cam2)"}};
+  const std::string text = reply_to_text(json{{"id", 1}, {"ok", true}, {"rig", "r"}, {"guidance", g}, {"auto_capture", a}});
+  EXPECT_NE(text.find("rig: r\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("guidance: solved, 12 global and 30 intrinsic sets"), std::string::npos) << text;
+  EXPECT_NE(text.find("cam1 (master)"), std::string::npos) << text;
+  EXPECT_NE(text.find("0.031 / 0.02"), std::string::npos) << text;
+  EXPECT_NE(text.find("NOT MET"), std::string::npos) << text;
+  EXPECT_NE(text.find("n 1.52, 1 sigma 2.1e-05 / 0.0001 met"), std::string::npos) << text;
+  EXPECT_NE(text.find("limiting: cam3 position 0.031 mm (target 0.020 mm)"), std::string::npos) << text;
+  EXPECT_NE(text.find("next global set, predicted: position 0.025 mm, orientation 0.0041 deg, n 1.9e-05"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("auto-capture: on for global sets, moving: board moving (cam2)"), std::string::npos) << text;
+  EXPECT_EQ(text.find("guidance.cameras"), std::string::npos) << "not flattened";
+}
+
+}  // namespace
+}  // namespace rigcal

@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
       return r.enough ? std::to_string(r.sets) : ">" + std::to_string(r.sets) + (r.error.empty() ? "" : " !");
     };
     std::printf("%6d %14s %14s %10d %10d\n", s, text(a).c_str(), text(b).c_str(), a.refused, a.followed);
+    std::fflush(stdout);
     if (!a.error.empty()) std::printf("       (a): %s\n", a.error.c_str());
     if (!b.error.empty()) std::printf("       (b): %s\n", b.error.c_str());
     // A run that never got there counts as max_sets + 1: the median then says "more than".

@@ -243,6 +243,27 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
   cv_.notify_all();
 }
 
+// The candidates in chunks, the estimate held for one chunk at a time, so that a new set waits for
+// one chunk at most (*cut then says the search was abandoned). Scores compare across chunks.
+PoseSuggestion LiveGuidance::best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest,
+                                             int candidates, std::uint64_t seed, bool* cut) const {
+  constexpr int kChunk = 8;
+  PoseSuggestion best;
+  for (int done = 0, k = 0; done < candidates; done += kChunk, ++k) {
+    PoseSuggestion s;
+    {
+      std::lock_guard<std::mutex> est(estimator_mutex_);
+      s = suggest(std::min(kChunk, candidates - done), seed + static_cast<std::uint64_t>(k));
+    }
+    if (s.valid && (!best.valid || s.score < best.score)) best = std::move(s);
+    if (ops_pending()) {
+      *cut = true;
+      break;
+    }
+  }
+  return best;
+}
+
 void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
   if (!session_dir.empty() && !existing.empty()) load_existing(session_dir, existing);
   for (;;) {
@@ -290,11 +311,11 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
 
     // The figures are out; now the next poses, cut short by new sets.
     const std::uint64_t seed = options_.seed + 1000003ULL * n;
-    PoseSuggestion global;
-    {
-      std::lock_guard<std::mutex> est(estimator_mutex_);
-      global = estimator_.suggest_global(options_.global_candidates, seed);
-    }
+    bool cut = false;
+    const PoseSuggestion global = best_suggestion(
+        [&](int count, std::uint64_t chunk_seed) { return estimator_.suggest_global(count, chunk_seed); },
+        options_.global_candidates, seed, &cut);
+    if (cut) continue;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!ops_.empty() || stopping_) continue;
@@ -304,16 +325,13 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
     publish_(g);
     if (!options_.intrinsic_suggestions) continue;
     json intrinsic = json::array();
-    bool cut = false;
     for (std::size_t c = 0; c < u.cameras.size() && !cut; ++c) {
       if (u.cameras[c].focal_px <= 0) continue;  // intrinsics fixed: nothing to suggest
-      PoseSuggestion s;
-      {
-        std::lock_guard<std::mutex> est(estimator_mutex_);
-        s = estimator_.suggest_intrinsic(static_cast<int>(c), options_.intrinsic_candidates, seed + c + 1);
-      }
-      if (s.valid) intrinsic.push_back(suggestion_json(s));
-      cut = ops_pending();
+      const int camera = static_cast<int>(c);
+      const PoseSuggestion s = best_suggestion(
+          [&](int count, std::uint64_t chunk_seed) { return estimator_.suggest_intrinsic(camera, count, chunk_seed); },
+          options_.intrinsic_candidates, seed + 7919 * (c + 1), &cut);
+      if (s.valid && !cut) intrinsic.push_back(suggestion_json(s));
     }
     if (cut || intrinsic.empty()) continue;
     {

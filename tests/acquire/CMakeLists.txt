@@ -37,6 +37,9 @@ rigcal_add_test(service_notify_test SOURCES service_notify_test.cc
   LIBS rigcal_acquire_service LABELS "acquire;integration")
 target_compile_definitions(service_notify_test PRIVATE RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>")
 add_dependencies(service_notify_test rigcal-acquire)
+# The live guidance and the simulated operator, in-process over fake cameras showing the simulator's frames.
+rigcal_add_test(daemon_guidance_test SOURCES daemon_guidance_test.cc
+  LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 600)
 # The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
 rigcal_add_test(daemon_soak_test SOURCES daemon_soak_test.cc
   LIBS rigcal_acquire_daemon opencv_imgcodecs opencv_imgproc LABELS "acquire;integration")

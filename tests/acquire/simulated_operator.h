@@ -19,6 +19,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "daemon_process.h"
+#include "third_party_threads.h"
 #include "test_rig.h"
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/fake_camera.h"
@@ -55,6 +56,32 @@ inline Pose pose_from_json(const nlohmann::json& p) {
     pose.t(i) = p["t_mm"][static_cast<std::size_t>(i)].get<double>();
   }
   return pose;
+}
+
+// Two cameras either side of a glass board of 9 x 6 inner corners (n fixed), 512 x 400 px: small
+// enough for tests of seconds. Targets: 0.5 mm and 0.1 deg.
+inline RigConfig small_glass_rig() {
+  RigConfig rig;
+  rig.name = "small-glass";
+  rig.master = "cam1";
+  for (const auto& [name, side] : std::vector<std::pair<std::string, Side>>{{"cam1", Side::kFront}, {"cam2", Side::kBack}}) {
+    CameraConfig c;
+    c.name = name;
+    c.side = side;
+    c.width = 512;
+    c.height = 400;
+    c.backend = Backend::kFake;
+    c.device = "unused";
+    rig.cameras.push_back(c);
+  }
+  rig.board.cols = 9;
+  rig.board.rows = 6;
+  rig.board.square_mm = 12;
+  rig.board.glass.thickness_mm = 4;
+  rig.board.glass.estimate_index = false;
+  rig.quality.target_sigma_mm = 0.5;
+  rig.quality.target_sigma_deg = 0.1;
+  return rig;
 }
 
 // What the cameras of the truth rig see of the board at board_to_master.
@@ -120,46 +147,65 @@ inline std::optional<nlohmann::json> next_guidance(ProtocolClient& events, std::
   }
 }
 
+// The daemon in this process over fake cameras showing the simulated scene; start() and stop()
+// may be repeated (a restart on the same session).
+struct SimulatedRigDaemon {
+  ScratchDir dir{"simrig"};
+  RigConfig rig;
+  SimulatedScene scene;
+  DaemonOptions options;
+  std::vector<FakeCamera*> fakes;
+  std::unique_ptr<AcquisitionDaemon> daemon;
+  std::thread loop;
+
+  SimulatedRigDaemon(const RigConfig& rig_template, std::uint64_t seed, double noise_dn = 1.0)
+      : rig(fake_backend_rig(rig_template, dir.path())), scene(rig, seed, noise_dn) {
+    save_rig_config(config(), rig);
+    options.config_path = config();
+    options.session_dir = (dir.path() / "session").string();
+    options.detect_hz = 0.5;  // nobody watches the previews
+  }
+  ~SimulatedRigDaemon() { stop(); }
+  std::string config() const { return (dir.path() / "rig.yaml").string(); }
+  std::string socket() const { return rig.daemon.socket; }
+
+  void start() {
+    std::vector<std::unique_ptr<Camera>> cams;
+    fakes.clear();
+    for (const CameraConfig& c : rig.cameras) {
+      auto cam = std::make_unique<FakeCamera>(c);
+      fakes.push_back(cam.get());
+      cams.push_back(std::move(cam));
+    }
+    daemon = std::make_unique<AcquisitionDaemon>(options, std::move(cams));
+    loop = std::thread([this] { daemon->run(); });
+  }
+  void stop() {
+    if (!daemon) return;
+    daemon->request_stop();
+    loop.join();
+    daemon.reset();
+  }
+  // Every camera shows the board at board_to_master (noise from seed).
+  void show(const Pose& board_to_master, std::uint64_t seed) {
+    for (std::size_t c = 0; c < fakes.size(); ++c) fakes[c]->show(scene.render(c, board_to_master, seed * 16 + c));
+  }
+};
+
 inline OperatorResult run_simulated_operator(const RigConfig& rig_template, const OperatorOptions& o) {
   OperatorResult out;
-  ScratchDir dir("operator");
-  const RigConfig rig = fake_backend_rig(rig_template, dir.path());
-  const std::string config = (dir.path() / "rig.yaml").string();
-  save_rig_config(config, rig);
-  const SimulatedScene scene(rig, o.seed, o.noise_dn);
-
-  std::vector<FakeCamera*> fakes;
-  std::vector<std::unique_ptr<Camera>> cams;
-  for (const CameraConfig& c : rig.cameras) {
-    auto cam = std::make_unique<FakeCamera>(c);
-    fakes.push_back(cam.get());
-    cams.push_back(std::move(cam));
-  }
-  DaemonOptions options;
-  options.config_path = config;
-  options.session_dir = (dir.path() / "session").string();
-  options.detect_hz = 0.5;  // nobody watches the previews
-  options.guidance_global_candidates = o.global_candidates;
-  AcquisitionDaemon daemon(options, std::move(cams));
-  std::thread loop([&] { daemon.run(); });
-  struct Stop {
-    AcquisitionDaemon& d;
-    std::thread& t;
-    ~Stop() {
-      d.request_stop();
-      t.join();
-    }
-  } stop{daemon, loop};
+  SimulatedRigDaemon sim(rig_template, o.seed, o.noise_dn);
+  sim.options.guidance_global_candidates = o.global_candidates;
+  sim.start();
 
   ProtocolClient control, events;
-  if (!control.connect(rig.daemon.socket) || !events.connect(rig.daemon.socket) ||
-      !events.request({{"cmd", "watch"}})) {
+  if (!control.connect(sim.socket()) || !events.connect(sim.socket()) || !events.request({{"cmd", "watch"}})) {
     out.error = "cannot reach the daemon";
     return out;
   }
   SimRng rng(o.seed * 7919 + 3);
   // The random poses as the sampler stratifies them over a session of max_sets sets.
-  const std::vector<Pose> random = sample_global_board_poses(scene.truth(), o.max_sets, rng);
+  const std::vector<Pose> random = sample_global_board_poses(sim.scene.truth(), o.max_sets, rng);
   std::size_t next_random = 0;
   nlohmann::json g;
   std::uint64_t frame_seed = o.seed * 1000;
@@ -174,8 +220,8 @@ inline OperatorResult run_simulated_operator(const RigConfig& rig_template, cons
       out.error = "ran out of random poses";
       break;
     }
-    for (std::size_t c = 0; c < fakes.size(); ++c) fakes[c]->show(scene.render(c, pose, ++frame_seed));
-    const std::uint64_t before = daemon.guidance_updates();
+    sim.show(pose, ++frame_seed);
+    const std::uint64_t before = sim.daemon->guidance_updates();
     auto reply = control.request({{"cmd", "capture_global"}}, 120000);
     const auto t_reply = std::chrono::steady_clock::now();
     if (!reply) {
@@ -183,12 +229,10 @@ inline OperatorResult run_simulated_operator(const RigConfig& rig_template, cons
       break;
     }
     if (!reply->value("ok", false)) {
-      if (follow) {
-        ++out.refused;
-        g["suggestion"] = nullptr;  // the next pose is a random one
-        continue;
-      }
-      continue;  // a random pose the detector refused: the next one
+      // A pose a camera did not see whole: the next one is a random pose.
+      if (follow) ++out.refused;
+      g["suggestion"] = nullptr;
+      continue;
     }
     ++out.sets;
     out.followed += follow;

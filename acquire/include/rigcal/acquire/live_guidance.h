@@ -72,6 +72,8 @@ class LiveGuidance {
   void load_existing(const std::string& session_dir, const std::vector<int>& existing);
   void apply(std::deque<Op>& ops);
   bool ops_pending() const;
+  PoseSuggestion best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest, int candidates,
+                                 std::uint64_t seed, bool* cut) const;
   nlohmann::json figures_json(const LiveUncertainty& u) const;
   nlohmann::json suggestion_json(const PoseSuggestion& s) const;
 

@@ -1,0 +1,169 @@
+// The daemon's live guidance (docs/daemon.md, "Live guidance"), in-process over fake cameras that
+// show the simulator's frames of a glass board: a guidance event after every committed set, G in
+// status, the suggestion published after the figures, deleted sets removed, the sets already in
+// the session used after a restart; and the simulated operator (tests/acquire/simulated_operator.h)
+// reaching the rig file's targets in fewer sets with the suggestions than with random poses.
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "simulated_operator.h"
+#include "rigcal/calib/board_pose_sampler.h"
+
+namespace rigcal {
+namespace {
+
+using nlohmann::json;
+using test::ProtocolClient;
+
+// Sets at poses of the sampler, each capture followed by its guidance event: the Gs, in order.
+std::vector<json> capture_sets(test::SimulatedRigDaemon& sim, ProtocolClient& control, ProtocolClient& events,
+                               const std::vector<Pose>& poses, std::uint64_t seed) {
+  std::vector<json> out;
+  for (const Pose& pose : poses) {
+    sim.show(pose, ++seed);
+    const std::uint64_t before = sim.daemon->guidance_updates();
+    auto reply = control.request({{"cmd", "capture_global"}}, 60000);
+    EXPECT_TRUE(reply && reply->value("ok", false)) << (reply ? reply->dump() : "no reply");
+    auto g = test::next_guidance(events, before, false, 60000);
+    EXPECT_TRUE(g.has_value()) << "no guidance event after the set";
+    if (!g) break;
+    out.push_back(*g);
+  }
+  return out;
+}
+
+// The truth camera's image of a board point (board coordinates) at board_to_master.
+Eigen::Vector2d truth_pixel(const SimRig& truth, int camera, const Pose& board_to_master, const Eigen::Vector2d& xy) {
+  const SimCamera& c = truth.cameras[static_cast<std::size_t>(camera)];
+  Eigen::Vector2d px(-1, -1);
+  project_print_point(c.intrinsics, c.from_master * board_to_master, truth.thickness_mm, truth.refractive_index, xy, &px);
+  return px;
+}
+
+TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoard) {
+  test::SimulatedRigDaemon sim(test::small_glass_rig(), 3);
+  sim.start();
+  ProtocolClient control, events;
+  ASSERT_TRUE(control.connect(sim.socket()));
+  ASSERT_TRUE(events.connect(sim.socket()));
+  ASSERT_TRUE(events.request({{"cmd", "watch"}}));
+  auto status = control.request({{"cmd", "status"}});
+  ASSERT_TRUE(status && status->value("ok", false));
+  EXPECT_EQ((*status)["guidance"]["state"], "waiting");
+  EXPECT_EQ((*status)["auto_capture"]["enabled"], false);
+  EXPECT_EQ((*status)["auto_capture"]["state"], "off");
+
+  SimRng rng(11);
+  const std::vector<Pose> poses = sample_global_board_poses(sim.scene.truth(), 5, rng);
+  const std::vector<json> gs = capture_sets(sim, control, events, poses, 100);
+  ASSERT_EQ(gs.size(), 5u);
+  // Two sets: each camera has too few views; from the third on, the figures.
+  EXPECT_EQ(gs[0]["state"], "waiting");
+  EXPECT_NE(gs[1]["message"].get<std::string>().find("needs 3"), std::string::npos) << gs[1]["message"];
+  for (std::size_t k = 2; k < gs.size(); ++k) {
+    const json& g = gs[k];
+    ASSERT_EQ(g["state"], "solved") << g["message"];
+    EXPECT_EQ(g["global_sets"], static_cast<int>(k + 1));
+    EXPECT_EQ(g["cameras"].size(), 2u);
+    EXPECT_EQ(g["cameras"][0]["master"], true);
+    EXPECT_GT(g["cameras"][1]["position_mm"].get<double>(), 0);
+    EXPECT_GT(g["cameras"][1]["orientation_deg"].get<double>(), 0);
+    EXPECT_GT(g["cameras"][1]["focal_px"].get<double>(), 0);
+    EXPECT_TRUE(g["index"].is_null()) << "n is fixed in this rig";
+    EXPECT_DOUBLE_EQ(g["targets"]["position_mm"].get<double>(), 0.5);
+    EXPECT_TRUE(g["targets"]["index"].is_null());
+    EXPECT_EQ(g["history"].size(), k - 1) << "one entry per solved update";
+    EXPECT_LT(g["rms_px"].get<double>(), 0.5);
+    EXPECT_TRUE(g["suggestion"].is_null()) << "the figures go out before the suggestion";
+  }
+  // More sets, smaller sigma.
+  EXPECT_LT(gs[4]["cameras"][1]["position_mm"].get<double>(), gs[2]["cameras"][1]["position_mm"].get<double>());
+
+  // The suggestion follows the figures, for the same update; its outline is where the truth rig
+  // would see the suggested pose (the estimate after five sets is good to a few pixels).
+  auto with = test::next_guidance(events, gs[4]["update"].get<std::uint64_t>() - 1, true, 60000);
+  ASSERT_TRUE(with.has_value());
+  EXPECT_EQ((*with)["update"], gs[4]["update"]);
+  const json& s = (*with)["suggestion"];
+  ASSERT_TRUE(s.is_object());
+  EXPECT_EQ(s["kind"], "global");
+  EXPECT_TRUE(s["camera"].is_null());
+  EXPECT_GT(s["predicted"]["position_mm"].get<double>(), 0);
+  EXPECT_LE(s["predicted"]["position_mm"].get<double>(), gs[4]["cameras"][1]["position_mm"].get<double>() * 1.0001);
+  const Pose suggested = test::pose_from_json(s["pose"]);
+  const SimRig& truth = sim.scene.truth();
+  const double w = (truth.cols - 1) * truth.square_mm, h = (truth.rows - 1) * truth.square_mm;
+  const std::vector<Eigen::Vector2d> grid_corners = {{0, 0}, {w, 0}, {w, h}, {0, h}};
+  for (int c = 0; c < 2; ++c) {
+    const json& outline = s["outline"][c == 0 ? "cam1" : "cam2"];
+    ASSERT_EQ(outline.size(), 4u) << s["outline"];
+    // The outline's corners, whatever their order, each near one truth corner.
+    for (const json& p : outline) {
+      const Eigen::Vector2d px(p[0].get<double>(), p[1].get<double>());
+      double nearest = 1e9;
+      for (const Eigen::Vector2d& xy : grid_corners) nearest = std::min(nearest, (truth_pixel(truth, c, suggested, xy) - px).norm());
+      EXPECT_LT(nearest, 3.0) << "cam" << c + 1;
+    }
+  }
+  status = control.request({{"cmd", "status"}});
+  ASSERT_TRUE(status);
+  EXPECT_GE((*status)["guidance"]["update"].get<std::uint64_t>(), gs[4]["update"].get<std::uint64_t>());
+  EXPECT_EQ((*status)["guidance"]["global_sets"], 5);
+
+  // A deleted set leaves the estimate.
+  const std::uint64_t before = sim.daemon->guidance_updates();
+  auto deleted = control.request({{"cmd", "delete_set"}, {"set", 2}});
+  ASSERT_TRUE(deleted && deleted->value("ok", false));
+  auto after_delete = test::next_guidance(events, before, false, 60000);
+  ASSERT_TRUE(after_delete.has_value());
+  EXPECT_EQ((*after_delete)["global_sets"], 4);
+  EXPECT_GT((*after_delete)["cameras"][1]["position_mm"].get<double>(),
+            gs[4]["cameras"][1]["position_mm"].get<double>());
+
+  // Restarted on the same session: the four sets there are detected in the background.
+  sim.stop();
+  sim.start();
+  ProtocolClient again;
+  ASSERT_TRUE(again.connect(sim.socket()));
+  std::optional<json> restored;
+  for (int k = 0; k < 600 && !restored; ++k) {
+    auto st = again.request({{"cmd", "status"}});
+    ASSERT_TRUE(st && st->value("ok", false));
+    if ((*st)["guidance"]["update"].get<std::uint64_t>() > 0) restored = (*st)["guidance"];
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(restored.has_value()) << "no update from the session's sets";
+  EXPECT_EQ((*restored)["state"], "solved");
+  EXPECT_EQ((*restored)["global_sets"], 4);
+  EXPECT_NEAR((*restored)["cameras"][1]["position_mm"].get<double>(),
+              (*after_delete)["cameras"][1]["position_mm"].get<double>(),
+              0.05 * (*after_delete)["cameras"][1]["position_mm"].get<double>());
+}
+
+TEST(DaemonGuidance, SimulatedOperatorMeetsTheTargetsSoonerWithTheSuggestions) {
+  int suggested = 0, random = 0;
+  for (std::uint64_t seed : {1, 2}) {
+    test::OperatorOptions o;
+    o.seed = seed;
+    o.max_sets = 30;
+    o.global_candidates = 32;
+    const test::OperatorResult a = test::run_simulated_operator(test::small_glass_rig(), o);
+    o.follow_suggestion = false;
+    const test::OperatorResult b = test::run_simulated_operator(test::small_glass_rig(), o);
+    ASSERT_TRUE(a.enough) << "seed " << seed << ": " << a.error << " " << a.last_guidance.dump();
+    ASSERT_TRUE(b.enough) << "seed " << seed << ": " << b.error << " " << b.last_guidance.dump();
+    EXPECT_GT(a.followed, 0);
+    EXPECT_EQ(b.followed, 0);
+    EXPECT_EQ(a.publish_ms.size(), static_cast<std::size_t>(a.sets));
+    std::printf("seed %d: targets met after %d suggested sets (%d followed), %d random sets\n", static_cast<int>(seed),
+                a.sets, a.followed, b.sets);
+    suggested += a.sets;
+    random += b.sets;
+  }
+  EXPECT_LT(suggested, random);
+}
+
+}  // namespace
+}  // namespace rigcal

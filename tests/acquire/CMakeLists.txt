@@ -40,6 +40,8 @@ add_dependencies(service_notify_test rigcal-acquire)
 # The live guidance and the simulated operator, in-process over fake cameras showing the simulator's frames.
 rigcal_add_test(daemon_guidance_test SOURCES daemon_guidance_test.cc
   LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 600)
+rigcal_add_test(daemon_auto_capture_test SOURCES daemon_auto_capture_test.cc
+  LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 600)
 # The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
 rigcal_add_test(daemon_soak_test SOURCES daemon_soak_test.cc
   LIBS rigcal_acquire_daemon opencv_imgcodecs opencv_imgproc LABELS "acquire;integration")
@@ -50,6 +52,6 @@ set_tests_properties(daemon_soak_long_test PROPERTIES
 # The threaded acquisition code under ThreadSanitizer (scripts/test builds only these, with
 # RIGCAL_TSAN): capture, the control server and protocol, the session store, the daemon in-process.
 set(RIGCAL_THREAD_TESTS rig_capture_test control_server_test control_protocol_test session_store_test
-  auto_capture_test daemon_faults_test daemon_soak_test service_notify_test)
+  auto_capture_test daemon_guidance_test daemon_auto_capture_test daemon_faults_test daemon_soak_test service_notify_test)
 add_custom_target(acquire_thread_tests DEPENDS ${RIGCAL_THREAD_TESTS})
 set_property(TEST ${RIGCAL_THREAD_TESTS} APPEND PROPERTY LABELS threads)

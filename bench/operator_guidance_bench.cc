@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,8 @@ int main(int argc, char** argv) {
   app.add_option("--target-mm", target_mm, "quality.target_sigma_mm (0: the rig file's)");
   app.add_option("--target-deg", target_deg, "quality.target_sigma_deg (0: the rig file's)");
   app.add_option("--target-index", target_index, "quality.target_sigma_index (0: the rig file's)");
+  std::string dump_path;
+  app.add_option("--dump-guidance", dump_path, "write the last guidance (G) of the first seed's run (a) to this file");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
 
@@ -79,6 +82,7 @@ int main(int argc, char** argv) {
     o.global_candidates = candidates;
     o.follow_suggestion = true;
     const rigcal::test::OperatorResult a = rigcal::test::run_simulated_operator(rig, o);
+    if (!dump_path.empty() && s == first_seed) std::ofstream(dump_path) << a.last_guidance.dump(1) << "\n";
     o.follow_suggestion = false;
     const rigcal::test::OperatorResult b = rigcal::test::run_simulated_operator(rig, o);
     auto text = [](const rigcal::test::OperatorResult& r) {

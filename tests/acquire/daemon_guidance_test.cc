@@ -107,6 +107,29 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
       EXPECT_LT(nearest, 3.0) << "cam" << c + 1;
     }
   }
+  // Then, nothing new arriving, an intrinsic suggestion for each camera (both estimate their
+  // intrinsics), outlined on that camera only.
+  std::optional<json> intrinsic;
+  while (!intrinsic) {
+    auto line = events.read_line(60000);
+    ASSERT_TRUE(line.has_value()) << "no intrinsic suggestions";
+    const json e = json::parse(*line, nullptr, false);
+    if (e.value("event", "") == "guidance" && !e["guidance"]["intrinsic_suggestions"].empty()) intrinsic = e["guidance"];
+  }
+  EXPECT_EQ((*intrinsic)["update"], gs[4]["update"]);
+  EXPECT_EQ((*intrinsic)["suggestion"], s) << "the global suggestion stays";
+  ASSERT_EQ((*intrinsic)["intrinsic_suggestions"].size(), 2u);
+  for (int c = 0; c < 2; ++c) {
+    const json& is = (*intrinsic)["intrinsic_suggestions"][static_cast<std::size_t>(c)];
+    const std::string name = c == 0 ? "cam1" : "cam2";
+    EXPECT_EQ(is["kind"], "intrinsic");
+    EXPECT_EQ(is["camera"], name);
+    EXPECT_EQ(is["outline"].size(), 1u);
+    EXPECT_EQ(is["outline"][name].size(), 4u);
+    EXPECT_GT(is["predicted"]["focal_px"].get<double>(), 0);
+    EXPECT_LT(is["predicted"]["focal_px"].get<double>(), gs[4]["cameras"][static_cast<std::size_t>(c)]["focal_px"].get<double>());
+  }
+
   status = control.request({{"cmd", "status"}});
   ASSERT_TRUE(status);
   EXPECT_GE((*status)["guidance"]["update"].get<std::uint64_t>(), gs[4]["update"].get<std::uint64_t>());

@@ -583,8 +583,8 @@ std::string guidance_to_text(const json& g, const json& a) {
     const json t = g.value("targets", json::object());
     if (g.contains("cameras") && g["cameras"].is_array() && !g["cameras"].empty()) {
       char line[256];
-      std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", "1 sigma", "position mm",
-                    "orientation deg", "focal px", "principal px", "");
+      std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %s\n", "1 sigma", "position mm", "orientation deg",
+                    "focal px", "principal px");
       os << line;
       for (const json& c : g["cameras"]) {
         const bool master = c.value("master", false);

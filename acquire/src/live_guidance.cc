@@ -211,15 +211,21 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
     std::lock_guard<std::mutex> lock(mutex_);
     g_["message"] = what;
   }
-  // One thread: the background must leave the cores to the captures' board checks.
+  // One thread: the background must leave the cores to the captures' board checks. A stop
+  // abandons it (a large session takes minutes).
+  struct Stopped {};
   oneapi::tbb::task_arena one(1);
-  one.execute([&] {
-    detect_session_frames(&frames, rig_, nullptr, [&](int done, int total) {
-      if (done % 8 != 0) return;
-      std::lock_guard<std::mutex> lock(mutex_);
-      g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
+  try {
+    one.execute([&] {
+      detect_session_frames(&frames, rig_, nullptr, [&](int done, int total) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stopping_) throw Stopped{};
+        if (done % 8 == 0) g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
+      });
     });
-  });
+  } catch (const Stopped&) {
+    return;
+  }
   std::map<std::pair<int, bool>, LiveSet> loaded;
   for (const SessionFrame& f : frames) {
     if (!f.detection.found || static_cast<int>(f.detection.corners.size()) != rig_.board.cols * rig_.board.rows) {

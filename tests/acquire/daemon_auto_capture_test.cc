@@ -39,7 +39,7 @@ Pose interpolate(const Pose& a, const Pose& b, double s) {
 // Poses of the sampler pairwise apart by more than the near-duplicate distances, with room.
 std::vector<Pose> distinct_poses(const SimRig& truth, int count, std::uint64_t seed) {
   SimRng rng(seed);
-  const std::vector<Pose> candidates = sample_global_board_poses(truth, 60, rng);
+  const std::vector<Pose> candidates = sample_global_board_poses(truth, 24, rng);
   const Eigen::Vector3d centre(0.5 * (truth.cols - 1) * truth.square_mm, 0.5 * (truth.rows - 1) * truth.square_mm, 0);
   std::vector<Pose> out;
   for (const Pose& p : candidates) {

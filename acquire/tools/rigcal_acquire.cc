@@ -19,6 +19,18 @@ int main(int argc, char** argv) {
   app.add_option("--socket", options.socket_path, "control socket (default: daemon.socket of the rig file)");
   app.add_option("--detect-hz", options.detect_hz, "board detections per camera and second")
       ->check(CLI::Range(0.1, 30.0));
+  app.add_option("--auto-capture-hz", options.auto_capture_detect_hz,
+                 "board detections per camera and second at least, while auto-capture is on")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 30.0));
+  app.add_option("--suggestion-candidates", options.guidance_global_candidates,
+                 "candidate poses searched for the next global set's suggestion (0: no suggestion)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000));
+  app.add_option("--intrinsic-suggestion-candidates", options.guidance_intrinsic_candidates,
+                 "candidate poses searched for each camera's next intrinsic set (0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000));
   app.add_option("--idle-timeout", options.idle_timeout_s,
                  "seconds a client may stay connected without a complete request (subscribers: while "
                  "they have no partial request pending)")

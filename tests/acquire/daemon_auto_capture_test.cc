@@ -229,3 +229,66 @@ INSTANTIATE_TEST_SUITE_P(BeforeAndAfterAFirstSolution, DaemonAutoCapture, ::test
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// Auto-capture for one camera's intrinsic sets: the other camera is ignored, a still board is
+// taken once, the same pose again after leaving the view is a near-duplicate, a new pose is taken.
+TEST(DaemonAutoCaptureIntrinsic, TakesTheOneCamerasStillBoardOnceAndNotItsDuplicate) {
+  RigConfig base = test::small_glass_rig();
+  base.auto_capture.still_s = 0.4;
+  test::SimulatedRigDaemon sim(base, 9);
+  sim.options.auto_capture_detect_hz = 10;
+  sim.start();
+  ProtocolClient control, events;
+  ASSERT_TRUE(control.connect(sim.socket()));
+  ASSERT_TRUE(events.connect(sim.socket()));
+  ASSERT_TRUE(events.request({{"cmd", "watch"}}));
+  auto on = control.request({{"cmd", "auto_capture"}, {"enabled", true}, {"kind", "intrinsic"}, {"camera", "cam2"}});
+  ASSERT_TRUE(on && on->value("ok", false));
+  EXPECT_EQ((*on)["auto_capture"]["kind"], "intrinsic");
+  EXPECT_EQ((*on)["auto_capture"]["camera"], "cam2");
+
+  SimRng rng(4);
+  const std::vector<Pose> poses = sample_intrinsic_board_poses(sim.scene.truth(), 1, 2, rng);
+  const cv::Mat blank(sim.rig.cameras[0].height, sim.rig.cameras[0].width, CV_8UC1, cv::Scalar(90));
+  auto hold = [&](const cv::Mat& cam2_view, int ms) {
+    sim.fakes[0]->show(blank);  // cam1 sees nothing: it does not matter
+    sim.fakes[1]->show(cam2_view);
+    std::vector<json> got;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < until) {
+      auto line = events.read_line(50);
+      if (!line) continue;
+      const json e = json::parse(*line, nullptr, false);
+      if (e.is_object() && e.value("event", "") == "auto_capture") got.push_back(e);
+    }
+    return got;
+  };
+  const cv::Mat first = sim.scene.render(1, poses[0], 1);
+  std::vector<json> got = hold(first, 3000);
+  ASSERT_EQ(got.size(), 1u) << json(got).dump();
+  EXPECT_EQ(got[0]["kind"], "intrinsic");
+  EXPECT_EQ(got[0]["camera"], "cam2");
+  EXPECT_NE(got[0]["message"].get<std::string>().find("intrinsic set 1 of cam2"), std::string::npos) << got[0];
+  auto sets = control.request({{"cmd", "list_sets"}});
+  ASSERT_TRUE(sets);
+  ASSERT_EQ((*sets)["total"], 1);
+  EXPECT_EQ((*sets)["sets"][0]["kind"], "intrinsic");
+  EXPECT_EQ((*sets)["sets"][0]["camera"], "cam2");
+
+  EXPECT_TRUE(hold(blank, 800).empty());
+  EXPECT_TRUE(hold(sim.scene.render(1, poses[0], 2), 2500).empty()) << "the same pose again";
+  auto st = control.request({{"cmd", "status"}});
+  ASSERT_TRUE(st);
+  EXPECT_EQ((*st)["auto_capture"]["state"], "duplicate") << (*st)["auto_capture"];
+  EXPECT_NE((*st)["auto_capture"]["message"].get<std::string>().find("near-duplicate of set 1"), std::string::npos);
+
+  got = hold(sim.scene.render(1, poses[1], 3), 3000);
+  ASSERT_EQ(got.size(), 1u) << json(got).dump();
+  EXPECT_EQ(got[0]["set"], 2);
+}
+
+}  // namespace
+}  // namespace rigcal

@@ -147,7 +147,7 @@ json LiveGuidance::figures_json(const LiveUncertainty& u) const {
             {"focal_px", target_json(q.target_sigma_focal_px)},
             {"principal_px", target_json(q.target_sigma_principal_px)}}},
           {"cameras", cameras},
-          {"has_targets", u.has_targets},
+          {"has_targets", rig_.quality.has_targets()},
           {"enough", u.enough},
           {"limiting", u.limiting},
           {"history", json::array()},

@@ -581,7 +581,8 @@ std::string guidance_to_text(const json& g, const json& a) {
     os << "\n";
     if (!g.value("message", std::string()).empty()) os << "  " << g["message"].get<std::string>() << "\n";
     const json t = g.value("targets", json::object());
-    if (g.contains("cameras") && g["cameras"].is_array() && !g["cameras"].empty()) {
+    const bool figures = state == "solved" || state == "solving";
+    if (figures && g.contains("cameras") && g["cameras"].is_array() && !g["cameras"].empty()) {
       char line[256];
       std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %s\n", "1 sigma", "position mm", "orientation deg",
                     "focal px", "principal px");

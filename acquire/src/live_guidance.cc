@@ -62,7 +62,7 @@ RigObservation observation(int set, int camera, const std::vector<cv::Point2f>& 
 
 LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const json&)> publish, LiveGuidanceOptions options)
     : rig_(rig), publish_(std::move(publish)), options_(options), estimator_(rig) {
-  g_ = figures_json(LiveUncertainty{});
+  g_ = figures_json(estimator_.last());
   g_["message"] = "no set yet";
   g_["update"] = 0;
 }

@@ -42,3 +42,11 @@ target_include_directories(live_estimate_bench PRIVATE ${PROJECT_SOURCE_DIR}/tes
 target_link_libraries(live_estimate_bench PRIVATE rigcal_calib_guidance CLI11::CLI11)
 target_compile_definitions(live_estimate_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rigcal_target_defaults(live_estimate_bench)
+
+# The simulated operator through the daemon: sets to the targets, suggested against random poses,
+# and capture-to-guidance latency (issue 18).
+add_executable(operator_guidance_bench operator_guidance_bench.cc)
+target_include_directories(operator_guidance_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/acquire)
+target_link_libraries(operator_guidance_bench PRIVATE rigcal_acquire_daemon rigcal_calib_sim nlohmann_json::nlohmann_json
+  opencv_imgcodecs CLI11::CLI11 spdlog::spdlog)
+rigcal_target_defaults(operator_guidance_bench)

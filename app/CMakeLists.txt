@@ -2,12 +2,13 @@
 # through the control socket (docs/protocol.md).
 
 # Everything that needs no window: the control client, preview decoding, the set analysis,
-# coverage, residuals and the calibration job (unit-testable without a display).
+# coverage, residuals, the guidance and the calibration job (unit-testable without a display).
 add_library(rigcal_app_core STATIC
   src/base64.cc
   src/control_client.cc
   src/preview_feed.cc
   src/daemon_state.cc
+  src/guidance.cc
   src/set_analyzer.cc
   src/coverage.cc
   src/residuals.cc

@@ -14,6 +14,10 @@ rigcal_add_test(coverage_test
   SOURCES coverage_test.cc
   LIBS rigcal_app_core
   LABELS "app;unit")
+rigcal_add_test(guidance_test
+  SOURCES guidance_test.cc
+  LIBS rigcal_app_core nlohmann_json::nlohmann_json
+  LABELS "app;unit")
 rigcal_add_test(preview_feed_test
   SOURCES preview_feed_test.cc
   LIBS rigcal_app_core nlohmann_json::nlohmann_json

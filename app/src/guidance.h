@@ -1,0 +1,118 @@
+#pragma once
+// The daemon's operator guidance (docs/protocol.md, "guidance" and "auto_capture"): the live
+// uncertainty after every committed set, the rig file's targets, the suggested next board pose
+// and the auto-capture state, as plain structs for the panels.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+namespace rigcal::app {
+
+enum class GuidanceState { kWaiting, kSolving, kSolved, kFailed };
+const char* to_string(GuidanceState state);
+
+// A glass parameter (n, d) with its 1 sigma; absent when the parameter is fixed.
+struct EstimatedParameter {
+  double value = 0;
+  double sigma = 0;
+  std::optional<double> target;
+  bool met = true;
+};
+
+// One 1 sigma per kind of parameter: the rig file's targets (absent: no target), a point of the
+// history or a suggestion's prediction (the worst camera; absent: not estimated).
+struct SigmaFigures {
+  std::optional<double> position_mm;
+  std::optional<double> orientation_deg;
+  std::optional<double> index;
+  std::optional<double> focal_px;
+  std::optional<double> principal_px;
+};
+
+struct GuidanceCamera {
+  std::string name;
+  bool master = false;
+  double position_mm = 0;
+  double orientation_deg = 0;
+  double focal_px = 0;
+  double principal_px = 0;
+  bool met = true;
+};
+
+struct GuidancePoint {
+  int global_sets = 0;
+  int intrinsic_sets = 0;
+  SigmaFigures sigma;
+};
+
+struct PoseSuggestionView {
+  bool intrinsic = false;
+  std::string camera;  // intrinsic suggestions
+  SigmaFigures predicted;
+  bool predicted_enough = false;
+  // Per camera that would see the board: its checker area's 4 outer corners, full-resolution px.
+  std::map<std::string, std::vector<cv::Point2d>> outline;
+};
+
+struct Guidance {
+  GuidanceState state = GuidanceState::kWaiting;
+  std::string message;
+  int global_sets = 0;
+  int intrinsic_sets = 0;
+  double rms_px = 0;
+  double solve_ms = 0;
+  std::optional<EstimatedParameter> index;
+  std::optional<EstimatedParameter> thickness_mm;
+  SigmaFigures targets;
+  std::vector<GuidanceCamera> cameras;
+  bool has_targets = false;
+  bool enough = false;
+  std::string limiting;
+  std::vector<GuidancePoint> history;
+  std::optional<PoseSuggestionView> suggestion;
+  std::vector<PoseSuggestionView> intrinsic_suggestions;
+};
+
+enum class AutoCaptureKind { kGlobal, kIntrinsic };
+
+struct AutoCaptureStatus {
+  bool enabled = false;
+  AutoCaptureKind kind = AutoCaptureKind::kGlobal;
+  std::string camera;  // intrinsic
+  double still_s = 0;
+  double still_px = 0;
+  double min_distance_mm = 0;
+  double min_distance_deg = 0;
+  std::string state;  // off, no_board, moving, still, duplicate, captured (shown as the daemon says)
+  std::string message;
+};
+
+struct AutoCaptureEvent {
+  int set = 0;
+  AutoCaptureKind kind = AutoCaptureKind::kGlobal;
+  std::string camera;
+  std::string message;
+};
+
+// Each throws std::invalid_argument naming the member (e.g. "guidance.cameras[2].focal_px: expected
+// a number, got string") when the JSON is not of the protocol's shape: a wrong type, a negative
+// sigma, an unknown state, an outline that is not 4 points. Missing optional members take their
+// defaults; null marks what is not estimated or has no target.
+Guidance parse_guidance(const nlohmann::json& g);
+AutoCaptureStatus parse_auto_capture(const nlohmann::json& a);
+AutoCaptureEvent parse_auto_capture_event(const nlohmann::json& event);
+
+// The suggestion to draw on the tiles: in intrinsic mode the one for `intrinsic_camera`, else the
+// global one; nullptr when there is none.
+const PoseSuggestionView* shown_suggestion(const Guidance& g, bool intrinsic_mode,
+                                           const std::string& intrinsic_camera);
+
+// Is `sigma` within `target`? No target: met.
+inline bool within(double sigma, const std::optional<double>& target) { return !target || sigma <= *target; }
+
+}  // namespace rigcal::app

@@ -28,6 +28,7 @@ add_executable(rigcal-app
   src/coverage_panel.cc
   src/calibrate_panel.cc
   src/doctor_panel.cc
+  src/guidance_panel.cc
   src/status_bar.cc
   src/screenshot.cc)
 target_link_libraries(rigcal-app PRIVATE rigcal_app_core PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL

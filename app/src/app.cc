@@ -11,6 +11,7 @@
 #include "capture_panel.h"
 #include "coverage_panel.h"
 #include "doctor_panel.h"
+#include "guidance_panel.h"
 #include "rigcal/calib/session.h"
 #include "sets_panel.h"
 #include "status_bar.h"
@@ -50,6 +51,16 @@ void App::start() {
       ui->post([this] { sets_dirty_ = true; });
     } else if (kind == "camera") {
       ui->post([this] { last_status_ = {}; });
+    } else if (kind == "guidance") {
+      ui->post([this, g = event.value("guidance", json())] { take_guidance(g); });
+    } else if (kind == "auto_capture") {
+      ui->post([this, event] {
+        try {
+          announce(parse_auto_capture_event(event));
+        } catch (const std::exception& e) {
+          spdlog::warn("{}", e.what());
+        }
+      });
     }
   });
   client_->add_on_connect(
@@ -166,6 +177,104 @@ void App::run_doctor() {
   });
 }
 
+void App::set_auto_capture(bool enabled) {
+  if (auto_capture_.in_flight || rig_.cameras.empty()) return;
+  json command = {{"cmd", "auto_capture"}, {"enabled", enabled}};
+  auto_capture_.requested_kind =
+      capture_.mode == CaptureMode::kGlobal ? AutoCaptureKind::kGlobal : AutoCaptureKind::kIntrinsic;
+  auto_capture_.requested_camera.clear();
+  if (capture_.mode == CaptureMode::kGlobal) {
+    command["kind"] = "global";
+  } else {
+    const int ci = std::clamp(capture_.intrinsic_camera, 0, static_cast<int>(rig_.cameras.size()) - 1);
+    auto_capture_.requested_camera = rig_.cameras[static_cast<std::size_t>(ci)].name;
+    command["kind"] = "intrinsic";
+    command["camera"] = auto_capture_.requested_camera;
+  }
+  auto_capture_.in_flight = true;
+  client_->request(command, [this](const Reply& reply) {
+    ui_.post([this, reply] {
+      auto_capture_.in_flight = false;
+      if (!reply.ok) {
+        auto_capture_.error = reply.error;
+        spdlog::warn("auto-capture: {}", reply.error);
+        return;
+      }
+      auto_capture_.error.clear();
+      const auto a = reply.body.find("auto_capture");
+      if (a != reply.body.end()) take_auto_capture(*a);
+      spdlog::info("auto-capture: {}", auto_capture_.status.enabled ? "on" : "off");
+    });
+  });
+}
+
+// Switching between global and intrinsic capture (or the camera) while auto-capture is on moves
+// auto-capture along with it.
+void App::follow_capture_mode() {
+  if (!auto_capture_.known || !auto_capture_.status.enabled || auto_capture_.in_flight || rig_.cameras.empty()) return;
+  const AutoCaptureKind kind =
+      capture_.mode == CaptureMode::kGlobal ? AutoCaptureKind::kGlobal : AutoCaptureKind::kIntrinsic;
+  const int ci = std::clamp(capture_.intrinsic_camera, 0, static_cast<int>(rig_.cameras.size()) - 1);
+  const std::string camera =
+      kind == AutoCaptureKind::kGlobal ? std::string() : rig_.cameras[static_cast<std::size_t>(ci)].name;
+  if (kind != auto_capture_.requested_kind || camera != auto_capture_.requested_camera) set_auto_capture(true);
+}
+
+void App::take_guidance(const json& g) {
+  if (g.is_null()) return;
+  try {
+    guidance_.guidance = parse_guidance(g);
+    guidance_.received = true;
+    guidance_.error.clear();
+  } catch (const std::exception& e) {
+    if (guidance_.error != e.what()) spdlog::warn("{}", e.what());
+    guidance_.error = e.what();
+  }
+}
+
+void App::take_auto_capture(const json& a) {
+  if (a.is_null()) return;
+  try {
+    AutoCaptureStatus s = parse_auto_capture(a);
+    if (!auto_capture_.known) {
+      // The daemon's state (the rig file's auto_capture.enabled, or another client's toggle).
+      auto_capture_.requested_kind = s.kind;
+      auto_capture_.requested_camera = s.camera;
+    }
+    auto_capture_.status = std::move(s);
+    auto_capture_.known = true;
+  } catch (const std::exception& e) {
+    spdlog::warn("{}", e.what());
+  }
+}
+
+void App::announce(const AutoCaptureEvent& event) {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  char at[16];
+  std::strftime(at, sizeof at, "%H:%M:%S", &tm);
+  ++auto_capture_.announcements;
+  auto_capture_.announcement = std::string(at) + "  " + event.message;
+  auto_capture_.announced_at = std::chrono::steady_clock::now();
+  capture_.message = event.message;
+  capture_.message_error = false;
+  sets_dirty_ = true;
+  last_status_ = {};
+  spdlog::info("auto-capture: {}", event.message);
+}
+
+const PoseSuggestionView* App::suggestion() const {
+  if (!guidance_.received || rig_.cameras.empty()) return nullptr;
+  const int ci = std::clamp(capture_.intrinsic_camera, 0, static_cast<int>(rig_.cameras.size()) - 1);
+  return shown_suggestion(guidance_.guidance, capture_.mode == CaptureMode::kIntrinsic,
+                          rig_.cameras[static_cast<std::size_t>(ci)].name);
+}
+
+bool App::guidance_settled() const {
+  return guidance_.received && guidance_.guidance.state != GuidanceState::kSolving;
+}
+
 bool App::all_previews_arrived() const {
   return std::all_of(rig_.cameras.begin(), rig_.cameras.end(), [&](const CameraConfig& c) {
     const auto it = views_.find(c.name);
@@ -186,7 +295,9 @@ void App::poll_status() {
   }
   if (!client_->connected()) return;
   const auto now = std::chrono::steady_clock::now();
-  if (!status_in_flight_ && now - last_status_ >= std::chrono::duration<double>(options_.status_period_s)) {
+  // The auto-capture state (moving / still / ...) changes within a second: follow it closer.
+  const double period = auto_capture_.status.enabled ? std::min(options_.status_period_s, 0.25) : options_.status_period_s;
+  if (!status_in_flight_ && now - last_status_ >= std::chrono::duration<double>(period)) {
     status_in_flight_ = true;
     last_status_ = now;
     client_->request(json{{"cmd", "status"}}, [this](const Reply& reply) {
@@ -207,6 +318,8 @@ void App::poll_status() {
           }
           if (s.sets != status_.sets) sets_dirty_ = true;
           status_ = std::move(s);
+          if (const auto g = reply.body.find("guidance"); g != reply.body.end()) take_guidance(*g);
+          if (const auto a = reply.body.find("auto_capture"); a != reply.body.end()) take_auto_capture(*a);
           for (const CameraState& c : status_.cameras) {
             CameraView& v = views_[c.name];
             if (!v.controls_synced && c.connected) {
@@ -302,6 +415,7 @@ void App::frame() {
   take_over_previews();
   take_over_analyses();
   take_over_calibration();
+  follow_capture_mode();
 
   const ImGuiIO& io = ImGui::GetIO();
   if (!io.WantTextInput && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Space), false) &&
@@ -335,6 +449,10 @@ void App::frame() {
     return !tab_applied_ && options_.initial_tab == name ? ImGuiTabItemFlags_SetSelected : ImGuiTabItemFlags_None;
   };
   if (ImGui::BeginTabBar("panels")) {
+    if (ImGui::BeginTabItem("Guidance", nullptr, tab_flags("guidance"))) {
+      draw_guidance_panel(*this);
+      ImGui::EndTabItem();
+    }
     if (ImGui::BeginTabItem("Sets", nullptr, tab_flags("sets"))) {
       draw_sets_panel(*this);
       ImGui::EndTabItem();

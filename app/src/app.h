@@ -16,6 +16,7 @@
 #include "control_client.h"
 #include "coverage.h"
 #include "daemon_state.h"
+#include "guidance.h"
 #include "preview_feed.h"
 #include "preview_textures.h"
 #include "residuals.h"
@@ -31,7 +32,7 @@ struct AppOptions {
   double preview_fps = 10;    // per camera, asked of the daemon
   int preview_width = 648;
   double status_period_s = 1.0;
-  std::string initial_tab;  // "sets", "coverage", "calibrate" or "doctor": selected in the first frame
+  std::string initial_tab;  // "guidance", "sets", "coverage", "calibrate" or "doctor": selected in the first frame
 };
 
 struct CameraView {
@@ -66,6 +67,27 @@ struct DoctorState {
   std::string made_at;  // local time of the reply, HH:MM:SS
 };
 
+// The daemon's live guidance (status replies and guidance events).
+struct GuidanceView {
+  bool received = false;  // a guidance object has been read
+  Guidance guidance;
+  std::string error;      // why the last one could not be read (the previous one stays shown)
+};
+
+// Auto-capture as the daemon reports it, the toggle's request, and the announcements.
+struct AutoCaptureView {
+  bool known = false;  // the daemon has reported its auto-capture state
+  AutoCaptureStatus status;
+  bool in_flight = false;
+  std::string error;  // the daemon's refusal of the last toggle
+  // What the last toggle asked for, so that a change of the capture mode re-sends it once.
+  AutoCaptureKind requested_kind = AutoCaptureKind::kGlobal;
+  std::string requested_camera;
+  int announcements = 0;      // auto-captures announced since the start
+  std::string announcement;   // the last one, with its local time
+  std::chrono::steady_clock::time_point announced_at{};
+};
+
 struct UiRect {
   ImVec2 min;
   ImVec2 max;
@@ -89,6 +111,8 @@ class App {
   void calibrate();
   void refresh_sets();
   void run_doctor();  // asks the daemon for rigcal-doctor's report (the Doctor tab's button)
+  // auto_capture for the capture mode selected (global, or intrinsic of the camera selected).
+  void set_auto_capture(bool enabled);
 
   // State for the panels (UI thread).
   const RigConfig& rig() const { return rig_; }
@@ -103,6 +127,10 @@ class App {
   CameraView& view(const std::string& camera) { return views_[camera]; }
   CaptureState& capture_state() { return capture_; }
   const DoctorState& doctor() const { return doctor_; }
+  const GuidanceView& guidance() const { return guidance_; }
+  const AutoCaptureView& auto_capture() const { return auto_capture_; }
+  // The suggested pose for the capture mode selected, nullptr when there is none.
+  const PoseSuggestionView* suggestion() const;
   const CalibrationJob::Snapshot& calibration() const { return calibration_; }
   const std::optional<ResidualSet>& residuals() const { return residuals_; }
   PreviewTextures& textures() { return textures_; }
@@ -115,6 +143,7 @@ class App {
   // For --screenshot: every camera has shown a preview frame with a detection.
   bool all_previews_arrived() const;
   bool sets_settled() const;  // no capture in flight, every listed set analysed
+  bool guidance_settled() const;  // guidance received and not in the middle of an update
 
  private:
   void take_over_previews();
@@ -122,6 +151,10 @@ class App {
   void fetch_sets(std::size_t offset, std::shared_ptr<std::vector<SetSummary>> sets);
   void take_over_analyses();
   void take_over_calibration();
+  void take_guidance(const nlohmann::json& g);
+  void take_auto_capture(const nlohmann::json& a);
+  void announce(const AutoCaptureEvent& event);
+  void follow_capture_mode();
 
   AppOptions options_;
   RigConfig rig_;
@@ -142,6 +175,8 @@ class App {
   std::map<std::string, CameraView> views_;
   CaptureState capture_;
   DoctorState doctor_;
+  GuidanceView guidance_;
+  AutoCaptureView auto_capture_;
   std::optional<int> pending_delete_;
   std::string delete_message_;
 

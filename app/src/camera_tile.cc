@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
+#include <vector>
 
 #include "app.h"
 
@@ -22,6 +24,39 @@ void draw_arrow(ImDrawList* dl, ImVec2 from, ImVec2 to, ImU32 colour, const char
   dl->AddTriangleFilled(to, ImVec2(base.x - uy * head * 0.5f, base.y + ux * head * 0.5f),
                         ImVec2(base.x + uy * head * 0.5f, base.y - ux * head * 0.5f), colour);
   dl->AddText(ImVec2(to.x + ux * 6.0f - 4.0f, to.y + uy * 6.0f - 7.0f), colour, label);
+}
+
+// The suggested pose's outline (full-resolution pixels) over the preview, its corner 0 marked,
+// with what it is predicted to give.
+void draw_suggestion(ImDrawList* dl, const PoseSuggestionView& s, const std::string& camera, ImVec2 p0, ImVec2 p1,
+                     float tile_scale, double preview_scale) {
+  const auto it = s.outline.find(camera);
+  if (it == s.outline.end() || it->second.size() < 3 || preview_scale <= 0) return;
+  // full = (preview + 0.5) * scale - 0.5 (docs/protocol.md); preview pixel k spans [k, k+1) on the tile.
+  const auto to_screen = [&](const cv::Point2d& f) {
+    return ImVec2(p0.x + static_cast<float>((f.x + 0.5) / preview_scale) * tile_scale,
+                  p0.y + static_cast<float>((f.y + 0.5) / preview_scale) * tile_scale);
+  };
+  std::vector<ImVec2> points;
+  for (const cv::Point2d& f : it->second) points.push_back(to_screen(f));
+  dl->PushClipRect(p0, p1, true);
+  dl->AddPolyline(points.data(), static_cast<int>(points.size()), kSuggestionColour, ImDrawFlags_Closed, 3.0f);
+  dl->AddCircleFilled(points[0], 6.0f, kSuggestionColour);
+  dl->PopClipRect();
+  std::string caption = s.intrinsic ? "next intrinsic pose" : "next pose";
+  if (s.predicted.position_mm && !s.intrinsic) {
+    char b[64];
+    std::snprintf(b, sizeof b, ": %.3g mm", *s.predicted.position_mm);
+    caption += b;
+  } else if (s.predicted.focal_px) {
+    char b[64];
+    std::snprintf(b, sizeof b, ": focal %.3g px", *s.predicted.focal_px);
+    caption += b;
+  }
+  const ImVec2 size = ImGui::CalcTextSize(caption.c_str());
+  const ImVec2 at(p1.x - size.x - 10, p0.y + 8);
+  dl->AddRectFilled(ImVec2(at.x - 4, at.y - 2), ImVec2(p1.x - 6, at.y + size.y + 2), IM_COL32(0, 0, 0, 190));
+  dl->AddText(at, kSuggestionColour, caption.c_str());
 }
 
 const CameraState* find_state(const DaemonStatus& status, const std::string& name) {
@@ -106,6 +141,9 @@ void draw_camera_tile(App& app, const CameraConfig& camera, ImVec2 size) {
       dl->AddRectFilled(ImVec2(p0.x + 6, p0.y + 6), ImVec2(p0.x + 14 + text.x, p0.y + 10 + text.y),
                         IM_COL32(0, 0, 0, 190));
       dl->AddText(ImVec2(p0.x + 10, p0.y + 8), kNotFoundColour, reason.c_str());
+    }
+    if (const PoseSuggestionView* suggestion = app.suggestion()) {
+      draw_suggestion(dl, *suggestion, camera.name, p0, p1, s, view.slot.frame.scale);
     }
   } else {
     const char* what = app.client().connected() ? "waiting for preview..." : "daemon not connected";

@@ -43,6 +43,32 @@ void draw_capture_panel(App& app) {
                        cs.message.c_str());
     ImGui::PopTextWrapPos();
   }
+
+  // Auto-capture: the daemon captures by itself once the board is held still (docs/gui.md).
+  const AutoCaptureView& ac = app.auto_capture();
+  const bool can_toggle = app.client().connected() && ac.known && !ac.in_flight;
+  bool enabled = ac.status.enabled;
+  if (!can_toggle) ImGui::BeginDisabled();
+  if (ImGui::Checkbox(cs.mode == CaptureMode::kGlobal ? "auto-capture global sets" : "auto-capture intrinsic sets",
+                      &enabled)) {
+    app.set_auto_capture(enabled);
+  }
+  if (!can_toggle) ImGui::EndDisabled();
+  ImGui::SameLine();
+  if (!ac.error.empty()) {
+    ImGui::TextColored(ImVec4(1, 0.35f, 0.35f, 1), "%s", ac.error.c_str());
+  } else if (!ac.known) {
+    ImGui::TextDisabled(app.client().connected() ? "(the daemon has no auto-capture)" : "");
+  } else if (ac.status.enabled) {
+    const bool intrinsic = ac.status.kind == AutoCaptureKind::kIntrinsic;
+    ImGui::TextColored(ac.status.state == "still" ? ImVec4(0.4f, 1, 0.4f, 1) : ImVec4(1, 0.8f, 0.3f, 1),
+                       "%s%s: %s", intrinsic ? "intrinsic " : "global", intrinsic ? ac.status.camera.c_str() : "",
+                       ac.status.state.c_str());
+    if (!ac.status.message.empty()) {
+      ImGui::SameLine();
+      ImGui::TextDisabled("%s", ac.status.message.c_str());
+    }
+  }
   if (app.status().valid && !app.status().rig_complete && cs.mode == CaptureMode::kGlobal) {
     ImGui::TextColored(ImVec4(1, 0.6f, 0.3f, 1), "not every camera is connected: global capture will be refused");
   }

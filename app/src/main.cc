@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
   cli.add_option("--calibrate-after", calibrate_after, "press Calibrate at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--tab", options.initial_tab, "side panel shown first")
-      ->check(CLI::IsMember({"sets", "coverage", "calibrate", "doctor"}));
+      ->check(CLI::IsMember({"guidance", "sets", "coverage", "calibrate", "doctor"}));
   cli.add_option("--doctor-after", doctor_after, "press Run doctor at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--timeout", timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
@@ -147,12 +147,16 @@ int main(int argc, char** argv) {
         const bool calibrated = calibrate_after < 0 || job == State::kFailed ||
                                 (job == State::kDone && app.residuals().has_value());
         const bool doctored = doctor_after < 0 || (doctor_pressed && !app.doctor().in_flight);
-        const bool ready = app.all_previews_arrived() && captured && calibrated && doctored && app.sets_settled();
+        // A screenshot of the Guidance tab waits for the daemon's guidance.
+        const bool guided = options.initial_tab != "guidance" || app.guidance_settled();
+        const bool ready =
+            app.all_previews_arrived() && captured && calibrated && doctored && guided && app.sets_settled();
         const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
         if (ready || waited > timeout_s) {
           if (!ready) {
-            std::fprintf(stderr, "rigcal-app: gave up waiting after %.0f s (previews %s, capture %s)\n", waited,
-                         app.all_previews_arrived() ? "arrived" : "missing", captured ? "answered" : "unanswered");
+            std::fprintf(stderr, "rigcal-app: gave up waiting after %.0f s (previews %s, capture %s, guidance %s)\n",
+                         waited, app.all_previews_arrived() ? "arrived" : "missing",
+                         captured ? "answered" : "unanswered", guided ? "arrived" : "missing");
             status = 3;
           }
           std::string error;
@@ -195,6 +199,21 @@ int main(int argc, char** argv) {
       } else {
         std::printf("rigcal-app: doctor: no report: %s\n", d.error.c_str());
       }
+    }
+    if (app.guidance().received) {
+      const rigcal::app::Guidance& g = app.guidance().guidance;
+      std::string on;
+      if (const rigcal::app::PoseSuggestionView* s = app.suggestion()) {
+        for (const auto& [camera, outline] : s->outline) on += " " + camera;
+      }
+      std::printf("rigcal-app: guidance: %s, %d global + %d intrinsic sets, %s, next pose on:%s\n",
+                  rigcal::app::to_string(g.state), g.global_sets, g.intrinsic_sets,
+                  !g.has_targets ? "no targets" : g.enough ? "enough" : ("limiting " + g.limiting).c_str(),
+                  on.empty() ? " none" : on.c_str());
+    }
+    if (app.auto_capture().announcements > 0) {
+      std::printf("rigcal-app: %d auto-captures announced, the last: %s\n", app.auto_capture().announcements,
+                  app.auto_capture().announcement.c_str());
     }
   }
   ImGui_ImplOpenGL3_Shutdown();

@@ -2,6 +2,8 @@
 
 #include <imgui.h>
 
+#include <chrono>
+
 #include "app.h"
 
 namespace rigcal::app {
@@ -30,6 +32,12 @@ void draw_status_bar(App& app) {
     ImGui::Text("%s %.1f fps, dropped %llu", c.connected ? "on" : "OFF", c.fps,
                 static_cast<unsigned long long>(c.failed + c.missing));
     if (!c.last_error.empty() && ImGui::IsItemHovered()) ImGui::SetTooltip("%s", c.last_error.c_str());
+  }
+  // Every auto-capture is announced here for a while (and in the log, and in the capture panel).
+  const AutoCaptureView& ac = app.auto_capture();
+  if (ac.announcements > 0 && std::chrono::steady_clock::now() - ac.announced_at < std::chrono::seconds(15)) {
+    ImGui::SameLine(0, 24);
+    ImGui::TextColored(ImVec4(0.4f, 1, 0.4f, 1), "%s", ac.announcement.c_str());
   }
   const std::string preview_error = app.feed().last_error();
   if (!preview_error.empty()) {

@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   int capture_after = -1;
   int calibrate_after = -1;
   int doctor_after = -1;
+  int auto_capture_after = -1;
   double max_fps = 60;
   double timeout_s = 60;
   int width = 1600;
@@ -49,6 +50,9 @@ int main(int argc, char** argv) {
   cli.add_option("--tab", options.initial_tab, "side panel shown first")
       ->check(CLI::IsMember({"guidance", "sets", "coverage", "calibrate", "doctor"}));
   cli.add_option("--doctor-after", doctor_after, "press Run doctor at this frame (tests, screenshots)")
+      ->check(CLI::Range(0, 1000000));
+  cli.add_option("--auto-capture-after", auto_capture_after,
+                 "tick the auto-capture box at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--timeout", timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
       ->check(CLI::Range(1.0, 3600.0));
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
     int frame = 0;
     bool calibrate_pressed = false;
     bool doctor_pressed = false;
+    bool auto_capture_pressed = false;
     auto next_frame = Clock::now();
     while (!glfwWindowShouldClose(window)) {
       glfwPollEvents();
@@ -124,6 +129,12 @@ int main(int argc, char** argv) {
       if (doctor_after >= 0 && frame >= doctor_after && !doctor_pressed && app.client().connected()) {
         app.run_doctor();
         doctor_pressed = true;
+      }
+      // The toggle needs the daemon's auto-capture state from a first status reply.
+      if (auto_capture_after >= 0 && frame >= auto_capture_after && !auto_capture_pressed &&
+          app.auto_capture().known) {
+        app.set_auto_capture(true);
+        auto_capture_pressed = true;
       }
       app.frame();
       ImGui::Render();
@@ -149,8 +160,9 @@ int main(int argc, char** argv) {
         const bool doctored = doctor_after < 0 || (doctor_pressed && !app.doctor().in_flight);
         // A screenshot of the Guidance tab waits for the daemon's guidance.
         const bool guided = options.initial_tab != "guidance" || app.guidance_settled();
+        const bool toggled = auto_capture_after < 0 || (auto_capture_pressed && !app.auto_capture().in_flight);
         const bool ready =
-            app.all_previews_arrived() && captured && calibrated && doctored && guided && app.sets_settled();
+            app.all_previews_arrived() && captured && calibrated && doctored && guided && toggled && app.sets_settled();
         const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
         if (ready || waited > timeout_s) {
           if (!ready) {
@@ -210,6 +222,11 @@ int main(int argc, char** argv) {
                   rigcal::app::to_string(g.state), g.global_sets, g.intrinsic_sets,
                   !g.has_targets ? "no targets" : g.enough ? "enough" : ("limiting " + g.limiting).c_str(),
                   on.empty() ? " none" : on.c_str());
+    }
+    if (auto_capture_pressed) {
+      const rigcal::app::AutoCaptureView& a = app.auto_capture();
+      std::printf("rigcal-app: auto-capture: %s%s\n", a.status.enabled ? "on" : "off",
+                  a.error.empty() ? "" : (", refused: " + a.error).c_str());
     }
     if (app.auto_capture().announcements > 0) {
       std::printf("rigcal-app: %d auto-captures announced, the last: %s\n", app.auto_capture().announcements,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -33,6 +34,7 @@ const std::vector<CommandSpec>& command_specs() {
       {Command::kPreview, "preview", {"cameras", "max_fps", "max_width", "stop"}},
       {Command::kWatch, "watch", {"stop"}},
       {Command::kDoctor, "doctor", {}},
+      {Command::kAutoCapture, "auto_capture", {"enabled", "kind", "camera"}},
   };
   return specs;
 }
@@ -254,6 +256,30 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
     case Command::kWatch:
       req.stop = optional_bool(object, "stop", false);
       break;
+    case Command::kAutoCapture: {
+      auto e = object.find("enabled");
+      if (e == object.end() || !e->is_boolean()) {
+        throw RequestError("auto_capture needs \"enabled\": true or false" +
+                           (e == object.end() ? std::string() : ", got " + quote_value(*e)));
+      }
+      req.enabled = e->get<bool>();
+      std::string kind = "global";
+      if (auto k = object.find("kind"); k != object.end()) {
+        if (!k->is_string() || (*k != "global" && *k != "intrinsic")) {
+          throw RequestError("kind must be global or intrinsic, got " + quote_value(*k));
+        }
+        kind = k->get<std::string>();
+      }
+      req.intrinsic = kind == "intrinsic";
+      const bool has_camera = object.contains("camera") && !object["camera"].is_null();
+      if (req.intrinsic) {
+        if (!has_camera) throw RequestError("auto_capture of intrinsic sets needs \"camera\"; cameras are " + join_names(names));
+        req.camera = require_camera(object, "camera", names);
+      } else if (has_camera) {
+        throw RequestError("auto_capture of global sets takes no camera (kind intrinsic takes one)");
+      }
+      break;
+    }
   }
   return req;
 }
@@ -406,7 +432,7 @@ json request_from_args(const std::vector<std::string>& args) {
   const std::string usage =
       "commands: status | cameras | list_sets [OFFSET [LIMIT]] | reload | doctor | capture_global [--no-board-check] | "
       "capture_intrinsic CAMERA [--no-board-check] | set_feature CAMERA exposure_us|gain_db VALUE | "
-      "delete_set ID";
+      "delete_set ID | auto-capture on|off [--intrinsic CAMERA]";
   if (args.empty()) throw std::invalid_argument("no command given; " + usage);
   const std::string& cmd = args[0];
   std::vector<std::string> rest(args.begin() + 1, args.end());
@@ -468,6 +494,19 @@ json request_from_args(const std::vector<std::string>& args) {
     }
     if (used != rest[0].size()) throw std::invalid_argument("delete_set: ID must be a set number, got " + rest[0]);
     req["set"] = id;
+  } else if (cmd == "auto-capture" || cmd == "auto_capture") {
+    const std::string form = "auto-capture on|off [--intrinsic CAMERA]";
+    std::string camera;
+    if (rest.size() == 3 && rest[1] == "--intrinsic") {
+      camera = rest[2];
+      rest.resize(1);
+    }
+    expect(1, form);
+    if (rest[0] != "on" && rest[0] != "off") throw std::invalid_argument("usage: " + form + " (got " + rest[0] + ")");
+    req["cmd"] = "auto_capture";
+    req["enabled"] = rest[0] == "on";
+    req["kind"] = camera.empty() ? "global" : "intrinsic";
+    if (!camera.empty()) req["camera"] = camera;
   } else {
     throw std::invalid_argument("unknown command \"" + cmd + "\"; " + usage);
   }
@@ -502,7 +541,103 @@ void flatten(const json& v, const std::string& prefix, std::ostringstream& os) {
   }
 }
 
+// A figure with 3 significant digits, "-" for null.
+std::string figure(const json& v) {
+  if (!v.is_number()) return "-";
+  std::ostringstream os;
+  os.precision(3);
+  os << v.get<double>();
+  return os.str();
+}
+
+// "0.031 (target 0.02)" or "0.031".
+std::string against(const json& value, const json& target) {
+  std::string out = figure(value);
+  if (target.is_number()) out += " / " + figure(target);
+  return out;
+}
+
+std::string predicted_text(const json& p) {
+  if (!p.is_object()) return "";
+  std::string out = "position " + figure(p.value("position_mm", json())) + " mm, orientation " +
+                    figure(p.value("orientation_deg", json())) + " deg";
+  if (p.contains("index") && p["index"].is_number()) out += ", n " + figure(p["index"]);
+  out += ", focal " + figure(p.value("focal_px", json())) + " px, principal " + figure(p.value("principal_px", json())) +
+         " px" + (p.value("enough", false) ? " (enough)" : "");
+  return out;
+}
+
 }  // namespace
+
+std::string guidance_to_text(const json& g, const json& a) {
+  std::ostringstream os;
+  if (g.is_object()) {
+    const std::string state = g.value("state", std::string("?"));
+    os << "guidance: " << state << ", " << g.value("global_sets", 0) << " global and " << g.value("intrinsic_sets", 0)
+       << " intrinsic sets";
+    if (state == "solved" || state == "solving") {
+      os << ", rms " << figure(g.value("rms_px", json())) << " px, update " << figure(g.value("solve_ms", json())) << " ms";
+    }
+    os << "\n";
+    if (!g.value("message", std::string()).empty()) os << "  " << g["message"].get<std::string>() << "\n";
+    const json t = g.value("targets", json::object());
+    if (g.contains("cameras") && g["cameras"].is_array() && !g["cameras"].empty()) {
+      char line[256];
+      std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", "1 sigma", "position mm",
+                    "orientation deg", "focal px", "principal px", "");
+      os << line;
+      for (const json& c : g["cameras"]) {
+        const bool master = c.value("master", false);
+        const std::string name = c.value("name", std::string("?")) + (master ? " (master)" : "");
+        const std::string pos = master ? "-" : against(c.value("position_mm", json()), t.value("position_mm", json()));
+        const std::string ori =
+            master ? "-" : against(c.value("orientation_deg", json()), t.value("orientation_deg", json()));
+        std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", name.c_str(), pos.c_str(), ori.c_str(),
+                      against(c.value("focal_px", json()), t.value("focal_px", json())).c_str(),
+                      against(c.value("principal_px", json()), t.value("principal_px", json())).c_str(),
+                      c.value("met", true) ? "met" : "NOT MET");
+        os << line;
+      }
+    }
+    for (const char* key : {"index", "thickness_mm"}) {
+      const json v = g.value(key, json());
+      if (!v.is_object()) continue;
+      os << "  " << (std::string(key) == "index" ? "n" : "d mm") << " " << figure(v.value("value", json())) << ", 1 sigma "
+         << against(v.value("sigma", json()), v.value("target", json())) << (v.value("met", true) ? " met" : " NOT MET")
+         << "\n";
+    }
+    if (!g.value("has_targets", false)) {
+      os << "  no targets in the rig file (quality.target_sigma_*)\n";
+    } else if (g.value("enough", false)) {
+      os << "  ENOUGH: every target is met\n";
+    } else {
+      os << "  not enough yet; limiting: " << g.value("limiting", std::string("?")) << "\n";
+    }
+    if (g.contains("suggestion") && g["suggestion"].is_object()) {
+      os << "  next global set, predicted: " << predicted_text(g["suggestion"].value("predicted", json())) << "\n";
+    }
+    if (g.contains("intrinsic_suggestions") && g["intrinsic_suggestions"].is_array()) {
+      for (const json& s : g["intrinsic_suggestions"]) {
+        os << "  next intrinsic set of " << (s["camera"].is_string() ? s["camera"].get<std::string>() : "?")
+           << ", predicted: " << predicted_text(s.value("predicted", json())) << "\n";
+      }
+    }
+  }
+  if (a.is_object()) {
+    os << "auto-capture: ";
+    if (!a.value("enabled", false)) {
+      os << "off\n";
+    } else {
+      os << "on for " << (a.value("kind", std::string()) == "intrinsic" && a["camera"].is_string()
+                              ? "intrinsic sets of " + a["camera"].get<std::string>()
+                              : std::string("global sets"))
+         << ", " << a.value("state", std::string("?"));
+      if (!a.value("message", std::string()).empty()) os << ": " << a["message"].get<std::string>();
+      os << "\n";
+    }
+  }
+  return os.str();
+}
 
 std::string reply_to_text(const json& reply) {
   if (!reply.is_object()) return scalar_text(reply) + "\n";
@@ -510,9 +645,15 @@ std::string reply_to_text(const json& reply) {
   json body = reply;
   body.erase("id");
   body.erase("ok");
-  if (body.empty()) return "ok\n";
+  const bool guided = body.contains("guidance") || body.contains("auto_capture");
+  const json g = body.value("guidance", json());
+  const json a = body.value("auto_capture", json());
+  body.erase("guidance");
+  body.erase("auto_capture");
+  if (body.empty() && !guided) return "ok\n";
   std::ostringstream os;
   flatten(body, "", os);
+  if (guided) os << guidance_to_text(g, a);
   return os.str();
 }
 

@@ -2,7 +2,8 @@
 // the simulator; rigcal-app runs under Xvfb with Mesa's software OpenGL, presses its own capture
 // button (--capture-after) and saves a screenshot. The screenshot must show every camera tile
 // with the board overlay, and the captured set must be in the daemon's session on disk.
-// The Doctor tab shows the report of the control protocol's doctor request.
+// The Doctor tab shows the report of the control protocol's doctor request; the Guidance tab the
+// daemon's live uncertainty, and the suggested pose as an outline on the tiles.
 
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -12,6 +13,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -25,6 +27,7 @@
 
 #include "control_client.h"
 #include "daemon_state.h"
+#include "guidance.h"
 #include "rigcal/calib/session.h"
 
 extern char** environ;
@@ -275,5 +278,133 @@ TEST(RigcalApp, DoctorTabShowsTheDaemonsReport) {
   if (expected.errors > 0) {
     EXPECT_GT(cv::countNonZero(red), 30) << "no error line drawn";
   }
+  fs::remove_all(dir);
+}
+
+// The Guidance tab end to end: the daemon solves the live estimate after every captured set and
+// publishes the 1 sigma figures and a suggested next pose; the GUI shows them against the rig
+// file's targets and draws the suggested pose's outline on the tiles of the cameras that would
+// see it (and on no other), mapped from full-resolution pixels to the shrunk preview.
+TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
+  ASSERT_TRUE(fs::exists(kDaemon)) << kDaemon << " is not built";
+  ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
+  ASSERT_TRUE(fs::exists(kSim)) << kSim << " is not built";
+  const fs::path dir = fs::temp_directory_path() / ("rigcal_app_guidance_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  constexpr int kSets = 5;
+  write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
+  {
+    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(), "--sets",
+               std::to_string(kSets), "--intrinsic-sets", "0", "--seed", "11", "--threads", "2"},
+              dir / "sim.log");
+    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
+  }
+  // Targets no handful of sets reaches: the panel must say what holds the session back.
+  const fs::path rig = dir / "rig.yaml";
+  write_file(rig, rig_yaml("    device: " + (dir / "replay").string() + "\n    backend: fake\n", dir) +
+                      "quality:\n  target_sigma_mm: 0.0001\n  target_sigma_deg: 0.00001\n");
+  Child daemon({kDaemon, "--config", rig.string()}, dir / "daemon.log");
+  ASSERT_TRUE(daemon.started());
+  rigcal::app::ControlClient client((dir / "acquire.sock").string());
+  client.start();
+  for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(client.connected()) << read_text(dir / "daemon.log");
+  for (int k = 0; k < kSets; ++k) {
+    const rigcal::app::Reply r = ask(client, {{"cmd", "capture_global"}});
+    ASSERT_TRUE(r.ok) << r.error;
+  }
+  // The live estimate runs beside the daemon's work: wait until it has taken every set and
+  // published the suggestions that follow the figures.
+  rigcal::app::Guidance expected;
+  nlohmann::json raw;
+  for (int i = 0; i < 600; ++i) {
+    const rigcal::app::Reply s = ask(client, {{"cmd", "status"}});
+    ASSERT_TRUE(s.ok) << s.error;
+    ASSERT_TRUE(s.body.contains("guidance")) << "the daemon publishes no guidance: " << s.body.dump();
+    raw = s.body["guidance"];
+    expected = rigcal::app::parse_guidance(raw);
+    if (expected.global_sets == kSets && expected.state != rigcal::app::GuidanceState::kSolving &&
+        (expected.state != rigcal::app::GuidanceState::kSolved || expected.suggestion)) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(expected.state, rigcal::app::GuidanceState::kSolved) << expected.message << "\n" << read_text(dir / "daemon.log");
+  ASSERT_EQ(expected.global_sets, kSets);
+  ASSERT_TRUE(expected.has_targets);
+  ASSERT_FALSE(expected.enough);
+  ASSERT_FALSE(expected.limiting.empty());
+  ASSERT_TRUE(expected.suggestion) << "no suggested pose after " << kSets << " sets: " << raw.dump();
+  ASSERT_FALSE(expected.suggestion->outline.empty());
+
+  // Previews at half the width: the outline must be scaled from full resolution.
+  const fs::path shot = dir / "guidance.png";
+  Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
+             shot.string(), "--frames", "20", "--tab", "guidance", "--preview-width", "320", "--auto-capture-after",
+             "5", "--timeout", "90", "--max-fps", "30"},
+            dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ASSERT_TRUE(app.started());
+  const int app_status = app.wait_for(std::chrono::seconds(150));
+  const std::string app_log = read_text(dir / "app.log");
+  ASSERT_EQ(app_status, 0) << app_log << "\ndaemon:\n" << read_text(dir / "daemon.log");
+  std::string on;
+  for (const auto& [camera, outline] : expected.suggestion->outline) on += " " + camera;
+  const std::string line = "rigcal-app: guidance: solved, " + std::to_string(kSets) + " global + 0 intrinsic sets, limiting " +
+                           expected.limiting + ", next pose on:" + on;
+  EXPECT_NE(app_log.find(line), std::string::npos) << line << "\n" << app_log;
+  // The toggle reached the daemon.
+  EXPECT_NE(app_log.find("rigcal-app: auto-capture: on"), std::string::npos) << app_log;
+  const rigcal::app::Reply after = ask(client, {{"cmd", "status"}});
+  ASSERT_TRUE(after.ok) << after.error;
+  EXPECT_TRUE(rigcal::app::parse_auto_capture(after.body.at("auto_capture")).enabled);
+
+  const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty()) << shot;
+  const nlohmann::json layout = nlohmann::json::parse(read_text(shot.string() + ".json"));
+  const auto orange = [](const cv::Mat& bgr) {  // kSuggestionColour (255, 130, 0), camera_tile.h
+    cv::Mat m;
+    cv::inRange(bgr, cv::Scalar(0, 100, 230), cv::Scalar(60, 160, 255), m);
+    return m;
+  };
+  const cv::Mat mask = orange(img);
+  for (const char* cam : kCameras) {
+    SCOPED_TRACE(cam);
+    ASSERT_TRUE(layout["tiles"].contains(cam)) << layout.dump();
+    const auto& r = layout["tiles"][cam];
+    const cv::Rect rect(cv::Point(r[0].get<int>(), r[1].get<int>()), cv::Point(r[2].get<int>(), r[3].get<int>()));
+    const auto it = expected.suggestion->outline.find(cam);
+    if (it == expected.suggestion->outline.end()) {
+      EXPECT_EQ(cv::countNonZero(mask(rect)), 0) << "an outline on a camera that would not see the pose";
+      continue;
+    }
+    // Along every edge of the outline (where it lies inside the image), orange within 3 px.
+    const double s = static_cast<double>(rect.width) / 640.0;  // tile pixels per full-resolution pixel
+    int sampled = 0;
+    int hit = 0;
+    for (std::size_t k = 0; k < 4; ++k) {
+      const cv::Point2d a = it->second[k];
+      const cv::Point2d b = it->second[(k + 1) % 4];
+      for (int t = 1; t < 20; ++t) {
+        const cv::Point2d f = a + (b - a) * (t / 20.0);
+        const cv::Point p(rect.x + static_cast<int>(std::lround((f.x + 0.5) * s)),
+                          rect.y + static_cast<int>(std::lround((f.y + 0.5) * s)));
+        const cv::Rect near(p.x - 3, p.y - 3, 7, 7);
+        if ((near & rect) != near) continue;
+        ++sampled;
+        if (cv::countNonZero(mask(near)) > 0) ++hit;
+      }
+    }
+    ASSERT_GT(sampled, 20) << "the outline lies outside the image";
+    EXPECT_GE(hit, sampled * 9 / 10) << hit << " of " << sampled << " points of the outline drawn";
+  }
+  // The side panel (right of the tiles, above the status bar): the not-met colour (NOT YET and
+  // the figures above their targets), kNotMetColour (1, 0.6, 0.2).
+  const cv::Mat side = img(cv::Rect(img.cols * 62 / 100, 0, img.cols * 38 / 100, img.rows * 9 / 10));
+  cv::Mat not_met;
+  cv::inRange(side, cv::Scalar(30, 140, 240), cv::Scalar(70, 165, 255), not_met);
+  EXPECT_GT(cv::countNonZero(not_met), 100) << "no figure above its target shown";
   fs::remove_all(dir);
 }

@@ -138,9 +138,11 @@ void draw_auto_capture(App& app) {
     const ImVec4 c = s.state == "still" || s.state == "captured" ? kMetColour : kWaitingColour;
     ImGui::TextColored(c, "auto-capture %s%s: %s", intrinsic ? "intrinsic " : "global",
                        intrinsic ? s.camera.c_str() : "", s.state.c_str());
-    ImGui::SameLine();
-    ImGui::TextDisabled("(still %.1f s below %.1f px, %g mm / %g deg from every set)", s.still_s, s.still_px,
-                        s.min_distance_mm, s.min_distance_deg);
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+    ImGui::TextWrapped("a set is taken when the board is still %.1f s (corners within %.1f px) and %g mm or %g deg "
+                       "from every set",
+                       s.still_s, s.still_px, s.min_distance_mm, s.min_distance_deg);
+    ImGui::PopStyleColor();
   }
   if (!s.message.empty()) ImGui::TextWrapped("%s", s.message.c_str());
   if (a.announcements > 0) ImGui::TextColored(kMetColour, "last: %s", a.announcement.c_str());
@@ -262,12 +264,13 @@ void draw_guidance_panel(App& app) {
   } else {
     ImGui::TextDisabled("no pose suggested yet (after a first solution)");
   }
+  bool listed = false;
   for (const PoseSuggestionView& i : g.intrinsic_suggestions) {
     if (&i == s) continue;
-    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
-    ImGui::TextWrapped("intrinsic pose for %s: focal %s px, principal %s px after it (select it to see it)",
-                       i.camera.c_str(), figure(i.predicted.focal_px).c_str(), figure(i.predicted.principal_px).c_str());
-    ImGui::PopStyleColor();
+    if (!listed) ImGui::TextDisabled("intrinsic poses (capture mode intrinsic, select the camera to see its outline):");
+    listed = true;
+    ImGui::TextDisabled("  %s: focal %s px, principal %s px after it", i.camera.c_str(),
+                        figure(i.predicted.focal_px).c_str(), figure(i.predicted.principal_px).c_str());
   }
   ImGui::Separator();
   draw_auto_capture(app);

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   int calibrate_after = -1;
   int doctor_after = -1;
   int auto_capture_after = -1;
+  int wait_auto_captures = 0;
   double max_fps = 60;
   double timeout_s = 60;
   int width = 1600;
@@ -53,6 +54,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--auto-capture-after", auto_capture_after,
                  "tick the auto-capture box at this frame (tests, screenshots)")
+      ->check(CLI::Range(0, 1000000));
+  cli.add_option("--wait-auto-captures", wait_auto_captures,
+                 "with --screenshot: wait until this many auto-captures were announced")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--timeout", timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
       ->check(CLI::Range(1.0, 3600.0));
@@ -160,7 +164,8 @@ int main(int argc, char** argv) {
         const bool doctored = doctor_after < 0 || (doctor_pressed && !app.doctor().in_flight);
         // A screenshot of the Guidance tab waits for the daemon's guidance.
         const bool guided = options.initial_tab != "guidance" || app.guidance_settled();
-        const bool toggled = auto_capture_after < 0 || (auto_capture_pressed && !app.auto_capture().in_flight);
+        const bool toggled = (auto_capture_after < 0 || (auto_capture_pressed && !app.auto_capture().in_flight)) &&
+                             app.auto_capture().announcements >= wait_auto_captures;
         const bool ready =
             app.all_previews_arrived() && captured && calibrated && doctored && guided && toggled && app.sets_settled();
         const double waited = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -408,3 +408,64 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   EXPECT_GT(cv::countNonZero(not_met), 100) << "no figure above its target shown";
   fs::remove_all(dir);
 }
+
+// Auto-capture through the GUI: the box ticked, the daemon takes the board held still (a
+// recording of one pose) once, and the GUI announces that capture in its status bar and log with
+// the daemon's text.
+TEST(RigcalApp, AnnouncesTheAutoCaptureItTurnedOn) {
+  ASSERT_TRUE(fs::exists(kDaemon)) << kDaemon << " is not built";
+  ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
+  ASSERT_TRUE(fs::exists(kSim)) << kSim << " is not built";
+  const fs::path dir = fs::temp_directory_path() / ("rigcal_app_auto_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
+  {
+    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(), "--sets",
+               "1", "--intrinsic-sets", "0", "--seed", "5", "--threads", "2"},
+              dir / "sim.log");
+    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
+  }
+  const fs::path rig = dir / "rig.yaml";
+  write_file(rig, rig_yaml("    device: " + (dir / "replay").string() + "\n    backend: fake\n", dir));
+  Child daemon({kDaemon, "--config", rig.string()}, dir / "daemon.log");
+  ASSERT_TRUE(daemon.started());
+  rigcal::app::ControlClient client((dir / "acquire.sock").string());
+  client.start();
+  for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(client.connected()) << read_text(dir / "daemon.log");
+
+  const fs::path shot = dir / "auto.png";
+  Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
+             shot.string(), "--frames", "10", "--auto-capture-after", "2", "--wait-auto-captures", "1", "--timeout",
+             "90", "--max-fps", "30"},
+            dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ASSERT_TRUE(app.started());
+  const int app_status = app.wait_for(std::chrono::seconds(150));
+  const std::string app_log = read_text(dir / "app.log");
+  ASSERT_EQ(app_status, 0) << app_log << "\ndaemon:\n" << read_text(dir / "daemon.log");
+
+  // Exactly the one set the still board gave, announced with its id.
+  const rigcal::app::Reply status = ask(client, {{"cmd", "status"}});
+  ASSERT_TRUE(status.ok) << status.error;
+  const std::vector<int> ids = rigcal::list_set_ids(status.body.value("session", std::string()));
+  ASSERT_EQ(ids.size(), 1u) << app_log;
+  const std::string announced = "rigcal-app: 1 auto-captures announced, the last: ";
+  const std::size_t at = app_log.find(announced);
+  ASSERT_NE(at, std::string::npos) << app_log;
+  const std::string rest = app_log.substr(at + announced.size(), app_log.find('\n', at) - at - announced.size());
+  EXPECT_NE(rest.find("global set " + std::to_string(ids[0])), std::string::npos) << rest;
+  EXPECT_NE(app_log.find("[info] auto-capture: auto-captured"), std::string::npos) << "no log line:\n" << app_log;
+
+  // The status bar (the bottom tenth) shows it in the announcement's green (0.4, 1, 0.4), which
+  // no other status-bar text uses.
+  const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty()) << shot;
+  const cv::Mat bar = img(cv::Rect(0, img.rows * 9 / 10, img.cols, img.rows / 10));
+  cv::Mat green;
+  cv::inRange(bar, cv::Scalar(90, 240, 90), cv::Scalar(115, 255, 115), green);
+  EXPECT_GT(cv::countNonZero(green), 50) << "no announcement in the status bar";
+  fs::remove_all(dir);
+}

@@ -27,6 +27,10 @@ App::App(AppOptions options, RigConfig rig)
   thresholds_.min_global_sets = rig_.quality.min_global_sets;
   thresholds_.min_intrinsic_views = rig_.quality.min_intrinsic_sets;
   for (const CameraConfig& c : rig_.cameras) views_[c.name];
+  if (const int ci = rig_.camera_index(options_.intrinsic_camera); ci >= 0) {
+    capture_.mode = CaptureMode::kIntrinsic;
+    capture_.intrinsic_camera = ci;
+  }
   std::vector<std::string> names;
   for (const CameraConfig& c : rig_.cameras) names.push_back(c.name);
   coverage_ = compute_coverage(names, analyses_, thresholds_);

@@ -33,6 +33,7 @@ struct AppOptions {
   int preview_width = 648;
   double status_period_s = 1.0;
   std::string initial_tab;  // "guidance", "sets", "coverage", "calibrate" or "doctor": selected in the first frame
+  std::string intrinsic_camera;  // non-empty: start in intrinsic capture mode for this camera of the rig
 };
 
 struct CameraView {

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--tab", options.initial_tab, "side panel shown first")
       ->check(CLI::IsMember({"guidance", "sets", "coverage", "calibrate", "doctor"}));
+  cli.add_option("--intrinsic", options.intrinsic_camera, "start in intrinsic capture mode for this camera");
   cli.add_option("--doctor-after", doctor_after, "press Run doctor at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--auto-capture-after", auto_capture_after,
@@ -77,6 +78,11 @@ int main(int argc, char** argv) {
     rig = rigcal::load_rig_config(options.rig_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rigcal-app: %s\n", e.what());
+    return 2;
+  }
+  if (!options.intrinsic_camera.empty() && rig.camera_index(options.intrinsic_camera) < 0) {
+    std::fprintf(stderr, "rigcal-app: --intrinsic %s: no such camera in %s\n", options.intrinsic_camera.c_str(),
+                 options.rig_path.c_str());
     return 2;
   }
   std::signal(SIGPIPE, SIG_IGN);

@@ -133,6 +133,42 @@ rigcal::app::Reply ask(rigcal::app::ControlClient& client, const nlohmann::json&
   return future.get();
 }
 
+// The suggested outline's colour (kSuggestionColour (255, 130, 0), camera_tile.h) in a BGR image.
+cv::Mat outline_colour(const cv::Mat& bgr) {
+  cv::Mat m;
+  cv::inRange(bgr, cv::Scalar(0, 100, 230), cv::Scalar(60, 160, 255), m);
+  return m;
+}
+
+// Points sampled along the outline's edges (full-resolution pixels of a `full_width` wide image,
+// mapped into the tile's rectangle) that lie inside the tile, and how many of them have the
+// outline colour within 3 px.
+std::pair<int, int> outline_drawn(const cv::Mat& mask, const cv::Rect& tile, const std::vector<cv::Point2d>& outline,
+                                  int full_width) {
+  const double s = static_cast<double>(tile.width) / full_width;
+  int sampled = 0;
+  int hit = 0;
+  for (std::size_t k = 0; k < outline.size(); ++k) {
+    const cv::Point2d a = outline[k];
+    const cv::Point2d b = outline[(k + 1) % outline.size()];
+    for (int t = 1; t < 20; ++t) {
+      const cv::Point2d f = a + (b - a) * (t / 20.0);
+      const cv::Point p(tile.x + static_cast<int>(std::lround((f.x + 0.5) * s)),
+                        tile.y + static_cast<int>(std::lround((f.y + 0.5) * s)));
+      const cv::Rect near(p.x - 3, p.y - 3, 7, 7);
+      if ((near & tile) != near) continue;
+      ++sampled;
+      if (cv::countNonZero(mask(near)) > 0) ++hit;
+    }
+  }
+  return {sampled, hit};
+}
+
+cv::Rect tile_rect(const nlohmann::json& layout, const std::string& camera) {
+  const auto& r = layout.at("tiles").at(camera);
+  return cv::Rect(cv::Point(r[0].get<int>(), r[1].get<int>()), cv::Point(r[2].get<int>(), r[3].get<int>()));
+}
+
 }  // namespace
 
 TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
@@ -364,39 +400,18 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(img.empty()) << shot;
   const nlohmann::json layout = nlohmann::json::parse(read_text(shot.string() + ".json"));
-  const auto orange = [](const cv::Mat& bgr) {  // kSuggestionColour (255, 130, 0), camera_tile.h
-    cv::Mat m;
-    cv::inRange(bgr, cv::Scalar(0, 100, 230), cv::Scalar(60, 160, 255), m);
-    return m;
-  };
-  const cv::Mat mask = orange(img);
+  const cv::Mat mask = outline_colour(img);
   for (const char* cam : kCameras) {
     SCOPED_TRACE(cam);
     ASSERT_TRUE(layout["tiles"].contains(cam)) << layout.dump();
-    const auto& r = layout["tiles"][cam];
-    const cv::Rect rect(cv::Point(r[0].get<int>(), r[1].get<int>()), cv::Point(r[2].get<int>(), r[3].get<int>()));
+    const cv::Rect rect = tile_rect(layout, cam);
     const auto it = expected.suggestion->outline.find(cam);
     if (it == expected.suggestion->outline.end()) {
       EXPECT_EQ(cv::countNonZero(mask(rect)), 0) << "an outline on a camera that would not see the pose";
       continue;
     }
-    // Along every edge of the outline (where it lies inside the image), orange within 3 px.
-    const double s = static_cast<double>(rect.width) / 640.0;  // tile pixels per full-resolution pixel
-    int sampled = 0;
-    int hit = 0;
-    for (std::size_t k = 0; k < 4; ++k) {
-      const cv::Point2d a = it->second[k];
-      const cv::Point2d b = it->second[(k + 1) % 4];
-      for (int t = 1; t < 20; ++t) {
-        const cv::Point2d f = a + (b - a) * (t / 20.0);
-        const cv::Point p(rect.x + static_cast<int>(std::lround((f.x + 0.5) * s)),
-                          rect.y + static_cast<int>(std::lround((f.y + 0.5) * s)));
-        const cv::Rect near(p.x - 3, p.y - 3, 7, 7);
-        if ((near & rect) != near) continue;
-        ++sampled;
-        if (cv::countNonZero(mask(near)) > 0) ++hit;
-      }
-    }
+    // Along every edge of the outline (where it lies inside the image), the outline colour.
+    const auto [sampled, hit] = outline_drawn(mask, rect, it->second, 640);
     ASSERT_GT(sampled, 20) << "the outline lies outside the image";
     EXPECT_GE(hit, sampled * 9 / 10) << hit << " of " << sampled << " points of the outline drawn";
   }
@@ -406,6 +421,37 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   cv::Mat not_met;
   cv::inRange(side, cv::Scalar(30, 140, 240), cv::Scalar(70, 165, 255), not_met);
   EXPECT_GT(cv::countNonZero(not_met), 100) << "no figure above its target shown";
+
+  // Intrinsic capture mode for a camera: its intrinsic suggestion, on its tile only.
+  const rigcal::app::PoseSuggestionView* intrinsic = nullptr;
+  for (const auto& i : expected.intrinsic_suggestions) {
+    if (!intrinsic && i.outline.count(i.camera)) intrinsic = &i;
+  }
+  ASSERT_NE(intrinsic, nullptr) << "no intrinsic suggestion with an outline: " << raw.dump();
+  const fs::path ishot = dir / "intrinsic.png";
+  Child iapp({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
+              ishot.string(), "--frames", "20", "--tab", "guidance", "--preview-width", "320", "--intrinsic",
+              intrinsic->camera, "--timeout", "90", "--max-fps", "30"},
+             dir / "iapp.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ASSERT_TRUE(iapp.started());
+  ASSERT_EQ(iapp.wait_for(std::chrono::seconds(150)), 0) << read_text(dir / "iapp.log");
+  EXPECT_NE(read_text(dir / "iapp.log").find("next pose on: " + intrinsic->camera + "\n"), std::string::npos)
+      << read_text(dir / "iapp.log");
+  const cv::Mat iimg = cv::imread(ishot.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(iimg.empty()) << ishot;
+  const nlohmann::json ilayout = nlohmann::json::parse(read_text(ishot.string() + ".json"));
+  const cv::Mat imask = outline_colour(iimg);
+  for (const char* cam : kCameras) {
+    SCOPED_TRACE(std::string("intrinsic mode, ") + cam);
+    const cv::Rect rect = tile_rect(ilayout, cam);
+    if (cam != intrinsic->camera) {
+      EXPECT_EQ(cv::countNonZero(imask(rect)), 0) << "an intrinsic outline on another camera's tile";
+      continue;
+    }
+    const auto [sampled, hit] = outline_drawn(imask, rect, intrinsic->outline.at(cam), 640);
+    ASSERT_GT(sampled, 20) << "the outline lies outside the image";
+    EXPECT_GE(hit, sampled * 9 / 10) << hit << " of " << sampled << " points of the outline drawn";
+  }
   fs::remove_all(dir);
 }
 

@@ -184,16 +184,12 @@ void App::run_doctor() {
 void App::set_auto_capture(bool enabled) {
   if (auto_capture_.in_flight || rig_.cameras.empty()) return;
   json command = {{"cmd", "auto_capture"}, {"enabled", enabled}};
-  auto_capture_.requested_kind =
-      capture_.mode == CaptureMode::kGlobal ? AutoCaptureKind::kGlobal : AutoCaptureKind::kIntrinsic;
-  auto_capture_.requested_camera.clear();
   if (capture_.mode == CaptureMode::kGlobal) {
     command["kind"] = "global";
   } else {
     const int ci = std::clamp(capture_.intrinsic_camera, 0, static_cast<int>(rig_.cameras.size()) - 1);
-    auto_capture_.requested_camera = rig_.cameras[static_cast<std::size_t>(ci)].name;
     command["kind"] = "intrinsic";
-    command["camera"] = auto_capture_.requested_camera;
+    command["camera"] = rig_.cameras[static_cast<std::size_t>(ci)].name;
   }
   auto_capture_.in_flight = true;
   client_->request(command, [this](const Reply& reply) {
@@ -212,16 +208,15 @@ void App::set_auto_capture(bool enabled) {
   });
 }
 
-// Switching between global and intrinsic capture (or the camera) while auto-capture is on moves
-// auto-capture along with it.
+// The operator switching between global and intrinsic capture (or the camera) while auto-capture
+// is on moves auto-capture along with it; the daemon's own state is left alone otherwise.
 void App::follow_capture_mode() {
-  if (!auto_capture_.known || !auto_capture_.status.enabled || auto_capture_.in_flight || rig_.cameras.empty()) return;
-  const AutoCaptureKind kind =
-      capture_.mode == CaptureMode::kGlobal ? AutoCaptureKind::kGlobal : AutoCaptureKind::kIntrinsic;
-  const int ci = std::clamp(capture_.intrinsic_camera, 0, static_cast<int>(rig_.cameras.size()) - 1);
-  const std::string camera =
-      kind == AutoCaptureKind::kGlobal ? std::string() : rig_.cameras[static_cast<std::size_t>(ci)].name;
-  if (kind != auto_capture_.requested_kind || camera != auto_capture_.requested_camera) set_auto_capture(true);
+  const std::pair<CaptureMode, int> selection{capture_.mode, capture_.intrinsic_camera};
+  if (!followed_selection_) followed_selection_ = selection;
+  // While a toggle is in flight the change waits for the next frame.
+  if (*followed_selection_ == selection || auto_capture_.in_flight) return;
+  followed_selection_ = selection;
+  if (auto_capture_.known && auto_capture_.status.enabled) set_auto_capture(true);
 }
 
 void App::take_guidance(const json& g) {
@@ -239,13 +234,7 @@ void App::take_guidance(const json& g) {
 void App::take_auto_capture(const json& a) {
   if (a.is_null()) return;
   try {
-    AutoCaptureStatus s = parse_auto_capture(a);
-    if (!auto_capture_.known) {
-      // The daemon's state (the rig file's auto_capture.enabled, or another client's toggle).
-      auto_capture_.requested_kind = s.kind;
-      auto_capture_.requested_camera = s.camera;
-    }
-    auto_capture_.status = std::move(s);
+    auto_capture_.status = parse_auto_capture(a);
     auto_capture_.known = true;
   } catch (const std::exception& e) {
     spdlog::warn("{}", e.what());

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <imgui.h>
@@ -81,9 +82,6 @@ struct AutoCaptureView {
   AutoCaptureStatus status;
   bool in_flight = false;
   std::string error;  // the daemon's refusal of the last toggle
-  // What the last toggle asked for, so that a change of the capture mode re-sends it once.
-  AutoCaptureKind requested_kind = AutoCaptureKind::kGlobal;
-  std::string requested_camera;
   int announcements = 0;      // auto-captures announced since the start
   std::string announcement;   // the last one, with its local time
   std::chrono::steady_clock::time_point announced_at{};
@@ -178,6 +176,7 @@ class App {
   DoctorState doctor_;
   GuidanceView guidance_;
   AutoCaptureView auto_capture_;
+  std::optional<std::pair<CaptureMode, int>> followed_selection_;  // the capture mode of the last frame
   std::optional<int> pending_delete_;
   std::string delete_message_;
 

@@ -353,7 +353,7 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
     ASSERT_TRUE(r.ok) << r.error;
   }
   // The live estimate runs beside the daemon's work: wait until it has taken every set and
-  // published the suggestions that follow the figures.
+  // published the suggestions that follow the figures (the global one, then the intrinsic ones).
   rigcal::app::Guidance expected;
   nlohmann::json raw;
   for (int i = 0; i < 600; ++i) {
@@ -363,7 +363,8 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
     raw = s.body["guidance"];
     expected = rigcal::app::parse_guidance(raw);
     if (expected.global_sets == kSets && expected.state != rigcal::app::GuidanceState::kSolving &&
-        (expected.state != rigcal::app::GuidanceState::kSolved || expected.suggestion)) {
+        (expected.state != rigcal::app::GuidanceState::kSolved ||
+         (expected.suggestion && !expected.intrinsic_suggestions.empty()))) {
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));

@@ -62,7 +62,7 @@ RigObservation observation(int set, int camera, const std::vector<cv::Point2f>& 
 
 LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const json&)> publish, LiveGuidanceOptions options)
     : rig_(rig), publish_(std::move(publish)), options_(options), estimator_(rig) {
-  g_ = figures_json(LiveUncertainty{});
+  g_ = figures_json(estimator_.last());
   g_["message"] = "no set yet";
   g_["update"] = 0;
 }
@@ -147,7 +147,7 @@ json LiveGuidance::figures_json(const LiveUncertainty& u) const {
             {"focal_px", target_json(q.target_sigma_focal_px)},
             {"principal_px", target_json(q.target_sigma_principal_px)}}},
           {"cameras", cameras},
-          {"has_targets", u.has_targets},
+          {"has_targets", rig_.quality.has_targets()},
           {"enough", u.enough},
           {"limiting", u.limiting},
           {"history", json::array()},
@@ -211,15 +211,21 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
     std::lock_guard<std::mutex> lock(mutex_);
     g_["message"] = what;
   }
-  // One thread: the background must leave the cores to the captures' board checks.
+  // One thread: the background must leave the cores to the captures' board checks. A stop
+  // abandons it (a large session takes minutes).
+  struct Stopped {};
   oneapi::tbb::task_arena one(1);
-  one.execute([&] {
-    detect_session_frames(&frames, rig_, nullptr, [&](int done, int total) {
-      if (done % 8 != 0) return;
-      std::lock_guard<std::mutex> lock(mutex_);
-      g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
+  try {
+    one.execute([&] {
+      detect_session_frames(&frames, rig_, nullptr, [&](int done, int total) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stopping_) throw Stopped{};
+        if (done % 8 == 0) g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
+      });
     });
-  });
+  } catch (const Stopped&) {
+    return;
+  }
   std::map<std::pair<int, bool>, LiveSet> loaded;
   for (const SessionFrame& f : frames) {
     if (!f.detection.found || static_cast<int>(f.detection.corners.size()) != rig_.board.cols * rig_.board.rows) {
@@ -241,6 +247,27 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
   }
   spdlog::info("live guidance: {} sets of the session detected", loaded.size());
   cv_.notify_all();
+}
+
+// The candidates in chunks, the estimate held for one chunk at a time, so that a new set waits for
+// one chunk at most (*cut then says the search was abandoned). Scores compare across chunks.
+PoseSuggestion LiveGuidance::best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest,
+                                             int candidates, std::uint64_t seed, bool* cut) const {
+  constexpr int kChunk = 8;
+  PoseSuggestion best;
+  for (int done = 0, k = 0; done < candidates; done += kChunk, ++k) {
+    PoseSuggestion s;
+    {
+      std::lock_guard<std::mutex> est(estimator_mutex_);
+      s = suggest(std::min(kChunk, candidates - done), seed + static_cast<std::uint64_t>(k));
+    }
+    if (s.valid && (!best.valid || s.score < best.score)) best = std::move(s);
+    if (ops_pending()) {
+      *cut = true;
+      break;
+    }
+  }
+  return best;
 }
 
 void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
@@ -290,11 +317,11 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
 
     // The figures are out; now the next poses, cut short by new sets.
     const std::uint64_t seed = options_.seed + 1000003ULL * n;
-    PoseSuggestion global;
-    {
-      std::lock_guard<std::mutex> est(estimator_mutex_);
-      global = estimator_.suggest_global(options_.global_candidates, seed);
-    }
+    bool cut = false;
+    const PoseSuggestion global = best_suggestion(
+        [&](int count, std::uint64_t chunk_seed) { return estimator_.suggest_global(count, chunk_seed); },
+        options_.global_candidates, seed, &cut);
+    if (cut) continue;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!ops_.empty() || stopping_) continue;
@@ -304,16 +331,13 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
     publish_(g);
     if (!options_.intrinsic_suggestions) continue;
     json intrinsic = json::array();
-    bool cut = false;
     for (std::size_t c = 0; c < u.cameras.size() && !cut; ++c) {
       if (u.cameras[c].focal_px <= 0) continue;  // intrinsics fixed: nothing to suggest
-      PoseSuggestion s;
-      {
-        std::lock_guard<std::mutex> est(estimator_mutex_);
-        s = estimator_.suggest_intrinsic(static_cast<int>(c), options_.intrinsic_candidates, seed + c + 1);
-      }
-      if (s.valid) intrinsic.push_back(suggestion_json(s));
-      cut = ops_pending();
+      const int camera = static_cast<int>(c);
+      const PoseSuggestion s = best_suggestion(
+          [&](int count, std::uint64_t chunk_seed) { return estimator_.suggest_intrinsic(camera, count, chunk_seed); },
+          options_.intrinsic_candidates, seed + 7919 * (c + 1), &cut);
+      if (s.valid && !cut) intrinsic.push_back(suggestion_json(s));
     }
     if (cut || intrinsic.empty()) continue;
     {

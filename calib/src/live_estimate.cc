@@ -9,10 +9,10 @@
 #include "rigcal/calib/board_pose_sampler.h"
 #include "rigcal/calib/intrinsics_initialization.h"
 #include "rigcal/calib/predicted_covariance.h"
+#include "rigcal/calib/refractive_projection.h"
 #include "rigcal/calib/rig_generator.h"
 #include "rigcal/calib/rig_initialization.h"
 #include "rigcal/calib/rig_solve_setup.h"
-#include "rigcal/calib/zhang_calibration.h"
 
 namespace rigcal {
 
@@ -39,20 +39,20 @@ struct TargetRatio {
 
 std::vector<TargetRatio> target_ratios(const LiveUncertainty& u, const QualityConfig& q) {
   std::vector<TargetRatio> out;
-  auto add = [&](const std::string& who, const char* what, double sigma, double target, const char* unit) {
+  auto add = [&](const std::string& what, double sigma, double target, const std::string& unit) {
     if (!(target > 0)) return;
-    out.push_back({who + " " + what + " " + format(sigma) + " " + unit + " (target " + format(target) + " " + unit + ")",
-                   sigma / target});
+    const std::string suffix = unit.empty() ? "" : " " + unit;
+    out.push_back({what + " " + format(sigma) + suffix + " (target " + format(target) + suffix + ")", sigma / target});
   };
   for (const LiveCameraSigma& c : u.cameras) {
     if (!c.master) {
-      add(c.name, "position", c.position_mm, q.target_sigma_mm, "mm");
-      add(c.name, "orientation", c.orientation_deg, q.target_sigma_deg, "deg");
+      add(c.name + " position", c.position_mm, q.target_sigma_mm, "mm");
+      add(c.name + " orientation", c.orientation_deg, q.target_sigma_deg, "deg");
     }
-    if (c.focal_px > 0) add(c.name, "focal length", c.focal_px, q.target_sigma_focal_px, "px");
-    if (c.principal_px > 0) add(c.name, "principal point", c.principal_px, q.target_sigma_principal_px, "px");
+    if (c.focal_px > 0) add(c.name + " focal length", c.focal_px, q.target_sigma_focal_px, "px");
+    if (c.principal_px > 0) add(c.name + " principal point", c.principal_px, q.target_sigma_principal_px, "px");
   }
-  if (u.index_estimated) add("glass", "index", u.index_sigma, q.target_sigma_index, "");
+  if (u.index_estimated) add("n", u.index_sigma, q.target_sigma_index, "");
   return out;
 }
 
@@ -114,21 +114,18 @@ LiveUncertainty uncertainty_of(const RigConfig& rig, const RigProblem& problem, 
   return u;
 }
 
-// sum over the estimated parameters of (predicted variance / current variance): the normalised
-// trace of docs/guidance.md, which no unit dominates. `rows` restricts it (empty: all).
-double normalised_trace(const RigCovariance& current, const RigCovariance& predicted, const std::vector<int>& rows) {
-  double sum = 0;
-  const Eigen::Index n = current.matrix.rows();
-  auto term = [&](Eigen::Index i) {
-    const double c = current.matrix(i, i);
-    if (c > 0 && predicted.matrix.rows() == n) sum += predicted.matrix(i, i) / c;
-  };
-  if (rows.empty()) {
-    for (Eigen::Index i = 0; i < n; ++i) term(i);
-  } else {
-    for (int i : rows) term(i);
+// Before a solution: the cameras listed all the same (names, no figures), targets unmet.
+LiveUncertainty unsolved(const RigConfig& rig, const RigProblem& problem) {
+  LiveUncertainty u;
+  u.has_targets = rig.quality.has_targets();
+  for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
+    LiveCameraSigma c;
+    c.name = problem.cameras[k].name;
+    c.master = static_cast<int>(k) == problem.master;
+    c.met = !u.has_targets;
+    u.cameras.push_back(c);
   }
-  return sum;
+  return u;
 }
 
 // The score of a global candidate (lower is better; docs/guidance.md, "Scoring").
@@ -163,13 +160,26 @@ const char* to_string(LiveState state) {
   return "failed";
 }
 
+BoardPoseSamplerOptions suggestion_sampler_options() {
+  BoardPoseSamplerOptions o;
+  o.max_tilt_deg = 40;
+  o.max_shift_mm = 40;
+  o.max_depth_shift_mm = 50;
+  return o;
+}
+
 LiveEstimator::LiveEstimator(const RigConfig& rig)
-    : rig_(rig), options_(rig_solve_options(rig, /*refine_intrinsics=*/true)) {
+    : rig_(rig), options_(rig_solve_options(rig, /*refine_intrinsics=*/true)), sampler_(suggestion_sampler_options()) {
   // One core; outlier rounds each re-solve, so one round at most (docs/guidance.md).
   options_.num_threads = 1;
   options_.max_outlier_rounds = std::min(options_.max_outlier_rounds, 1);
-  last_.message = "no sets yet";
+  // A warm start is a step or two from the minimum: stop when the cost changes by less than 1e-9
+  // of itself (rigcal-run's 1e-14 polishes digits far below the 1 sigma the operator sees).
+  options_.function_tolerance = 1e-9;
+  options_.parameter_tolerance = 1e-10;
   problem_ = rig_problem_frame(rig_);
+  last_ = unsolved(rig_, problem_);
+  last_.message = "no sets yet";
 }
 
 void LiveEstimator::add(LiveSet set) {
@@ -265,14 +275,9 @@ RigState LiveEstimator::warm_start(const RigProblem& problem) const {
 
 LiveUncertainty LiveEstimator::update() {
   const auto t0 = std::chrono::steady_clock::now();
-  LiveUncertainty out;
   RigProblem problem = build_problem();
-  {
-    std::vector<int> global_ids, intrinsic_ids;
-    for (const auto& [key, set] : sets_) (key.second ? intrinsic_ids : global_ids).push_back(key.first);
-    out.global_sets = static_cast<int>(global_ids.size());
-    out.intrinsic_sets = static_cast<int>(intrinsic_ids.size());
-  }
+  LiveUncertainty out = unsolved(rig_, problem);
+  for (const auto& [key, set] : sets_) ++(key.second ? out.intrinsic_sets : out.global_sets);
   auto finish = [&](LiveUncertainty u) {
     u.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     last_ = u;
@@ -299,7 +304,7 @@ LiveUncertainty LiveEstimator::update() {
         }
         solution = calibrate_rig(problem, options_, warm_start(problem));
         solved = solution.covariance.valid;
-      } catch (const RigCalibrationError&) {
+      } catch (const std::exception&) {
         solved = false;  // e.g. a new set that PnP could not place: start afresh below
       }
     }
@@ -332,20 +337,23 @@ LiveUncertainty LiveEstimator::update() {
 }
 
 RigCovariance LiveEstimator::predicted_global_covariance(const Pose& board_to_master) const {
+  if (!solution_ || solution_->covariance.information.size() == 0) return {};
   const RigState& s = solution_->state;
   PlannedSet planned;
   planned.board = board_to_master;
   for (std::size_t k = 0; k < problem_.cameras.size(); ++k) {
     const Pose A = s.camera_from_master[k] * board_to_master;
-    // A camera sees the print only from its own side of the glass.
-    const bool beyond = A.inverse().t.z() > problem_.glass.thickness_mm;
-    if (beyond != (problem_.cameras[k].side == Side::kBack)) continue;
+    // The solve's own projection (refraction for a back camera); a camera sees the print only
+    // from its own side of the glass, which it checks.
     const CameraIntrinsics& intr = s.intrinsics[k];
+    const BoardToCamera<double> cam = make_board_to_camera<double>(A.R, A.t);
     std::vector<int> ids;
     for (int id = 0; id < problem_.board.num_corners(); ++id) {
       Eigen::Vector2d px;
-      const Eigen::Vector2d xy = problem_.board.corner(id).head<2>();
-      if (!project_print_point(intr, A, problem_.glass.thickness_mm, s.index, xy, &px)) continue;
+      if (!project_board_point<double>(intr.p.data(), cam, problem_.cameras[k].side, s.index,
+                                       problem_.glass.thickness_mm, problem_.board.corner(id), &px)) {
+        continue;
+      }
       if (px.x() < 0 || px.y() < 0 || px.x() > intr.width - 1 || px.y() > intr.height - 1) continue;
       ids.push_back(id);
     }
@@ -368,22 +376,38 @@ LiveUncertainty LiveEstimator::predict_global(const Pose& board_to_master) const
   return u;
 }
 
+RigCovariance LiveEstimator::predicted_intrinsic_covariance(int camera, const Pose& board_to_camera) const {
+  if (!solution_ || solution_->covariance.information.size() == 0) return {};
+  if (camera < 0 || camera >= static_cast<int>(problem_.cameras.size())) return {};
+  const RigState& s = solution_->state;
+  PlannedSet planned;
+  planned.intrinsic = true;
+  planned.board = board_to_camera;
+  const CameraIntrinsics& intr = s.intrinsics[static_cast<std::size_t>(camera)];
+  std::vector<int> ids;
+  for (int id = 0; id < problem_.board.num_corners(); ++id) {
+    Eigen::Vector2d px;
+    // The print faces the camera: a direct view.
+    if (!project_print_point(intr, board_to_camera, 0, 1, problem_.board.corner(id).head<2>(), &px)) continue;
+    if (px.x() < 0 || px.y() < 0 || px.x() > intr.width - 1 || px.y() > intr.height - 1) continue;
+    ids.push_back(id);
+  }
+  planned.views.emplace_back(camera, std::move(ids));
+  return predicted_covariance(solution_->covariance,
+                              added_information(problem_, options_, s, solution_->covariance, planned));
+}
+
 LiveUncertainty LiveEstimator::predict_intrinsic(int camera, const Pose& board_to_camera) const {
   LiveUncertainty u;
   if (!solution_ || solution_->covariance.information.size() == 0) {
     u.message = "no solution yet";
     return u;
   }
-  const RigState& s = solution_->state;
-  PlannedSet planned;
-  planned.intrinsic = true;
-  planned.board = board_to_camera;
-  std::vector<int> ids(static_cast<std::size_t>(problem_.board.num_corners()));
-  for (int id = 0; id < problem_.board.num_corners(); ++id) ids[static_cast<std::size_t>(id)] = id;
-  planned.views.emplace_back(camera, std::move(ids));
-  const RigCovariance cov = predicted_covariance(
-      solution_->covariance, added_information(problem_, options_, s, solution_->covariance, planned));
-  u = uncertainty_of(rig_, problem_, s, cov);
+  if (camera < 0 || camera >= static_cast<int>(problem_.cameras.size())) {
+    u.message = "no camera index " + std::to_string(camera);
+    return u;
+  }
+  u = uncertainty_of(rig_, problem_, solution_->state, predicted_intrinsic_covariance(camera, board_to_camera));
   u.global_sets = last_.global_sets;
   u.intrinsic_sets = last_.intrinsic_sets + 1;
   u.rms_px = last_.rms_px;
@@ -427,7 +451,7 @@ PoseSuggestion LiveEstimator::suggest_global(int candidates, std::uint64_t seed)
   SimRng rng(seed);
   std::vector<Pose> poses;
   try {
-    poses = sample_global_board_poses(sim, candidates, rng);
+    poses = sample_global_board_poses(sim, candidates, rng, sampler_);
   } catch (const std::exception& e) {
     best.predicted.message = e.what();
     return best;
@@ -481,7 +505,7 @@ PoseSuggestion LiveEstimator::suggest_intrinsic(int camera, int candidates, std:
   SimRng rng(seed);
   std::vector<Pose> poses;
   try {
-    poses = sample_intrinsic_board_poses(sim, camera, candidates, rng);
+    poses = sample_intrinsic_board_poses(sim, camera, candidates, rng, sampler_);
   } catch (const std::exception& e) {
     best.predicted.message = e.what();
     return best;
@@ -493,14 +517,7 @@ PoseSuggestion LiveEstimator::suggest_intrinsic(int camera, int candidates, std:
   double best_score = std::numeric_limits<double>::infinity();
   for (const Pose& pose : poses) {
     const Pose A = s.camera_from_master[static_cast<std::size_t>(camera)] * pose;
-    PlannedSet planned;
-    planned.intrinsic = true;
-    planned.board = A;
-    std::vector<int> ids(static_cast<std::size_t>(problem_.board.num_corners()));
-    for (int id = 0; id < problem_.board.num_corners(); ++id) ids[static_cast<std::size_t>(id)] = id;
-    planned.views.emplace_back(camera, std::move(ids));
-    const RigCovariance cov =
-        predicted_covariance(current, added_information(problem_, options_, s, current, planned));
+    const RigCovariance cov = predicted_intrinsic_covariance(camera, A);
     const double score = normalised_trace(current, cov, rows);
     if (score < best_score) {
       best_score = score;

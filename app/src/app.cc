@@ -222,7 +222,8 @@ void App::follow_capture_mode() {
 void App::take_guidance(const json& g) {
   if (g.is_null()) return;
   try {
-    guidance_.guidance = parse_guidance(g);
+    Guidance incoming = parse_guidance(g);
+    guidance_.guidance = guidance_.received ? newer_guidance(guidance_.guidance, std::move(incoming)) : std::move(incoming);
     guidance_.received = true;
     guidance_.error.clear();
   } catch (const std::exception& e) {
@@ -283,6 +284,7 @@ bool App::sets_settled() const {
 void App::poll_status() {
   if (client_->connects() != seen_connects_) {
     seen_connects_ = client_->connects();
+    guidance_ = {};  // a restarted daemon counts its updates from 1 again
     sets_dirty_ = true;
     last_status_ = {};
   }

@@ -178,6 +178,7 @@ Guidance parse_guidance(const json& g) {
     fail(member(where, "state"), "expected waiting, solving, solved or failed, got \"" + state + "\"");
   }
   out.message = text(g, "message", where);
+  out.update = count(g, "update", where);
   out.global_sets = count(g, "global_sets", where);
   out.intrinsic_sets = count(g, "intrinsic_sets", where);
   out.rms_px = sigma(g, "rms_px", where);
@@ -259,6 +260,15 @@ AutoCaptureEvent parse_auto_capture_event(const json& e) {
                   " set " + std::to_string(out.set) + (out.camera.empty() ? "" : " of " + out.camera);
   }
   return out;
+}
+
+Guidance newer_guidance(const Guidance& current, Guidance incoming) {
+  if (incoming.update < current.update) return current;
+  if (incoming.update == current.update && incoming.update > 0) {
+    if (!incoming.suggestion) incoming.suggestion = current.suggestion;
+    if (incoming.intrinsic_suggestions.empty()) incoming.intrinsic_suggestions = current.intrinsic_suggestions;
+  }
+  return incoming;
 }
 
 const PoseSuggestionView* shown_suggestion(const Guidance& g, bool intrinsic_mode,

@@ -62,6 +62,7 @@ struct PoseSuggestionView {
 struct Guidance {
   GuidanceState state = GuidanceState::kWaiting;
   std::string message;
+  int update = 0;  // the daemon's update these figures come from (0 before the first)
   int global_sets = 0;
   int intrinsic_sets = 0;
   double rms_px = 0;
@@ -73,7 +74,7 @@ struct Guidance {
   bool has_targets = false;
   bool enough = false;
   std::string limiting;
-  std::vector<GuidancePoint> history;
+  std::vector<GuidancePoint> history;  // one per solved update: empty until a first solution
   std::optional<PoseSuggestionView> suggestion;
   std::vector<PoseSuggestionView> intrinsic_suggestions;
 };
@@ -106,6 +107,14 @@ struct AutoCaptureEvent {
 Guidance parse_guidance(const nlohmann::json& g);
 AutoCaptureStatus parse_auto_capture(const nlohmann::json& a);
 AutoCaptureEvent parse_auto_capture_event(const nlohmann::json& event);
+
+// Every figure is a solution's (before the first one the daemon sends zeros).
+inline bool has_figures(const Guidance& g) { return !g.history.empty(); }
+
+// What to show when `incoming` arrives while `current` is shown. Status replies and events can
+// cross: an older update's G is dropped, and within one update (published first without, then
+// with the suggestions) the suggestions already shown are kept.
+Guidance newer_guidance(const Guidance& current, Guidance incoming);
 
 // The suggestion to draw on the tiles: in intrinsic mode the one for `intrinsic_camera`, else the
 // global one; nullptr when there is none.

@@ -23,22 +23,30 @@ std::string figure(double v) {
 
 std::string figure(const std::optional<double>& v) { return v ? figure(*v) : std::string("-"); }
 
-// A 1 sigma coloured by its target (none: plain text).
-void sigma_cell(double sigma, const std::optional<double>& target) {
-  if (!target) {
+// A 1 sigma coloured by its target (none: plain text; no solution yet: "-").
+void sigma_cell(double sigma, const std::optional<double>& target, bool solved) {
+  if (!solved) {
+    ImGui::TextDisabled("-");
+  } else if (!target) {
     ImGui::TextUnformatted(figure(sigma).c_str());
   } else {
     ImGui::TextColored(within(sigma, target) ? kMetColour : kNotMetColour, "%s", figure(sigma).c_str());
   }
 }
 
-void parameter_line(const char* name, const char* unit, const std::optional<EstimatedParameter>& p) {
+void parameter_line(const char* name, const char* unit, const std::optional<EstimatedParameter>& p, bool solved) {
   if (!p) {
     ImGui::TextDisabled("%s: fixed (not estimated)", name);
     return;
   }
+  if (!solved) {
+    ImGui::TextDisabled("%s: estimated, no solution yet", name);
+    return;
+  }
   const ImVec4 c = !p->target ? ImGui::GetStyle().Colors[ImGuiCol_Text] : p->met ? kMetColour : kNotMetColour;
-  ImGui::TextColored(c, "%s = %.6g %s +/- %s%s%s", name, p->value, unit, figure(p->sigma).c_str(),
+  char value[64];
+  std::snprintf(value, sizeof value, "%.6g%s%s", p->value, *unit ? " " : "", unit);
+  ImGui::TextColored(c, "%s = %s +/- %s%s%s", name, value, figure(p->sigma).c_str(),
                      p->target ? ("  (target " + figure(*p->target) + ")").c_str() : "",
                      p->target ? (p->met ? "  met" : "  NOT met") : "");
 }
@@ -160,6 +168,7 @@ void draw_guidance_panel(App& app) {
     return;
   }
   const Guidance& g = view.guidance;
+  const bool solved = has_figures(g);
 
   switch (g.state) {
     case GuidanceState::kWaiting:
@@ -180,6 +189,8 @@ void draw_guidance_panel(App& app) {
 
   if (!g.has_targets) {
     ImGui::TextDisabled("no targets in the rig file (quality.target_sigma_*)");
+  } else if (!solved) {
+    ImGui::TextColored(kNotMetColour, "NOT YET: no solution yet");
   } else if (g.enough) {
     ImGui::TextColored(kMetColour, "ENOUGH: every target is met");
   } else {
@@ -215,25 +226,27 @@ void draw_guidance_panel(App& app) {
       if (c.master) {
         ImGui::TextDisabled("frame");
       } else {
-        sigma_cell(c.position_mm, g.targets.position_mm);
+        sigma_cell(c.position_mm, g.targets.position_mm, solved);
       }
       ImGui::TableNextColumn();
       if (c.master) {
         ImGui::TextDisabled("frame");
       } else {
-        sigma_cell(c.orientation_deg, g.targets.orientation_deg);
+        sigma_cell(c.orientation_deg, g.targets.orientation_deg, solved);
       }
       ImGui::TableNextColumn();
-      sigma_cell(c.focal_px, g.targets.focal_px);
+      sigma_cell(c.focal_px, g.targets.focal_px, solved);
       ImGui::TableNextColumn();
-      sigma_cell(c.principal_px, g.targets.principal_px);
+      sigma_cell(c.principal_px, g.targets.principal_px, solved);
       ImGui::TableNextColumn();
-      if (g.has_targets) ImGui::TextColored(c.met ? kMetColour : kNotMetColour, "%s", c.met ? "met" : "NOT met");
+      if (g.has_targets && solved) {
+        ImGui::TextColored(c.met ? kMetColour : kNotMetColour, "%s", c.met ? "met" : "NOT met");
+      }
     }
     ImGui::EndTable();
   }
-  parameter_line("n", "", g.index);
-  parameter_line("d", "mm", g.thickness_mm);
+  parameter_line("n", "", g.index, solved);
+  parameter_line("d", "mm", g.thickness_mm, solved);
 
   if (!g.history.empty()) {
     const GuidancePoint& first = g.history.front();

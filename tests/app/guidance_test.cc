@@ -15,7 +15,7 @@ using rigcal::app::GuidanceState;
 // The protocol's example G (two cameras of four kept short), members in its order.
 json example_guidance() {
   return json::parse(R"json({
-    "state":"solved","message":"",
+    "state":"solved","message":"","update":8,
     "global_sets":12,"intrinsic_sets":30,"rms_px":0.11,"solve_ms":420.5,
     "index":{"value":1.5163,"sigma":2.1e-5,"target":1e-4,"met":true},
     "thickness_mm":null,
@@ -43,6 +43,8 @@ json example_guidance() {
 TEST(Guidance, ParsesTheProtocolsExample) {
   const rigcal::app::Guidance g = rigcal::app::parse_guidance(example_guidance());
   EXPECT_EQ(g.state, GuidanceState::kSolved);
+  EXPECT_EQ(g.update, 8);
+  EXPECT_TRUE(rigcal::app::has_figures(g));
   EXPECT_EQ(g.global_sets, 12);
   EXPECT_EQ(g.intrinsic_sets, 30);
   EXPECT_DOUBLE_EQ(g.rms_px, 0.11);
@@ -121,6 +123,8 @@ TEST(Guidance, WaitingAndFailedStatesCarryTheirMessageAndNoSuggestion) {
   EXPECT_FALSE(w.suggestion);
   EXPECT_FALSE(w.index);
   EXPECT_FALSE(w.targets.position_mm);
+  EXPECT_EQ(w.update, 0) << "missing: before the first update";
+  EXPECT_FALSE(rigcal::app::has_figures(w)) << "no solved update: the zeros are no figures";
   EXPECT_EQ(rigcal::app::shown_suggestion(w, false, ""), nullptr);
 
   json failed = example_guidance();
@@ -150,6 +154,34 @@ TEST(Guidance, TheTilesShowTheSuggestionOfTheCaptureMode) {
   EXPECT_TRUE(cam3->intrinsic);
   EXPECT_EQ(cam3->outline.size(), 1u);
   EXPECT_EQ(rigcal::app::shown_suggestion(g, true, "cam2"), nullptr) << "no intrinsic suggestion for cam2";
+}
+
+// Status replies and events cross: what the GUI shows is the newest update, with the suggestions
+// of that update kept when a copy without them (its first publication) arrives late.
+TEST(Guidance, KeepsTheNewestUpdateAndItsSuggestions) {
+  const rigcal::app::Guidance shown = rigcal::app::parse_guidance(example_guidance());  // update 8, suggestions
+  json figures_only = example_guidance();
+  figures_only["suggestion"] = nullptr;
+  figures_only["intrinsic_suggestions"] = json::array();
+  figures_only["rms_px"] = 0.12;
+
+  const auto same = rigcal::app::newer_guidance(shown, rigcal::app::parse_guidance(figures_only));
+  EXPECT_DOUBLE_EQ(same.rms_px, 0.12) << "the incoming figures";
+  ASSERT_TRUE(same.suggestion) << "update 8's suggestion stays";
+  EXPECT_EQ(same.suggestion->outline.size(), 2u);
+  EXPECT_EQ(same.intrinsic_suggestions.size(), 1u);
+
+  figures_only["update"] = 9;
+  const auto next = rigcal::app::newer_guidance(shown, rigcal::app::parse_guidance(figures_only));
+  EXPECT_EQ(next.update, 9);
+  EXPECT_FALSE(next.suggestion) << "update 9 has no suggestion yet: update 8's is stale";
+  EXPECT_TRUE(next.intrinsic_suggestions.empty());
+
+  figures_only["update"] = 7;
+  const auto old = rigcal::app::newer_guidance(shown, rigcal::app::parse_guidance(figures_only));
+  EXPECT_EQ(old.update, 8) << "a late update 7 is dropped";
+  EXPECT_DOUBLE_EQ(old.rms_px, 0.11);
+  EXPECT_TRUE(old.suggestion);
 }
 
 // A bad value anywhere is an std::invalid_argument whose message names the member.
@@ -196,6 +228,9 @@ TEST(Guidance, RefusesBadValuesNamingTheMember) {
   g = example_guidance();
   g["targets"]["orientation_deg"] = true;
   expect_refused(g, "guidance.targets.orientation_deg");
+  g = example_guidance();
+  g["update"] = "8";
+  expect_refused(g, "guidance.update");
   g = example_guidance();
   g["global_sets"] = 2.5;
   expect_refused(g, "guidance.global_sets");

@@ -214,6 +214,8 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
   const std::string app_log = read_text(dir / "app.log");
   ASSERT_EQ(app_status, 0) << "rigcal-app failed:\n" << app_log << "\ndaemon:\n" << read_text(dir / "daemon.log");
   EXPECT_NE(app_log.find("captured"), std::string::npos) << app_log;
+  // One set is too few for the live estimate: the Guidance tab (the first) has the daemon's reason.
+  EXPECT_NE(app_log.find("rigcal-app: guidance: waiting, "), std::string::npos) << app_log;
 
   // The set the GUI captured is in the session, on disk, with a frame of every camera.
   const rigcal::app::Reply status = ask(client, {{"cmd", "status"}});

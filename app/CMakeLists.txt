@@ -2,12 +2,13 @@
 # through the control socket (docs/protocol.md).
 
 # Everything that needs no window: the control client, preview decoding, the set analysis,
-# coverage, residuals and the calibration job (unit-testable without a display).
+# coverage, residuals, the guidance and the calibration job (unit-testable without a display).
 add_library(rigcal_app_core STATIC
   src/base64.cc
   src/control_client.cc
   src/preview_feed.cc
   src/daemon_state.cc
+  src/guidance.cc
   src/set_analyzer.cc
   src/coverage.cc
   src/residuals.cc
@@ -27,6 +28,7 @@ add_executable(rigcal-app
   src/coverage_panel.cc
   src/calibrate_panel.cc
   src/doctor_panel.cc
+  src/guidance_panel.cc
   src/status_bar.cc
   src/screenshot.cc)
 target_link_libraries(rigcal-app PRIVATE rigcal_app_core PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL

@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
   int capture_after = -1;
   int calibrate_after = -1;
   int doctor_after = -1;
+  int auto_capture_after = -1;
+  int wait_auto_captures = 0;
   double max_fps = 60;
   double timeout_s = 60;
   int width = 1600;
@@ -47,8 +49,15 @@ int main(int argc, char** argv) {
   cli.add_option("--calibrate-after", calibrate_after, "press Calibrate at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--tab", options.initial_tab, "side panel shown first")
-      ->check(CLI::IsMember({"sets", "coverage", "calibrate", "doctor"}));
+      ->check(CLI::IsMember({"guidance", "sets", "coverage", "calibrate", "doctor"}));
+  cli.add_option("--intrinsic", options.intrinsic_camera, "start in intrinsic capture mode for this camera");
   cli.add_option("--doctor-after", doctor_after, "press Run doctor at this frame (tests, screenshots)")
+      ->check(CLI::Range(0, 1000000));
+  cli.add_option("--auto-capture-after", auto_capture_after,
+                 "tick the auto-capture box at this frame (tests, screenshots)")
+      ->check(CLI::Range(0, 1000000));
+  cli.add_option("--wait-auto-captures", wait_auto_captures,
+                 "with --screenshot: wait until this many auto-captures were announced")
       ->check(CLI::Range(0, 1000000));
   cli.add_option("--timeout", timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
       ->check(CLI::Range(1.0, 3600.0));
@@ -69,6 +78,11 @@ int main(int argc, char** argv) {
     rig = rigcal::load_rig_config(options.rig_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rigcal-app: %s\n", e.what());
+    return 2;
+  }
+  if (!options.intrinsic_camera.empty() && rig.camera_index(options.intrinsic_camera) < 0) {
+    std::fprintf(stderr, "rigcal-app: --intrinsic %s: no such camera in %s\n", options.intrinsic_camera.c_str(),
+                 options.rig_path.c_str());
     return 2;
   }
   std::signal(SIGPIPE, SIG_IGN);
@@ -109,6 +123,7 @@ int main(int argc, char** argv) {
     int frame = 0;
     bool calibrate_pressed = false;
     bool doctor_pressed = false;
+    bool auto_capture_pressed = false;
     auto next_frame = Clock::now();
     while (!glfwWindowShouldClose(window)) {
       glfwPollEvents();
@@ -124,6 +139,12 @@ int main(int argc, char** argv) {
       if (doctor_after >= 0 && frame >= doctor_after && !doctor_pressed && app.client().connected()) {
         app.run_doctor();
         doctor_pressed = true;
+      }
+      // The toggle needs the daemon's auto-capture state from a first status reply.
+      if (auto_capture_after >= 0 && frame >= auto_capture_after && !auto_capture_pressed &&
+          app.auto_capture().known) {
+        app.set_auto_capture(true);
+        auto_capture_pressed = true;
       }
       app.frame();
       ImGui::Render();
@@ -147,12 +168,18 @@ int main(int argc, char** argv) {
         const bool calibrated = calibrate_after < 0 || job == State::kFailed ||
                                 (job == State::kDone && app.residuals().has_value());
         const bool doctored = doctor_after < 0 || (doctor_pressed && !app.doctor().in_flight);
-        const bool ready = app.all_previews_arrived() && captured && calibrated && doctored && app.sets_settled();
+        // A screenshot of the Guidance tab waits for the daemon's guidance.
+        const bool guided = options.initial_tab != "guidance" || app.guidance_settled();
+        const bool toggled = (auto_capture_after < 0 || (auto_capture_pressed && !app.auto_capture().in_flight)) &&
+                             app.auto_capture().announcements >= wait_auto_captures;
+        const bool ready =
+            app.all_previews_arrived() && captured && calibrated && doctored && guided && toggled && app.sets_settled();
         const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
         if (ready || waited > timeout_s) {
           if (!ready) {
-            std::fprintf(stderr, "rigcal-app: gave up waiting after %.0f s (previews %s, capture %s)\n", waited,
-                         app.all_previews_arrived() ? "arrived" : "missing", captured ? "answered" : "unanswered");
+            std::fprintf(stderr, "rigcal-app: gave up waiting after %.0f s (previews %s, capture %s, guidance %s)\n",
+                         waited, app.all_previews_arrived() ? "arrived" : "missing",
+                         captured ? "answered" : "unanswered", guided ? "arrived" : "missing");
             status = 3;
           }
           std::string error;
@@ -195,6 +222,26 @@ int main(int argc, char** argv) {
       } else {
         std::printf("rigcal-app: doctor: no report: %s\n", d.error.c_str());
       }
+    }
+    if (app.guidance().received) {
+      const rigcal::app::Guidance& g = app.guidance().guidance;
+      std::string on;
+      if (const rigcal::app::PoseSuggestionView* s = app.suggestion()) {
+        for (const auto& [camera, outline] : s->outline) on += " " + camera;
+      }
+      std::printf("rigcal-app: guidance: %s, %d global + %d intrinsic sets, %s, next pose on:%s\n",
+                  rigcal::app::to_string(g.state), g.global_sets, g.intrinsic_sets,
+                  !g.has_targets ? "no targets" : g.enough ? "enough" : ("limiting " + g.limiting).c_str(),
+                  on.empty() ? " none" : on.c_str());
+    }
+    if (auto_capture_pressed) {
+      const rigcal::app::AutoCaptureView& a = app.auto_capture();
+      std::printf("rigcal-app: auto-capture: %s%s\n", a.status.enabled ? "on" : "off",
+                  a.error.empty() ? "" : (", refused: " + a.error).c_str());
+    }
+    if (app.auto_capture().announcements > 0) {
+      std::printf("rigcal-app: %d auto-captures announced, the last: %s\n", app.auto_capture().announcements,
+                  app.auto_capture().announcement.c_str());
     }
   }
   ImGui_ImplOpenGL3_Shutdown();

@@ -3,18 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
+
+#include "rigcal/calib/fixed_decimals.h"
 
 namespace rigcal {
 
 namespace {
-
-std::string fixed(double v, int digits) {
-  std::ostringstream os;
-  os.precision(digits);
-  os << std::fixed << v;
-  return os.str();
-}
 
 double max_motion_px(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
   double worst = 0;
@@ -143,7 +137,7 @@ std::optional<AutoCaptureFire> AutoCapture::observe(int camera, std::int64_t tim
     if (s < still_for_s) {
       still_for_s = s;
       if (std::isfinite(k.last_motion_px) && k.last_motion_px > config_.still_px) {
-        moving = names_[c] + ": a corner moved " + fixed(k.last_motion_px, 1) + " px";
+        moving = names_[c] + ": a corner moved " + fixed_decimals(k.last_motion_px, 1) + " px";
       } else {
         moving = names_[c];
       }
@@ -162,7 +156,8 @@ std::optional<AutoCaptureFire> AutoCapture::observe(int camera, std::int64_t tim
   }
   if (still_for_s < config_.still_s) {
     state_ = AutoCaptureState::kStill;
-    message_ = "board still for " + fixed(still_for_s, 1) + " s of " + fixed(config_.still_s, 1) + " s";
+    message_ = "board still for " + fixed_decimals(still_for_s, 1) + " s of " +
+               fixed_decimals(config_.still_s, 1) + " s";
     return std::nullopt;
   }
 
@@ -181,8 +176,9 @@ std::optional<AutoCaptureFire> AutoCapture::observe(int camera, std::int64_t tim
   const DuplicateVerdict verdict = check ? check(fire.views) : DuplicateVerdict{};
   if (verdict.kind == DuplicateVerdict::kDeferred) {
     state_ = AutoCaptureState::kStill;
-    message_ = "board still for " + fixed(still_for_s, 1) + " s; " +
-               (verdict.message.empty() ? std::string("waiting to check for a near-duplicate") : verdict.message);
+    message_ =
+        "board still for " + fixed_decimals(still_for_s, 1) + " s; " +
+        (verdict.message.empty() ? std::string("waiting to check for a near-duplicate") : verdict.message);
     return std::nullopt;
   }
   armed_ = false;
@@ -193,7 +189,7 @@ std::optional<AutoCaptureFire> AutoCapture::observe(int camera, std::int64_t tim
     return std::nullopt;
   }
   state_ = AutoCaptureState::kCaptured;
-  message_ = "capturing (board still for " + fixed(still_for_s, 1) + " s)";
+  message_ = "capturing (board still for " + fixed_decimals(still_for_s, 1) + " s)";
   return fire;
 }
 

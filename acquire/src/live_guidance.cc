@@ -1,12 +1,12 @@
 #include "rigcal/acquire/live_guidance.h"
 
-#include <algorithm>
-#include <set>
-#include <sstream>
-
 #include <oneapi/tbb/task_arena.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <set>
+
+#include "rigcal/calib/fixed_decimals.h"
 #include "rigcal/calib/session_detections.h"
 
 namespace rigcal {
@@ -14,13 +14,6 @@ namespace rigcal {
 using nlohmann::json;
 
 namespace {
-
-std::string fixed(double v, int digits) {
-  std::ostringstream os;
-  os.precision(digits);
-  os << std::fixed << v;
-  return os.str();
-}
 
 json target_json(double target) { return target > 0 ? json(target) : json(nullptr); }
 
@@ -366,8 +359,8 @@ DuplicateVerdict LiveGuidance::check_duplicate(const std::vector<RigObservation>
     double rms = 0;
     const int id = image_space_duplicate(views, taken, cols, rows, rig_.board.square_mm, a.min_distance_mm, &rms);
     if (id < 0) return {};
-    return {DuplicateVerdict::kDuplicate,
-            "near-duplicate of set " + std::to_string(id) + " (corners " + fixed(rms, 1) + " px from it; " + why + ")"};
+    return {DuplicateVerdict::kDuplicate, "near-duplicate of set " + std::to_string(id) + " (corners " +
+                                              fixed_decimals(rms, 1) + " px from it; " + why + ")"};
   };
   if (mode.intrinsic) return image_space(true, mode.camera, "compared in the image");
 
@@ -385,8 +378,9 @@ DuplicateVerdict LiveGuidance::check_duplicate(const std::vector<RigObservation>
     const double mm = (pose * centre - c_now).norm();
     const double deg = rotation_distance_deg(pose.R, now->R);
     if (mm < a.min_distance_mm && deg < a.min_distance_deg) {
-      return {DuplicateVerdict::kDuplicate, "near-duplicate of set " + std::to_string(id) + " (" + fixed(mm, 1) + " mm, " +
-                                                fixed(deg, 1) + " deg from it)"};
+      return {DuplicateVerdict::kDuplicate, "near-duplicate of set " + std::to_string(id) + " (" +
+                                                fixed_decimals(mm, 1) + " mm, " + fixed_decimals(deg, 1) +
+                                                " deg from it)"};
     }
   }
   return {};

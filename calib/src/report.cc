@@ -12,18 +12,13 @@
 #include <sstream>
 
 #include "rigcal/calib/atomic_file.h"
+#include "rigcal/calib/fixed_decimals.h"
 #include "rigcal/calib/plot.h"
 #include "rigcal/calib/pose.h"
 
 namespace rigcal {
 
 namespace {
-
-std::string fixed(double v, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
 
 std::string html_escape(const std::string& s) {
   std::string out;
@@ -55,20 +50,29 @@ void write_validation(std::ostringstream& html, const CrossValidation& v, const 
   // Under the right model spread_ratio^2 ~ chi2(dof) / dof: the ratio's 1 sigma is about 1/sqrt(2 dof).
   const double sd = v.spread_dof > 0 ? 1 / std::sqrt(2.0 * v.spread_dof) : 0;
   html << "<h2>Validation on held-out sets (" << v.folds << " folds)</h2>\n"
-       << "<p>The global sets were split into " << v.folds << " interleaved folds (each camera's intrinsic sets "
+       << "<p>The global sets were split into " << v.folds
+       << " interleaved folds (each camera's intrinsic sets "
        << "too when the intrinsics are estimated) and the rig fitted " << v.folds << " more times, each time "
-       << "without one fold. <b>Held-out RMS</b>: the corners of each fold's sets at the rig fitted without them "
-       << "(their board poses fitted with that rig fixed), against the full fit's RMS; well above 1, the model "
-       << "does not predict views it has not seen. <b>Pose spread</b>: the jackknife 1&sigma; of the " << v.folds
-       << " fold estimates of the camera's pose (their scatter times (K&minus;1)/&radic;K, since each fold holds "
-       << "(K&minus;1)/K of the data and the folds share most of it) against the full fit's 1&sigma;, over the 6 "
-       << "pose parameters. With the right model it is 1 &plusmn; " << fixed(sd, 2) << " (" << v.spread_dof
+       << "without one fold. <b>Held-out RMS</b>: the corners of each fold's sets at the rig fitted without "
+          "them "
+       << "(their board poses fitted with that rig fixed), against the full fit's RMS; well above 1, the "
+          "model "
+       << "does not predict views it has not seen. <b>Pose spread</b>: the jackknife 1&sigma; of the "
+       << v.folds
+       << " fold estimates of the camera's pose (their scatter times (K&minus;1)/&radic;K, since each fold "
+          "holds "
+       << "(K&minus;1)/K of the data and the folds share most of it) against the full fit's 1&sigma;, over "
+          "the 6 "
+       << "pose parameters. With the right model it is 1 &plusmn; " << fixed_decimals(sd, 2) << " ("
+       << v.spread_dof
        << " degrees of freedom); far above 1, the model misses something (glass not flat, board not flat, "
        << "refractive index wrong) and the reported 1&sigma; is too small.</p>\n";
   html << "<table><tr><th class=l>camera</th><th>in-sample RMS px</th><th>held-out RMS px</th><th>ratio</th>"
        << "<th>pose spread / 1&sigma;</th><th>t spread [mm]</th><th>t 1&sigma; [mm]</th><th>rotation spread [deg]"
        << "</th><th>rotation 1&sigma; [deg]</th></tr>\n";
-  auto vec = [](const Eigen::Vector3d& x, int d) { return fixed(x(0), d) + ", " + fixed(x(1), d) + ", " + fixed(x(2), d); };
+  auto vec = [](const Eigen::Vector3d& x, int d) {
+    return fixed_decimals(x(0), d) + ", " + fixed_decimals(x(1), d) + ", " + fixed_decimals(x(2), d);
+  };
   std::vector<std::string> labels;
   RatioSeries held{"held-out / in-sample RMS", {}}, spread{"pose spread / 1 sigma", {}};
   for (std::size_t k = 0; k < v.cameras.size() && k < cal.cameras.size(); ++k) {
@@ -76,18 +80,20 @@ void write_validation(std::ostringstream& html, const CrossValidation& v, const 
     const double ratio = c.in_sample.rms_px > 0 ? c.held_out.rms_px / c.in_sample.rms_px : 0;
     const bool master = c.spread_ratio == 0;
     const bool far = !master && std::abs(c.spread_ratio - 1) > 3 * sd;
-    html << "<tr><td class=l>" << html_escape(cal.cameras[k].name) << "</td><td>" << fixed(c.in_sample.rms_px, 4)
-         << "</td><td>" << fixed(c.held_out.rms_px, 4) << "</td><td>" << fixed(ratio, 3) << "</td><td"
-         << (far ? " class=bad" : "") << ">" << (master ? "master" : fixed(c.spread_ratio, 3)) << "</td><td>"
-         << (master ? "" : vec(c.t_spread_mm, 4)) << "</td><td>" << (master ? "" : vec(c.t_sigma_mm, 4)) << "</td><td>"
-         << (master ? "" : vec(c.rotation_spread_deg, 5)) << "</td><td>"
+    html << "<tr><td class=l>" << html_escape(cal.cameras[k].name) << "</td><td>"
+         << fixed_decimals(c.in_sample.rms_px, 4) << "</td><td>" << fixed_decimals(c.held_out.rms_px, 4)
+         << "</td><td>" << fixed_decimals(ratio, 3) << "</td><td" << (far ? " class=bad" : "") << ">"
+         << (master ? "master" : fixed_decimals(c.spread_ratio, 3)) << "</td><td>"
+         << (master ? "" : vec(c.t_spread_mm, 4)) << "</td><td>" << (master ? "" : vec(c.t_sigma_mm, 4))
+         << "</td><td>" << (master ? "" : vec(c.rotation_spread_deg, 5)) << "</td><td>"
          << (master ? "" : vec(c.rotation_sigma_deg, 5)) << "</td></tr>\n";
     labels.push_back(cal.cameras[k].name);
     held.values.push_back(ratio);
     spread.values.push_back(master ? std::nan("") : c.spread_ratio);
   }
-  html << "<tr><th class=l>all</th><th>" << fixed(v.in_sample.rms_px, 4) << "</th><th>" << fixed(v.held_out.rms_px, 4)
-       << "</th><th>" << fixed(v.in_sample.rms_px > 0 ? v.held_out.rms_px / v.in_sample.rms_px : 0, 3)
+  html << "<tr><th class=l>all</th><th>" << fixed_decimals(v.in_sample.rms_px, 4) << "</th><th>"
+       << fixed_decimals(v.held_out.rms_px, 4) << "</th><th>"
+       << fixed_decimals(v.in_sample.rms_px > 0 ? v.held_out.rms_px / v.in_sample.rms_px : 0, 3)
        << "</th><th colspan=5></th></tr></table>\n";
   save_png(dir / "validation.png", plot_ratios(labels, {held, spread}, 1 - 2 * sd, 1 + 2 * sd,
                                                "Validation (band: 1 +- 2 sd)", "ratio"));
@@ -97,31 +103,38 @@ void write_validation(std::ostringstream& html, const CrossValidation& v, const 
 // rigcal-run --compare (calibration_difference.h, docs/method.md "Comparing calibrations").
 void write_comparison(std::ostringstream& html, const CalibrationDifference& d, const std::string& path,
                       const std::filesystem::path& dir) {
-  html << "<h2>Beside " << html_escape(path) << "</h2>\n"
-       << "<p>This calibration minus that one, per camera: the differences of the rotation vector and the "
-       << "translation components with the 1&sigma; of each difference, &radic;(&sigma;<sub>a</sub>&sup2; + "
-       << "&sigma;<sub>b</sub>&sup2;) from both files (the two estimates taken as independent, as two sessions "
-       << "are). &chi;&sup2; sums the squared normalised differences; it averages its degrees of freedom when "
-       << "both 1&sigma; are right and the rig did not move. Overall &chi;&sup2; " << fixed(d.chi2, 1) << " for "
-       << d.dof << " degrees of freedom (&chi;&sup2;/dof " << fixed(d.dof > 0 ? d.chi2 / d.dof : 0, 2) << ").</p>\n";
+  html
+      << "<h2>Beside " << html_escape(path) << "</h2>\n"
+      << "<p>This calibration minus that one, per camera: the differences of the rotation vector and the "
+      << "translation components with the 1&sigma; of each difference, &radic;(&sigma;<sub>a</sub>&sup2; + "
+      << "&sigma;<sub>b</sub>&sup2;) from both files (the two estimates taken as independent, as two "
+         "sessions "
+      << "are). &chi;&sup2; sums the squared normalised differences; it averages its degrees of freedom when "
+      << "both 1&sigma; are right and the rig did not move. Overall &chi;&sup2; " << fixed_decimals(d.chi2, 1)
+      << " for " << d.dof << " degrees of freedom (&chi;&sup2;/dof "
+      << fixed_decimals(d.dof > 0 ? d.chi2 / d.dof : 0, 2) << ").</p>\n";
   html << "<table><tr><th class=l>camera</th><th>rotation diff [deg]</th><th>1&sigma; [deg]</th><th>angle [deg]"
        << "</th><th>t diff [mm]</th><th>1&sigma; [mm]</th><th>|t diff| [mm]</th><th>&chi;&sup2; / dof</th></tr>\n";
-  auto vec = [](const Eigen::Vector3d& x, int n) { return fixed(x(0), n) + ", " + fixed(x(1), n) + ", " + fixed(x(2), n); };
+  auto vec = [](const Eigen::Vector3d& x, int n) {
+    return fixed_decimals(x(0), n) + ", " + fixed_decimals(x(1), n) + ", " + fixed_decimals(x(2), n);
+  };
   std::vector<std::string> labels;
   RatioSeries z{"sqrt(chi2 / dof)", {}};
   for (const CameraDifference& c : d.cameras) {
     if (c.dof == 0) continue;  // the master
     const double r = c.chi2 / c.dof;
     html << "<tr><td class=l>" << html_escape(c.name) << "</td><td>" << vec(c.rotation_deg, 5) << "</td><td>"
-         << vec(c.rotation_sigma_deg, 5) << "</td><td>" << fixed(c.angle_deg, 5) << "</td><td>" << vec(c.t_mm, 4)
-         << "</td><td>" << vec(c.t_sigma_mm, 4) << "</td><td>" << fixed(c.distance_mm, 4) << "</td><td"
-         << (r > 3 ? " class=bad" : "") << ">" << fixed(c.chi2, 1) << " / " << c.dof << "</td></tr>\n";
+         << vec(c.rotation_sigma_deg, 5) << "</td><td>" << fixed_decimals(c.angle_deg, 5) << "</td><td>"
+         << vec(c.t_mm, 4) << "</td><td>" << vec(c.t_sigma_mm, 4) << "</td><td>"
+         << fixed_decimals(c.distance_mm, 4) << "</td><td" << (r > 3 ? " class=bad" : "") << ">"
+         << fixed_decimals(c.chi2, 1) << " / " << c.dof << "</td></tr>\n";
     labels.push_back(c.name);
     z.values.push_back(std::sqrt(r));
   }
   if (d.index_sigma > 0) {
-    html << "<tr><td class=l>n</td><td colspan=6>" << fixed(d.index, 6) << " &plusmn; " << fixed(d.index_sigma, 6)
-         << "</td><td>" << fixed(std::pow(d.index / d.index_sigma, 2), 1) << " / 1</td></tr>\n";
+    html << "<tr><td class=l>n</td><td colspan=6>" << fixed_decimals(d.index, 6) << " &plusmn; "
+         << fixed_decimals(d.index_sigma, 6) << "</td><td>"
+         << fixed_decimals(std::pow(d.index / d.index_sigma, 2), 1) << " / 1</td></tr>\n";
   }
   html << "</table>\n";
   save_png(dir / "comparison.png",
@@ -207,24 +220,26 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
 
   html << "<h2>Glass</h2>\n<table><tr><th class=l>parameter</th><th>value</th><th>1&sigma;</th><th class=l>"
        << "estimated</th></tr>\n";
-  html << "<tr><td class=l>refractive index n</td><td>" << fixed(cal.refractive_index.value, 6) << "</td><td>"
-       << fixed(cal.refractive_index.sigma, 6) << "</td><td class=l>" << (cal.refractive_index.estimated ? "yes" : "no")
-       << "</td></tr>\n";
-  html << "<tr><td class=l>thickness d [mm]</td><td>" << fixed(cal.thickness_mm.value, 4) << "</td><td>"
-       << fixed(cal.thickness_mm.sigma, 4) << "</td><td class=l>" << (cal.thickness_mm.estimated ? "yes" : "no")
-       << "</td></tr></table>\n";
+  html << "<tr><td class=l>refractive index n</td><td>" << fixed_decimals(cal.refractive_index.value, 6)
+       << "</td><td>" << fixed_decimals(cal.refractive_index.sigma, 6) << "</td><td class=l>"
+       << (cal.refractive_index.estimated ? "yes" : "no") << "</td></tr>\n";
+  html << "<tr><td class=l>thickness d [mm]</td><td>" << fixed_decimals(cal.thickness_mm.value, 4)
+       << "</td><td>" << fixed_decimals(cal.thickness_mm.sigma, 4) << "</td><td class=l>"
+       << (cal.thickness_mm.estimated ? "yes" : "no") << "</td></tr></table>\n";
 
   html << "<h2>Residuals (eqs 15&ndash;16)</h2>\n<table><tr><th class=l>camera</th><th class=l>side</th><th>RMS px"
        << "</th><th>mean px</th><th>std px</th><th>corners</th><th>outliers</th><th>intrinsic RMS px</th></tr>\n";
   for (const CameraCalibration& c : cal.cameras) {
-    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td class=l>" << to_string(c.side) << "</td><td>"
-         << fixed(c.residuals.rms_px, 4) << "</td><td>" << fixed(c.residuals.mean_px, 4) << "</td><td>"
-         << fixed(c.residuals.std_px, 4) << "</td><td>" << c.residuals.count << "</td><td>" << c.residuals.outliers
-         << "</td><td>" << fixed(c.intrinsic_rms_px, 4) << "</td></tr>\n";
+    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td class=l>" << to_string(c.side)
+         << "</td><td>" << fixed_decimals(c.residuals.rms_px, 4) << "</td><td>"
+         << fixed_decimals(c.residuals.mean_px, 4) << "</td><td>" << fixed_decimals(c.residuals.std_px, 4)
+         << "</td><td>" << c.residuals.count << "</td><td>" << c.residuals.outliers << "</td><td>"
+         << fixed_decimals(c.intrinsic_rms_px, 4) << "</td></tr>\n";
   }
-  html << "<tr><th class=l>all</th><th></th><th>" << fixed(cal.residuals.rms_px, 4) << "</th><th>"
-       << fixed(cal.residuals.mean_px, 4) << "</th><th>" << fixed(cal.residuals.std_px, 4) << "</th><th>"
-       << cal.residuals.count << "</th><th>" << cal.residuals.outliers << "</th><th></th></tr></table>\n";
+  html << "<tr><th class=l>all</th><th></th><th>" << fixed_decimals(cal.residuals.rms_px, 4) << "</th><th>"
+       << fixed_decimals(cal.residuals.mean_px, 4) << "</th><th>" << fixed_decimals(cal.residuals.std_px, 4)
+       << "</th><th>" << cal.residuals.count << "</th><th>" << cal.residuals.outliers
+       << "</th><th></th></tr></table>\n";
 
   html << "<h2>Cameras relative to the master, with 1&sigma;</h2>\n<table><tr><th class=l>camera</th>"
        << "<th>rotation vector [deg]</th><th>&sigma; [deg]</th><th>t [mm]</th><th>&sigma; [mm]</th><th>fx</th>"
@@ -232,15 +247,16 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
   for (const CameraCalibration& c : cal.cameras) {
     const Eigen::Vector3d v = rotation_to_angle_axis(c.R) * 180.0 / M_PI;
     auto vec = [](const Eigen::Vector3d& x, int d) {
-      return fixed(x(0), d) + ", " + fixed(x(1), d) + ", " + fixed(x(2), d);
+      return fixed_decimals(x(0), d) + ", " + fixed_decimals(x(1), d) + ", " + fixed_decimals(x(2), d);
     };
     html << "<tr><td class=l>" << html_escape(c.name) << "</td><td>" << vec(v, 4) << "</td><td>"
-         << vec(c.sigma.rotation_deg, 5) << "</td><td>" << vec(c.t_mm, 3) << "</td><td>" << vec(c.sigma.t_mm, 4)
-         << "</td><td>" << fixed(c.K(0, 0), 2) << "</td><td>" << fixed(c.K(1, 1), 2) << "</td><td>"
-         << fixed(c.K(0, 2), 2) << "</td><td>" << fixed(c.K(1, 2), 2) << "</td><td>" << fixed(c.sigma.intrinsics[0], 2)
-         << ", " << fixed(c.sigma.intrinsics[1], 2) << ", " << fixed(c.sigma.intrinsics[2], 2) << ", "
-         << fixed(c.sigma.intrinsics[3], 2) << "</td><td>";
-    for (size_t k = 0; k < c.dist.size(); ++k) html << (k ? ", " : "") << fixed(c.dist[k], 5);
+         << vec(c.sigma.rotation_deg, 5) << "</td><td>" << vec(c.t_mm, 3) << "</td><td>"
+         << vec(c.sigma.t_mm, 4) << "</td><td>" << fixed_decimals(c.K(0, 0), 2) << "</td><td>"
+         << fixed_decimals(c.K(1, 1), 2) << "</td><td>" << fixed_decimals(c.K(0, 2), 2) << "</td><td>"
+         << fixed_decimals(c.K(1, 2), 2) << "</td><td>" << fixed_decimals(c.sigma.intrinsics[0], 2) << ", "
+         << fixed_decimals(c.sigma.intrinsics[1], 2) << ", " << fixed_decimals(c.sigma.intrinsics[2], 2)
+         << ", " << fixed_decimals(c.sigma.intrinsics[3], 2) << "</td><td>";
+    for (size_t k = 0; k < c.dist.size(); ++k) html << (k ? ", " : "") << fixed_decimals(c.dist[k], 5);
     html << "</td></tr>\n";
   }
   html << "</table>\n";
@@ -257,7 +273,7 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     html << "<h3>Largest correlations</h3>\n<table><tr><th class=l>a</th><th class=l>b</th><th>r</th></tr>\n";
     for (const Correlation& c : cal.correlations) {
       html << "<tr><td class=l>" << html_escape(c.a) << "</td><td class=l>" << html_escape(c.b) << "</td><td>"
-           << fixed(c.value, 3) << "</td></tr>\n";
+           << fixed_decimals(c.value, 3) << "</td></tr>\n";
     }
     html << "</table>\n";
   }
@@ -292,7 +308,7 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     const double scale = 0.05 * std::max(c.width, c.height) / std::max(percentile(norms, 0.9), 1e-3);
     save_png(tmp / (n + "_vectors.png"),
              plot_residual_vectors(pixels, after, c.width, c.height, scale,
-                                   n + ": residuals x" + fixed(scale, 0) + " over the image"));
+                                   n + ": residuals x" + fixed_decimals(scale, 0) + " over the image"));
     std::vector<Eigen::Vector2d> coverage = pixels;
     if (ci < input.intrinsic_corners.size()) {
       coverage.insert(coverage.end(), input.intrinsic_corners[ci].begin(), input.intrinsic_corners[ci].end());
@@ -310,7 +326,8 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
   std::sort(sets.begin(), sets.end(), [](const SetResult& a, const SetResult& b) { return a.rms_px > b.rms_px; });
   html << "<h2>Sets, worst first</h2>\n<table><tr><th>set</th><th>RMS px</th><th>corners</th></tr>\n";
   for (const SetResult& s : sets) {
-    html << "<tr><td>" << s.id << "</td><td>" << fixed(s.rms_px, 4) << "</td><td>" << s.count << "</td></tr>\n";
+    html << "<tr><td>" << s.id << "</td><td>" << fixed_decimals(s.rms_px, 4) << "</td><td>" << s.count
+         << "</td></tr>\n";
   }
   html << "</table>\n";
 
@@ -320,9 +337,10 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
   for (const ResidualSample& s : input.samples) {
     if (!s.outlier) continue;
     ++outliers;
-    rows << "<tr><td>" << s.set_id << "</td><td class=l>" << html_escape(cal.cameras[s.camera].name) << "</td><td>"
-         << s.corner << "</td><td>" << fixed(s.pixel(0), 1) << ", " << fixed(s.pixel(1), 1) << "</td><td>"
-         << fixed(s.after.norm(), 3) << "</td></tr>\n";
+    rows << "<tr><td>" << s.set_id << "</td><td class=l>" << html_escape(cal.cameras[s.camera].name)
+         << "</td><td>" << s.corner << "</td><td>" << fixed_decimals(s.pixel(0), 1) << ", "
+         << fixed_decimals(s.pixel(1), 1) << "</td><td>" << fixed_decimals(s.after.norm(), 3)
+         << "</td></tr>\n";
   }
   if (outliers == 0) {
     html << "<p>None.</p>\n";

@@ -36,15 +36,7 @@ rigcal::RigConfig paper_rig() {
 
 struct Scene {
   rigcal::SimRig rig = rigcal::generate_sim_rig(paper_rig(), 7);
-  rigcal::BoardAppearance board;
-  Scene() {
-    board.cols = rig.cols;
-    board.rows = rig.rows;
-    board.square_mm = rig.square_mm;
-    board.margin_mm = rig.margin_mm;
-    board.thickness_mm = rig.thickness_mm;
-    board.refractive_index = rig.refractive_index;
-  }
+  rigcal::BoardAppearance board = rigcal::board_appearance(rig);
 };
 
 void BM_RenderFrame(benchmark::State& state) {

@@ -314,6 +314,17 @@ cv::Mat motion_kernel(double length, double deg) {
 
 }  // namespace
 
+BoardAppearance board_appearance(const SimRig& rig) {
+  BoardAppearance board;
+  board.cols = rig.cols;
+  board.rows = rig.rows;
+  board.square_mm = rig.square_mm;
+  board.margin_mm = rig.margin_mm;
+  board.thickness_mm = rig.thickness_mm;
+  board.refractive_index = rig.refractive_index;
+  return board;
+}
+
 PixelRays::PixelRays(const CameraIntrinsics& intrinsics) : intr_(intrinsics) {
   const int gw = intr_.width + 1, gh = intr_.height + 1;
   if (intr_.width <= 0 || intr_.height <= 0) throw std::invalid_argument("PixelRays: empty image size");

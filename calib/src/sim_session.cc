@@ -88,13 +88,7 @@ CalibrationResult render_session(const SimSessionOptions& options) {
                                                 : sim_rig_from_truth(rig, load_calibration(options.truth_in));
   const int ncam = static_cast<int>(sim.cameras.size());
 
-  BoardAppearance board;
-  board.cols = sim.cols;
-  board.rows = sim.rows;
-  board.square_mm = sim.square_mm;
-  board.margin_mm = sim.margin_mm;
-  board.thickness_mm = sim.thickness_mm;
-  board.refractive_index = sim.refractive_index;
+  BoardAppearance board = board_appearance(sim);
   if (!std::isfinite(options.wedge_deg) || std::abs(options.wedge_deg) > 5)
     throw std::invalid_argument("the glass wedge must be within +-5 deg");
   board.wedge_deg = options.wedge_deg;

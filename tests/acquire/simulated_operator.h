@@ -89,12 +89,7 @@ class SimulatedScene {
  public:
   SimulatedScene(const RigConfig& rig, std::uint64_t seed, double noise_dn) : truth_(generate_sim_rig(rig, seed)) {
     for (const SimCamera& c : truth_.cameras) rays_.emplace_back(c.intrinsics);
-    look_.cols = truth_.cols;
-    look_.rows = truth_.rows;
-    look_.square_mm = truth_.square_mm;
-    look_.margin_mm = truth_.margin_mm;
-    look_.thickness_mm = truth_.thickness_mm;
-    look_.refractive_index = truth_.refractive_index;
+    look_ = board_appearance(truth_);
     sensor_.read_noise_dn = noise_dn;
   }
   const SimRig& truth() const { return truth_; }

@@ -19,17 +19,6 @@
 namespace rigcal {
 namespace {
 
-BoardAppearance appearance(const SimRig& rig) {
-  BoardAppearance b;
-  b.cols = rig.cols;
-  b.rows = rig.rows;
-  b.square_mm = rig.square_mm;
-  b.margin_mm = rig.margin_mm;
-  b.thickness_mm = rig.thickness_mm;
-  b.refractive_index = rig.refractive_index;
-  return b;
-}
-
 Eigen::Vector2d project(const SimRig& rig, int camera, const Pose& board_to_camera, const Eigen::Vector3d& P) {
   const auto view = make_board_to_camera<double>(board_to_camera.R, board_to_camera.t);
   Eigen::Vector2d px;
@@ -69,7 +58,7 @@ TEST_F(BoardRendererTest, InverseTraceInvertsTheRefractiveProjection) {
 TEST_F(BoardRendererTest, DetectedCornersMatchTheRefractiveProjectionOfTheTruth) {
   SimRng rng(8);
   const std::vector<Pose> poses = sample_global_board_poses(rig, 3, rng);
-  const BoardAppearance board = appearance(rig);
+  const BoardAppearance board = board_appearance(rig);
   const SensorOptions sensor;
   for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
     const PixelRays rays(rig.cameras[c].intrinsics);
@@ -165,7 +154,7 @@ TEST(BoardRendererFullSizeTest, BackCameraCornersMatchAtFullSize) {
   SimRng rng(4);
   const Pose board_to_camera = rig.cameras[1].from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[1].intrinsics);
-  const cv::Mat image = render_board(rays, board_to_camera, appearance(rig), SensorOptions{}, 9);
+  const cv::Mat image = render_board(rays, board_to_camera, board_appearance(rig), SensorOptions{}, 9);
   DetectorOptions opt;
   opt.cols = rig.cols;
   opt.rows = rig.rows;
@@ -190,7 +179,7 @@ TEST_F(BoardRendererTest, GlassShiftsTheBackCamerasImage) {
   SimRng rng(8);
   const Pose board_to_camera = rig.cameras[2].from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[2].intrinsics);
-  BoardAppearance with_glass = appearance(rig), no_glass = appearance(rig);
+  BoardAppearance with_glass = board_appearance(rig), no_glass = board_appearance(rig);
   no_glass.thickness_mm = 0;
   SensorOptions clean;
   clean.read_noise_dn = 0;
@@ -207,9 +196,11 @@ TEST_F(BoardRendererTest, SameSeedGivesIdenticalBytesWithAnyThreadCount) {
   sensor.reflections = 2;
   sensor.vignetting = 0.2;
   cv::Mat one, two, other;
-  tbb::task_arena(1).execute([&] { one = render_board(rays, board_to_camera, appearance(rig), sensor, 77); });
-  tbb::task_arena(2).execute([&] { two = render_board(rays, board_to_camera, appearance(rig), sensor, 77); });
-  other = render_board(rays, board_to_camera, appearance(rig), sensor, 78);
+  tbb::task_arena(1).execute(
+      [&] { one = render_board(rays, board_to_camera, board_appearance(rig), sensor, 77); });
+  tbb::task_arena(2).execute(
+      [&] { two = render_board(rays, board_to_camera, board_appearance(rig), sensor, 77); });
+  other = render_board(rays, board_to_camera, board_appearance(rig), sensor, 78);
   ASSERT_EQ(one.size(), two.size());
   EXPECT_EQ(cv::countNonZero(one != two), 0);
   EXPECT_GT(cv::countNonZero(one != other), 0);
@@ -224,7 +215,7 @@ TEST_F(BoardRendererTest, BayerMosaicIsRggb) {
   SensorOptions sensor;
   sensor.read_noise_dn = 0;
   sensor.bayer = true;
-  const BoardAppearance board = appearance(rig);
+  const BoardAppearance board = board_appearance(rig);
   const cv::Mat img = render_board(rays, board_to_camera, board, sensor, 1);
   // The outer corner square (-1, -1) is black, so the margin just outside it is white.
   const double x = -rig.square_mm - 0.5 * rig.margin_mm, y = -rig.square_mm - 0.5 * rig.margin_mm;
@@ -239,7 +230,7 @@ TEST_F(BoardRendererTest, CameraInsideTheGlassIsRefused) {
   Pose inside;
   inside.t = Eigen::Vector3d(0, 0, -2);  // camera centre at z = 2 mm, inside 4 mm of glass
   const PixelRays rays(rig.cameras[0].intrinsics);
-  EXPECT_THROW(render_board(rays, inside, appearance(rig), SensorOptions{}, 1), std::invalid_argument);
+  EXPECT_THROW(render_board(rays, inside, board_appearance(rig), SensorOptions{}, 1), std::invalid_argument);
 }
 
 }  // namespace

@@ -24,6 +24,7 @@
 
 #include "rigcal/calib/camera_model.h"
 #include "rigcal/calib/pose.h"
+#include "rigcal/calib/rig_generator.h"
 
 namespace rigcal {
 
@@ -44,6 +45,9 @@ struct BoardAppearance {
   double background_dn = 90;
   double glass_transmittance = 0.92;  // seen through the glass (two Fresnel losses of ~4 %)
 };
+
+// The print, glass and margin of a simulated rig's board, with the default radiances.
+BoardAppearance board_appearance(const SimRig& rig);
 
 struct SensorOptions {
   double blur_sigma_px = 0.7;    // optics; 0: none

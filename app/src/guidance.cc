@@ -88,6 +88,14 @@ const json* array(const json& j, const char* key, const std::string& where) {
 
 std::string indexed(const std::string& where, std::size_t k) { return where + "[" + std::to_string(k) + "]"; }
 
+// fn(element, its place "where.key[k]") for every element of the array j[key]; none when absent or null.
+template <typename Fn>
+void for_each_element(const json& j, const char* key, const std::string& where, Fn fn) {
+  const json* a = array(j, key, where);
+  if (!a) return;
+  for (std::size_t k = 0; k < a->size(); ++k) fn((*a)[k], indexed(member(where, key), k));
+}
+
 SigmaFigures parse_figures(const json& j, const std::string& where) {
   require_object(j, where);
   return {optional_sigma(j, "position_mm", where), optional_sigma(j, "orientation_deg", where),
@@ -186,45 +194,35 @@ Guidance parse_guidance(const json& g) {
   out.index = parse_parameter(g, "index", where);
   out.thickness_mm = parse_parameter(g, "thickness_mm", where);
   if (const json* t = find(g, "targets"); t && !t->is_null()) out.targets = parse_figures(*t, member(where, "targets"));
-  if (const json* cams = array(g, "cameras", where)) {
-    for (std::size_t k = 0; k < cams->size(); ++k) {
-      const json& c = (*cams)[k];
-      const std::string w = indexed(member(where, "cameras"), k);
-      require_object(c, w);
-      GuidanceCamera cam;
-      cam.name = text(c, "name", w);
-      if (cam.name.empty()) fail(member(w, "name"), "missing");
-      cam.master = boolean(c, "master", w);
-      cam.position_mm = sigma(c, "position_mm", w, true);
-      cam.orientation_deg = sigma(c, "orientation_deg", w, true);
-      cam.focal_px = sigma(c, "focal_px", w, true);
-      cam.principal_px = sigma(c, "principal_px", w, true);
-      cam.met = boolean(c, "met", w, true);
-      out.cameras.push_back(std::move(cam));
-    }
-  }
+  for_each_element(g, "cameras", where, [&](const json& c, const std::string& w) {
+    require_object(c, w);
+    GuidanceCamera cam;
+    cam.name = text(c, "name", w);
+    if (cam.name.empty()) fail(member(w, "name"), "missing");
+    cam.master = boolean(c, "master", w);
+    cam.position_mm = sigma(c, "position_mm", w, true);
+    cam.orientation_deg = sigma(c, "orientation_deg", w, true);
+    cam.focal_px = sigma(c, "focal_px", w, true);
+    cam.principal_px = sigma(c, "principal_px", w, true);
+    cam.met = boolean(c, "met", w, true);
+    out.cameras.push_back(std::move(cam));
+  });
   out.has_targets = boolean(g, "has_targets", where);
   out.enough = boolean(g, "enough", where);
   out.limiting = text(g, "limiting", where);
-  if (const json* h = array(g, "history", where)) {
-    for (std::size_t k = 0; k < h->size(); ++k) {
-      const json& p = (*h)[k];
-      const std::string w = indexed(member(where, "history"), k);
-      GuidancePoint point;
-      point.sigma = parse_figures(p, w);
-      point.global_sets = count(p, "global_sets", w);
-      point.intrinsic_sets = count(p, "intrinsic_sets", w);
-      out.history.push_back(point);
-    }
-  }
+  for_each_element(g, "history", where, [&](const json& p, const std::string& w) {
+    GuidancePoint point;
+    point.sigma = parse_figures(p, w);
+    point.global_sets = count(p, "global_sets", w);
+    point.intrinsic_sets = count(p, "intrinsic_sets", w);
+    out.history.push_back(point);
+  });
   if (const json* s = find(g, "suggestion"); s && !s->is_null()) {
     out.suggestion = parse_suggestion(*s, member(where, "suggestion"));
   }
-  if (const json* s = array(g, "intrinsic_suggestions", where)) {
-    for (std::size_t k = 0; k < s->size(); ++k) {
-      out.intrinsic_suggestions.push_back(parse_suggestion((*s)[k], indexed(member(where, "intrinsic_suggestions"), k)));
-    }
-  }
+  for_each_element(g, "intrinsic_suggestions", where, [&](const json& s, const std::string& w) {
+    out.intrinsic_suggestions.push_back(parse_suggestion(s, w));
+  });
   return out;
 }
 

@@ -20,6 +20,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(RigcalDependencies)
 include(RigcalWarnings)
+include(RigcalIncludeBoundaries)
 
 # rigcal/version.h: the version of project() above, for every tool and file format.
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/rigcal/version.h @ONLY)
@@ -38,6 +39,7 @@ endif()
 if(RIGCAL_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+rigcal_check_include_boundaries()
 
 # Install rules for what is not a target (udev, systemd, sysctl, docs) and the Debian package.
 include(RigcalPackage)

@@ -17,6 +17,7 @@ target_link_libraries(rigcal_acquire
   PUBLIC rigcal_calib_formats opencv_core
   PRIVATE PkgConfig::ARAVIS opencv_imgcodecs opencv_imgproc Threads::Threads spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire)
+rigcal_declare_component(rigcal_acquire)
 add_library(rigcal::acquire ALIAS rigcal_acquire)
 
 # rigcal-doctor's rules (pure functions over plain facts) and the collectors that read libusb,
@@ -34,6 +35,7 @@ target_link_libraries(rigcal_acquire_doctor
   PUBLIC rigcal_calib_formats nlohmann_json::nlohmann_json
   PRIVATE rigcal_acquire PkgConfig::ARAVIS PkgConfig::LIBUSB spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_doctor)
+rigcal_declare_component(rigcal_acquire_doctor)
 
 # The control protocol and its socket server (no camera code: unit-testable alone).
 add_library(rigcal_acquire_control STATIC
@@ -42,6 +44,7 @@ add_library(rigcal_acquire_control STATIC
 target_include_directories(rigcal_acquire_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json)
 rigcal_target_defaults(rigcal_acquire_control)
+rigcal_declare_component(rigcal_acquire_control)
 
 # The daemon's core: cameras + session + control server + preview/detection pump.
 # The live guidance (the live estimate after every set) and auto-capture ride along.
@@ -52,6 +55,7 @@ target_link_libraries(rigcal_acquire_daemon
     TBB::tbb
   PRIVATE rigcal_acquire_doctor PkgConfig::ARAVIS opencv_imgproc Threads::Threads spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_daemon)
+rigcal_declare_component(rigcal_acquire_daemon)
 
 # The daemon under systemd: READY=1 and WATCHDOG=1 pings while it makes progress (sd_notify).
 add_library(rigcal_acquire_service STATIC src/service_notify.cc)
@@ -59,17 +63,21 @@ target_link_libraries(rigcal_acquire_service
   PUBLIC rigcal_acquire_daemon
   PRIVATE rigcal_acquire_control PkgConfig::LIBSYSTEMD nlohmann_json::nlohmann_json spdlog::spdlog)
 rigcal_target_defaults(rigcal_acquire_service)
+rigcal_declare_component(rigcal_acquire_service)
 
 add_executable(rigcal-acquire tools/rigcal_acquire.cc)
 target_link_libraries(rigcal-acquire PRIVATE rigcal_acquire_service rigcal_acquire_daemon rigcal_acquire_doctor
   rigcal_version CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-acquire)
+rigcal_declare_component(rigcal-acquire)
 
 add_executable(rigcal-doctor tools/rigcal_doctor.cc)
 target_link_libraries(rigcal-doctor PRIVATE rigcal_acquire_doctor rigcal_version CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(rigcal-doctor)
+rigcal_declare_component(rigcal-doctor)
 
 add_executable(rigcal-ctl tools/rigcal_ctl.cc)
 target_link_libraries(rigcal-ctl PRIVATE rigcal_acquire_control rigcal_calib_formats rigcal_version CLI11::CLI11)
 rigcal_target_defaults(rigcal-ctl)
+rigcal_declare_component(rigcal-ctl)
 install(TARGETS rigcal-acquire rigcal-ctl rigcal-doctor RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

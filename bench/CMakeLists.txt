@@ -2,8 +2,8 @@
 # the figures they print are the ones quoted in docs/ and the issue notes.
 foreach(bench refractive_projection_bench rig_calibration_bench)
   add_executable(${bench} ${bench}.cc)
-  target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
-  target_link_libraries(${bench} PRIVATE rigcal_calib_core benchmark::benchmark)
+  target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(${bench} PRIVATE rigcal_calib_solve benchmark::benchmark)
   rigcal_target_defaults(${bench})
 endforeach()
 
@@ -12,18 +12,18 @@ target_link_libraries(board_renderer_bench PRIVATE rigcal_calib_sim benchmark::b
 rigcal_target_defaults(board_renderer_bench)
 
 add_executable(acquisition_bench acquisition_bench.cc)
-target_include_directories(acquisition_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/acquire)
+target_include_directories(acquisition_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(acquisition_bench PRIVATE rigcal::acquire PkgConfig::ARAVIS opencv_imgproc opencv_imgcodecs CLI11::CLI11)
 rigcal_target_defaults(acquisition_bench)
 
-add_executable(board_detector_bench board_detector_bench.cc ${PROJECT_SOURCE_DIR}/tests/calib/checkerboard_render.cc)
-target_include_directories(board_detector_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
+add_executable(board_detector_bench board_detector_bench.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc)
+target_include_directories(board_detector_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(board_detector_bench PRIVATE rigcal_calib_detect rigcal_calib_sim benchmark::benchmark)
 rigcal_target_defaults(board_detector_bench)
 
 # rigcal-acquire through rigcal-ctl: trigger-to-committed, preview latency, memory (issue 7).
 add_executable(acquisition_daemon_bench acquisition_daemon_bench.cc)
-target_include_directories(acquisition_daemon_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/acquire)
+target_include_directories(acquisition_daemon_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(acquisition_daemon_bench PRIVATE rigcal_acquire_daemon rigcal_calib_formats nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs CLI11::CLI11)
 target_compile_definitions(acquisition_daemon_bench PRIVATE
   RIGCAL_ACQUIRE_BIN="$<TARGET_FILE:rigcal-acquire>" RIGCAL_CTL_BIN="$<TARGET_FILE:rigcal-ctl>")
@@ -38,7 +38,7 @@ rigcal_target_defaults(rigcal_run_bench)
 
 # The live estimate's update and the next-pose suggestion on the paper rig, one core (issue 18).
 add_executable(live_estimate_bench live_estimate_bench.cc)
-target_include_directories(live_estimate_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
+target_include_directories(live_estimate_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(live_estimate_bench PRIVATE rigcal_calib_guidance CLI11::CLI11)
 target_compile_definitions(live_estimate_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rigcal_target_defaults(live_estimate_bench)
@@ -46,7 +46,7 @@ rigcal_target_defaults(live_estimate_bench)
 # The simulated operator through the daemon: sets to the targets, suggested against random poses,
 # and capture-to-guidance latency (issue 18).
 add_executable(operator_guidance_bench operator_guidance_bench.cc)
-target_include_directories(operator_guidance_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/acquire)
+target_include_directories(operator_guidance_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(operator_guidance_bench PRIVATE rigcal_acquire_daemon rigcal_calib_sim nlohmann_json::nlohmann_json
   opencv_imgcodecs CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(operator_guidance_bench)

@@ -17,10 +17,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "gv_emulator.h"
+#include "support/gv_emulator.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
-#include "test_rig.h"
+#include "support/test_rig.h"
 
 namespace fs = std::filesystem;
 using namespace rigcal;

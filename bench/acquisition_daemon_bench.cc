@@ -18,10 +18,10 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "daemon_process.h"
-#include "drawn_board.h"
-#include "in_process_daemon.h"
-#include "rigcal/calib/rig_config.h"
+#include "support/daemon_process.h"
+#include "support/drawn_board.h"
+#include "support/in_process_daemon.h"
+#include "rigcal/calib/formats/rig_config.h"
 
 namespace {
 

@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "checkerboard_render.h"
-#include "corpus_case_image.h"
-#include "rigcal/calib/board_detector.h"
-#include "rigcal/calib/detection_corpus.h"
+#include "support/checkerboard_render.h"
+#include "support/corpus_case_image.h"
+#include "rigcal/calib/detect/board_detector.h"
+#include "rigcal/calib/sim/detection_corpus.h"
 
 namespace {
 

@@ -8,9 +8,9 @@
 
 #include <string>
 
-#include "rigcal/calib/board_pose_sampler.h"
-#include "rigcal/calib/board_renderer.h"
-#include "rigcal/calib/rig_generator.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
+#include "rigcal/calib/sim/board_renderer.h"
+#include "rigcal/calib/sim/rig_generator.h"
 
 namespace {
 

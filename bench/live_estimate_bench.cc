@@ -20,8 +20,8 @@
 #include <chrono>
 #include <cstdio>
 
-#include "live_set_simulation.h"
-#include "rigcal/calib/live_estimate.h"
+#include "support/live_set_simulation.h"
+#include "rigcal/calib/guidance/live_estimate.h"
 
 namespace {
 

@@ -6,8 +6,8 @@
 #include <random>
 #include <vector>
 
-#include "rigcal/calib/refractive_projection.h"
-#include "synthetic_rig.h"
+#include "rigcal/calib/geometry/refractive_projection.h"
+#include "support/synthetic_rig.h"
 
 namespace {
 

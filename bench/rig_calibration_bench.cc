@@ -11,10 +11,10 @@
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
-#include "rigcal/calib/intrinsics_initialization.h"
-#include "rigcal/calib/rig_calibration.h"
-#include "rigcal/calib/rig_initialization.h"
-#include "synthetic_rig.h"
+#include "rigcal/calib/solve/intrinsics_initialization.h"
+#include "rigcal/calib/solve/rig_calibration.h"
+#include "rigcal/calib/solve/rig_initialization.h"
+#include "support/synthetic_rig.h"
 
 namespace {
 

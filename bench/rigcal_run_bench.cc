@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "rigcal/calib/calibration_pipeline.h"
-#include "rigcal/calib/session.h"
-#include "rigcal/calib/sim_session.h"
+#include "rigcal/calib/pipeline/calibration_pipeline.h"
+#include "rigcal/calib/formats/session.h"
+#include "rigcal/calib/sim/sim_session.h"
 
 namespace {
 

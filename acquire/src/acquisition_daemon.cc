@@ -21,9 +21,9 @@
 #include "rigcal/acquire/aravis_camera.h"
 #include "rigcal/acquire/live_guidance.h"
 #include "rigcal/acquire/pixel_format.h"
-#include "rigcal/calib/atomic_file.h"
-#include "rigcal/calib/format_error.h"
-#include "rigcal/calib/rig_detector_options.h"
+#include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/detect/rig_detector_options.h"
 
 namespace rigcal {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "rigcal/calib/fixed_decimals.h"
+#include "rigcal/calib/formats/fixed_decimals.h"
 
 namespace rigcal {
 

@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "rigcal/acquire/pixel_format.h"
-#include "rigcal/calib/session.h"
+#include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
 

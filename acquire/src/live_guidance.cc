@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <set>
 
-#include "rigcal/calib/fixed_decimals.h"
-#include "rigcal/calib/session_detections.h"
+#include "rigcal/calib/formats/fixed_decimals.h"
+#include "rigcal/calib/detect/session_detections.h"
 
 namespace rigcal {
 

@@ -18,7 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/control_protocol.h"
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/version.h"
 
 namespace {

@@ -9,7 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "rigcal/acquire/doctor.h"
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/version.h"
 
 int main(int argc, char** argv) {

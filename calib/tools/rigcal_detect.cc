@@ -18,12 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "rigcal/calib/board_detector.h"
-#include "rigcal/calib/corner_cache.h"
-#include "rigcal/calib/corners_vnl.h"
-#include "rigcal/calib/format_error.h"
-#include "rigcal/calib/rig_detector_options.h"
-#include "rigcal/calib/session_detections.h"
+#include "rigcal/calib/detect/board_detector.h"
+#include "rigcal/calib/detect/corner_cache.h"
+#include "rigcal/calib/detect/corners_vnl.h"
+#include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/detect/rig_detector_options.h"
+#include "rigcal/calib/detect/session_detections.h"
 #include "rigcal/version.h"
 
 namespace {

@@ -9,10 +9,10 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "rigcal/calib/calibration_comparison.h"
-#include "rigcal/calib/calibration_pipeline.h"
-#include "rigcal/calib/format_error.h"
-#include "rigcal/calib/pose.h"
+#include "rigcal/calib/pipeline/calibration_comparison.h"
+#include "rigcal/calib/pipeline/calibration_pipeline.h"
+#include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/geometry/pose.h"
 #include "rigcal/version.h"
 
 namespace {

@@ -8,11 +8,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "rigcal/calib/atomic_file.h"
-#include "rigcal/calib/experiment.h"
-#include "rigcal/calib/format_error.h"
-#include "rigcal/calib/sim_scenario.h"
-#include "rigcal/calib/sim_session.h"
+#include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/experiment/experiment.h"
+#include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/sim/sim_scenario.h"
+#include "rigcal/calib/sim/sim_session.h"
 #include "rigcal/version.h"
 
 namespace {

@@ -15,14 +15,14 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "daemon_process.h"
-#include "drawn_board.h"
-#include "gv_emulator.h"
+#include "support/daemon_process.h"
+#include "support/drawn_board.h"
+#include "support/gv_emulator.h"
 #include "rigcal/acquire/control_protocol.h"
-#include "rigcal/calib/calibration_file.h"
-#include "rigcal/calib/rig_config.h"
-#include "rigcal/calib/session.h"
-#include "test_rig.h"
+#include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/formats/session.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

@@ -4,7 +4,7 @@
 #include "rigcal/acquire/action_command.h"
 
 #include "rigcal/acquire/rig_capture.h"
-#include "test_rig.h"
+#include "support/test_rig.h"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>

@@ -7,11 +7,11 @@
 
 #include <fstream>
 
-#include "gv_emulator.h"
+#include "support/gv_emulator.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
-#include "rigcal/calib/session.h"
-#include "test_rig.h"
+#include "rigcal/calib/formats/session.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

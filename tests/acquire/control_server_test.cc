@@ -17,9 +17,9 @@
 #include <mutex>
 #include <thread>
 
-#include "daemon_process.h"
+#include "support/daemon_process.h"
 #include "rigcal/acquire/control_protocol.h"
-#include "test_rig.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

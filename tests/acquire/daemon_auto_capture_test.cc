@@ -14,9 +14,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "simulated_operator.h"
-#include "rigcal/calib/board_pose_sampler.h"
-#include "rigcal/calib/session.h"
+#include "support/simulated_operator.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
+#include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
 namespace {

@@ -13,9 +13,9 @@
 #include <thread>
 #include <vector>
 
-#include "daemon_process.h"
-#include "in_process_daemon.h"
-#include "stuck_reconnect.h"
+#include "support/daemon_process.h"
+#include "support/in_process_daemon.h"
+#include "support/stuck_reconnect.h"
 
 namespace rigcal {
 namespace {

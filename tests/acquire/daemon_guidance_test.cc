@@ -1,15 +1,15 @@
 // The daemon's live guidance (docs/daemon.md, "Live guidance"), in-process over fake cameras that
 // show the simulator's frames of a glass board: a guidance event after every committed set, G in
 // status, the suggestion published after the figures, deleted sets removed, the sets already in
-// the session used after a restart; and the simulated operator (tests/acquire/simulated_operator.h)
+// the session used after a restart; and the simulated operator (tests/support/simulated_operator.h)
 // reaching the rig file's targets in fewer sets with the suggestions than with random poses.
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-#include "simulated_operator.h"
-#include "rigcal/calib/board_pose_sampler.h"
+#include "support/simulated_operator.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
 
 namespace rigcal {
 namespace {

@@ -18,10 +18,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "daemon_process.h"
-#include "heap_bytes.h"
-#include "in_process_daemon.h"
-#include "rigcal/calib/session.h"
+#include "support/daemon_process.h"
+#include "support/heap_bytes.h"
+#include "support/in_process_daemon.h"
+#include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
 namespace {

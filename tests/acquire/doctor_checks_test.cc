@@ -20,7 +20,7 @@
 #include "rigcal/acquire/host_probe.h"
 #include "rigcal/acquire/network_probe.h"
 #include "rigcal/acquire/usb_probe.h"
-#include "test_rig.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

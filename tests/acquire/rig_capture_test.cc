@@ -9,9 +9,9 @@
 
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/acquire/session_store.h"
-#include "rigcal/calib/session.h"
-#include "stuck_reconnect.h"
-#include "test_rig.h"
+#include "rigcal/calib/formats/session.h"
+#include "support/stuck_reconnect.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "test_rig.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

@@ -24,11 +24,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "daemon_process.h"
-#include "third_party_threads.h"
+#include "support/daemon_process.h"
+#include "support/third_party_threads.h"
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/acquire/service_notify.h"
-#include "test_rig.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

@@ -10,9 +10,9 @@
 #include <random>
 #include <thread>
 
-#include "rigcal/calib/session.h"
-#include "rigcal/calib/session_writer.h"
-#include "test_rig.h"
+#include "rigcal/calib/formats/session.h"
+#include "rigcal/calib/formats/session_writer.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

@@ -11,8 +11,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "rigcal/calib/session.h"
-#include "test_rig.h"
+#include "rigcal/calib/formats/session.h"
+#include "support/test_rig.h"
 
 namespace rigcal {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <string>
 
-#include "heap_bytes.h"
+#include "support/heap_bytes.h"
 
 namespace rigcal {
 namespace {

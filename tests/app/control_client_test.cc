@@ -2,7 +2,7 @@
 // out of order, events routed to the handler, the on-connect subscription re-sent after the
 // "daemon" restarts, and requests failing (not hanging) while it is away.
 
-#include "control_client.h"
+#include "rigcal/app/control_client.h"
 
 #include <gtest/gtest.h>
 #include <sys/socket.h>

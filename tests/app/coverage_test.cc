@@ -1,7 +1,7 @@
 // Coverage and readiness from hand-made set analyses whose corner positions put a known number
 // of corners into known heat-map cells.
 
-#include "coverage.h"
+#include "rigcal/app/coverage.h"
 
 #include <gtest/gtest.h>
 

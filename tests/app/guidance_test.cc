@@ -2,7 +2,7 @@
 // shapes parse member for member, nulls mean "not estimated" / "no target", and every malformed
 // value is refused with the member named instead of crashing or being half-read.
 
-#include "guidance.h"
+#include "rigcal/app/guidance.h"
 
 #include <gtest/gtest.h>
 

@@ -1,11 +1,11 @@
 // Preview events as docs/protocol.md defines them: base64 pixels, detection with corners in id
 // order, malformed events rejected with the member named.
 
-#include "preview_feed.h"
+#include "rigcal/app/preview_feed.h"
 
 #include <gtest/gtest.h>
 
-#include "base64.h"
+#include "rigcal/app/base64.h"
 
 namespace {
 

@@ -1,5 +1,5 @@
 // The results panel's residual summary against figures worked out by hand from the samples.
-#include "residuals.h"
+#include "rigcal/app/residuals.h"
 
 #include <gtest/gtest.h>
 

@@ -25,10 +25,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "control_client.h"
-#include "daemon_state.h"
-#include "guidance.h"
-#include "rigcal/calib/session.h"
+#include "rigcal/app/control_client.h"
+#include "rigcal/app/daemon_state.h"
+#include "rigcal/app/guidance.h"
+#include "rigcal/calib/formats/session.h"
 
 extern char** environ;
 

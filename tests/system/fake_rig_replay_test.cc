@@ -14,10 +14,10 @@
 #include <fstream>
 #include <thread>
 
-#include "rigcal/calib/calibration_comparison.h"
-#include "rigcal/calib/calibration_file.h"
-#include "rigcal/calib/rig_config.h"
-#include "rigcal/calib/session.h"
+#include "rigcal/calib/pipeline/calibration_comparison.h"
+#include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/formats/session.h"
 
 extern char** environ;
 

@@ -37,8 +37,8 @@
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
 #include "rigcal/acquire/set_index.h"
-#include "rigcal/calib/board_detector.h"
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/detect/board_detector.h"
+#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 

@@ -19,8 +19,8 @@
 
 #include <Eigen/Core>
 
-#include "rigcal/calib/rig_calibration.h"
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/solve/rig_calibration.h"
+#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 

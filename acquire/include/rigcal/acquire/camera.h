@@ -11,7 +11,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 

@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/doctor_checks.h"
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 

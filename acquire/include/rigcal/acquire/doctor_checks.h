@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 

@@ -25,8 +25,8 @@
 #include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/auto_capture.h"
-#include "rigcal/calib/live_estimate.h"
-#include "rigcal/calib/rig_config.h"
+#include "rigcal/calib/guidance/live_estimate.h"
+#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 

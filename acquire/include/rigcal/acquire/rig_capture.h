@@ -20,8 +20,8 @@
 #include "rigcal/acquire/action_command.h"
 #include "rigcal/acquire/camera.h"
 #include "rigcal/acquire/frame_sync.h"
-#include "rigcal/calib/rig_config.h"
-#include "rigcal/calib/session.h"
+#include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
 

@@ -11,7 +11,7 @@
 
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_lock.h"
-#include "rigcal/calib/session_writer.h"
+#include "rigcal/calib/formats/session_writer.h"
 
 namespace rigcal {
 

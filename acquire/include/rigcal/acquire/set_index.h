@@ -17,7 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "rigcal/calib/session.h"
+#include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
 

@@ -1,0 +1,94 @@
+#pragma once
+// calibration.yaml: what rigcal-run writes and the simulator's truth.yaml (docs/formats.md).
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "rigcal/calib/formats/rig_config.h"
+
+namespace rigcal {
+
+struct Estimate {
+  double value = 0;
+  double sigma = 0;  // 1 sigma from the covariance; 0 when not estimated
+  bool estimated = false;
+};
+
+struct ResidualStats {
+  double rms_px = 0;
+  double mean_px = 0;  // eq. (15) over the residual norms
+  double std_px = 0;   // eq. (16)
+  int count = 0;
+  int outliers = 0;
+};
+
+// 1 sigma of each camera parameter; zero for what was held fixed.
+struct CameraSigma {
+  std::array<double, 10> intrinsics{};  // fx, fy, cx, cy, skew, k1, k2, p1, p2, k3
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();  // of the angle-axis vector
+  Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();
+};
+
+struct CameraCalibration {
+  std::string name;
+  Side side = Side::kFront;
+  int width = 0;
+  int height = 0;
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  std::array<double, 5> dist{};  // k1, k2, p1, p2, k3
+  // X_camera = R X_master + t_mm
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();
+  CameraSigma sigma;
+  ResidualStats residuals;
+  double intrinsic_rms_px = 0;  // of the Zhang calibration that gave K and dist
+};
+
+struct SetResult {
+  int id = 0;
+  // X_master = board_R X_board + board_t_mm
+  Eigen::Matrix3d board_R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d board_t_mm = Eigen::Vector3d::Zero();
+  double rms_px = 0;
+  int count = 0;
+};
+
+struct Correlation {
+  std::string a;
+  std::string b;
+  double value = 0;
+};
+
+struct CalibrationInputs {
+  std::string session;
+  std::vector<int> set_ids;
+  std::string session_yaml_sha256;
+  std::string rigcal_version;
+  // The calibration.yaml whose intrinsics were used (rigcal-run --intrinsics); empty when they were
+  // calibrated from the session's intrinsic sets. Intrinsics from a file are taken as exact (unless
+  // refined in the solve), Zhang's are carried into every sigma.
+  std::string intrinsics_file;
+  // The corners.vnl the detections were taken from (rigcal-run --corners); empty when rigcal
+  // detected them.
+  std::string corners_file;
+};
+
+struct CalibrationResult {
+  std::string master;
+  Estimate thickness_mm;
+  Estimate refractive_index;
+  std::vector<CameraCalibration> cameras;
+  ResidualStats residuals;
+  std::vector<SetResult> sets;
+  std::vector<Correlation> correlations;  // the largest, |value| descending
+  CalibrationInputs inputs;
+};
+
+std::string calibration_to_yaml(const CalibrationResult& result);
+CalibrationResult parse_calibration(const std::string& yaml_text, const std::string& source_name);
+CalibrationResult load_calibration(const std::string& path);
+void save_calibration(const std::string& path, const CalibrationResult& result);  // atomic
+
+}  // namespace rigcal

@@ -1,0 +1,372 @@
+#include "rigcal/calib/formats/calibration_file.h"
+
+
+#include <Eigen/LU>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <system_error>
+
+#include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/formats/format_error.h"
+#include "yaml_io.h"
+
+namespace rigcal {
+
+namespace {
+
+using yaml_io::Map;
+using yaml_io::Value;
+
+constexpr const char* kSigmaNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+
+// A spread or count-derived statistic: >= 0, or .nan when there was nothing to measure.
+double statistic(const Value& v) {
+  const double x = v.number_or_nonfinite();
+  if (!(std::isnan(x) || x >= 0)) v.fail("must be >= 0 (or .nan)");
+  return x;
+}
+
+Eigen::Vector3d vector3(const Value& v) {
+  const std::vector<double> x = v.numbers(3, "a list of 3 numbers [x, y, z]");
+  return {x[0], x[1], x[2]};
+}
+
+Eigen::Vector3d sigma3(const Value& v) {
+  const std::vector<Value> items = v.sequence_of_size(3, "a list of 3 numbers [x, y, z]");
+  return {statistic(items[0]), statistic(items[1]), statistic(items[2])};
+}
+
+Eigen::Matrix3d matrix3(const Value& v) {
+  Eigen::Matrix3d m;
+  const std::vector<Value> rows =
+      v.sequence_of_size(3, "a 3x3 matrix as 3 rows [[a, b, c], [d, e, f], [g, h, i]]");
+  for (int r = 0; r < 3; ++r) {
+    const std::vector<double> row = rows[static_cast<std::size_t>(r)].numbers(3, "a row of 3 numbers");
+    for (int c = 0; c < 3; ++c) m(r, c) = row[static_cast<std::size_t>(c)];
+  }
+  return m;
+}
+
+Eigen::Matrix3d rotation(const Value& v) {
+  const Eigen::Matrix3d R = matrix3(v);
+  // Written rotations are exact to the last bit; 1e-6 admits hand-edited files with 7 digits.
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      R.determinant() <= 0) {
+    v.fail("must be a rotation matrix (orthonormal, determinant +1)");
+  }
+  return R;
+}
+
+Estimate parse_estimate(const Value& v) {
+  const Map m = v.map({"value", "sigma", "estimated"});
+  Estimate e;
+  e.value = m.required("value").number();
+  if (auto x = m.optional("sigma")) e.sigma = statistic(*x);
+  if (auto x = m.optional("estimated")) e.estimated = x->boolean();
+  return e;
+}
+
+ResidualStats parse_residuals(const Value& v) {
+  const Map m = v.map({"rms_px", "mean_px", "std_px", "count", "outliers"});
+  ResidualStats r;
+  if (auto x = m.optional("rms_px")) r.rms_px = statistic(*x);
+  if (auto x = m.optional("mean_px")) r.mean_px = statistic(*x);
+  if (auto x = m.optional("std_px")) r.std_px = statistic(*x);
+  if (auto x = m.optional("count")) r.count = x->integer_at_least(0);
+  if (auto x = m.optional("outliers")) r.outliers = x->integer_at_least(0);
+  return r;
+}
+
+std::string camera_name(const Value& v) {
+  const std::string s = v.string();
+  bool ok = !s.empty();
+  for (char c : s) ok = ok && ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-');
+  if (!ok) v.fail("must match [a-z0-9_-]+");
+  return s;
+}
+
+CameraCalibration parse_camera(const Value& v, std::optional<Value>* name) {
+  const Map m = v.map(
+      {"name", "side", "image_size", "K", "dist", "R", "t_mm", "sigma", "residuals", "intrinsic_rms_px"});
+  CameraCalibration c;
+  name->emplace(m.required("name"));
+  c.name = camera_name(**name);
+  const Value side = m.required("side");
+  const std::string s = side.string();
+  if (s == "front") {
+    c.side = Side::kFront;
+  } else if (s == "back") {
+    c.side = Side::kBack;
+  } else {
+    side.fail("must be one of front|back");
+  }
+  const std::vector<Value> size = m.required("image_size").sequence_of_size(2, "[width, height]");
+  c.width = size[0].integer_in(1, 65535);
+  c.height = size[1].integer_in(1, 65535);
+  const Value K = m.required("K");
+  c.K = matrix3(K);
+  if (!(c.K(2, 0) == 0 && c.K(2, 1) == 0 && c.K(2, 2) == 1 && c.K(1, 0) == 0)) {
+    K.fail("must be [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]");
+  }
+  if (!(c.K(0, 0) > 0 && c.K(1, 1) > 0)) K.fail("must have fx > 0 and fy > 0");
+  const std::vector<double> dist = m.required("dist").numbers(5, "[k1, k2, p1, p2, k3]");
+  for (std::size_t i = 0; i < 5; ++i) c.dist[i] = dist[i];
+  c.R = rotation(m.required("R"));
+  c.t_mm = vector3(m.required("t_mm"));
+  if (auto x = m.optional("sigma")) {
+    const Map sm =
+        x->map({"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3", "rotation_deg", "t_mm"});
+    for (std::size_t i = 0; i < 10; ++i) {
+      if (auto y = sm.optional(kSigmaNames[i])) c.sigma.intrinsics[i] = statistic(*y);
+    }
+    if (auto y = sm.optional("rotation_deg")) c.sigma.rotation_deg = sigma3(*y);
+    if (auto y = sm.optional("t_mm")) c.sigma.t_mm = sigma3(*y);
+  }
+  if (auto x = m.optional("residuals")) c.residuals = parse_residuals(*x);
+  if (auto x = m.optional("intrinsic_rms_px")) c.intrinsic_rms_px = statistic(*x);
+  return c;
+}
+
+SetResult parse_set(const Value& v) {
+  const Map m = v.map({"id", "board_R", "board_t_mm", "rms_px", "count"});
+  SetResult s;
+  s.id = m.required("id").integer_in(0, 999999);
+  s.board_R = rotation(m.required("board_R"));
+  s.board_t_mm = vector3(m.required("board_t_mm"));
+  if (auto x = m.optional("rms_px")) s.rms_px = statistic(*x);
+  if (auto x = m.optional("count")) s.count = x->integer_at_least(0);
+  return s;
+}
+
+Correlation parse_correlation(const Value& v) {
+  const Map m = v.map({"a", "b", "value"});
+  Correlation c;
+  c.a = m.required("a").string();
+  c.b = m.required("b").string();
+  const Value value = m.required("value");
+  // .nan: a parameter with zero variance. Rounding may put a perfect correlation a few ulps beyond 1.
+  c.value = value.number_or_nonfinite();
+  if (!(std::isnan(c.value) || std::abs(c.value) <= 1 + 1e-9)) value.fail("must be in [-1, 1] (or .nan)");
+  return c;
+}
+
+CalibrationInputs parse_inputs(const Value& v) {
+  const Map m = v.map({"session", "set_ids", "session_yaml_sha256", "rigcal_version", "intrinsics_file", "corners_file"});
+  CalibrationInputs in;
+  if (auto x = m.optional("session")) in.session = x->string();
+  if (auto x = m.optional("set_ids")) {
+    for (const Value& id : x->sequence()) in.set_ids.push_back(id.integer_in(0, 999999));
+  }
+  if (auto x = m.optional("session_yaml_sha256")) {
+    in.session_yaml_sha256 = x->string();
+    const std::string& h = in.session_yaml_sha256;
+    bool ok = h.empty() || h.size() == 64;
+    for (char c : h) ok = ok && ((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'));
+    if (!ok) x->fail("must be 64 lower-case hex digits (or empty)");
+  }
+  if (auto x = m.optional("rigcal_version")) in.rigcal_version = x->string();
+  if (auto x = m.optional("intrinsics_file")) in.intrinsics_file = x->string();
+  if (auto x = m.optional("corners_file")) in.corners_file = x->string();
+  return in;
+}
+
+void emit_matrix(YAML::Emitter& out, const Eigen::Matrix3d& m) {
+  out << YAML::Flow << YAML::BeginSeq;
+  for (int r = 0; r < 3; ++r) {
+    const double row[3] = {m(r, 0), m(r, 1), m(r, 2)};
+    yaml_io::emit_doubles_flow(out, row, 3);
+  }
+  out << YAML::EndSeq;
+}
+
+void emit_vector(YAML::Emitter& out, const Eigen::Vector3d& v) {
+  yaml_io::emit_doubles_flow(out, v.data(), 3);
+}
+
+void emit_estimate(YAML::Emitter& out, const Estimate& e) {
+  using namespace yaml_io;
+  out << YAML::Flow << YAML::BeginMap;
+  emit_key(out, "value");
+  emit_double(out, e.value);
+  emit_key(out, "sigma");
+  emit_double(out, e.sigma);
+  emit_key(out, "estimated");
+  out << e.estimated;
+  out << YAML::EndMap;
+}
+
+void emit_residuals(YAML::Emitter& out, const ResidualStats& r) {
+  using namespace yaml_io;
+  out << YAML::Flow << YAML::BeginMap;
+  emit_key(out, "rms_px");
+  emit_double(out, r.rms_px);
+  emit_key(out, "mean_px");
+  emit_double(out, r.mean_px);
+  emit_key(out, "std_px");
+  emit_double(out, r.std_px);
+  emit_key(out, "count");
+  out << r.count;
+  emit_key(out, "outliers");
+  out << r.outliers;
+  out << YAML::EndMap;
+}
+
+}  // namespace
+
+std::string calibration_to_yaml(const CalibrationResult& result) {
+  using namespace yaml_io;
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  emit_key(out, "master");
+  emit_string(out, result.master);
+  emit_key(out, "glass");
+  out << YAML::BeginMap;
+  emit_key(out, "thickness_mm");
+  emit_estimate(out, result.thickness_mm);
+  emit_key(out, "refractive_index");
+  emit_estimate(out, result.refractive_index);
+  out << YAML::EndMap;
+
+  emit_key(out, "cameras");
+  out << YAML::BeginSeq;
+  for (const CameraCalibration& c : result.cameras) {
+    out << YAML::BeginMap;
+    emit_key(out, "name");
+    emit_string(out, c.name);
+    emit_key(out, "side");
+    out << to_string(c.side);
+    emit_key(out, "image_size");
+    out << YAML::Flow << YAML::BeginSeq << c.width << c.height << YAML::EndSeq;
+    emit_key(out, "K");
+    emit_matrix(out, c.K);
+    emit_key(out, "dist");
+    emit_doubles_flow(out, c.dist.data(), c.dist.size());
+    emit_key(out, "R");
+    emit_matrix(out, c.R);
+    emit_key(out, "t_mm");
+    emit_vector(out, c.t_mm);
+    emit_key(out, "sigma");
+    out << YAML::BeginMap;
+    for (std::size_t i = 0; i < 10; ++i) {
+      emit_key(out, kSigmaNames[i]);
+      emit_double(out, c.sigma.intrinsics[i]);
+    }
+    emit_key(out, "rotation_deg");
+    emit_vector(out, c.sigma.rotation_deg);
+    emit_key(out, "t_mm");
+    emit_vector(out, c.sigma.t_mm);
+    out << YAML::EndMap;
+    emit_key(out, "residuals");
+    emit_residuals(out, c.residuals);
+    emit_key(out, "intrinsic_rms_px");
+    emit_double(out, c.intrinsic_rms_px);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+
+  emit_key(out, "residuals");
+  emit_residuals(out, result.residuals);
+
+  emit_key(out, "sets");
+  out << YAML::BeginSeq;
+  for (const SetResult& s : result.sets) {
+    out << YAML::BeginMap;
+    emit_key(out, "id");
+    out << s.id;
+    emit_key(out, "board_R");
+    emit_matrix(out, s.board_R);
+    emit_key(out, "board_t_mm");
+    emit_vector(out, s.board_t_mm);
+    emit_key(out, "rms_px");
+    emit_double(out, s.rms_px);
+    emit_key(out, "count");
+    out << s.count;
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+
+  emit_key(out, "correlations");
+  out << YAML::BeginSeq;
+  for (const Correlation& c : result.correlations) {
+    out << YAML::Flow << YAML::BeginMap;
+    emit_key(out, "a");
+    emit_string(out, c.a);
+    emit_key(out, "b");
+    emit_string(out, c.b);
+    emit_key(out, "value");
+    emit_double(out, c.value);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+
+  emit_key(out, "inputs");
+  out << YAML::BeginMap;
+  emit_key(out, "session");
+  emit_string(out, result.inputs.session);
+  emit_key(out, "set_ids");
+  out << YAML::Flow << YAML::BeginSeq;
+  for (int id : result.inputs.set_ids) out << id;
+  out << YAML::EndSeq;
+  emit_key(out, "session_yaml_sha256");
+  emit_string(out, result.inputs.session_yaml_sha256);
+  emit_key(out, "rigcal_version");
+  emit_string(out, result.inputs.rigcal_version);
+  emit_key(out, "intrinsics_file");
+  emit_string(out, result.inputs.intrinsics_file);
+  emit_key(out, "corners_file");
+  emit_string(out, result.inputs.corners_file);
+  out << YAML::EndMap;
+  out << YAML::EndMap;
+  return finish(out);
+}
+
+CalibrationResult parse_calibration(const std::string& yaml_text, const std::string& source_name) {
+  const Value doc = yaml_io::parse_document(yaml_text, source_name);
+  const Map top = doc.map({"master", "glass", "cameras", "residuals", "sets", "correlations", "inputs"});
+  CalibrationResult r;
+  const Value master = top.required("master");
+  r.master = camera_name(master);
+  const Map glass = top.required("glass").map({"thickness_mm", "refractive_index"});
+  r.thickness_mm = parse_estimate(glass.required("thickness_mm"));
+  r.refractive_index = parse_estimate(glass.required("refractive_index"));
+
+  const Value cameras = top.required("cameras");
+  const std::vector<Value> items = cameras.sequence();
+  if (items.empty()) cameras.fail("must list at least one camera");
+  std::map<std::string, int> lines;
+  for (const Value& item : items) {
+    std::optional<Value> name;
+    r.cameras.push_back(parse_camera(item, &name));
+    const auto [it, inserted] = lines.emplace(r.cameras.back().name, name->line());
+    if (!inserted) name->fail("must be unique (first used on line " + std::to_string(it->second) + ")");
+  }
+  if (!lines.count(r.master)) master.fail("must be one of the cameras");
+
+  if (auto x = top.optional("residuals")) r.residuals = parse_residuals(*x);
+  if (auto x = top.optional("sets")) {
+    for (const Value& item : x->sequence()) r.sets.push_back(parse_set(item));
+  }
+  if (auto x = top.optional("correlations")) {
+    for (const Value& item : x->sequence()) r.correlations.push_back(parse_correlation(item));
+  }
+  if (auto x = top.optional("inputs")) r.inputs = parse_inputs(*x);
+  return r;
+}
+
+CalibrationResult load_calibration(const std::string& path) {
+  std::string text;
+  try {
+    text = read_file(path);
+  } catch (const std::system_error& e) {
+    throw FormatError(path, 0, "", "cannot read the calibration file: " + e.code().message());
+  }
+  return parse_calibration(text, path);
+}
+
+void save_calibration(const std::string& path, const CalibrationResult& result) {
+  write_file_atomically(path, calibration_to_yaml(result));
+}
+
+}  // namespace rigcal

@@ -1,0 +1,58 @@
+#include "rigcal/calib/pipeline/calibration_difference.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "rigcal/calib/geometry/pose.h"
+
+namespace rigcal {
+
+namespace {
+
+// Adds the components with a 1 sigma to the chi2.
+void add_chi2(const Eigen::Vector3d& diff, const Eigen::Vector3d& sigma, double* chi2, int* dof) {
+  for (int i = 0; i < 3; ++i) {
+    if (!(sigma(i) > 0)) continue;
+    *chi2 += (diff(i) / sigma(i)) * (diff(i) / sigma(i));
+    ++*dof;
+  }
+}
+
+}  // namespace
+
+CalibrationDifference calibration_difference(const CalibrationResult& a, const CalibrationResult& b) {
+  if (a.master != b.master) {
+    throw std::invalid_argument("the master cameras differ: " + a.master + " and " + b.master);
+  }
+  CalibrationDifference out;
+  for (const CameraCalibration& ca : a.cameras) {
+    const CameraCalibration* cb = nullptr;
+    for (const CameraCalibration& c : b.cameras) {
+      if (c.name == ca.name) cb = &c;
+    }
+    if (!cb) throw std::invalid_argument("camera " + ca.name + " is not in the other calibration");
+    CameraDifference d;
+    d.name = ca.name;
+    d.rotation_deg = (rotation_to_angle_axis(ca.R) - rotation_to_angle_axis(cb->R)) * 180 / M_PI;
+    d.rotation_sigma_deg = (ca.sigma.rotation_deg.array().square() + cb->sigma.rotation_deg.array().square()).sqrt();
+    d.t_mm = ca.t_mm - cb->t_mm;
+    d.t_sigma_mm = (ca.sigma.t_mm.array().square() + cb->sigma.t_mm.array().square()).sqrt();
+    d.angle_deg = rotation_distance_deg(ca.R, cb->R);
+    d.distance_mm = d.t_mm.norm();
+    d.centre_distance_mm = (ca.R.transpose() * ca.t_mm - cb->R.transpose() * cb->t_mm).norm();
+    add_chi2(d.rotation_deg, d.rotation_sigma_deg, &d.chi2, &d.dof);
+    add_chi2(d.t_mm, d.t_sigma_mm, &d.chi2, &d.dof);
+    out.chi2 += d.chi2;
+    out.dof += d.dof;
+    out.cameras.push_back(d);
+  }
+  out.index = a.refractive_index.value - b.refractive_index.value;
+  out.index_sigma = std::hypot(a.refractive_index.sigma, b.refractive_index.sigma);
+  if (out.index_sigma > 0) {
+    out.chi2 += (out.index / out.index_sigma) * (out.index / out.index_sigma);
+    ++out.dof;
+  }
+  return out;
+}
+
+}  // namespace rigcal

@@ -1,0 +1,181 @@
+#include "rigcal/calib/sim/sim_session.h"
+
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+
+#include "rigcal/calib/sim/board_pose_sampler.h"
+#include "rigcal/calib/sim/board_renderer.h"
+#include "rigcal/calib/sim/rig_generator.h"
+#include "rigcal/calib/sim/sim_scenario.h"
+#include "rigcal/calib/formats/session_writer.h"
+#include "rigcal/calib/sim/sim_random.h"
+
+namespace rigcal {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+SetRecord make_record(const RigConfig& rig, const PlannedSet& planned, const std::vector<bool>& seen, int index,
+                      bool bayer) {
+  SetRecord set;
+  set.kind = planned.kind;
+  if (planned.kind == SetKind::kIntrinsic) set.camera = rig.cameras[planned.camera].name;
+  set.created = now_iso8601();
+  for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
+    if (!seen[static_cast<std::size_t>(c)]) continue;
+    const CameraConfig& cam = rig.cameras[c];
+    FrameRecord f;
+    f.camera = cam.name;
+    f.file = cam.name + ".png";
+    f.serial = "sim-" + cam.name;
+    f.frame_id = static_cast<std::uint64_t>(index);
+    // A simulated trigger every 500 ms, all cameras exposing at once.
+    f.device_timestamp_ns = static_cast<std::int64_t>(index) * 500000000LL;
+    f.system_timestamp_ns = f.device_timestamp_ns;
+    f.exposure_us = cam.exposure_us;
+    f.gain = cam.gain_db;
+    f.pixel_format = bayer ? "BayerRG8" : "Mono8";
+    f.bayer_pattern = bayer ? "RGGB" : "";
+    set.frames.push_back(f);
+  }
+  return set;
+}
+
+}  // namespace
+
+std::vector<PlannedSet> plan_session(const SimRig& sim, int global_sets, int intrinsic_sets, std::uint64_t seed) {
+  std::vector<PlannedSet> plan;
+  SimRng global_rng(mix_seed(seed, 1));
+  for (const Pose& p : sample_global_board_poses(sim, global_sets, global_rng)) plan.push_back({SetKind::kGlobal, -1, p});
+  for (int c = 0; c < static_cast<int>(sim.cameras.size()); ++c) {
+    SimRng rng(mix_seed(seed, 100 + static_cast<std::uint64_t>(c)));
+    for (const Pose& p : sample_intrinsic_board_poses(sim, c, intrinsic_sets, rng))
+      plan.push_back({SetKind::kIntrinsic, c, p});
+  }
+  return plan;
+}
+
+CalibrationResult render_session(const SimSessionOptions& options) {
+  if (options.global_sets < 0 || options.intrinsic_sets < 0)
+    throw std::invalid_argument("the numbers of sets must not be negative");
+  if (options.global_sets + options.intrinsic_sets == 0) throw std::invalid_argument("nothing to render: no sets asked for");
+  if (options.out_dir.empty()) throw std::invalid_argument("no output session directory given");
+  {
+    std::error_code ec;
+    if (fs::exists(options.out_dir, ec) && !fs::is_empty(options.out_dir, ec))
+      throw std::invalid_argument("output " + options.out_dir + " exists and is not empty: choose a new session directory");
+  }
+  RigConfig rig = load_rig_config(options.rig_path);
+  SimScenario scenario;
+  if (options.scenario == "linear-array") {
+    if (options.intrinsic_sets != 0) throw std::invalid_argument("the linear-array scenario has no intrinsic sets");
+    if (!options.truth_in.empty()) throw std::invalid_argument("a scenario makes its own truth: no truth file with it");
+    LinearArrayOptions la;
+    la.positions = options.global_sets;
+    la.sparse_views = std::min(la.sparse_views, la.positions);
+    scenario = linear_array_scenario(rig, options.seed, la);
+  } else if (!options.scenario.empty()) {
+    throw std::invalid_argument("unknown scenario '" + options.scenario + "'");
+  }
+  const SimRig sim = !options.scenario.empty() ? scenario.rig
+                     : options.truth_in.empty() ? generate_sim_rig(rig, options.seed)
+                                                : sim_rig_from_truth(rig, load_calibration(options.truth_in));
+  const int ncam = static_cast<int>(sim.cameras.size());
+
+  BoardAppearance board = board_appearance(sim);
+  if (!std::isfinite(options.wedge_deg) || std::abs(options.wedge_deg) > 5)
+    throw std::invalid_argument("the glass wedge must be within +-5 deg");
+  board.wedge_deg = options.wedge_deg;
+  SensorOptions sensor;
+  sensor.read_noise_dn = options.noise_sigma;
+  sensor.blur_sigma_px = options.blur_sigma_px;
+  sensor.vignetting = options.vignetting;
+  sensor.bayer = options.bayer;
+
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  std::vector<int> ids;
+  std::vector<Pose> poses;
+  arena.execute([&] {
+    // Every pose is planned before anything is written: a rig that cannot be rendered leaves no
+    // session behind.
+    const std::vector<PlannedSet> plan = options.scenario.empty()
+                                             ? plan_session(sim, options.global_sets, options.intrinsic_sets, options.seed)
+                                             : scenario.sets;
+    // Which cameras record a frame of each set.
+    std::vector<std::vector<bool>> seen;
+    for (std::size_t k = 0; k < plan.size(); ++k) {
+      if (!options.scenario.empty()) {
+        seen.push_back(scenario.seen[k]);
+        continue;
+      }
+      std::vector<bool> s(static_cast<std::size_t>(ncam), plan[k].kind == SetKind::kGlobal);
+      if (plan[k].kind == SetKind::kIntrinsic) s[static_cast<std::size_t>(plan[k].camera)] = true;
+      seen.push_back(s);
+    }
+    std::vector<std::unique_ptr<PixelRays>> rays;
+    for (const SimCamera& cam : sim.cameras) {
+      try {
+        rays.push_back(std::make_unique<PixelRays>(cam.intrinsics));
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("camera " + cam.name + ": " + e.what());
+      }
+    }
+
+    for (CameraConfig& cam : rig.cameras) cam.pixel_format = options.bayer ? "BayerRG8" : "Mono8";
+    SessionInfo info;
+    info.rig = rig;
+    info.created = now_iso8601();
+    info.rigcal_version = rigcal_version();
+    info.host = "rigcal-sim";
+    SessionWriter writer(options.out_dir, info);
+    for (std::size_t k = 0; k < plan.size(); ++k) {
+      const PlannedSet& planned = plan[k];
+      const std::uint64_t set_seed = mix_seed(options.seed, 0x10000 + k);
+      std::vector<cv::Mat> images;
+      for (int c = 0; c < ncam; ++c) {
+        if (!seen[k][static_cast<std::size_t>(c)]) continue;
+        const std::uint64_t frame_seed = mix_seed(set_seed, static_cast<std::uint64_t>(c));
+        SensorOptions frame_sensor = sensor;
+        if (options.reflections) {
+          // About half the frames catch one to three highlights.
+          SimRng r(mix_seed(frame_seed, 9));
+          frame_sensor.reflections = r.uniform() < 0.5 ? 1 + static_cast<int>(r.uniform() * 3) : 0;
+        }
+        images.push_back(render_board(*rays[c], sim.cameras[c].from_master * planned.board_to_master, board,
+                                      frame_sensor, frame_seed));
+      }
+      ids.push_back(writer.commit_set(make_record(rig, planned, seen[k], static_cast<int>(k), options.bayer), images));
+      poses.push_back(planned.board_to_master);
+    }
+  });
+
+  if (!options.replay_rig_out.empty()) {
+    // The same rig with every camera a fake one serving its frames of this session, and the
+    // daemon's socket and storage beside the replay rig file, so a replay never meets the socket
+    // of a daemon driving real cameras.
+    RigConfig replay = rig;
+    for (CameraConfig& cam : replay.cameras) {
+      cam.backend = Backend::kFake;
+      cam.device = fs::absolute(options.out_dir).lexically_normal().string();
+    }
+    const fs::path replay_dir = fs::absolute(options.replay_rig_out).parent_path();
+    replay.daemon.socket = (replay_dir / "acquire.sock").string();
+    replay.storage.root = (replay_dir / "sessions").string();
+    save_rig_config(options.replay_rig_out, replay);
+  }
+  CalibrationResult truth = sim_rig_to_calibration(sim, ids, poses);
+  truth.inputs.session = options.out_dir;
+  truth.inputs.set_ids = ids;
+  truth.inputs.rigcal_version = rigcal_version();
+  save_calibration(options.truth_out.empty() ? (fs::path(options.out_dir) / "truth.yaml").string() : options.truth_out,
+                   truth);
+  return truth;
+}
+
+}  // namespace rigcal

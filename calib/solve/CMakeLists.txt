@@ -1,0 +1,12 @@
+# The estimation: Zhang's intrinsics, the rig's initialisation, the error terms (closed form and
+# autodiff), the joint and two-stage rig solves with their covariance, cross-validation.
+rigcal_calib_component(solve
+  SOURCES
+    src/cross_validation.cc
+    src/intrinsics_initialization.cc
+    src/rig_calibration.cc
+    src/rig_initialization.cc
+    src/rig_reprojection_cost.cc
+    src/rig_solve_setup.cc
+    src/zhang_calibration.cc
+  PUBLIC_DEPS rigcal_calib_geometry rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)

@@ -1,0 +1,1049 @@
+#include "rigcal/calib/solve/rig_calibration.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "rigcal/calib/geometry/refractive_projection.h"
+#include "rigcal/calib/solve/rig_initialization.h"
+#include "rigcal/calib/solve/rig_reprojection_cost.h"
+
+namespace rigcal {
+
+const char* to_string(RigErrorKind kind) {
+  switch (kind) {
+    case RigErrorKind::kInvalidInput: return "invalid input";
+    case RigErrorKind::kBadCorner: return "bad corner";
+    case RigErrorKind::kTooFewViews: return "too few views";
+    case RigErrorKind::kDisconnected: return "disconnected cameras";
+    case RigErrorKind::kParallelViews: return "parallel views";
+    case RigErrorKind::kInitialisationFailed: return "initialisation failed";
+    case RigErrorKind::kSolveFailed: return "solve failed";
+  }
+  return "unknown";
+}
+
+int RigState::set_position(int set_id) const {
+  const auto it = std::lower_bound(set_ids.begin(), set_ids.end(), set_id);
+  if (it == set_ids.end() || *it != set_id) return -1;
+  return static_cast<int>(it - set_ids.begin());
+}
+
+Eigen::Matrix<double, 6, 6> RigCovariance::camera_pose(int camera) const {
+  if (camera < 0 || camera >= static_cast<int>(camera_offset.size()) || camera_offset[camera] < 0 ||
+      matrix.rows() == 0) {
+    return Eigen::Matrix<double, 6, 6>::Zero();
+  }
+  return matrix.block<6, 6>(camera_offset[camera], camera_offset[camera]);
+}
+
+namespace {
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// The camera sees the print through glass in this solve.
+bool through_glass(const RigProblem& problem, const RigSolveOptions& options, int camera) {
+  return options.model_refraction && problem.cameras[camera].side == Side::kBack && problem.glass.thickness_mm > 0;
+}
+
+BoardToCamera<double> view_transform(const RigState& state, int camera, int set_position) {
+  const Pose A = state.camera_from_master[camera] * state.board_to_master[set_position];
+  return make_board_to_camera<double>(A.R, A.t);
+}
+
+// Ceres' mutable copy of a state, every block in one buffer in a fixed order: board poses (by
+// set), intrinsic-set poses, camera poses, intrinsics (by camera), n, d. Ceres orders the blocks
+// of an elimination group by address, so separate allocations would make the solve's sums (and
+// its last digits) depend on where the heap put them, i.e. on whatever ran before.
+class Params {
+ public:
+  explicit Params(const RigState& s)
+      : num_board_(s.board_to_master.size()),
+        num_intrinsic_board_(s.intrinsic_board_to_camera.size()),
+        num_cameras_(s.camera_from_master.size()),
+        num_intrinsics_(s.intrinsics.size()),
+        buffer_(6 * (num_board_ + num_intrinsic_board_ + num_cameras_) + kNumIntrinsics * num_intrinsics_ + 2) {
+    for (std::size_t k = 0; k < num_board_; ++k) set_pose(board(k), s.board_to_master[k]);
+    for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
+      const Pose& p = s.intrinsic_board_to_camera[k];
+      if (p.t.allFinite()) set_pose(intrinsic_board(k), p);
+    }
+    for (std::size_t k = 0; k < num_cameras_; ++k) set_pose(camera(k), s.camera_from_master[k]);
+    for (std::size_t k = 0; k < num_intrinsics_; ++k) std::copy_n(s.intrinsics[k].p.data(), kNumIntrinsics, intrinsics(k));
+    *n() = s.index;
+    *d() = s.thickness_mm;
+  }
+  Params(const Params&) = delete;
+  Params& operator=(const Params&) = delete;
+
+  double* board(std::size_t k) { return buffer_.data() + 6 * k; }
+  double* intrinsic_board(std::size_t k) { return board(num_board_ + k); }
+  double* camera(std::size_t k) { return board(num_board_ + num_intrinsic_board_ + k); }
+  double* intrinsics(std::size_t k) { return camera(num_cameras_) + kNumIntrinsics * k; }
+  std::array<double, kNumIntrinsics> intrinsics_value(std::size_t k) {
+    std::array<double, kNumIntrinsics> out;
+    std::copy_n(intrinsics(k), kNumIntrinsics, out.data());
+    return out;
+  }
+  double* n() { return intrinsics(num_intrinsics_); }
+  double* d() { return n() + 1; }
+  std::size_t num_board() const { return num_board_; }
+  std::size_t num_intrinsic_board() const { return num_intrinsic_board_; }
+
+  void write(RigState* s) {
+    for (std::size_t k = 0; k < num_board_; ++k) s->board_to_master[k] = params_to_pose(board(k));
+    for (std::size_t k = 0; k < num_cameras_; ++k) s->camera_from_master[k] = params_to_pose(camera(k));
+    for (std::size_t k = 0; k < num_intrinsics_; ++k) std::copy_n(intrinsics(k), kNumIntrinsics, s->intrinsics[k].p.data());
+    for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
+      if (s->intrinsic_board_to_camera[k].t.allFinite()) {
+        s->intrinsic_board_to_camera[k] = params_to_pose(intrinsic_board(k));
+      }
+    }
+    s->index = *n();
+    s->thickness_mm = *d();
+  }
+
+ private:
+  static void set_pose(double* out, const Pose& p) {
+    const std::array<double, 6> v = pose_to_params(p);
+    std::copy(v.begin(), v.end(), out);
+  }
+  std::size_t num_board_, num_intrinsic_board_, num_cameras_, num_intrinsics_;
+  std::vector<double> buffer_;
+};
+
+// One observation's parameter blocks in the order of its error term (rig_reprojection_cost.h):
+// intrinsics, board pose, [camera pose,] [n, d]. The intrinsics are always a block (constant when
+// fixed, so Ceres asks for no derivatives), which lets the covariance see their Jacobian.
+std::vector<double*> observation_blocks(Params& params, int camera, int set_position, bool cam_block, bool glass) {
+  std::vector<double*> blocks{params.intrinsics(camera), params.board(set_position)};
+  if (cam_block) blocks.push_back(params.camera(camera));
+  if (glass) {
+    blocks.push_back(params.n());
+    blocks.push_back(params.d());
+  }
+  return blocks;
+}
+
+// What a parameter block is to the covariance: eliminated (a board pose: `eliminate` is its
+// elimination group), a global parameter (`col`, its first column among the global parameters,
+// in the tangent space `basis` maps to when it is not empty), or a fixed parameter whose
+// first-order effect is wanted (`extra`, its first column there), or nothing.
+struct BlockRole {
+  int eliminate = -1;
+  int col = -1;
+  int extra = -1;
+  Eigen::MatrixXd basis;  // ambient x tangent; empty: the identity
+};
+
+// The normal equations J^T J of the problem's residual blocks, reduced to the global parameters by
+// eliminating every board pose, as the solve's Schur complement does: with
+//   J^T J = [A C; C^T D]  (A block diagonal, one 6x6 block per eliminated pose),
+// H = D - C^T A^-1 C. Also the cross term to the `extra` columns, reduced the same way,
+// B = B_g - C^T A^-1 B_b. Each pose's block couples only the few global blocks its residuals
+// touch, so the cost is linear in the number of poses. With a robust loss each residual block
+// (one corner) is weighted by sqrt(rho'), the weight of the final Gauss-Newton step.
+struct ReducedNormalEquations {
+  Eigen::MatrixXd H;
+  Eigen::MatrixXd B;
+  bool ok = true;  // false: an eliminated pose is not determined by its residuals
+};
+
+ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
+                                               const std::map<const double*, BlockRole>& roles, int num_eliminated,
+                                               int num_global, int num_extra) {
+  using Mat = Eigen::MatrixXd;
+  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // Per eliminated pose: A, and its coupling to every global / extra block it touches.
+  struct Coupling {
+    int col;
+    Mat block;  // 6 x size
+  };
+  struct Eliminated {
+    Mat A = Mat::Zero(6, 6);
+    std::vector<Coupling> global;
+    std::vector<Coupling> extra;
+  };
+  auto add_coupling = [](std::vector<Coupling>* list, int col, const Mat& value) {
+    for (Coupling& c : *list) {
+      if (c.col == col) {
+        c.block += value;
+        return;
+      }
+    }
+    list->push_back({col, value});
+  };
+  std::vector<Eliminated> elim(static_cast<std::size_t>(num_eliminated));
+  ReducedNormalEquations out;
+  out.H = Mat::Zero(num_global, num_global);
+  out.B = Mat::Zero(num_global, num_extra);
+
+  std::vector<ceres::ResidualBlockId> residual_blocks;
+  problem.GetResidualBlocks(&residual_blocks);
+  for (ceres::ResidualBlockId id : residual_blocks) {
+    const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
+    const ceres::LossFunction* loss = problem.GetLossFunctionForResidualBlock(id);
+    std::vector<double*> blocks;
+    problem.GetParameterBlocksForResidualBlock(id, &blocks);
+    const int rows = cost->num_residuals();
+    const std::vector<int32_t>& sizes = cost->parameter_block_sizes();
+    std::vector<RowMat> jac(sizes.size());
+    std::vector<double*> jac_ptr(sizes.size(), nullptr);
+    for (std::size_t b = 0; b < sizes.size(); ++b) {
+      if (roles.count(blocks[b]) == 0) continue;  // e.g. fixed intrinsics without a covariance
+      jac[b].resize(rows, sizes[b]);
+      jac_ptr[b] = jac[b].data();
+    }
+    Eigen::VectorXd residual(rows);
+    if (!cost->Evaluate(blocks.data(), residual.data(), jac_ptr.data())) continue;
+    double weight = 1;
+    if (loss) {
+      double rho[3];
+      loss->Evaluate(residual.squaredNorm(), rho);
+      weight = std::sqrt(std::max(rho[1], 0.0));
+    }
+    // The block's Jacobians in the columns that matter.
+    int e = -1;
+    Mat J_e;
+    std::vector<std::pair<int, Mat>> J_g, J_x;
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+      const auto it = roles.find(blocks[b]);
+      if (it == roles.end()) continue;
+      const BlockRole& role = it->second;
+      if (role.eliminate >= 0) {
+        e = role.eliminate;
+        J_e = weight * jac[b];
+      } else if (role.col >= 0) {
+        J_g.emplace_back(role.col, role.basis.size() ? Mat(weight * jac[b] * role.basis) : Mat(weight * jac[b]));
+      } else if (role.extra >= 0) {
+        J_x.emplace_back(role.extra, weight * jac[b]);
+      }
+    }
+    for (const auto& [ci, Ji] : J_g) {
+      for (const auto& [cj, Jj] : J_g) out.H.block(ci, cj, Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
+      for (const auto& [xj, Jj] : J_x) out.B.block(ci, xj, Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
+    }
+    if (e < 0) continue;
+    Eliminated& el = elim[static_cast<std::size_t>(e)];
+    el.A += J_e.transpose() * J_e;
+    for (const auto& [c, J] : J_g) add_coupling(&el.global, c, J_e.transpose() * J);
+    for (const auto& [x, J] : J_x) add_coupling(&el.extra, x, J_e.transpose() * J);
+  }
+
+  for (const Eliminated& el : elim) {
+    if (el.global.empty() && el.extra.empty()) continue;  // couples nothing (or has no residuals)
+    const Eigen::LLT<Mat> A(el.A);
+    if (A.info() != Eigen::Success) {
+      out.ok = false;
+      continue;
+    }
+    std::vector<int> gi, xi;
+    for (const Coupling& c : el.global) {
+      for (int k = 0; k < c.block.cols(); ++k) gi.push_back(c.col + k);
+    }
+    for (const Coupling& c : el.extra) {
+      for (int k = 0; k < c.block.cols(); ++k) xi.push_back(c.col + k);
+    }
+    Mat C(6, static_cast<Eigen::Index>(gi.size())), Bb(6, static_cast<Eigen::Index>(xi.size()));
+    Eigen::Index at = 0;
+    for (const Coupling& c : el.global) {
+      C.middleCols(at, c.block.cols()) = c.block;
+      at += c.block.cols();
+    }
+    at = 0;
+    for (const Coupling& c : el.extra) {
+      Bb.middleCols(at, c.block.cols()) = c.block;
+      at += c.block.cols();
+    }
+    const Mat AiC = A.solve(C);
+    out.H(gi, gi) -= C.transpose() * AiC;
+    if (!xi.empty()) out.B(gi, xi) -= AiC.transpose() * Bb;
+  }
+  return out;
+}
+
+class ProgressCallback : public ceres::IterationCallback {
+ public:
+  ProgressCallback(const std::function<bool(const SolveProgress&)>& fn, int round, int corners)
+      : fn_(fn), round_(round), corners_(corners) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    SolveProgress p;
+    p.round = round_;
+    p.iteration = s.iteration;
+    p.cost = s.cost;
+    p.rms_px = corners_ > 0 ? std::sqrt(2 * s.cost / corners_) : 0;
+    p.step_norm = s.step_norm;
+    return fn_(p) ? ceres::SOLVER_CONTINUE : ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+  }
+
+ private:
+  const std::function<bool(const SolveProgress&)>& fn_;
+  int round_;
+  int corners_;
+};
+
+ResidualStats stats_of(const std::vector<double>& norms, int outliers) {
+  ResidualStats s;
+  s.count = static_cast<int>(norms.size());
+  s.outliers = outliers;
+  if (norms.empty()) return s;
+  double sum = 0, sum2 = 0;
+  for (double x : norms) {
+    sum += x;
+    sum2 += x * x;
+  }
+  s.mean_px = sum / s.count;                  // eq. (15)
+  s.rms_px = std::sqrt(sum2 / s.count);
+  double var = 0;
+  for (double x : norms) var += (x - s.mean_px) * (x - s.mean_px);
+  s.std_px = std::sqrt(var / s.count);        // eq. (16)
+  return s;
+}
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  return v[mid];
+}
+
+double board_normal_spread_deg(const std::vector<Pose>& poses) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Pose& p : poses) mean += p.R.col(2);
+  if (mean.norm() == 0) return 180;
+  mean.normalize();
+  double spread = 0;
+  for (const Pose& p : poses) {
+    spread = std::max(spread, std::acos(std::clamp(p.R.col(2).dot(mean), -1.0, 1.0)) * 180 / M_PI);
+  }
+  return spread;
+}
+
+}  // namespace
+
+Eigen::MatrixXd symmetric_inverse(const Eigen::MatrixXd& H, bool* regular) {
+  const Eigen::Index n = H.rows();
+  Eigen::VectorXd scale(n);
+  for (Eigen::Index i = 0; i < n; ++i) scale(i) = H(i, i) > 0 ? 1 / std::sqrt(H(i, i)) : 1.0;
+  const Eigen::MatrixXd Hs = scale.asDiagonal() * H * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Hs);
+  const Eigen::VectorXd& values = eig.eigenvalues();
+  const double largest = n > 0 ? values.cwiseAbs().maxCoeff() : 0;
+  const double cutoff = 1e-14 * largest;
+  *regular = n == 0 || values.minCoeff() > cutoff;
+  Eigen::VectorXd inv(n);
+  for (Eigen::Index i = 0; i < n; ++i) inv(i) = values(i) > cutoff ? 1 / values(i) : 0;
+  const Eigen::MatrixXd V = eig.eigenvectors();
+  return scale.asDiagonal() * (V * inv.asDiagonal() * V.transpose()) * scale.asDiagonal();
+}
+
+void sort_observations(RigProblem* problem) {
+  auto by = [](auto key) {
+    return [key](const RigObservation& a, const RigObservation& b) { return key(a) < key(b); };
+  };
+  std::stable_sort(problem->observations.begin(), problem->observations.end(),
+                   by([](const RigObservation& o) { return std::make_pair(o.set, o.camera); }));
+  std::stable_sort(problem->intrinsic_observations.begin(), problem->intrinsic_observations.end(),
+                   by([](const RigObservation& o) { return std::make_pair(o.camera, o.set); }));
+}
+
+void validate_rig_problem(const RigProblem& problem) {
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  if (num_cameras == 0) throw RigCalibrationError(RigErrorKind::kInvalidInput, "the rig has no cameras");
+  if (problem.master < 0 || problem.master >= num_cameras) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                              "master index " + std::to_string(problem.master) + " is not a camera of the rig");
+  }
+  if (problem.board.cols < 2 || problem.board.rows < 2 || !(problem.board.square_mm > 0)) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput, "board needs at least 2x2 inner corners and square_mm > 0");
+  }
+  const RigGlass& g = problem.glass;
+  if (!std::isfinite(g.thickness_mm) || g.thickness_mm < 0 || !std::isfinite(g.index) || !(g.index >= 1)) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput, "glass needs thickness_mm >= 0 and refractive index >= 1");
+  }
+  if (g.estimate_thickness && !(g.thickness_mm > 0)) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                              "estimating the glass thickness needs a starting value thickness_mm > 0");
+  }
+  for (const RigCamera& cam : problem.cameras) {
+    const auto& p = cam.intrinsics.p;
+    for (double v : p) {
+      if (!std::isfinite(v)) {
+        throw RigCalibrationError(RigErrorKind::kInvalidInput, "camera " + cam.name + ": non-finite intrinsics",
+                                  {cam.name});
+      }
+    }
+    if (!(p[kFx] > 0) || !(p[kFy] > 0)) {
+      throw RigCalibrationError(RigErrorKind::kInvalidInput, "camera " + cam.name + ": focal lengths must be > 0",
+                                {cam.name});
+    }
+  }
+
+  std::set<std::pair<int, int>> seen, seen_intrinsic;
+  std::vector<int> views(num_cameras, 0);
+  std::map<int, std::vector<int>> cameras_of_set;
+  auto check = [&](const RigObservation& obs, bool intrinsic) {
+    const std::string set_name = (intrinsic ? "intrinsic set " : "set ") + std::to_string(obs.set);
+    if (obs.camera < 0 || obs.camera >= num_cameras) {
+      throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                set_name + ": observation of unknown camera index " + std::to_string(obs.camera));
+    }
+    const RigCamera& cam = problem.cameras[obs.camera];
+    const std::string where = set_name + ", camera " + cam.name;
+    if (obs.ids.size() != obs.pixels.size()) {
+      throw RigCalibrationError(RigErrorKind::kInvalidInput, where + ": " + std::to_string(obs.ids.size()) +
+                                                                 " ids but " + std::to_string(obs.pixels.size()) +
+                                                                 " pixels", {cam.name});
+    }
+    if (!(intrinsic ? seen_intrinsic : seen).insert({obs.set, obs.camera}).second) {
+      throw RigCalibrationError(RigErrorKind::kInvalidInput, where + ": observed twice", {cam.name});
+    }
+    std::set<int> ids;
+    for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+      const int id = obs.ids[k];
+      if (id < 0 || id >= problem.board.num_corners() || !ids.insert(id).second) {
+        throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                  where + ": corner id " + std::to_string(id) + " is out of range or repeated",
+                                  {cam.name});
+      }
+      const Eigen::Vector2d& px = obs.pixels[k];
+      const int w = cam.intrinsics.width, h = cam.intrinsics.height;
+      const bool inside = px.allFinite() && (w <= 0 || (px.x() >= -0.5 && px.x() <= w - 0.5)) &&
+                          (h <= 0 || (px.y() >= -0.5 && px.y() <= h - 0.5));
+      if (!inside) {
+        std::ostringstream msg;
+        msg << where << ": corner " << id << " at (" << px.x() << ", " << px.y() << ") is "
+            << (px.allFinite() ? "outside the " + std::to_string(w) + "x" + std::to_string(h) + " image"
+                               : "not a number");
+        throw RigCalibrationError(RigErrorKind::kBadCorner, msg.str(), {cam.name});
+      }
+    }
+    if (!intrinsic && obs.ids.size() >= 4) {
+      ++views[obs.camera];
+      cameras_of_set[obs.set].push_back(obs.camera);
+    }
+  };
+  for (const RigObservation& obs : problem.observations) check(obs, false);
+  for (const RigObservation& obs : problem.intrinsic_observations) check(obs, true);
+
+  std::vector<std::string> few;
+  std::string detail;
+  for (int k = 0; k < num_cameras; ++k) {
+    if (views[k] < 3) {
+      few.push_back(problem.cameras[k].name);
+      detail += (detail.empty() ? "" : ", ") + problem.cameras[k].name + " (" + std::to_string(views[k]) + ")";
+    }
+  }
+  if (!few.empty()) {
+    throw RigCalibrationError(RigErrorKind::kTooFewViews,
+                              "every camera needs at least 3 views of the board with 4 or more corners; too few: " +
+                                  detail,
+                              few);
+  }
+
+  // Co-visibility: cameras are linked when they saw the same set; all must reach the master.
+  std::vector<bool> reached(num_cameras, false);
+  reached[problem.master] = true;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& [set, cams] : cameras_of_set) {
+      const bool any = std::any_of(cams.begin(), cams.end(), [&](int c) { return reached[c]; });
+      if (!any) continue;
+      for (int c : cams) {
+        if (!reached[c]) reached[c] = grew = true;
+      }
+    }
+  }
+  std::vector<std::string> cut;
+  for (int k = 0; k < num_cameras; ++k) {
+    if (!reached[k]) cut.push_back(problem.cameras[k].name);
+  }
+  if (!cut.empty()) {
+    throw RigCalibrationError(RigErrorKind::kDisconnected,
+                              "camera(s) " + join(cut) + " never see the board in a set together with master " +
+                                  problem.cameras[problem.master].name +
+                                  " or a camera connected to it; capture sets that they share",
+                              cut);
+  }
+}
+
+std::vector<ObservationResiduals> rig_residuals(const RigProblem& problem, const RigState& state,
+                                                bool model_refraction) {
+  RigSolveOptions options;
+  options.model_refraction = model_refraction;
+  std::vector<ObservationResiduals> out;
+  for (const RigObservation& obs : problem.observations) {
+    ObservationResiduals r;
+    r.set = obs.set;
+    r.camera = obs.camera;
+    r.ids = obs.ids;
+    r.after.assign(obs.ids.size(), Eigen::Vector2d::Zero());
+    r.outlier.assign(obs.ids.size(), false);
+    r.projected.assign(obs.ids.size(), false);
+    const int sp = state.set_position(obs.set);
+    if (sp >= 0) {
+      const BoardToCamera<double> A = view_transform(state, obs.camera, sp);
+      const bool glass = through_glass(problem, options, obs.camera);
+      const double n = glass ? state.index : 1.0;
+      const double d = glass ? state.thickness_mm : 0.0;
+      const double* intr = state.intrinsics[obs.camera].p.data();
+      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+        Eigen::Vector2d px;
+        if (project_board_point<double>(intr, A, problem.cameras[obs.camera].side, n, d,
+                                        problem.board.corner(obs.ids[k]), &px)) {
+          r.after[k] = obs.pixels[k] - px;
+          r.projected[k] = true;
+        }
+      }
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<ObservationResiduals> rig_intrinsic_residuals(const RigProblem& problem, const RigState& state) {
+  std::vector<ObservationResiduals> out;
+  for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+    const RigObservation& obs = problem.intrinsic_observations[o];
+    ObservationResiduals r;
+    r.set = obs.set;
+    r.camera = obs.camera;
+    r.ids = obs.ids;
+    r.after.assign(obs.ids.size(), Eigen::Vector2d::Zero());
+    r.outlier.assign(obs.ids.size(), false);
+    r.projected.assign(obs.ids.size(), false);
+    if (o < state.intrinsic_board_to_camera.size() && state.intrinsic_board_to_camera[o].t.allFinite()) {
+      const Pose& A = state.intrinsic_board_to_camera[o];
+      const double* intr = state.intrinsics[obs.camera].p.data();
+      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+        Eigen::Vector2d px;
+        if (project_camera_point<double>(intr, A * problem.board.corner(obs.ids[k]), &px)) {
+          r.after[k] = obs.pixels[k] - px;
+          r.projected[k] = true;
+        }
+      }
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& options) {
+  std::vector<std::string> warnings;
+  const RigState start = initialize_rig(problem, &warnings);
+  RigSolution solution = calibrate_rig(problem, options, start);
+  solution.warnings.insert(solution.warnings.begin(), warnings.begin(), warnings.end());
+  return solution;
+}
+
+RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& options, const RigState& start) {
+  if (!options.intrinsics_covariance.empty()) {
+    if (options.intrinsics_covariance.size() != problem.cameras.size()) {
+      throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                "intrinsics_covariance has " + std::to_string(options.intrinsics_covariance.size()) +
+                                    " matrices for " + std::to_string(problem.cameras.size()) + " cameras");
+    }
+    for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
+      const Eigen::MatrixXd& C = options.intrinsics_covariance[k];
+      if (C.rows() != kNumIntrinsics || C.cols() != kNumIntrinsics || !C.allFinite()) {
+        throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                  "camera " + problem.cameras[k].name +
+                                      ": intrinsics covariance must be a finite 10x10 matrix",
+                                  {problem.cameras[k].name});
+      }
+    }
+  }
+  validate_rig_problem(problem);
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  if (static_cast<int>(start.camera_from_master.size()) != num_cameras ||
+      static_cast<int>(start.intrinsics.size()) != num_cameras || start.set_ids.size() != start.board_to_master.size()) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput, "start state does not match the rig");
+  }
+  // Intrinsic views inform only the intrinsics: with them fixed they are left out.
+  const bool intrinsic_views = options.refine_intrinsics && !problem.intrinsic_observations.empty();
+  if (intrinsic_views && start.intrinsic_board_to_camera.size() != problem.intrinsic_observations.size()) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                              "start state has " + std::to_string(start.intrinsic_board_to_camera.size()) +
+                                  " intrinsic-set poses for " + std::to_string(problem.intrinsic_observations.size()) +
+                                  " intrinsic observations");
+  }
+  RigSolution sol;
+  sol.initial = start;
+  sol.state = start;
+
+  bool any_glass = false;
+  for (int k = 0; k < num_cameras; ++k) any_glass = any_glass || through_glass(problem, options, k);
+  const bool estimate_n = any_glass && problem.glass.estimate_index;
+  const bool estimate_d = any_glass && problem.glass.estimate_thickness;
+  if (problem.glass.estimate_index && options.model_refraction && !any_glass) {
+    sol.warnings.push_back("n was requested but no back camera sees the print through glass of thickness > 0: "
+                           "n is not estimated");
+  }
+  {
+    // n and d need tilt between the global sets; a camera's intrinsics need it between its views.
+    const double spread = board_normal_spread_deg(start.board_to_master);
+    std::string flat_camera;
+    double flat_spread = 180;
+    if (options.refine_intrinsics) {
+      for (int k = 0; k < num_cameras; ++k) {
+        std::vector<Pose> views;
+        for (const RigObservation& obs : problem.observations) {
+          const int sp = start.set_position(obs.set);
+          if (obs.camera == k && sp >= 0) views.push_back(start.camera_from_master[k] * start.board_to_master[sp]);
+        }
+        if (intrinsic_views) {
+          for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+            const Pose& A = start.intrinsic_board_to_camera[o];
+            if (problem.intrinsic_observations[o].camera == k && A.t.allFinite()) views.push_back(A);
+          }
+        }
+        const double camera_spread = board_normal_spread_deg(views);
+        if (camera_spread < flat_spread) {
+          flat_spread = camera_spread;
+          flat_camera = problem.cameras[k].name;
+        }
+      }
+    }
+    const bool flat_glass = spread < options.min_view_spread_deg;
+    const bool flat_intrinsics = options.refine_intrinsics && flat_spread < options.min_view_spread_deg;
+    if (flat_glass || flat_intrinsics) {
+      std::ostringstream msg;
+      msg.precision(3);
+      if (flat_intrinsics && !(flat_glass && (estimate_n || estimate_d))) {
+        msg << "all views of camera " << flat_camera << " lie within " << flat_spread << " deg of one another";
+      } else {
+        msg << "all board orientations lie within " << spread << " deg of one another";
+      }
+      if ((flat_glass && (estimate_n || estimate_d)) || flat_intrinsics) {
+        msg << ": parallel views cannot determine " << (flat_intrinsics ? "the intrinsics" : "n or d")
+            << "; tilt the board between sets (by " << options.min_view_spread_deg << " deg or more)";
+        throw RigCalibrationError(RigErrorKind::kParallelViews, msg.str(),
+                                  flat_intrinsics ? std::vector<std::string>{flat_camera} : std::vector<std::string>{});
+      }
+      sol.warnings.push_back(msg.str() + " (parallel views)");
+    }
+  }
+
+  sol.residuals = rig_residuals(problem, start, options.model_refraction);
+  for (auto& r : sol.residuals) r.before = r.after;
+  if (intrinsic_views) {
+    sol.intrinsic_residuals = rig_intrinsic_residuals(problem, start);
+    for (auto& r : sol.intrinsic_residuals) r.before = r.after;
+  }
+  {
+    double sum = 0;
+    int count = 0;
+    for (const auto& r : sol.residuals) {
+      for (std::size_t k = 0; k < r.before.size(); ++k) {
+        if (!r.projected[k]) continue;
+        sum += r.before[k].squaredNorm();
+        ++count;
+      }
+    }
+    sol.initial_rms_px = count ? std::sqrt(sum / count) : 0;
+  }
+
+  Params params(start);
+  // Corners left out: [0] global observations, [1] intrinsic observations.
+  std::vector<std::vector<bool>> excluded, excluded_intrinsic;
+  for (const RigObservation& obs : problem.observations) excluded.emplace_back(obs.ids.size(), false);
+  for (const RigObservation& obs : problem.intrinsic_observations) excluded_intrinsic.emplace_back(obs.ids.size(), false);
+
+  std::unique_ptr<ceres::LossFunction> loss;
+  if (options.loss == RobustLossKind::kHuber) loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
+  if (options.loss == RobustLossKind::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
+  LensModelManifold lens_manifold(options.lens);
+
+  std::unique_ptr<ceres::Problem> ceres_problem;
+  std::vector<ObservationResiduals> final_residuals, final_intrinsic_residuals;
+  int num_corners = 0;
+  double cost = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int round = 0;; ++round) {
+    ceres::Problem::Options popts;
+    popts.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres_problem = std::make_unique<ceres::Problem>(popts);
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    num_corners = 0;
+    // One view's corners as residual blocks (one per corner with a robust loss, which must see
+    // each corner's residual alone); the closed-form Jacobian (rig_reprojection_cost.h).
+    auto add_view = [&](const RigObservation& obs, const std::vector<bool>& out, const std::vector<double*>& blocks,
+                        bool cam_block, bool glass, Side side) {
+      std::vector<Eigen::Vector3d> points;
+      std::vector<Eigen::Vector2d> pixels;
+      auto add = [&]() {
+        if (points.empty()) return;
+        num_corners += static_cast<int>(points.size());
+        ceres_problem->AddResidualBlock(new RigReprojectionCost(true, cam_block, glass, std::move(points),
+                                                                std::move(pixels), side, params.intrinsics_value(obs.camera)),
+                                        loss.get(), blocks);
+        points.clear();
+        pixels.clear();
+      };
+      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+        if (out[k]) continue;
+        points.push_back(problem.board.corner(obs.ids[k]));
+        pixels.push_back(obs.pixels[k]);
+        if (loss) add();
+      }
+      add();
+    };
+    for (std::size_t o = 0; o < problem.observations.size(); ++o) {
+      const RigObservation& obs = problem.observations[o];
+      const int sp = start.set_position(obs.set);
+      if (sp < 0) continue;
+      const bool glass = through_glass(problem, options, obs.camera);
+      const bool cam_block = obs.camera != problem.master;
+      add_view(obs, excluded[o], observation_blocks(params, obs.camera, sp, cam_block, glass), cam_block, glass,
+               problem.cameras[obs.camera].side);
+      ordering->AddElementToGroup(params.board(sp), 0);
+      ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
+      if (cam_block) ordering->AddElementToGroup(params.camera(obs.camera), 1);
+      if (glass) {
+        ordering->AddElementToGroup(params.n(), 1);
+        ordering->AddElementToGroup(params.d(), 1);
+      }
+    }
+    if (intrinsic_views) {
+      // The print faces the camera: a direct view with a board pose of its own (board -> camera).
+      // A back camera's detector numbers the corners as if it looked through the glass, so its
+      // pose puts it beyond the print (z > 0): without glass either side projects directly, and
+      // the side only says where the camera must stay.
+      for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+        const RigObservation& obs = problem.intrinsic_observations[o];
+        const Pose& A = start.intrinsic_board_to_camera[o];
+        if (!A.t.allFinite()) continue;
+        const std::vector<double*> blocks{params.intrinsics(obs.camera), params.intrinsic_board(o)};
+        add_view(obs, excluded_intrinsic[o], blocks, false, false,
+                 A.inverse().t.z() < 0 ? Side::kFront : Side::kBack);
+        ordering->AddElementToGroup(params.intrinsic_board(o), 0);
+        ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
+      }
+    }
+    for (int k = 0; k < num_cameras; ++k) {
+      double* intr = params.intrinsics(k);
+      if (!ceres_problem->HasParameterBlock(intr)) continue;
+      if (options.refine_intrinsics) {
+        ceres_problem->SetManifold(intr, &lens_manifold);
+      } else {
+        ceres_problem->SetParameterBlockConstant(intr);
+      }
+    }
+    if (ceres_problem->HasParameterBlock(params.n()) && !estimate_n) ceres_problem->SetParameterBlockConstant(params.n());
+    if (ceres_problem->HasParameterBlock(params.d()) && !estimate_d) ceres_problem->SetParameterBlockConstant(params.d());
+    if (ceres_problem->HasParameterBlock(params.n())) ceres_problem->SetParameterLowerBound(params.n(), 0, 1.0);
+    if (ceres_problem->HasParameterBlock(params.d())) ceres_problem->SetParameterLowerBound(params.d(), 0, 1e-6);
+
+    if (options.max_iterations > 0) {
+      ceres::Solver::Options sopts;
+      sopts.linear_solver_type = ceres::DENSE_SCHUR;
+      const int reduced = 6 * (num_cameras - 1) + 2 + (options.refine_intrinsics ? kNumIntrinsics * num_cameras : 0);
+      if (reduced > 200) sopts.linear_solver_type = ceres::SPARSE_SCHUR;
+      sopts.linear_solver_ordering = ordering;
+      sopts.max_num_iterations = options.max_iterations;
+      sopts.function_tolerance = options.function_tolerance;
+      sopts.parameter_tolerance = options.parameter_tolerance;
+      sopts.gradient_tolerance = options.gradient_tolerance;
+      sopts.num_threads = options.num_threads;
+      sopts.logging_type = ceres::SILENT;
+      // Start as Gauss-Newton: from PnP (and Zhang) starts every step of the default radius (1e4)
+      // was accepted with a ratio of 1 while the radius only tripled, so the joint paper rig took 8
+      // iterations instead of 3 to the same minimum. A step that does not pay still shrinks it.
+      sopts.initial_trust_region_radius = 1e8;
+      ProgressCallback callback(options.progress, round, num_corners);
+      if (options.progress) sopts.callbacks.push_back(&callback);
+      ceres::Solver::Summary summary;
+      ceres::Solve(sopts, ceres_problem.get(), &summary);
+      if (summary.termination_type == ceres::FAILURE) {
+        throw RigCalibrationError(RigErrorKind::kSolveFailed, "bundle adjustment failed: " + summary.message);
+      }
+      sol.iterations += static_cast<int>(summary.iterations.size()) - 1;
+      sol.converged = summary.termination_type == ceres::CONVERGENCE ||
+                      summary.termination_type == ceres::USER_SUCCESS;
+      if (summary.termination_type == ceres::NO_CONVERGENCE) {
+        sol.warnings.push_back("bundle adjustment stopped at the iteration limit (" +
+                               std::to_string(options.max_iterations) + ") before converging");
+      }
+    } else {
+      sol.converged = true;
+    }
+    params.write(&sol.state);
+
+    // Outliers: residual norms against a sigma from their median (Rayleigh: median = 1.1774 sigma).
+    final_residuals = rig_residuals(problem, sol.state, options.model_refraction);
+    if (intrinsic_views) final_intrinsic_residuals = rig_intrinsic_residuals(problem, sol.state);
+    std::vector<double> norms;
+    auto collect = [&](const std::vector<ObservationResiduals>& residuals, const std::vector<std::vector<bool>>& out) {
+      for (std::size_t o = 0; o < residuals.size(); ++o) {
+        for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
+          if (!out[o][k] && residuals[o].projected[k]) norms.push_back(residuals[o].after[k].norm());
+        }
+      }
+    };
+    collect(final_residuals, excluded);
+    collect(final_intrinsic_residuals, excluded_intrinsic);
+    cost = 0;
+    for (double x : norms) cost += 0.5 * x * x;
+    if (options.outlier_sigmas <= 0) break;
+    const double sigma = median_of(norms) / std::sqrt(2 * std::log(2.0));
+    const double threshold = std::max(options.outlier_sigmas * sigma, options.outlier_min_px);
+    bool found = false;
+    auto reject = [&](const std::vector<ObservationResiduals>& residuals, std::vector<std::vector<bool>>* out) {
+      for (std::size_t o = 0; o < residuals.size(); ++o) {
+        for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
+          if ((*out)[o][k] || !residuals[o].projected[k] || residuals[o].after[k].norm() <= threshold) continue;
+          (*out)[o][k] = true;
+          found = true;
+        }
+      }
+    };
+    reject(final_residuals, &excluded);
+    reject(final_intrinsic_residuals, &excluded_intrinsic);
+    if (!found || round >= options.max_outlier_rounds) break;
+  }
+  sol.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+  // Final residuals (those of the last round's solution) and statistics (eqs 15-16), outliers apart.
+  std::vector<std::vector<double>> cam_norms(num_cameras), set_norms(sol.state.set_ids.size());
+  std::vector<int> cam_out(num_cameras, 0), set_out(sol.state.set_ids.size(), 0);
+  std::vector<double> all_norms;
+  int all_out = 0;
+  for (std::size_t o = 0; o < final_residuals.size(); ++o) {
+    ObservationResiduals& r = sol.residuals[o];
+    r.after = final_residuals[o].after;
+    r.projected = final_residuals[o].projected;
+    const int sp = sol.state.set_position(r.set);
+    for (std::size_t k = 0; k < r.after.size(); ++k) {
+      r.outlier[k] = excluded[o][k];
+      if (!r.projected[k]) continue;
+      const double norm = r.after[k].norm();
+      if (excluded[o][k]) {
+        sol.outliers.push_back({r.set, r.camera, r.ids[k], norm});
+        ++cam_out[r.camera];
+        if (sp >= 0) ++set_out[sp];
+        ++all_out;
+        continue;
+      }
+      cam_norms[r.camera].push_back(norm);
+      if (sp >= 0) set_norms[sp].push_back(norm);
+      all_norms.push_back(norm);
+    }
+  }
+  std::sort(sol.outliers.begin(), sol.outliers.end(),
+            [](const RigOutlier& a, const RigOutlier& b) { return a.residual_px > b.residual_px; });
+  sol.overall = stats_of(all_norms, all_out);
+  sol.final_rms_px = sol.overall.rms_px;
+  for (int k = 0; k < num_cameras; ++k) sol.per_camera.push_back(stats_of(cam_norms[k], cam_out[k]));
+  for (std::size_t s = 0; s < set_norms.size(); ++s) sol.per_set.push_back(stats_of(set_norms[s], set_out[s]));
+  int num_residual_corners = static_cast<int>(all_norms.size());
+  if (intrinsic_views) {
+    std::vector<std::vector<double>> intr_norms(num_cameras);
+    std::vector<int> intr_out(num_cameras, 0);
+    for (std::size_t o = 0; o < final_intrinsic_residuals.size(); ++o) {
+      ObservationResiduals& r = sol.intrinsic_residuals[o];
+      r.after = final_intrinsic_residuals[o].after;
+      r.projected = final_intrinsic_residuals[o].projected;
+      for (std::size_t k = 0; k < r.after.size(); ++k) {
+        r.outlier[k] = excluded_intrinsic[o][k];
+        if (!r.projected[k]) continue;
+        if (excluded_intrinsic[o][k]) {
+          ++intr_out[r.camera];
+        } else {
+          intr_norms[r.camera].push_back(r.after[k].norm());
+        }
+      }
+    }
+    for (int k = 0; k < num_cameras; ++k) {
+      sol.per_camera_intrinsic.push_back(stats_of(intr_norms[k], intr_out[k]));
+      num_residual_corners += static_cast<int>(intr_norms[k].size());
+    }
+  }
+
+  // Covariance of the global parameters, board poses eliminated (marginalised, not held fixed).
+  sol.camera_sigma.assign(num_cameras, CameraSigma{});
+  sol.index = {sol.state.index, 0, estimate_n};
+  sol.thickness_mm = {sol.state.thickness_mm, 0, estimate_d};
+  RigCovariance& cov = sol.covariance;
+  cov.camera_offset.assign(num_cameras, -1);
+  cov.intrinsics_offset.assign(num_cameras, -1);
+  cov.camera_tangent.assign(num_cameras, -1);
+  cov.intrinsics_tangent.assign(num_cameras, -1);
+  // Roles of the blocks: global columns in the tangent space (`tangent`), the reported layout
+  // (`cov.names`) in the ambient one; the intrinsics' basis maps one to the other.
+  std::map<const double*, BlockRole> roles;
+  const Eigen::MatrixXd lens_basis = lens_model_basis(options.lens);
+  int tangent = 0;
+  std::vector<std::pair<int, int>> tangent_to_ambient;  // per global block: (tangent col, ambient row)
+  std::vector<Eigen::MatrixXd> block_basis;
+  auto add_global = [&](const double* p, int size, const std::vector<std::string>& names, const Eigen::MatrixXd& basis) {
+    BlockRole role;
+    role.col = tangent;
+    role.basis = basis;
+    roles[p] = role;
+    tangent_to_ambient.emplace_back(tangent, static_cast<int>(cov.names.size()));
+    block_basis.push_back(basis.size() ? basis : Eigen::MatrixXd::Identity(size, size));
+    tangent += basis.size() ? static_cast<int>(basis.cols()) : size;
+    cov.names.insert(cov.names.end(), names.begin(), names.end());
+  };
+  for (int k = 0; k < num_cameras; ++k) {
+    if (k == problem.master || !ceres_problem->HasParameterBlock(params.camera(k))) continue;
+    cov.camera_offset[k] = static_cast<int>(cov.names.size());
+    cov.camera_tangent[k] = tangent;
+    const std::string& c = problem.cameras[k].name;
+    add_global(params.camera(k), 6, {c + ".rx", c + ".ry", c + ".rz", c + ".tx", c + ".ty", c + ".tz"}, {});
+  }
+  if (estimate_n) {
+    cov.index_offset = static_cast<int>(cov.names.size());
+    cov.index_tangent = tangent;
+    add_global(params.n(), 1, {"n"}, {});
+  }
+  if (estimate_d) {
+    cov.thickness_offset = static_cast<int>(cov.names.size());
+    cov.thickness_tangent = tangent;
+    add_global(params.d(), 1, {"d"}, {});
+  }
+  static const char* kNames[kNumIntrinsics] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+  const bool intrinsics_term = !options.refine_intrinsics && !options.intrinsics_covariance.empty();
+  int num_extra = 0;
+  std::vector<int> extra_col(num_cameras, -1);
+  for (int k = 0; k < num_cameras; ++k) {
+    const double* intr = params.intrinsics(k);
+    if (!ceres_problem->HasParameterBlock(intr)) continue;
+    if (options.refine_intrinsics) {
+      cov.intrinsics_offset[k] = static_cast<int>(cov.names.size());
+      cov.intrinsics_tangent[k] = tangent;
+      std::vector<std::string> names;
+      for (const char* n : kNames) names.push_back(problem.cameras[k].name + "." + n);
+      add_global(intr, kNumIntrinsics, names, lens_basis);
+    } else if (intrinsics_term) {
+      BlockRole role;
+      role.extra = extra_col[k] = num_extra;
+      roles[intr] = role;
+      num_extra += kNumIntrinsics;
+    }
+  }
+  int num_eliminated = 0;
+  for (std::size_t k = 0; k < params.num_board(); ++k) {
+    if (ceres_problem->HasParameterBlock(params.board(k))) roles[params.board(k)].eliminate = num_eliminated++;
+  }
+  for (std::size_t k = 0; k < params.num_intrinsic_board(); ++k) {
+    double* b = params.intrinsic_board(k);
+    if (ceres_problem->HasParameterBlock(b)) roles[b].eliminate = num_eliminated++;
+  }
+  int num_free = 0;
+  {
+    std::vector<double*> all;
+    ceres_problem->GetParameterBlocks(&all);
+    for (double* p : all) {
+      if (!ceres_problem->IsParameterBlockConstant(p)) num_free += ceres_problem->ParameterBlockTangentSize(p);
+    }
+  }
+  const int dof = 2 * num_residual_corners - num_free;
+  cov.noise_px = options.noise_px > 0 ? options.noise_px : (dof > 0 ? std::sqrt(2 * cost / dof) : 0);
+
+  if (options.compute_covariance && !cov.names.empty()) {
+    const int dim = static_cast<int>(cov.names.size());
+    const ReducedNormalEquations normal =
+        reduce_normal_equations(*ceres_problem, roles, num_eliminated, tangent, num_extra);
+    bool regular = false;
+    const Eigen::MatrixXd H_inv = symmetric_inverse(normal.H, &regular);
+    // Tangent -> reported (ambient) layout.
+    Eigen::MatrixXd T = Eigen::MatrixXd::Zero(dim, tangent);
+    for (std::size_t b = 0; b < tangent_to_ambient.size(); ++b) {
+      const auto [tc, ar] = tangent_to_ambient[b];
+      T.block(ar, tc, block_basis[b].rows(), block_basis[b].cols()) = block_basis[b];
+    }
+    const Eigen::MatrixXd unit = T * H_inv * T.transpose();
+    cov.information = normal.H;
+    cov.tangent_to_layout = T;
+    cov.valid = regular && normal.ok && unit.allFinite();
+    const bool ok = unit.allFinite();
+    if (!cov.valid) {
+      sol.warnings.push_back("the Jacobian is rank deficient: the geometry does not determine every parameter" +
+                             std::string(ok ? " (sigmas from the pseudo-inverse)" : ""));
+    }
+    if (ok) {
+      cov.matrix = unit * (cov.noise_px * cov.noise_px);
+      if (intrinsics_term) {
+        // d theta / d I = -(J_theta^T J_theta)^-1 J_theta^T J_I, reduced to the global rows; the
+        // cameras' intrinsics are independent estimates, so Sigma_I is block diagonal.
+        const Eigen::MatrixXd S = -(T * H_inv * normal.B);
+        Eigen::MatrixXd term = Eigen::MatrixXd::Zero(dim, dim);
+        for (int k = 0; k < num_cameras; ++k) {
+          if (extra_col[k] < 0) continue;
+          const auto S_k = S.middleCols<kNumIntrinsics>(extra_col[k]);
+          term += S_k * options.intrinsics_covariance[static_cast<std::size_t>(k)] * S_k.transpose();
+        }
+        if (term.allFinite() && regular) {
+          cov.matrix += term;
+          cov.includes_intrinsics = true;
+        } else {
+          sol.warnings.push_back("the intrinsics' uncertainty could not be carried into the 1 sigma (singular system)");
+        }
+      }
+      const Eigen::VectorXd unit_var = unit.diagonal();
+      const Eigen::VectorXd sd = cov.matrix.diagonal().cwiseMax(0).cwiseSqrt();
+      for (int k = 0; k < num_cameras; ++k) {
+        if (cov.camera_offset[k] >= 0) {
+          sol.camera_sigma[k].rotation_deg = sd.segment<3>(cov.camera_offset[k]) * 180 / M_PI;
+          sol.camera_sigma[k].t_mm = sd.segment<3>(cov.camera_offset[k] + 3);
+        }
+        if (cov.intrinsics_offset[k] >= 0) {
+          for (int i = 0; i < kNumIntrinsics; ++i) sol.camera_sigma[k].intrinsics[i] = sd(cov.intrinsics_offset[k] + i);
+        }
+      }
+      if (cov.index_offset >= 0) sol.index.sigma = sd(cov.index_offset);
+      if (cov.thickness_offset >= 0) sol.thickness_mm.sigma = sd(cov.thickness_offset);
+      if (cov.index_offset >= 0) {
+        const double per_px = std::sqrt(std::max(0.0, unit_var(cov.index_offset)));
+        if (!cov.valid || per_px > options.index_sigma_warn_per_px) {
+          std::ostringstream msg;
+          msg.precision(3);
+          msg << "n is poorly determined by this geometry: 1 sigma " << per_px << " per px of noise (" << sol.index.sigma
+              << " at " << cov.noise_px << " px); add far-side cameras or tilt the board more";
+          sol.warnings.push_back(msg.str());
+        }
+      }
+      // Correlations, n-d first when both are free, then the largest.
+      std::vector<Correlation> all;
+      for (int i = 0; i < dim; ++i) {
+        for (int j = i + 1; j < dim; ++j) {
+          const double denom = std::sqrt(cov.matrix(i, i) * cov.matrix(j, j));
+          if (!(denom > 0)) continue;
+          all.push_back({cov.names[i], cov.names[j], cov.matrix(i, j) / denom});
+        }
+      }
+      std::stable_sort(all.begin(), all.end(), [](const Correlation& a, const Correlation& b) {
+        const bool an = a.a == "n" && a.b == "d", bn = b.a == "n" && b.b == "d";
+        if (an != bn) return an;
+        return std::abs(a.value) > std::abs(b.value);
+      });
+      if (all.size() > 10) all.resize(10);
+      sol.correlations = all;
+    } else {
+      cov.matrix.resize(0, 0);
+      if (estimate_n) {
+        sol.index.sigma = std::numeric_limits<double>::infinity();
+        sol.warnings.push_back("n cannot be determined by this geometry (covariance singular)");
+      }
+    }
+  }
+  return sol;
+}
+
+}  // namespace rigcal

@@ -1,0 +1,309 @@
+#include "rigcal/calib/pipeline/calibration_pipeline.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/formats/sha256.h"
+#include "rigcal/calib/formats/session.h"
+#include "rigcal/calib/formats/session_writer.h"
+
+namespace rigcal {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kBouguetDir = "/usr/share/doc/opencv-doc/examples/data";
+
+class TempDir {
+ public:
+  TempDir() : path_(fs::temp_directory_path() / ("rigcal_pipeline_" + std::to_string(::getpid()) + "_" +
+                                                 std::to_string(counter_++))) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path path_;
+};
+
+RigConfig bouguet_rig() {
+  RigConfig rig;
+  rig.name = "bouguet-stereo";
+  rig.master = "left";
+  for (const char* name : {"left", "right"}) {
+    CameraConfig c;
+    c.name = name;
+    c.device = name;
+    c.backend = Backend::kFake;
+    c.side = Side::kFront;
+    c.width = 640;
+    c.height = 480;
+    rig.cameras.push_back(c);
+  }
+  rig.board.cols = 9;
+  rig.board.rows = 6;
+  rig.board.square_mm = 30;
+  rig.board.glass.thickness_mm = 0;
+  rig.board.glass.estimate_index = false;
+  rig.quality.max_rms_px = 1.0;
+  rig.calibration.fix_aspect_ratio = true;  // as OpenCV's sample, whose published result we compare with
+  return rig;
+}
+
+SetRecord frame_set(SetKind kind, const std::vector<std::string>& cameras) {
+  SetRecord set;
+  set.kind = kind;
+  if (kind == SetKind::kIntrinsic) set.camera = cameras.front();
+  for (const std::string& c : cameras) {
+    FrameRecord f;
+    f.camera = c;
+    f.serial = c;
+    set.frames.push_back(f);
+  }
+  return set;
+}
+
+// Bouguet's stereo pairs (Debian opencv-doc) as a two-camera opaque-board session: every pair a
+// global set, every image also an intrinsic set of its camera.
+bool write_bouguet_session(const fs::path& dir) {
+  std::vector<std::pair<cv::Mat, cv::Mat>> pairs;
+  for (int k = 1; k <= 14; ++k) {
+    char l[64], r[64];
+    std::snprintf(l, sizeof l, "%s/left%02d.jpg", kBouguetDir, k);
+    std::snprintf(r, sizeof r, "%s/right%02d.jpg", kBouguetDir, k);
+    if (!fs::exists(l) || !fs::exists(r)) continue;
+    pairs.emplace_back(cv::imread(l, cv::IMREAD_GRAYSCALE), cv::imread(r, cv::IMREAD_GRAYSCALE));
+  }
+  if (pairs.size() < 10) return false;
+  SessionInfo info;
+  info.rig = bouguet_rig();
+  info.created = now_iso8601();
+  info.rigcal_version = rigcal_version();
+  info.host = "test";
+  SessionWriter writer(dir.string(), info);
+  for (const auto& [left, right] : pairs) writer.commit_set(frame_set(SetKind::kGlobal, {"left", "right"}), {left, right});
+  for (const auto& [left, right] : pairs) {
+    writer.commit_set(frame_set(SetKind::kIntrinsic, {"left"}), {left});
+    writer.commit_set(frame_set(SetKind::kIntrinsic, {"right"}), {right});
+  }
+  return true;
+}
+
+// Runs the pipeline expecting bad input: a PipelineError whose message contains every one of `says`.
+void expect_pipeline_error(const PipelineOptions& options, const std::vector<std::string>& says) {
+  try {
+    run_calibration_pipeline(options);
+    ADD_FAILURE() << "expected a PipelineError";
+  } catch (const PipelineError& e) {
+    for (const std::string& s : says) EXPECT_NE(std::string(e.what()).find(s), std::string::npos) << e.what();
+  }
+}
+
+// A run on the Bouguet session with an intrinsics file that does not fit it.
+PipelineOptions with_intrinsics(const fs::path& session, const fs::path& dir, const CalibrationResult& intrinsics,
+                                const std::string& name) {
+  save_calibration((dir / (name + ".yaml")).string(), intrinsics);
+  PipelineOptions options;
+  options.session_dir = session.string();
+  options.intrinsics_path = (dir / (name + ".yaml")).string();
+  options.out_dir = (dir / ("out-" + name)).string();
+  return options;
+}
+
+const CameraCalibration& camera(const CalibrationResult& r, const std::string& name) {
+  for (const CameraCalibration& c : r.cameras) {
+    if (c.name == name) return c;
+  }
+  throw std::runtime_error("no camera " + name);
+}
+
+class BouguetSession : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    available_ = write_bouguet_session(dir_->path() / "session");
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  void SetUp() override {
+    if (!available_) GTEST_SKIP() << "Bouguet's images (Debian opencv-doc) are not installed in " << kBouguetDir;
+  }
+  static fs::path session() { return dir_->path() / "session"; }
+  static inline TempDir* dir_ = nullptr;
+  static inline bool available_ = false;
+};
+
+// OpenCV's published result for these images: f ~ 535.9 px, c ~ (342.3, 235.6), RMS ~0.4 px, baseline
+// ~100 mm (Bouguet: T ~ [-99.8, 1.1, 0.05] mm at 30 mm squares). That f comes from the classic
+// detector with cornerSubPix, which on left02, left09 and left13 lands 1.5-6 px away from the
+// corner its grid neighbours and findChessboardCornersSB agree on; with rigcal's corners the RMS
+// drops from 0.41 to 0.17 px and f (with cv::calibrateCamera as with rigcal) settles ~2.8 px lower,
+// hence 3 px rather than the 2 px one would take on clean corners.
+TEST_F(BouguetSession, CalibratesToTheOpenCvReference) {
+  PipelineOptions options;
+  options.session_dir = session().string();
+  options.out_dir = (dir_->path() / "out").string();
+  const PipelineResult r = run_calibration_pipeline(options);
+  const CameraCalibration& left = camera(r.calibration, "left");
+  const CameraCalibration& right = camera(r.calibration, "right");
+  EXPECT_NEAR(left.K(0, 0), 535.9, 3.0);
+  EXPECT_NEAR(left.K(1, 1), 535.9, 3.0);
+  EXPECT_NEAR(left.K(0, 2), 342.3, 2.0);
+  EXPECT_NEAR(left.K(1, 2), 235.6, 2.0);
+  EXPECT_LT(left.intrinsic_rms_px, 0.3);
+  EXPECT_NEAR(right.t_mm.norm(), 100.0, 1.5);
+  EXPECT_LT(right.t_mm(0), -95.0);  // the right camera sits along -x of the left one's frame
+  EXPECT_LT(r.calibration.residuals.rms_px, 0.5);
+  EXPECT_TRUE(r.quality_ok) << r.quality_reason;
+  EXPECT_FALSE(r.calibration.refractive_index.estimated);
+  // What was written reads back as what was returned.
+  const CalibrationResult back = load_calibration(r.calibration_path);
+  EXPECT_EQ(back.cameras.size(), 2u);
+  EXPECT_DOUBLE_EQ(camera(back, "right").t_mm(0), right.t_mm(0));
+  EXPECT_TRUE(fs::exists(r.report_path));
+  EXPECT_TRUE(fs::exists(fs::path(options.out_dir) / "exports" / "opencv" / "stereo_left_right.yaml"));
+  EXPECT_EQ(back.inputs.session_yaml_sha256, sha256_hex(read_file((session() / "session.yaml").string())));
+}
+
+// Intrinsics calibrated from the sets bring their uncertainty into the poses' 1 sigma; the same
+// intrinsics given back with --intrinsics are taken as exact, so the 1 sigma shrinks, and the file
+// says which it was.
+TEST_F(BouguetSession, IntrinsicsFromAFileAreRecordedAndTakenAsExact) {
+  PipelineOptions from_sets;
+  from_sets.session_dir = session().string();
+  from_sets.out_dir = (dir_->path() / "out-sets").string();
+  from_sets.write_report = false;
+  from_sets.write_exports = false;
+  const PipelineResult a = run_calibration_pipeline(from_sets);
+  EXPECT_EQ(load_calibration(a.calibration_path).inputs.intrinsics_file, "");
+
+  PipelineOptions from_file = from_sets;
+  from_file.out_dir = (dir_->path() / "out-file").string();
+  from_file.intrinsics_path = a.calibration_path;
+  from_file.write_report = true;
+  const PipelineResult b = run_calibration_pipeline(from_file);
+  EXPECT_NE(read_file(b.report_path).find("are taken as exact"), std::string::npos);
+  EXPECT_EQ(load_calibration(b.calibration_path).inputs.intrinsics_file,
+            fs::absolute(a.calibration_path).lexically_normal().string());
+  const CameraCalibration &ra = camera(a.calibration, "right"), &rb = camera(b.calibration, "right");
+  EXPECT_NEAR((ra.t_mm - rb.t_mm).norm(), 0.0, 1e-6);  // the same intrinsics, the same solution
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(rb.sigma.t_mm(i), ra.sigma.t_mm(i)) << i;
+    EXPECT_LT(rb.sigma.rotation_deg(i), ra.sigma.rotation_deg(i)) << i;
+  }
+}
+
+TEST_F(BouguetSession, NeverOverwritesAnEarlierResultWithoutForce) {
+  PipelineOptions options;
+  options.session_dir = session().string();
+  options.out_dir = (dir_->path() / "out-force").string();
+  options.write_report = false;
+  options.write_exports = false;
+  run_calibration_pipeline(options);
+  const std::string before = read_file(options.out_dir + "/calibration.yaml");
+  expect_pipeline_error(options, {"--force"});
+  EXPECT_EQ(read_file(options.out_dir + "/calibration.yaml"), before);
+  options.force = true;
+  EXPECT_NO_THROW(run_calibration_pipeline(options));
+}
+
+TEST_F(BouguetSession, WrongBoardSizeInTheRigFileIsNamed) {
+  RigConfig rig = bouguet_rig();
+  rig.board.cols = 7;
+  rig.board.rows = 4;
+  const fs::path rig_path = dir_->path() / "wrong-board.yaml";
+  save_rig_config(rig_path.string(), rig);
+  PipelineOptions options;
+  options.session_dir = session().string();
+  options.rig_path = rig_path.string();
+  options.out_dir = (dir_->path() / "out-wrong-board").string();
+  expect_pipeline_error(options, {"7x4", "board.inner_corners"});
+  EXPECT_FALSE(fs::exists(fs::path(options.out_dir) / "calibration.yaml"));
+}
+
+TEST_F(BouguetSession, IntrinsicsFileForOtherCamerasIsRefused) {
+  CalibrationResult other;
+  other.master = "cam_a";
+  CameraCalibration c;
+  c.name = "cam_a";
+  c.width = 640;
+  c.height = 480;
+  other.cameras.push_back(c);
+  expect_pipeline_error(with_intrinsics(session(), dir_->path(), other, "other"), {"no intrinsics for camera left"});
+}
+
+TEST_F(BouguetSession, IntrinsicsFileWithOtherImageSizeIsRefused) {
+  CalibrationResult other;
+  other.master = "left";
+  for (const char* name : {"left", "right"}) {
+    CameraCalibration c;
+    c.name = name;
+    c.width = 1280;
+    c.height = 960;
+    other.cameras.push_back(c);
+  }
+  expect_pipeline_error(with_intrinsics(session(), dir_->path(), other, "big"), {"1280x960"});
+}
+
+TEST(CalibrationPipeline, MissingSessionIsBadInput) {
+  PipelineOptions options;
+  options.session_dir = "/nonexistent/rigcal/session";
+  EXPECT_THROW(run_calibration_pipeline(options), PipelineError);
+}
+
+TEST(CalibrationPipeline, EmptySessionIsBadInput) {
+  TempDir dir;
+  SessionInfo info;
+  info.rig = bouguet_rig();
+  info.created = now_iso8601();
+  info.rigcal_version = rigcal_version();
+  SessionWriter writer((dir.path() / "s").string(), info);
+  PipelineOptions options;
+  options.session_dir = (dir.path() / "s").string();
+  expect_pipeline_error(options, {"no sets"});
+}
+
+TEST(CalibrationPipeline, SetNamingAMissingImageIsWarnedAndSkipped) {
+  TempDir dir;
+  if (!write_bouguet_session(dir.path() / "s")) GTEST_SKIP() << "opencv-doc images not installed";
+  // Remove one image of a global set: the set is still used for the other camera.
+  const fs::path victim = dir.path() / "s" / "sets" / set_dir_name(list_set_ids((dir.path() / "s").string())[0]) /
+                          "right.png";
+  ASSERT_TRUE(fs::remove(victim));
+  PipelineOptions options;
+  options.session_dir = (dir.path() / "s").string();
+  options.write_report = false;
+  options.write_exports = false;
+  const PipelineResult r = run_calibration_pipeline(options);
+  bool warned = false;
+  for (const std::string& w : r.warnings) warned |= w.find("right.png") != std::string::npos;
+  EXPECT_TRUE(warned);
+  EXPECT_NEAR(camera(r.calibration, "right").t_mm.norm(), 100.0, 1.5);
+}
+
+TEST(CalibrationPipeline, CorruptImageIsSkippedWithAWarning) {
+  TempDir dir;
+  if (!write_bouguet_session(dir.path() / "s")) GTEST_SKIP() << "opencv-doc images not installed";
+  const std::vector<int> ids = list_set_ids((dir.path() / "s").string());
+  const fs::path victim = dir.path() / "s" / "sets" / set_dir_name(ids[1]) / "left.png";
+  const std::string bytes = read_file(victim.string());
+  std::ofstream(victim, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 3);
+  PipelineOptions options;
+  options.session_dir = (dir.path() / "s").string();
+  options.write_report = false;
+  options.write_exports = false;
+  const PipelineResult r = run_calibration_pipeline(options);
+  bool warned = false;
+  for (const std::string& w : r.warnings) warned |= w.find(victim.string()) != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+}  // namespace
+}  // namespace rigcal

@@ -31,7 +31,8 @@ add_executable(rigcal-app
   ui/src/doctor_panel.cc
   ui/src/guidance_panel.cc
   ui/src/status_bar.cc
-  ui/src/screenshot.cc)
+  ui/src/screenshot.cc
+  ui/src/scripted_run.cc)
 target_link_libraries(rigcal-app PRIVATE rigcal_app_core PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL
   rigcal_version CLI11::CLI11 spdlog::spdlog opencv_imgcodecs)
 rigcal_target_defaults(rigcal-app)

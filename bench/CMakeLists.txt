@@ -1,5 +1,5 @@
 # Benchmarks (Google Benchmark, or bench tools that print figures). Built in CI, run by hand:
-# the figures they print are the ones quoted in docs/ and the issue notes.
+# the figures they print are the ones quoted in docs/.
 foreach(bench refractive_projection_bench rig_calibration_bench)
   add_executable(${bench} ${bench}.cc)
   target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -21,7 +21,7 @@ target_include_directories(board_detector_bench PRIVATE ${PROJECT_SOURCE_DIR}/te
 target_link_libraries(board_detector_bench PRIVATE rigcal_calib_detect rigcal_calib_sim benchmark::benchmark)
 rigcal_target_defaults(board_detector_bench)
 
-# rigcal-acquire through rigcal-ctl: trigger-to-committed, preview latency, memory (issue 7).
+# rigcal-acquire through rigcal-ctl: trigger-to-committed, preview latency, memory.
 add_executable(acquisition_daemon_bench acquisition_daemon_bench.cc)
 target_include_directories(acquisition_daemon_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(acquisition_daemon_bench PRIVATE rigcal_acquire_daemon rigcal_calib_formats nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs CLI11::CLI11)
@@ -30,13 +30,13 @@ target_compile_definitions(acquisition_daemon_bench PRIVATE
 add_dependencies(acquisition_daemon_bench rigcal-acquire rigcal-ctl)
 rigcal_target_defaults(acquisition_daemon_bench)
 
-# rigcal-run's pipeline against decoding the same PNGs with the same threads (issue 8).
+# rigcal-run's pipeline against decoding the same PNGs with the same threads.
 add_executable(rigcal_run_bench rigcal_run_bench.cc)
 target_link_libraries(rigcal_run_bench PRIVATE rigcal::calib CLI11::CLI11 TBB::tbb opencv_imgcodecs)
 target_compile_definitions(rigcal_run_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rigcal_target_defaults(rigcal_run_bench)
 
-# The live estimate's update and the next-pose suggestion on the paper rig, one core (issue 18).
+# The live estimate's update and the next-pose suggestion on the paper rig, one core.
 add_executable(live_estimate_bench live_estimate_bench.cc)
 target_include_directories(live_estimate_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(live_estimate_bench PRIVATE rigcal_calib_guidance CLI11::CLI11)
@@ -44,7 +44,7 @@ target_compile_definitions(live_estimate_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJ
 rigcal_target_defaults(live_estimate_bench)
 
 # The simulated operator through the daemon: sets to the targets, suggested against random poses,
-# and capture-to-guidance latency (issue 18).
+# and capture-to-guidance latency.
 add_executable(operator_guidance_bench operator_guidance_bench.cc)
 target_include_directories(operator_guidance_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(operator_guidance_bench PRIVATE rigcal_acquire_daemon rigcal_calib_sim nlohmann_json::nlohmann_json

@@ -15,6 +15,11 @@ function(rigcal_add_test name)
     set(ARG_TIMEOUT 300)
   endif()
   set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+  # The sanitizer pass runs the calib and acquire suites without the slow ones: sanitizer_tests
+  # builds just those, not every test executable.
+  if(("calib" IN_LIST ARG_LABELS OR "acquire" IN_LIST ARG_LABELS) AND NOT "slow" IN_LIST ARG_LABELS)
+    set_property(GLOBAL APPEND PROPERTY RIGCAL_SANITIZER_TESTS ${name})
+  endif()
 endfunction()
 
 add_subdirectory(architecture)
@@ -25,3 +30,6 @@ add_subdirectory(package)
 if(RIGCAL_BUILD_APP)
   add_subdirectory(app)
 endif()
+
+get_property(sanitizer_tests GLOBAL PROPERTY RIGCAL_SANITIZER_TESTS)
+add_custom_target(sanitizer_tests DEPENDS ${sanitizer_tests})

@@ -36,7 +36,7 @@ rigcal_add_test(calib_board_detector_accuracy_test SOURCES detect/board_detector
 rigcal_add_test(calib_rig_initialization_test SOURCES solve/rig_initialization_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_rig_generator_test SOURCES sim/rig_generator_test.cc LIBS rigcal_calib_sim LABELS "calib;unit")
 rigcal_add_test(calib_session_render_test SOURCES sim/session_render_test.cc LIBS rigcal_calib_sim LABELS "calib;unit")
-rigcal_add_test(calib_linear_array_calibration_test SOURCES solve/linear_array_calibration_test.cc LIBS rigcal_calib_sim LABELS "calib;unit")
+rigcal_add_test(calib_linear_array_calibration_test SOURCES solve/linear_array_calibration_test.cc LIBS rigcal_calib_solve rigcal_calib_sim LABELS "calib;unit")
 rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_mrcal_interop_test rigcal-detect)

@@ -150,7 +150,6 @@ void App::calibrate() {
   job_.start(std::move(options));
 }
 
-void App::refresh_sets() { sets_dirty_ = true; }
 
 void App::run_doctor() {
   if (doctor_.in_flight) return;

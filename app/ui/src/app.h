@@ -108,7 +108,6 @@ class App {
   void set_feature(const std::string& camera, const std::string& feature, double value);
   void request_delete(int set_id);
   void calibrate();
-  void refresh_sets();
   void run_doctor();  // asks the daemon for rigcal-doctor's report (the Doctor tab's button)
   // auto_capture for the capture mode selected (global, or intrinsic of the camera selected).
   void set_auto_capture(bool enabled);
@@ -125,6 +124,7 @@ class App {
   const CoverageThresholds& thresholds() const { return thresholds_; }
   CameraView& view(const std::string& camera) { return views_[camera]; }
   CaptureState& capture_state() { return capture_; }
+  const CaptureState& capture_state() const { return capture_; }
   const DoctorState& doctor() const { return doctor_; }
   const GuidanceView& guidance() const { return guidance_; }
   const AutoCaptureView& auto_capture() const { return auto_capture_; }

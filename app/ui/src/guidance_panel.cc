@@ -156,20 +156,8 @@ void draw_auto_capture(App& app) {
   if (a.announcements > 0) ImGui::TextColored(kMetColour, "last: %s", a.announcement.c_str());
 }
 
-}  // namespace
-
-void draw_guidance_panel(App& app) {
-  const GuidanceView& view = app.guidance();
-  if (!view.error.empty()) ImGui::TextColored(kFailedColour, "unreadable guidance: %s", view.error.c_str());
-  if (!view.received) {
-    ImGui::TextDisabled(app.client().connected() ? "no guidance from the daemon yet (it publishes it after a set)"
-                                                 : "daemon not connected");
-    draw_auto_capture(app);
-    return;
-  }
-  const Guidance& g = view.guidance;
-  const bool solved = has_figures(g);
-
+// The update's state, its size, and the verdict against the targets.
+void draw_verdict(const Guidance& g, bool solved) {
   switch (g.state) {
     case GuidanceState::kWaiting:
       ImGui::TextColored(kWaitingColour, "waiting: %s", g.message.empty() ? "not enough sets yet" : g.message.c_str());
@@ -198,74 +186,77 @@ void draw_guidance_panel(App& app) {
     ImGui::SameLine();
     ImGui::TextWrapped("held back by %s", g.limiting.empty() ? "(not said)" : g.limiting.c_str());
   }
+}
 
-  // 1 sigma per camera: pose (the master defines the frame) and intrinsics.
+// 1 sigma per camera: pose (the master defines the frame) and intrinsics, against the targets.
+void draw_sigma_table(const Guidance& g, bool solved) {
   const ImGuiTableFlags flags = ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp;
-  if (!g.cameras.empty() && ImGui::BeginTable("sigma", 6, flags)) {
-    ImGui::TableSetupColumn("1 sigma");
-    ImGui::TableSetupColumn("position mm");
-    ImGui::TableSetupColumn("orient. deg");
-    ImGui::TableSetupColumn("focal px");
-    ImGui::TableSetupColumn("principal px");
-    ImGui::TableSetupColumn("");
-    ImGui::TableHeadersRow();
+  if (g.cameras.empty() || !ImGui::BeginTable("sigma", 6, flags)) return;
+  ImGui::TableSetupColumn("1 sigma");
+  ImGui::TableSetupColumn("position mm");
+  ImGui::TableSetupColumn("orient. deg");
+  ImGui::TableSetupColumn("focal px");
+  ImGui::TableSetupColumn("principal px");
+  ImGui::TableSetupColumn("");
+  ImGui::TableHeadersRow();
+  ImGui::TableNextRow();
+  ImGui::TableNextColumn();
+  ImGui::TextDisabled("target");
+  for (const std::optional<double>* t :
+       {&g.targets.position_mm, &g.targets.orientation_deg, &g.targets.focal_px, &g.targets.principal_px}) {
+    ImGui::TableNextColumn();
+    ImGui::TextDisabled("%s", *t ? ("<= " + figure(**t)).c_str() : "none");
+  }
+  ImGui::TableNextColumn();
+  for (const GuidanceCamera& c : g.cameras) {
     ImGui::TableNextRow();
     ImGui::TableNextColumn();
-    ImGui::TextDisabled("target");
-    for (const std::optional<double>* t : {&g.targets.position_mm, &g.targets.orientation_deg, &g.targets.focal_px,
-                                            &g.targets.principal_px}) {
-      ImGui::TableNextColumn();
-      ImGui::TextDisabled("%s", *t ? ("<= " + figure(**t)).c_str() : "none");
+    ImGui::Text("%s%s", c.name.c_str(), c.master ? " (master)" : "");
+    ImGui::TableNextColumn();
+    if (c.master) {
+      ImGui::TextDisabled("frame");
+    } else {
+      sigma_cell(c.position_mm, g.targets.position_mm, solved);
     }
     ImGui::TableNextColumn();
-    for (const GuidanceCamera& c : g.cameras) {
-      ImGui::TableNextRow();
-      ImGui::TableNextColumn();
-      ImGui::Text("%s%s", c.name.c_str(), c.master ? " (master)" : "");
-      ImGui::TableNextColumn();
-      if (c.master) {
-        ImGui::TextDisabled("frame");
-      } else {
-        sigma_cell(c.position_mm, g.targets.position_mm, solved);
-      }
-      ImGui::TableNextColumn();
-      if (c.master) {
-        ImGui::TextDisabled("frame");
-      } else {
-        sigma_cell(c.orientation_deg, g.targets.orientation_deg, solved);
-      }
-      ImGui::TableNextColumn();
-      sigma_cell(c.focal_px, g.targets.focal_px, solved);
-      ImGui::TableNextColumn();
-      sigma_cell(c.principal_px, g.targets.principal_px, solved);
-      ImGui::TableNextColumn();
-      if (g.has_targets && solved) {
-        ImGui::TextColored(c.met ? kMetColour : kNotMetColour, "%s", c.met ? "met" : "NOT met");
-      }
+    if (c.master) {
+      ImGui::TextDisabled("frame");
+    } else {
+      sigma_cell(c.orientation_deg, g.targets.orientation_deg, solved);
     }
-    ImGui::EndTable();
+    ImGui::TableNextColumn();
+    sigma_cell(c.focal_px, g.targets.focal_px, solved);
+    ImGui::TableNextColumn();
+    sigma_cell(c.principal_px, g.targets.principal_px, solved);
+    ImGui::TableNextColumn();
+    if (g.has_targets && solved) {
+      ImGui::TextColored(c.met ? kMetColour : kNotMetColour, "%s", c.met ? "met" : "NOT met");
+    }
   }
-  parameter_line("n", "", g.index, solved);
-  parameter_line("d", "mm", g.thickness_mm, solved);
+  ImGui::EndTable();
+}
 
-  if (!g.history.empty()) {
-    const GuidancePoint& first = g.history.front();
-    const GuidancePoint& last = g.history.back();
-    ImGui::TextDisabled("trend over %zu updates (%d..%d sets, worst camera, log scale; dashed: target)",
-                        g.history.size(), first.global_sets + first.intrinsic_sets,
-                        last.global_sets + last.intrinsic_sets);
-    const float w = (ImGui::GetContentRegionAvail().x - ImGui::GetStyle().ItemSpacing.x) * 0.5f;
-    const ImVec2 size(w, 70);
-    draw_trend("position mm", g.history, &SigmaFigures::position_mm, g.targets.position_mm, size);
-    ImGui::SameLine();
-    draw_trend("orientation deg", g.history, &SigmaFigures::orientation_deg, g.targets.orientation_deg, size);
-    draw_trend("focal px", g.history, &SigmaFigures::focal_px, g.targets.focal_px, size);
-    ImGui::SameLine();
-    draw_trend("principal px", g.history, &SigmaFigures::principal_px, g.targets.principal_px, size);
-    if (g.index) draw_trend("n", g.history, &SigmaFigures::index, g.targets.index, size);
-  }
+// The worst camera's figures over the updates, two plots a row.
+void draw_trends(const Guidance& g) {
+  if (g.history.empty()) return;
+  const GuidancePoint& first = g.history.front();
+  const GuidancePoint& last = g.history.back();
+  ImGui::TextDisabled("trend over %zu updates (%d..%d sets, worst camera, log scale; dashed: target)",
+                      g.history.size(), first.global_sets + first.intrinsic_sets, last.global_sets + last.intrinsic_sets);
+  const float w = (ImGui::GetContentRegionAvail().x - ImGui::GetStyle().ItemSpacing.x) * 0.5f;
+  const ImVec2 size(w, 70);
+  draw_trend("position mm", g.history, &SigmaFigures::position_mm, g.targets.position_mm, size);
+  ImGui::SameLine();
+  draw_trend("orientation deg", g.history, &SigmaFigures::orientation_deg, g.targets.orientation_deg, size);
+  draw_trend("focal px", g.history, &SigmaFigures::focal_px, g.targets.focal_px, size);
+  ImGui::SameLine();
+  draw_trend("principal px", g.history, &SigmaFigures::principal_px, g.targets.principal_px, size);
+  if (g.index) draw_trend("n", g.history, &SigmaFigures::index, g.targets.index, size);
+}
 
-  ImGui::Separator();
+// The next pose (drawn as the outline on the tiles) with what it is predicted to give, and the
+// intrinsic poses of the cameras not selected.
+void draw_suggestions(App& app, const Guidance& g) {
   const PoseSuggestionView* s = app.suggestion();
   const ImVec4 outline = ImGui::ColorConvertU32ToFloat4(kSuggestionColour);
   if (s) {
@@ -285,6 +276,28 @@ void draw_guidance_panel(App& app) {
     ImGui::TextDisabled("  %s: focal %s px, principal %s px after it", i.camera.c_str(),
                         figure(i.predicted.focal_px).c_str(), figure(i.predicted.principal_px).c_str());
   }
+}
+
+}  // namespace
+
+void draw_guidance_panel(App& app) {
+  const GuidanceView& view = app.guidance();
+  if (!view.error.empty()) ImGui::TextColored(kFailedColour, "unreadable guidance: %s", view.error.c_str());
+  if (!view.received) {
+    ImGui::TextDisabled(app.client().connected() ? "no guidance from the daemon yet (it publishes it after a set)"
+                                                 : "daemon not connected");
+    draw_auto_capture(app);
+    return;
+  }
+  const Guidance& g = view.guidance;
+  const bool solved = has_figures(g);
+  draw_verdict(g, solved);
+  draw_sigma_table(g, solved);
+  parameter_line("n", "", g.index, solved);
+  parameter_line("d", "mm", g.thickness_mm, solved);
+  draw_trends(g);
+  ImGui::Separator();
+  draw_suggestions(app, g);
   ImGui::Separator();
   draw_auto_capture(app);
 }

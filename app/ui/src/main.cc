@@ -6,248 +6,209 @@
 #include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <optional>
 #include <thread>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include "app.h"
-#include "rigcal/calib/formats/format_error.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/version.h"
 #include "screenshot.h"
+#include "scripted_run.h"
 
 namespace {
 
-void glfw_error(int code, const char* what) { spdlog::error("GLFW error {}: {}", code, what); }
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App cli{"rigcal-app: operator GUI for rigcal-acquire (docs/gui.md)"};
-  cli.set_version_flag("--version", std::string("rigcal-app ") + rigcal::kVersion);
-  rigcal::app::AppOptions options;
-  std::string screenshot;
-  int frames = 120;
-  int capture_after = -1;
-  int calibrate_after = -1;
-  int doctor_after = -1;
-  int auto_capture_after = -1;
-  int wait_auto_captures = 0;
+struct CommandLine {
+  rigcal::app::AppOptions app;
+  rigcal::app::Script script;
   double max_fps = 60;
-  double timeout_s = 60;
   int width = 1600;
   int height = 1000;
-  cli.add_option("--config", options.rig_path, "rig.yaml")->required();
-  cli.add_option("--socket", options.socket, "control socket (default: daemon.socket of the rig file)");
-  cli.add_option("--screenshot", screenshot, "render, save this PNG (and PNG.json with the tile layout), exit");
-  cli.add_option("--frames", frames, "with --screenshot: render at least this many frames")->check(CLI::Range(1, 1000000));
-  cli.add_option("--capture-after", capture_after, "press the capture button at this frame (tests)")
+};
+
+// The parsed command line, or the exit code CLI11 asks for (0 for --help and --version).
+std::optional<CommandLine> parse_command_line(int argc, char** argv, int* exit_code) {
+  CLI::App cli{"rigcal-app: operator GUI for rigcal-acquire (docs/gui.md)"};
+  cli.set_version_flag("--version", std::string("rigcal-app ") + rigcal::kVersion);
+  CommandLine c;
+  rigcal::app::Script& s = c.script;
+  cli.add_option("--config", c.app.rig_path, "rig.yaml")->required();
+  cli.add_option("--socket", c.app.socket, "control socket (default: daemon.socket of the rig file)");
+  cli.add_option("--screenshot", s.screenshot, "render, save this PNG (and PNG.json with the tile layout), exit");
+  cli.add_option("--frames", s.frames, "with --screenshot: render at least this many frames")
+      ->check(CLI::Range(1, 1000000));
+  cli.add_option("--capture-after", s.capture_after, "press the capture button at this frame (tests)")
       ->check(CLI::Range(0, 1000000));
-  cli.add_option("--calibrate-after", calibrate_after, "press Calibrate at this frame (tests, screenshots)")
+  cli.add_option("--calibrate-after", s.calibrate_after, "press Calibrate at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
-  cli.add_option("--tab", options.initial_tab, "side panel shown first")
+  cli.add_option("--tab", c.app.initial_tab, "side panel shown first")
       ->check(CLI::IsMember({"guidance", "sets", "coverage", "calibrate", "doctor"}));
-  cli.add_option("--intrinsic", options.intrinsic_camera, "start in intrinsic capture mode for this camera");
-  cli.add_option("--doctor-after", doctor_after, "press Run doctor at this frame (tests, screenshots)")
+  cli.add_option("--intrinsic", c.app.intrinsic_camera, "start in intrinsic capture mode for this camera");
+  cli.add_option("--doctor-after", s.doctor_after, "press Run doctor at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
-  cli.add_option("--auto-capture-after", auto_capture_after,
+  cli.add_option("--auto-capture-after", s.auto_capture_after,
                  "tick the auto-capture box at this frame (tests, screenshots)")
       ->check(CLI::Range(0, 1000000));
-  cli.add_option("--wait-auto-captures", wait_auto_captures,
+  cli.add_option("--wait-auto-captures", s.wait_auto_captures,
                  "with --screenshot: wait until this many auto-captures were announced")
       ->check(CLI::Range(0, 1000000));
-  cli.add_option("--timeout", timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
+  cli.add_option("--timeout", s.timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
       ->check(CLI::Range(1.0, 3600.0));
-  cli.add_option("--max-fps", max_fps, "frame-rate cap, 0 = uncapped")->check(CLI::Range(0.0, 1000.0));
-  cli.add_option("--preview-fps", options.preview_fps, "preview frames per second per camera")
+  cli.add_option("--max-fps", c.max_fps, "frame-rate cap, 0 = uncapped")->check(CLI::Range(0.0, 1000.0));
+  cli.add_option("--preview-fps", c.app.preview_fps, "preview frames per second per camera")
       ->check(CLI::Range(0.1, 30.0));
-  cli.add_option("--preview-width", options.preview_width, "preview width in pixels")->check(CLI::Range(16, 4096));
-  cli.add_option("--width", width, "window width")->check(CLI::Range(640, 8192));
-  cli.add_option("--height", height, "window height")->check(CLI::Range(480, 8192));
+  cli.add_option("--preview-width", c.app.preview_width, "preview width in pixels")->check(CLI::Range(16, 4096));
+  cli.add_option("--width", c.width, "window width")->check(CLI::Range(640, 8192));
+  cli.add_option("--height", c.height, "window height")->check(CLI::Range(480, 8192));
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return cli.exit(e) == 0 ? 0 : 2;
+    *exit_code = cli.exit(e) == 0 ? 0 : 2;
+    return std::nullopt;
   }
+  return c;
+}
 
+// The rig file, with --intrinsic checked against it; nullopt after printing why.
+std::optional<rigcal::RigConfig> load_rig(const CommandLine& c) {
   rigcal::RigConfig rig;
   try {
-    rig = rigcal::load_rig_config(options.rig_path);
+    rig = rigcal::load_rig_config(c.app.rig_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rigcal-app: %s\n", e.what());
-    return 2;
+    return std::nullopt;
   }
-  if (!options.intrinsic_camera.empty() && rig.camera_index(options.intrinsic_camera) < 0) {
-    std::fprintf(stderr, "rigcal-app: --intrinsic %s: no such camera in %s\n", options.intrinsic_camera.c_str(),
-                 options.rig_path.c_str());
-    return 2;
+  if (!c.app.intrinsic_camera.empty() && rig.camera_index(c.app.intrinsic_camera) < 0) {
+    std::fprintf(stderr, "rigcal-app: --intrinsic %s: no such camera in %s\n", c.app.intrinsic_camera.c_str(),
+                 c.app.rig_path.c_str());
+    return std::nullopt;
   }
-  std::signal(SIGPIPE, SIG_IGN);
-  std::signal(SIGCHLD, SIG_IGN);  // viewers started from the Calibrate panel reap themselves
+  return rig;
+}
 
+void glfw_error(int code, const char* what) { spdlog::error("GLFW error {}: {}", code, what); }
+
+// An OpenGL 3.3 core window with Dear ImGui on it; nullptr after printing why.
+GLFWwindow* open_window(const CommandLine& c, const std::string& title) {
   glfwSetErrorCallback(glfw_error);
   if (!glfwInit()) {
     std::fprintf(stderr, "rigcal-app: cannot initialise GLFW (no display? run under xvfb-run)\n");
-    return 1;
+    return nullptr;
   }
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  GLFWwindow* window = glfwCreateWindow(width, height, ("rigcal - " + rig.name).c_str(), nullptr, nullptr);
+  GLFWwindow* window = glfwCreateWindow(c.width, c.height, title.c_str(), nullptr, nullptr);
   if (!window) {
     std::fprintf(stderr, "rigcal-app: cannot create an OpenGL 3.3 window\n");
     glfwTerminate();
-    return 1;
+    return nullptr;
   }
   glfwMakeContextCurrent(window);
-  glfwSwapInterval(screenshot.empty() && max_fps > 0 ? 1 : 0);
-
+  glfwSwapInterval(c.script.screenshot.empty() && c.max_fps > 0 ? 1 : 0);
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGui::GetIO().IniFilename = nullptr;  // fixed layout: nothing to remember
   ImGui::StyleColorsDark();
   ImGui_ImplGlfw_InitForOpenGL(window, true);
   ImGui_ImplOpenGL3_Init("#version 330");
+  return window;
+}
 
-  int status = 0;
-  {
-    rigcal::app::App app(options, rig);
-    app.start();
-    using Clock = std::chrono::steady_clock;
-    const auto t0 = Clock::now();
-    auto previews_at = Clock::time_point{};
-    int previews_frame = -1;
-    int frame = 0;
-    bool calibrate_pressed = false;
-    bool doctor_pressed = false;
-    bool auto_capture_pressed = false;
-    auto next_frame = Clock::now();
-    while (!glfwWindowShouldClose(window)) {
-      glfwPollEvents();
-      ImGui_ImplOpenGL3_NewFrame();
-      ImGui_ImplGlfw_NewFrame();
-      ImGui::NewFrame();
-      if (frame == capture_after) app.capture();
-      // Calibrate needs the session's path from the first status reply: press it once known.
-      if (calibrate_after >= 0 && frame >= calibrate_after && !calibrate_pressed && !app.status().session.empty()) {
-        app.calibrate();
-        calibrate_pressed = true;
-      }
-      if (doctor_after >= 0 && frame >= doctor_after && !doctor_pressed && app.client().connected()) {
-        app.run_doctor();
-        doctor_pressed = true;
-      }
-      // The toggle needs the daemon's auto-capture state from a first status reply.
-      if (auto_capture_after >= 0 && frame >= auto_capture_after && !auto_capture_pressed &&
-          app.auto_capture().known) {
-        app.set_auto_capture(true);
-        auto_capture_pressed = true;
-      }
-      app.frame();
-      ImGui::Render();
-      int fb_w = 0;
-      int fb_h = 0;
-      glfwGetFramebufferSize(window, &fb_w, &fb_h);
-      glViewport(0, 0, fb_w, fb_h);
-      const ImVec4 bg = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];  // the main window draws no background
-      glClearColor(bg.x, bg.y, bg.z, 1.0f);
-      glClear(GL_COLOR_BUFFER_BIT);
-      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
-      ++frame;
-      if (previews_frame < 0 && app.all_previews_arrived()) {
-        previews_frame = frame;
-        previews_at = Clock::now();
-      }
-      if (!screenshot.empty() && frame >= frames) {
-        const bool captured = capture_after < 0 || app.capture_state().answered > 0;
-        const auto job = app.calibration().state;
-        using State = rigcal::app::CalibrationJob::State;
-        const bool calibrated = calibrate_after < 0 || job == State::kFailed ||
-                                (job == State::kDone && app.residuals().has_value());
-        const bool doctored = doctor_after < 0 || (doctor_pressed && !app.doctor().in_flight);
-        // A screenshot of the Guidance tab waits for the daemon's guidance.
-        const bool guided = options.initial_tab != "guidance" || app.guidance_settled();
-        const bool toggled = (auto_capture_after < 0 || (auto_capture_pressed && !app.auto_capture().in_flight)) &&
-                             app.auto_capture().announcements >= wait_auto_captures;
-        const bool ready =
-            app.all_previews_arrived() && captured && calibrated && doctored && guided && toggled && app.sets_settled();
-        const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
-        if (ready || waited > timeout_s) {
-          if (!ready) {
-            std::fprintf(stderr, "rigcal-app: gave up waiting after %.0f s (previews %s, capture %s, guidance %s)\n",
-                         waited, app.all_previews_arrived() ? "arrived" : "missing",
-                         captured ? "answered" : "unanswered", guided ? "arrived" : "missing");
-            status = 3;
-          }
-          std::string error;
-          const float scale = ImGui::GetIO().DisplayFramebufferScale.x;
-          if (!rigcal::app::save_screenshot(screenshot, fb_w, fb_h, &error) ||
-              !rigcal::app::save_layout(screenshot + ".json", fb_w, fb_h, scale, app.tile_rects(), &error)) {
-            std::fprintf(stderr, "rigcal-app: %s\n", error.c_str());
-            status = 1;
-          }
-          break;
-        }
-      }
-      glfwSwapBuffers(window);
-      if (max_fps > 0) {
-        next_frame += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / max_fps));
-        const auto now = Clock::now();
-        if (next_frame > now) {
-          std::this_thread::sleep_until(next_frame);
-        } else {
-          next_frame = now;
-        }
-      }
-    }
-    const auto end = Clock::now();
-    if (previews_frame >= 0 && frame > previews_frame) {
-      const double s = std::chrono::duration<double>(end - previews_at).count();
-      std::printf("rigcal-app: %d frames in %.2f s with %zu cameras previewing: %.1f fps\n", frame - previews_frame, s,
-                  rig.cameras.size(), (frame - previews_frame) / s);
-    } else {
-      std::printf("rigcal-app: %d frames, previews never arrived from every camera\n", frame);
-    }
-    if (app.capture_state().requests > 0) {
-      std::printf("rigcal-app: capture: %s\n", app.capture_state().message.c_str());
-    }
-    if (doctor_pressed) {
-      const rigcal::app::DoctorState& d = app.doctor();
-      if (d.has_result) {
-        std::printf("rigcal-app: doctor: %d errors, %d warnings, %zu checks\n", d.result.errors, d.result.warnings,
-                    d.result.checks.size());
-      } else {
-        std::printf("rigcal-app: doctor: no report: %s\n", d.error.c_str());
-      }
-    }
-    if (app.guidance().received) {
-      const rigcal::app::Guidance& g = app.guidance().guidance;
-      std::string on;
-      if (const rigcal::app::PoseSuggestionView* s = app.suggestion()) {
-        for (const auto& [camera, outline] : s->outline) on += " " + camera;
-      }
-      std::printf("rigcal-app: guidance: %s, %d global + %d intrinsic sets, %s, next pose on:%s\n",
-                  rigcal::app::to_string(g.state), g.global_sets, g.intrinsic_sets,
-                  !g.has_targets ? "no targets" : g.enough ? "enough" : ("limiting " + g.limiting).c_str(),
-                  on.empty() ? " none" : on.c_str());
-    }
-    if (auto_capture_pressed) {
-      const rigcal::app::AutoCaptureView& a = app.auto_capture();
-      std::printf("rigcal-app: auto-capture: %s%s\n", a.status.enabled ? "on" : "off",
-                  a.error.empty() ? "" : (", refused: " + a.error).c_str());
-    }
-    if (app.auto_capture().announcements > 0) {
-      std::printf("rigcal-app: %d auto-captures announced, the last: %s\n", app.auto_capture().announcements,
-                  app.auto_capture().announcement.c_str());
-    }
-  }
+void close_window(GLFWwindow* window) {
   ImGui_ImplOpenGL3_Shutdown();
   ImGui_ImplGlfw_Shutdown();
   ImGui::DestroyContext();
   glfwDestroyWindow(window);
   glfwTerminate();
+}
+
+// Draws one frame of the app into the back buffer; returns the framebuffer's size.
+void draw_frame(GLFWwindow* window, rigcal::app::App& app, rigcal::app::ScriptedRun& script, int frame, int* fb_w,
+                int* fb_h) {
+  glfwPollEvents();
+  ImGui_ImplOpenGL3_NewFrame();
+  ImGui_ImplGlfw_NewFrame();
+  ImGui::NewFrame();
+  script.press_due_buttons(app, frame);
+  app.frame();
+  ImGui::Render();
+  glfwGetFramebufferSize(window, fb_w, fb_h);
+  glViewport(0, 0, *fb_w, *fb_h);
+  const ImVec4 bg = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];  // the main window draws no background
+  glClearColor(bg.x, bg.y, bg.z, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+}
+
+// The screenshot and its tile layout; 0, or 1 after printing why.
+int save_screenshot_and_layout(rigcal::app::App& app, const std::string& path, int fb_w, int fb_h) {
+  std::string error;
+  const float scale = ImGui::GetIO().DisplayFramebufferScale.x;
+  if (!rigcal::app::save_screenshot(path, fb_w, fb_h, &error) ||
+      !rigcal::app::save_layout(path + ".json", fb_w, fb_h, scale, app.tile_rects(), &error)) {
+    std::fprintf(stderr, "rigcal-app: %s\n", error.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+// The frame loop until the window closes or the script's screenshot is taken; the exit status.
+int run(GLFWwindow* window, const CommandLine& c, rigcal::app::App& app) {
+  using Clock = std::chrono::steady_clock;
+  rigcal::app::ScriptedRun script(c.script);
+  int status = 0;
+  int frame = 0;
+  auto next_frame = Clock::now();
+  while (!glfwWindowShouldClose(window)) {
+    int fb_w = 0;
+    int fb_h = 0;
+    draw_frame(window, app, script, frame, &fb_w, &fb_h);
+    ++frame;
+    script.note_frame(app, frame);
+    if (script.screenshot_due(app, frame)) {
+      status = script.gave_up() ? 3 : 0;
+      if (save_screenshot_and_layout(app, c.script.screenshot, fb_w, fb_h) != 0) status = 1;
+      break;
+    }
+    glfwSwapBuffers(window);
+    if (c.max_fps > 0) {
+      next_frame += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / c.max_fps));
+      const auto now = Clock::now();
+      if (next_frame > now) {
+        std::this_thread::sleep_until(next_frame);
+      } else {
+        next_frame = now;
+      }
+    }
+  }
+  script.print_summary(app, frame);
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int exit_code = 0;
+  const std::optional<CommandLine> c = parse_command_line(argc, argv, &exit_code);
+  if (!c) return exit_code;
+  const std::optional<rigcal::RigConfig> rig = load_rig(*c);
+  if (!rig) return 2;
+  std::signal(SIGPIPE, SIG_IGN);
+  std::signal(SIGCHLD, SIG_IGN);  // viewers started from the Calibrate panel reap themselves
+  GLFWwindow* window = open_window(*c, "rigcal - " + rig->name);
+  if (!window) return 1;
+  int status = 0;
+  {
+    rigcal::app::App app(c->app, *rig);
+    app.start();
+    status = run(window, *c, app);
+  }
+  close_window(window);
   return status;
 }

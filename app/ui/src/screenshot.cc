@@ -2,26 +2,26 @@
 
 #include <GL/gl.h>
 
-#include <filesystem>
-#include <fstream>
 #include <system_error>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "rigcal/calib/formats/atomic_file.h"
+
 namespace rigcal::app {
 namespace {
 
-bool rename_into_place(const std::string& tmp, const std::string& path, std::string* error) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    *error = "cannot rename " + tmp + " to " + path + ": " + ec.message();
-    std::filesystem::remove(tmp, ec);
+bool write_atomically(const std::string& path, std::string_view content, std::string* error) {
+  try {
+    write_file_atomically(path, content);
+    return true;
+  } catch (const std::system_error& e) {
+    *error = e.what();
     return false;
   }
-  return true;
 }
 
 }  // namespace
@@ -38,17 +38,17 @@ bool save_screenshot(const std::string& path, int width, int height, std::string
   cv::Mat bgr;
   cv::cvtColor(rgba, bgr, cv::COLOR_RGBA2BGR);
   cv::flip(bgr, bgr, 0);  // OpenGL rows start at the bottom
-  const std::string tmp = path + ".tmp.png";
+  std::vector<uchar> png;
   try {
-    if (!cv::imwrite(tmp, bgr)) {
-      *error = "cannot write " + tmp;
+    if (!cv::imencode(".png", bgr, png)) {
+      *error = "cannot encode " + path + " as PNG";
       return false;
     }
   } catch (const cv::Exception& e) {
-    *error = "cannot write " + tmp + ": " + e.what();
+    *error = "cannot encode " + path + " as PNG: " + e.what();
     return false;
   }
-  return rename_into_place(tmp, path, error);
+  return write_atomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), error);
 }
 
 bool save_layout(const std::string& path, int width, int height, float scale,
@@ -57,16 +57,7 @@ bool save_layout(const std::string& path, int width, int height, float scale,
   for (const auto& [name, r] : tiles) {
     j["tiles"][name] = {r.min.x * scale, r.min.y * scale, r.max.x * scale, r.max.y * scale};
   }
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    if (!out) {
-      *error = "cannot write " + tmp;
-      return false;
-    }
-  }
-  return rename_into_place(tmp, path, error);
+  return write_atomically(path, j.dump(2) + "\n", error);
 }
 
 }  // namespace rigcal::app

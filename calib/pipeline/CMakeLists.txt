@@ -5,6 +5,7 @@ rigcal_calib_component(pipeline
     src/calibration_comparison.cc
     src/calibration_difference.cc
     src/calibration_pipeline.cc
+    src/camera_matching.cc
     src/exports.cc
     src/plot.cc
     src/report.cc

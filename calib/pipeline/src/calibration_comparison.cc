@@ -6,20 +6,16 @@
 #include <stdexcept>
 
 #include "rigcal/calib/geometry/pose.h"
+#include "rigcal/calib/pipeline/camera_matching.h"
 
 namespace rigcal {
 
-CalibrationComparison compare_calibrations(const CalibrationResult& estimate, const CalibrationResult& truth) {
-  if (estimate.master != truth.master) {
-    throw std::invalid_argument("the estimate's master camera is " + estimate.master + ", the truth's " + truth.master);
-  }
+CalibrationComparison compare_calibrations(const CalibrationResult& estimate,
+                                           const CalibrationResult& truth) {
   CalibrationComparison out;
-  for (const CameraCalibration& e : estimate.cameras) {
-    const CameraCalibration* t = nullptr;
-    for (const CameraCalibration& c : truth.cameras) {
-      if (c.name == e.name) t = &c;
-    }
-    if (!t) throw std::invalid_argument("camera " + e.name + " is not in the truth");
+  for (const MatchedCamera& m : match_cameras(estimate, truth, "the truth")) {
+    const CameraCalibration& e = *m.a;
+    const CameraCalibration* t = m.b;
     CameraError err;
     err.name = e.name;
     err.side = e.side;

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "rigcal/calib/geometry/pose.h"
+#include "rigcal/calib/pipeline/camera_matching.h"
 
 namespace rigcal {
 
@@ -21,16 +22,10 @@ void add_chi2(const Eigen::Vector3d& diff, const Eigen::Vector3d& sigma, double*
 }  // namespace
 
 CalibrationDifference calibration_difference(const CalibrationResult& a, const CalibrationResult& b) {
-  if (a.master != b.master) {
-    throw std::invalid_argument("the master cameras differ: " + a.master + " and " + b.master);
-  }
   CalibrationDifference out;
-  for (const CameraCalibration& ca : a.cameras) {
-    const CameraCalibration* cb = nullptr;
-    for (const CameraCalibration& c : b.cameras) {
-      if (c.name == ca.name) cb = &c;
-    }
-    if (!cb) throw std::invalid_argument("camera " + ca.name + " is not in the other calibration");
+  for (const MatchedCamera& m : match_cameras(a, b, "the other calibration")) {
+    const CameraCalibration& ca = *m.a;
+    const CameraCalibration* cb = m.b;
     CameraDifference d;
     d.name = ca.name;
     d.rotation_deg = (rotation_to_angle_axis(ca.R) - rotation_to_angle_axis(cb->R)) * 180 / M_PI;

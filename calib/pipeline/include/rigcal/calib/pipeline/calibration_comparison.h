@@ -19,7 +19,7 @@ struct CameraError {
 };
 
 struct CalibrationComparison {
-  std::vector<CameraError> cameras;  // in the estimate's order; cameras absent from the truth are skipped
+  std::vector<CameraError> cameras;  // in the estimate's order
   double index_error = 0;            // n - n_truth
   double index_sigma = 0;
 };

@@ -5,25 +5,23 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <filesystem>
-#include <map>
 #include <mutex>
-#include <set>
 #include <sstream>
 
-#include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/detect/corner_cache.h"
-#include "rigcal/calib/pipeline/exports.h"
+#include "rigcal/calib/detect/session_detections.h"
+#include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/formats/sha256.h"
-#include "rigcal/calib/solve/intrinsics_initialization.h"
+#include "rigcal/calib/pipeline/camera_matching.h"
+#include "rigcal/calib/pipeline/exports.h"
 #include "rigcal/calib/pipeline/report.h"
+#include "rigcal/calib/solve/intrinsics_initialization.h"
 #include "rigcal/calib/solve/rig_calibration.h"
 #include "rigcal/calib/solve/rig_solve_setup.h"
-#include "rigcal/calib/formats/session.h"
-#include "rigcal/calib/detect/session_detections.h"
 #include "rigcal/calib/solve/zhang_calibration.h"
 
 namespace rigcal {
@@ -50,11 +48,86 @@ class Progress {
   std::mutex mutex_;
 };
 
+// What the run reads before any work: the session, its rig, the calibration to compare with, and
+// where the result goes.
+struct PipelineInputs {
+  fs::path session;
+  std::string session_yaml_text;  // hashed into calibration.yaml's inputs
+  RigConfig rig;
+  std::optional<CalibrationResult> other;  // --compare
+  fs::path out_dir;
+  fs::path calibration_path;
+};
+
+// How each camera's intrinsics are found: the joint problem's start (the default), Zhang per
+// camera on its intrinsic sets (two-stage), or fixed at a given calibration.yaml's.
+enum class IntrinsicsSource { kJoint, kZhang, kFile };
+
+// The intrinsics step's result: each camera's intrinsics (fixed, or the joint problem's start)
+// with what calibration.yaml and the report say about them.
+struct IntrinsicsEstimate {
+  std::vector<CameraIntrinsics> intrinsics;
+  std::vector<CameraSigma> sigma;  // their 1 sigma (Zhang's, or the file's)
+  // Zhang's full covariance, carried into the global 1 sigma. A calibration.yaml given with
+  // --intrinsics holds only the 1 sigma, not the correlations, so its intrinsics are taken as exact.
+  std::vector<Eigen::MatrixXd> covariance;
+  std::vector<double> rms_px;
+  // Per camera: the corners of its intrinsic sets (the report's coverage).
+  std::vector<std::vector<Eigen::Vector2d>> corners;
+};
+
+std::optional<CalibrationResult> load_comparison(const std::string& path, const RigConfig& rig) {
+  if (path.empty()) return std::nullopt;
+  CalibrationResult other;
+  try {
+    other = load_calibration(path);
+  } catch (const FormatError& e) {
+    throw PipelineError(std::string("--compare: ") + e.what());
+  }
+  for (const CameraConfig& cam : rig.cameras) {
+    if (!find_camera(other, cam.name)) throw PipelineError("--compare " + path + ": no camera " + cam.name);
+  }
+  if (other.master != rig.master) {
+    throw PipelineError("--compare " + path + ": its master is " + other.master + ", the rig's " +
+                        rig.master);
+  }
+  return other;
+}
+
+// The session and its rig, the file to compare with (read first, so that a bad one fails before
+// any work) and the output directory, which must not hold an earlier result unless forced.
+PipelineInputs load_inputs(const PipelineOptions& options) {
+  PipelineInputs in;
+  in.session = fs::path(options.session_dir);
+  if (!fs::is_directory(in.session)) throw PipelineError(options.session_dir + ": no such session directory");
+  const fs::path session_yaml = in.session / "session.yaml";
+  if (!fs::exists(session_yaml)) {
+    throw PipelineError(options.session_dir + ": not a session (no session.yaml)");
+  }
+  try {
+    in.session_yaml_text = read_file(session_yaml.string());
+    in.rig = options.rig_path.empty() ? load_session_info(options.session_dir).rig
+                                      : load_rig_config(options.rig_path);
+  } catch (const FormatError& e) {
+    throw PipelineError(e.what());
+  } catch (const std::system_error& e) {
+    throw PipelineError(e.what());
+  }
+  in.other = load_comparison(options.compare_path, in.rig);
+  in.out_dir = options.out_dir.empty() ? in.session / "calibration" : fs::path(options.out_dir);
+  in.calibration_path = in.out_dir / "calibration.yaml";
+  if (fs::exists(in.calibration_path) && !options.force) {
+    throw PipelineError(in.calibration_path.string() +
+                        " exists: an earlier result is never overwritten without --force");
+  }
+  return in;
+}
+
 // The detections of every frame, from the detector (through the corner cache beside the result)
 // or, with --corners, from a corners.vnl: the one step between reading the session and calibrating.
-std::vector<SessionFrame> session_detections(const PipelineOptions& options, const RigConfig& rig,
-                                             const fs::path& out_dir, Progress& progress,
-                                             std::vector<std::string>* warnings) {
+std::vector<SessionFrame> detect(const PipelineOptions& options, const RigConfig& rig,
+                                 const fs::path& out_dir, Progress& progress,
+                                 std::vector<std::string>* warnings) {
   std::vector<SessionFrame> frames;
   try {
     frames = list_session_frames(options.session_dir, rig, warnings);
@@ -81,61 +154,131 @@ std::vector<SessionFrame> session_detections(const PipelineOptions& options, con
   return frames;
 }
 
-std::vector<CameraIntrinsics> intrinsics_from_file(const std::string& path, const RigConfig& rig,
-                                                   std::vector<CameraSigma>* sigma, std::vector<double>* rms) {
-  CalibrationResult given;
-  try {
-    given = load_calibration(path);
-  } catch (const FormatError& e) {
-    throw PipelineError(e.what());
+// A warning for every frame without a usable board; bad input when a camera has none at all
+// (most likely the rig file names another board than the one captured).
+void check_detections(const std::vector<SessionFrame>& frames, const RigConfig& rig, const RigBoard& board,
+                      std::vector<std::string>* warnings) {
+  std::vector<int> found_per_camera(rig.cameras.size(), 0);
+  for (const SessionFrame& frame : frames) {
+    if (!frame.readable) {
+      warnings->push_back(frame.path + ": unreadable image skipped (" + frame.detection.reason + ")");
+    } else if (!frame.detection.found) {
+      warnings->push_back(frame.path + ": no board used (" + frame.detection.reason + ")");
+    } else {
+      ++found_per_camera[frame.camera];
+    }
   }
-  std::vector<CameraIntrinsics> out;
   for (size_t k = 0; k < rig.cameras.size(); ++k) {
-    const CameraConfig& cam = rig.cameras[k];
-    const CameraCalibration* found = nullptr;
-    for (const CameraCalibration& c : given.cameras) {
-      if (c.name == cam.name) found = &c;
+    if (found_per_camera[k] == 0) {
+      throw PipelineError("camera " + rig.cameras[k].name + ": no " + std::to_string(board.cols) + "x" +
+                          std::to_string(board.rows) +
+                          " board found in any of its images; is board.inner_corners "
+                          "in the rig file the board that was captured?");
     }
-    if (!found) throw PipelineError(path + ": no intrinsics for camera " + cam.name);
-    if (found->width != cam.width || found->height != cam.height) {
-      throw PipelineError(path + ": camera " + cam.name + " has image size " + std::to_string(found->width) + "x" +
-                          std::to_string(found->height) + ", the rig file says " + std::to_string(cam.width) +
-                          "x" + std::to_string(cam.height));
-    }
-    out.push_back(CameraIntrinsics::from_K_dist(found->K, found->dist, found->width, found->height));
-    (*sigma)[k].intrinsics = found->sigma.intrinsics;
-    (*rms)[k] = found->intrinsic_rms_px;
   }
-  return out;
 }
 
-std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<SessionFrame>& jobs, const RigConfig& rig,
-                                                   const RigBoard& board, std::vector<CameraSigma>* sigma,
-                                                   std::vector<Eigen::MatrixXd>* covariance, std::vector<double>* rms,
-                                                   std::vector<std::vector<Eigen::Vector2d>>* corners,
-                                                   Progress& progress) {
+// One observation of `frame`'s whole-board detection; its corners also go to *corners when given.
+RigObservation whole_board_observation(const SessionFrame& frame, const RigBoard& board,
+                                       std::vector<Eigen::Vector2d>* corners) {
+  RigObservation obs;
+  obs.set = frame.set_id;
+  obs.camera = frame.camera;
+  for (int id = 0; id < board.num_corners(); ++id) {
+    const cv::Point2f& p = frame.detection.corners[id];
+    obs.ids.push_back(id);
+    obs.pixels.emplace_back(p.x, p.y);
+    if (corners) corners->emplace_back(p.x, p.y);
+  }
+  return obs;
+}
+
+// The global problem: every global set's detections. The intrinsics step fills in each camera's
+// intrinsics (fixed, or the joint problem's start).
+RigProblem build_global_problem(const RigConfig& rig, const RigBoard& board,
+                                const std::vector<SessionFrame>& frames) {
+  RigProblem problem = rig_problem_frame(rig);
+  for (const SessionFrame& frame : frames) {
+    if (frame.kind != SetKind::kGlobal || !frame.detection.found) continue;
+    problem.observations.push_back(whole_board_observation(frame, board, nullptr));
+  }
+  sort_observations(&problem);
+  return problem;
+}
+
+IntrinsicsSource intrinsics_source(const PipelineOptions& options, const RigConfig& rig) {
+  if (!options.intrinsics_path.empty()) return IntrinsicsSource::kFile;
+  if (options.two_stage || rig.calibration.method != CalibrationMethod::kJoint)
+    return IntrinsicsSource::kZhang;
+  return IntrinsicsSource::kJoint;
+}
+
+IntrinsicsEstimate empty_estimate(const RigConfig& rig) {
+  IntrinsicsEstimate e;
+  e.sigma.resize(rig.cameras.size());
+  e.rms_px.assign(rig.cameras.size(), 0);
+  e.corners.resize(rig.cameras.size());
+  return e;
+}
+
+// The joint problem's start: its direct views are every intrinsic set's whole-board detection, as
+// an observation of the intrinsic set (its own board pose relative to the camera); the start
+// comes from intrinsics_initialization.h, whose unusual starts are warned about.
+IntrinsicsEstimate start_joint_intrinsics(const RigConfig& rig, const RigBoard& board,
+                                          const std::vector<SessionFrame>& frames, RigProblem* problem,
+                                          Progress& progress, std::vector<std::string>* warnings) {
+  IntrinsicsEstimate e = empty_estimate(rig);
+  for (const SessionFrame& frame : frames) {
+    if (frame.kind != SetKind::kIntrinsic || !frame.detection.found) continue;
+    problem->intrinsic_observations.push_back(
+        whole_board_observation(frame, board, &e.corners[frame.camera]));
+  }
+  sort_observations(problem);
+  const IntrinsicsInitOptions init = rig_intrinsics_init_options(rig);
+  progress("intrinsics", 0, static_cast<int>(rig.cameras.size()));
+  std::vector<CameraIntrinsicsStart> starts;
+  try {
+    starts = initialize_intrinsics(*problem, init);
+  } catch (const CalibrationInputError& e) {
+    throw PipelineError(e.what());
+  }
+  for (const CameraIntrinsicsStart& s : starts) {
+    e.intrinsics.push_back(s.intrinsics);
+    // Zhang on intrinsic sets (with or without global views) is the usual start; say the others.
+    if (s.how != IntrinsicsStart::kZhangDirect || s.intrinsic_views == 0) warnings->push_back(s.note);
+  }
+  progress("intrinsics", static_cast<int>(rig.cameras.size()), static_cast<int>(rig.cameras.size()));
+  return e;
+}
+
+// Two-stage: Zhang per camera on its intrinsic sets with the whole board detected.
+IntrinsicsEstimate calibrate_intrinsics_zhang(const RigConfig& rig, const RigBoard& board,
+                                              const std::vector<SessionFrame>& frames, Progress& progress) {
+  IntrinsicsEstimate e = empty_estimate(rig);
   const size_t num_cameras = rig.cameras.size();
+  e.covariance.resize(num_cameras);
   std::vector<std::vector<PlanarView>> views(num_cameras);
-  for (const SessionFrame& job : jobs) {
-    if (job.kind != SetKind::kIntrinsic || !job.detection.found) continue;
+  for (const SessionFrame& frame : frames) {
+    if (frame.kind != SetKind::kIntrinsic || !frame.detection.found) continue;
     PlanarView view;
     for (int id = 0; id < board.num_corners(); ++id) {
       view.board.push_back(board.corner(id));
-      const cv::Point2f& p = job.detection.corners[id];
+      const cv::Point2f& p = frame.detection.corners[id];
       view.pixels.emplace_back(p.x, p.y);
-      (*corners)[job.camera].emplace_back(p.x, p.y);
+      e.corners[frame.camera].emplace_back(p.x, p.y);
     }
-    views[job.camera].push_back(std::move(view));
+    views[frame.camera].push_back(std::move(view));
   }
+  const int min_sets = kMinIntrinsicViews;
   for (size_t k = 0; k < num_cameras; ++k) {
-    if (static_cast<int>(views[k].size()) < kMinIntrinsicViews) {
+    if (static_cast<int>(views[k].size()) < min_sets) {
       throw PipelineError("camera " + rig.cameras[k].name + ": " + std::to_string(views[k].size()) +
                           " intrinsic sets with the whole board detected, at least " +
-                          std::to_string(kMinIntrinsicViews) + " needed (capture more, or pass --intrinsics)");
+                          std::to_string(min_sets) + " needed (capture more, or pass --intrinsics)");
     }
   }
   // Cameras are independent: calibrated in parallel, errors collected and reported in camera order.
-  std::vector<CameraIntrinsics> out(num_cameras);
+  e.intrinsics.resize(num_cameras);
   std::vector<std::string> errors(num_cameras);
   std::atomic<int> done{0};
   tbb::parallel_for(size_t{0}, num_cameras, [&](size_t k) {
@@ -147,226 +290,119 @@ std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<SessionFram
     options.fix_tangential = rig.calibration.fix_tangential;
     try {
       const ZhangResult z = calibrate_zhang(views[k], cam.width, cam.height, options);
-      out[k] = z.intrinsics;
-      (*sigma)[k].intrinsics = z.sigma;
-      (*covariance)[k] = z.covariance;
-      (*rms)[k] = z.rms_px;
-    } catch (const std::exception& e) {
-      errors[k] = "camera " + cam.name + ": intrinsic calibration failed: " + e.what();
+      e.intrinsics[k] = z.intrinsics;
+      e.sigma[k].intrinsics = z.sigma;
+      e.covariance[k] = z.covariance;
+      e.rms_px[k] = z.rms_px;
+    } catch (const std::exception& ex) {
+      errors[k] = "camera " + cam.name + ": intrinsic calibration failed: " + ex.what();
     }
     progress("intrinsics", ++done, static_cast<int>(num_cameras), cam.name);
   });
-  for (const std::string& e : errors) {
-    if (!e.empty()) throw PipelineError(e);
+  for (const std::string& error : errors) {
+    if (!error.empty()) throw PipelineError(error);
   }
-  return out;
+  return e;
 }
 
-// The joint problem's direct views: every intrinsic set's whole-board detection, as an
-// observation of the intrinsic set (its own board pose relative to the camera).
-std::vector<RigObservation> intrinsic_observations(const std::vector<SessionFrame>& jobs, const RigBoard& board,
-                                                   std::vector<std::vector<Eigen::Vector2d>>* corners) {
-  std::vector<RigObservation> out;
-  for (const SessionFrame& job : jobs) {
-    if (job.kind != SetKind::kIntrinsic || !job.detection.found) continue;
-    RigObservation obs;
-    obs.set = job.set_id;
-    obs.camera = job.camera;
-    for (int id = 0; id < board.num_corners(); ++id) {
-      const cv::Point2f& p = job.detection.corners[id];
-      obs.ids.push_back(id);
-      obs.pixels.emplace_back(p.x, p.y);
-      (*corners)[job.camera].emplace_back(p.x, p.y);
-    }
-    out.push_back(std::move(obs));
-  }
-  return out;
-}
-
-std::string quality_problem(const CalibrationResult& result, const RigConfig& rig) {
-  std::ostringstream why;
-  if (static_cast<int>(result.sets.size()) < rig.quality.min_global_sets) {
-    why << result.sets.size() << " global sets solved, the rig file's quality.min_global_sets is "
-        << rig.quality.min_global_sets;
-  } else if (result.residuals.rms_px > rig.quality.max_rms_px) {
-    why << "overall RMS " << result.residuals.rms_px << " px exceeds quality.max_rms_px " << rig.quality.max_rms_px;
-  } else {
-    for (const CameraCalibration& c : result.cameras) {
-      if (c.residuals.rms_px > rig.quality.max_rms_px) {
-        why << "camera " << c.name << " RMS " << c.residuals.rms_px << " px exceeds quality.max_rms_px "
-            << rig.quality.max_rms_px;
-        break;
-      }
-    }
-  }
-  return why.str();
-}
-
-}  // namespace
-
-PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
-  Progress progress(options.progress);
-  PipelineResult out;
-  const fs::path session(options.session_dir);
-  if (!fs::is_directory(session)) throw PipelineError(options.session_dir + ": no such session directory");
-  const fs::path session_yaml = session / "session.yaml";
-  if (!fs::exists(session_yaml)) {
-    throw PipelineError(options.session_dir + ": not a session (no session.yaml)");
-  }
-
-  RigConfig rig;
-  std::string session_yaml_text;
+// --intrinsics: every camera's K and dist from the file, which must hold each camera of the rig
+// at the rig's image size.
+IntrinsicsEstimate intrinsics_from_file(const std::string& path, const RigConfig& rig) {
+  IntrinsicsEstimate e = empty_estimate(rig);
+  CalibrationResult given;
   try {
-    session_yaml_text = read_file(session_yaml.string());
-    rig = options.rig_path.empty() ? load_session_info(options.session_dir).rig : load_rig_config(options.rig_path);
-  } catch (const FormatError& e) {
-    throw PipelineError(e.what());
-  } catch (const std::system_error& e) {
-    throw PipelineError(e.what());
-  }
-
-  // The file to compare with is read first, so that a bad one fails before any work.
-  std::optional<CalibrationResult> other;
-  if (!options.compare_path.empty()) {
-    try {
-      other = load_calibration(options.compare_path);
-    } catch (const FormatError& e) {
-      throw PipelineError(std::string("--compare: ") + e.what());
-    }
-    for (const CameraConfig& cam : rig.cameras) {
-      const bool found = std::any_of(other->cameras.begin(), other->cameras.end(),
-                                     [&](const CameraCalibration& c) { return c.name == cam.name; });
-      if (!found) throw PipelineError("--compare " + options.compare_path + ": no camera " + cam.name);
-    }
-    if (other->master != rig.master) {
-      throw PipelineError("--compare " + options.compare_path + ": its master is " + other->master + ", the rig's " +
-                          rig.master);
-    }
-  }
-
-  const fs::path out_dir = options.out_dir.empty() ? session / "calibration" : fs::path(options.out_dir);
-  const fs::path calibration_path = out_dir / "calibration.yaml";
-  if (fs::exists(calibration_path) && !options.force) {
-    throw PipelineError(calibration_path.string() + " exists: an earlier result is never overwritten without --force");
-  }
-
-  const RigBoard board = rig_board(rig);
-
-  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
-  std::vector<SessionFrame> jobs;
-  arena.execute([&] { jobs = session_detections(options, rig, out_dir, progress, &out.warnings); });
-  std::vector<int> found_per_camera(rig.cameras.size(), 0);
-  for (const SessionFrame& job : jobs) {
-    if (!job.readable) {
-      out.warnings.push_back(job.path + ": unreadable image skipped (" + job.detection.reason + ")");
-    } else if (!job.detection.found) {
-      out.warnings.push_back(job.path + ": no board used (" + job.detection.reason + ")");
-    } else {
-      ++found_per_camera[job.camera];
-    }
+    given = load_calibration(path);
+  } catch (const FormatError& ex) {
+    throw PipelineError(ex.what());
   }
   for (size_t k = 0; k < rig.cameras.size(); ++k) {
-    if (found_per_camera[k] == 0) {
-      throw PipelineError("camera " + rig.cameras[k].name + ": no " + std::to_string(board.cols) + "x" +
-                          std::to_string(board.rows) + " board found in any of its images; is board.inner_corners "
-                          "in the rig file the board that was captured?");
+    const CameraConfig& cam = rig.cameras[k];
+    const CameraCalibration* found = find_camera(given, cam.name);
+    if (!found) throw PipelineError(path + ": no intrinsics for camera " + cam.name);
+    if (found->width != cam.width || found->height != cam.height) {
+      throw PipelineError(path + ": camera " + cam.name + " has image size " + std::to_string(found->width) +
+                          "x" + std::to_string(found->height) + ", the rig file says " +
+                          std::to_string(cam.width) + "x" + std::to_string(cam.height));
     }
+    e.intrinsics.push_back(CameraIntrinsics::from_K_dist(found->K, found->dist, found->width, found->height));
+    e.sigma[k].intrinsics = found->sigma.intrinsics;
+    e.rms_px[k] = found->intrinsic_rms_px;
   }
+  return e;
+}
 
-  // The global problem; the intrinsics step fills in each camera's intrinsics (fixed, or the
-  // joint problem's start).
-  RigProblem problem = rig_problem_frame(rig);
-  for (const SessionFrame& job : jobs) {
-    if (job.kind != SetKind::kGlobal || !job.detection.found) continue;
-    RigObservation obs;
-    obs.set = job.set_id;
-    obs.camera = job.camera;
-    for (int id = 0; id < board.num_corners(); ++id) {
-      obs.ids.push_back(id);
-      obs.pixels.emplace_back(job.detection.corners[id].x, job.detection.corners[id].y);
-    }
-    problem.observations.push_back(std::move(obs));
+// Each camera's intrinsics the way `source` says, set into the problem.
+IntrinsicsEstimate calibrate_intrinsics(IntrinsicsSource source, const PipelineOptions& options,
+                                        const RigConfig& rig, const RigBoard& board,
+                                        const std::vector<SessionFrame>& frames, tbb::task_arena& arena,
+                                        RigProblem* problem, Progress& progress,
+                                        std::vector<std::string>* warnings) {
+  IntrinsicsEstimate e;
+  switch (source) {
+    case IntrinsicsSource::kJoint:
+      e = start_joint_intrinsics(rig, board, frames, problem, progress, warnings);
+      break;
+    case IntrinsicsSource::kZhang:
+      arena.execute([&] { e = calibrate_intrinsics_zhang(rig, board, frames, progress); });
+      break;
+    case IntrinsicsSource::kFile:
+      e = intrinsics_from_file(options.intrinsics_path, rig);
+      break;
   }
-  sort_observations(&problem);
+  for (size_t k = 0; k < rig.cameras.size(); ++k) problem->cameras[k].intrinsics = e.intrinsics[k];
+  return e;
+}
 
-  // Intrinsics: the joint problem's start (the default), Zhang per camera (two-stage), or a file.
-  const bool joint = options.intrinsics_path.empty() && !options.two_stage &&
-                     rig.calibration.method == CalibrationMethod::kJoint;
-  if (options.validate_folds > 0 && !joint && options.intrinsics_path.empty()) {
-    throw PipelineError("--validate compares the folds' spread with the 1 sigma, and the two-stage 1 sigma carries "
-                        "Zhang's uncertainty of the intrinsic sets, which the folds do not resample: validate the "
-                        "joint solve (without --two-stage) or fixed --intrinsics");
-  }
-  std::vector<CameraSigma> sigma(rig.cameras.size());
-  // Zhang's full covariance, carried into the global 1 sigma. A calibration.yaml given with
-  // --intrinsics holds only the 1 sigma, not the correlations, so its intrinsics are taken as exact.
-  std::vector<Eigen::MatrixXd> intrinsics_covariance;
-  std::vector<double> intrinsic_rms(rig.cameras.size(), 0);
-  std::vector<std::vector<Eigen::Vector2d>> intrinsic_corners(rig.cameras.size());
-  std::vector<CameraIntrinsics> intrinsics;
-  if (joint) {
-    problem.intrinsic_observations = intrinsic_observations(jobs, board, &intrinsic_corners);
-    sort_observations(&problem);
-    const IntrinsicsInitOptions init = rig_intrinsics_init_options(rig);
-    progress("intrinsics", 0, static_cast<int>(rig.cameras.size()));
-    std::vector<CameraIntrinsicsStart> starts;
-    try {
-      starts = initialize_intrinsics(problem, init);
-    } catch (const CalibrationInputError& e) {
-      throw PipelineError(e.what());
-    }
-    for (const CameraIntrinsicsStart& s : starts) {
-      intrinsics.push_back(s.intrinsics);
-      // Zhang on intrinsic sets (with or without global views) is the usual start; say the others.
-      if (s.how != IntrinsicsStart::kZhangDirect || s.intrinsic_views == 0) {
-        out.warnings.push_back(s.note);
-      }
-    }
-    progress("intrinsics", static_cast<int>(rig.cameras.size()), static_cast<int>(rig.cameras.size()));
-  } else if (options.intrinsics_path.empty()) {
-    intrinsics_covariance.resize(rig.cameras.size());
-    arena.execute([&] {
-      intrinsics = intrinsics_from_sets(jobs, rig, board, &sigma, &intrinsics_covariance, &intrinsic_rms,
-                                        &intrinsic_corners, progress);
-    });
-  } else {
-    intrinsics = intrinsics_from_file(options.intrinsics_path, rig, &sigma, &intrinsic_rms);
-  }
-  for (size_t k = 0; k < rig.cameras.size(); ++k) problem.cameras[k].intrinsics = intrinsics[k];
-
+// The solve's options from the rig file; the intrinsics are refined in the joint problem, and in
+// the two-stage one when calibration.refine_intrinsics asks for it.
+RigSolveOptions solve_options(const RigConfig& rig, IntrinsicsSource source,
+                              const IntrinsicsEstimate& intrinsics, int threads, Progress& progress) {
   RigSolveOptions solve =
-      rig_solve_options(rig, joint || (rig.calibration.refine_intrinsics && options.intrinsics_path.empty()));
+      rig_solve_options(rig, source == IntrinsicsSource::kJoint ||
+                                 (rig.calibration.refine_intrinsics && source != IntrinsicsSource::kFile));
   solve.num_threads = threads;
-  solve.intrinsics_covariance = intrinsics_covariance;
-  solve.progress = [&](const SolveProgress& p) {
+  solve.intrinsics_covariance = intrinsics.covariance;
+  solve.progress = [&progress, max_iterations = solve.max_iterations](const SolveProgress& p) {
     std::ostringstream msg;
     msg << "round " << p.round << " iteration " << p.iteration << " rms " << p.rms_px << " px";
-    progress("solve", p.iteration, solve.max_iterations, msg.str());
+    progress("solve", p.iteration, max_iterations, msg.str());
     return true;
   };
+  return solve;
+}
+
+RigSolution solve(const RigProblem& problem, const RigSolveOptions& options, Progress& progress,
+                  std::vector<std::string>* warnings) {
   progress("initialise", 0, 1);
   RigSolution solution;
   try {
-    solution = calibrate_rig(problem, solve);
+    solution = calibrate_rig(problem, options);
   } catch (const RigCalibrationError& e) {
     throw PipelineError(std::string("global calibration: ") + e.what());
   }
-  for (const std::string& w : solution.warnings) out.warnings.push_back(w);
-  if (options.validate_folds > 0) {
-    RigSolveOptions fold = solve;
-    fold.progress = nullptr;
-    try {
-      out.validation = cross_validate(problem, fold, solution, options.validate_folds, [&](int done, int total) {
-        progress("validate", done, total);
-      });
-    } catch (const RigCalibrationError& e) {
-      throw PipelineError(std::string("--validate: ") + e.what());
-    }
-  }
+  for (const std::string& w : solution.warnings) warnings->push_back(w);
+  return solution;
+}
 
-  // The result in the calibration.yaml shape.
-  CalibrationResult& cal = out.calibration;
+// --validate: the folds' fits against the full one (cross_validation.h).
+CrossValidation validate(const RigProblem& problem, const RigSolveOptions& options,
+                         const RigSolution& solution, int folds, Progress& progress) {
+  RigSolveOptions fold = options;
+  fold.progress = nullptr;
+  try {
+    return cross_validate(problem, fold, solution, folds,
+                          [&](int done, int total) { progress("validate", done, total); });
+  } catch (const RigCalibrationError& e) {
+    throw PipelineError(std::string("--validate: ") + e.what());
+  }
+}
+
+// The solution in the calibration.yaml shape, with the inputs it came from.
+CalibrationResult calibration_result(const PipelineOptions& options, const PipelineInputs& in,
+                                     IntrinsicsSource source, const IntrinsicsEstimate& intrinsics,
+                                     const RigSolveOptions& solve, const RigSolution& solution) {
+  const RigConfig& rig = in.rig;
+  CalibrationResult cal;
   cal.master = rig.master;
   cal.thickness_mm = solution.thickness_mm;
   cal.refractive_index = solution.index;
@@ -376,17 +412,22 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     c.side = rig.cameras[k].side;
     c.width = rig.cameras[k].width;
     c.height = rig.cameras[k].height;
-    const CameraIntrinsics& in = solution.state.intrinsics.empty() ? intrinsics[k] : solution.state.intrinsics[k];
-    c.K = in.K();
-    c.dist = in.dist();
+    const CameraIntrinsics& in_k =
+        solution.state.intrinsics.empty() ? intrinsics.intrinsics[k] : solution.state.intrinsics[k];
+    c.K = in_k.K();
+    c.dist = in_k.dist();
     c.R = solution.state.camera_from_master[k].R;
     c.t_mm = solution.state.camera_from_master[k].t;
     c.sigma = solution.camera_sigma[k];
-    if (!solve.refine_intrinsics) c.sigma.intrinsics = sigma[k].intrinsics;
+    if (!solve.refine_intrinsics) c.sigma.intrinsics = intrinsics.sigma[k].intrinsics;
     c.residuals = solution.per_camera[k];
     // Joint: the RMS over the camera's intrinsic-set corners at the solution (0 without any).
-    c.intrinsic_rms_px = joint ? (solution.per_camera_intrinsic.empty() ? 0.0 : solution.per_camera_intrinsic[k].rms_px)
-                               : intrinsic_rms[k];
+    if (source == IntrinsicsSource::kJoint) {
+      c.intrinsic_rms_px =
+          solution.per_camera_intrinsic.empty() ? 0.0 : solution.per_camera_intrinsic[k].rms_px;
+    } else {
+      c.intrinsic_rms_px = intrinsics.rms_px[k];
+    }
     cal.cameras.push_back(c);
   }
   cal.residuals = solution.overall;
@@ -400,9 +441,9 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
     cal.sets.push_back(r);
   }
   cal.correlations = solution.correlations;
-  cal.inputs.session = fs::absolute(session).lexically_normal().string();
+  cal.inputs.session = fs::absolute(in.session).lexically_normal().string();
   cal.inputs.set_ids = solution.state.set_ids;
-  cal.inputs.session_yaml_sha256 = sha256_hex(session_yaml_text);
+  cal.inputs.session_yaml_sha256 = sha256_hex(in.session_yaml_text);
   cal.inputs.rigcal_version = rigcal_version();
   if (!options.intrinsics_path.empty()) {
     cal.inputs.intrinsics_file = fs::absolute(options.intrinsics_path).lexically_normal().string();
@@ -410,13 +451,34 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   if (!options.corners_path.empty()) {
     cal.inputs.corners_file = fs::absolute(options.corners_path).lexically_normal().string();
   }
+  return cal;
+}
 
-  if (other) out.comparison = calibration_difference(cal, *other);
+// Why the result fails the rig file's quality.* gate; empty when it passes.
+std::string quality_problem(const CalibrationResult& result, const RigConfig& rig) {
+  std::ostringstream why;
+  if (static_cast<int>(result.sets.size()) < rig.quality.min_global_sets) {
+    why << result.sets.size() << " global sets solved, the rig file's quality.min_global_sets is "
+        << rig.quality.min_global_sets;
+  } else if (result.residuals.rms_px > rig.quality.max_rms_px) {
+    why << "overall RMS " << result.residuals.rms_px << " px exceeds quality.max_rms_px "
+        << rig.quality.max_rms_px;
+  } else {
+    for (const CameraCalibration& c : result.cameras) {
+      if (c.residuals.rms_px > rig.quality.max_rms_px) {
+        why << "camera " << c.name << " RMS " << c.residuals.rms_px << " px exceeds quality.max_rms_px "
+            << rig.quality.max_rms_px;
+        break;
+      }
+    }
+  }
+  return why.str();
+}
 
-  out.quality_reason = quality_problem(cal, rig);
-  out.quality_ok = out.quality_reason.empty();
-
-  // solution.residuals is parallel to problem.observations.
+// Every corner of the global problem with its residual before and after the solve
+// (solution.residuals is parallel to problem.observations).
+std::vector<ResidualSample> residual_samples(const RigProblem& problem, const RigSolution& solution) {
+  std::vector<ResidualSample> out;
   for (size_t i = 0; i < solution.residuals.size(); ++i) {
     const ObservationResiduals& o = solution.residuals[i];
     for (size_t k = 0; k < o.ids.size(); ++k) {
@@ -428,33 +490,81 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
       s.before = o.before[k];
       s.after = o.after[k];
       s.outlier = o.outlier[k];
-      out.residuals.push_back(s);
+      out.push_back(s);
     }
   }
+  return out;
+}
 
+// calibration.yaml, then the report and the exports beside it.
+void write_outputs(const PipelineOptions& options, const PipelineInputs& in, const RigBoard& board,
+                   const IntrinsicsEstimate& intrinsics, bool sigma_includes_intrinsics, Progress& progress,
+                   PipelineResult* out) {
   progress("report", 0, 1);
-  save_calibration(calibration_path.string(), cal);
-  out.calibration_path = calibration_path.string();
+  save_calibration(in.calibration_path.string(), out->calibration);
+  out->calibration_path = in.calibration_path.string();
   if (options.write_report) {
     ReportInput report;
-    report.calibration = cal;
+    report.calibration = out->calibration;
     report.board_cols = board.cols;
     report.board_rows = board.rows;
     report.square_mm = board.square_mm;
-    report.warnings = out.warnings;
-    report.intrinsic_corners = intrinsic_corners;
-    report.quality_verdict = out.quality_ok ? "passed" : "failed: " + out.quality_reason;
-    report.sigma_includes_intrinsics = solve.refine_intrinsics || solution.covariance.includes_intrinsics;
-    report.samples = out.residuals;
-    report.validation = out.validation;
-    report.comparison = out.comparison;
+    report.warnings = out->warnings;
+    report.intrinsic_corners = intrinsics.corners;
+    report.quality_verdict = out->quality_ok ? "passed" : "failed: " + out->quality_reason;
+    report.sigma_includes_intrinsics = sigma_includes_intrinsics;
+    report.samples = out->residuals;
+    report.validation = out->validation;
+    report.comparison = out->comparison;
     report.comparison_path = options.compare_path;
-    out.report_path = write_report(report, (out_dir / "report").string());
+    out->report_path = write_report(report, (in.out_dir / "report").string());
   }
   if (options.write_exports) {
-    out.export_paths = write_exports(cal, (out_dir / "exports").string(), &out.warnings);
+    out->export_paths = write_exports(out->calibration, (in.out_dir / "exports").string(), &out->warnings);
   }
   progress("report", 1, 1);
+}
+
+}  // namespace
+
+PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
+  Progress progress(options.progress);
+  PipelineResult out;
+  const PipelineInputs in = load_inputs(options);
+  const RigConfig& rig = in.rig;
+  const RigBoard board = rig_board(rig);
+  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+
+  std::vector<SessionFrame> frames;
+  arena.execute([&] { frames = detect(options, rig, in.out_dir, progress, &out.warnings); });
+  check_detections(frames, rig, board, &out.warnings);
+
+  RigProblem problem = build_global_problem(rig, board, frames);
+  const IntrinsicsSource source = intrinsics_source(options, rig);
+  if (options.validate_folds > 0 && source == IntrinsicsSource::kZhang) {
+    throw PipelineError(
+        "--validate compares the folds' spread with the 1 sigma, and the two-stage 1 sigma carries "
+        "Zhang's uncertainty of the intrinsic sets, which the folds do not resample: validate the "
+        "joint solve (without --two-stage) or fixed --intrinsics");
+  }
+  const IntrinsicsEstimate intrinsics =
+      calibrate_intrinsics(source, options, rig, board, frames, arena, &problem, progress, &out.warnings);
+
+  const RigSolveOptions solve_opts = solve_options(rig, source, intrinsics, threads, progress);
+  const RigSolution solution = solve(problem, solve_opts, progress, &out.warnings);
+  if (options.validate_folds > 0) {
+    out.validation = validate(problem, solve_opts, solution, options.validate_folds, progress);
+  }
+
+  out.calibration = calibration_result(options, in, source, intrinsics, solve_opts, solution);
+  if (in.other) out.comparison = calibration_difference(out.calibration, *in.other);
+  out.quality_reason = quality_problem(out.calibration, rig);
+  out.quality_ok = out.quality_reason.empty();
+  out.residuals = residual_samples(problem, solution);
+
+  write_outputs(options, in, board, intrinsics,
+                solve_opts.refine_intrinsics || solution.covariance.includes_intrinsics, progress, &out);
   return out;
 }
 

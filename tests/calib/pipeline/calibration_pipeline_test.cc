@@ -1,16 +1,17 @@
 #include "rigcal/calib/pipeline/calibration_pipeline.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "rigcal/calib/formats/atomic_file.h"
-#include "rigcal/calib/formats/sha256.h"
 #include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/formats/session_writer.h"
+#include "rigcal/calib/formats/sha256.h"
+#include "rigcal/calib/pipeline/camera_matching.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -18,21 +19,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const char* kBouguetDir = "/usr/share/doc/opencv-doc/examples/data";
-
-class TempDir {
- public:
-  TempDir() : path_(fs::temp_directory_path() / ("rigcal_pipeline_" + std::to_string(::getpid()) + "_" +
-                                                 std::to_string(counter_++))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  static inline int counter_ = 0;
-  fs::path path_;
-};
 
 RigConfig bouguet_rig() {
   RigConfig rig;
@@ -72,8 +58,9 @@ SetRecord frame_set(SetKind kind, const std::vector<std::string>& cameras) {
 }
 
 // Bouguet's stereo pairs (Debian opencv-doc) as a two-camera opaque-board session: every pair a
-// global set, every image also an intrinsic set of its camera.
-bool write_bouguet_session(const fs::path& dir) {
+// global set, every image (or the first `intrinsic_sets` of each camera) also an intrinsic set of
+// its camera.
+bool write_bouguet_session(const fs::path& dir, std::size_t intrinsic_sets = 14) {
   std::vector<std::pair<cv::Mat, cv::Mat>> pairs;
   for (int k = 1; k <= 14; ++k) {
     char l[64], r[64];
@@ -90,9 +77,9 @@ bool write_bouguet_session(const fs::path& dir) {
   info.host = "test";
   SessionWriter writer(dir.string(), info);
   for (const auto& [left, right] : pairs) writer.commit_set(frame_set(SetKind::kGlobal, {"left", "right"}), {left, right});
-  for (const auto& [left, right] : pairs) {
-    writer.commit_set(frame_set(SetKind::kIntrinsic, {"left"}), {left});
-    writer.commit_set(frame_set(SetKind::kIntrinsic, {"right"}), {right});
+  for (std::size_t k = 0; k < pairs.size() && k < intrinsic_sets; ++k) {
+    writer.commit_set(frame_set(SetKind::kIntrinsic, {"left"}), {pairs[k].first});
+    writer.commit_set(frame_set(SetKind::kIntrinsic, {"right"}), {pairs[k].second});
   }
   return true;
 }
@@ -119,16 +106,15 @@ PipelineOptions with_intrinsics(const fs::path& session, const fs::path& dir, co
 }
 
 const CameraCalibration& camera(const CalibrationResult& r, const std::string& name) {
-  for (const CameraCalibration& c : r.cameras) {
-    if (c.name == name) return c;
-  }
-  throw std::runtime_error("no camera " + name);
+  const CameraCalibration* c = find_camera(r, name);
+  if (!c) throw std::runtime_error("no camera " + name);
+  return *c;
 }
 
 class BouguetSession : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new TempDir;
+    dir_ = new test::ScratchDir("pipeline");
     available_ = write_bouguet_session(dir_->path() / "session");
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -136,7 +122,7 @@ class BouguetSession : public ::testing::Test {
     if (!available_) GTEST_SKIP() << "Bouguet's images (Debian opencv-doc) are not installed in " << kBouguetDir;
   }
   static fs::path session() { return dir_->path() / "session"; }
-  static inline TempDir* dir_ = nullptr;
+  static inline test::ScratchDir* dir_ = nullptr;
   static inline bool available_ = false;
 };
 
@@ -259,7 +245,7 @@ TEST(CalibrationPipeline, MissingSessionIsBadInput) {
 }
 
 TEST(CalibrationPipeline, EmptySessionIsBadInput) {
-  TempDir dir;
+  test::ScratchDir dir("pipeline");
   SessionInfo info;
   info.rig = bouguet_rig();
   info.created = now_iso8601();
@@ -271,7 +257,7 @@ TEST(CalibrationPipeline, EmptySessionIsBadInput) {
 }
 
 TEST(CalibrationPipeline, SetNamingAMissingImageIsWarnedAndSkipped) {
-  TempDir dir;
+  test::ScratchDir dir("pipeline");
   if (!write_bouguet_session(dir.path() / "s")) GTEST_SKIP() << "opencv-doc images not installed";
   // Remove one image of a global set: the set is still used for the other camera.
   const fs::path victim = dir.path() / "s" / "sets" / set_dir_name(list_set_ids((dir.path() / "s").string())[0]) /
@@ -289,7 +275,7 @@ TEST(CalibrationPipeline, SetNamingAMissingImageIsWarnedAndSkipped) {
 }
 
 TEST(CalibrationPipeline, CorruptImageIsSkippedWithAWarning) {
-  TempDir dir;
+  test::ScratchDir dir("pipeline");
   if (!write_bouguet_session(dir.path() / "s")) GTEST_SKIP() << "opencv-doc images not installed";
   const std::vector<int> ids = list_set_ids((dir.path() / "s").string());
   const fs::path victim = dir.path() / "s" / "sets" / set_dir_name(ids[1]) / "left.png";

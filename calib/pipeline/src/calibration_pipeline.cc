@@ -30,10 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Fewer views than this leave Zhang's closed form under-determined (with skew fixed, 2 suffice in
-// theory; 3 is the least that also gives a residual to judge by).
-constexpr int kMinIntrinsicViews = 3;
-
 class Progress {
  public:
   explicit Progress(const std::function<void(const PipelineProgress&)>& sink) : sink_(sink) {}
@@ -251,7 +247,8 @@ IntrinsicsEstimate start_joint_intrinsics(const RigConfig& rig, const RigBoard& 
   return e;
 }
 
-// Two-stage: Zhang per camera on its intrinsic sets with the whole board detected.
+// Two-stage: Zhang per camera on its intrinsic sets with the whole board detected, at least the
+// rig file's quality.min_intrinsic_sets of them.
 IntrinsicsEstimate calibrate_intrinsics_zhang(const RigConfig& rig, const RigBoard& board,
                                               const std::vector<SessionFrame>& frames, Progress& progress) {
   IntrinsicsEstimate e = empty_estimate(rig);
@@ -269,12 +266,13 @@ IntrinsicsEstimate calibrate_intrinsics_zhang(const RigConfig& rig, const RigBoa
     }
     views[frame.camera].push_back(std::move(view));
   }
-  const int min_sets = kMinIntrinsicViews;
+  const int min_sets = rig.quality.min_intrinsic_sets;
   for (size_t k = 0; k < num_cameras; ++k) {
     if (static_cast<int>(views[k].size()) < min_sets) {
-      throw PipelineError("camera " + rig.cameras[k].name + ": " + std::to_string(views[k].size()) +
-                          " intrinsic sets with the whole board detected, at least " +
-                          std::to_string(min_sets) + " needed (capture more, or pass --intrinsics)");
+      throw PipelineError(
+          "camera " + rig.cameras[k].name + ": " + std::to_string(views[k].size()) +
+          " intrinsic sets with the whole board detected, at least " + std::to_string(min_sets) +
+          " needed (the rig file's quality.min_intrinsic_sets; capture more, or pass --intrinsics)");
     }
   }
   // Cameras are independent: calibrated in parallel, errors collected and reported in camera order.

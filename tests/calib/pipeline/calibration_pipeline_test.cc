@@ -238,6 +238,51 @@ TEST_F(BouguetSession, IntrinsicsFileWithOtherImageSizeIsRefused) {
   expect_pipeline_error(with_intrinsics(session(), dir_->path(), other, "big"), {"1280x960"});
 }
 
+// Two-stage, each camera needs the rig file's quality.min_intrinsic_sets intrinsic sets: more than
+// the session has is refused, naming the camera and the key.
+TEST_F(BouguetSession, TwoStageRefusesFewerIntrinsicSetsThanTheRigAsks) {
+  RigConfig rig = bouguet_rig();
+  rig.quality.min_intrinsic_sets = 15;  // the session has 13 a camera
+  const fs::path rig_path = dir_->path() / "fifteen-sets.yaml";
+  save_rig_config(rig_path.string(), rig);
+  PipelineOptions options;
+  options.session_dir = session().string();
+  options.rig_path = rig_path.string();
+  options.two_stage = true;
+  options.out_dir = (dir_->path() / "out-fifteen").string();
+  expect_pipeline_error(options,
+                        {"camera left", "13 intrinsic sets", "at least 15", "quality.min_intrinsic_sets"});
+  EXPECT_FALSE(fs::exists(fs::path(options.out_dir) / "calibration.yaml"));
+}
+
+// A session with three intrinsic sets a camera: refused when the rig file asks for 4, calibrated
+// when it asks for 3 (the default) or fewer.
+TEST(CalibrationPipeline, TwoStageAcceptsAsFewIntrinsicSetsAsTheRigAsks) {
+  test::ScratchDir dir("pipeline");
+  if (!write_bouguet_session(dir.path() / "s", 3)) GTEST_SKIP() << "opencv-doc images not installed";
+  PipelineOptions options;
+  options.session_dir = (dir.path() / "s").string();
+  options.two_stage = true;
+  options.write_report = false;
+  options.write_exports = false;
+  RigConfig rig = bouguet_rig();
+  for (const int asked : {4, 3, 2}) {
+    rig.quality.min_intrinsic_sets = asked;
+    const std::string name = "asks-" + std::to_string(asked);
+    save_rig_config((dir.path() / (name + ".yaml")).string(), rig);
+    options.rig_path = (dir.path() / (name + ".yaml")).string();
+    options.out_dir = (dir.path() / name).string();
+    if (asked > 3) {
+      expect_pipeline_error(options,
+                            {"camera left", "3 intrinsic sets", "at least 4", "quality.min_intrinsic_sets"});
+      continue;
+    }
+    const PipelineResult r = run_calibration_pipeline(options);
+    EXPECT_NEAR(camera(r.calibration, "left").K(0, 0), 535.9, 30.0) << asked;
+    EXPECT_NEAR(camera(r.calibration, "right").t_mm.norm(), 100.0, 5.0) << asked;
+  }
+}
+
 TEST(CalibrationPipeline, MissingSessionIsBadInput) {
   PipelineOptions options;
   options.session_dir = "/nonexistent/rigcal/session";

@@ -2,9 +2,9 @@
 // The whole headless calibration of a captured session, as rigcal-run and the GUI's Calibrate
 // panel run it: read the session, detect corners (parallel, cached), start every camera's
 // intrinsics (intrinsics_initialization.h), initialise the rig, solve the joint refractive bundle
-// adjustment over all views (or, two-stage, Zhang per camera on its intrinsic sets and the global
-// solve with them fixed; or given intrinsics, fixed), write calibration.yaml, the report and the
-// exports.
+// adjustment over all views (or, two-stage, Zhang per camera on its intrinsic sets, at least the
+// rig file's quality.min_intrinsic_sets of them, and the global solve with them fixed; or given
+// intrinsics, fixed), write calibration.yaml, the report and the exports.
 
 #include <functional>
 #include <optional>

@@ -47,4 +47,6 @@ rigcal_add_test(calib_predicted_covariance_test SOURCES guidance/predicted_covar
 # 10 seeds x ~30 live updates: 15 s in a release build, 5 min under the sanitizers, hence slow; the
 # suggestions themselves run under the sanitizers in calib_live_estimate_test.
 rigcal_add_test(calib_next_pose_test SOURCES guidance/next_pose_test.cc LIBS rigcal_calib_guidance LABELS "calib;slow" TIMEOUT 900)
+rigcal_add_test(calib_report_test SOURCES pipeline/report_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
+rigcal_add_test(calib_plot_test SOURCES pipeline/plot_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
 rigcal_add_test(calib_camera_matching_test SOURCES pipeline/camera_matching_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")

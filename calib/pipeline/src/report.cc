@@ -13,8 +13,9 @@
 
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/fixed_decimals.h"
-#include "rigcal/calib/pipeline/plot.h"
+#include "rigcal/calib/formats/string_join.h"
 #include "rigcal/calib/geometry/pose.h"
+#include "rigcal/calib/pipeline/plot.h"
 
 namespace rigcal {
 
@@ -44,8 +45,37 @@ void save_png(const std::filesystem::path& path, const cv::Mat& image) {
   if (!cv::imwrite(path.string(), image)) throw std::runtime_error("cannot write " + path.string());
 }
 
+// "x, y, z" with d decimals.
+std::string vec3(const Eigen::Vector3d& x, int d) {
+  return fixed_decimals(x(0), d) + ", " + fixed_decimals(x(1), d) + ", " + fixed_decimals(x(2), d);
+}
+
+// `s` with every character but [A-Za-z0-9._-] percent-encoded: camera names as rigcal accepts them
+// ([a-z0-9_-]) stay as they are.
+std::string percent_encoded(const std::string& s) {
+  static const char* const kHex = "0123456789ABCDEF";
+  std::string out;
+  for (const char c : s) {
+    if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
+        c == '-') {
+      out += c;
+    } else {
+      const auto u = static_cast<unsigned char>(c);
+      out += '%';
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    }
+  }
+  return out;
+}
+
+// The file of one of a camera's plots, a plain file name whatever the camera's name holds.
+std::string plot_file(const std::string& camera, const char* kind) {
+  return percent_encoded(camera) + kind + ".png";
+}
+
 // rigcal-run --validate (cross_validation.h, docs/method.md "Validation").
-void write_validation(std::ostringstream& html, const CrossValidation& v, const CalibrationResult& cal,
+void write_validation(std::ostream& html, const CrossValidation& v, const CalibrationResult& cal,
                       const std::filesystem::path& dir) {
   // Under the right model spread_ratio^2 ~ chi2(dof) / dof: the ratio's 1 sigma is about 1/sqrt(2 dof).
   const double sd = v.spread_dof > 0 ? 1 / std::sqrt(2.0 * v.spread_dof) : 0;
@@ -68,11 +98,9 @@ void write_validation(std::ostringstream& html, const CrossValidation& v, const 
        << " degrees of freedom); far above 1, the model misses something (glass not flat, board not flat, "
        << "refractive index wrong) and the reported 1&sigma; is too small.</p>\n";
   html << "<table><tr><th class=l>camera</th><th>in-sample RMS px</th><th>held-out RMS px</th><th>ratio</th>"
-       << "<th>pose spread / 1&sigma;</th><th>t spread [mm]</th><th>t 1&sigma; [mm]</th><th>rotation spread [deg]"
+       << "<th>pose spread / 1&sigma;</th><th>t spread [mm]</th><th>t 1&sigma; [mm]</th><th>rotation spread "
+          "[deg]"
        << "</th><th>rotation 1&sigma; [deg]</th></tr>\n";
-  auto vec = [](const Eigen::Vector3d& x, int d) {
-    return fixed_decimals(x(0), d) + ", " + fixed_decimals(x(1), d) + ", " + fixed_decimals(x(2), d);
-  };
   std::vector<std::string> labels;
   RatioSeries held{"held-out / in-sample RMS", {}}, spread{"pose spread / 1 sigma", {}};
   for (std::size_t k = 0; k < v.cameras.size() && k < cal.cameras.size(); ++k) {
@@ -84,9 +112,9 @@ void write_validation(std::ostringstream& html, const CrossValidation& v, const 
          << fixed_decimals(c.in_sample.rms_px, 4) << "</td><td>" << fixed_decimals(c.held_out.rms_px, 4)
          << "</td><td>" << fixed_decimals(ratio, 3) << "</td><td" << (far ? " class=bad" : "") << ">"
          << (master ? "master" : fixed_decimals(c.spread_ratio, 3)) << "</td><td>"
-         << (master ? "" : vec(c.t_spread_mm, 4)) << "</td><td>" << (master ? "" : vec(c.t_sigma_mm, 4))
-         << "</td><td>" << (master ? "" : vec(c.rotation_spread_deg, 5)) << "</td><td>"
-         << (master ? "" : vec(c.rotation_sigma_deg, 5)) << "</td></tr>\n";
+         << (master ? "" : vec3(c.t_spread_mm, 4)) << "</td><td>" << (master ? "" : vec3(c.t_sigma_mm, 4))
+         << "</td><td>" << (master ? "" : vec3(c.rotation_spread_deg, 5)) << "</td><td>"
+         << (master ? "" : vec3(c.rotation_sigma_deg, 5)) << "</td></tr>\n";
     labels.push_back(cal.cameras[k].name);
     held.values.push_back(ratio);
     spread.values.push_back(master ? std::nan("") : c.spread_ratio);
@@ -101,7 +129,7 @@ void write_validation(std::ostringstream& html, const CrossValidation& v, const 
 }
 
 // rigcal-run --compare (calibration_difference.h, docs/method.md "Comparing calibrations").
-void write_comparison(std::ostringstream& html, const CalibrationDifference& d, const std::string& path,
+void write_comparison(std::ostream& html, const CalibrationDifference& d, const std::string& path,
                       const std::filesystem::path& dir) {
   html
       << "<h2>Beside " << html_escape(path) << "</h2>\n"
@@ -113,19 +141,18 @@ void write_comparison(std::ostringstream& html, const CalibrationDifference& d, 
       << "both 1&sigma; are right and the rig did not move. Overall &chi;&sup2; " << fixed_decimals(d.chi2, 1)
       << " for " << d.dof << " degrees of freedom (&chi;&sup2;/dof "
       << fixed_decimals(d.dof > 0 ? d.chi2 / d.dof : 0, 2) << ").</p>\n";
-  html << "<table><tr><th class=l>camera</th><th>rotation diff [deg]</th><th>1&sigma; [deg]</th><th>angle [deg]"
-       << "</th><th>t diff [mm]</th><th>1&sigma; [mm]</th><th>|t diff| [mm]</th><th>&chi;&sup2; / dof</th></tr>\n";
-  auto vec = [](const Eigen::Vector3d& x, int n) {
-    return fixed_decimals(x(0), n) + ", " + fixed_decimals(x(1), n) + ", " + fixed_decimals(x(2), n);
-  };
+  html << "<table><tr><th class=l>camera</th><th>rotation diff [deg]</th><th>1&sigma; [deg]</th><th>angle "
+          "[deg]"
+       << "</th><th>t diff [mm]</th><th>1&sigma; [mm]</th><th>|t diff| [mm]</th><th>&chi;&sup2; / "
+          "dof</th></tr>\n";
   std::vector<std::string> labels;
   RatioSeries z{"sqrt(chi2 / dof)", {}};
   for (const CameraDifference& c : d.cameras) {
     if (c.dof == 0) continue;  // the master
     const double r = c.chi2 / c.dof;
-    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td>" << vec(c.rotation_deg, 5) << "</td><td>"
-         << vec(c.rotation_sigma_deg, 5) << "</td><td>" << fixed_decimals(c.angle_deg, 5) << "</td><td>"
-         << vec(c.t_mm, 4) << "</td><td>" << vec(c.t_sigma_mm, 4) << "</td><td>"
+    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td>" << vec3(c.rotation_deg, 5) << "</td><td>"
+         << vec3(c.rotation_sigma_deg, 5) << "</td><td>" << fixed_decimals(c.angle_deg, 5) << "</td><td>"
+         << vec3(c.t_mm, 4) << "</td><td>" << vec3(c.t_sigma_mm, 4) << "</td><td>"
          << fixed_decimals(c.distance_mm, 4) << "</td><td" << (r > 3 ? " class=bad" : "") << ">"
          << fixed_decimals(c.chi2, 1) << " / " << c.dof << "</td></tr>\n";
     labels.push_back(c.name);
@@ -140,6 +167,179 @@ void write_comparison(std::ostringstream& html, const CalibrationDifference& d, 
   save_png(dir / "comparison.png",
            plot_ratios(labels, {z}, 0, 1.5, "Difference / its 1 sigma (RMS over the 6 components)", "ratio"));
   html << "<img src=\"comparison.png\">\n";
+}
+
+void write_head(std::ostream& html) {
+  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>rigcal report</title>\n"
+       << "<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;margin:1em 0}"
+       << "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}"
+       << "td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}img{margin:4px;border:1px solid #ddd}</style>"
+       << "</head><body>\n";
+}
+
+// The session, the master and the quality gate's verdict.
+void write_summary(std::ostream& html, const CalibrationResult& cal, const std::string& quality_verdict) {
+  html << "<h1>rigcal calibration report</h1>\n";
+  html << "<p>Session <code>" << html_escape(cal.inputs.session) << "</code>, " << cal.inputs.set_ids.size()
+       << " global sets, rigcal " << html_escape(cal.inputs.rigcal_version) << ". Master camera <b>"
+       << html_escape(cal.master) << "</b>.</p>\n";
+  const bool passed = quality_verdict == "passed";
+  html << "<p>Quality gate: <b class=\"" << (passed ? "ok" : "bad") << "\">" << html_escape(quality_verdict)
+       << "</b></p>\n";
+}
+
+void write_glass(std::ostream& html, const CalibrationResult& cal) {
+  html << "<h2>Glass</h2>\n<table><tr><th class=l>parameter</th><th>value</th><th>1&sigma;</th><th class=l>"
+       << "estimated</th></tr>\n";
+  html << "<tr><td class=l>refractive index n</td><td>" << fixed_decimals(cal.refractive_index.value, 6)
+       << "</td><td>" << fixed_decimals(cal.refractive_index.sigma, 6) << "</td><td class=l>"
+       << (cal.refractive_index.estimated ? "yes" : "no") << "</td></tr>\n";
+  html << "<tr><td class=l>thickness d [mm]</td><td>" << fixed_decimals(cal.thickness_mm.value, 4)
+       << "</td><td>" << fixed_decimals(cal.thickness_mm.sigma, 4) << "</td><td class=l>"
+       << (cal.thickness_mm.estimated ? "yes" : "no") << "</td></tr></table>\n";
+}
+
+// Eqs 15-16 per camera and over all.
+void write_residuals(std::ostream& html, const CalibrationResult& cal) {
+  html << "<h2>Residuals (eqs 15&ndash;16)</h2>\n<table><tr><th class=l>camera</th><th class=l>side</th><th>RMS px"
+       << "</th><th>mean px</th><th>std px</th><th>corners</th><th>outliers</th><th>intrinsic RMS px</th></tr>\n";
+  for (const CameraCalibration& c : cal.cameras) {
+    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td class=l>" << to_string(c.side)
+         << "</td><td>" << fixed_decimals(c.residuals.rms_px, 4) << "</td><td>"
+         << fixed_decimals(c.residuals.mean_px, 4) << "</td><td>" << fixed_decimals(c.residuals.std_px, 4)
+         << "</td><td>" << c.residuals.count << "</td><td>" << c.residuals.outliers << "</td><td>"
+         << fixed_decimals(c.intrinsic_rms_px, 4) << "</td></tr>\n";
+  }
+  html << "<tr><th class=l>all</th><th></th><th>" << fixed_decimals(cal.residuals.rms_px, 4) << "</th><th>"
+       << fixed_decimals(cal.residuals.mean_px, 4) << "</th><th>" << fixed_decimals(cal.residuals.std_px, 4)
+       << "</th><th>" << cal.residuals.count << "</th><th>" << cal.residuals.outliers
+       << "</th><th></th></tr></table>\n";
+}
+
+// Every camera's pose relative to the master and intrinsics with their 1 sigma, what that 1 sigma
+// covers (docs/method.md section 5), and the largest correlations.
+void write_cameras(std::ostream& html, const CalibrationResult& cal, bool sigma_includes_intrinsics) {
+  html << "<h2>Cameras relative to the master, with 1&sigma;</h2>\n<table><tr><th class=l>camera</th>"
+       << "<th>rotation vector [deg]</th><th>&sigma; [deg]</th><th>t [mm]</th><th>&sigma; [mm]</th><th>fx</th>"
+       << "<th>fy</th><th>cx</th><th>cy</th><th>&sigma; fx, fy, cx, cy</th><th>k1, k2, p1, p2, k3</th></tr>\n";
+  for (const CameraCalibration& c : cal.cameras) {
+    const Eigen::Vector3d v = rotation_to_angle_axis(c.R) * 180.0 / M_PI;
+    std::vector<std::string> dist;
+    for (const double d : c.dist) dist.push_back(fixed_decimals(d, 5));
+    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td>" << vec3(v, 4) << "</td><td>"
+         << vec3(c.sigma.rotation_deg, 5) << "</td><td>" << vec3(c.t_mm, 3) << "</td><td>"
+         << vec3(c.sigma.t_mm, 4) << "</td><td>" << fixed_decimals(c.K(0, 0), 2) << "</td><td>"
+         << fixed_decimals(c.K(1, 1), 2) << "</td><td>" << fixed_decimals(c.K(0, 2), 2) << "</td><td>"
+         << fixed_decimals(c.K(1, 2), 2) << "</td><td>" << fixed_decimals(c.sigma.intrinsics[0], 2) << ", "
+         << fixed_decimals(c.sigma.intrinsics[1], 2) << ", " << fixed_decimals(c.sigma.intrinsics[2], 2)
+         << ", " << fixed_decimals(c.sigma.intrinsics[3], 2) << "</td><td>" << join(dist) << "</td></tr>\n";
+  }
+  html << "</table>\n";
+  if (sigma_includes_intrinsics) {
+    html << "<p>The 1&sigma; covers the corner noise of the global sets and the uncertainty of the "
+            "intrinsics.</p>\n";
+  } else {
+    html << "<p>The intrinsics"
+         << (cal.inputs.intrinsics_file.empty() ? "" : " come from " + html_escape(cal.inputs.intrinsics_file) + " and")
+         << " are taken as exact: the 1&sigma; covers the corner noise of the global sets only.</p>\n";
+  }
+  if (!cal.correlations.empty()) {
+    html << "<h3>Largest correlations</h3>\n<table><tr><th class=l>a</th><th class=l>b</th><th>r</th></tr>\n";
+    for (const Correlation& c : cal.correlations) {
+      html << "<tr><td class=l>" << html_escape(c.a) << "</td><td class=l>" << html_escape(c.b) << "</td><td>"
+           << fixed_decimals(c.value, 3) << "</td></tr>\n";
+    }
+    html << "</table>\n";
+  }
+}
+
+void write_rig_views(std::ostream& html, const ReportInput& input, const std::filesystem::path& dir) {
+  const CalibrationResult& cal = input.calibration;
+  html << "<h2>The rig</h2>\n";
+  save_png(dir / "rig_above.png",
+           plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, true));
+  save_png(dir / "rig_side.png",
+           plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, false));
+  html << "<img src=\"rig_above.png\"><img src=\"rig_side.png\">\n";
+}
+
+// Camera ci's residuals before and after the solve, their histogram and field over the image (the
+// outliers left out), and the coverage of the image by every corner it saw.
+void write_camera_plots(std::ostream& html, const ReportInput& input, size_t ci,
+                        const std::filesystem::path& dir) {
+  const CameraCalibration& c = input.calibration.cameras[ci];
+  std::vector<Eigen::Vector2d> before, after, pixels;
+  std::vector<double> norms;
+  for (const ResidualSample& s : input.samples) {
+    if (s.camera != static_cast<int>(ci) || s.outlier) continue;
+    before.push_back(s.before);
+    after.push_back(s.after);
+    pixels.push_back(s.pixel);
+    norms.push_back(s.after.norm());
+  }
+  std::vector<double> before_norms;
+  for (const auto& b : before) before_norms.push_back(b.norm());
+  const double lim_before = std::max(0.5, 1.2 * percentile(before_norms, 0.99));
+  const double lim_after = std::max(0.1, 1.2 * percentile(norms, 0.99));
+  const std::string n = c.name;
+  save_png(dir / plot_file(n, "_before"),
+           plot_residual_scatter(before, n + ": before optimisation", lim_before));
+  save_png(dir / plot_file(n, "_after"), plot_residual_scatter(after, n + ": after optimisation", lim_after));
+  save_png(dir / plot_file(n, "_hist"), plot_histogram(norms, 30, lim_after, n + ": |residual| after", "px"));
+  const double scale = 0.05 * std::max(c.width, c.height) / std::max(percentile(norms, 0.9), 1e-3);
+  save_png(dir / plot_file(n, "_vectors"),
+           plot_residual_vectors(pixels, after, c.width, c.height, scale,
+                                 n + ": residuals x" + fixed_decimals(scale, 0) + " over the image"));
+  std::vector<Eigen::Vector2d> coverage = pixels;
+  if (ci < input.intrinsic_corners.size()) {
+    coverage.insert(coverage.end(), input.intrinsic_corners[ci].begin(), input.intrinsic_corners[ci].end());
+  }
+  save_png(dir / plot_file(n, "_coverage"),
+           plot_coverage(coverage, c.width, c.height, 16, 12, n + ": corner coverage (all sets)"));
+  html << "<h2>Camera " << html_escape(n) << " (" << to_string(c.side) << ")</h2>\n";
+  for (const char* kind : {"_before", "_after", "_hist", "_vectors", "_coverage"}) {
+    html << "<img src=\"" << percent_encoded(plot_file(n, kind)) << "\">";
+  }
+  html << "\n";
+}
+
+void write_sets(std::ostream& html, const CalibrationResult& cal) {
+  std::vector<SetResult> sets = cal.sets;
+  std::sort(sets.begin(), sets.end(), [](const SetResult& a, const SetResult& b) { return a.rms_px > b.rms_px; });
+  html << "<h2>Sets, worst first</h2>\n<table><tr><th>set</th><th>RMS px</th><th>corners</th></tr>\n";
+  for (const SetResult& s : sets) {
+    html << "<tr><td>" << s.id << "</td><td>" << fixed_decimals(s.rms_px, 4) << "</td><td>" << s.count
+         << "</td></tr>\n";
+  }
+  html << "</table>\n";
+}
+
+void write_outliers(std::ostream& html, const CalibrationResult& cal,
+                    const std::vector<ResidualSample>& samples) {
+  html << "<h2>Outliers removed</h2>\n";
+  int outliers = 0;
+  std::ostringstream rows;
+  for (const ResidualSample& s : samples) {
+    if (!s.outlier) continue;
+    ++outliers;
+    rows << "<tr><td>" << s.set_id << "</td><td class=l>" << html_escape(cal.cameras[s.camera].name)
+         << "</td><td>" << s.corner << "</td><td>" << fixed_decimals(s.pixel(0), 1) << ", "
+         << fixed_decimals(s.pixel(1), 1) << "</td><td>" << fixed_decimals(s.after.norm(), 3)
+         << "</td></tr>\n";
+  }
+  if (outliers == 0) {
+    html << "<p>None.</p>\n";
+  } else {
+    html << "<table><tr><th>set</th><th class=l>camera</th><th>corner</th><th>pixel</th><th>|residual| px</th></tr>\n"
+         << rows.str() << "</table>\n";
+  }
+}
+
+void write_warnings(std::ostream& html, const std::vector<std::string>& warnings) {
+  if (warnings.empty()) return;
+  html << "<h2>Warnings</h2>\n<ul>\n";
+  for (const std::string& w : warnings) html << "<li>" << html_escape(w) << "</li>\n";
+  html << "</ul>\n";
 }
 
 }  // namespace
@@ -175,12 +375,13 @@ cv::Mat plot_rig_view(const CalibrationResult& calibration, int board_cols, int 
   const double span = std::max({hi_x - lo_x, hi_v - lo_v, 1.0});
   const double cx = 0.5 * (lo_x + hi_x), cv_ = 0.5 * (lo_v + hi_v), half = 0.6 * span;
   PlotFrame f = make_plot(560, 560, cx - half, cx + half, cv_ - half, cv_ + half,
-                          from_above ? "Rig from above (master frame)" : "Rig from the side (master frame)", "x [mm]",
-                          from_above ? "z [mm]" : "y [mm]", !from_above);
+                          from_above ? "Rig from above (master frame)" : "Rig from the side (master frame)",
+                          "x [mm]", from_above ? "z [mm]" : "y [mm]", !from_above);
   for (const auto& b : boards) {
     for (int k = 0; k < 4; ++k) {
-      cv::line(f.canvas, f.to_pixel(b[k](0), b[k](vertical)), f.to_pixel(b[(k + 1) % 4](0), b[(k + 1) % 4](vertical)),
-               cv::Scalar(170, 170, 170), 1, cv::LINE_AA);
+      cv::line(f.canvas, f.to_pixel(b[k](0), b[k](vertical)),
+               f.to_pixel(b[(k + 1) % 4](0), b[(k + 1) % 4](vertical)), cv::Scalar(170, 170, 170), 1,
+               cv::LINE_AA);
     }
   }
   for (size_t i = 0; i < centres.size(); ++i) {
@@ -190,172 +391,41 @@ cv::Mat plot_rig_view(const CalibrationResult& calibration, int board_cols, int 
     const cv::Point2d a = f.to_pixel(centres[i](0), centres[i](vertical));
     cv::arrowedLine(f.canvas, a, f.to_pixel(tip(0), tip(vertical)), color, 2, cv::LINE_AA, 0, 0.2);
     cv::circle(f.canvas, a, 4, color, -1, cv::LINE_AA);
-    cv::putText(f.canvas, calibration.cameras[i].name + (front ? " (front)" : " (back)"), a + cv::Point2d(6, -6),
-                cv::FONT_HERSHEY_SIMPLEX, 0.45, color, 1, cv::LINE_AA);
+    cv::putText(f.canvas, calibration.cameras[i].name + (front ? " (front)" : " (back)"),
+                a + cv::Point2d(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, color, 1, cv::LINE_AA);
   }
   return f.canvas;
 }
 
 std::string write_report(const ReportInput& input, const std::string& report_dir) {
   namespace fs = std::filesystem;
-  const CalibrationResult& cal = input.calibration;
   const fs::path final_dir(report_dir);
-  const fs::path tmp = final_dir.parent_path() / (final_dir.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  const fs::path tmp =
+      final_dir.parent_path() / (final_dir.filename().string() + ".tmp-" + std::to_string(::getpid()));
   fs::remove_all(tmp);
   fs::create_directories(tmp);
-
-  std::ostringstream html;
-  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>rigcal report</title>\n"
-       << "<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;margin:1em 0}"
-       << "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}"
-       << "td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}img{margin:4px;border:1px solid #ddd}</style>"
-       << "</head><body>\n";
-  html << "<h1>rigcal calibration report</h1>\n";
-  html << "<p>Session <code>" << html_escape(cal.inputs.session) << "</code>, " << cal.inputs.set_ids.size()
-       << " global sets, rigcal " << html_escape(cal.inputs.rigcal_version) << ". Master camera <b>"
-       << html_escape(cal.master) << "</b>.</p>\n";
-  const bool passed = input.quality_verdict == "passed";
-  html << "<p>Quality gate: <b class=\"" << (passed ? "ok" : "bad") << "\">" << html_escape(input.quality_verdict)
-       << "</b></p>\n";
-
-  html << "<h2>Glass</h2>\n<table><tr><th class=l>parameter</th><th>value</th><th>1&sigma;</th><th class=l>"
-       << "estimated</th></tr>\n";
-  html << "<tr><td class=l>refractive index n</td><td>" << fixed_decimals(cal.refractive_index.value, 6)
-       << "</td><td>" << fixed_decimals(cal.refractive_index.sigma, 6) << "</td><td class=l>"
-       << (cal.refractive_index.estimated ? "yes" : "no") << "</td></tr>\n";
-  html << "<tr><td class=l>thickness d [mm]</td><td>" << fixed_decimals(cal.thickness_mm.value, 4)
-       << "</td><td>" << fixed_decimals(cal.thickness_mm.sigma, 4) << "</td><td class=l>"
-       << (cal.thickness_mm.estimated ? "yes" : "no") << "</td></tr></table>\n";
-
-  html << "<h2>Residuals (eqs 15&ndash;16)</h2>\n<table><tr><th class=l>camera</th><th class=l>side</th><th>RMS px"
-       << "</th><th>mean px</th><th>std px</th><th>corners</th><th>outliers</th><th>intrinsic RMS px</th></tr>\n";
-  for (const CameraCalibration& c : cal.cameras) {
-    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td class=l>" << to_string(c.side)
-         << "</td><td>" << fixed_decimals(c.residuals.rms_px, 4) << "</td><td>"
-         << fixed_decimals(c.residuals.mean_px, 4) << "</td><td>" << fixed_decimals(c.residuals.std_px, 4)
-         << "</td><td>" << c.residuals.count << "</td><td>" << c.residuals.outliers << "</td><td>"
-         << fixed_decimals(c.intrinsic_rms_px, 4) << "</td></tr>\n";
+  try {
+    const CalibrationResult& cal = input.calibration;
+    std::ostringstream html;
+    write_head(html);
+    write_summary(html, cal, input.quality_verdict);
+    write_glass(html, cal);
+    write_residuals(html, cal);
+    write_cameras(html, cal, input.sigma_includes_intrinsics);
+    if (input.validation) write_validation(html, *input.validation, cal, tmp);
+    if (input.comparison) write_comparison(html, *input.comparison, input.comparison_path, tmp);
+    write_rig_views(html, input, tmp);
+    for (size_t ci = 0; ci < cal.cameras.size(); ++ci) write_camera_plots(html, input, ci, tmp);
+    write_sets(html, cal);
+    write_outliers(html, cal, input.samples);
+    write_warnings(html, input.warnings);
+    html << "</body></html>\n";
+    write_file_atomically((tmp / "index.html").string(), html.str());
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    throw;
   }
-  html << "<tr><th class=l>all</th><th></th><th>" << fixed_decimals(cal.residuals.rms_px, 4) << "</th><th>"
-       << fixed_decimals(cal.residuals.mean_px, 4) << "</th><th>" << fixed_decimals(cal.residuals.std_px, 4)
-       << "</th><th>" << cal.residuals.count << "</th><th>" << cal.residuals.outliers
-       << "</th><th></th></tr></table>\n";
-
-  html << "<h2>Cameras relative to the master, with 1&sigma;</h2>\n<table><tr><th class=l>camera</th>"
-       << "<th>rotation vector [deg]</th><th>&sigma; [deg]</th><th>t [mm]</th><th>&sigma; [mm]</th><th>fx</th>"
-       << "<th>fy</th><th>cx</th><th>cy</th><th>&sigma; fx, fy, cx, cy</th><th>k1, k2, p1, p2, k3</th></tr>\n";
-  for (const CameraCalibration& c : cal.cameras) {
-    const Eigen::Vector3d v = rotation_to_angle_axis(c.R) * 180.0 / M_PI;
-    auto vec = [](const Eigen::Vector3d& x, int d) {
-      return fixed_decimals(x(0), d) + ", " + fixed_decimals(x(1), d) + ", " + fixed_decimals(x(2), d);
-    };
-    html << "<tr><td class=l>" << html_escape(c.name) << "</td><td>" << vec(v, 4) << "</td><td>"
-         << vec(c.sigma.rotation_deg, 5) << "</td><td>" << vec(c.t_mm, 3) << "</td><td>"
-         << vec(c.sigma.t_mm, 4) << "</td><td>" << fixed_decimals(c.K(0, 0), 2) << "</td><td>"
-         << fixed_decimals(c.K(1, 1), 2) << "</td><td>" << fixed_decimals(c.K(0, 2), 2) << "</td><td>"
-         << fixed_decimals(c.K(1, 2), 2) << "</td><td>" << fixed_decimals(c.sigma.intrinsics[0], 2) << ", "
-         << fixed_decimals(c.sigma.intrinsics[1], 2) << ", " << fixed_decimals(c.sigma.intrinsics[2], 2)
-         << ", " << fixed_decimals(c.sigma.intrinsics[3], 2) << "</td><td>";
-    for (size_t k = 0; k < c.dist.size(); ++k) html << (k ? ", " : "") << fixed_decimals(c.dist[k], 5);
-    html << "</td></tr>\n";
-  }
-  html << "</table>\n";
-  // What the 1 sigma covers (docs/method.md section 5).
-  if (input.sigma_includes_intrinsics) {
-    html << "<p>The 1&sigma; covers the corner noise of the global sets and the uncertainty of the "
-            "intrinsics.</p>\n";
-  } else {
-    html << "<p>The intrinsics"
-         << (cal.inputs.intrinsics_file.empty() ? "" : " come from " + html_escape(cal.inputs.intrinsics_file) + " and")
-         << " are taken as exact: the 1&sigma; covers the corner noise of the global sets only.</p>\n";
-  }
-  if (!cal.correlations.empty()) {
-    html << "<h3>Largest correlations</h3>\n<table><tr><th class=l>a</th><th class=l>b</th><th>r</th></tr>\n";
-    for (const Correlation& c : cal.correlations) {
-      html << "<tr><td class=l>" << html_escape(c.a) << "</td><td class=l>" << html_escape(c.b) << "</td><td>"
-           << fixed_decimals(c.value, 3) << "</td></tr>\n";
-    }
-    html << "</table>\n";
-  }
-
-  if (input.validation) write_validation(html, *input.validation, cal, tmp);
-  if (input.comparison) write_comparison(html, *input.comparison, input.comparison_path, tmp);
-
-  html << "<h2>The rig</h2>\n";
-  save_png(tmp / "rig_above.png", plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, true));
-  save_png(tmp / "rig_side.png", plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, false));
-  html << "<img src=\"rig_above.png\"><img src=\"rig_side.png\">\n";
-
-  for (size_t ci = 0; ci < cal.cameras.size(); ++ci) {
-    const CameraCalibration& c = cal.cameras[ci];
-    std::vector<Eigen::Vector2d> before, after, pixels;
-    std::vector<double> norms;
-    for (const ResidualSample& s : input.samples) {
-      if (s.camera != static_cast<int>(ci) || s.outlier) continue;
-      before.push_back(s.before);
-      after.push_back(s.after);
-      pixels.push_back(s.pixel);
-      norms.push_back(s.after.norm());
-    }
-    std::vector<double> before_norms;
-    for (const auto& b : before) before_norms.push_back(b.norm());
-    const double lim_before = std::max(0.5, 1.2 * percentile(before_norms, 0.99));
-    const double lim_after = std::max(0.1, 1.2 * percentile(norms, 0.99));
-    const std::string n = c.name;
-    save_png(tmp / (n + "_before.png"), plot_residual_scatter(before, n + ": before optimisation", lim_before));
-    save_png(tmp / (n + "_after.png"), plot_residual_scatter(after, n + ": after optimisation", lim_after));
-    save_png(tmp / (n + "_hist.png"), plot_histogram(norms, 30, lim_after, n + ": |residual| after", "px"));
-    const double scale = 0.05 * std::max(c.width, c.height) / std::max(percentile(norms, 0.9), 1e-3);
-    save_png(tmp / (n + "_vectors.png"),
-             plot_residual_vectors(pixels, after, c.width, c.height, scale,
-                                   n + ": residuals x" + fixed_decimals(scale, 0) + " over the image"));
-    std::vector<Eigen::Vector2d> coverage = pixels;
-    if (ci < input.intrinsic_corners.size()) {
-      coverage.insert(coverage.end(), input.intrinsic_corners[ci].begin(), input.intrinsic_corners[ci].end());
-    }
-    save_png(tmp / (n + "_coverage.png"),
-             plot_coverage(coverage, c.width, c.height, 16, 12, n + ": corner coverage (all sets)"));
-    html << "<h2>Camera " << html_escape(n) << " (" << to_string(c.side) << ")</h2>\n";
-    for (const char* kind : {"_before", "_after", "_hist", "_vectors", "_coverage"}) {
-      html << "<img src=\"" << html_escape(n + kind) << ".png\">";
-    }
-    html << "\n";
-  }
-
-  std::vector<SetResult> sets = cal.sets;
-  std::sort(sets.begin(), sets.end(), [](const SetResult& a, const SetResult& b) { return a.rms_px > b.rms_px; });
-  html << "<h2>Sets, worst first</h2>\n<table><tr><th>set</th><th>RMS px</th><th>corners</th></tr>\n";
-  for (const SetResult& s : sets) {
-    html << "<tr><td>" << s.id << "</td><td>" << fixed_decimals(s.rms_px, 4) << "</td><td>" << s.count
-         << "</td></tr>\n";
-  }
-  html << "</table>\n";
-
-  html << "<h2>Outliers removed</h2>\n";
-  int outliers = 0;
-  std::ostringstream rows;
-  for (const ResidualSample& s : input.samples) {
-    if (!s.outlier) continue;
-    ++outliers;
-    rows << "<tr><td>" << s.set_id << "</td><td class=l>" << html_escape(cal.cameras[s.camera].name)
-         << "</td><td>" << s.corner << "</td><td>" << fixed_decimals(s.pixel(0), 1) << ", "
-         << fixed_decimals(s.pixel(1), 1) << "</td><td>" << fixed_decimals(s.after.norm(), 3)
-         << "</td></tr>\n";
-  }
-  if (outliers == 0) {
-    html << "<p>None.</p>\n";
-  } else {
-    html << "<table><tr><th>set</th><th class=l>camera</th><th>corner</th><th>pixel</th><th>|residual| px</th></tr>\n"
-         << rows.str() << "</table>\n";
-  }
-  if (!input.warnings.empty()) {
-    html << "<h2>Warnings</h2>\n<ul>\n";
-    for (const std::string& w : input.warnings) html << "<li>" << html_escape(w) << "</li>\n";
-    html << "</ul>\n";
-  }
-  html << "</body></html>\n";
-  write_file_atomically((tmp / "index.html").string(), html.str());
-
   replace_directory(tmp.string(), final_dir.string());
   return (final_dir / "index.html").string();
 }

@@ -1,0 +1,321 @@
+// write_report: what index.html states for a calibration of known figures, section by section,
+// and the plots it links.
+#include "rigcal/calib/pipeline/report.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <set>
+
+#include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/geometry/pose.h"
+#include "support/scratch_dir.h"
+
+namespace rigcal {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A two-camera rig of known figures; the back camera's name is HTML's every special character.
+const char* const kHostile = "<b>back&\"cam\"</b>";
+
+ReportInput known_input() {
+  ReportInput in;
+  CalibrationResult& cal = in.calibration;
+  cal.master = "front1";
+  cal.refractive_index = {1.5123456, 0.0001234, true};
+  cal.thickness_mm = {4.25, 0, false};
+  CameraCalibration front;
+  front.name = "front1";
+  front.side = Side::kFront;
+  front.width = 640;
+  front.height = 480;
+  front.K << 800.126, 0, 320.5, 0, 801.25, 240.75, 0, 0, 1;
+  front.dist = {-0.12345, 0.0625, 0.001, -0.002, 0.0};
+  front.residuals = {0.1234, 0.1111, 0.0567, 400, 3};
+  front.intrinsic_rms_px = 0.0789;
+  CameraCalibration back = front;
+  back.name = kHostile;
+  back.side = Side::kBack;
+  back.R = angle_axis_to_rotation(Eigen::Vector3d(0.1, -0.2, 0.3));
+  back.t_mm = Eigen::Vector3d(10.5, -2.25, 300.125);
+  back.sigma.t_mm = Eigen::Vector3d(0.0125, 0.025, 0.05);
+  back.sigma.rotation_deg = Eigen::Vector3d(0.00125, 0.0025, 0.005);
+  back.sigma.intrinsics[0] = 1.5;
+  back.residuals = {0.2345, 0.2, 0.1, 380, 0};
+  cal.cameras = {front, back};
+  cal.residuals = {0.1807, 0.1557, 0.0801, 780, 3};
+  for (int id : {3, 7, 5}) {
+    SetResult s;
+    s.id = id;
+    s.board_t_mm = Eigen::Vector3d(0, 0, 150);
+    s.rms_px = 0.01 * id;
+    s.count = 100 + id;
+    cal.sets.push_back(s);
+  }
+  cal.inputs.session = "/data/session & co";
+  cal.inputs.set_ids = {3, 5, 7};
+  cal.inputs.rigcal_version = "9.8.7";
+  in.board_cols = 9;
+  in.board_rows = 6;
+  in.square_mm = 20;
+  in.quality_verdict = "passed";
+  // Corners of each camera: inliers on a line across the image, two outliers of the back camera.
+  for (int cam = 0; cam < 2; ++cam) {
+    for (int k = 0; k < 20; ++k) {
+      ResidualSample s;
+      s.set_id = 3;
+      s.camera = cam;
+      s.corner = k;
+      s.pixel = Eigen::Vector2d(30 + 29 * k, 20 + 21 * k);
+      s.before = Eigen::Vector2d(1.0, -0.5);
+      s.after = Eigen::Vector2d(0.05, 0.02);
+      s.outlier = cam == 1 && (k == 4 || k == 11);
+      if (s.outlier) s.after = Eigen::Vector2d(3, 4);
+      in.samples.push_back(s);
+    }
+  }
+  in.warnings = {"sets/000004/cam2.png: no board used (blurred <edge>)", "second warning"};
+  return in;
+}
+
+// The text between <h2>`title` and the next <h2> (or the end).
+std::string section(const std::string& html, const std::string& title) {
+  const std::size_t at = html.find("<h2>" + title);
+  if (at == std::string::npos) return "";
+  const std::size_t next = html.find("<h2>", at + 4);
+  return html.substr(at, next == std::string::npos ? std::string::npos : next - at);
+}
+
+// The cells (<td> and <th>) of every table row of `text`, in order.
+std::vector<std::vector<std::string>> rows(const std::string& text) {
+  std::vector<std::vector<std::string>> out;
+  const std::regex row("<tr>(.*?)</tr>");
+  const std::regex cell("<t[dh][^>]*>(.*?)</t[dh]>");
+  for (auto r = std::sregex_iterator(text.begin(), text.end(), row); r != std::sregex_iterator(); ++r) {
+    const std::string inner = (*r)[1];
+    std::vector<std::string> cells;
+    for (auto c = std::sregex_iterator(inner.begin(), inner.end(), cell); c != std::sregex_iterator(); ++c) {
+      cells.push_back((*c)[1]);
+    }
+    out.push_back(cells);
+  }
+  return out;
+}
+
+class Report : public ::testing::Test {
+ protected:
+  std::string write(const ReportInput& input) {
+    const std::string index = write_report(input, (dir_.path() / "report").string());
+    EXPECT_EQ(index, (dir_.path() / "report" / "index.html").string());
+    return read_file(index);
+  }
+  test::ScratchDir dir_{"report-test"};
+};
+
+TEST_F(Report, StatesTheSessionTheMasterAndTheVerdict) {
+  ReportInput in = known_input();
+  std::string html = write(in);
+  EXPECT_NE(html.find("Session <code>/data/session &amp; co</code>, 3 global sets, rigcal 9.8.7"),
+            std::string::npos);
+  EXPECT_NE(html.find("Master camera <b>front1</b>"), std::string::npos);
+  EXPECT_NE(html.find("Quality gate: <b class=\"ok\">passed</b>"), std::string::npos);
+  in.quality_verdict = "failed: overall RMS 2 px exceeds quality.max_rms_px 1";
+  html = write(in);
+  EXPECT_NE(html.find("Quality gate: <b class=\"bad\">failed: overall RMS 2 px"), std::string::npos);
+}
+
+TEST_F(Report, GlassTableHoldsTheIndexAndThicknessWithTheirSigma) {
+  const auto r = rows(section(write(known_input()), "Glass"));
+  ASSERT_EQ(r.size(), 3u);  // header, n, d
+  EXPECT_EQ(r[1], (std::vector<std::string>{"refractive index n", "1.512346", "0.000123", "yes"}));
+  EXPECT_EQ(r[2], (std::vector<std::string>{"thickness d [mm]", "4.2500", "0.0000", "no"}));
+}
+
+TEST_F(Report, ResidualTableHasARowPerCameraAndTheTotal) {
+  const auto r = rows(section(write(known_input()), "Residuals"));
+  ASSERT_EQ(r.size(), 4u);  // header, two cameras, all
+  EXPECT_EQ(r[1], (std::vector<std::string>{"front1", "front", "0.1234", "0.1111", "0.0567", "400", "3",
+                                            "0.0789"}));
+  EXPECT_EQ(r[2][0], "&lt;b&gt;back&amp;&quot;cam&quot;&lt;/b&gt;");
+  EXPECT_EQ(r[2][1], "back");
+  EXPECT_EQ(r[2][2], "0.2345");
+  EXPECT_EQ(r[3], (std::vector<std::string>{"all", "", "0.1807", "0.1557", "0.0801", "780", "3", ""}));
+}
+
+TEST_F(Report, CameraTableHoldsPoseIntrinsicsAndTheirSigma) {
+  const auto r = rows(section(write(known_input()), "Cameras relative"));
+  // header, two cameras (the correlations table is a sub-section with none here)
+  ASSERT_EQ(r.size(), 3u);
+  const std::vector<std::string>& back = r[2];
+  ASSERT_EQ(back.size(), 11u);
+  EXPECT_EQ(back[1], "5.7296, -11.4592, 17.1887");  // the rotation vector (0.1, -0.2, 0.3) rad in degrees
+  EXPECT_EQ(back[2], "0.00125, 0.00250, 0.00500");
+  EXPECT_EQ(back[3], "10.500, -2.250, 300.125");
+  EXPECT_EQ(back[4], "0.0125, 0.0250, 0.0500");
+  EXPECT_EQ(back[5], "800.13");
+  EXPECT_EQ(back[6], "801.25");
+  EXPECT_EQ(back[7], "320.50");
+  EXPECT_EQ(back[8], "240.75");
+  EXPECT_EQ(back[9], "1.50, 0.00, 0.00, 0.00");
+  EXPECT_EQ(back[10], "-0.12345, 0.06250, 0.00100, -0.00200, 0.00000");
+}
+
+TEST_F(Report, SaysWhatTheSigmaCovers) {
+  ReportInput in = known_input();
+  EXPECT_NE(
+      write(in).find("covers the corner noise of the global sets and the uncertainty of the intrinsics"),
+      std::string::npos);
+  in.sigma_includes_intrinsics = false;
+  in.calibration.inputs.intrinsics_file = "/x/<given>.yaml";
+  EXPECT_NE(write(in).find("The intrinsics come from /x/&lt;given&gt;.yaml and are taken as exact"),
+            std::string::npos);
+}
+
+TEST_F(Report, CorrelationsAreListedWhenThereAreAny) {
+  ReportInput in = known_input();
+  EXPECT_EQ(write(in).find("Largest correlations"), std::string::npos);
+  in.calibration.correlations = {{"n", "d", -0.987654}, {"cam<2>.tx", "n", 0.5}};
+  const std::string html = write(in);
+  const std::string cameras = section(html, "Cameras relative");
+  const auto r = rows(cameras.substr(cameras.find("Largest correlations")));
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[1], (std::vector<std::string>{"n", "d", "-0.988"}));
+  EXPECT_EQ(r[2], (std::vector<std::string>{"cam&lt;2&gt;.tx", "n", "0.500"}));
+}
+
+TEST_F(Report, SetsAreListedWorstFirst) {
+  const auto r = rows(section(write(known_input()), "Sets, worst first"));
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_EQ(r[1], (std::vector<std::string>{"7", "0.0700", "107"}));
+  EXPECT_EQ(r[2], (std::vector<std::string>{"5", "0.0500", "105"}));
+  EXPECT_EQ(r[3], (std::vector<std::string>{"3", "0.0300", "103"}));
+}
+
+TEST_F(Report, OutliersTableHasARowPerOutlierGiven) {
+  ReportInput in = known_input();
+  auto r = rows(section(write(in), "Outliers removed"));
+  ASSERT_EQ(r.size(), 3u);  // header and the two outliers
+  const std::string back = "&lt;b&gt;back&amp;&quot;cam&quot;&lt;/b&gt;";
+  EXPECT_EQ(r[1], (std::vector<std::string>{"3", back, "4", "146.0, 104.0", "5.000"}));
+  EXPECT_EQ(r[2], (std::vector<std::string>{"3", back, "11", "349.0, 251.0", "5.000"}));
+  for (ResidualSample& s : in.samples) s.outlier = false;
+  const std::string none = section(write(in), "Outliers removed");
+  EXPECT_TRUE(rows(none).empty());
+  EXPECT_NE(none.find("<p>None.</p>"), std::string::npos);
+}
+
+TEST_F(Report, WarningsAreListedEscapedAndOnlyWhenThereAreAny) {
+  ReportInput in = known_input();
+  const std::string warnings = section(write(in), "Warnings");
+  const std::regex item("<li>(.*?)</li>");
+  std::vector<std::string> items;
+  for (auto m = std::sregex_iterator(warnings.begin(), warnings.end(), item); m != std::sregex_iterator();
+       ++m) {
+    items.push_back((*m)[1]);
+  }
+  EXPECT_EQ(items, (std::vector<std::string>{"sets/000004/cam2.png: no board used (blurred &lt;edge&gt;)",
+                                             "second warning"}));
+  in.warnings.clear();
+  EXPECT_EQ(write(in).find("<h2>Warnings"), std::string::npos);
+}
+
+TEST_F(Report, NoCameraNameReachesThePageUnescaped) {
+  const std::string html = write(known_input());
+  EXPECT_EQ(html.find(kHostile), std::string::npos);
+  EXPECT_EQ(html.find("<b>back"), std::string::npos);
+  EXPECT_NE(html.find("<h2>Camera &lt;b&gt;back&amp;&quot;cam&quot;&lt;/b&gt; (back)</h2>"),
+            std::string::npos);
+}
+
+// Every image the page links is a PNG beside it (a camera name that is no file name, too), and
+// every camera has its five plots.
+TEST_F(Report, EveryLinkedImageIsWrittenBesideThePage) {
+  const std::string html = write(known_input());
+  const std::regex img("<img src=\"([^\"]*)\">");
+  std::set<std::string> files;
+  for (auto m = std::sregex_iterator(html.begin(), html.end(), img); m != std::sregex_iterator(); ++m) {
+    std::string src = (*m)[1];
+    // Percent-decoding, the way a browser resolves the link.
+    std::string name;
+    for (std::size_t k = 0; k < src.size(); ++k) {
+      if (src[k] == '%' && k + 2 < src.size()) {
+        name += static_cast<char>(std::stoi(src.substr(k + 1, 2), nullptr, 16));
+        k += 2;
+      } else {
+        name += src[k];
+      }
+    }
+    files.insert(name);
+  }
+  EXPECT_EQ(files.size(), 2u + 2u * 5u);  // the rig from above and the side, five plots per camera
+  for (const std::string& f : files) {
+    const cv::Mat image = cv::imread((dir_.path() / "report" / f).string());
+    EXPECT_FALSE(image.empty()) << f;
+  }
+  EXPECT_TRUE(files.count("front1_coverage.png"));
+}
+
+TEST_F(Report, ValidationAndComparisonSectionsOnlyWhenGiven) {
+  ReportInput in = known_input();
+  std::string html = write(in);
+  EXPECT_EQ(html.find("Validation on held-out sets"), std::string::npos);
+  EXPECT_EQ(html.find("<h2>Beside"), std::string::npos);
+  CrossValidation v;
+  v.folds = 4;
+  v.spread_dof = 18;
+  v.cameras.resize(2);
+  v.cameras[1].in_sample.rms_px = 0.2;
+  v.cameras[1].held_out.rms_px = 0.25;
+  v.cameras[1].spread_ratio = 1.1;
+  in.validation = v;
+  CalibrationDifference d;
+  CameraDifference cd;
+  cd.name = "front1";  // the master: no row
+  d.cameras.push_back(cd);
+  cd.name = kHostile;
+  cd.chi2 = 12;
+  cd.dof = 6;
+  cd.distance_mm = 0.0123;
+  d.cameras.push_back(cd);
+  d.chi2 = 12;
+  d.dof = 6;
+  in.comparison = d;
+  in.comparison_path = "other/calibration.yaml";
+  html = write(in);
+  const auto vr = rows(section(html, "Validation on held-out sets (4 folds)"));
+  ASSERT_EQ(vr.size(), 4u);  // header, two cameras, all
+  EXPECT_EQ(vr[1][4], "master");
+  EXPECT_EQ(vr[2][2], "0.2500");
+  EXPECT_EQ(vr[2][3], "1.250");
+  EXPECT_EQ(vr[2][4], "1.100");
+  const std::string beside = section(html, "Beside other/calibration.yaml");
+  EXPECT_NE(beside.find("Overall &chi;&sup2; 12.0 for 6 degrees of freedom"), std::string::npos);
+  const auto cr = rows(beside);
+  ASSERT_EQ(cr.size(), 2u);  // header and the one non-master camera
+  EXPECT_EQ(cr[1][6], "0.0123");
+  EXPECT_EQ(cr[1][7], "12.0 / 6");
+  EXPECT_TRUE(fs::exists(dir_.path() / "report" / "validation.png"));
+  EXPECT_TRUE(fs::exists(dir_.path() / "report" / "comparison.png"));
+}
+
+// A second report replaces the first whole: no plot of the first is left.
+TEST_F(Report, ReplacesAnEarlierReportWhole) {
+  ReportInput in = known_input();
+  write(in);
+  ASSERT_TRUE(fs::exists(dir_.path() / "report" / "front1_hist.png"));
+  in.calibration.cameras[0].name = "front2";
+  in.calibration.master = "front2";
+  write(in);
+  EXPECT_FALSE(fs::exists(dir_.path() / "report" / "front1_hist.png"));
+  EXPECT_TRUE(fs::exists(dir_.path() / "report" / "front2_hist.png"));
+  for (const auto& e : fs::directory_iterator(dir_.path())) {
+    EXPECT_EQ(e.path().filename(), "report") << "left behind: " << e.path();
+  }
+}
+
+}  // namespace
+}  // namespace rigcal

@@ -4,6 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal {
 
@@ -130,12 +134,12 @@ std::vector<Pose> sample_global_board_poses(const SimRig& rig, int count, SimRng
       if (placed) poses.push_back(board_to_master);
     }
     if (!placed) {
-      std::string blind;
+      std::vector<std::string> blind;
       for (int c = 0; c < ncam; ++c)
         if (failures[c] == options.max_attempts)
-          blind += (blind.empty() ? "" : "; ") + ("camera " + rig.cameras[c].name +
-                   " cannot see the board in any sampled pose (is it pointing away?): " + last_why[c]);
-      if (!blind.empty()) throw std::invalid_argument(blind);
+          blind.push_back("camera " + rig.cameras[c].name +
+                          " cannot see the board in any sampled pose (is it pointing away?): " + last_why[c]);
+      if (!blind.empty()) throw std::invalid_argument(join(blind, "; "));
       const int worst = static_cast<int>(std::max_element(failures.begin(), failures.end()) - failures.begin());
       throw std::invalid_argument("cannot place global set " + std::to_string(k + 1) + " so that every camera sees the whole board: camera " +
                                   rig.cameras[worst].name + " failed " + std::to_string(failures[worst]) + " of " +

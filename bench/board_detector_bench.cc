@@ -217,7 +217,7 @@ void run_hard_corpus(bool with_sb) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  cv::setNumThreads(1);  // one core, as the figures ask
+  cv::setNumThreads(1);  // one core: the per-image figures docs/detection.md quotes
   bool with_sb = true, with_corpus = true;
   std::vector<char*> args;
   for (int k = 0; k < argc; ++k) {

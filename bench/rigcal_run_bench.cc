@@ -1,4 +1,5 @@
-// rigcal-run's whole pipeline against merely decoding the session's images (issue 8): renders
+// rigcal-run's whole pipeline against merely decoding the session's images, the floor any
+// calibration of stored PNGs has (the target: at most 1.5x the decoding): renders
 // (or takes) a session, decodes every PNG of it with the thread count the pipeline gets, then runs
 // the pipeline exactly as rigcal-run does (detection without a cache, intrinsics, initialisation,
 // the global solve with covariance, calibration.yaml, the report and the exports), and prints both

@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "rigcal/calib/detect/board_locator.h"
+#include "rigcal/calib/formats/fixed_decimals.h"
 
 namespace rigcal {
 namespace {
@@ -24,14 +25,6 @@ double now_ms() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
-}
-
-std::string fmt(double v, int digits = 1) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
 }
 
 // Smallest distance from grid corner k to its 4-neighbours.
@@ -432,7 +425,7 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   double lo = 0, hi = 0;
   cv::minMaxLoc(gray, &lo, &hi);
   if (hi - lo < 16)
-    return finish("blank image (grey levels " + fmt(lo, 0) + ".." + fmt(hi, 0) + ")");
+    return finish("blank image (grey levels " + fixed_decimals(lo, 0) + ".." + fixed_decimals(hi, 0) + ")");
 
   std::vector<cv::Point2f> grid;
   try {
@@ -483,7 +476,7 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
     const double score = colour_score(gray, grid, cols, rows, base);
     if (std::abs(score) < 0.25 * (hi - lo)) {
       det.corners.clear();
-      return finish("cannot tell black squares from white (contrast " + fmt(std::abs(score), 0) +
+      return finish("cannot tell black squares from white (contrast " + fixed_decimals(std::abs(score), 0) +
                     " grey levels)");
     }
     half_turn = score < 0;
@@ -511,17 +504,18 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
     const double m = std::min({static_cast<double>(p.x), static_cast<double>(p.y),
                                gray.cols - 1.0 - p.x, gray.rows - 1.0 - p.y});
     if (m < o.border_margin_px)
-      return finish("partial board: corner " + std::to_string(k) + " is " + fmt(m) +
+      return finish("partial board: corner " + std::to_string(k) + " is " + fixed_decimals(m, 1) +
                     " px from the image border");
   }
   if (det.sharpness > o.max_edge_width_px)
-    return finish("blurred: edge width " + fmt(det.sharpness, 2) + " px > " +
-                  fmt(o.max_edge_width_px, 2));
+    return finish("blurred: edge width " + fixed_decimals(det.sharpness, 2) + " px > " +
+                  fixed_decimals(o.max_edge_width_px, 2));
   if (det.area_fraction < o.min_area_fraction)
-    return finish("board too small: " + fmt(100 * det.area_fraction, 2) + "% of the image < " +
-                  fmt(100 * o.min_area_fraction, 2) + "%");
+    return finish("board too small: " + fixed_decimals(100 * det.area_fraction, 2) + "% of the image < " +
+                  fixed_decimals(100 * o.min_area_fraction, 2) + "%");
   if (det.tilt_deg > o.max_tilt_deg)
-    return finish("board too oblique: tilt " + fmt(det.tilt_deg) + " deg > " + fmt(o.max_tilt_deg));
+    return finish("board too oblique: tilt " + fixed_decimals(det.tilt_deg, 1) + " deg > " +
+                  fixed_decimals(o.max_tilt_deg, 1));
   return finish("");
 }
 

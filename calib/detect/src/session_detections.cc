@@ -8,12 +8,13 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <stdexcept>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "rigcal/calib/detect/corners_vnl.h"
-#include "rigcal/calib/formats/format_error.h"
 #include "rigcal/calib/detect/rig_detector_options.h"
+#include "rigcal/calib/formats/fixed_decimals.h"
+#include "rigcal/calib/formats/format_error.h"
 
 namespace rigcal {
 
@@ -47,12 +48,6 @@ void square_means(const cv::Mat& gray, const std::vector<cv::Point2f>& c, int co
   }
   *black = count[0] ? sum[0] / count[0] : 0;
   *white = count[1] ? sum[1] / count[1] : 0;
-}
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.0f", v);
-  return buf;
 }
 
 }  // namespace
@@ -125,8 +120,9 @@ std::string board_frame_numbering_problem(const cv::Mat& gray, const std::vector
   double black = 0, white = 0;
   square_means(gray, corners, cols, rows, &black, &white);
   if (black >= white) {
-    return "the squares the ids call black (square (0, 0) beyond corner 0 towards +x, +y) are lighter (mean " +
-           fmt(black) + ") than those they call white (mean " + fmt(white) +
+    return "the squares the ids call black (square (0, 0) beyond corner 0 towards +x, +y) are lighter "
+           "(mean " +
+           fixed_decimals(black, 0) + ") than those they call white (mean " + fixed_decimals(white, 0) +
            "): the grid is numbered from the opposite corner (turned by a half turn)";
   }
   return "";

@@ -1,7 +1,10 @@
 // Detection on rendered views in every supported pixel format, the quality gates, bad input, and
 // the two real datasets Debian ships (Bouguet's stereo images, MRPT's distorted stereo pairs).
 
+#include "rigcal/calib/detect/board_detector.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -9,12 +12,11 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <unistd.h>
 #include <string>
 #include <vector>
 
 #include "support/checkerboard_render.h"
-#include "rigcal/calib/detect/board_detector.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -49,13 +51,6 @@ double mean_error(const std::vector<cv::Point2f>& a, const std::vector<cv::Point
   double s = 0;
   for (size_t k = 0; k < a.size(); ++k) s += cv::norm(a[k] - b[k]);
   return s / static_cast<double>(a.size());
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("rigcal_detector_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
 }
 
 TEST(BoardDetector, Mono8Mono16AndBayerGiveTheSameSubpixelCorners) {
@@ -163,7 +158,8 @@ TEST(BoardDetector, WrongBoardSizeAllBlackAndNoBoardGiveReasons) {
 }
 
 TEST(LoadImage, BadFilesGiveAPerImageReason) {
-  const fs::path d = temp_dir("load");
+  const test::ScratchDir scratch("detector-load");
+  const fs::path d = scratch.path();
   EXPECT_EQ(load_image((d / "nope.png").string()).error, "missing file");
   EXPECT_EQ(load_image(d.string()).error, "not a regular file");
   std::ofstream(d / "empty.png").close();
@@ -188,7 +184,6 @@ TEST(LoadImage, BadFilesGiveAPerImageReason) {
     EXPECT_TRUE(t.image.empty());
     EXPECT_NE(t.error.find("truncated"), std::string::npos) << ext << ": " << t.error;
   }
-  fs::remove_all(d);
 }
 
 // Real images nobody here made. The packages are installed by scripts/install-deps.

@@ -1,6 +1,8 @@
 // The corner cache: a rerun skips detection, any change to the bytes, the board, the side or the
 // options misses, corrupt entries are misses, writes leave no temporaries.
 
+#include "rigcal/calib/detect/corner_cache.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,7 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "support/checkerboard_render.h"
-#include "rigcal/calib/detect/corner_cache.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -19,9 +21,6 @@ namespace fs = std::filesystem;
 class CornerCacheTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("rigcal_cache_test_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     test::ViewSpec v;
     v.cols = 9;
     v.rows = 6;
@@ -38,9 +37,9 @@ class CornerCacheTest : public ::testing::Test {
     opt_.cols = 9;
     opt_.rows = 6;
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
-  fs::path dir_;
+  const test::ScratchDir scratch_{"corner-cache"};
+  const fs::path dir_ = scratch_.path();
   test::RenderedView view_;
   std::string image_;
   DetectorOptions opt_;

@@ -1,16 +1,18 @@
 // mrcal's corners.vnl: what we write mrcal can read (layout checked line by line against the
 // format mrcal-calibrate-cameras documents), and what mrcal writes we read.
 
+#include "rigcal/calib/detect/corners_vnl.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
-#include <unistd.h>
 
-#include "rigcal/calib/detect/corners_vnl.h"
 #include "rigcal/calib/formats/format_error.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -66,10 +68,10 @@ TEST(CornersVnl, RoundTrips) {
       }
     }
   }
-  const std::string path = std::filesystem::temp_directory_path() / ("rigcal_vnl_" + std::to_string(::getpid()) + ".vnl");
+  const test::ScratchDir scratch("corners-vnl");
+  const std::string path = (scratch.path() / "corners.vnl").string();
   write_corners_vnl(path, in, 9, 6);
   EXPECT_EQ(load_corners_vnl(path, 9, 6).size(), 3u);
-  std::filesystem::remove(path);
 }
 
 TEST(CornersVnl, ReadsMrcalStyleFilesWithCommentsAndNoLevelColumn) {

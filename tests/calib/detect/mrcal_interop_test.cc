@@ -16,8 +16,9 @@
 #include <sstream>
 #include <string>
 
-#include "support/checkerboard_render.h"
 #include "rigcal/calib/detect/corners_vnl.h"
+#include "support/checkerboard_render.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -50,9 +51,8 @@ bool read_mrcal_intrinsics(const fs::path& model_path, double* fx, double* fy, d
 TEST(MrcalInterop, MrcalCalibratesOurCornersToTheTrueIntrinsics) {
   const char* mrcal = "/usr/bin/mrcal-calibrate-cameras";
   if (!fs::exists(mrcal)) GTEST_SKIP() << "mrcal is not installed (Debian package mrcal)";
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_mrcal_test_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const test::ScratchDir scratch("mrcal-interop");
+  const fs::path dir = scratch.path();
   const double poses[][3] = {{0, 20, 10},   {30, -25, 15}, {60, 10, -30}, {90, -15, -20},
                              {120, 30, 5},  {150, -5, 35}, {200, 25, -25}, {250, -30, 10}};
   std::string files;
@@ -92,7 +92,6 @@ TEST(MrcalInterop, MrcalCalibratesOurCornersToTheTrueIntrinsics) {
   EXPECT_NEAR(fy, 1000.0, 1.0);
   EXPECT_NEAR(cx, 499.5, 1.0);
   EXPECT_NEAR(cy, 399.5, 1.0);
-  fs::remove_all(dir);
 }
 
 // OpenCV's published calibration of Bouguet's left camera (f = 535.9, left_intrinsics.yml) is a
@@ -110,9 +109,8 @@ TEST(MrcalInterop, MrcalOnOpenCVsOwnBouguetCornersAgreesWithOurs) {
     if (k != 10) names.push_back((k < 10 ? "left0" : "left") + std::to_string(k) + ".jpg");
   for (const auto& n : names)
     if (!fs::exists(data / n)) GTEST_SKIP() << "opencv-doc's example images are not installed";
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_mrcal_bouguet_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const test::ScratchDir scratch("mrcal-bouguet");
+  const fs::path dir = scratch.path();
   std::string files;
   std::vector<VnlEntry> reference;
   for (const auto& n : names) {
@@ -163,7 +161,6 @@ TEST(MrcalInterop, MrcalOnOpenCVsOwnBouguetCornersAgreesWithOurs) {
   EXPECT_NEAR(ours.fy, theirs.fy, 1.0);
   EXPECT_NEAR(ours.cx, theirs.cx, 1.0);
   EXPECT_NEAR(ours.cy, theirs.cy, 1.0);
-  fs::remove_all(dir);
 }
 
 }  // namespace

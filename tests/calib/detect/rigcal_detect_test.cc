@@ -11,8 +11,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
-#include "support/checkerboard_render.h"
 #include "rigcal/calib/detect/corners_vnl.h"
+#include "support/checkerboard_render.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -37,9 +38,6 @@ ToolRun run(const std::string& args) {
 class RigcalDetectTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("rigcal_detect_tool_test_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     test::ViewSpec v;
     v.cols = 9;
     v.rows = 6;
@@ -56,9 +54,9 @@ class RigcalDetectTest : public ::testing::Test {
     ASSERT_TRUE(cv::imwrite(board_, test::to_mono8(view_.image)));
     ASSERT_TRUE(cv::imwrite(blank_, cv::Mat::zeros(600, 800, CV_8U)));
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
-  fs::path dir_;
+  const test::ScratchDir scratch_{"rigcal-detect"};
+  const fs::path dir_ = scratch_.path();
   test::RenderedView view_;
   std::string board_, blank_;
 };

@@ -11,9 +11,10 @@
 #include <fstream>
 
 #include "rigcal/calib/detect/corners_vnl.h"
-#include "rigcal/calib/formats/format_error.h"
 #include "rigcal/calib/detect/rig_detector_options.h"
+#include "rigcal/calib/formats/format_error.h"
 #include "rigcal/calib/sim/sim_session.h"
+#include "support/scratch_dir.h"
 #include "support/sim_test_rig.h"
 
 namespace rigcal {
@@ -25,9 +26,8 @@ namespace fs = std::filesystem;
 class SessionDetections : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("rigcal_session_detections_" + std::to_string(::getpid())));
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
+    scratch_ = new test::ScratchDir("session-detections");
+    dir_ = new fs::path(scratch_->path());
     rig_ = new RigConfig(test::sim_test_rig({Side::kFront, Side::kBack}));
     save_rig_config((*dir_ / "rig.yaml").string(), *rig_);
     SimSessionOptions o;
@@ -42,8 +42,8 @@ class SessionDetections : public ::testing::Test {
     detect_session_frames(detected_, *rig_, nullptr);
   }
   static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
     delete dir_;
+    delete scratch_;
     delete rig_;
     delete detected_;
   }
@@ -94,6 +94,7 @@ class SessionDetections : public ::testing::Test {
     throw std::logic_error("no global back view");
   }
 
+  static inline test::ScratchDir* scratch_ = nullptr;
   static inline fs::path* dir_ = nullptr;
   static inline RigConfig* rig_ = nullptr;
   static inline std::vector<SessionFrame>* detected_ = nullptr;

@@ -11,10 +11,11 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/pipeline/calibration_comparison.h"
 #include "rigcal/calib/pipeline/calibration_pipeline.h"
-#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/sim/sim_session.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -42,9 +43,8 @@ FarSide far_side(const CalibrationResult& estimate, const CalibrationResult& tru
 }
 
 TEST(RenderedRigRegression, JointIsNoWorseThanTwoStageOnTheFarSide) {
-  const fs::path dir = fs::temp_directory_path() / ("rigcal-rendered-rig-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const test::ScratchDir scratch("rendered-rig");
+  const fs::path dir = scratch.path();
   RigConfig rig = load_rig_config(std::string(RIGCAL_SOURCE_DIR) + "/config/paper-rig.yaml");
   for (CameraConfig& cam : rig.cameras) {
     cam.width /= 4;
@@ -80,7 +80,6 @@ TEST(RenderedRigRegression, JointIsNoWorseThanTwoStageOnTheFarSide) {
   EXPECT_LE(joint.translation_mm, two.translation_mm);
   EXPECT_LE(joint.rotation_deg, two.rotation_deg);
   EXPECT_LE(joint.translation_mm, refined.translation_mm);
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 
 #include "rigcal/calib/pipeline/calibration_pipeline.h"
 #include "rigcal/calib/sim/sim_session.h"
+#include "support/scratch_dir.h"
 #include "support/sim_test_rig.h"
 
 namespace rigcal {
@@ -33,16 +34,15 @@ namespace fs = std::filesystem;
 class RenderedValidation : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("rigcal-rendered-validation-" + std::to_string(::getpid())));
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
+    scratch_ = new test::ScratchDir("rendered-validation");
+    dir_ = new fs::path(scratch_->path());
     save_rig_config((*dir_ / "rig.yaml").string(), test::sim_test_rig({Side::kFront, Side::kBack, Side::kBack}));
     render("flat", 3, 0, "");
     flat_ = new PipelineResult(calibrate("flat", 10, ""));
   }
   static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
     delete dir_;
+    delete scratch_;
     delete flat_;
   }
 
@@ -78,6 +78,7 @@ class RenderedValidation : public ::testing::Test {
     return result;
   }
 
+  static inline test::ScratchDir* scratch_ = nullptr;
   static inline fs::path* dir_ = nullptr;
   static inline PipelineResult* flat_ = nullptr;
 };

@@ -17,13 +17,14 @@
 #include <sstream>
 #include <string>
 
+#include "rigcal/calib/detect/corners_vnl.h"
+#include "rigcal/calib/detect/session_detections.h"
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/calibration_file.h"
-#include "rigcal/calib/detect/corners_vnl.h"
-#include "rigcal/calib/solve/rig_calibration.h"
-#include "rigcal/calib/detect/session_detections.h"
 #include "rigcal/calib/sim/sim_session.h"
+#include "rigcal/calib/solve/rig_calibration.h"
 #include "rigcal/calib/solve/zhang_calibration.h"
+#include "support/scratch_dir.h"
 #include "support/sim_test_rig.h"
 
 namespace rigcal {
@@ -43,13 +44,6 @@ ToolRun run(const std::string& cmd) {
   for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
   const int status = ::pclose(p);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_run_corners_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
 }
 
 std::string render(const fs::path& dir, const RigConfig& rig, int global_sets, int intrinsic_sets) {
@@ -108,15 +102,16 @@ std::string without_corners_file(const std::string& path) {
 class RunCorners : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(scratch("suite"));
+    scratch_ = new test::ScratchDir("run-corners");
+    dir_ = new fs::path(scratch_->path());
     rig_ = new RigConfig(test::sim_test_rig({Side::kFront, Side::kBack}));
     session_ = new std::string(render(*dir_, *rig_, 6, 6));
     detected_ = new ToolRun(run(rigcal_run("", "detected")));
     detected_two_stage_ = new ToolRun(run(rigcal_run("", "detected-two-stage", true)));
   }
   static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
     delete dir_;
+    delete scratch_;
     delete rig_;
     delete session_;
     delete detected_;
@@ -136,6 +131,7 @@ class RunCorners : public ::testing::Test {
   }
   static std::string calibration(const std::string& out) { return (*dir_ / out / "calibration.yaml").string(); }
 
+  static inline test::ScratchDir* scratch_ = nullptr;
   static inline fs::path* dir_ = nullptr;
   static inline RigConfig* rig_ = nullptr;
   static inline std::string* session_ = nullptr;
@@ -256,7 +252,8 @@ TEST_F(RunCorners, BadRowsExitTwoNamingTheFileAndLine) {
 // --corners reader and the same Zhang calibration rigcal-run runs, agree with ours within 1 sigma.
 TEST(MrginghamCorners, GiveTheSameIntrinsicsWithinOneSigma) {
   if (!fs::exists("/usr/bin/mrgingham")) GTEST_SKIP() << "mrgingham (Debian package mrgingham) is not installed";
-  const fs::path dir = scratch("mrgingham");
+  const test::ScratchDir scratch("run-corners-mrgingham");
+  const fs::path dir = scratch.path();
   RigConfig rig = test::sim_test_rig({Side::kFront});
   rig.board.cols = rig.board.rows = 10;
   const std::string session = render(dir, rig, 0, 10);
@@ -295,7 +292,6 @@ TEST(MrginghamCorners, GiveTheSameIntrinsicsWithinOneSigma) {
   }
   agreement.expect_agreement();
   std::printf("corner noise: rigcal %.4f px, mrgingham %.4f px (Zhang RMS)\n", a.rms_px, b.rms_px);
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -8,11 +8,12 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "rigcal/calib/formats/atomic_file.h"
-#include "rigcal/calib/sim/rig_generator.h"
-#include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/formats/session.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
+#include "rigcal/calib/sim/rig_generator.h"
 #include "rigcal/calib/sim/sim_scenario.h"
 #include "rigcal/calib/sim/sim_session.h"
+#include "support/scratch_dir.h"
 #include "support/sim_test_rig.h"
 
 namespace rigcal {
@@ -22,14 +23,7 @@ namespace fs = std::filesystem;
 
 class SessionRenderTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("rigcal-sim-test-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    save_rig_config((dir_ / "rig.yaml").string(), cfg_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override { save_rig_config((dir_ / "rig.yaml").string(), cfg_); }
 
   SimSessionOptions options(const std::string& out) const {
     SimSessionOptions o;
@@ -42,7 +36,8 @@ class SessionRenderTest : public ::testing::Test {
   }
 
   RigConfig cfg_ = test::sim_test_rig({Side::kFront, Side::kBack});
-  fs::path dir_;
+  const test::ScratchDir scratch_{"session-render"};
+  const fs::path dir_ = scratch_.path();
 };
 
 TEST_F(SessionRenderTest, SessionReadsBackWithItsTruth) {

@@ -4,7 +4,6 @@
 #include "rigcal/calib/detect/corner_cache.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>

@@ -4,7 +4,6 @@
 #include "rigcal/calib/detect/corners_vnl.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>

@@ -5,7 +5,6 @@
 // alone and made the far-side cameras worse: 0.024 -> 0.052 mm on a full-size session). The
 // joint problem must be no worse than two-stage on the far-side cameras, against the truth.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>

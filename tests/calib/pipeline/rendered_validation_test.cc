@@ -15,7 +15,6 @@
 // within its 1 sigma, and cam3 and n, which did not change, differ by no more than their 1 sigma
 // allow (chi2 of 7 degrees of freedom).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>

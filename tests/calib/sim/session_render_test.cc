@@ -2,7 +2,6 @@
 // for the same seed, and a rig that cannot be rendered leaves nothing behind.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>

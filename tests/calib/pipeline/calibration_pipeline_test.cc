@@ -1,16 +1,17 @@
 #include "rigcal/calib/pipeline/calibration_pipeline.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "rigcal/calib/formats/atomic_file.h"
-#include "rigcal/calib/formats/sha256.h"
 #include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/formats/session_writer.h"
+#include "rigcal/calib/formats/sha256.h"
+#include "rigcal/calib/pipeline/camera_matching.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -18,21 +19,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const char* kBouguetDir = "/usr/share/doc/opencv-doc/examples/data";
-
-class TempDir {
- public:
-  TempDir() : path_(fs::temp_directory_path() / ("rigcal_pipeline_" + std::to_string(::getpid()) + "_" +
-                                                 std::to_string(counter_++))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  static inline int counter_ = 0;
-  fs::path path_;
-};
 
 RigConfig bouguet_rig() {
   RigConfig rig;
@@ -72,8 +58,9 @@ SetRecord frame_set(SetKind kind, const std::vector<std::string>& cameras) {
 }
 
 // Bouguet's stereo pairs (Debian opencv-doc) as a two-camera opaque-board session: every pair a
-// global set, every image also an intrinsic set of its camera.
-bool write_bouguet_session(const fs::path& dir) {
+// global set, every image (or the first `intrinsic_sets` of each camera) also an intrinsic set of
+// its camera.
+bool write_bouguet_session(const fs::path& dir, std::size_t intrinsic_sets = 14) {
   std::vector<std::pair<cv::Mat, cv::Mat>> pairs;
   for (int k = 1; k <= 14; ++k) {
     char l[64], r[64];
@@ -90,9 +77,9 @@ bool write_bouguet_session(const fs::path& dir) {
   info.host = "test";
   SessionWriter writer(dir.string(), info);
   for (const auto& [left, right] : pairs) writer.commit_set(frame_set(SetKind::kGlobal, {"left", "right"}), {left, right});
-  for (const auto& [left, right] : pairs) {
-    writer.commit_set(frame_set(SetKind::kIntrinsic, {"left"}), {left});
-    writer.commit_set(frame_set(SetKind::kIntrinsic, {"right"}), {right});
+  for (std::size_t k = 0; k < pairs.size() && k < intrinsic_sets; ++k) {
+    writer.commit_set(frame_set(SetKind::kIntrinsic, {"left"}), {pairs[k].first});
+    writer.commit_set(frame_set(SetKind::kIntrinsic, {"right"}), {pairs[k].second});
   }
   return true;
 }
@@ -119,16 +106,15 @@ PipelineOptions with_intrinsics(const fs::path& session, const fs::path& dir, co
 }
 
 const CameraCalibration& camera(const CalibrationResult& r, const std::string& name) {
-  for (const CameraCalibration& c : r.cameras) {
-    if (c.name == name) return c;
-  }
-  throw std::runtime_error("no camera " + name);
+  const CameraCalibration* c = find_camera(r, name);
+  if (!c) throw std::runtime_error("no camera " + name);
+  return *c;
 }
 
 class BouguetSession : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new TempDir;
+    dir_ = new test::ScratchDir("pipeline");
     available_ = write_bouguet_session(dir_->path() / "session");
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -136,7 +122,7 @@ class BouguetSession : public ::testing::Test {
     if (!available_) GTEST_SKIP() << "Bouguet's images (Debian opencv-doc) are not installed in " << kBouguetDir;
   }
   static fs::path session() { return dir_->path() / "session"; }
-  static inline TempDir* dir_ = nullptr;
+  static inline test::ScratchDir* dir_ = nullptr;
   static inline bool available_ = false;
 };
 
@@ -252,6 +238,51 @@ TEST_F(BouguetSession, IntrinsicsFileWithOtherImageSizeIsRefused) {
   expect_pipeline_error(with_intrinsics(session(), dir_->path(), other, "big"), {"1280x960"});
 }
 
+// Two-stage, each camera needs the rig file's quality.min_intrinsic_sets intrinsic sets: more than
+// the session has is refused, naming the camera and the key.
+TEST_F(BouguetSession, TwoStageRefusesFewerIntrinsicSetsThanTheRigAsks) {
+  RigConfig rig = bouguet_rig();
+  rig.quality.min_intrinsic_sets = 15;  // the session has 13 a camera
+  const fs::path rig_path = dir_->path() / "fifteen-sets.yaml";
+  save_rig_config(rig_path.string(), rig);
+  PipelineOptions options;
+  options.session_dir = session().string();
+  options.rig_path = rig_path.string();
+  options.two_stage = true;
+  options.out_dir = (dir_->path() / "out-fifteen").string();
+  expect_pipeline_error(options,
+                        {"camera left", "13 intrinsic sets", "at least 15", "quality.min_intrinsic_sets"});
+  EXPECT_FALSE(fs::exists(fs::path(options.out_dir) / "calibration.yaml"));
+}
+
+// A session with three intrinsic sets a camera: refused when the rig file asks for 4, calibrated
+// when it asks for 3 (the default) or fewer.
+TEST(CalibrationPipeline, TwoStageAcceptsAsFewIntrinsicSetsAsTheRigAsks) {
+  test::ScratchDir dir("pipeline");
+  if (!write_bouguet_session(dir.path() / "s", 3)) GTEST_SKIP() << "opencv-doc images not installed";
+  PipelineOptions options;
+  options.session_dir = (dir.path() / "s").string();
+  options.two_stage = true;
+  options.write_report = false;
+  options.write_exports = false;
+  RigConfig rig = bouguet_rig();
+  for (const int asked : {4, 3, 2}) {
+    rig.quality.min_intrinsic_sets = asked;
+    const std::string name = "asks-" + std::to_string(asked);
+    save_rig_config((dir.path() / (name + ".yaml")).string(), rig);
+    options.rig_path = (dir.path() / (name + ".yaml")).string();
+    options.out_dir = (dir.path() / name).string();
+    if (asked > 3) {
+      expect_pipeline_error(options,
+                            {"camera left", "3 intrinsic sets", "at least 4", "quality.min_intrinsic_sets"});
+      continue;
+    }
+    const PipelineResult r = run_calibration_pipeline(options);
+    EXPECT_NEAR(camera(r.calibration, "left").K(0, 0), 535.9, 30.0) << asked;
+    EXPECT_NEAR(camera(r.calibration, "right").t_mm.norm(), 100.0, 5.0) << asked;
+  }
+}
+
 TEST(CalibrationPipeline, MissingSessionIsBadInput) {
   PipelineOptions options;
   options.session_dir = "/nonexistent/rigcal/session";
@@ -259,7 +290,7 @@ TEST(CalibrationPipeline, MissingSessionIsBadInput) {
 }
 
 TEST(CalibrationPipeline, EmptySessionIsBadInput) {
-  TempDir dir;
+  test::ScratchDir dir("pipeline");
   SessionInfo info;
   info.rig = bouguet_rig();
   info.created = now_iso8601();
@@ -271,7 +302,7 @@ TEST(CalibrationPipeline, EmptySessionIsBadInput) {
 }
 
 TEST(CalibrationPipeline, SetNamingAMissingImageIsWarnedAndSkipped) {
-  TempDir dir;
+  test::ScratchDir dir("pipeline");
   if (!write_bouguet_session(dir.path() / "s")) GTEST_SKIP() << "opencv-doc images not installed";
   // Remove one image of a global set: the set is still used for the other camera.
   const fs::path victim = dir.path() / "s" / "sets" / set_dir_name(list_set_ids((dir.path() / "s").string())[0]) /
@@ -289,7 +320,7 @@ TEST(CalibrationPipeline, SetNamingAMissingImageIsWarnedAndSkipped) {
 }
 
 TEST(CalibrationPipeline, CorruptImageIsSkippedWithAWarning) {
-  TempDir dir;
+  test::ScratchDir dir("pipeline");
   if (!write_bouguet_session(dir.path() / "s")) GTEST_SKIP() << "opencv-doc images not installed";
   const std::vector<int> ids = list_set_ids((dir.path() / "s").string());
   const fs::path victim = dir.path() / "s" / "sets" / set_dir_name(ids[1]) / "left.png";

@@ -1,7 +1,8 @@
 # One GoogleTest executable per tested concept, named after it, registered with ctest.
 # Labels: "unit" (fast, no processes or network: `ctest -L unit`), "integration" (processes,
-# sockets, emulators), "slow"; plus the module (calib, acquire, app, package) so the sanitizer
-# build can pick the calib and acquire suites.
+# sockets, emulators), "slow", "sanitizer-slow" (fast in a release build, minutes under the
+# sanitizers; scripts/test's `-LE slow` leaves out both there); plus the module (calib, acquire,
+# app, package) so the sanitizer build can pick the calib and acquire suites.
 function(rigcal_add_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -17,7 +18,8 @@ function(rigcal_add_test name)
   set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
   # The sanitizer pass runs the calib and acquire suites without the slow ones: sanitizer_tests
   # builds just those, not every test executable.
-  if(("calib" IN_LIST ARG_LABELS OR "acquire" IN_LIST ARG_LABELS) AND NOT "slow" IN_LIST ARG_LABELS)
+  if(("calib" IN_LIST ARG_LABELS OR "acquire" IN_LIST ARG_LABELS) AND NOT "slow" IN_LIST ARG_LABELS
+     AND NOT "sanitizer-slow" IN_LIST ARG_LABELS)
     set_property(GLOBAL APPEND PROPERTY RIGCAL_SANITIZER_TESTS ${name})
   endif()
 endfunction()

@@ -35,7 +35,10 @@ add_dependencies(calib_rigcal_detect_test rigcal-detect)
 rigcal_add_test(calib_board_detector_accuracy_test SOURCES detect/board_detector_accuracy_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;slow" TIMEOUT 900)
 rigcal_add_test(calib_rig_initialization_test SOURCES solve/rig_initialization_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_rig_generator_test SOURCES sim/rig_generator_test.cc LIBS rigcal_calib_sim LABELS "calib;unit")
-rigcal_add_test(calib_session_render_test SOURCES sim/session_render_test.cc LIBS rigcal_calib_sim LABELS "calib;unit")
+# Renders every shipped rig for 20 seeds: seconds in a release build, over three minutes under the
+# sanitizers, which see the same rendering code in calib_board_renderer_test; hence sanitizer-slow.
+rigcal_add_test(calib_session_render_test SOURCES sim/session_render_test.cc LIBS rigcal_calib_sim
+  LABELS "calib;unit;sanitizer-slow")
 rigcal_add_test(calib_linear_array_calibration_test SOURCES solve/linear_array_calibration_test.cc LIBS rigcal_calib_solve rigcal_calib_sim LABELS "calib;unit")
 rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")

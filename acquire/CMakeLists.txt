@@ -39,10 +39,13 @@ rigcal_declare_component(rigcal_acquire_doctor)
 
 # The control protocol and its socket server (no camera code: unit-testable alone).
 add_library(rigcal_acquire_control STATIC
+  src/base64.cc
+  src/protocol_fields.cc
+  src/protocol_messages.cc
   src/control_protocol.cc
   src/control_server.cc)
 target_include_directories(rigcal_acquire_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json)
+target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json PRIVATE rigcal_calib_formats)
 rigcal_target_defaults(rigcal_acquire_control)
 rigcal_declare_component(rigcal_acquire_control)
 

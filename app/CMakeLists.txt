@@ -4,7 +4,6 @@
 # Everything that needs no window: the control client, preview decoding, the set analysis,
 # coverage, residuals, the guidance and the calibration job (unit-testable without a display).
 add_library(rigcal_app_core STATIC
-  core/src/base64.cc
   core/src/control_client.cc
   core/src/preview_feed.cc
   core/src/daemon_state.cc
@@ -14,7 +13,7 @@ add_library(rigcal_app_core STATIC
   core/src/residuals.cc
   core/src/calibration_job.cc)
 target_include_directories(rigcal_app_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
-target_link_libraries(rigcal_app_core PUBLIC rigcal_calib_pipeline nlohmann_json::nlohmann_json opencv_core opencv_imgproc
+target_link_libraries(rigcal_app_core PUBLIC rigcal_calib_pipeline rigcal_acquire_control nlohmann_json::nlohmann_json opencv_core opencv_imgproc
   Threads::Threads PRIVATE spdlog::spdlog)
 rigcal_target_defaults(rigcal_app_core)
 rigcal_declare_component(rigcal_app_core)

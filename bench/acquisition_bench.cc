@@ -1,4 +1,4 @@
-// Acquisition figures (issue 6): trigger -> set committed (median, worst), sustained sets per
+// Acquisition figures: trigger -> set committed (median, worst), sustained sets per
 // second with zero drops, resident memory at set 1 and at the last set. A bench tool, not a
 // timed test; run by hand:
 //   acquisition_bench --backend fake --cameras 4 --sets 200

@@ -1,6 +1,6 @@
-// Figures of rigcal-acquire as operators see it (issue 7): trigger-to-committed time of a global
-// set through rigcal-ctl with 4 fake cameras at 2592x2048, preview latency, and the daemon's
-// resident memory after 200 sets. Runs the real binaries in a scratch directory. Then (issue 15)
+// Figures of rigcal-acquire as operators see it: trigger-to-committed time of a global set
+// through rigcal-ctl with 4 fake cameras at 2592x2048, preview latency, and the daemon's
+// resident memory after 200 sets. Runs the real binaries in a scratch directory. Then the
 // status latency while one camera is unreachable and retried, with the daemon in this process
 // (fake cameras whose reconnect attempts hold the camera as long as an unanswered one does).
 //

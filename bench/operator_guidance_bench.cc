@@ -1,4 +1,4 @@
-// The simulated operator through the daemon (issue 18; tests/support/simulated_operator.h): over
+// The simulated operator through the daemon (tests/support/simulated_operator.h): over
 // several seeds (truth rig and random poses), the global sets needed to meet the rig file's
 // targets when the operator (a) shows the suggested pose each time, (b) shows random poses of
 // the simulator's pose sampler; and the time from a committed capture to its guidance.

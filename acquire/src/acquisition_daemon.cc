@@ -1,24 +1,22 @@
 #include "rigcal/acquire/acquisition_daemon.h"
 
 #include <arv.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-
 #include <opencv2/imgproc.hpp>
-#include <spdlog/spdlog.h>
 
 #include "rigcal/acquire/live_guidance.h"
 #include "rigcal/acquire/pixel_format.h"
+#include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal {
 
 using nlohmann::json;
 
 namespace {
-
-constexpr std::size_t kMaxQueuedJobs = 16;
 
 ControlServerOptions server_options(const DaemonOptions& options) {
   ControlServerOptions o;
@@ -35,14 +33,14 @@ std::string describe_aravis_devices() {
     return "Aravis sees no device (check cables, power, the camera's IP configuration and, for USB, "
            "the udev rules and group membership)";
   }
-  std::string out = "Aravis sees: ";
+  auto text = [](const char* s) { return std::string(s ? s : "?"); };
+  std::vector<std::string> devices;
   for (unsigned i = 0; i < n; ++i) {
-    auto text = [](const char* s) { return std::string(s ? s : "?"); };
-    if (i > 0) out += ", ";
-    out += text(arv_get_device_id(i)) + " (serial " + text(arv_get_device_serial_nbr(i)) + ", model " +
-           text(arv_get_device_model(i)) + ", " + text(arv_get_device_address(i)) + ")";
+    devices.push_back(text(arv_get_device_id(i)) + " (serial " + text(arv_get_device_serial_nbr(i)) +
+                      ", model " + text(arv_get_device_model(i)) + ", " + text(arv_get_device_address(i)) +
+                      ")");
   }
-  return out;
+  return "Aravis sees: " + join(devices);
 }
 
 cv::Mat shrink_to_gray8(const Frame& frame, int max_width, double* scale) {
@@ -58,13 +56,9 @@ cv::Mat shrink_to_gray8(const Frame& frame, int max_width, double* scale) {
   return small;
 }
 
-json sighting_quality(const Sighting& s, int expected) {
-  return json{{"found", s.detection.found},
-              {"reason", s.detection.reason},
-              {"corners", s.detection.corners.size()},
-              {"expected", expected},
-              {"sharpness_px", s.detection.sharpness},
-              {"tilt_deg", s.detection.tilt_deg}};
+protocol::FrameQuality sighting_quality(const Sighting& s, int expected) {
+  return {s.detection.found, s.detection.reason,    s.detection.corners.size(),
+          expected,          s.detection.sharpness, s.detection.tilt_deg};
 }
 
 AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::unique_ptr<Camera>> cameras)
@@ -124,7 +118,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   guidance_options.global_candidates = options_.guidance_global_candidates;
   guidance_options.intrinsic_candidates = options_.guidance_intrinsic_candidates;
   guidance_ = std::make_unique<LiveGuidance>(
-      rig_, [this](const json& g) { broadcast_event({{"event", "guidance"}, {"guidance", g}}); }, guidance_options);
+      rig_, [this](const json& g) { broadcast_event(protocol::GuidanceEvent{g}); }, guidance_options);
   auto_ = std::make_unique<AutoCapture>(rig_.auto_capture, names_, rig_.board.cols * rig_.board.rows);
   if (rig_.auto_capture.enabled) auto_->set_mode({true, false, -1});
 

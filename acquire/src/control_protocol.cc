@@ -7,11 +7,19 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rigcal/acquire/protocol_messages.h"
+#include "rigcal/calib/formats/string_join.h"
+
 namespace rigcal {
 
 using nlohmann::json;
 
 namespace {
+
+// The rig's cameras in a message: "cam1, cam2" or "(none)".
+std::string names_or_none(const std::vector<std::string>& names) {
+  return names.empty() ? "(none)" : join(names);
+}
 
 constexpr int kMaxNesting = 32;
 
@@ -92,7 +100,7 @@ class RequestError : public std::runtime_error {
 std::string require_camera(const json& object, const char* key, const std::vector<std::string>& names) {
   auto it = object.find(key);
   if (it == object.end()) {
-    throw RequestError(std::string("missing \"") + key + "\": name a camera (" + join_names(names) + ")");
+    throw RequestError(std::string("missing \"") + key + "\": name a camera (" + names_or_none(names) + ")");
   }
   if (!it->is_string()) {
     throw RequestError(std::string(key) + " must be a camera name string, got " + type_name(*it) + " " +
@@ -100,7 +108,7 @@ std::string require_camera(const json& object, const char* key, const std::vecto
   }
   const std::string name = it->get<std::string>();
   if (std::find(names.begin(), names.end(), name) == names.end()) {
-    throw RequestError("unknown camera " + quote_value(*it) + "; cameras are " + join_names(names));
+    throw RequestError("unknown camera " + quote_value(*it) + "; cameras are " + names_or_none(names));
   }
   return name;
 }
@@ -151,8 +159,7 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
     const bool allowed = std::any_of(spec.members.begin(), spec.members.end(),
                                      [&](const char* m) { return it.key() == m; });
     if (!allowed) {
-      std::string list;
-      for (const char* m : spec.members) list += std::string(list.empty() ? "" : ", ") + m;
+      const std::string list = join(spec.members);
       throw RequestError("unknown argument " + quote_value(json(it.key())) + " for " + spec.name +
                          (list.empty() ? " (it takes none)" : " (it takes " + list + ")"));
     }
@@ -230,7 +237,8 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
           if (!name.is_string()) throw RequestError("cameras must hold names, got " + quote_value(name));
           const std::string n = name.get<std::string>();
           if (std::find(names.begin(), names.end(), n) == names.end()) {
-            throw RequestError("unknown camera " + quote_value(name) + "; cameras are " + join_names(names));
+            throw RequestError("unknown camera " + quote_value(name) + "; cameras are " +
+                               names_or_none(names));
           }
           if (seen.insert(n).second) req.cameras.push_back(n);
         }
@@ -273,7 +281,9 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
       req.intrinsic = kind == "intrinsic";
       const bool has_camera = object.contains("camera") && !object["camera"].is_null();
       if (req.intrinsic) {
-        if (!has_camera) throw RequestError("auto_capture of intrinsic sets needs \"camera\"; cameras are " + join_names(names));
+        if (!has_camera)
+          throw RequestError("auto_capture of intrinsic sets needs \"camera\"; cameras are " +
+                             names_or_none(names));
         req.camera = require_camera(object, "camera", names);
       } else if (has_camera) {
         throw RequestError("auto_capture of global sets takes no camera (kind intrinsic takes one)");
@@ -358,74 +368,6 @@ std::string to_line(const json& message) {
   std::string line = message.dump(-1, ' ', false, json::error_handler_t::replace);
   line += '\n';
   return line;
-}
-
-namespace {
-constexpr char kBase64Alphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-}
-
-std::string base64_encode(const std::uint8_t* data, std::size_t size) {
-  std::string out;
-  out.reserve((size + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < size; i += 3) {
-    const std::uint32_t v = (std::uint32_t{data[i]} << 16) | (std::uint32_t{data[i + 1]} << 8) | data[i + 2];
-    out += kBase64Alphabet[(v >> 18) & 63];
-    out += kBase64Alphabet[(v >> 12) & 63];
-    out += kBase64Alphabet[(v >> 6) & 63];
-    out += kBase64Alphabet[v & 63];
-  }
-  if (i + 1 == size) {
-    const std::uint32_t v = std::uint32_t{data[i]} << 16;
-    out += kBase64Alphabet[(v >> 18) & 63];
-    out += kBase64Alphabet[(v >> 12) & 63];
-    out += "==";
-  } else if (i + 2 == size) {
-    const std::uint32_t v = (std::uint32_t{data[i]} << 16) | (std::uint32_t{data[i + 1]} << 8);
-    out += kBase64Alphabet[(v >> 18) & 63];
-    out += kBase64Alphabet[(v >> 12) & 63];
-    out += kBase64Alphabet[(v >> 6) & 63];
-    out += '=';
-  }
-  return out;
-}
-
-std::vector<std::uint8_t> base64_decode(std::string_view text) {
-  if (text.size() % 4 != 0) throw std::invalid_argument("base64 length is not a multiple of 4");
-  auto value = [](char c) -> int {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    return -1;
-  };
-  std::vector<std::uint8_t> out;
-  out.reserve(text.size() / 4 * 3);
-  for (std::size_t i = 0; i < text.size(); i += 4) {
-    const bool last = i + 4 == text.size();
-    const int pad = last ? (text[i + 3] == '=') + (text[i + 2] == '=') : 0;
-    if (pad == 1 && text[i + 2] == '=') throw std::invalid_argument("bad base64 padding");
-    std::uint32_t v = 0;
-    for (int k = 0; k < 4; ++k) {
-      const int d = k >= 4 - pad ? 0 : value(text[i + k]);
-      if (d < 0) throw std::invalid_argument("bad base64 character");
-      v = (v << 6) | static_cast<std::uint32_t>(d);
-    }
-    out.push_back(static_cast<std::uint8_t>(v >> 16));
-    if (pad < 2) out.push_back(static_cast<std::uint8_t>(v >> 8));
-    if (pad < 1) out.push_back(static_cast<std::uint8_t>(v));
-  }
-  return out;
-}
-
-std::string join_names(const std::vector<std::string>& names) {
-  std::string out;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (i > 0) out += ", ";
-    out += names[i];
-  }
-  return out.empty() ? "(none)" : out;
 }
 
 json request_from_args(const std::vector<std::string>& args) {
@@ -626,14 +568,21 @@ std::string guidance_to_text(const json& g, const json& a) {
   }
   if (a.is_object()) {
     os << "auto-capture: ";
-    if (!a.value("enabled", false)) {
+    protocol::AutoCaptureState state;
+    try {
+      state = a.get<protocol::AutoCaptureState>();
+    } catch (const std::invalid_argument& e) {
+      os << e.what() << "\n";
+      return os.str();
+    }
+    if (!state.enabled) {
       os << "off\n";
     } else {
-      os << "on for " << (a.value("kind", std::string()) == "intrinsic" && a["camera"].is_string()
-                              ? "intrinsic sets of " + a["camera"].get<std::string>()
-                              : std::string("global sets"))
-         << ", " << a.value("state", std::string("?"));
-      if (!a.value("message", std::string()).empty()) os << ": " << a["message"].get<std::string>();
+      os << "on for "
+         << (state.kind == "intrinsic" && state.camera ? "intrinsic sets of " + *state.camera
+                                                       : std::string("global sets"))
+         << ", " << (state.state.empty() ? std::string("?") : state.state);
+      if (!state.message.empty()) os << ": " << state.message;
       os << "\n";
     }
   }

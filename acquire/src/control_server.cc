@@ -116,11 +116,6 @@ void ControlServer::stop() {
   wake();
 }
 
-std::size_t ControlServer::client_count() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return clients_.size();
-}
-
 std::size_t ControlServer::pending_bytes() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::size_t total = 0;

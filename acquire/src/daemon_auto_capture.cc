@@ -60,11 +60,9 @@ void AcquisitionDaemon::announce_auto_capture(const CaptureJob& job, const json&
                               " (board still for " + seconds_text(job.still_s) + ")";
   spdlog::info("{}", message);
   auto_->captured(message);
-  broadcast_event({{"event", "auto_capture"},
-                   {"set", id},
-                   {"kind", intrinsic ? "intrinsic" : "global"},
-                   {"camera", intrinsic ? json(job.request.camera) : json(nullptr)},
-                   {"message", message}});
+  broadcast_event(protocol::AutoCaptureEvent{
+      id, intrinsic ? "intrinsic" : "global",
+      intrinsic ? std::optional<std::string>(job.request.camera) : std::nullopt, message});
 }
 
 }  // namespace rigcal

@@ -1,19 +1,19 @@
 // The capture worker: sets (trigger, board check, commit), features and reloads, one at a time.
 
-#include "rigcal/acquire/acquisition_daemon.h"
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <cmath>
 #include <sstream>
 
-#include <oneapi/tbb/blocked_range.h>
-#include <oneapi/tbb/parallel_for.h>
-#include <spdlog/spdlog.h>
-
+#include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/aravis_camera.h"
 #include "rigcal/acquire/live_guidance.h"
 #include "rigcal/acquire/pixel_format.h"
 #include "rigcal/calib/detect/rig_detector_options.h"
+#include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal {
 
@@ -76,7 +76,7 @@ json AcquisitionDaemon::set_feature(const Request& req) {
     (req.feature == Feature::kExposureUs ? cameras_[index].exposure_us : cameras_[index].gain_db) = applied;
   }
   spdlog::info("{}: {} = {}", req.camera, to_string(req.feature), applied);
-  return ok_reply(req.id, {{"camera", req.camera}, {"feature", to_string(req.feature)}, {"value", applied}});
+  return ok_reply(req.id, protocol::SetFeatureResult{req.camera, to_string(req.feature), applied});
 }
 
 json AcquisitionDaemon::reload() {
@@ -146,25 +146,24 @@ Sighting AcquisitionDaemon::detect(const Frame& frame, bool global) const {
   return s;
 }
 
-json AcquisitionDaemon::capture(const Request& req) {
+// The capture request's first stage: every camera the set needs must be connected.
+std::optional<std::string> AcquisitionDaemon::refuse_disconnected(const Request& req) const {
   const bool global = req.cmd == Command::kCaptureGlobal;
-  {
-    std::lock_guard<std::mutex> lock(state_mutex_);
-    std::vector<std::string> refused;
-    for (const CameraState& s : cameras_) {
-      if ((global || s.name == req.camera) && !s.connected) {
-        refused.push_back("camera " + s.name + " is disconnected (" + s.last_error + ")");
-      }
-    }
-    if (!refused.empty()) {
-      std::string msg = "refused: ";
-      for (std::size_t k = 0; k < refused.size(); ++k) msg += (k ? "; " : "") + refused[k];
-      return error_reply(req.id, msg);
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  std::vector<std::string> refused;
+  for (const CameraState& s : cameras_) {
+    if ((global || s.name == req.camera) && !s.connected) {
+      refused.push_back("camera " + s.name + " is disconnected (" + s.last_error + ")");
     }
   }
+  if (refused.empty()) return std::nullopt;
+  return "refused: " + join(refused, "; ");
+}
 
-  using Clock = std::chrono::steady_clock;
-  const auto t_start = Clock::now();
+// Triggers the set's cameras under the rig lock (the pump yields meanwhile) and counts what
+// arrived and what went missing in the cameras' published state.
+CapturedSet AcquisitionDaemon::trigger_and_collect(const Request& req) {
+  const bool global = req.cmd == Command::kCaptureGlobal;
   CapturedSet set;
   {
     ++captures_waiting_;
@@ -172,126 +171,156 @@ json AcquisitionDaemon::capture(const Request& req) {
     --captures_waiting_;
     set = capture_->capture(global ? std::string() : req.camera);
   }
-  const auto t_captured = Clock::now();
-  {
-    std::lock_guard<std::mutex> lock(state_mutex_);
-    for (const Frame& f : set.frames) {
-      const int i = rig_.camera_index(f.camera);
-      if (i < 0) continue;
-      CameraState& s = cameras_[static_cast<std::size_t>(i)];
-      s.arrivals.push_back(set.received_time_ns);
-      s.seq++;
-    }
-    for (const CameraProblem& p : set.problems) {
-      const int i = rig_.camera_index(p.camera);
-      if (i >= 0 && p.cause == RejectCause::kMissing) cameras_[static_cast<std::size_t>(i)].missing++;
-    }
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  for (const Frame& f : set.frames) {
+    const int i = rig_.camera_index(f.camera);
+    if (i < 0) continue;
+    CameraState& s = cameras_[static_cast<std::size_t>(i)];
+    s.arrivals.push_back(set.received_time_ns);
+    s.seq++;
   }
-  if (!set.complete) {
-    for (const CameraProblem& p : set.problems) {
-      const int i = rig_.camera_index(p.camera);
-      if (i >= 0 && p.cause == RejectCause::kDisconnected) note_connection(static_cast<std::size_t>(i), false, p.message);
-    }
-    for (const CameraProblem& p : set.problems) {
-      if (p.cause == RejectCause::kDisconnected) {
-        return error_reply(req.id, "refused: camera " + p.camera + " is disconnected (" + p.message + "); nothing stored");
-      }
-    }
-    return error_reply(req.id, "capture failed: " + set.reason + "; nothing stored");
+  for (const CameraProblem& p : set.problems) {
+    const int i = rig_.camera_index(p.camera);
+    if (i >= 0 && p.cause == RejectCause::kMissing) cameras_[static_cast<std::size_t>(i)].missing++;
   }
+  return set;
+}
 
-  // The board check: rigcal-run's detection of each captured frame, all frames at once.
-  std::vector<Sighting> sightings(set.frames.size());
+// An incomplete set: lost cameras are noted (and announced), the reply says why nothing is stored.
+std::string AcquisitionDaemon::incomplete_set_error(const CapturedSet& set) {
+  for (const CameraProblem& p : set.problems) {
+    const int i = rig_.camera_index(p.camera);
+    if (i >= 0 && p.cause == RejectCause::kDisconnected)
+      note_connection(static_cast<std::size_t>(i), false, p.message);
+  }
+  for (const CameraProblem& p : set.problems) {
+    if (p.cause == RejectCause::kDisconnected) {
+      return "refused: camera " + p.camera + " is disconnected (" + p.message + "); nothing stored";
+    }
+  }
+  return "capture failed: " + set.reason + "; nothing stored";
+}
+
+// rigcal-run's detection of each captured frame, all frames at once on the board check's arena.
+AcquisitionDaemon::BoardCheck AcquisitionDaemon::check_board(const CapturedSet& set, bool global) {
+  BoardCheck check;
+  check.sightings.resize(set.frames.size());
   board_checks_.execute([&] {
     oneapi::tbb::parallel_for(
         oneapi::tbb::blocked_range<std::size_t>(0, set.frames.size(), 1),
         [&](const oneapi::tbb::blocked_range<std::size_t>& r) {
-          for (std::size_t k = r.begin(); k != r.end(); ++k) sightings[k] = detect(set.frames[k], global);
+          for (std::size_t k = r.begin(); k != r.end(); ++k)
+            check.sightings[k] = detect(set.frames[k], global);
         },
         oneapi::tbb::simple_partitioner());
   });
-  json frame_quality = json::object();
-  std::vector<std::string> blind;
+  check.frame_quality = json::object();
   const int expected = rig_.board.cols * rig_.board.rows;
   for (std::size_t k = 0; k < set.frames.size(); ++k) {
-    const Sighting& s = sightings[k];
-    frame_quality[set.frames[k].camera] = sighting_quality(s, expected);
+    const Sighting& s = check.sightings[k];
+    check.frame_quality[set.frames[k].camera] = sighting_quality(s, expected);
     if (!s.detection.found) {
-      blind.push_back("camera " + set.frames[k].camera + " does not see the whole board: " +
-                      (s.detection.reason.empty() ? std::string("no board found") : s.detection.reason));
+      check.blind.push_back(
+          "camera " + set.frames[k].camera + " does not see the whole board: " +
+          (s.detection.reason.empty() ? std::string("no board found") : s.detection.reason));
     }
   }
-  if (req.check_board && !blind.empty()) {
-    std::string msg = "refused: ";
-    for (std::size_t k = 0; k < blind.size(); ++k) msg += (k ? "; " : "") + blind[k];
-    return error_reply(req.id, msg + " (nothing stored; check_board:false stores it anyway)");
+  return check;
+}
+
+// Commits the set to the session and to the sets' index. Throws CommitFailed when nothing was
+// stored; a set stored but not synced is committed with not_durable saying why.
+AcquisitionDaemon::CommittedSet AcquisitionDaemon::write_set(const CapturedSet& set,
+                                                             const json& frame_quality) {
+  CommittedSet done;
+  try {
+    done.id = store_->commit(set);
+  } catch (const SetNotDurable& e) {
+    // Visible in sets/ and in list_sets: say so, never "nothing stored".
+    done.id = e.id();
+    done.not_durable = e.what();
+    spdlog::error("{}", done.not_durable);
+  } catch (const std::exception& e) {
+    throw CommitFailed(std::string("capture failed: cannot write set: ") + e.what() + "; nothing stored");
+  }
+  try {
+    done.record = load_set_record(store_->dir() + "/sets/" + set_dir_name(done.id));
+  } catch (const std::exception&) {
+    done.record = to_set_record(set);
+    if (done.record.created.empty()) done.record.created = now_iso8601();
+  }
+  done.record.id = done.id;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    sets_.put(done.record, frame_quality);
+    done.entry = sets_.entry(done.id);
+    done.sets = sets_.size();
+  }
+  record_quality(done.id, frame_quality);
+  return done;
+}
+
+// The corners of every camera that saw the whole board, for the live guidance's next update.
+void AcquisitionDaemon::feed_guidance(int id, const Request& req, const CapturedSet& set,
+                                      const std::vector<Sighting>& sightings) {
+  const bool global = req.cmd == Command::kCaptureGlobal;
+  LiveSet live;
+  live.set = id;
+  live.intrinsic = !global;
+  live.camera = global ? -1 : rig_.camera_index(req.camera);
+  const std::size_t corners = static_cast<std::size_t>(rig_.board.cols * rig_.board.rows);
+  for (std::size_t k = 0; k < set.frames.size(); ++k) {
+    const BoardDetection& d = sightings[k].detection;
+    const int camera = rig_.camera_index(set.frames[k].camera);
+    if (!d.found || d.corners.size() != corners || camera < 0) continue;
+    RigObservation v;
+    v.set = id;
+    v.camera = camera;
+    for (std::size_t c = 0; c < corners; ++c) {
+      v.ids.push_back(static_cast<int>(c));
+      v.pixels.emplace_back(d.corners[c].x, d.corners[c].y);
+    }
+    live.views.push_back(std::move(v));
+  }
+  guidance_->add(std::move(live));
+}
+
+json AcquisitionDaemon::capture(const Request& req) {
+  const bool global = req.cmd == Command::kCaptureGlobal;
+  if (std::optional<std::string> refusal = refuse_disconnected(req)) return error_reply(req.id, *refusal);
+
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
+  const CapturedSet set = trigger_and_collect(req);
+  const auto t_captured = Clock::now();
+  if (!set.complete) return error_reply(req.id, incomplete_set_error(set));
+
+  const BoardCheck check = check_board(set, global);
+  if (req.check_board && !check.blind.empty()) {
+    return error_reply(req.id, "refused: " + join(check.blind, "; ") +
+                                   " (nothing stored; check_board:false stores it anyway)");
   }
 
   const auto t_checked = Clock::now();
-  int id = 0;
-  std::string not_durable;
+  CommittedSet done;
   try {
-    id = store_->commit(set);
-  } catch (const SetNotDurable& e) {
-    // Visible in sets/ and in list_sets: say so, never "nothing stored".
-    id = e.id();
-    not_durable = e.what();
-    spdlog::error("{}", not_durable);
-  } catch (const std::exception& e) {
-    return error_reply(req.id, std::string("capture failed: cannot write set: ") + e.what() + "; nothing stored");
+    done = write_set(set, check.frame_quality);
+  } catch (const CommitFailed& e) {
+    return error_reply(req.id, e.what());
   }
-  SetRecord rec;
-  try {
-    rec = load_set_record(store_->dir() + "/sets/" + set_dir_name(id));
-  } catch (const std::exception&) {
-    rec = to_set_record(set);
-    if (rec.created.empty()) rec.created = now_iso8601();
-  }
-  rec.id = id;
-  std::size_t count = 0;
-  json entry;
-  {
-    std::lock_guard<std::mutex> lock(state_mutex_);
-    sets_.put(rec, frame_quality);
-    entry = sets_.entry(id);
-    count = sets_.size();
-  }
-  record_quality(id, frame_quality);
-  {
-    LiveSet live;
-    live.set = id;
-    live.intrinsic = !global;
-    live.camera = global ? -1 : rig_.camera_index(req.camera);
-    const std::size_t corners = static_cast<std::size_t>(rig_.board.cols * rig_.board.rows);
-    for (std::size_t k = 0; k < set.frames.size(); ++k) {
-      const BoardDetection& d = sightings[k].detection;
-      const int camera = rig_.camera_index(set.frames[k].camera);
-      if (!d.found || d.corners.size() != corners || camera < 0) continue;
-      RigObservation v;
-      v.set = id;
-      v.camera = camera;
-      for (std::size_t c = 0; c < corners; ++c) {
-        v.ids.push_back(static_cast<int>(c));
-        v.pixels.emplace_back(d.corners[c].x, d.corners[c].y);
-      }
-      live.views.push_back(std::move(v));
-    }
-    guidance_->add(std::move(live));
-  }
+  feed_guidance(done.id, req, set, check.sightings);
+
   auto ms = [](Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
-  spdlog::info("set {} ({}{}) committed, spread {:.2f} ms; capture {:.0f} ms, board check {:.0f} ms, write {:.0f} ms", id,
-               to_string(rec.kind), rec.camera.empty() ? "" : " " + rec.camera, set.spread_ms, ms(t_captured - t_start),
-               ms(t_checked - t_captured), ms(Clock::now() - t_checked));
-  broadcast_event({{"event", "sets"},
-                   {"action", "added"},
-                   {"set", id},
-                   {"kind", to_string(rec.kind)},
-                   {"camera", rec.camera},
-                   {"next_set_id", store_->next_set_id()},
-                   {"sets", count}});
+  spdlog::info(
+      "set {} ({}{}) committed, spread {:.2f} ms; capture {:.0f} ms, board check {:.0f} ms, write {:.0f} ms",
+      done.id, to_string(done.record.kind), done.record.camera.empty() ? "" : " " + done.record.camera,
+      set.spread_ms, ms(t_captured - t_start), ms(t_checked - t_captured), ms(Clock::now() - t_checked));
+  broadcast_event(protocol::SetsEvent{"added", done.id, to_string(done.record.kind), done.record.camera,
+                                      store_->next_set_id(), done.sets});
   // The set as list_sets shows it.
-  json reply = {{"set", std::move(entry)}, {"durable", not_durable.empty()}};
-  if (!not_durable.empty()) reply["warning"] = not_durable + " (it may be lost if the host loses power now)";
+  json reply = {{"set", std::move(done.entry)}, {"durable", done.not_durable.empty()}};
+  if (!done.not_durable.empty())
+    reply["warning"] = done.not_durable + " (it may be lost if the host loses power now)";
   return ok_reply(req.id, std::move(reply));
 }
 

@@ -1,15 +1,16 @@
 // Previews, preview detection and lost cameras: the pump, the detector and the reconnect worker.
 
-#include "rigcal/acquire/acquisition_daemon.h"
+#include <spdlog/spdlog.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
 #include <thread>
 
-#include <spdlog/spdlog.h>
-
 #include "daemon_time.h"
+#include "rigcal/acquire/acquisition_daemon.h"
+#include "rigcal/acquire/base64.h"
 
 namespace rigcal {
 
@@ -18,11 +19,11 @@ using nlohmann::json;
 namespace {
 
 // A full-resolution position on the preview, which has scale full pixels per preview pixel.
-json point_json(const cv::Point2f& p, double scale) {
+std::array<double, 2> preview_point(const cv::Point2f& p, double scale) {
   // Pixel centres on both grids: x_full + 0.5 = (x_small + 0.5) * scale.
   const double x = (p.x + 0.5) / scale - 0.5;
   const double y = (p.y + 0.5) / scale - 0.5;
-  return json::array({std::round(x * 100) / 100, std::round(y * 100) / 100});
+  return {std::round(x * 100) / 100, std::round(y * 100) / 100};
 }
 
 }  // namespace
@@ -57,7 +58,7 @@ void AcquisitionDaemon::note_connection(std::size_t index, bool connected, const
   } else {
     spdlog::warn("camera {} {}", name, text);
   }
-  broadcast_event({{"event", "camera"}, {"camera", name}, {"connected", connected}, {"reason", text}});
+  broadcast_event(protocol::CameraEvent{name, connected, text});
 }
 
 void AcquisitionDaemon::broadcast_event(const json& event) {
@@ -100,32 +101,30 @@ void AcquisitionDaemon::publish_preview(std::size_t index, const Frame& frame, c
       double scale = 1;
       cv::Mat small = shrink_to_gray8(frame, width, &scale);
       if (!small.isContinuous()) small = small.clone();
-      json detection = nullptr;
+      protocol::PreviewEvent event;
+      event.camera = name;
+      event.seq = seq;
+      event.width = small.cols;
+      event.height = small.rows;
+      event.scale = scale;
+      event.timestamp_ns = frame.system_timestamp_ns;
+      event.data = base64_encode(small.data, small.total());
       if (sighting) {
         const BoardDetection& d = sighting->detection;
-        json corners = json::array();
+        protocol::PreviewDetection& detection = event.detection.emplace();
+        detection.found = d.found;
+        detection.reason = d.reason;
+        detection.seq = sighting->seq;
         if (d.found) {
-          for (const cv::Point2f& p : d.corners) corners.push_back(point_json(p, scale));
+          detection.corners.reserve(d.corners.size());
+          for (const cv::Point2f& p : d.corners) detection.corners.push_back(preview_point(p, scale));
         }
-        const bool have = d.found && static_cast<int>(d.corners.size()) == expected;
-        detection = {{"found", d.found},
-                     {"reason", d.reason},
-                     {"seq", sighting->seq},
-                     {"corners", corners},
-                     {"origin", have ? corners[0] : json(nullptr)},
-                     {"x_end", have ? corners[static_cast<std::size_t>(rig_.board.cols - 1)] : json(nullptr)},
-                     {"expected", expected}};
+        if (d.found && static_cast<int>(d.corners.size()) == expected) {
+          detection.origin = detection.corners[0];
+          detection.x_end = detection.corners[static_cast<std::size_t>(rig_.board.cols - 1)];
+        }
+        detection.expected = expected;
       }
-      json event = {{"event", "preview"},
-                    {"camera", name},
-                    {"seq", seq},
-                    {"width", small.cols},
-                    {"height", small.rows},
-                    {"scale", scale},
-                    {"format", "mono8"},
-                    {"timestamp_ns", frame.system_timestamp_ns},
-                    {"data", base64_encode(small.data, small.total())},
-                    {"detection", detection}};
       it = lines.emplace(width, to_line(event)).first;
     }
     server_->send(client, it->second, /*droppable=*/true);

@@ -83,9 +83,8 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
       s.max_width = req.max_width;
       s.last_sent_ns.clear();
       pump_cv_.notify_all();
-      return ok_reply(req.id, {{"cameras", req.cameras.empty() ? names_ : req.cameras},
-                               {"max_fps", req.max_fps},
-                               {"max_width", req.max_width}});
+      return ok_reply(req.id, protocol::PreviewSubscription{req.cameras.empty() ? names_ : req.cameras,
+                                                            req.max_fps, req.max_width});
     }
     case Command::kWatch: {
       std::lock_guard<std::mutex> lock(subs_mutex_);
@@ -108,95 +107,83 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
       auto_->set_mode(mode);
       spdlog::info("auto-capture {}{}", req.enabled ? "on for " : "off", req.enabled ? (req.intrinsic ? "intrinsic sets of " + req.camera : std::string("global sets")) : std::string());
       pump_cv_.notify_all();
-      return ok_reply(req.id, {{"auto_capture", auto_capture_json()}});
+      return ok_reply(req.id, {{"auto_capture", auto_capture_state()}});
     }
     default:
       return error_reply(req.id, std::string("internal error: ") + to_string(req.cmd) + " is not a quick command");
   }
 }
 
-json AcquisitionDaemon::auto_capture_json() const {
+protocol::AutoCaptureState AcquisitionDaemon::auto_capture_state() const {
   const AutoCaptureStatus a = auto_->status();
   const bool has_camera = a.mode.intrinsic && a.mode.camera >= 0 && a.mode.camera < static_cast<int>(names_.size());
-  return {{"enabled", a.mode.enabled},
-          {"kind", a.mode.intrinsic ? "intrinsic" : "global"},
-          {"camera", has_camera ? json(names_[static_cast<std::size_t>(a.mode.camera)]) : json(nullptr)},
-          {"still_s", a.config.still_s},
-          {"still_px", a.config.still_px},
-          {"min_distance_mm", a.config.min_distance_mm},
-          {"min_distance_deg", a.config.min_distance_deg},
-          {"state", to_string(a.state)},
-          {"message", a.message}};
+  protocol::AutoCaptureState m;
+  m.enabled = a.mode.enabled;
+  m.kind = a.mode.intrinsic ? "intrinsic" : "global";
+  if (has_camera) m.camera = names_[static_cast<std::size_t>(a.mode.camera)];
+  m.still_s = a.config.still_s;
+  m.still_px = a.config.still_px;
+  m.min_distance_mm = a.config.min_distance_mm;
+  m.min_distance_deg = a.config.min_distance_deg;
+  m.state = to_string(a.state);
+  m.message = a.message;
+  return m;
 }
 
 std::uint64_t AcquisitionDaemon::guidance_updates() const { return guidance_->updates(); }
 
-json AcquisitionDaemon::status_reply() {
+protocol::Status AcquisitionDaemon::status_reply() {
   const std::vector<CameraStatus> statuses = capture_->status();
   const std::int64_t now = host_time_ns();
-  json cams = json::array();
-  bool complete = true;
+  protocol::Status m;
+  m.rig_complete = true;
   std::lock_guard<std::mutex> lock(state_mutex_);
   for (std::size_t i = 0; i < cameras_.size(); ++i) {
     const CameraState& s = cameras_[i];
     const CameraCounters counters = i < statuses.size() ? statuses[i].counters : CameraCounters{};
     std::size_t recent = 0;
     for (std::int64_t t : s.arrivals) recent += now - t <= kFpsWindowNs;
-    complete = complete && s.connected;
-    cams.push_back({{"name", s.name},
-                    {"side", to_string(rig_.cameras[i].side)},
-                    {"connected", s.connected},
-                    {"fps", std::round(10.0 * static_cast<double>(recent) * kNsPerS / kFpsWindowNs) / 10},
-                    {"exposure_us", s.exposure_us},
-                    {"gain_db", s.gain_db},
-                    {"counters",
-                     {{"completed", counters.completed},
-                      {"failed", counters.failed},
-                      {"underruns", counters.underruns},
-                      {"missing", s.missing},
-                      {"missing_packets", counters.missing_packets},
-                      {"overflows", counters.overflows},
-                      {"disconnects", counters.disconnects},
-                      {"resyncs", i < statuses.size() ? statuses[i].resyncs : 0}}},
-                    {"last_error", s.connected ? "" : s.last_error}});
+    m.rig_complete = m.rig_complete && s.connected;
+    protocol::CameraStatus& c = m.cameras.emplace_back();
+    c.name = s.name;
+    c.side = to_string(rig_.cameras[i].side);
+    c.connected = s.connected;
+    c.fps = std::round(10.0 * static_cast<double>(recent) * kNsPerS / kFpsWindowNs) / 10;
+    c.exposure_us = s.exposure_us;
+    c.gain_db = s.gain_db;
+    c.counters = {counters.completed,       counters.failed,
+                  counters.underruns,       s.missing,
+                  counters.missing_packets, counters.overflows,
+                  counters.disconnects,     i < statuses.size() ? statuses[i].resyncs : 0};
+    c.last_error = s.connected ? "" : s.last_error;
   }
-  bool busy = false;
   {
     std::lock_guard<std::mutex> job_lock(job_mutex_);
-    busy = job_running_ && capturing_set_ > 0;
+    m.capturing = job_running_ && capturing_set_ > 0;
   }
-  return json{{"protocol", kProtocolVersion},
-              {"rig", rig_.name},
-              {"trigger_mode", to_string(rig_.trigger.mode)},
-              {"session", store_->dir()},
-              {"next_set_id", store_->next_set_id()},
-              {"sets", sets_.size()},
-              {"capturing", busy},
-              {"rig_complete", complete},
-              {"board", {{"cols", rig_.board.cols}, {"rows", rig_.board.rows}, {"square_mm", rig_.board.square_mm}}},
-              {"cameras", cams},
-              {"guidance", guidance_->guidance()},
-              {"auto_capture", auto_capture_json()}};
+  m.protocol = kProtocolVersion;
+  m.rig = rig_.name;
+  m.trigger_mode = to_string(rig_.trigger.mode);
+  m.session = store_->dir();
+  m.next_set_id = store_->next_set_id();
+  m.sets = sets_.size();
+  m.board = {rig_.board.cols, rig_.board.rows, rig_.board.square_mm};
+  m.guidance = guidance_->guidance();
+  m.auto_capture = auto_capture_state();
+  return m;
 }
 
-json AcquisitionDaemon::cameras_reply() {
+protocol::Cameras AcquisitionDaemon::cameras_reply() {
   const std::vector<CameraStatus> statuses = capture_->status();
-  json cams = json::array();
+  protocol::Cameras m;
   std::lock_guard<std::mutex> lock(state_mutex_);
   for (std::size_t i = 0; i < rig_.cameras.size(); ++i) {
     const CameraConfig& c = rig_.cameras[i];
-    cams.push_back({{"name", c.name},
-                    {"side", to_string(c.side)},
-                    {"backend", to_string(c.backend)},
-                    {"device", c.device},
-                    {"serial", i < statuses.size() ? statuses[i].serial : ""},
-                    {"width", c.width},
-                    {"height", c.height},
-                    {"pixel_format", c.pixel_format},
-                    {"connected", cameras_[i].connected},
-                    {"master", c.name == rig_.master}});
+    m.cameras.push_back({c.name, to_string(c.side), to_string(c.backend), c.device,
+                         i < statuses.size() ? statuses[i].serial : "", c.width, c.height, c.pixel_format,
+                         cameras_[i].connected, c.name == rig_.master});
   }
-  return json{{"cameras", cams}};
+  return m;
 }
 
 json AcquisitionDaemon::list_sets_reply(int offset, int limit) {
@@ -233,14 +220,9 @@ json AcquisitionDaemon::delete_set(const Request& req) {
   }
   guidance_->remove(req.set_id);
   spdlog::info("set {} moved to trash/", req.set_id);
-  broadcast_event({{"event", "sets"},
-                   {"action", "deleted"},
-                   {"set", req.set_id},
-                   {"kind", set["kind"]},
-                   {"camera", set["camera"]},
-                   {"next_set_id", store_->next_set_id()},
-                   {"sets", count}});
-  return ok_reply(req.id, {{"set", req.set_id}, {"moved_to", "trash/" + set_dir_name(req.set_id)}});
+  broadcast_event(protocol::SetsEvent{"deleted", req.set_id, set["kind"].get<std::string>(),
+                                      set["camera"].get<std::string>(), store_->next_set_id(), count});
+  return ok_reply(req.id, protocol::DeleteSetResult{req.set_id, "trash/" + set_dir_name(req.set_id)});
 }
 
 }  // namespace rigcal

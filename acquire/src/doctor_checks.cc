@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "rigcal/acquire/pixel_format.h"
+#include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal {
 
@@ -44,10 +45,8 @@ bool contains(const std::vector<std::string>& list, const std::string& item) {
   return std::find(list.begin(), list.end(), item) != list.end();
 }
 
-std::string join(const std::vector<std::string>& list) {
-  std::string out;
-  for (const auto& s : list) out += (out.empty() ? "" : ", ") + s;
-  return out.empty() ? "(none)" : out;
+std::string list_or_none(const std::vector<std::string>& list) {
+  return list.empty() ? "(none)" : join(list);
 }
 
 std::string octal(unsigned mode) {
@@ -170,11 +169,12 @@ std::vector<Check> check_usb_device(const UsbDevice& d, const UserFacts& user, b
 
 Check check_usbfs_memory(std::optional<long> usbfs_mb, const std::vector<UsbStreamNeed>& needs) {
   double need = 0;
-  std::string who;
+  std::vector<std::string> cameras;
   for (const auto& n : needs) {
     need += static_cast<double>(n.frame_bytes) * n.n_buffers;
-    who += (who.empty() ? "" : ", ") + n.camera;
+    cameras.push_back(n.camera);
   }
+  const std::string who = join(cameras);
   const long need_mb = static_cast<long>(std::ceil(need / kMiB));
   const std::string fix =
       "raise it: echo 1000 > /sys/module/usbcore/parameters/usbfs_memory_mb now, and for every boot "
@@ -247,12 +247,13 @@ std::vector<Check> check_gige_interface(const NetInterface& iface, const std::ve
                                         const NetSysctls& sysctls, const std::vector<GigeCamera>& cameras) {
   std::vector<Check> out;
   const std::string& subject = iface.name;
-  std::string names;
+  std::vector<std::string> camera_names;
   std::uint64_t frame = 0;
   for (const auto& c : cameras) {
-    names += (names.empty() ? "" : ", ") + c.name;
+    camera_names.push_back(c.name);
     frame = std::max(frame, c.frame_bytes);
   }
+  const std::string names = join(camera_names);
   const std::string reaches = " (reaches " + names + ")";
 
   const int packet = gige_packet_size_for_mtu(iface.mtu);
@@ -321,10 +322,12 @@ std::vector<Check> check_gige_interface(const NetInterface& iface, const std::ve
   if (iface.rp_filter == 1 && !shared.empty()) {
     out.push_back(make(CheckLevel::kWarning, "gige", subject, "rp_filter",
                        "strict reverse-path filtering (rp_filter 1) and the cameras' subnet is also on " +
-                           join(shared) + ": GVSP packets arriving on the interface the route does not prefer are "
+                           list_or_none(shared) +
+                           ": GVSP packets arriving on the interface the route does not prefer are "
                            "dropped",
-                       "sysctl -w net.ipv4.conf." + iface.name + ".rp_filter=2 (loose), or give each interface its "
-                       "own subnet"));
+                       "sysctl -w net.ipv4.conf." + iface.name +
+                           ".rp_filter=2 (loose), or give each interface its "
+                           "own subnet"));
   } else {
     out.push_back(make(CheckLevel::kOk, "gige", subject, "rp_filter",
                        "rp_filter " + std::to_string(iface.rp_filter) +
@@ -348,10 +351,12 @@ std::vector<Check> check_gige_camera(const GigeCamera& camera, const std::vector
   }
   const NetInterface* iface = interface_for(interfaces, address->value);
   if (!iface) {
-    std::string host;
+    std::vector<std::string> subnets;
     for (const auto& i : interfaces) {
-      for (const auto& a : i.addresses) host += (host.empty() ? "" : ", ") + i.name + " " + to_string(a) + "/" + std::to_string(a.prefix);
+      for (const auto& a : i.addresses)
+        subnets.push_back(i.name + " " + to_string(a) + "/" + std::to_string(a.prefix));
     }
+    const std::string host = join(subnets);
     out.push_back(make(CheckLevel::kError, "gige", subject, "subnet",
                        "camera at " + camera.address + " is on no subnet of this host (" +
                            (host.empty() ? "no IPv4 address" : host) +
@@ -377,7 +382,7 @@ std::vector<Check> check_gige_camera(const GigeCamera& camera, const std::vector
   }
   if (!clashes.empty() || !host_clash.empty()) {
     std::string msg = "address " + camera.address + " is also used by ";
-    if (!clashes.empty()) msg += "device " + join(clashes);
+    if (!clashes.empty()) msg += "device " + list_or_none(clashes);
     if (!host_clash.empty()) msg += (clashes.empty() ? "" : " and ") + std::string("this host's ") + host_clash;
     out.push_back(make(CheckLevel::kError, "gige", subject, "ip_conflict", msg,
                        "give every camera its own address, outside the host's own"));
@@ -416,8 +421,10 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
                                                                               : "replug it; check dmesg for USB errors";
       }
     } else {
-      std::string seen;
-      for (const auto& d : devices) seen += (seen.empty() ? "" : ", ") + d.id + " (serial " + d.serial + ", " + d.address + ")";
+      std::vector<std::string> seen_devices;
+      for (const auto& d : devices)
+        seen_devices.push_back(d.id + " (serial " + d.serial + ", " + d.address + ")");
+      const std::string seen = join(seen_devices);
       why = "no device with serial, id or address \"" + cam.device + "\"; Aravis sees " +
             (seen.empty() ? std::string("no device") : seen);
       fix = "check the cable and power, the serial in the rig file (arv-tool-0.8 lists devices), and for GigE the "
@@ -448,9 +455,10 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
     out.push_back(make(CheckLevel::kError, "camera", subject, "pixel_format",
                        cam.pixel_format + " cannot be stored by rigcal", "use an unpacked Mono or Bayer format"));
   } else if (!probe.pixel_formats.empty() && !contains(probe.pixel_formats, cam.pixel_format)) {
-    out.push_back(make(CheckLevel::kError, "camera", subject, "pixel_format",
-                       cam.pixel_format + " is not offered; the camera has " + join(probe.pixel_formats),
-                       "set pixel_format in the rig file to one of them"));
+    out.push_back(
+        make(CheckLevel::kError, "camera", subject, "pixel_format",
+             cam.pixel_format + " is not offered; the camera has " + list_or_none(probe.pixel_formats),
+             "set pixel_format in the rig file to one of them"));
   } else {
     out.push_back(make(CheckLevel::kOk, "camera", subject, "pixel_format", cam.pixel_format));
   }
@@ -476,8 +484,8 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
   }
   if (!probe.trigger_sources.empty() && !contains(probe.trigger_sources, source)) {
     out.push_back(make(CheckLevel::kError, "camera", subject, "trigger",
-                       std::string("trigger mode ") + to_string(trigger.mode) + " needs TriggerSource=" + source +
-                           "; the camera offers " + join(probe.trigger_sources),
+                       std::string("trigger mode ") + to_string(trigger.mode) + " needs TriggerSource=" +
+                           source + "; the camera offers " + list_or_none(probe.trigger_sources),
                        "choose another trigger.mode/trigger.line in the rig file"));
   } else if (!probe.configure_error.empty()) {
     out.push_back(make(CheckLevel::kError, "camera", subject, "trigger",

@@ -93,12 +93,6 @@ void RigCapture::publish(std::size_t index) {
   published_[index] = std::move(s);
 }
 
-Camera* RigCapture::find_camera(const std::string& name) {
-  for (auto& cam : cameras_)
-    if (cam->name() == name) return cam.get();
-  return nullptr;
-}
-
 std::vector<CameraStatus> RigCapture::status() const {
   std::lock_guard<std::mutex> lock(status_mutex_);
   return published_;

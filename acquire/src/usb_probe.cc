@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "rigcal/acquire/sys_value.h"
+#include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal {
 
@@ -31,8 +32,7 @@ std::string port_path(libusb_device* dev) {
   const int n = libusb_get_port_numbers(dev, ports, sizeof ports);
   std::string path = std::to_string(libusb_get_bus_number(dev)) + "-";
   if (n <= 0) return std::to_string(libusb_get_bus_number(dev)) + "-0";  // a root hub
-  for (int i = 0; i < n; ++i) path += (i ? "." : "") + std::to_string(ports[i]);
-  return path;
+  return path + join(std::vector<int>(ports, ports + n), ".");
 }
 
 std::string string_descriptor(libusb_device_handle* h, std::uint8_t index) {

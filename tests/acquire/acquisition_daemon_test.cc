@@ -8,20 +8,20 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
 #include <set>
 #include <thread>
 
-#include <opencv2/imgcodecs.hpp>
-
-#include "support/daemon_process.h"
-#include "support/drawn_board.h"
-#include "support/gv_emulator.h"
+#include "rigcal/acquire/base64.h"
 #include "rigcal/acquire/control_protocol.h"
 #include "rigcal/calib/formats/calibration_file.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/formats/session.h"
+#include "support/daemon_process.h"
+#include "support/drawn_board.h"
+#include "support/gv_emulator.h"
 #include "support/test_rig.h"
 
 namespace rigcal {
@@ -279,8 +279,8 @@ TEST_F(DaemonTest, RefusesACaptureWhenACameraDoesNotSeeTheBoard) {
 }
 
 // The capture check is rigcal-run's detection on the full-resolution frame: a board whose squares
-// are 12 px (3 mm squares seen from 300-400 mm by 1296x1024 cameras with f ~ 1300 px; 6 px on the
-// 648 px frames the check used to shrink to) is captured in every set, and rigcal-run calibrates
+// are 12 px (3 mm squares seen from 300-400 mm by 1296x1024 cameras with f ~ 1300 px; 6 px on a
+// 648 px preview, too small for the detector) is captured in every set, and rigcal-run calibrates
 // the captured session.
 TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
   constexpr double kSquareMm = 3.0;

@@ -9,6 +9,8 @@
 #include <random>
 #include <string>
 
+#include "rigcal/acquire/base64.h"
+
 namespace rigcal {
 namespace {
 
@@ -180,6 +182,20 @@ TEST(ControlProtocol, Base64MatchesRfc4648) {
   EXPECT_EQ(base64_decode(base64_encode(all.data(), all.size())), all);
   EXPECT_THROW(base64_decode("abc"), std::invalid_argument);
   EXPECT_THROW(base64_decode("ab!="), std::invalid_argument);
+  EXPECT_THROW(base64_decode("Zm9v!"), std::invalid_argument);
+  EXPECT_THROW(base64_decode("Zg=a"), std::invalid_argument);
+  EXPECT_THROW(base64_decode("Z"), std::invalid_argument);
+}
+
+TEST(ControlProtocol, Base64DecodesIntoABufferAndReportsTheLength) {
+  std::uint8_t out[4] = {9, 9, 9, 9};
+  EXPECT_EQ(base64_decode_into("Zm9vYg==", out, 4), 4u);
+  EXPECT_EQ(std::string(out, out + 4), "foob");
+  // A longer text reports its whole length and writes only what fits.
+  std::uint8_t small[2] = {0, 0};
+  EXPECT_EQ(base64_decode_into("Zm9vYmFy", small, 2), 6u);
+  EXPECT_EQ(std::string(small, small + 2), "fo");
+  EXPECT_THROW(base64_decode_into("Zm9v!", out, 4), std::invalid_argument);
 }
 
 TEST(ControlProtocol, CtlArgumentsBecomeRequests) {

@@ -3,9 +3,8 @@
 
 #include "rigcal/acquire/control_server.h"
 
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/time.h>
@@ -16,9 +15,10 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
-#include "support/daemon_process.h"
 #include "rigcal/acquire/control_protocol.h"
+#include "support/daemon_process.h"
 #include "support/test_rig.h"
 
 namespace rigcal {
@@ -181,7 +181,10 @@ TEST(ControlServer, OutOfDescriptorsRefusesWithoutSpinning) {
 }
 
 TEST(ControlServer, BurstFromAClientThatHungUpIsDropped) {
-  EchoServer s;
+  // Three slots: the blocker, the probe and one more fit only once the dead client's is free.
+  ControlServerOptions options;
+  options.max_clients = 3;
+  EchoServer s(options);
   ProtocolClient blocker, dead;
   ASSERT_TRUE(blocker.connect(s.path()));
   ASSERT_TRUE(dead.connect(s.path()));
@@ -204,7 +207,11 @@ TEST(ControlServer, BurstFromAClientThatHungUpIsDropped) {
   ASSERT_TRUE(probe.connect(s.path()));
   ASSERT_TRUE(probe.request("probe"));
   EXPECT_EQ(s.handled - before, 2) << "handled lines of a client that had hung up";
-  EXPECT_EQ(s.server->client_count(), 2u);
+  ProtocolClient third;
+  ASSERT_TRUE(third.connect(s.path()));
+  const auto reply = third.request("third", 5000);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ((*reply)["ok"], true) << "the hung-up client still holds its connection slot: " << reply->dump();
 }
 
 TEST(ControlServer, HalfClosedClientIsStillAnswered) {
@@ -218,6 +225,108 @@ TEST(ControlServer, HalfClosedClientIsStillAnswered) {
   ASSERT_TRUE(a && b);
   EXPECT_EQ((*a)["echo"], "one");
   EXPECT_EQ((*b)["echo"], "two");
+}
+
+TEST(ControlServer, LinesAreFramedAcrossPartialWrites) {
+  EchoServer s;
+  ProtocolClient c;
+  ASSERT_TRUE(c.connect(s.path()));
+  // One line in three writes, then two lines and a blank one in one write, a CRLF line, and a
+  // line whose newline comes in a write of its own.
+  for (const char* piece : {"fi", "r", "st\nsecond\n\nthird\r\nfou", "rth", "\n"}) {
+    ASSERT_TRUE(c.send_raw(piece));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (const char* expected : {"first", "second", "third", "fourth"}) {
+    const auto reply = c.read_reply(5000);
+    ASSERT_TRUE(reply) << "no reply for " << expected;
+    EXPECT_EQ((*reply)["echo"], expected);
+  }
+  EXPECT_FALSE(c.read_reply(200)) << "a blank line was handled";
+  EXPECT_EQ(s.handled, 4);
+}
+
+TEST(ControlServer, OverLongLineGetsTheErrorReplyAndIsClosed) {
+  ControlServerOptions options;
+  options.max_line = 100;
+  EchoServer s(options);
+  ProtocolClient exact, longer, unfinished;
+  ASSERT_TRUE(exact.connect(s.path()));
+  ASSERT_TRUE(longer.connect(s.path()));
+  ASSERT_TRUE(unfinished.connect(s.path()));
+  // max_line bytes are a request; one more is not, whether or not its newline has arrived.
+  const auto reply = exact.request(std::string(100 - 2, 'x'));  // the dump adds two quotes
+  ASSERT_TRUE(reply);
+  EXPECT_EQ((*reply)["ok"], true);
+  for (ProtocolClient* c : {&longer, &unfinished}) {
+    ASSERT_TRUE(c->send_raw("short\n" + std::string(101, 'y') + (c == &longer ? "\n" : "")));
+    const auto first = c->read_reply(5000);
+    ASSERT_TRUE(first);
+    EXPECT_EQ((*first)["echo"], "short") << "the line before the long one is handled";
+    const auto error = c->read_reply(5000);
+    ASSERT_TRUE(error);
+    EXPECT_EQ((*error)["ok"], false);
+    EXPECT_TRUE((*error)["id"].is_null());
+    EXPECT_EQ((*error)["error"], "request line longer than 100 bytes; connection closed");
+    EXPECT_FALSE(c->read_line(5000));
+    EXPECT_TRUE(c->closed());
+  }
+  EXPECT_EQ(s.handled, 3);
+}
+
+TEST(ControlServer, ClientThatStopsReadingIsDroppedWithoutStallingTheOthers) {
+  ControlServerOptions options;
+  options.hard_limit = 256u << 10;
+  EchoServer s(options);
+  ProtocolClient deaf, other;
+  ASSERT_TRUE(deaf.connect(s.path()));
+  ASSERT_TRUE(other.connect(s.path()));
+  // 8 MB of requests whose echoes the deaf client never reads: far more than the socket buffers
+  // and the hard limit hold. Sending stops when the server has closed the connection.
+  const std::string line = "{\"pad\":\"" + std::string(1000, 'p') + "\"}\n";
+  std::string chunk;
+  for (int k = 0; k < 64; ++k) chunk += line;
+  std::thread flood([&] {
+    for (int k = 0; k < 128 && deaf.send_raw(chunk); ++k) {
+    }
+  });
+  // Meanwhile the other client is answered at once, request after request.
+  for (int k = 0; k < 20; ++k) {
+    const auto reply = other.request("ping " + std::to_string(k), 5000);
+    ASSERT_TRUE(reply) << "request " << k << " of the other client was not answered";
+    EXPECT_EQ((*reply)["echo"], "\"ping " + std::to_string(k) + "\"");
+  }
+  flood.join();
+  // The deaf client's connection was closed: after what was queued before, the stream ends.
+  while (deaf.read_line(5000)) {
+  }
+  EXPECT_TRUE(deaf.closed()) << "the client that stopped reading is still connected";
+  EXPECT_LT(s.handled, 128 * 64) << "every request of the dropped client was handled";
+}
+
+TEST(ControlServer, ManyClientsInterleavedEachGetTheirRepliesInOrder) {
+  EchoServer s;
+  constexpr int kClients = 40;
+  constexpr int kRequests = 25;
+  std::vector<std::unique_ptr<ProtocolClient>> clients;
+  for (int c = 0; c < kClients; ++c) {
+    clients.push_back(std::make_unique<ProtocolClient>());
+    ASSERT_TRUE(clients.back()->connect(s.path()));
+  }
+  for (int k = 0; k < kRequests; ++k) {
+    for (int c = 0; c < kClients; ++c) {
+      ASSERT_TRUE(
+          clients[static_cast<std::size_t>(c)]->send_raw(std::to_string(c) + ":" + std::to_string(k) + "\n"));
+    }
+  }
+  for (int c = 0; c < kClients; ++c) {
+    for (int k = 0; k < kRequests; ++k) {
+      const auto reply = clients[static_cast<std::size_t>(c)]->read_reply(5000);
+      ASSERT_TRUE(reply) << "client " << c << " request " << k;
+      EXPECT_EQ((*reply)["echo"], std::to_string(c) + ":" + std::to_string(k));
+    }
+  }
+  EXPECT_EQ(s.handled, kClients * kRequests);
 }
 
 }  // namespace

@@ -5,26 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "rigcal/app/base64.h"
-
 namespace {
 
 using nlohmann::json;
-
-TEST(Base64, DecodesRfc4648Vectors) {
-  // RFC 4648 section 10.
-  const std::pair<const char*, const char*> vectors[] = {
-      {"", ""}, {"Zg==", "f"}, {"Zm8=", "fo"}, {"Zm9v", "foo"}, {"Zm9vYg==", "foob"}, {"Zm9vYmE=", "fooba"},
-      {"Zm9vYmFy", "foobar"}};
-  for (auto [in, out] : vectors) {
-    const auto d = rigcal::app::base64_decode(in);
-    ASSERT_TRUE(d) << in;
-    EXPECT_EQ(std::string(d->begin(), d->end()), out) << in;
-  }
-  EXPECT_FALSE(rigcal::app::base64_decode("Zm9v!"));
-  EXPECT_FALSE(rigcal::app::base64_decode("Zg=a"));
-  EXPECT_FALSE(rigcal::app::base64_decode("Z"));
-}
 
 json event_2x3() {
   // Pixels 0..5 -> "AAECAwQF".

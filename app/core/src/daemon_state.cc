@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "rigcal/acquire/protocol_messages.h"
+
 namespace rigcal::app {
 namespace {
 
@@ -19,43 +21,36 @@ auto guarded(const char* what, F&& f) {
 }  // namespace
 
 DaemonStatus parse_status(const json& r) {
-  return guarded("status reply", [&] {
-    DaemonStatus s;
-    s.protocol = r.value("protocol", 0);
-    s.rig = r.value("rig", std::string());
-    s.trigger_mode = r.value("trigger_mode", std::string());
-    s.session = r.value("session", std::string());
-    s.next_set_id = r.value("next_set_id", 0);
-    s.sets = r.value("sets", 0);
-    s.capturing = r.value("capturing", false);
-    s.rig_complete = r.value("rig_complete", false);
-    if (r.contains("board") && r["board"].is_object()) {
-      const json& b = r["board"];
-      s.board_cols = b.value("cols", 0);
-      s.board_rows = b.value("rows", 0);
-      s.square_mm = b.value("square_mm", 0.0);
-    }
-    for (const json& c : r.at("cameras")) {
-      CameraState cam;
-      cam.name = c.at("name").get<std::string>();
-      cam.side = c.value("side", std::string());
-      cam.connected = c.value("connected", false);
-      cam.fps = c.value("fps", 0.0);
-      cam.exposure_us = c.value("exposure_us", 0.0);
-      cam.gain_db = c.value("gain_db", 0.0);
-      if (c.contains("counters") && c["counters"].is_object()) {
-        const json& k = c["counters"];
-        cam.completed = k.value("completed", std::uint64_t{0});
-        cam.failed = k.value("failed", std::uint64_t{0});
-        cam.underruns = k.value("underruns", std::uint64_t{0});
-        cam.missing = k.value("missing", std::uint64_t{0});
-      }
-      cam.last_error = c.value("last_error", std::string());
-      s.cameras.push_back(std::move(cam));
-    }
-    s.valid = true;
-    return s;
-  });
+  const protocol::Status m = protocol::read_status(r, "status");
+  DaemonStatus s;
+  s.protocol = m.protocol;
+  s.rig = m.rig;
+  s.trigger_mode = m.trigger_mode;
+  s.session = m.session;
+  s.next_set_id = m.next_set_id;
+  s.sets = static_cast<int>(m.sets);
+  s.capturing = m.capturing;
+  s.rig_complete = m.rig_complete;
+  s.board_cols = m.board.cols;
+  s.board_rows = m.board.rows;
+  s.square_mm = m.board.square_mm;
+  for (const protocol::CameraStatus& c : m.cameras) {
+    CameraState cam;
+    cam.name = c.name;
+    cam.side = c.side;
+    cam.connected = c.connected;
+    cam.fps = c.fps;
+    cam.exposure_us = c.exposure_us;
+    cam.gain_db = c.gain_db;
+    cam.completed = c.counters.completed;
+    cam.failed = c.counters.failed;
+    cam.underruns = c.counters.underruns;
+    cam.missing = c.counters.missing;
+    cam.last_error = c.last_error;
+    s.cameras.push_back(std::move(cam));
+  }
+  s.valid = true;
+  return s;
 }
 
 SetSummary parse_set(const json& j) {

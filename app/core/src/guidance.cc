@@ -3,98 +3,26 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "rigcal/acquire/protocol_fields.h"
+#include "rigcal/acquire/protocol_messages.h"
+
 namespace rigcal::app {
 namespace {
 
 using nlohmann::json;
 
-[[noreturn]] void fail(const std::string& where, const std::string& what) {
-  throw std::invalid_argument(where + ": " + what);
-}
-
-std::string member(const std::string& where, const char* key) { return where + "." + key; }
-
-const json* find(const json& j, const char* key) {
-  const auto it = j.find(key);
-  return it == j.end() ? nullptr : &*it;
-}
-
-void require_object(const json& j, const std::string& where) {
-  if (!j.is_object()) fail(where, std::string("expected an object, got ") + j.type_name());
-}
-
-// A number member: missing -> `fallback`, null -> nullopt.
-std::optional<double> optional_number(const json& j, const char* key, const std::string& where,
-                                      std::optional<double> fallback = std::nullopt) {
-  const json* v = find(j, key);
-  if (!v) return fallback;
-  if (v->is_null()) return std::nullopt;
-  if (!v->is_number()) fail(member(where, key), std::string("expected a number, got ") + v->type_name());
-  const double x = v->get<double>();
-  if (!std::isfinite(x)) fail(member(where, key), "not a finite number");
-  return x;
-}
-
-double number(const json& j, const char* key, const std::string& where, double fallback = 0) {
-  const std::optional<double> x = optional_number(j, key, where, fallback);
-  if (!x) fail(member(where, key), "expected a number, got null");
-  return *x;
-}
-
-// A 1 sigma, a target or a distance: never negative.
-std::optional<double> optional_sigma(const json& j, const char* key, const std::string& where) {
-  const std::optional<double> x = optional_number(j, key, where);
-  if (x && *x < 0) fail(member(where, key), "negative (" + std::to_string(*x) + ")");
-  return x;
-}
-
-// `required`: a missing member is an error rather than 0 (a 0 sigma would read as a met target).
-double sigma(const json& j, const char* key, const std::string& where, bool required = false) {
-  if (required && !find(j, key)) fail(member(where, key), "missing");
-  const double x = number(j, key, where);
-  if (x < 0) fail(member(where, key), "negative (" + std::to_string(x) + ")");
-  return x;
-}
-
-int count(const json& j, const char* key, const std::string& where) {
-  const json* v = find(j, key);
-  if (!v) return 0;
-  if (!v->is_number_integer() || v->get<long long>() < 0 || v->get<long long>() > 1000000000) {
-    fail(member(where, key), "expected a count, got " + v->dump());
-  }
-  return v->get<int>();
-}
-
-bool boolean(const json& j, const char* key, const std::string& where, bool fallback = false) {
-  const json* v = find(j, key);
-  if (!v || v->is_null()) return fallback;
-  if (!v->is_boolean()) fail(member(where, key), std::string("expected true or false, got ") + v->type_name());
-  return v->get<bool>();
-}
-
-std::string text(const json& j, const char* key, const std::string& where) {
-  const json* v = find(j, key);
-  if (!v || v->is_null()) return {};
-  if (!v->is_string()) fail(member(where, key), std::string("expected a string, got ") + v->type_name());
-  return v->get<std::string>();
-}
-
-const json* array(const json& j, const char* key, const std::string& where) {
-  const json* v = find(j, key);
-  if (!v || v->is_null()) return nullptr;
-  if (!v->is_array()) fail(member(where, key), std::string("expected an array, got ") + v->type_name());
-  return v;
-}
-
-std::string indexed(const std::string& where, std::size_t k) { return where + "[" + std::to_string(k) + "]"; }
-
-// fn(element, its place "where.key[k]") for every element of the array j[key]; none when absent or null.
-template <typename Fn>
-void for_each_element(const json& j, const char* key, const std::string& where, Fn fn) {
-  const json* a = array(j, key, where);
-  if (!a) return;
-  for (std::size_t k = 0; k < a->size(); ++k) fn((*a)[k], indexed(member(where, key), k));
-}
+using protocol::boolean;
+using protocol::count;
+using protocol::fail;
+using protocol::find;
+using protocol::for_each_element;
+using protocol::indexed;
+using protocol::member;
+using protocol::number;
+using protocol::optional_sigma;
+using protocol::require_object;
+using protocol::sigma;
+using protocol::text;
 
 SigmaFigures parse_figures(const json& j, const std::string& where) {
   require_object(j, where);
@@ -117,6 +45,11 @@ std::optional<EstimatedParameter> parse_parameter(const json& g, const char* key
   return p;
 }
 
+AutoCaptureKind kind_of(const std::string& kind) {
+  return kind == "intrinsic" ? AutoCaptureKind::kIntrinsic : AutoCaptureKind::kGlobal;
+}
+
+// A suggestion's kind: "global" (also when missing) or "intrinsic".
 AutoCaptureKind parse_kind(const json& j, const std::string& where) {
   const std::string kind = text(j, "kind", where);
   if (kind.empty() || kind == "global") return AutoCaptureKind::kGlobal;
@@ -227,32 +160,28 @@ Guidance parse_guidance(const json& g) {
 }
 
 AutoCaptureStatus parse_auto_capture(const json& a) {
-  const std::string where = "auto_capture";
-  require_object(a, where);
+  const protocol::AutoCaptureState m = protocol::read_auto_capture_state(a, "auto_capture");
   AutoCaptureStatus s;
-  s.enabled = boolean(a, "enabled", where);
-  s.kind = parse_kind(a, where);
-  s.camera = text(a, "camera", where);
-  s.still_s = sigma(a, "still_s", where);
-  s.still_px = sigma(a, "still_px", where);
-  s.min_distance_mm = sigma(a, "min_distance_mm", where);
-  s.min_distance_deg = sigma(a, "min_distance_deg", where);
-  s.state = text(a, "state", where);
+  s.enabled = m.enabled;
+  s.kind = kind_of(m.kind);
+  s.camera = m.camera.value_or("");
+  s.still_s = m.still_s;
+  s.still_px = m.still_px;
+  s.min_distance_mm = m.min_distance_mm;
+  s.min_distance_deg = m.min_distance_deg;
+  s.state = m.state;
   if (s.state.empty()) s.state = s.enabled ? "" : "off";
-  s.message = text(a, "message", where);
+  s.message = m.message;
   return s;
 }
 
 AutoCaptureEvent parse_auto_capture_event(const json& e) {
-  const std::string where = "auto_capture event";
-  require_object(e, where);
+  const protocol::AutoCaptureEvent m = protocol::read_auto_capture_event(e, "auto_capture event");
   AutoCaptureEvent out;
-  const json* set = find(e, "set");
-  if (!set) fail(member(where, "set"), "missing");
-  out.set = count(e, "set", where);
-  out.kind = parse_kind(e, where);
-  out.camera = text(e, "camera", where);
-  out.message = text(e, "message", where);
+  out.set = m.set;
+  out.kind = kind_of(m.kind);
+  out.camera = m.camera.value_or("");
+  out.message = m.message;
   if (out.message.empty()) {
     out.message = "auto-captured " + std::string(out.kind == AutoCaptureKind::kGlobal ? "global" : "intrinsic") +
                   " set " + std::to_string(out.set) + (out.camera.empty() ? "" : " of " + out.camera);

@@ -2,70 +2,68 @@
 
 #include <stdexcept>
 
-#include "rigcal/app/base64.h"
+#include "rigcal/acquire/base64.h"
+#include "rigcal/acquire/protocol_fields.h"
+#include "rigcal/acquire/protocol_messages.h"
 
 namespace rigcal::app {
 namespace {
 
 using nlohmann::json;
 
-const json& member(const json& object, const char* key, const char* where) {
-  const auto it = object.find(key);
-  if (it == object.end()) throw std::invalid_argument(std::string(where) + ": missing \"" + key + "\"");
-  return *it;
-}
-
-std::optional<cv::Point2f> point_or_null(const json& value, const char* key) {
-  if (value.is_null()) return std::nullopt;
-  if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number()) {
-    throw std::invalid_argument(std::string("preview detection: \"") + key + "\" is not [x, y]");
-  }
-  return cv::Point2f(value[0].get<float>(), value[1].get<float>());
+cv::Point2f point(const std::array<double, 2>& p) {
+  return {static_cast<float>(p[0]), static_cast<float>(p[1])};
 }
 
 }  // namespace
 
 PreviewFrame parse_preview_event(const json& event, std::string_view data) {
   PreviewFrame frame;
-  frame.camera = member(event, "camera", "preview event").get<std::string>();
+  protocol::require_object(event, "preview event");
+  frame.camera = protocol::text(event, "camera", "preview event");
+  if (frame.camera.empty()) protocol::fail("preview event.camera", "missing");
   const std::string where = "preview event of " + frame.camera;
-  frame.seq = member(event, "seq", where.c_str()).get<std::uint64_t>();
-  const int width = member(event, "width", where.c_str()).get<int>();
-  const int height = member(event, "height", where.c_str()).get<int>();
-  frame.scale = event.value("scale", 1.0);
-  frame.timestamp_ns = event.value("timestamp_ns", std::int64_t{0});
-  const std::string format = event.value("format", std::string("mono8"));
-  if (format != "mono8") throw std::invalid_argument(where + ": format \"" + format + "\" is not mono8");
+  for (const char* key : {"seq", "width", "height", "data"}) {
+    if (!protocol::find(event, key)) protocol::fail(protocol::member(where, key), "missing");
+  }
+  frame.seq = protocol::counter(event, "seq", where);
+  const int width = protocol::count(event, "width", where);
+  const int height = protocol::count(event, "height", where);
+  frame.scale = protocol::number(event, "scale", where, 1.0);
+  frame.timestamp_ns = protocol::integer(event, "timestamp_ns", where);
+  const std::string format = protocol::text(event, "format", where);
+  if (!format.empty() && format != "mono8")
+    throw std::invalid_argument(where + ": format \"" + format + "\" is not mono8");
   if (width <= 0 || height <= 0) throw std::invalid_argument(where + ": empty image");
-  const json& data_member = member(event, "data", where.c_str());
+  // The pixels are read in place: a copy of ~0.5 MB of text per frame is what the client avoids.
+  const json& data_member = event["data"];
+  if (!data_member.is_string()) protocol::fail(protocol::member(where, "data"), "expected a string");
   if (data.empty()) data = data_member.get_ref<const std::string&>();
   frame.image = cv::Mat(height, width, CV_8UC1);
   const std::size_t expected = frame.image.total();
-  const std::optional<std::size_t> got = base64_decode(data, frame.image.data, expected);
-  if (!got) throw std::invalid_argument(where + ": \"data\" is not base64");
-  if (*got != expected) {
-    throw std::invalid_argument(where + ": " + std::to_string(*got) + " bytes for " + std::to_string(width) + "x" +
-                                std::to_string(height));
+  std::size_t got = 0;
+  try {
+    got = base64_decode_into(data, frame.image.data, expected);
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument(where + ": \"data\" is not base64");
+  }
+  if (got != expected) {
+    throw std::invalid_argument(where + ": " + std::to_string(got) + " bytes for " + std::to_string(width) +
+                                "x" + std::to_string(height));
   }
 
-  const auto det_it = event.find("detection");
-  if (det_it != event.end() && det_it->is_object()) {
-    const json& d = *det_it;
+  if (const json* d = protocol::find(event, "detection"); d && !d->is_null()) {
+    const protocol::PreviewDetection m =
+        protocol::read_preview_detection(*d, protocol::member(where, "detection"));
     PreviewDetection det;
-    det.found = d.value("found", false);
-    det.reason = d.value("reason", std::string());
-    det.expected = d.value("expected", 0);
-    det.seq = d.value("seq", std::uint64_t{0});
-    const auto corners = d.find("corners");
-    if (corners != d.end() && corners->is_array()) {
-      det.corners.reserve(corners->size());
-      for (const json& c : *corners) {
-        const auto p = point_or_null(c, "corners");
-        if (p) det.corners.push_back(*p);
-      }
-    }
-    if (d.contains("origin")) det.origin = point_or_null(d["origin"], "origin");
-    if (d.contains("x_end")) det.x_end = point_or_null(d["x_end"], "x_end");
+    det.found = m.found;
+    det.reason = m.reason;
+    det.expected = m.expected;
+    det.seq = m.seq;
+    det.corners.reserve(m.corners.size());
+    for (const auto& c : m.corners) det.corners.push_back(point(c));
+    if (m.origin) det.origin = point(*m.origin);
+    if (m.x_end) det.x_end = point(*m.x_end);
     frame.detection = std::move(det);
   }
   return frame;
@@ -99,11 +97,6 @@ double PreviewFeed::fps(const std::string& camera) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = entries_.find(camera);
   return it == entries_.end() ? 0.0 : it->second.slot.fps;
-}
-
-int PreviewFeed::cameras_with_frames() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return static_cast<int>(entries_.size());
 }
 
 std::string PreviewFeed::last_error() const {

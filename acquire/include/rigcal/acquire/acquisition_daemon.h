@@ -11,6 +11,8 @@
 // the live guidance's worker (live_guidance.h: the live estimate after every committed set).
 // Every use of a connected camera holds rig_mutex_; the pump yields to a waiting capture.
 
+#include <oneapi/tbb/task_arena.h>
+
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -19,6 +21,8 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -26,14 +30,11 @@
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-#include <oneapi/tbb/task_arena.h>
-#include <opencv2/core.hpp>
-
 #include "rigcal/acquire/auto_capture.h"
 #include "rigcal/acquire/control_protocol.h"
 #include "rigcal/acquire/control_server.h"
 #include "rigcal/acquire/loop_progress.h"
+#include "rigcal/acquire/protocol_messages.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
 #include "rigcal/acquire/set_index.h"
@@ -83,7 +84,7 @@ std::string describe_aravis_devices();
 cv::Mat shrink_to_gray8(const Frame& frame, int max_width, double* scale);
 
 // The quality object of the protocol for one sighting.
-nlohmann::json sighting_quality(const Sighting& sighting, int expected);
+protocol::FrameQuality sighting_quality(const Sighting& sighting, int expected);
 
 class AcquisitionDaemon {
  public:
@@ -144,15 +145,39 @@ class AcquisitionDaemon {
   void on_line(ClientId client, std::string_view line);
   void on_disconnect(ClientId client);
   nlohmann::json handle(ClientId client, const Request& req);  // quick commands
-  nlohmann::json status_reply();
-  nlohmann::json cameras_reply();
+  protocol::Status status_reply();
+  protocol::Cameras cameras_reply();
   nlohmann::json list_sets_reply(int offset, int limit);
   nlohmann::json set_feature(const Request& req);
   nlohmann::json delete_set(const Request& req);
   nlohmann::json doctor(const Request& req);  // daemon_doctor.cc
 
+  // A capture's stages: check the request, trigger and collect, check the board, write the set,
+  // feed the live guidance; capture() replies and announces.
+  struct BoardCheck {
+    std::vector<Sighting> sightings;  // one per frame of the set
+    nlohmann::json frame_quality;     // the protocol's quality object per camera
+    std::vector<std::string> blind;   // "camera X does not see the whole board: why", per camera
+  };
+  struct CommittedSet {
+    int id = 0;
+    SetRecord record;
+    nlohmann::json entry;     // the set as list_sets shows it
+    std::size_t sets = 0;     // visible sets after it
+    std::string not_durable;  // why the set may not survive a power cut (empty: it will)
+  };
+  struct CommitFailed : std::runtime_error {
+    using std::runtime_error::runtime_error;
+  };
   void capture_worker();
   nlohmann::json capture(const Request& req);
+  std::optional<std::string> refuse_disconnected(const Request& req) const;
+  CapturedSet trigger_and_collect(const Request& req);
+  std::string incomplete_set_error(const CapturedSet& set);
+  BoardCheck check_board(const CapturedSet& set, bool global);
+  CommittedSet write_set(const CapturedSet& set, const nlohmann::json& frame_quality);
+  void feed_guidance(int id, const Request& req, const CapturedSet& set,
+                     const std::vector<Sighting>& sightings);
   void pump();
   void detect_worker();
   void pump_camera(std::size_t index, std::int64_t now_ns);
@@ -165,7 +190,7 @@ class AcquisitionDaemon {
   void apply_feature(std::size_t index, Feature feature, double value, double* read_back);
   void record_quality(int id, const nlohmann::json& frames);
   void load_sets();
-  nlohmann::json auto_capture_json() const;
+  protocol::AutoCaptureState auto_capture_state() const;
   void on_sighting(std::size_t index, std::int64_t time_ns, const Sighting& sighting);
   void announce_auto_capture(const CaptureJob& job, const nlohmann::json& reply);
 

@@ -80,12 +80,6 @@ nlohmann::json error_reply(const nlohmann::json& id, const std::string& error);
 // One protocol line: compact JSON (invalid UTF-8 replaced, never throws) plus '\n'.
 std::string to_line(const nlohmann::json& message);
 
-std::string base64_encode(const std::uint8_t* data, std::size_t size);
-std::vector<std::uint8_t> base64_decode(std::string_view text);  // throws std::invalid_argument
-
-// "cam1, cam2 and cam3" style lists in messages.
-std::string join_names(const std::vector<std::string>& names);
-
 // rigcal-ctl: turns "capture_intrinsic cam2", "set_feature cam1 exposure_us 8000", "delete_set 5",
 // "preview cam1 cam2" into a request object. Throws std::invalid_argument with a usage message.
 nlohmann::json request_from_args(const std::vector<std::string>& args);

@@ -62,7 +62,6 @@ class ControlServer {
   // sends and need not send requests to stay connected.
   void set_listening(ClientId client, bool listening);
 
-  std::size_t client_count() const;
   std::size_t pending_bytes() const;  // queued, not yet written, over all clients
 
  private:

@@ -93,9 +93,7 @@ class RigCapture {
   bool reconnect(std::size_t index);
 
   const RigConfig& rig() const { return rig_; }
-  std::size_t camera_count() const { return cameras_.size(); }
   Camera& camera(std::size_t index) { return *cameras_.at(index); }
-  Camera* find_camera(const std::string& name);
   // Thread-safe and never waits on a camera: what the threads working with each camera last
   // published (after open, every set of it and every reconnect attempt).
   std::vector<CameraStatus> status() const;

@@ -51,7 +51,6 @@ class PreviewFeed {
   // Copies the slot when its generation differs from `seen` (cheap: cv::Mat shares the pixels).
   bool take_if_newer(const std::string& camera, std::uint64_t seen, Slot* out) const;
   double fps(const std::string& camera) const;
-  int cameras_with_frames() const;
   std::string last_error() const;
   void set_error(std::string error);
 

@@ -1,0 +1,250 @@
+#pragma once
+// The replies and events of the control protocol (docs/protocol.md) as plain structs, with
+// to_json / from_json found by nlohmann's ADL: the daemon builds its messages from them,
+// rigcal-ctl and the GUI read them through them. Members are named as on the wire; their types
+// are the wire's (a double stays a double: 8000.0, a count an integer), so that a message built
+// from a struct is byte for byte what the protocol documents.
+//
+// from_json throws std::invalid_argument naming the member ("status.cameras[2].fps: expected a
+// number, got string"). Missing members take their defaults, as a newer daemon may add members
+// and an older one lack some; a member of the wrong type is an error. The read_* functions do
+// the same with the member's place given (a message inside another).
+//
+// The live guidance G (status.guidance, the guidance event) is carried as JSON here: its reader
+// is the GUI's parse_guidance (app/core/include/rigcal/app/guidance.h), its writer the daemon's
+// LiveGuidance.
+
+#include <array>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace rigcal::protocol {
+
+// ---- status ---------------------------------------------------------------------------------
+
+struct Counters {
+  std::uint64_t completed = 0;
+  std::uint64_t failed = 0;
+  std::uint64_t underruns = 0;
+  std::uint64_t missing = 0;
+  std::uint64_t missing_packets = 0;
+  std::uint64_t overflows = 0;
+  std::uint64_t disconnects = 0;
+  std::uint64_t resyncs = 0;
+};
+
+struct CameraStatus {
+  std::string name;
+  std::string side;  // "front" / "back"
+  bool connected = false;
+  double fps = 0;
+  double exposure_us = 0;
+  double gain_db = 0;
+  Counters counters;
+  std::string last_error;
+};
+
+struct Board {
+  int cols = 0;
+  int rows = 0;
+  double square_mm = 0;
+};
+
+// A: the auto-capture state, in status and in the auto_capture reply.
+struct AutoCaptureState {
+  bool enabled = false;
+  std::string kind = "global";        // "global" / "intrinsic"
+  std::optional<std::string> camera;  // intrinsic: the camera (null on the wire otherwise)
+  double still_s = 0;
+  double still_px = 0;
+  double min_distance_mm = 0;
+  double min_distance_deg = 0;
+  std::string state;  // off, no_board, moving, still, duplicate, captured
+  std::string message;
+};
+
+struct Status {
+  int protocol = 0;
+  std::string rig;
+  std::string trigger_mode;
+  std::string session;
+  int next_set_id = 0;
+  std::uint64_t sets = 0;
+  bool capturing = false;
+  bool rig_complete = false;
+  Board board;
+  std::vector<CameraStatus> cameras;
+  nlohmann::json guidance;  // G
+  AutoCaptureState auto_capture;
+};
+
+// ---- other replies --------------------------------------------------------------------------
+
+struct CameraInfo {
+  std::string name;
+  std::string side;
+  std::string backend;
+  std::string device;
+  std::string serial;
+  int width = 0;
+  int height = 0;
+  std::string pixel_format;
+  bool connected = false;
+  bool master = false;
+};
+
+struct Cameras {
+  std::vector<CameraInfo> cameras;
+};
+
+// The board check of one frame: "quality" of a set's frame.
+struct FrameQuality {
+  bool found = false;
+  std::string reason;
+  std::uint64_t corners = 0;
+  int expected = 0;
+  double sharpness_px = 0;
+  double tilt_deg = 0;
+};
+
+struct SetFeatureResult {
+  std::string camera;
+  std::string feature;  // exposure_us / gain_db
+  double value = 0;     // what the camera reports after the change
+};
+
+struct DeleteSetResult {
+  int set = 0;
+  std::string moved_to;  // "trash/NNNNNN"
+};
+
+struct PreviewSubscription {
+  std::vector<std::string> cameras;
+  double max_fps = 0;
+  int max_width = 0;
+};
+
+// ---- events ---------------------------------------------------------------------------------
+
+struct SetsEvent {
+  std::string action;  // added / deleted
+  int set = 0;
+  std::string kind;
+  std::string camera;
+  int next_set_id = 0;
+  std::uint64_t sets = 0;
+};
+
+struct CameraEvent {
+  std::string camera;
+  bool connected = false;
+  std::string reason;
+};
+
+struct AutoCaptureEvent {
+  int set = 0;
+  std::string kind = "global";
+  std::optional<std::string> camera;
+  std::string message;
+};
+
+struct GuidanceEvent {
+  nlohmann::json guidance;  // G
+};
+
+struct PreviewDetection {
+  bool found = false;
+  std::string reason;
+  std::uint64_t seq = 0;
+  std::vector<std::array<double, 2>> corners;   // preview pixels, by corner id
+  std::optional<std::array<double, 2>> origin;  // corner id 0
+  std::optional<std::array<double, 2>> x_end;   // corner id cols-1
+  int expected = 0;
+};
+
+struct PreviewEvent {
+  std::string camera;
+  std::uint64_t seq = 0;
+  int width = 0;
+  int height = 0;
+  double scale = 1;
+  std::string format = "mono8";
+  std::int64_t timestamp_ns = 0;
+  std::string data;  // base64 of width*height bytes
+  std::optional<PreviewDetection> detection;
+};
+
+// ---- to_json / from_json --------------------------------------------------------------------
+
+void to_json(nlohmann::json& j, const Counters& m);
+void from_json(const nlohmann::json& j, Counters& m);
+Counters read_counters(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const CameraStatus& m);
+void from_json(const nlohmann::json& j, CameraStatus& m);
+CameraStatus read_camera_status(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const Board& m);
+void from_json(const nlohmann::json& j, Board& m);
+Board read_board(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const AutoCaptureState& m);
+void from_json(const nlohmann::json& j, AutoCaptureState& m);
+AutoCaptureState read_auto_capture_state(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const Status& m);
+void from_json(const nlohmann::json& j, Status& m);
+Status read_status(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const CameraInfo& m);
+void from_json(const nlohmann::json& j, CameraInfo& m);
+CameraInfo read_camera_info(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const Cameras& m);
+void from_json(const nlohmann::json& j, Cameras& m);
+Cameras read_cameras(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const FrameQuality& m);
+void from_json(const nlohmann::json& j, FrameQuality& m);
+FrameQuality read_frame_quality(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const SetFeatureResult& m);
+void from_json(const nlohmann::json& j, SetFeatureResult& m);
+SetFeatureResult read_set_feature_result(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const DeleteSetResult& m);
+void from_json(const nlohmann::json& j, DeleteSetResult& m);
+DeleteSetResult read_delete_set_result(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const PreviewSubscription& m);
+void from_json(const nlohmann::json& j, PreviewSubscription& m);
+PreviewSubscription read_preview_subscription(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const SetsEvent& m);
+void from_json(const nlohmann::json& j, SetsEvent& m);
+SetsEvent read_sets_event(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const CameraEvent& m);
+void from_json(const nlohmann::json& j, CameraEvent& m);
+CameraEvent read_camera_event(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const AutoCaptureEvent& m);
+void from_json(const nlohmann::json& j, AutoCaptureEvent& m);
+AutoCaptureEvent read_auto_capture_event(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const GuidanceEvent& m);
+void from_json(const nlohmann::json& j, GuidanceEvent& m);
+GuidanceEvent read_guidance_event(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const PreviewDetection& m);
+void from_json(const nlohmann::json& j, PreviewDetection& m);
+PreviewDetection read_preview_detection(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const PreviewEvent& m);
+void from_json(const nlohmann::json& j, PreviewEvent& m);
+PreviewEvent read_preview_event(const nlohmann::json& j, const std::string& where);
+
+}  // namespace rigcal::protocol

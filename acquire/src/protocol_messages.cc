@@ -1,0 +1,393 @@
+#include "rigcal/acquire/protocol_messages.h"
+
+#include "rigcal/acquire/protocol_fields.h"
+
+namespace rigcal::protocol {
+
+using nlohmann::json;
+
+namespace {
+
+json optional_text(const std::optional<std::string>& s) { return s ? json(*s) : json(nullptr); }
+
+std::optional<std::string> read_optional_text(const json& j, const char* key, const std::string& where) {
+  std::string s = text(j, key, where);
+  if (s.empty()) return std::nullopt;
+  return s;
+}
+
+// "global" (also when missing) or "intrinsic".
+std::string read_kind(const json& j, const std::string& where) {
+  const std::string kind = text(j, "kind", where);
+  if (kind.empty() || kind == "global") return "global";
+  if (kind == "intrinsic") return kind;
+  fail(member(where, "kind"), "expected \"global\" or \"intrinsic\", got \"" + kind + "\"");
+}
+
+std::optional<std::array<double, 2>> read_point(const json& j, const char* key, const std::string& where) {
+  const json* v = find(j, key);
+  if (!v || v->is_null()) return std::nullopt;
+  if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number() || !(*v)[1].is_number()) {
+    fail(member(where, key), "expected [x, y], got " + v->dump());
+  }
+  return std::array<double, 2>{(*v)[0].get<double>(), (*v)[1].get<double>()};
+}
+
+const json& required(const json& j, const char* key, const std::string& where) {
+  const json* v = find(j, key);
+  if (!v) fail(member(where, key), "missing");
+  return *v;
+}
+
+}  // namespace
+
+// ---- status ---------------------------------------------------------------------------------
+
+void to_json(json& j, const Counters& m) {
+  j = json{{"completed", m.completed},
+           {"failed", m.failed},
+           {"underruns", m.underruns},
+           {"missing", m.missing},
+           {"missing_packets", m.missing_packets},
+           {"overflows", m.overflows},
+           {"disconnects", m.disconnects},
+           {"resyncs", m.resyncs}};
+}
+
+Counters read_counters(const json& j, const std::string& where) {
+  require_object(j, where);
+  Counters m;
+  m.completed = counter(j, "completed", where);
+  m.failed = counter(j, "failed", where);
+  m.underruns = counter(j, "underruns", where);
+  m.missing = counter(j, "missing", where);
+  m.missing_packets = counter(j, "missing_packets", where);
+  m.overflows = counter(j, "overflows", where);
+  m.disconnects = counter(j, "disconnects", where);
+  m.resyncs = counter(j, "resyncs", where);
+  return m;
+}
+
+void to_json(json& j, const CameraStatus& m) {
+  j = json{{"name", m.name},
+           {"side", m.side},
+           {"connected", m.connected},
+           {"fps", m.fps},
+           {"exposure_us", m.exposure_us},
+           {"gain_db", m.gain_db},
+           {"counters", m.counters},
+           {"last_error", m.last_error}};
+}
+
+CameraStatus read_camera_status(const json& j, const std::string& where) {
+  require_object(j, where);
+  CameraStatus m;
+  m.name = text(j, "name", where);
+  if (m.name.empty()) fail(member(where, "name"), "missing");
+  m.side = text(j, "side", where);
+  m.connected = boolean(j, "connected", where);
+  m.fps = number(j, "fps", where);
+  m.exposure_us = number(j, "exposure_us", where);
+  m.gain_db = number(j, "gain_db", where);
+  if (const json* c = find(j, "counters"); c && !c->is_null())
+    m.counters = read_counters(*c, member(where, "counters"));
+  m.last_error = text(j, "last_error", where);
+  return m;
+}
+
+void to_json(json& j, const Board& m) {
+  j = json{{"cols", m.cols}, {"rows", m.rows}, {"square_mm", m.square_mm}};
+}
+
+Board read_board(const json& j, const std::string& where) {
+  require_object(j, where);
+  return {count(j, "cols", where), count(j, "rows", where), number(j, "square_mm", where)};
+}
+
+void to_json(json& j, const AutoCaptureState& m) {
+  j = json{{"enabled", m.enabled},
+           {"kind", m.kind},
+           {"camera", optional_text(m.camera)},
+           {"still_s", m.still_s},
+           {"still_px", m.still_px},
+           {"min_distance_mm", m.min_distance_mm},
+           {"min_distance_deg", m.min_distance_deg},
+           {"state", m.state},
+           {"message", m.message}};
+}
+
+AutoCaptureState read_auto_capture_state(const json& j, const std::string& where) {
+  require_object(j, where);
+  AutoCaptureState m;
+  m.enabled = boolean(j, "enabled", where);
+  m.kind = read_kind(j, where);
+  m.camera = read_optional_text(j, "camera", where);
+  m.still_s = sigma(j, "still_s", where);
+  m.still_px = sigma(j, "still_px", where);
+  m.min_distance_mm = sigma(j, "min_distance_mm", where);
+  m.min_distance_deg = sigma(j, "min_distance_deg", where);
+  m.state = text(j, "state", where);
+  m.message = text(j, "message", where);
+  return m;
+}
+
+void to_json(json& j, const Status& m) {
+  j = json{{"protocol", m.protocol},
+           {"rig", m.rig},
+           {"trigger_mode", m.trigger_mode},
+           {"session", m.session},
+           {"next_set_id", m.next_set_id},
+           {"sets", m.sets},
+           {"capturing", m.capturing},
+           {"rig_complete", m.rig_complete},
+           {"board", m.board},
+           {"cameras", m.cameras},
+           {"guidance", m.guidance},
+           {"auto_capture", m.auto_capture}};
+}
+
+Status read_status(const json& j, const std::string& where) {
+  require_object(j, where);
+  Status m;
+  m.protocol = count(j, "protocol", where);
+  m.rig = text(j, "rig", where);
+  m.trigger_mode = text(j, "trigger_mode", where);
+  m.session = text(j, "session", where);
+  m.next_set_id = count(j, "next_set_id", where);
+  m.sets = counter(j, "sets", where);
+  m.capturing = boolean(j, "capturing", where);
+  m.rig_complete = boolean(j, "rig_complete", where);
+  if (const json* b = find(j, "board"); b && !b->is_null()) m.board = read_board(*b, member(where, "board"));
+  required(j, "cameras", where);
+  for_each_element(j, "cameras", where, [&](const json& c, const std::string& w) {
+    m.cameras.push_back(read_camera_status(c, w));
+  });
+  if (const json* g = find(j, "guidance")) m.guidance = *g;
+  if (const json* a = find(j, "auto_capture"); a && !a->is_null()) {
+    m.auto_capture = read_auto_capture_state(*a, member(where, "auto_capture"));
+  }
+  return m;
+}
+
+// ---- other replies --------------------------------------------------------------------------
+
+void to_json(json& j, const CameraInfo& m) {
+  j = json{{"name", m.name},           {"side", m.side},
+           {"backend", m.backend},     {"device", m.device},
+           {"serial", m.serial},       {"width", m.width},
+           {"height", m.height},       {"pixel_format", m.pixel_format},
+           {"connected", m.connected}, {"master", m.master}};
+}
+
+CameraInfo read_camera_info(const json& j, const std::string& where) {
+  require_object(j, where);
+  CameraInfo m;
+  m.name = text(j, "name", where);
+  if (m.name.empty()) fail(member(where, "name"), "missing");
+  m.side = text(j, "side", where);
+  m.backend = text(j, "backend", where);
+  m.device = text(j, "device", where);
+  m.serial = text(j, "serial", where);
+  m.width = count(j, "width", where);
+  m.height = count(j, "height", where);
+  m.pixel_format = text(j, "pixel_format", where);
+  m.connected = boolean(j, "connected", where);
+  m.master = boolean(j, "master", where);
+  return m;
+}
+
+void to_json(json& j, const Cameras& m) { j = json{{"cameras", m.cameras}}; }
+
+Cameras read_cameras(const json& j, const std::string& where) {
+  require_object(j, where);
+  Cameras m;
+  required(j, "cameras", where);
+  for_each_element(j, "cameras", where,
+                   [&](const json& c, const std::string& w) { m.cameras.push_back(read_camera_info(c, w)); });
+  return m;
+}
+
+void to_json(json& j, const FrameQuality& m) {
+  j = json{{"found", m.found},
+           {"reason", m.reason},
+           {"corners", m.corners},
+           {"expected", m.expected},
+           {"sharpness_px", m.sharpness_px},
+           {"tilt_deg", m.tilt_deg}};
+}
+
+FrameQuality read_frame_quality(const json& j, const std::string& where) {
+  require_object(j, where);
+  FrameQuality m;
+  m.found = boolean(j, "found", where);
+  m.reason = text(j, "reason", where);
+  m.corners = counter(j, "corners", where);
+  m.expected = count(j, "expected", where);
+  m.sharpness_px = number(j, "sharpness_px", where);
+  m.tilt_deg = number(j, "tilt_deg", where);
+  return m;
+}
+
+void to_json(json& j, const SetFeatureResult& m) {
+  j = json{{"camera", m.camera}, {"feature", m.feature}, {"value", m.value}};
+}
+
+SetFeatureResult read_set_feature_result(const json& j, const std::string& where) {
+  require_object(j, where);
+  return {text(j, "camera", where), text(j, "feature", where), number(j, "value", where)};
+}
+
+void to_json(json& j, const DeleteSetResult& m) { j = json{{"set", m.set}, {"moved_to", m.moved_to}}; }
+
+DeleteSetResult read_delete_set_result(const json& j, const std::string& where) {
+  require_object(j, where);
+  return {count(j, "set", where), text(j, "moved_to", where)};
+}
+
+void to_json(json& j, const PreviewSubscription& m) {
+  j = json{{"cameras", m.cameras}, {"max_fps", m.max_fps}, {"max_width", m.max_width}};
+}
+
+PreviewSubscription read_preview_subscription(const json& j, const std::string& where) {
+  require_object(j, where);
+  PreviewSubscription m;
+  for_each_element(j, "cameras", where, [&](const json& c, const std::string& w) {
+    if (!c.is_string()) fail(w, std::string("expected a string, got ") + c.type_name());
+    m.cameras.push_back(c.get<std::string>());
+  });
+  m.max_fps = number(j, "max_fps", where);
+  m.max_width = count(j, "max_width", where);
+  return m;
+}
+
+// ---- events ---------------------------------------------------------------------------------
+
+void to_json(json& j, const SetsEvent& m) {
+  j = json{{"event", "sets"},    {"action", m.action},           {"set", m.set},  {"kind", m.kind},
+           {"camera", m.camera}, {"next_set_id", m.next_set_id}, {"sets", m.sets}};
+}
+
+SetsEvent read_sets_event(const json& j, const std::string& where) {
+  require_object(j, where);
+  SetsEvent m;
+  m.action = text(j, "action", where);
+  m.set = count(j, "set", where);
+  m.kind = read_kind(j, where);
+  m.camera = text(j, "camera", where);
+  m.next_set_id = count(j, "next_set_id", where);
+  m.sets = counter(j, "sets", where);
+  return m;
+}
+
+void to_json(json& j, const CameraEvent& m) {
+  j = json{{"event", "camera"}, {"camera", m.camera}, {"connected", m.connected}, {"reason", m.reason}};
+}
+
+CameraEvent read_camera_event(const json& j, const std::string& where) {
+  require_object(j, where);
+  return {text(j, "camera", where), boolean(j, "connected", where), text(j, "reason", where)};
+}
+
+void to_json(json& j, const AutoCaptureEvent& m) {
+  j = json{{"event", "auto_capture"},
+           {"set", m.set},
+           {"kind", m.kind},
+           {"camera", optional_text(m.camera)},
+           {"message", m.message}};
+}
+
+AutoCaptureEvent read_auto_capture_event(const json& j, const std::string& where) {
+  require_object(j, where);
+  AutoCaptureEvent m;
+  required(j, "set", where);
+  m.set = count(j, "set", where);
+  m.kind = read_kind(j, where);
+  m.camera = read_optional_text(j, "camera", where);
+  m.message = text(j, "message", where);
+  return m;
+}
+
+void to_json(json& j, const GuidanceEvent& m) { j = json{{"event", "guidance"}, {"guidance", m.guidance}}; }
+
+GuidanceEvent read_guidance_event(const json& j, const std::string& where) {
+  require_object(j, where);
+  return {required(j, "guidance", where)};
+}
+
+void to_json(json& j, const PreviewDetection& m) {
+  auto point = [](const std::optional<std::array<double, 2>>& p) { return p ? json(*p) : json(nullptr); };
+  j = json{{"found", m.found},      {"reason", m.reason},        {"seq", m.seq},
+           {"corners", m.corners},  {"origin", point(m.origin)}, {"x_end", point(m.x_end)},
+           {"expected", m.expected}};
+}
+
+PreviewDetection read_preview_detection(const json& j, const std::string& where) {
+  require_object(j, where);
+  PreviewDetection m;
+  m.found = boolean(j, "found", where);
+  m.reason = text(j, "reason", where);
+  m.seq = counter(j, "seq", where);
+  for_each_element(j, "corners", where, [&](const json& c, const std::string& w) {
+    if (!c.is_array() || c.size() != 2 || !c[0].is_number() || !c[1].is_number()) {
+      fail(w, "expected [x, y], got " + c.dump());
+    }
+    m.corners.push_back({c[0].get<double>(), c[1].get<double>()});
+  });
+  m.origin = read_point(j, "origin", where);
+  m.x_end = read_point(j, "x_end", where);
+  m.expected = count(j, "expected", where);
+  return m;
+}
+
+void to_json(json& j, const PreviewEvent& m) {
+  j = json{{"event", "preview"}, {"camera", m.camera},
+           {"seq", m.seq},       {"width", m.width},
+           {"height", m.height}, {"scale", m.scale},
+           {"format", m.format}, {"timestamp_ns", m.timestamp_ns},
+           {"data", m.data},     {"detection", m.detection ? json(*m.detection) : json(nullptr)}};
+}
+
+PreviewEvent read_preview_event(const json& j, const std::string& where) {
+  require_object(j, where);
+  PreviewEvent m;
+  m.camera = text(j, "camera", where);
+  if (m.camera.empty()) fail(member(where, "camera"), "missing");
+  required(j, "seq", where);
+  m.seq = counter(j, "seq", where);
+  required(j, "width", where);
+  m.width = count(j, "width", where);
+  required(j, "height", where);
+  m.height = count(j, "height", where);
+  m.scale = number(j, "scale", where, 1.0);
+  const std::string format = text(j, "format", where);
+  if (!format.empty()) m.format = format;
+  m.timestamp_ns = integer(j, "timestamp_ns", where);
+  required(j, "data", where);
+  m.data = text(j, "data", where);
+  if (const json* d = find(j, "detection"); d && !d->is_null()) {
+    m.detection = read_preview_detection(*d, member(where, "detection"));
+  }
+  return m;
+}
+
+// ---- from_json: the reader with the message's own name as its place ---------------------------
+
+void from_json(const json& j, Counters& m) { m = read_counters(j, "counters"); }
+void from_json(const json& j, CameraStatus& m) { m = read_camera_status(j, "camera"); }
+void from_json(const json& j, Board& m) { m = read_board(j, "board"); }
+void from_json(const json& j, AutoCaptureState& m) { m = read_auto_capture_state(j, "auto_capture"); }
+void from_json(const json& j, Status& m) { m = read_status(j, "status"); }
+void from_json(const json& j, CameraInfo& m) { m = read_camera_info(j, "camera"); }
+void from_json(const json& j, Cameras& m) { m = read_cameras(j, "cameras"); }
+void from_json(const json& j, FrameQuality& m) { m = read_frame_quality(j, "quality"); }
+void from_json(const json& j, SetFeatureResult& m) { m = read_set_feature_result(j, "set_feature reply"); }
+void from_json(const json& j, DeleteSetResult& m) { m = read_delete_set_result(j, "delete_set reply"); }
+void from_json(const json& j, PreviewSubscription& m) { m = read_preview_subscription(j, "preview reply"); }
+void from_json(const json& j, SetsEvent& m) { m = read_sets_event(j, "sets event"); }
+void from_json(const json& j, CameraEvent& m) { m = read_camera_event(j, "camera event"); }
+void from_json(const json& j, AutoCaptureEvent& m) { m = read_auto_capture_event(j, "auto_capture event"); }
+void from_json(const json& j, GuidanceEvent& m) { m = read_guidance_event(j, "guidance event"); }
+void from_json(const json& j, PreviewDetection& m) { m = read_preview_detection(j, "detection"); }
+void from_json(const json& j, PreviewEvent& m) { m = read_preview_event(j, "preview event"); }
+
+}  // namespace rigcal::protocol

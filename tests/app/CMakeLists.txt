@@ -26,3 +26,7 @@ rigcal_add_test(residuals_test
   SOURCES residuals_test.cc
   LIBS rigcal_app_core
   LABELS "app;unit")
+rigcal_add_test(daemon_state_test
+  SOURCES daemon_state_test.cc
+  LIBS rigcal_app_core nlohmann_json::nlohmann_json
+  LABELS "app;unit")

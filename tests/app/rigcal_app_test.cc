@@ -5,8 +5,8 @@
 // The Doctor tab shows the report of the control protocol's doctor request; the Guidance tab the
 // daemon's live uncertainty, and the suggested pose as an outline on the tiles.
 
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -16,19 +16,19 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "rigcal/app/control_client.h"
 #include "rigcal/app/daemon_state.h"
 #include "rigcal/app/guidance.h"
 #include "rigcal/calib/formats/session.h"
+#include "support/scratch_dir.h"
 
 extern char** environ;
 
@@ -175,9 +175,8 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
   ASSERT_TRUE(fs::exists(kDaemon)) << "the daemon " << kDaemon << " is not built: this test needs rigcal-acquire";
   ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
   ASSERT_TRUE(fs::exists(kSim)) << kSim << " is not built";
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_app_test_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const rigcal::test::ScratchDir scratch("app-test");
+  const fs::path dir = scratch.path();
 
   // The recording the fake cameras replay: global sets only, so that every camera's n-th frame
   // shows the same board pose.
@@ -258,7 +257,6 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
     EXPECT_GT(cv::countNonZero(green), 9 * 6 * 5) << "no green corner overlay";
     EXPECT_GT(cv::countNonZero(yellow), 20) << "no origin marker";
   }
-  fs::remove_all(dir);
 }
 
 // The Doctor tab: the GUI asks the daemon for rigcal-doctor's report (the control protocol's
@@ -266,8 +264,8 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
 TEST(RigcalApp, DoctorTabShowsTheDaemonsReport) {
   ASSERT_TRUE(fs::exists(kDaemon)) << kDaemon << " is not built";
   ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_app_doctor_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const rigcal::test::ScratchDir scratch("app-doctor");
+  const fs::path dir = scratch.path();
   fs::create_directories(dir / "frames");
   for (int k = 0; k < 2; ++k) {
     cv::Mat noise(512, 640, CV_8UC1);
@@ -316,7 +314,6 @@ TEST(RigcalApp, DoctorTabShowsTheDaemonsReport) {
   if (expected.errors > 0) {
     EXPECT_GT(cv::countNonZero(red), 30) << "no error line drawn";
   }
-  fs::remove_all(dir);
 }
 
 // The Guidance tab end to end: the daemon solves the live estimate after every captured set and
@@ -327,9 +324,8 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   ASSERT_TRUE(fs::exists(kDaemon)) << kDaemon << " is not built";
   ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
   ASSERT_TRUE(fs::exists(kSim)) << kSim << " is not built";
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_app_guidance_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const rigcal::test::ScratchDir scratch("app-guidance");
+  const fs::path dir = scratch.path();
   constexpr int kSets = 5;
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
@@ -455,7 +451,6 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
     ASSERT_GT(sampled, 20) << "the outline lies outside the image";
     EXPECT_GE(hit, sampled * 9 / 10) << hit << " of " << sampled << " points of the outline drawn";
   }
-  fs::remove_all(dir);
 }
 
 // Auto-capture through the GUI: the box ticked, the daemon takes the board held still (a
@@ -465,9 +460,8 @@ TEST(RigcalApp, AnnouncesTheAutoCaptureItTurnedOn) {
   ASSERT_TRUE(fs::exists(kDaemon)) << kDaemon << " is not built";
   ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
   ASSERT_TRUE(fs::exists(kSim)) << kSim << " is not built";
-  const fs::path dir = fs::temp_directory_path() / ("rigcal_app_auto_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const rigcal::test::ScratchDir scratch("app-auto");
+  const fs::path dir = scratch.path();
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
     Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(), "--sets",
@@ -516,5 +510,4 @@ TEST(RigcalApp, AnnouncesTheAutoCaptureItTurnedOn) {
   cv::Mat green;
   cv::inRange(bar, cv::Scalar(90, 240, 90), cv::Scalar(115, 255, 115), green);
   EXPECT_GT(cv::countNonZero(green), 50) << "no announcement in the status bar";
-  fs::remove_all(dir);
 }

@@ -14,10 +14,11 @@
 #include <fstream>
 #include <thread>
 
-#include "rigcal/calib/pipeline/calibration_comparison.h"
 #include "rigcal/calib/formats/calibration_file.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/formats/session.h"
+#include "rigcal/calib/pipeline/calibration_comparison.h"
+#include "support/scratch_dir.h"
 
 extern char** environ;
 
@@ -46,9 +47,8 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log) {
 }
 
 TEST(FakeRigReplay, FarSideCamerasAsAccurateAsNearSideOnes) {
-  const fs::path work = fs::temp_directory_path() / ("rigcal_replay_" + std::to_string(::getpid()));
-  fs::remove_all(work);
-  fs::create_directories(work);
+  const rigcal::test::ScratchDir scratch("replay");
+  const fs::path work = scratch.path();
   const std::string sim = RIGCAL_SIM_EXE, acquire = RIGCAL_ACQUIRE_EXE, ctl = RIGCAL_CTL_EXE, rigcal_run = RIGCAL_RUN_EXE;
   const std::string rig = std::string(RIGCAL_SOURCE_DIR) + "/config/paper-rig.yaml";
   const fs::path recorded = work / "recorded", captured = work / "captured", replay_rig = work / "replay-rig.yaml";
@@ -98,7 +98,6 @@ TEST(FakeRigReplay, FarSideCamerasAsAccurateAsNearSideOnes) {
   EXPECT_LE(std::abs(cmp.index_error), 3 * cmp.index_sigma)
       << "n = " << result.refractive_index.value << " +- " << result.refractive_index.sigma;
   EXPECT_TRUE(fs::exists(work / "calibration" / "report" / "index.html"));
-  fs::remove_all(work);
 }
 
 }  // namespace

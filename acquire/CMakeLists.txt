@@ -39,16 +39,20 @@ rigcal_declare_component(rigcal_acquire_doctor)
 
 # The control protocol and its socket server (no camera code: unit-testable alone).
 add_library(rigcal_acquire_control STATIC
+  src/base64.cc
+  src/protocol_fields.cc
+  src/protocol_messages.cc
   src/control_protocol.cc
   src/control_server.cc)
 target_include_directories(rigcal_acquire_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json)
+target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json PRIVATE rigcal_calib_formats)
 rigcal_target_defaults(rigcal_acquire_control)
 rigcal_declare_component(rigcal_acquire_control)
 
 # The daemon's core: cameras + session + control server + preview/detection pump.
 # The live guidance (the live estimate after every set) and auto-capture ride along.
-add_library(rigcal_acquire_daemon STATIC src/acquisition_daemon.cc src/daemon_doctor.cc src/set_index.cc
+add_library(rigcal_acquire_daemon STATIC src/acquisition_daemon.cc src/daemon_requests.cc src/daemon_capture.cc src/daemon_previews.cc
+  src/daemon_auto_capture.cc src/daemon_set_index.cc src/daemon_signals.cc src/daemon_doctor.cc src/set_index.cc
   src/auto_capture.cc src/live_guidance.cc)
 target_link_libraries(rigcal_acquire_daemon
   PUBLIC rigcal_acquire rigcal_acquire_control rigcal_calib_detect rigcal_calib_guidance rigcal_calib_formats opencv_core

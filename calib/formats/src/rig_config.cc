@@ -11,6 +11,7 @@
 #include "rig_config_yaml.h"
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal {
 
@@ -22,12 +23,12 @@ using yaml_io::Value;
 template <typename E>
 E parse_enum(const Value& v, std::initializer_list<std::pair<const char*, E>> options) {
   const std::string s = v.string();
-  std::string list;
+  std::vector<std::string> names;
   for (const auto& [name, value] : options) {
     if (s == name) return value;
-    list += std::string(list.empty() ? "" : "|") + name;
+    names.emplace_back(name);
   }
-  v.fail("must be one of " + list);
+  v.fail("must be one of " + join(names, "|"));
 }
 
 bool is_valid_name(const std::string& s) {
@@ -282,9 +283,9 @@ RigConfig rig_config_from_value(const Value& doc) {
       name->fail("must be unique in the rig (first used on line " + std::to_string(it->second) + ")");
   }
   if (rig.master_index() < 0) {
-    std::string list;
-    for (const CameraConfig& c : rig.cameras) list += (list.empty() ? "" : ", ") + c.name;
-    master.fail("must be one of the cameras (" + list + ")");
+    std::vector<std::string> names;
+    for (const CameraConfig& c : rig.cameras) names.push_back(c.name);
+    master.fail("must be one of the cameras (" + join(names) + ")");
   }
 
   rig.board = parse_board(top.required("board"));
@@ -300,80 +301,87 @@ RigConfig rig_config_from_value(const Value& doc) {
   return rig;
 }
 
-void emit_rig_config(YAML::Emitter& out, const RigConfig& rig) {
-  using namespace yaml_io;
-  out << YAML::BeginMap;
-  emit_key(out, "rig");
+namespace {
+
+// The writers, one per section as the readers above: each writes its section's mapping, so that
+// the file read back is the RigConfig written.
+using yaml_io::emit_double;
+using yaml_io::emit_key;
+using yaml_io::emit_string;
+
+void emit_rig_section(YAML::Emitter& out, const RigConfig& rig) {
   out << YAML::BeginMap;
   emit_key(out, "name");
   emit_string(out, rig.name);
   emit_key(out, "master");
   emit_string(out, rig.master);
   out << YAML::EndMap;
+}
 
-  emit_key(out, "cameras");
-  out << YAML::BeginSeq;
-  for (const CameraConfig& c : rig.cameras) {
-    out << YAML::BeginMap;
-    emit_key(out, "name");
-    emit_string(out, c.name);
-    emit_key(out, "device");
-    emit_string(out, c.device);
-    emit_key(out, "backend");
-    out << to_string(c.backend);
-    emit_key(out, "side");
-    out << to_string(c.side);
-    emit_key(out, "image_size");
-    out << YAML::Flow << YAML::BeginSeq << c.width << c.height << YAML::EndSeq;
-    emit_key(out, "pixel_format");
-    emit_string(out, c.pixel_format);
-    emit_key(out, "exposure_us");
-    emit_double(out, c.exposure_us);
-    emit_key(out, "gain_db");
-    emit_double(out, c.gain_db);
-    emit_key(out, "packet_size");
-    out << c.packet_size;
-    emit_key(out, "packet_delay_ns");
-    out << c.packet_delay_ns;
-    if (c.backend == Backend::kFake) {
-      emit_key(out, "fake");
-      out << YAML::BeginMap;
-      emit_key(out, "latency_ms");
-      emit_double(out, c.fake.latency_ms);
-      emit_key(out, "jitter_ms");
-      emit_double(out, c.fake.jitter_ms);
-      emit_key(out, "drop_probability");
-      emit_double(out, c.fake.drop_probability);
-      emit_key(out, "disconnect_after");
-      out << c.fake.disconnect_after;
-      emit_key(out, "seed");
-      out << c.fake.seed;
-      out << YAML::EndMap;
-    }
-    out << YAML::EndMap;
+void emit_fake(YAML::Emitter& out, const FakeCameraOptions& fake) {
+  out << YAML::BeginMap;
+  emit_key(out, "latency_ms");
+  emit_double(out, fake.latency_ms);
+  emit_key(out, "jitter_ms");
+  emit_double(out, fake.jitter_ms);
+  emit_key(out, "drop_probability");
+  emit_double(out, fake.drop_probability);
+  emit_key(out, "disconnect_after");
+  out << fake.disconnect_after;
+  emit_key(out, "seed");
+  out << fake.seed;
+  out << YAML::EndMap;
+}
+
+void emit_camera(YAML::Emitter& out, const CameraConfig& c) {
+  out << YAML::BeginMap;
+  emit_key(out, "name");
+  emit_string(out, c.name);
+  emit_key(out, "device");
+  emit_string(out, c.device);
+  emit_key(out, "backend");
+  out << to_string(c.backend);
+  emit_key(out, "side");
+  out << to_string(c.side);
+  emit_key(out, "image_size");
+  out << YAML::Flow << YAML::BeginSeq << c.width << c.height << YAML::EndSeq;
+  emit_key(out, "pixel_format");
+  emit_string(out, c.pixel_format);
+  emit_key(out, "exposure_us");
+  emit_double(out, c.exposure_us);
+  emit_key(out, "gain_db");
+  emit_double(out, c.gain_db);
+  emit_key(out, "packet_size");
+  out << c.packet_size;
+  emit_key(out, "packet_delay_ns");
+  out << c.packet_delay_ns;
+  if (c.backend == Backend::kFake) {
+    emit_key(out, "fake");
+    emit_fake(out, c.fake);
   }
-  out << YAML::EndSeq;
+  out << YAML::EndMap;
+}
 
-  emit_key(out, "board");
+void emit_board(YAML::Emitter& out, const BoardConfig& board) {
   out << YAML::BeginMap;
   emit_key(out, "inner_corners");
-  out << YAML::Flow << YAML::BeginSeq << rig.board.cols << rig.board.rows << YAML::EndSeq;
+  out << YAML::Flow << YAML::BeginSeq << board.cols << board.rows << YAML::EndSeq;
   emit_key(out, "square_mm");
-  emit_double(out, rig.board.square_mm);
+  emit_double(out, board.square_mm);
   emit_key(out, "glass");
   out << YAML::BeginMap;
   emit_key(out, "thickness_mm");
-  emit_double(out, rig.board.glass.thickness_mm);
+  emit_double(out, board.glass.thickness_mm);
   emit_key(out, "refractive_index");
-  emit_double(out, rig.board.glass.refractive_index);
+  emit_double(out, board.glass.refractive_index);
   emit_key(out, "estimate_index");
-  out << rig.board.glass.estimate_index;
+  out << board.glass.estimate_index;
   emit_key(out, "estimate_thickness");
-  out << rig.board.glass.estimate_thickness;
+  out << board.glass.estimate_thickness;
   out << YAML::EndMap << YAML::EndMap;
+}
 
-  const TriggerConfig& t = rig.trigger;
-  emit_key(out, "trigger");
+void emit_trigger(YAML::Emitter& out, const TriggerConfig& t) {
   out << YAML::BeginMap;
   emit_key(out, "mode");
   out << to_string(t.mode);
@@ -390,47 +398,50 @@ void emit_rig_config(YAML::Emitter& out, const RigConfig& rig) {
   emit_key(out, "action_group_mask");
   out << hex32(t.action_group_mask);
   out << YAML::EndMap;
+}
 
-  emit_key(out, "storage");
+void emit_storage(YAML::Emitter& out, const StorageConfig& storage) {
   out << YAML::BeginMap;
   emit_key(out, "root");
-  emit_string(out, rig.storage.root);
+  emit_string(out, storage.root);
   emit_key(out, "format");
-  emit_string(out, rig.storage.format);
+  emit_string(out, storage.format);
   emit_key(out, "png_compression");
-  out << rig.storage.png_compression;
+  out << storage.png_compression;
   out << YAML::EndMap;
+}
 
-  emit_key(out, "daemon");
+void emit_daemon(YAML::Emitter& out, const DaemonConfig& daemon) {
   out << YAML::BeginMap;
   emit_key(out, "socket");
-  emit_string(out, rig.daemon.socket);
+  emit_string(out, daemon.socket);
   out << YAML::EndMap;
+}
 
-  emit_key(out, "quality");
+void emit_quality(YAML::Emitter& out, const QualityConfig& quality) {
   out << YAML::BeginMap;
   emit_key(out, "max_rms_px");
-  emit_double(out, rig.quality.max_rms_px);
+  emit_double(out, quality.max_rms_px);
   emit_key(out, "min_global_sets");
-  out << rig.quality.min_global_sets;
+  out << quality.min_global_sets;
   emit_key(out, "min_intrinsic_sets");
-  out << rig.quality.min_intrinsic_sets;
+  out << quality.min_intrinsic_sets;
   // Targets are written only when set, so a rig file without them reads back without them.
   const std::pair<const char*, double> targets[] = {
-      {"target_sigma_mm", rig.quality.target_sigma_mm},
-      {"target_sigma_deg", rig.quality.target_sigma_deg},
-      {"target_sigma_index", rig.quality.target_sigma_index},
-      {"target_sigma_focal_px", rig.quality.target_sigma_focal_px},
-      {"target_sigma_principal_px", rig.quality.target_sigma_principal_px}};
+      {"target_sigma_mm", quality.target_sigma_mm},
+      {"target_sigma_deg", quality.target_sigma_deg},
+      {"target_sigma_index", quality.target_sigma_index},
+      {"target_sigma_focal_px", quality.target_sigma_focal_px},
+      {"target_sigma_principal_px", quality.target_sigma_principal_px}};
   for (const auto& [key, value] : targets) {
     if (value <= 0) continue;
     emit_key(out, key);
     emit_double(out, value);
   }
   out << YAML::EndMap;
+}
 
-  const AutoCaptureConfig& a = rig.auto_capture;
-  emit_key(out, "auto_capture");
+void emit_auto_capture(YAML::Emitter& out, const AutoCaptureConfig& a) {
   out << YAML::BeginMap;
   emit_key(out, "enabled");
   out << a.enabled;
@@ -443,9 +454,9 @@ void emit_rig_config(YAML::Emitter& out, const RigConfig& rig) {
   emit_key(out, "min_distance_deg");
   emit_double(out, a.min_distance_deg);
   out << YAML::EndMap;
+}
 
-  const CalibrationConfig& c = rig.calibration;
-  emit_key(out, "calibration");
+void emit_calibration(YAML::Emitter& out, const CalibrationConfig& c) {
   out << YAML::BeginMap;
   emit_key(out, "method");
   emit_string(out, to_string(c.method));
@@ -464,6 +475,32 @@ void emit_rig_config(YAML::Emitter& out, const RigConfig& rig) {
   emit_key(out, "outlier_sigmas");
   emit_double(out, c.outlier_sigmas);
   out << YAML::EndMap;
+}
+
+}  // namespace
+
+void emit_rig_config(YAML::Emitter& out, const RigConfig& rig) {
+  out << YAML::BeginMap;
+  emit_key(out, "rig");
+  emit_rig_section(out, rig);
+  emit_key(out, "cameras");
+  out << YAML::BeginSeq;
+  for (const CameraConfig& c : rig.cameras) emit_camera(out, c);
+  out << YAML::EndSeq;
+  emit_key(out, "board");
+  emit_board(out, rig.board);
+  emit_key(out, "trigger");
+  emit_trigger(out, rig.trigger);
+  emit_key(out, "storage");
+  emit_storage(out, rig.storage);
+  emit_key(out, "daemon");
+  emit_daemon(out, rig.daemon);
+  emit_key(out, "quality");
+  emit_quality(out, rig.quality);
+  emit_key(out, "auto_capture");
+  emit_auto_capture(out, rig.auto_capture);
+  emit_key(out, "calibration");
+  emit_calibration(out, rig.calibration);
   out << YAML::EndMap;
 }
 

@@ -10,5 +10,5 @@ rigcal_calib_component(formats
     src/session_writer.cc
     src/sha256.cc
     src/yaml_io.cc
-  PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgcodecs
-  PRIVATE_DEPS yaml-cpp OpenSSL::Crypto rigcal_version)
+  PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgcodecs yaml-cpp
+  PRIVATE_DEPS OpenSSL::Crypto rigcal_version)

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal::yaml_io {
 
@@ -255,10 +256,9 @@ Map::Map(const Value& self, std::initializer_list<const char*> allowed) : self_(
     const std::string& k = it->first.Scalar();
     const std::string key = child_key(self_.key_, k);
     if (!known.count(k)) {
-      std::string list;
-      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      throw FormatError(self_.file_, line, key,
-                        key + " is not a known key (" + display_key(self_.key_) + " takes " + list + ")");
+      throw FormatError(
+          self_.file_, line, key,
+          key + " is not a known key (" + display_key(self_.key_) + " takes " + join(allowed) + ")");
     }
     const auto [previous, inserted] = seen.emplace(k, line);
     if (!inserted) {

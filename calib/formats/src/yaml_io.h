@@ -1,6 +1,6 @@
 #pragma once
-// Strict YAML reading and exact YAML writing shared by the rigcal file formats (private to the
-// formats component). Every reading error is one FormatError
+// Strict YAML reading shared by the rigcal file formats (private to the formats component; the
+// writing half is public, yaml_writer.h). Every reading error is one FormatError
 //   "<file>:<line>: <dotted.key> <what was expected>, got <value>"
 // with the 1-based line of yaml-cpp's Mark.
 
@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "rigcal/calib/formats/yaml_writer.h"
 
 namespace rigcal::yaml_io {
 
@@ -78,14 +80,5 @@ Value parse_document(const std::string& text, const std::string& file);
 
 // Key of a list item: "cameras" , 2 -> "cameras[2]".
 std::string item_key(const std::string& list_key, std::size_t index);
-
-// Writing.
-std::string format_double(double v);  // shortest text that reads back bit-exact; .nan/.inf/-.inf
-void emit_double(YAML::Emitter& out, double v);
-void emit_doubles_flow(YAML::Emitter& out, const double* v, std::size_t n);
-// Quoted when a YAML reader would otherwise see a number, a boolean or null.
-void emit_string(YAML::Emitter& out, const std::string& s);
-void emit_key(YAML::Emitter& out, const char* key);
-std::string finish(const YAML::Emitter& out);  // the text, ending in a newline
 
 }  // namespace rigcal::yaml_io

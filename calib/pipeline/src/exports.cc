@@ -1,26 +1,22 @@
 #include "rigcal/calib/pipeline/exports.h"
 
+#include <Eigen/Core>
 #include <filesystem>
-#include <iomanip>
-#include <opencv2/core/eigen.hpp>
 #include <sstream>
 
 #include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/formats/yaml_writer.h"
 #include "rigcal/calib/geometry/pose.h"
 
 namespace rigcal {
 
 namespace {
 
-cv::Mat to_cv(const Eigen::MatrixXd& m) {
-  cv::Mat out;
-  cv::eigen2cv(m, out);
-  return out;
-}
-
-cv::Mat dist_row(const CameraCalibration& c) {
-  return (cv::Mat_<double>(1, 5) << c.dist[0], c.dist[1], c.dist[2], c.dist[3], c.dist[4]);
-}
+using yaml_io::emit_double;
+using yaml_io::emit_doubles_flow;
+using yaml_io::emit_key;
+using yaml_io::emit_string;
+using yaml_io::format_double;
 
 // Pose taking camera a's coordinates into camera b's: X_b = R X_a + t.
 Pose relative_pose(const CameraCalibration& a, const CameraCalibration& b) {
@@ -29,79 +25,134 @@ Pose relative_pose(const CameraCalibration& a, const CameraCalibration& b) {
   return from_master_b * from_master_a.inverse();
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << std::setprecision(17) << v;
-  return s.str();
+// OpenCV's FileStorage recognises YAML by its own directive line, and reads a matrix as a mapping
+// tagged !!opencv-matrix: rows, cols, the element type (d: double) and the elements row by row.
+std::string opencv_document(const YAML::Emitter& out) { return "%YAML:1.0\n---\n" + yaml_io::finish(out); }
+
+void emit_opencv_matrix(YAML::Emitter& out, const char* key, const Eigen::MatrixXd& m) {
+  emit_key(out, key);
+  out << YAML::SecondaryTag("opencv-matrix") << YAML::BeginMap;
+  emit_key(out, "rows");
+  out << m.rows();
+  emit_key(out, "cols");
+  out << m.cols();
+  emit_key(out, "dt");
+  out << "d";
+  emit_key(out, "data");
+  out << YAML::Flow << YAML::BeginSeq;
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < m.cols(); ++c) emit_double(out, m(r, c));
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+}
+
+void emit_opencv_distortion(YAML::Emitter& out, const char* key, const CameraCalibration& c) {
+  emit_opencv_matrix(out, key, Eigen::Map<const Eigen::Matrix<double, 1, 5>>(c.dist.data()));
+}
+
+// One camera of the Kalibr chain; `previous` is the camera before it, whose frame T_cn_cnm1 maps
+// from (nullptr for the first).
+void emit_kalibr_camera(YAML::Emitter& out, std::size_t n, const CameraCalibration& c,
+                        const CameraCalibration* previous) {
+  emit_key(out, ("cam" + std::to_string(n)).c_str());
+  out << YAML::BeginMap;
+  emit_key(out, "camera_model");
+  out << "pinhole";
+  const double intrinsics[] = {c.K(0, 0), c.K(1, 1), c.K(0, 2), c.K(1, 2)};
+  emit_key(out, "intrinsics");
+  emit_doubles_flow(out, intrinsics, 4);
+  emit_key(out, "distortion_model");
+  out << "radtan";
+  emit_key(out, "distortion_coeffs");
+  emit_doubles_flow(out, c.dist.data(), 4);
+  emit_key(out, "resolution");
+  out << YAML::Flow << YAML::BeginSeq << c.width << c.height << YAML::EndSeq;
+  emit_key(out, "rostopic");
+  emit_string(out, "/" + c.name + "/image_raw");
+  if (previous) {
+    const Pose rel = relative_pose(*previous, c);
+    emit_key(out, "cam_overlaps");
+    out << YAML::Flow << YAML::BeginSeq << n - 1 << YAML::EndSeq;
+    emit_key(out, "T_cn_cnm1");
+    out << YAML::BeginSeq;
+    for (int r = 0; r < 3; ++r) {
+      const double row[] = {rel.R(r, 0), rel.R(r, 1), rel.R(r, 2), rel.t(r) / 1000.0};
+      emit_doubles_flow(out, row, 4);
+    }
+    const double last[] = {0.0, 0.0, 0.0, 1.0};
+    emit_doubles_flow(out, last, 4);
+    out << YAML::EndSeq;
+  }
+  out << YAML::EndMap;
 }
 
 }  // namespace
 
 std::string opencv_camera_yaml(const CameraCalibration& camera, const std::string& master) {
-  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  fs.writeComment("rigcal camera " + camera.name + " (" + to_string(camera.side) +
-                  "); R, T map coordinates of the master camera " + master + " into this camera's, mm");
-  fs << "camera_name" << camera.name;
-  fs << "image_width" << camera.width << "image_height" << camera.height;
-  fs << "camera_matrix" << to_cv(camera.K);
-  fs << "distortion_coefficients" << dist_row(camera);
-  fs << "R" << to_cv(camera.R) << "T" << to_cv(camera.t_mm);
-  return fs.releaseAndGetString();
+  YAML::Emitter out;
+  out << YAML::Comment("rigcal camera " + camera.name + " (" + to_string(camera.side) +
+                       "); R, T map coordinates of the master camera " + master + " into this camera's, mm");
+  out << YAML::BeginMap;
+  emit_key(out, "camera_name");
+  emit_string(out, camera.name);
+  emit_key(out, "image_width");
+  out << camera.width;
+  emit_key(out, "image_height");
+  out << camera.height;
+  emit_opencv_matrix(out, "camera_matrix", camera.K);
+  emit_opencv_distortion(out, "distortion_coefficients", camera);
+  emit_opencv_matrix(out, "R", camera.R);
+  emit_opencv_matrix(out, "T", camera.t_mm);
+  out << YAML::EndMap;
+  return opencv_document(out);
 }
 
 std::string opencv_stereo_yaml(const CameraCalibration& a, const CameraCalibration& b) {
   const Pose ab = relative_pose(a, b);
-  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  fs.writeComment("rigcal stereo pair " + a.name + " (1) -> " + b.name + " (2): X2 = R X1 + T, mm");
-  fs << "image_size" << cv::Size(a.width, a.height);
-  fs << "M1" << to_cv(a.K) << "D1" << dist_row(a);
-  fs << "M2" << to_cv(b.K) << "D2" << dist_row(b);
-  fs << "R" << to_cv(ab.R) << "T" << to_cv(ab.t);
-  return fs.releaseAndGetString();
+  YAML::Emitter out;
+  out << YAML::Comment("rigcal stereo pair " + a.name + " (1) -> " + b.name + " (2): X2 = R X1 + T, mm");
+  out << YAML::BeginMap;
+  emit_key(out, "image_size");
+  out << YAML::Flow << YAML::BeginSeq << a.width << a.height << YAML::EndSeq;
+  emit_opencv_matrix(out, "M1", a.K);
+  emit_opencv_distortion(out, "D1", a);
+  emit_opencv_matrix(out, "M2", b.K);
+  emit_opencv_distortion(out, "D2", b);
+  emit_opencv_matrix(out, "R", ab.R);
+  emit_opencv_matrix(out, "T", ab.t);
+  out << YAML::EndMap;
+  return opencv_document(out);
 }
 
 std::string kalibr_camchain_yaml(const CalibrationResult& result, std::vector<std::string>* dropped) {
-  std::ostringstream out;
-  out << "# Kalibr camchain written by rigcal " << result.inputs.rigcal_version
-      << "; T_cn_cnm1 in metres. The glass model is not representable here.\n";
-  for (size_t n = 0; n < result.cameras.size(); ++n) {
-    const CameraCalibration& c = result.cameras[n];
-    if (c.dist[4] != 0) {
-      const std::string why = "kalibr " + c.name + ": radtan has no k3, dropped k3=" + num(c.dist[4]);
-      if (dropped) dropped->push_back(why);
-      out << "# " << why << "\n";
-    }
+  // What the chain cannot carry, in camera order, as comments at the top (the emitter would put a
+  // comment between two cameras at the end of the line before it).
+  std::vector<std::string> why;
+  for (const CameraCalibration& c : result.cameras) {
+    if (c.dist[4] != 0)
+      why.push_back("kalibr " + c.name + ": radtan has no k3, dropped k3=" + format_double(c.dist[4]));
     if (c.K(0, 1) != 0) {
-      const std::string why = "kalibr " + c.name + ": pinhole has no skew, dropped skew=" + num(c.K(0, 1));
-      if (dropped) dropped->push_back(why);
-      out << "# " << why << "\n";
-    }
-    out << "cam" << n << ":\n";
-    out << "  camera_model: pinhole\n";
-    out << "  intrinsics: [" << num(c.K(0, 0)) << ", " << num(c.K(1, 1)) << ", " << num(c.K(0, 2)) << ", "
-        << num(c.K(1, 2)) << "]\n";
-    out << "  distortion_model: radtan\n";
-    out << "  distortion_coeffs: [" << num(c.dist[0]) << ", " << num(c.dist[1]) << ", " << num(c.dist[2])
-        << ", " << num(c.dist[3]) << "]\n";
-    out << "  resolution: [" << c.width << ", " << c.height << "]\n";
-    out << "  rostopic: /" << c.name << "/image_raw\n";
-    if (n > 0) {
-      const Pose rel = relative_pose(result.cameras[n - 1], c);
-      out << "  cam_overlaps: [" << n - 1 << "]\n";
-      out << "  T_cn_cnm1:\n";
-      for (int r = 0; r < 3; ++r) {
-        out << "  - [" << num(rel.R(r, 0)) << ", " << num(rel.R(r, 1)) << ", " << num(rel.R(r, 2)) << ", "
-            << num(rel.t(r) / 1000.0) << "]\n";
-      }
-      out << "  - [0.0, 0.0, 0.0, 1.0]\n";
+      why.push_back("kalibr " + c.name + ": pinhole has no skew, dropped skew=" + format_double(c.K(0, 1)));
     }
   }
-  return out.str();
+  if (dropped) dropped->insert(dropped->end(), why.begin(), why.end());
+  YAML::Emitter out;
+  out << YAML::Comment("Kalibr camchain written by rigcal " + result.inputs.rigcal_version +
+                       "; T_cn_cnm1 in metres. The glass model is not representable here.");
+  for (const std::string& w : why) out << YAML::Comment(w);
+  out << YAML::BeginMap;
+  for (std::size_t n = 0; n < result.cameras.size(); ++n) {
+    emit_kalibr_camera(out, n, result.cameras[n], n > 0 ? &result.cameras[n - 1] : nullptr);
+  }
+  out << YAML::EndMap;
+  return yaml_io::finish(out);
 }
 
 std::string mrcal_cameramodel(const CameraCalibration& camera, std::string* why_not) {
   if (camera.K(0, 1) != 0) {
-    if (why_not) *why_not = "mrcal " + camera.name + ": lens models have no skew (skew=" + num(camera.K(0, 1)) + ")";
+    if (why_not)
+      *why_not =
+          "mrcal " + camera.name + ": lens models have no skew (skew=" + format_double(camera.K(0, 1)) + ")";
     return {};
   }
   const Eigen::Vector3d r = rotation_to_angle_axis(camera.R);
@@ -112,13 +163,14 @@ std::string mrcal_cameramodel(const CameraCalibration& camera, std::string* why_
   out << "{\n";
   out << "    'lensmodel':  'LENSMODEL_OPENCV5',\n\n";
   out << "    # intrinsics are fx,fy,cx,cy,k1,k2,p1,p2,k3\n";
-  out << "    'intrinsics': [ " << num(camera.K(0, 0)) << ", " << num(camera.K(1, 1)) << ", " << num(camera.K(0, 2))
-      << ", " << num(camera.K(1, 2));
-  for (double d : camera.dist) out << ", " << num(d);
+  out << "    'intrinsics': [ " << format_double(camera.K(0, 0)) << ", " << format_double(camera.K(1, 1))
+      << ", " << format_double(camera.K(0, 2)) << ", " << format_double(camera.K(1, 2));
+  for (double d : camera.dist) out << ", " << format_double(d);
   out << ",],\n\n";
   out << "    # extrinsics are rt_fromref (angle-axis, then translation in metres)\n";
-  out << "    'extrinsics': [ " << num(r(0)) << ", " << num(r(1)) << ", " << num(r(2)) << ", " << num(t(0)) << ", "
-      << num(t(1)) << ", " << num(t(2)) << ",],\n\n";
+  out << "    'extrinsics': [ " << format_double(r(0)) << ", " << format_double(r(1)) << ", "
+      << format_double(r(2)) << ", " << format_double(t(0)) << ", " << format_double(t(1)) << ", "
+      << format_double(t(2)) << ",],\n\n";
   out << "    'imagersize': [ " << camera.width << ", " << camera.height << ",],\n";
   out << "}\n";
   return out.str();

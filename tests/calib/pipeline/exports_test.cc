@@ -1,19 +1,20 @@
 #include "rigcal/calib/pipeline/exports.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <sstream>
-#include <unistd.h>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
-#include <yaml-cpp/yaml.h>
+#include <sstream>
 
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/pose.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -114,6 +115,50 @@ TEST(Exports, KalibrReportsWhatRadtanCannotCarry) {
   EXPECT_NE(dropped[1].find("skew"), std::string::npos);
 }
 
+// The files on disk read back with the other tools' own readers, every number exact: OpenCV's
+// FileStorage (which knows the format by the file's first line) and a YAML reader for Kalibr's.
+TEST(Exports, WrittenFilesReadBackExactlyWithTheirReaders) {
+  const CalibrationResult rig = make_rig();
+  const test::ScratchDir scratch("exports");
+  std::vector<std::string> warnings;
+  write_exports(rig, scratch.str(), &warnings);
+  for (const CameraCalibration& c : rig.cameras) {
+    cv::FileStorage fs((scratch.path() / "opencv" / (c.name + ".yaml")).string(), cv::FileStorage::READ);
+    ASSERT_TRUE(fs.isOpened()) << c.name;
+    EXPECT_EQ(static_cast<std::string>(fs["camera_name"]), c.name);
+    EXPECT_EQ(static_cast<int>(fs["image_width"]), c.width);
+    EXPECT_EQ(read_matrix(fs, "camera_matrix"), Eigen::MatrixXd(c.K)) << c.name;
+    const Eigen::MatrixXd D = read_matrix(fs, "distortion_coefficients");
+    ASSERT_EQ(D.rows(), 1);
+    ASSERT_EQ(D.cols(), 5);
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(D(0, k), c.dist[static_cast<std::size_t>(k)]) << c.name << " " << k;
+    EXPECT_EQ(read_matrix(fs, "R"), Eigen::MatrixXd(c.R)) << c.name;
+    EXPECT_EQ(read_matrix(fs, "T"), Eigen::MatrixXd(c.t_mm)) << c.name;
+  }
+  cv::FileStorage pair((scratch.path() / "opencv" / "stereo_cam2_cam3.yaml").string(), cv::FileStorage::READ);
+  ASSERT_TRUE(pair.isOpened());
+  cv::Size size;
+  pair["image_size"] >> size;
+  EXPECT_EQ(size, cv::Size(rig.cameras[1].width, rig.cameras[1].height));
+  EXPECT_EQ(read_matrix(pair, "M2"), Eigen::MatrixXd(rig.cameras[2].K));
+
+  const YAML::Node chain = YAML::LoadFile((scratch.path() / "kalibr" / "camchain.yaml").string());
+  for (std::size_t n = 0; n < rig.cameras.size(); ++n) {
+    const CameraCalibration& c = rig.cameras[n];
+    const YAML::Node cam = chain["cam" + std::to_string(n)];
+    ASSERT_TRUE(cam.IsMap()) << n;
+    const double intrinsics[] = {c.K(0, 0), c.K(1, 1), c.K(0, 2), c.K(1, 2)};
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(cam["intrinsics"][k].as<double>(), intrinsics[k]) << n << " " << k;
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_EQ(cam["distortion_coeffs"][k].as<double>(), c.dist[static_cast<std::size_t>(k)])
+          << n << " " << k;
+    }
+    EXPECT_EQ(cam["resolution"][0].as<int>(), c.width);
+    EXPECT_EQ(cam["resolution"][1].as<int>(), c.height);
+    EXPECT_EQ(cam["rostopic"].as<std::string>(), "/" + c.name + "/image_raw");
+  }
+}
+
 TEST(Exports, MrcalRefusesSkew) {
   CameraCalibration c = make_rig().cameras[0];
   c.K(0, 1) = 0.3;
@@ -132,8 +177,8 @@ TEST(Exports, MrcalProjectsLikeOurModel) {
   std::string why;
   const std::string model = mrcal_cameramodel(cam, &why);
   ASSERT_FALSE(model.empty()) << why;
-  const auto dir = std::filesystem::temp_directory_path() / ("rigcal_mrcal_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  const test::ScratchDir scratch("mrcal-export");
+  const std::filesystem::path dir = scratch.path();
   const auto model_path = dir / "cam.cameramodel";
   std::ofstream(model_path) << model;
   // A point in master coordinates (metres for mrcal), transformed by mrcal's extrinsics.
@@ -159,7 +204,6 @@ TEST(Exports, MrcalProjectsLikeOurModel) {
   ASSERT_TRUE(project_camera_point(intr.p.data(), Eigen::Vector3d(cam.R * X_master_mm + cam.t_mm), &px));
   EXPECT_NEAR(u, px(0), 1e-6);
   EXPECT_NEAR(v, px(1), 1e-6);
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -9,6 +9,8 @@
 #include <string>
 #include <system_error>
 
+#include "support/scratch_dir.h"
+
 namespace rigcal {
 namespace {
 
@@ -16,20 +18,13 @@ namespace fs = std::filesystem;
 
 class AtomicFile : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("rigcal_atomic_test_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add);
-    fs::remove_all(dir_);
-  }
+  test::ScratchDir scratch_{"atomic-file-test"};
+  // The tests take permissions away; give them back so that the directory can be removed.
+  void TearDown() override { fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add); }
   std::size_t entries() const {
     return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
   }
-  fs::path dir_;
+  const fs::path dir_ = scratch_.path();
 };
 
 TEST_F(AtomicFile, ReplacesTheContentAndLeavesNoTemporary) {

@@ -1,8 +1,6 @@
 #include "rigcal/calib/formats/calibration_file.h"
-#include "rigcal/calib/formats/sha256.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -14,6 +12,8 @@
 
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/format_error.h"
+#include "rigcal/calib/formats/sha256.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -331,14 +331,8 @@ TEST(CalibrationFileErrors, MalformedYaml) {
 
 class CalibrationDir : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("rigcal_calibration_test_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  test::ScratchDir scratch_{"calibration-file-test"};
+  const fs::path dir_ = scratch_.path();
 };
 
 TEST_F(CalibrationDir, SaveAndLoad) {

@@ -1,7 +1,6 @@
 #include "rigcal/calib/formats/rig_config.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -11,6 +10,7 @@
 
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/format_error.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -477,19 +477,11 @@ TEST(RigConfigErrors, NamesAndCrossChecks) {
                      "cameras[1].fake.drop_probability", "must be in [0, 1], got 1.5");
 }
 
-class TempDir : public ::testing::Test {
+class RigConfigFiles : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("rigcal_rig_test_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  test::ScratchDir scratch_{"rig-config-test"};
+  const fs::path dir_ = scratch_.path();
 };
-
-using RigConfigFiles = TempDir;
 
 TEST_F(RigConfigFiles, LoadResolvesRelativePathsAgainstTheRigFile) {
   RigConfig rig = unusual_rig();

@@ -1,7 +1,6 @@
 #include "rigcal/calib/formats/session.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +11,7 @@
 
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/format_error.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal {
 namespace {
@@ -329,13 +329,7 @@ TEST(Session, NowIsUtcIso8601AndVersionIsTheProjects) {
 
 class SessionDir : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("rigcal_session_test_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  test::ScratchDir scratch_{"session-test"};
   void make_set(const std::string& name, bool with_yaml, int id = 1) {
     fs::create_directories(dir_ / "sets" / name);
     if (with_yaml) {
@@ -344,7 +338,7 @@ class SessionDir : public ::testing::Test {
       write_file_atomically((dir_ / "sets" / name / "set.yaml").string(), set_record_to_yaml(s));
     }
   }
-  fs::path dir_;
+  const fs::path dir_ = scratch_.path();
 };
 
 TEST_F(SessionDir, ListSetIdsSeesOnlyCompleteSixDigitSets) {

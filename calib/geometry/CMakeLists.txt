@@ -7,4 +7,4 @@ rigcal_calib_component(geometry
     src/lens_model.cc
     src/pose.cc
     src/refractive_projection.cc
-  PUBLIC_DEPS rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core)
+  PUBLIC_DEPS rigcal_calib_formats Eigen3::Eigen Ceres::ceres)

@@ -6,7 +6,7 @@ rigcal_calib_component(solve
     src/intrinsics_initialization.cc
     src/rig_calibration.cc
     src/rig_initialization.cc
-    src/rig_reprojection_cost.cc
+    src/closed_form_reprojection_cost.cc
     src/rig_solve_setup.cc
     src/zhang_calibration.cc
   PUBLIC_DEPS rigcal_calib_geometry rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)

@@ -120,7 +120,7 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
     const Eigen::Matrix3d R = angle_axis_to_rotation(aa) * angle_axis_to_rotation(Eigen::Vector3d(0, 0, spin));
     const Pose board_to_world{R, centre - R * centre + Eigen::Vector3d(shift(rng), shift(rng), shift(rng) / 2)};
     rig.truth.set_ids.push_back(s);
-    rig.truth.board_to_master.push_back(master_from_world * board_to_world);
+    rig.truth.master_from_board.push_back(master_from_world * board_to_world);
     for (std::size_t k = 0; k < o.cameras.size(); ++k) {
       const auto pose = pose_to_params(world_to_camera[k] * board_to_world);
       RigObservation obs;
@@ -165,7 +165,7 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
       }
       if (obs.ids.size() < 6) continue;
       p.intrinsic_observations.push_back(std::move(obs));
-      rig.truth.intrinsic_board_to_camera.push_back(board_to_camera);
+      rig.truth.intrinsic_camera_from_board.push_back(board_to_camera);
     }
   }
   return rig;

@@ -14,11 +14,12 @@
 #include <exception>
 #include <stdexcept>
 
+#include "rigcal/calib/formats/string_join.h"
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
-#include "rigcal/calib/solve/rig_calibration.h"
 #include "rigcal/calib/sim/sim_random.h"
+#include "rigcal/calib/solve/rig_calibration.h"
 
 namespace rigcal {
 namespace {
@@ -120,9 +121,10 @@ RigTruth make_rig(Kind kind) {
 
 RigBoard paper_board() { return {kCols, kRows, kSquareMm}; }
 
-bool project(const RigCamera& cam, const Pose& board_to_camera, bool refraction, const Eigen::Vector3d& P,
+bool project(const RigCamera& cam, const Pose& camera_from_board, bool refraction, const Eigen::Vector3d& P,
              Eigen::Vector2d* px) {
-  const BoardToCamera<double> b2c = make_board_to_camera<double>(board_to_camera.R, board_to_camera.t);
+  const CameraFromBoard<double> b2c =
+      make_camera_from_board<double>(camera_from_board.R, camera_from_board.t);
   return project_board_point<double>(cam.intrinsics.p.data(), b2c, cam.side, kIndex, refraction ? kThicknessMm : 0.0,
                                      P, px);
 }
@@ -143,7 +145,7 @@ Pose draw_board_pose(SimRng& rng, double nominal_alpha_deg) {
 }
 
 struct TrialData {
-  std::vector<Pose> board_to_master;                    // per set
+  std::vector<Pose> master_from_board;                  // per set
   std::vector<std::vector<Eigen::Vector2d>> pixels;     // [set * cameras + camera][corner], exact
 };
 
@@ -151,13 +153,13 @@ TrialData make_trial(const RigTruth& rig, int views, SimRng& rng) {
   const RigBoard board = paper_board();
   TrialData data;
   int attempts = 0;
-  while (static_cast<int>(data.board_to_master.size()) < views) {
+  while (static_cast<int>(data.master_from_board.size()) < views) {
     if (++attempts > 1000 * views) throw std::logic_error("experiment: cannot place the board in every camera's view");
-    const Pose board_to_master = rig.master_from_reference * draw_board_pose(rng, rig.nominal_alpha_deg);
+    const Pose master_from_board = rig.master_from_reference * draw_board_pose(rng, rig.nominal_alpha_deg);
     std::vector<std::vector<Eigen::Vector2d>> set_pixels;
     bool visible = true;
     for (size_t k = 0; k < rig.cameras.size() && visible; ++k) {
-      const Pose b2c = rig.camera_from_master[k] * board_to_master;
+      const Pose b2c = rig.camera_from_master[k] * master_from_board;
       std::vector<Eigen::Vector2d> px(board.num_corners());
       for (int id = 0; id < board.num_corners() && visible; ++id) {
         visible = project(rig.cameras[k], b2c, true, board.corner(id), &px[id]) && px[id](0) >= 0 &&
@@ -166,7 +168,7 @@ TrialData make_trial(const RigTruth& rig, int views, SimRng& rng) {
       set_pixels.push_back(std::move(px));
     }
     if (!visible) continue;
-    data.board_to_master.push_back(board_to_master);
+    data.master_from_board.push_back(master_from_board);
     for (auto& px : set_pixels) data.pixels.push_back(std::move(px));
   }
   return data;
@@ -186,7 +188,7 @@ using Jet13 = ceres::Jet<double, 13>;
 
 Prediction predict(const RigTruth& rig, const TrialData& data, bool refraction, bool estimate_n, bool per_view) {
   const RigBoard board = paper_board();
-  const int sets = static_cast<int>(data.board_to_master.size());
+  const int sets = static_cast<int>(data.master_from_board.size());
   const int ncam = static_cast<int>(rig.cameras.size());
   const int nparam = 6 * sets + 6 * (ncam - 1) + (estimate_n ? 1 : 0);
   Eigen::MatrixXd info = Eigen::MatrixXd::Zero(nparam, nparam);
@@ -201,12 +203,12 @@ Prediction predict(const RigTruth& rig, const TrialData& data, bool refraction, 
   for (int s = 0; s < sets; ++s) {
     Eigen::Matrix<Jet13, 3, 3> Rs;
     Eigen::Matrix<Jet13, 3, 1> ts;
-    perturbed(data.board_to_master[s], 0, &Rs, &ts);
+    perturbed(data.master_from_board[s], 0, &Rs, &ts);
     for (int k = 0; k < ncam; ++k) {
       Eigen::Matrix<Jet13, 3, 3> Rk = rig.camera_from_master[k].R.cast<Jet13>();
       Eigen::Matrix<Jet13, 3, 1> tk = rig.camera_from_master[k].t.cast<Jet13>();
       if (k != 0) perturbed(rig.camera_from_master[k], 6, &Rk, &tk);
-      const BoardToCamera<Jet13> b2c = make_board_to_camera<Jet13>(Rk * Rs, Rk * ts + tk);
+      const CameraFromBoard<Jet13> b2c = make_camera_from_board<Jet13>(Rk * Rs, Rk * ts + tk);
       Jet13 intr[kNumIntrinsics];
       for (int i = 0; i < kNumIntrinsics; ++i) intr[i] = Jet13(rig.cameras[k].intrinsics.p[i]);
       const Jet13 n(kIndex, 12);
@@ -342,7 +344,7 @@ TrialOutcome run_trial(Kind kind, const RigTruth& rig, const ExperimentOptions& 
             lo.ok = false;
             break;
           }
-          lo.units.push_back(unit_error(sol.state.board_to_master[pos], data.board_to_master[s]));
+          lo.units.push_back(unit_error(sol.state.master_from_board[pos], data.master_from_board[s]));
         }
       } else {
         for (int k = 1; k < ncam; ++k) {
@@ -430,9 +432,8 @@ const Spec& find_spec(const std::string& name) {
   for (const Spec& s : kSpecs) {
     if (name == s.name) return s;
   }
-  std::string known;
-  for (const Spec& s : kSpecs) known += std::string(known.empty() ? "" : ", ") + s.name;
-  throw std::invalid_argument("unknown experiment scenario '" + name + "' (known: " + known + ")");
+  throw std::invalid_argument("unknown experiment scenario '" + name +
+                              "' (known: " + join(experiment_scenario_names()) + ")");
 }
 
 }  // namespace

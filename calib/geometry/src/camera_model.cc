@@ -20,14 +20,6 @@ CameraIntrinsics CameraIntrinsics::from_K_dist(const Eigen::Matrix3d& K, const s
   return c;
 }
 
-cv::Mat CameraIntrinsics::cv_K() const {
-  return (cv::Mat_<double>(3, 3) << p[kFx], p[kSkew], p[kCx], 0, p[kFy], p[kCy], 0, 0, 1);
-}
-
-cv::Mat CameraIntrinsics::cv_dist() const {
-  return (cv::Mat_<double>(1, 5) << p[kK1], p[kK2], p[kP1], p[kP2], p[kK3]);
-}
-
 bool pixel_to_normalized(const double* intr, const Eigen::Vector2d& px, Eigen::Vector2d* xn) {
   // Undo K exactly, then invert the distortion by Newton's method with its analytic Jacobian.
   const double yd = (px(1) - intr[kCy]) / intr[kFy];

@@ -72,9 +72,10 @@ bool paper_interface_point(const Eigen::Vector3d& C, const Eigen::Vector3d& P, d
   return false;
 }
 
-bool project_board_point_paper(const double* intrinsics, const double* board_to_camera, Side side, double n, double d,
-                               const Eigen::Vector3d& P, Eigen::Vector2d* px, const PaperTraceOptions& options) {
-  const BoardToCamera<double> cam = make_board_to_camera<double>(board_to_camera);
+bool project_board_point_paper(const double* intrinsics, const double* camera_from_board, Side side, double n,
+                               double d, const Eigen::Vector3d& P, Eigen::Vector2d* px,
+                               const PaperTraceOptions& options) {
+  const CameraFromBoard<double> cam = make_camera_from_board<double>(camera_from_board);
   if (side == Side::kFront || !(d > 0)) return project_board_point<double>(intrinsics, cam, side, n, d, P, px);
   if (!(cam.centre.z() > d)) return false;
   Eigen::Vector3d Q;

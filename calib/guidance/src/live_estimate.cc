@@ -233,7 +233,7 @@ RigState LiveEstimator::warm_start(const RigProblem& problem) const {
     const int sp = last.set_position(obs.set);
     if (sp >= 0) {
       start.set_ids.push_back(obs.set);
-      start.board_to_master.push_back(last.board_to_master[static_cast<std::size_t>(sp)]);
+      start.master_from_board.push_back(last.master_from_board[static_cast<std::size_t>(sp)]);
       continue;
     }
     // The master's view when it has one, else the view PnP fitted best.
@@ -246,8 +246,8 @@ RigState LiveEstimator::warm_start(const RigProblem& problem) const {
     }
     if (!best) continue;  // no pose: the solve leaves the set out
     start.set_ids.push_back(obs.set);
-    start.board_to_master.push_back(last.camera_from_master[static_cast<std::size_t>(best->camera)].inverse() *
-                                    best->board_to_camera);
+    start.master_from_board.push_back(
+        last.camera_from_master[static_cast<std::size_t>(best->camera)].inverse() * best->camera_from_board);
   }
   // Intrinsic views: the previous pose when the view was solved before, else PnP.
   const std::vector<RigObservation>& previous = problem_.intrinsic_observations;
@@ -255,9 +255,9 @@ RigState LiveEstimator::warm_start(const RigProblem& problem) const {
     Pose pose;
     pose.t.setConstant(std::numeric_limits<double>::quiet_NaN());
     bool found = false;
-    for (std::size_t o = 0; o < previous.size() && o < last.intrinsic_board_to_camera.size(); ++o) {
+    for (std::size_t o = 0; o < previous.size() && o < last.intrinsic_camera_from_board.size(); ++o) {
       if (previous[o].set == obs.set && previous[o].camera == obs.camera) {
-        pose = last.intrinsic_board_to_camera[o];
+        pose = last.intrinsic_camera_from_board[o];
         found = pose.t.allFinite();
         break;
       }
@@ -266,9 +266,9 @@ RigState LiveEstimator::warm_start(const RigProblem& problem) const {
       RigProblem one = pnp;
       one.observations = {obs};
       const std::vector<ViewPose> v = pnp_views(one, &ignored);
-      if (!v.empty()) pose = v[0].board_to_camera;
+      if (!v.empty()) pose = v[0].camera_from_board;
     }
-    start.intrinsic_board_to_camera.push_back(pose);
+    start.intrinsic_camera_from_board.push_back(pose);
   }
   return start;
 }
@@ -336,17 +336,17 @@ LiveUncertainty LiveEstimator::update() {
   return finish(u);
 }
 
-RigCovariance LiveEstimator::predicted_global_covariance(const Pose& board_to_master) const {
+RigCovariance LiveEstimator::predicted_global_covariance(const Pose& master_from_board) const {
   if (!solution_ || solution_->covariance.information.size() == 0) return {};
   const RigState& s = solution_->state;
   PlannedSet planned;
-  planned.board = board_to_master;
+  planned.board = master_from_board;
   for (std::size_t k = 0; k < problem_.cameras.size(); ++k) {
-    const Pose A = s.camera_from_master[k] * board_to_master;
+    const Pose A = s.camera_from_master[k] * master_from_board;
     // The solve's own projection (refraction for a back camera); a camera sees the print only
     // from its own side of the glass, which it checks.
     const CameraIntrinsics& intr = s.intrinsics[k];
-    const BoardToCamera<double> cam = make_board_to_camera<double>(A.R, A.t);
+    const CameraFromBoard<double> cam = make_camera_from_board<double>(A.R, A.t);
     std::vector<int> ids;
     for (int id = 0; id < problem_.board.num_corners(); ++id) {
       Eigen::Vector2d px;
@@ -363,55 +363,26 @@ RigCovariance LiveEstimator::predicted_global_covariance(const Pose& board_to_ma
                               added_information(problem_, options_, s, solution_->covariance, planned));
 }
 
-LiveUncertainty LiveEstimator::predict_global(const Pose& board_to_master) const {
-  LiveUncertainty u;
-  if (!solution_ || solution_->covariance.information.size() == 0) {
-    u.message = "no solution yet";
-    return u;
-  }
-  u = uncertainty_of(rig_, problem_, solution_->state, predicted_global_covariance(board_to_master));
-  u.global_sets = last_.global_sets + 1;
-  u.intrinsic_sets = last_.intrinsic_sets;
-  u.rms_px = last_.rms_px;
-  return u;
-}
-
-RigCovariance LiveEstimator::predicted_intrinsic_covariance(int camera, const Pose& board_to_camera) const {
+RigCovariance LiveEstimator::predicted_intrinsic_covariance(int camera, const Pose& camera_from_board) const {
   if (!solution_ || solution_->covariance.information.size() == 0) return {};
   if (camera < 0 || camera >= static_cast<int>(problem_.cameras.size())) return {};
   const RigState& s = solution_->state;
   PlannedSet planned;
   planned.intrinsic = true;
-  planned.board = board_to_camera;
+  planned.board = camera_from_board;
   const CameraIntrinsics& intr = s.intrinsics[static_cast<std::size_t>(camera)];
   std::vector<int> ids;
   for (int id = 0; id < problem_.board.num_corners(); ++id) {
     Eigen::Vector2d px;
     // The print faces the camera: a direct view.
-    if (!project_print_point(intr, board_to_camera, 0, 1, problem_.board.corner(id).head<2>(), &px)) continue;
+    if (!project_print_point(intr, camera_from_board, 0, 1, problem_.board.corner(id).head<2>(), &px))
+      continue;
     if (px.x() < 0 || px.y() < 0 || px.x() > intr.width - 1 || px.y() > intr.height - 1) continue;
     ids.push_back(id);
   }
   planned.views.emplace_back(camera, std::move(ids));
   return predicted_covariance(solution_->covariance,
                               added_information(problem_, options_, s, solution_->covariance, planned));
-}
-
-LiveUncertainty LiveEstimator::predict_intrinsic(int camera, const Pose& board_to_camera) const {
-  LiveUncertainty u;
-  if (!solution_ || solution_->covariance.information.size() == 0) {
-    u.message = "no solution yet";
-    return u;
-  }
-  if (camera < 0 || camera >= static_cast<int>(problem_.cameras.size())) {
-    u.message = "no camera index " + std::to_string(camera);
-    return u;
-  }
-  u = uncertainty_of(rig_, problem_, solution_->state, predicted_intrinsic_covariance(camera, board_to_camera));
-  u.global_sets = last_.global_sets;
-  u.intrinsic_sets = last_.intrinsic_sets + 1;
-  u.rms_px = last_.rms_px;
-  return u;
 }
 
 namespace {
@@ -431,7 +402,7 @@ SimRig estimated_rig(const RigConfig& rig, const RigProblem& problem, const RigS
   sim.refractive_index = s.index;
   std::vector<Eigen::Matrix3d> rotations;
   std::vector<Eigen::Vector3d> translations;
-  for (const Pose& p : s.board_to_master) {
+  for (const Pose& p : s.master_from_board) {
     rotations.push_back(p.R);
     translations.push_back(p.t);
   }
@@ -563,14 +534,15 @@ std::optional<Pose> LiveEstimator::locate_board(const std::vector<RigObservation
     if (better) best = &v;
   }
   if (!best) return std::nullopt;
-  return solution_->state.camera_from_master[static_cast<std::size_t>(best->camera)].inverse() * best->board_to_camera;
+  return solution_->state.camera_from_master[static_cast<std::size_t>(best->camera)].inverse() *
+         best->camera_from_board;
 }
 
 std::vector<std::pair<int, Pose>> LiveEstimator::global_set_poses() const {
   std::vector<std::pair<int, Pose>> out;
   if (!solution_) return out;
   for (std::size_t k = 0; k < solution_->state.set_ids.size(); ++k) {
-    out.emplace_back(solution_->state.set_ids[k], solution_->state.board_to_master[k]);
+    out.emplace_back(solution_->state.set_ids[k], solution_->state.master_from_board[k]);
   }
   return out;
 }

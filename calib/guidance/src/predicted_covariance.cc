@@ -4,7 +4,7 @@
 #include <array>
 
 #include "rigcal/calib/geometry/lens_model.h"
-#include "rigcal/calib/solve/rig_reprojection_cost.h"
+#include "rigcal/calib/solve/closed_form_reprojection_cost.h"
 
 namespace rigcal {
 
@@ -56,9 +56,9 @@ Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptio
       std::vector<Eigen::Vector3d> points;
       for (int id : corner_ids) points.push_back(problem.board.corner(id));
       const Eigen::Index rows = 2 * static_cast<Eigen::Index>(points.size());
-      const RigReprojectionCost cost(options.refine_intrinsics, cam_block, glass, std::move(points),
-                                     std::vector<Eigen::Vector2d>(corner_ids.size(), Eigen::Vector2d::Zero()), side,
-                                     intr.p);
+      const ClosedFormReprojectionCost cost(
+          options.refine_intrinsics, cam_block, glass, std::move(points),
+          std::vector<Eigen::Vector2d>(corner_ids.size(), Eigen::Vector2d::Zero()), side, intr.p);
       std::vector<RowMat> jac(sizes.size());
       std::vector<double*> jac_ptr(sizes.size());
       for (std::size_t b = 0; b < sizes.size(); ++b) {

@@ -142,9 +142,9 @@ std::vector<CameraIntrinsics> intrinsics_from_sets(const std::vector<SessionFram
     const CameraConfig& cam = rig.cameras[k];
     ZhangOptions options;
     options.camera = cam.name;
-    options.fix_aspect = rig.calibration.fix_aspect_ratio;
-    options.fix_k3 = rig.calibration.fix_k3;
-    options.fix_tangential = rig.calibration.fix_tangential;
+    options.lens.fix_aspect = rig.calibration.fix_aspect_ratio;
+    options.lens.fix_k3 = rig.calibration.fix_k3;
+    options.lens.fix_tangential = rig.calibration.fix_tangential;
     try {
       const ZhangResult z = calibrate_zhang(views[k], cam.width, cam.height, options);
       out[k] = z.intrinsics;
@@ -393,8 +393,8 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   for (size_t s = 0; s < solution.state.set_ids.size(); ++s) {
     SetResult r;
     r.id = solution.state.set_ids[s];
-    r.board_R = solution.state.board_to_master[s].R;
-    r.board_t_mm = solution.state.board_to_master[s].t;
+    r.board_R = solution.state.master_from_board[s].R;
+    r.board_t_mm = solution.state.master_from_board[s].t;
     r.rms_px = solution.per_set[s].rms_px;
     r.count = solution.per_set[s].count;
     cal.sets.push_back(r);

@@ -153,7 +153,7 @@ struct Placed {
 };
 
 // Board corner (x, y) in the print plane to pixels; false when it does not project.
-bool project(const CameraIntrinsics& intr, const BoardToCamera<double>& cam, Side side, double n, double d,
+bool project(const CameraIntrinsics& intr, const CameraFromBoard<double>& cam, Side side, double n, double d,
              double x, double y, cv::Point2f* px) {
   Eigen::Vector2d p;
   if (!project_board_point<double>(intr.p.data(), cam, side, n, d, Eigen::Vector3d(x, y, 0), &p)) return false;
@@ -186,7 +186,7 @@ bool place(const ClassSpec& c, const CameraIntrinsics& intr, Side side, const Ei
     Eigen::Vector2d xn;
     if (!pixel_to_normalized(intr.p.data(), Eigen::Vector2d(aim.x, aim.y), &xn)) return false;
     const Eigen::Vector3d t = Z * Eigen::Vector3d(xn.x(), xn.y(), 1) - R * centre_b;
-    const BoardToCamera<double> cam = make_board_to_camera<double>(R, t);
+    const CameraFromBoard<double> cam = make_camera_from_board<double>(R, t);
     std::vector<cv::Point2f> inner;
     for (int j = 0; j < c.rows; ++j)
       for (int i = 0; i < c.cols; ++i) {

@@ -8,7 +8,8 @@
 #include <map>
 #include <memory>
 
-#include "rigcal/calib/solve/rig_reprojection_cost.h"
+#include "rigcal/calib/formats/string_join.h"
+#include "rigcal/calib/solve/closed_form_reprojection_cost.h"
 
 namespace rigcal {
 
@@ -63,7 +64,7 @@ RigState fit_board_poses(const RigProblem& problem, const RigSolveOptions& optio
   for (const auto& [set, observations] : by_set) {
     const int sp = out.set_position(set);
     if (sp < 0) continue;
-    std::array<double, 6> board = pose_to_params(out.board_to_master[sp]);
+    std::array<double, 6> board = pose_to_params(out.master_from_board[sp]);
     std::vector<std::array<double, 6>> cameras;
     for (const Pose& p : out.camera_from_master) cameras.push_back(pose_to_params(p));
     double n = out.index, d = out.thickness_mm;
@@ -85,10 +86,10 @@ RigState fit_board_poses(const RigProblem& problem, const RigSolveOptions& optio
       std::vector<Eigen::Vector2d> pixels;
       auto add = [&] {
         if (points.empty()) return;
-        ceres_problem.AddResidualBlock(new RigReprojectionCost(false, cam_block, glass, std::move(points),
-                                                               std::move(pixels), problem.cameras[k].side,
-                                                               out.intrinsics[k].p),
-                                       loss.get(), blocks);
+        ceres_problem.AddResidualBlock(
+            new ClosedFormReprojectionCost(false, cam_block, glass, std::move(points), std::move(pixels),
+                                           problem.cameras[k].side, out.intrinsics[k].p),
+            loss.get(), blocks);
         points.clear();
         pixels.clear();
       };
@@ -110,7 +111,7 @@ RigState fit_board_poses(const RigProblem& problem, const RigSolveOptions& optio
     sopts.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(sopts, &ceres_problem, &summary);
-    out.board_to_master[sp] = params_to_pose(board.data());
+    out.master_from_board[sp] = params_to_pose(board.data());
   }
   return out;
 }
@@ -170,12 +171,12 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
     test.intrinsic_observations.clear();
     RigState start = full.state;
     start.set_ids.clear();
-    start.board_to_master.clear();
-    start.intrinsic_board_to_camera.clear();
+    start.master_from_board.clear();
+    start.intrinsic_camera_from_board.clear();
     for (std::size_t s = 0; s < set_ids.size(); ++s) {
       if (fold_of_set(set_ids[s]) == f) continue;
       start.set_ids.push_back(set_ids[s]);
-      start.board_to_master.push_back(full.state.board_to_master[s]);
+      start.master_from_board.push_back(full.state.master_from_board[s]);
     }
     for (std::size_t o = 0; o < problem.observations.size(); ++o) {
       const RigObservation& obs = problem.observations[o];
@@ -188,8 +189,8 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
       const std::vector<bool>* outlier =
           o < full.intrinsic_residuals.size() ? &full.intrinsic_residuals[o].outlier : nullptr;
       train.intrinsic_observations.push_back(without_outliers(problem.intrinsic_observations[o], outlier));
-      if (o < full.state.intrinsic_board_to_camera.size()) {
-        start.intrinsic_board_to_camera.push_back(full.state.intrinsic_board_to_camera[o]);
+      if (o < full.state.intrinsic_camera_from_board.size()) {
+        start.intrinsic_camera_from_board.push_back(full.state.intrinsic_camera_from_board[o]);
       }
     }
 
@@ -197,11 +198,9 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
     try {
       fit = calibrate_rig(train, fold_options, start);
     } catch (const RigCalibrationError& e) {
-      std::string sets;
-      for (int s : out.held_out_sets[f]) sets += (sets.empty() ? "" : ", ") + std::to_string(s);
       throw RigCalibrationError(e.kind(),
                                 "validation fold " + std::to_string(f + 1) + " of " + std::to_string(folds) +
-                                    " (without sets " + sets + "): " + e.what(),
+                                    " (without sets " + join(out.held_out_sets[f]) + "): " + e.what(),
                                 e.cameras());
     }
     out.iterations += fit.iterations;
@@ -210,8 +209,9 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
     // The held-out sets at the fold's rig: their board poses start where the full fit put them.
     RigState rig = fit.state;
     rig.set_ids = out.held_out_sets[f];
-    rig.board_to_master.clear();
-    for (int set : rig.set_ids) rig.board_to_master.push_back(full.state.board_to_master[full.state.set_position(set)]);
+    rig.master_from_board.clear();
+    for (int set : rig.set_ids)
+      rig.master_from_board.push_back(full.state.master_from_board[full.state.set_position(set)]);
     rig = fit_board_poses(test, options, rig);
     for (const ObservationResiduals& r : rig_residuals(test, rig, options.model_refraction)) {
       for (std::size_t c = 0; c < r.after.size(); ++c) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <sstream>
 
+#include "rigcal/calib/formats/string_join.h"
+
 namespace rigcal {
 
 const char* to_string(IntrinsicsStart start) {
@@ -48,7 +50,7 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
   const int num_cameras = static_cast<int>(problem.cameras.size());
   std::vector<CameraIntrinsicsStart> out(static_cast<std::size_t>(num_cameras));
   std::vector<bool> determined(static_cast<std::size_t>(num_cameras), false);
-  std::vector<std::string> why_not(static_cast<std::size_t>(num_cameras));
+  std::vector<std::vector<std::string>> why_not(static_cast<std::size_t>(num_cameras));
   for (int k = 0; k < num_cameras; ++k) {
     const RigCamera& cam = problem.cameras[static_cast<std::size_t>(k)];
     const bool direct_global = cam.side == Side::kFront || !(problem.glass.thickness_mm > 0);
@@ -63,8 +65,8 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
     zo.camera = cam.name;
     auto attempt = [&](const std::vector<PlanarView>& views, IntrinsicsStart how) {
       if (static_cast<int>(views.size()) < options.min_views) {
-        why_not[k] += (why_not[k].empty() ? "" : "; ") + std::to_string(views.size()) +
-                      (how == IntrinsicsStart::kZhangDirect ? " direct" : " refracted") + " views";
+        why_not[k].push_back(std::to_string(views.size()) +
+                             (how == IntrinsicsStart::kZhangDirect ? " direct" : " refracted") + " views");
         return false;
       }
       try {
@@ -75,7 +77,7 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
           msg.precision(3);
           msg << "Zhang on " << views.size() << " views gave f = " << z.intrinsics.p[kFx]
               << " px with 1 sigma " << 100 * rel << " %";
-          why_not[k] += (why_not[k].empty() ? "" : "; ") + msg.str();
+          why_not[k].push_back(msg.str());
           return false;
         }
         CameraIntrinsicsStart& s = out[static_cast<std::size_t>(k)];
@@ -99,7 +101,7 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
         s.note = note.str();
         return true;
       } catch (const CalibrationInputError& e) {
-        why_not[k] += (why_not[k].empty() ? "" : "; ") + std::string(e.what());
+        why_not[k].push_back(e.what());
         return false;
       }
     };
@@ -125,7 +127,7 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
     }
     if (fx.empty()) {
       throw CalibrationInputError(
-          "camera " + cam.name + ": no start for its intrinsics (" + why_not[k] +
+          "camera " + cam.name + ": no start for its intrinsics (" + join(why_not[k], "; ") +
           ") and no other camera of its image size " + std::to_string(cam.intrinsics.width) + "x" +
           std::to_string(cam.intrinsics.height) +
           " to take a focal length from; capture intrinsic sets or pass --intrinsics");
@@ -136,12 +138,12 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
     s.intrinsics.height = cam.intrinsics.height;
     s.intrinsics.p = {};
     s.intrinsics.p[kFx] = median(fx);
-    s.intrinsics.p[kFy] = options.zhang.fix_aspect ? s.intrinsics.p[kFx] : median(fy);
+    s.intrinsics.p[kFy] = options.zhang.lens.fix_aspect ? s.intrinsics.p[kFx] : median(fy);
     s.intrinsics.p[kCx] = 0.5 * (cam.intrinsics.width - 1);
     s.intrinsics.p[kCy] = 0.5 * (cam.intrinsics.height - 1);
     std::ostringstream note;
     note.precision(4);
-    note << "camera " << cam.name << ": intrinsics started from the rig (" << why_not[k]
+    note << "camera " << cam.name << ": intrinsics started from the rig (" << join(why_not[k], "; ")
          << "): f = " << s.intrinsics.p[kFx] << " px, the median of " << donors
          << ", principal point at the image centre, no distortion; its pose from PnP, then solved jointly";
     s.note = note.str();

@@ -4,7 +4,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,9 +13,10 @@
 #include <set>
 #include <sstream>
 
+#include "rigcal/calib/formats/string_join.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
+#include "rigcal/calib/solve/closed_form_reprojection_cost.h"
 #include "rigcal/calib/solve/rig_initialization.h"
-#include "rigcal/calib/solve/rig_reprojection_cost.h"
 
 namespace rigcal {
 
@@ -49,20 +49,14 @@ Eigen::Matrix<double, 6, 6> RigCovariance::camera_pose(int camera) const {
 
 namespace {
 
-std::string join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
-
 // The camera sees the print through glass in this solve.
 bool through_glass(const RigProblem& problem, const RigSolveOptions& options, int camera) {
   return options.model_refraction && problem.cameras[camera].side == Side::kBack && problem.glass.thickness_mm > 0;
 }
 
-BoardToCamera<double> view_transform(const RigState& state, int camera, int set_position) {
-  const Pose A = state.camera_from_master[camera] * state.board_to_master[set_position];
-  return make_board_to_camera<double>(A.R, A.t);
+CameraFromBoard<double> view_transform(const RigState& state, int camera, int set_position) {
+  const Pose A = state.camera_from_master[camera] * state.master_from_board[set_position];
+  return make_camera_from_board<double>(A.R, A.t);
 }
 
 // Ceres' mutable copy of a state, every block in one buffer in a fixed order: board poses (by
@@ -72,14 +66,15 @@ BoardToCamera<double> view_transform(const RigState& state, int camera, int set_
 class Params {
  public:
   explicit Params(const RigState& s)
-      : num_board_(s.board_to_master.size()),
-        num_intrinsic_board_(s.intrinsic_board_to_camera.size()),
+      : num_board_(s.master_from_board.size()),
+        num_intrinsic_board_(s.intrinsic_camera_from_board.size()),
         num_cameras_(s.camera_from_master.size()),
         num_intrinsics_(s.intrinsics.size()),
-        buffer_(6 * (num_board_ + num_intrinsic_board_ + num_cameras_) + kNumIntrinsics * num_intrinsics_ + 2) {
-    for (std::size_t k = 0; k < num_board_; ++k) set_pose(board(k), s.board_to_master[k]);
+        buffer_(6 * (num_board_ + num_intrinsic_board_ + num_cameras_) + kNumIntrinsics * num_intrinsics_ +
+                2) {
+    for (std::size_t k = 0; k < num_board_; ++k) set_pose(board(k), s.master_from_board[k]);
     for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
-      const Pose& p = s.intrinsic_board_to_camera[k];
+      const Pose& p = s.intrinsic_camera_from_board[k];
       if (p.t.allFinite()) set_pose(intrinsic_board(k), p);
     }
     for (std::size_t k = 0; k < num_cameras_; ++k) set_pose(camera(k), s.camera_from_master[k]);
@@ -105,12 +100,12 @@ class Params {
   std::size_t num_intrinsic_board() const { return num_intrinsic_board_; }
 
   void write(RigState* s) {
-    for (std::size_t k = 0; k < num_board_; ++k) s->board_to_master[k] = params_to_pose(board(k));
+    for (std::size_t k = 0; k < num_board_; ++k) s->master_from_board[k] = params_to_pose(board(k));
     for (std::size_t k = 0; k < num_cameras_; ++k) s->camera_from_master[k] = params_to_pose(camera(k));
     for (std::size_t k = 0; k < num_intrinsics_; ++k) std::copy_n(intrinsics(k), kNumIntrinsics, s->intrinsics[k].p.data());
     for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
-      if (s->intrinsic_board_to_camera[k].t.allFinite()) {
-        s->intrinsic_board_to_camera[k] = params_to_pose(intrinsic_board(k));
+      if (s->intrinsic_camera_from_board[k].t.allFinite()) {
+        s->intrinsic_camera_from_board[k] = params_to_pose(intrinsic_board(k));
       }
     }
     s->index = *n();
@@ -126,7 +121,7 @@ class Params {
   std::vector<double> buffer_;
 };
 
-// One observation's parameter blocks in the order of its error term (rig_reprojection_cost.h):
+// One observation's parameter blocks in the order of its error term (closed_form_reprojection_cost.h):
 // intrinsics, board pose, [camera pose,] [n, d]. The intrinsics are always a block (constant when
 // fixed, so Ceres asks for no derivatives), which lets the covariance see their Jacobian.
 std::vector<double*> observation_blocks(Params& params, int camera, int set_position, bool cam_block, bool glass) {
@@ -440,19 +435,18 @@ void validate_rig_problem(const RigProblem& problem) {
   for (const RigObservation& obs : problem.observations) check(obs, false);
   for (const RigObservation& obs : problem.intrinsic_observations) check(obs, true);
 
-  std::vector<std::string> few;
-  std::string detail;
+  std::vector<std::string> few, detail;
   for (int k = 0; k < num_cameras; ++k) {
     if (views[k] < 3) {
       few.push_back(problem.cameras[k].name);
-      detail += (detail.empty() ? "" : ", ") + problem.cameras[k].name + " (" + std::to_string(views[k]) + ")";
+      detail.push_back(problem.cameras[k].name + " (" + std::to_string(views[k]) + ")");
     }
   }
   if (!few.empty()) {
-    throw RigCalibrationError(RigErrorKind::kTooFewViews,
-                              "every camera needs at least 3 views of the board with 4 or more corners; too few: " +
-                                  detail,
-                              few);
+    throw RigCalibrationError(
+        RigErrorKind::kTooFewViews,
+        "every camera needs at least 3 views of the board with 4 or more corners; too few: " + join(detail),
+        few);
   }
 
   // Co-visibility: cameras are linked when they saw the same set; all must reach the master.
@@ -496,7 +490,7 @@ std::vector<ObservationResiduals> rig_residuals(const RigProblem& problem, const
     r.projected.assign(obs.ids.size(), false);
     const int sp = state.set_position(obs.set);
     if (sp >= 0) {
-      const BoardToCamera<double> A = view_transform(state, obs.camera, sp);
+      const CameraFromBoard<double> A = view_transform(state, obs.camera, sp);
       const bool glass = through_glass(problem, options, obs.camera);
       const double n = glass ? state.index : 1.0;
       const double d = glass ? state.thickness_mm : 0.0;
@@ -526,8 +520,8 @@ std::vector<ObservationResiduals> rig_intrinsic_residuals(const RigProblem& prob
     r.after.assign(obs.ids.size(), Eigen::Vector2d::Zero());
     r.outlier.assign(obs.ids.size(), false);
     r.projected.assign(obs.ids.size(), false);
-    if (o < state.intrinsic_board_to_camera.size() && state.intrinsic_board_to_camera[o].t.allFinite()) {
-      const Pose& A = state.intrinsic_board_to_camera[o];
+    if (o < state.intrinsic_camera_from_board.size() && state.intrinsic_camera_from_board[o].t.allFinite()) {
+      const Pose& A = state.intrinsic_camera_from_board[o];
       const double* intr = state.intrinsics[obs.camera].p.data();
       for (std::size_t k = 0; k < obs.ids.size(); ++k) {
         Eigen::Vector2d px;
@@ -550,290 +544,412 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   return solution;
 }
 
-RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& options, const RigState& start) {
-  if (!options.intrinsics_covariance.empty()) {
-    if (options.intrinsics_covariance.size() != problem.cameras.size()) {
-      throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                                "intrinsics_covariance has " + std::to_string(options.intrinsics_covariance.size()) +
-                                    " matrices for " + std::to_string(problem.cameras.size()) + " cameras");
-    }
-    for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
-      const Eigen::MatrixXd& C = options.intrinsics_covariance[k];
-      if (C.rows() != kNumIntrinsics || C.cols() != kNumIntrinsics || !C.allFinite()) {
-        throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                                  "camera " + problem.cameras[k].name +
-                                      ": intrinsics covariance must be a finite 10x10 matrix",
-                                  {problem.cameras[k].name});
-      }
+namespace {
+
+// The options' own inputs: the fixed intrinsics' covariances, when given, are one finite 10x10
+// matrix per camera, because they enter the reported covariance camera by camera.
+void check_options(const RigProblem& problem, const RigSolveOptions& options) {
+  if (options.intrinsics_covariance.empty()) return;
+  if (options.intrinsics_covariance.size() != problem.cameras.size()) {
+    throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                              "intrinsics_covariance has " +
+                                  std::to_string(options.intrinsics_covariance.size()) + " matrices for " +
+                                  std::to_string(problem.cameras.size()) + " cameras");
+  }
+  for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
+    const Eigen::MatrixXd& C = options.intrinsics_covariance[k];
+    if (C.rows() != kNumIntrinsics || C.cols() != kNumIntrinsics || !C.allFinite()) {
+      throw RigCalibrationError(
+          RigErrorKind::kInvalidInput,
+          "camera " + problem.cameras[k].name + ": intrinsics covariance must be a finite 10x10 matrix",
+          {problem.cameras[k].name});
     }
   }
-  validate_rig_problem(problem);
+}
+
+// The start must describe this rig, since the solve refines it block by block: a pose and
+// intrinsics per camera, a board pose per set and, when the intrinsic views take part, a board
+// pose per intrinsic observation.
+void check_start(const RigProblem& problem, const RigState& start, bool intrinsic_views) {
   const int num_cameras = static_cast<int>(problem.cameras.size());
   if (static_cast<int>(start.camera_from_master.size()) != num_cameras ||
-      static_cast<int>(start.intrinsics.size()) != num_cameras || start.set_ids.size() != start.board_to_master.size()) {
+      static_cast<int>(start.intrinsics.size()) != num_cameras ||
+      start.set_ids.size() != start.master_from_board.size()) {
     throw RigCalibrationError(RigErrorKind::kInvalidInput, "start state does not match the rig");
   }
-  // Intrinsic views inform only the intrinsics: with them fixed they are left out.
-  const bool intrinsic_views = options.refine_intrinsics && !problem.intrinsic_observations.empty();
-  if (intrinsic_views && start.intrinsic_board_to_camera.size() != problem.intrinsic_observations.size()) {
+  if (intrinsic_views && start.intrinsic_camera_from_board.size() != problem.intrinsic_observations.size()) {
     throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                              "start state has " + std::to_string(start.intrinsic_board_to_camera.size()) +
-                                  " intrinsic-set poses for " + std::to_string(problem.intrinsic_observations.size()) +
+                              "start state has " + std::to_string(start.intrinsic_camera_from_board.size()) +
+                                  " intrinsic-set poses for " +
+                                  std::to_string(problem.intrinsic_observations.size()) +
                                   " intrinsic observations");
   }
-  RigSolution sol;
-  sol.initial = start;
-  sol.state = start;
+}
 
+// Which of the glass's parameters the solve estimates: only a camera that sees the print through
+// glass informs n and d, so without one a requested n is left at its value (and said so).
+struct GlassUnknowns {
+  bool index = false;
+  bool thickness = false;
+};
+
+GlassUnknowns glass_unknowns(const RigProblem& problem, const RigSolveOptions& options,
+                             std::vector<std::string>* warnings) {
   bool any_glass = false;
-  for (int k = 0; k < num_cameras; ++k) any_glass = any_glass || through_glass(problem, options, k);
-  const bool estimate_n = any_glass && problem.glass.estimate_index;
-  const bool estimate_d = any_glass && problem.glass.estimate_thickness;
+  for (int k = 0; k < static_cast<int>(problem.cameras.size()); ++k) {
+    any_glass = any_glass || through_glass(problem, options, k);
+  }
+  const GlassUnknowns glass{any_glass && problem.glass.estimate_index,
+                            any_glass && problem.glass.estimate_thickness};
   if (problem.glass.estimate_index && options.model_refraction && !any_glass) {
-    sol.warnings.push_back("n was requested but no back camera sees the print through glass of thickness > 0: "
-                           "n is not estimated");
+    warnings->push_back(
+        "n was requested but no back camera sees the print through glass of thickness > 0: "
+        "n is not estimated");
   }
-  {
-    // n and d need tilt between the global sets; a camera's intrinsics need it between its views.
-    const double spread = board_normal_spread_deg(start.board_to_master);
-    std::string flat_camera;
-    double flat_spread = 180;
-    if (options.refine_intrinsics) {
-      for (int k = 0; k < num_cameras; ++k) {
-        std::vector<Pose> views;
-        for (const RigObservation& obs : problem.observations) {
-          const int sp = start.set_position(obs.set);
-          if (obs.camera == k && sp >= 0) views.push_back(start.camera_from_master[k] * start.board_to_master[sp]);
-        }
-        if (intrinsic_views) {
-          for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
-            const Pose& A = start.intrinsic_board_to_camera[o];
-            if (problem.intrinsic_observations[o].camera == k && A.t.allFinite()) views.push_back(A);
-          }
-        }
-        const double camera_spread = board_normal_spread_deg(views);
-        if (camera_spread < flat_spread) {
-          flat_spread = camera_spread;
-          flat_camera = problem.cameras[k].name;
-        }
-      }
-    }
-    const bool flat_glass = spread < options.min_view_spread_deg;
-    const bool flat_intrinsics = options.refine_intrinsics && flat_spread < options.min_view_spread_deg;
-    if (flat_glass || flat_intrinsics) {
-      std::ostringstream msg;
-      msg.precision(3);
-      if (flat_intrinsics && !(flat_glass && (estimate_n || estimate_d))) {
-        msg << "all views of camera " << flat_camera << " lie within " << flat_spread << " deg of one another";
-      } else {
-        msg << "all board orientations lie within " << spread << " deg of one another";
-      }
-      if ((flat_glass && (estimate_n || estimate_d)) || flat_intrinsics) {
-        msg << ": parallel views cannot determine " << (flat_intrinsics ? "the intrinsics" : "n or d")
-            << "; tilt the board between sets (by " << options.min_view_spread_deg << " deg or more)";
-        throw RigCalibrationError(RigErrorKind::kParallelViews, msg.str(),
-                                  flat_intrinsics ? std::vector<std::string>{flat_camera} : std::vector<std::string>{});
-      }
-      sol.warnings.push_back(msg.str() + " (parallel views)");
-    }
-  }
+  return glass;
+}
 
-  sol.residuals = rig_residuals(problem, start, options.model_refraction);
-  for (auto& r : sol.residuals) r.before = r.after;
-  if (intrinsic_views) {
-    sol.intrinsic_residuals = rig_intrinsic_residuals(problem, start);
-    for (auto& r : sol.intrinsic_residuals) r.before = r.after;
-  }
-  {
-    double sum = 0;
-    int count = 0;
-    for (const auto& r : sol.residuals) {
-      for (std::size_t k = 0; k < r.before.size(); ++k) {
-        if (!r.projected[k]) continue;
-        sum += r.before[k].squaredNorm();
-        ++count;
-      }
-    }
-    sol.initial_rms_px = count ? std::sqrt(sum / count) : 0;
-  }
+// The camera whose views (global and, when they take part, intrinsic) spread the least in
+// orientation, and that spread.
+struct FlattestCamera {
+  std::string name;
+  double spread_deg = 180;
+};
 
-  Params params(start);
-  // Corners left out: [0] global observations, [1] intrinsic observations.
-  std::vector<std::vector<bool>> excluded, excluded_intrinsic;
-  for (const RigObservation& obs : problem.observations) excluded.emplace_back(obs.ids.size(), false);
-  for (const RigObservation& obs : problem.intrinsic_observations) excluded_intrinsic.emplace_back(obs.ids.size(), false);
-
-  std::unique_ptr<ceres::LossFunction> loss;
-  if (options.loss == RobustLossKind::kHuber) loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
-  if (options.loss == RobustLossKind::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
-  LensModelManifold lens_manifold(options.lens);
-
-  std::unique_ptr<ceres::Problem> ceres_problem;
-  std::vector<ObservationResiduals> final_residuals, final_intrinsic_residuals;
-  int num_corners = 0;
-  double cost = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int round = 0;; ++round) {
-    ceres::Problem::Options popts;
-    popts.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres_problem = std::make_unique<ceres::Problem>(popts);
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    num_corners = 0;
-    // One view's corners as residual blocks (one per corner with a robust loss, which must see
-    // each corner's residual alone); the closed-form Jacobian (rig_reprojection_cost.h).
-    auto add_view = [&](const RigObservation& obs, const std::vector<bool>& out, const std::vector<double*>& blocks,
-                        bool cam_block, bool glass, Side side) {
-      std::vector<Eigen::Vector3d> points;
-      std::vector<Eigen::Vector2d> pixels;
-      auto add = [&]() {
-        if (points.empty()) return;
-        num_corners += static_cast<int>(points.size());
-        ceres_problem->AddResidualBlock(new RigReprojectionCost(true, cam_block, glass, std::move(points),
-                                                                std::move(pixels), side, params.intrinsics_value(obs.camera)),
-                                        loss.get(), blocks);
-        points.clear();
-        pixels.clear();
-      };
-      for (std::size_t k = 0; k < obs.ids.size(); ++k) {
-        if (out[k]) continue;
-        points.push_back(problem.board.corner(obs.ids[k]));
-        pixels.push_back(obs.pixels[k]);
-        if (loss) add();
-      }
-      add();
-    };
-    for (std::size_t o = 0; o < problem.observations.size(); ++o) {
-      const RigObservation& obs = problem.observations[o];
+FlattestCamera flattest_camera(const RigProblem& problem, const RigState& start, bool intrinsic_views) {
+  FlattestCamera flat;
+  for (int k = 0; k < static_cast<int>(problem.cameras.size()); ++k) {
+    std::vector<Pose> views;
+    for (const RigObservation& obs : problem.observations) {
       const int sp = start.set_position(obs.set);
-      if (sp < 0) continue;
-      const bool glass = through_glass(problem, options, obs.camera);
-      const bool cam_block = obs.camera != problem.master;
-      add_view(obs, excluded[o], observation_blocks(params, obs.camera, sp, cam_block, glass), cam_block, glass,
-               problem.cameras[obs.camera].side);
-      ordering->AddElementToGroup(params.board(sp), 0);
-      ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
-      if (cam_block) ordering->AddElementToGroup(params.camera(obs.camera), 1);
-      if (glass) {
-        ordering->AddElementToGroup(params.n(), 1);
-        ordering->AddElementToGroup(params.d(), 1);
-      }
+      if (obs.camera == k && sp >= 0)
+        views.push_back(start.camera_from_master[k] * start.master_from_board[sp]);
     }
     if (intrinsic_views) {
-      // The print faces the camera: a direct view with a board pose of its own (board -> camera).
-      // A back camera's detector numbers the corners as if it looked through the glass, so its
-      // pose puts it beyond the print (z > 0): without glass either side projects directly, and
-      // the side only says where the camera must stay.
       for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
-        const RigObservation& obs = problem.intrinsic_observations[o];
-        const Pose& A = start.intrinsic_board_to_camera[o];
-        if (!A.t.allFinite()) continue;
-        const std::vector<double*> blocks{params.intrinsics(obs.camera), params.intrinsic_board(o)};
-        add_view(obs, excluded_intrinsic[o], blocks, false, false,
-                 A.inverse().t.z() < 0 ? Side::kFront : Side::kBack);
-        ordering->AddElementToGroup(params.intrinsic_board(o), 0);
-        ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
+        const Pose& A = start.intrinsic_camera_from_board[o];
+        if (problem.intrinsic_observations[o].camera == k && A.t.allFinite()) views.push_back(A);
       }
     }
-    for (int k = 0; k < num_cameras; ++k) {
-      double* intr = params.intrinsics(k);
-      if (!ceres_problem->HasParameterBlock(intr)) continue;
-      if (options.refine_intrinsics) {
-        ceres_problem->SetManifold(intr, &lens_manifold);
-      } else {
-        ceres_problem->SetParameterBlockConstant(intr);
-      }
+    const double camera_spread = board_normal_spread_deg(views);
+    if (camera_spread < flat.spread_deg) {
+      flat.spread_deg = camera_spread;
+      flat.name = problem.cameras[k].name;
     }
-    if (ceres_problem->HasParameterBlock(params.n()) && !estimate_n) ceres_problem->SetParameterBlockConstant(params.n());
-    if (ceres_problem->HasParameterBlock(params.d()) && !estimate_d) ceres_problem->SetParameterBlockConstant(params.d());
-    if (ceres_problem->HasParameterBlock(params.n())) ceres_problem->SetParameterLowerBound(params.n(), 0, 1.0);
-    if (ceres_problem->HasParameterBlock(params.d())) ceres_problem->SetParameterLowerBound(params.d(), 0, 1e-6);
-
-    if (options.max_iterations > 0) {
-      ceres::Solver::Options sopts;
-      sopts.linear_solver_type = ceres::DENSE_SCHUR;
-      const int reduced = 6 * (num_cameras - 1) + 2 + (options.refine_intrinsics ? kNumIntrinsics * num_cameras : 0);
-      if (reduced > 200) sopts.linear_solver_type = ceres::SPARSE_SCHUR;
-      sopts.linear_solver_ordering = ordering;
-      sopts.max_num_iterations = options.max_iterations;
-      sopts.function_tolerance = options.function_tolerance;
-      sopts.parameter_tolerance = options.parameter_tolerance;
-      sopts.gradient_tolerance = options.gradient_tolerance;
-      sopts.num_threads = options.num_threads;
-      sopts.logging_type = ceres::SILENT;
-      // Start as Gauss-Newton: from PnP (and Zhang) starts every step of the default radius (1e4)
-      // was accepted with a ratio of 1 while the radius only tripled, so the joint paper rig took 8
-      // iterations instead of 3 to the same minimum. A step that does not pay still shrinks it.
-      sopts.initial_trust_region_radius = 1e8;
-      ProgressCallback callback(options.progress, round, num_corners);
-      if (options.progress) sopts.callbacks.push_back(&callback);
-      ceres::Solver::Summary summary;
-      ceres::Solve(sopts, ceres_problem.get(), &summary);
-      if (summary.termination_type == ceres::FAILURE) {
-        throw RigCalibrationError(RigErrorKind::kSolveFailed, "bundle adjustment failed: " + summary.message);
-      }
-      sol.iterations += static_cast<int>(summary.iterations.size()) - 1;
-      sol.converged = summary.termination_type == ceres::CONVERGENCE ||
-                      summary.termination_type == ceres::USER_SUCCESS;
-      if (summary.termination_type == ceres::NO_CONVERGENCE) {
-        sol.warnings.push_back("bundle adjustment stopped at the iteration limit (" +
-                               std::to_string(options.max_iterations) + ") before converging");
-      }
-    } else {
-      sol.converged = true;
-    }
-    params.write(&sol.state);
-
-    // Outliers: residual norms against a sigma from their median (Rayleigh: median = 1.1774 sigma).
-    final_residuals = rig_residuals(problem, sol.state, options.model_refraction);
-    if (intrinsic_views) final_intrinsic_residuals = rig_intrinsic_residuals(problem, sol.state);
-    std::vector<double> norms;
-    auto collect = [&](const std::vector<ObservationResiduals>& residuals, const std::vector<std::vector<bool>>& out) {
-      for (std::size_t o = 0; o < residuals.size(); ++o) {
-        for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
-          if (!out[o][k] && residuals[o].projected[k]) norms.push_back(residuals[o].after[k].norm());
-        }
-      }
-    };
-    collect(final_residuals, excluded);
-    collect(final_intrinsic_residuals, excluded_intrinsic);
-    cost = 0;
-    for (double x : norms) cost += 0.5 * x * x;
-    if (options.outlier_sigmas <= 0) break;
-    const double sigma = median_of(norms) / std::sqrt(2 * std::log(2.0));
-    const double threshold = std::max(options.outlier_sigmas * sigma, options.outlier_min_px);
-    bool found = false;
-    auto reject = [&](const std::vector<ObservationResiduals>& residuals, std::vector<std::vector<bool>>* out) {
-      for (std::size_t o = 0; o < residuals.size(); ++o) {
-        for (std::size_t k = 0; k < residuals[o].after.size(); ++k) {
-          if ((*out)[o][k] || !residuals[o].projected[k] || residuals[o].after[k].norm() <= threshold) continue;
-          (*out)[o][k] = true;
-          found = true;
-        }
-      }
-    };
-    reject(final_residuals, &excluded);
-    reject(final_intrinsic_residuals, &excluded_intrinsic);
-    if (!found || round >= options.max_outlier_rounds) break;
   }
-  sol.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return flat;
+}
 
-  // Final residuals (those of the last round's solution) and statistics (eqs 15-16), outliers apart.
-  std::vector<std::vector<double>> cam_norms(num_cameras), set_norms(sol.state.set_ids.size());
-  std::vector<int> cam_out(num_cameras, 0), set_out(sol.state.set_ids.size(), 0);
+// Parallel views cannot determine what needs tilt: n and d need it between the global sets, a
+// camera's intrinsics between its views. An error when those are estimated, a warning otherwise.
+void check_view_spread(const RigProblem& problem, const RigSolveOptions& options, const RigState& start,
+                       bool intrinsic_views, const GlassUnknowns& glass, std::vector<std::string>* warnings) {
+  const double spread = board_normal_spread_deg(start.master_from_board);
+  const FlattestCamera flat =
+      options.refine_intrinsics ? flattest_camera(problem, start, intrinsic_views) : FlattestCamera{};
+  const bool flat_glass = spread < options.min_view_spread_deg;
+  const bool flat_intrinsics = options.refine_intrinsics && flat.spread_deg < options.min_view_spread_deg;
+  if (!flat_glass && !flat_intrinsics) return;
+  const bool glass_undetermined = flat_glass && (glass.index || glass.thickness);
+  std::ostringstream msg;
+  msg.precision(3);
+  if (flat_intrinsics && !glass_undetermined) {
+    msg << "all views of camera " << flat.name << " lie within " << flat.spread_deg << " deg of one another";
+  } else {
+    msg << "all board orientations lie within " << spread << " deg of one another";
+  }
+  if (glass_undetermined || flat_intrinsics) {
+    msg << ": parallel views cannot determine " << (flat_intrinsics ? "the intrinsics" : "n or d")
+        << "; tilt the board between sets (by " << options.min_view_spread_deg << " deg or more)";
+    throw RigCalibrationError(
+        RigErrorKind::kParallelViews, msg.str(),
+        flat_intrinsics ? std::vector<std::string>{flat.name} : std::vector<std::string>{});
+  }
+  warnings->push_back(msg.str() + " (parallel views)");
+}
+
+// The residuals at the start (`before`) and their RMS, which the report sets beside the solution's.
+void record_start_residuals(const RigProblem& problem, const RigSolveOptions& options, const RigState& start,
+                            bool intrinsic_views, RigSolution* sol) {
+  sol->residuals = rig_residuals(problem, start, options.model_refraction);
+  for (auto& r : sol->residuals) r.before = r.after;
+  if (intrinsic_views) {
+    sol->intrinsic_residuals = rig_intrinsic_residuals(problem, start);
+    for (auto& r : sol->intrinsic_residuals) r.before = r.after;
+  }
+  double sum = 0;
+  int count = 0;
+  for (const auto& r : sol->residuals) {
+    for (std::size_t k = 0; k < r.before.size(); ++k) {
+      if (!r.projected[k]) continue;
+      sum += r.before[k].squaredNorm();
+      ++count;
+    }
+  }
+  sol->initial_rms_px = count ? std::sqrt(sum / count) : 0;
+}
+
+// Corners the outlier rounds have set aside, per observation and corner, of the global and of the
+// intrinsic observations.
+struct ExcludedCorners {
+  std::vector<std::vector<bool>> global;
+  std::vector<std::vector<bool>> intrinsic;
+};
+
+ExcludedCorners no_corners_excluded(const RigProblem& problem) {
+  ExcludedCorners excluded;
+  for (const RigObservation& obs : problem.observations) excluded.global.emplace_back(obs.ids.size(), false);
+  for (const RigObservation& obs : problem.intrinsic_observations) {
+    excluded.intrinsic.emplace_back(obs.ids.size(), false);
+  }
+  return excluded;
+}
+
+// What the rounds share: the parameters Ceres moves, the loss and the lens manifold it borrows
+// (each round builds a Ceres problem of its own, so the problem does not own them), and the last
+// round's problem, which the covariance reads.
+struct BundleAdjustment {
+  BundleAdjustment(const RigState& start, const RigSolveOptions& options)
+      : params(start), loss(robust_loss(options)), lens_manifold(options.lens) {}
+
+  static std::unique_ptr<ceres::LossFunction> robust_loss(const RigSolveOptions& options) {
+    if (options.loss == RobustLossKind::kHuber)
+      return std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
+    if (options.loss == RobustLossKind::kCauchy)
+      return std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
+    return nullptr;
+  }
+
+  Params params;
+  std::unique_ptr<ceres::LossFunction> loss;
+  LensModelManifold lens_manifold;
+  std::unique_ptr<ceres::Problem> problem;
+  std::shared_ptr<ceres::ParameterBlockOrdering> ordering;
+  int num_corners = 0;  // residual corners of the current round
+};
+
+// One view's corners as residual blocks of the closed-form error term (closed_form_reprojection_cost.h):
+// one block per view, or one per corner with a robust loss, which must see each corner's residual
+// alone.
+void add_view(const RigBoard& board, const RigObservation& obs, const std::vector<bool>& excluded,
+              const std::vector<double*>& blocks, bool cam_block, bool glass, Side side,
+              BundleAdjustment* ba) {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> pixels;
+  auto add = [&]() {
+    if (points.empty()) return;
+    ba->num_corners += static_cast<int>(points.size());
+    ba->problem->AddResidualBlock(
+        new ClosedFormReprojectionCost(true, cam_block, glass, std::move(points), std::move(pixels), side,
+                                       ba->params.intrinsics_value(obs.camera)),
+        ba->loss.get(), blocks);
+    points.clear();
+    pixels.clear();
+  };
+  for (std::size_t k = 0; k < obs.ids.size(); ++k) {
+    if (excluded[k]) continue;
+    points.push_back(board.corner(obs.ids[k]));
+    pixels.push_back(obs.pixels[k]);
+    if (ba->loss) add();
+  }
+  add();
+}
+
+// The global views. The board poses form the first elimination group (the Schur complement
+// eliminates them); the camera poses, intrinsics, n and d are the reduced system.
+void add_global_views(const RigProblem& problem, const RigSolveOptions& options, const RigState& start,
+                      const ExcludedCorners& excluded, BundleAdjustment* ba) {
+  Params& params = ba->params;
+  for (std::size_t o = 0; o < problem.observations.size(); ++o) {
+    const RigObservation& obs = problem.observations[o];
+    const int sp = start.set_position(obs.set);
+    if (sp < 0) continue;
+    const bool glass = through_glass(problem, options, obs.camera);
+    const bool cam_block = obs.camera != problem.master;
+    add_view(problem.board, obs, excluded.global[o],
+             observation_blocks(params, obs.camera, sp, cam_block, glass), cam_block, glass,
+             problem.cameras[obs.camera].side, ba);
+    ba->ordering->AddElementToGroup(params.board(sp), 0);
+    ba->ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
+    if (cam_block) ba->ordering->AddElementToGroup(params.camera(obs.camera), 1);
+    if (glass) {
+      ba->ordering->AddElementToGroup(params.n(), 1);
+      ba->ordering->AddElementToGroup(params.d(), 1);
+    }
+  }
+}
+
+// The intrinsic views. The print faces the camera: a direct view with a board pose of its own
+// (board -> camera). A back camera's detector numbers the corners as if it looked through the
+// glass, so its pose puts it beyond the print (z > 0): without glass either side projects
+// directly, and the side only says where the camera must stay.
+void add_intrinsic_views(const RigProblem& problem, const RigState& start, const ExcludedCorners& excluded,
+                         BundleAdjustment* ba) {
+  Params& params = ba->params;
+  for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+    const RigObservation& obs = problem.intrinsic_observations[o];
+    const Pose& A = start.intrinsic_camera_from_board[o];
+    if (!A.t.allFinite()) continue;
+    const std::vector<double*> blocks{params.intrinsics(obs.camera), params.intrinsic_board(o)};
+    add_view(problem.board, obs, excluded.intrinsic[o], blocks, false, false,
+             A.inverse().t.z() < 0 ? Side::kFront : Side::kBack, ba);
+    ba->ordering->AddElementToGroup(params.intrinsic_board(o), 0);
+    ba->ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
+  }
+}
+
+// What may move: the intrinsics on the lens model's manifold when refined (fixed otherwise), n and
+// d only when estimated, and then within physics (n >= 1, d > 0).
+void constrain_blocks(const RigSolveOptions& options, int num_cameras, const GlassUnknowns& glass,
+                      BundleAdjustment* ba) {
+  Params& params = ba->params;
+  ceres::Problem& p = *ba->problem;
+  for (int k = 0; k < num_cameras; ++k) {
+    double* intr = params.intrinsics(k);
+    if (!p.HasParameterBlock(intr)) continue;
+    if (options.refine_intrinsics) {
+      p.SetManifold(intr, &ba->lens_manifold);
+    } else {
+      p.SetParameterBlockConstant(intr);
+    }
+  }
+  if (p.HasParameterBlock(params.n()) && !glass.index) p.SetParameterBlockConstant(params.n());
+  if (p.HasParameterBlock(params.d()) && !glass.thickness) p.SetParameterBlockConstant(params.d());
+  if (p.HasParameterBlock(params.n())) p.SetParameterLowerBound(params.n(), 0, 1.0);
+  if (p.HasParameterBlock(params.d())) p.SetParameterLowerBound(params.d(), 0, 1e-6);
+}
+
+// A round's Ceres problem from the current parameters, without the corners set aside so far.
+void build_problem(const RigProblem& problem, const RigSolveOptions& options, const RigState& start,
+                   bool intrinsic_views, const GlassUnknowns& glass, const ExcludedCorners& excluded,
+                   BundleAdjustment* ba) {
+  ceres::Problem::Options popts;
+  popts.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ba->problem = std::make_unique<ceres::Problem>(popts);
+  ba->ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  ba->num_corners = 0;
+  add_global_views(problem, options, start, excluded, ba);
+  if (intrinsic_views) add_intrinsic_views(problem, start, excluded, ba);
+  constrain_blocks(options, static_cast<int>(problem.cameras.size()), glass, ba);
+}
+
+// The solver: the Schur complement of the board poses, dense while the reduced system is small.
+ceres::Solver::Options solver_options(const RigSolveOptions& options, int num_cameras,
+                                      const std::shared_ptr<ceres::ParameterBlockOrdering>& ordering) {
+  ceres::Solver::Options sopts;
+  sopts.linear_solver_type = ceres::DENSE_SCHUR;
+  const int reduced =
+      6 * (num_cameras - 1) + 2 + (options.refine_intrinsics ? kNumIntrinsics * num_cameras : 0);
+  if (reduced > 200) sopts.linear_solver_type = ceres::SPARSE_SCHUR;
+  sopts.linear_solver_ordering = ordering;
+  sopts.max_num_iterations = options.max_iterations;
+  sopts.function_tolerance = options.function_tolerance;
+  sopts.parameter_tolerance = options.parameter_tolerance;
+  sopts.gradient_tolerance = options.gradient_tolerance;
+  sopts.num_threads = options.num_threads;
+  sopts.logging_type = ceres::SILENT;
+  // Start as Gauss-Newton: from PnP (and Zhang) starts the default radius (1e4) accepts every
+  // step with a ratio of 1 while it only triples, so the solve would take several times the
+  // iterations to the same minimum. A step that does not pay still shrinks it.
+  sopts.initial_trust_region_radius = 1e8;
+  return sopts;
+}
+
+// One round's bundle adjustment: throws when Ceres fails; counts the iterations, and warns when it
+// stopped at the iteration limit.
+void solve_round(const RigSolveOptions& options, int num_cameras, int round, BundleAdjustment* ba,
+                 RigSolution* sol) {
+  ceres::Solver::Options sopts = solver_options(options, num_cameras, ba->ordering);
+  ProgressCallback callback(options.progress, round, ba->num_corners);
+  if (options.progress) sopts.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(sopts, ba->problem.get(), &summary);
+  if (summary.termination_type == ceres::FAILURE) {
+    throw RigCalibrationError(RigErrorKind::kSolveFailed, "bundle adjustment failed: " + summary.message);
+  }
+  sol->iterations += static_cast<int>(summary.iterations.size()) - 1;
+  sol->converged =
+      summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS;
+  if (summary.termination_type == ceres::NO_CONVERGENCE) {
+    sol->warnings.push_back("bundle adjustment stopped at the iteration limit (" +
+                            std::to_string(options.max_iterations) + ") before converging");
+  }
+}
+
+// Residuals of every corner at a round's solution: of the global and of the intrinsic views.
+struct RoundResiduals {
+  std::vector<ObservationResiduals> global;
+  std::vector<ObservationResiduals> intrinsic;
+};
+
+RoundResiduals round_residuals(const RigProblem& problem, const RigSolveOptions& options,
+                               bool intrinsic_views, const RigState& state) {
+  RoundResiduals r;
+  r.global = rig_residuals(problem, state, options.model_refraction);
+  if (intrinsic_views) r.intrinsic = rig_intrinsic_residuals(problem, state);
+  return r;
+}
+
+// The residual norms of the corners still in the solve (and projecting), global views first.
+std::vector<double> inlier_norms(const RoundResiduals& residuals, const ExcludedCorners& excluded) {
+  std::vector<double> norms;
+  auto collect = [&](const std::vector<ObservationResiduals>& rs, const std::vector<std::vector<bool>>& out) {
+    for (std::size_t o = 0; o < rs.size(); ++o) {
+      for (std::size_t k = 0; k < rs[o].after.size(); ++k) {
+        if (!out[o][k] && rs[o].projected[k]) norms.push_back(rs[o].after[k].norm());
+      }
+    }
+  };
+  collect(residuals.global, excluded.global);
+  collect(residuals.intrinsic, excluded.intrinsic);
+  return norms;
+}
+
+// Sets aside every corner whose residual norm exceeds outlier_sigmas sigma (at least
+// outlier_min_px), sigma from the median of `norms`, which the outliers themselves barely move
+// (Rayleigh: median = 1.1774 sigma). True when it set a corner aside.
+bool reject_outliers(const RoundResiduals& residuals, const std::vector<double>& norms,
+                     const RigSolveOptions& options, ExcludedCorners* excluded) {
+  const double sigma = median_of(norms) / std::sqrt(2 * std::log(2.0));
+  const double threshold = std::max(options.outlier_sigmas * sigma, options.outlier_min_px);
+  bool found = false;
+  auto reject = [&](const std::vector<ObservationResiduals>& rs, std::vector<std::vector<bool>>* out) {
+    for (std::size_t o = 0; o < rs.size(); ++o) {
+      for (std::size_t k = 0; k < rs[o].after.size(); ++k) {
+        if ((*out)[o][k] || !rs[o].projected[k] || rs[o].after[k].norm() <= threshold) continue;
+        (*out)[o][k] = true;
+        found = true;
+      }
+    }
+  };
+  reject(residuals.global, &excluded->global);
+  reject(residuals.intrinsic, &excluded->intrinsic);
+  return found;
+}
+
+// The global views' residuals at the solution into the solution, with their statistics (eqs
+// 15-16) per camera, per set and overall, outliers apart and listed, largest first. Returns the
+// number of corners the statistics count.
+int summarise_global_residuals(const RigProblem& problem,
+                               const std::vector<ObservationResiduals>& final_residuals,
+                               const std::vector<std::vector<bool>>& excluded, RigSolution* sol) {
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  std::vector<std::vector<double>> cam_norms(num_cameras), set_norms(sol->state.set_ids.size());
+  std::vector<int> cam_out(num_cameras, 0), set_out(sol->state.set_ids.size(), 0);
   std::vector<double> all_norms;
   int all_out = 0;
   for (std::size_t o = 0; o < final_residuals.size(); ++o) {
-    ObservationResiduals& r = sol.residuals[o];
+    ObservationResiduals& r = sol->residuals[o];
     r.after = final_residuals[o].after;
     r.projected = final_residuals[o].projected;
-    const int sp = sol.state.set_position(r.set);
+    const int sp = sol->state.set_position(r.set);
     for (std::size_t k = 0; k < r.after.size(); ++k) {
       r.outlier[k] = excluded[o][k];
       if (!r.projected[k]) continue;
       const double norm = r.after[k].norm();
       if (excluded[o][k]) {
-        sol.outliers.push_back({r.set, r.camera, r.ids[k], norm});
+        sol->outliers.push_back({r.set, r.camera, r.ids[k], norm});
         ++cam_out[r.camera];
         if (sp >= 0) ++set_out[sp];
         ++all_out;
@@ -844,205 +960,318 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
       all_norms.push_back(norm);
     }
   }
-  std::sort(sol.outliers.begin(), sol.outliers.end(),
+  std::sort(sol->outliers.begin(), sol->outliers.end(),
             [](const RigOutlier& a, const RigOutlier& b) { return a.residual_px > b.residual_px; });
-  sol.overall = stats_of(all_norms, all_out);
-  sol.final_rms_px = sol.overall.rms_px;
-  for (int k = 0; k < num_cameras; ++k) sol.per_camera.push_back(stats_of(cam_norms[k], cam_out[k]));
-  for (std::size_t s = 0; s < set_norms.size(); ++s) sol.per_set.push_back(stats_of(set_norms[s], set_out[s]));
-  int num_residual_corners = static_cast<int>(all_norms.size());
-  if (intrinsic_views) {
-    std::vector<std::vector<double>> intr_norms(num_cameras);
-    std::vector<int> intr_out(num_cameras, 0);
-    for (std::size_t o = 0; o < final_intrinsic_residuals.size(); ++o) {
-      ObservationResiduals& r = sol.intrinsic_residuals[o];
-      r.after = final_intrinsic_residuals[o].after;
-      r.projected = final_intrinsic_residuals[o].projected;
-      for (std::size_t k = 0; k < r.after.size(); ++k) {
-        r.outlier[k] = excluded_intrinsic[o][k];
-        if (!r.projected[k]) continue;
-        if (excluded_intrinsic[o][k]) {
-          ++intr_out[r.camera];
-        } else {
-          intr_norms[r.camera].push_back(r.after[k].norm());
-        }
+  sol->overall = stats_of(all_norms, all_out);
+  sol->final_rms_px = sol->overall.rms_px;
+  for (int k = 0; k < num_cameras; ++k) sol->per_camera.push_back(stats_of(cam_norms[k], cam_out[k]));
+  for (std::size_t s = 0; s < set_norms.size(); ++s)
+    sol->per_set.push_back(stats_of(set_norms[s], set_out[s]));
+  return static_cast<int>(all_norms.size());
+}
+
+// The same for the intrinsic views, per camera (their outliers are flagged, not listed).
+int summarise_intrinsic_residuals(const RigProblem& problem,
+                                  const std::vector<ObservationResiduals>& final_residuals,
+                                  const std::vector<std::vector<bool>>& excluded, RigSolution* sol) {
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  std::vector<std::vector<double>> intr_norms(num_cameras);
+  std::vector<int> intr_out(num_cameras, 0);
+  for (std::size_t o = 0; o < final_residuals.size(); ++o) {
+    ObservationResiduals& r = sol->intrinsic_residuals[o];
+    r.after = final_residuals[o].after;
+    r.projected = final_residuals[o].projected;
+    for (std::size_t k = 0; k < r.after.size(); ++k) {
+      r.outlier[k] = excluded[o][k];
+      if (!r.projected[k]) continue;
+      if (excluded[o][k]) {
+        ++intr_out[r.camera];
+      } else {
+        intr_norms[r.camera].push_back(r.after[k].norm());
       }
     }
-    for (int k = 0; k < num_cameras; ++k) {
-      sol.per_camera_intrinsic.push_back(stats_of(intr_norms[k], intr_out[k]));
-      num_residual_corners += static_cast<int>(intr_norms[k].size());
-    }
   }
+  int count = 0;
+  for (int k = 0; k < num_cameras; ++k) {
+    sol->per_camera_intrinsic.push_back(stats_of(intr_norms[k], intr_out[k]));
+    count += static_cast<int>(intr_norms[k].size());
+  }
+  return count;
+}
 
-  // Covariance of the global parameters, board poses eliminated (marginalised, not held fixed).
-  sol.camera_sigma.assign(num_cameras, CameraSigma{});
-  sol.index = {sol.state.index, 0, estimate_n};
-  sol.thickness_mm = {sol.state.thickness_mm, 0, estimate_d};
-  RigCovariance& cov = sol.covariance;
-  cov.camera_offset.assign(num_cameras, -1);
-  cov.intrinsics_offset.assign(num_cameras, -1);
-  cov.camera_tangent.assign(num_cameras, -1);
-  cov.intrinsics_tangent.assign(num_cameras, -1);
-  // Roles of the blocks: global columns in the tangent space (`tangent`), the reported layout
-  // (`cov.names`) in the ambient one; the intrinsics' basis maps one to the other.
+// Where each parameter block sits in the covariance. The global blocks have columns in the solve's
+// tangent space (`tangent` of them) and rows in the reported (ambient) layout, cov.names; the
+// intrinsics' basis maps one to the other. Board poses are eliminated; fixed intrinsics that come
+// with a covariance are `extra` columns, whose uncertainty is carried to first order.
+struct CovarianceLayout {
   std::map<const double*, BlockRole> roles;
-  const Eigen::MatrixXd lens_basis = lens_model_basis(options.lens);
   int tangent = 0;
   std::vector<std::pair<int, int>> tangent_to_ambient;  // per global block: (tangent col, ambient row)
   std::vector<Eigen::MatrixXd> block_basis;
+  bool intrinsics_term = false;  // fixed intrinsics with a covariance
+  int num_extra = 0;
+  std::vector<int> extra_col;  // per camera, -1: none
+  int num_eliminated = 0;
+};
+
+CovarianceLayout lay_out_covariance(const RigProblem& problem, const RigSolveOptions& options,
+                                    const GlassUnknowns& glass, BundleAdjustment* ba, RigCovariance* cov) {
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  Params& params = ba->params;
+  const ceres::Problem& ceres_problem = *ba->problem;
+  cov->camera_offset.assign(num_cameras, -1);
+  cov->intrinsics_offset.assign(num_cameras, -1);
+  cov->camera_tangent.assign(num_cameras, -1);
+  cov->intrinsics_tangent.assign(num_cameras, -1);
+  CovarianceLayout layout;
+  const Eigen::MatrixXd lens_basis = lens_model_basis(options.lens);
   auto add_global = [&](const double* p, int size, const std::vector<std::string>& names, const Eigen::MatrixXd& basis) {
     BlockRole role;
-    role.col = tangent;
+    role.col = layout.tangent;
     role.basis = basis;
-    roles[p] = role;
-    tangent_to_ambient.emplace_back(tangent, static_cast<int>(cov.names.size()));
-    block_basis.push_back(basis.size() ? basis : Eigen::MatrixXd::Identity(size, size));
-    tangent += basis.size() ? static_cast<int>(basis.cols()) : size;
-    cov.names.insert(cov.names.end(), names.begin(), names.end());
+    layout.roles[p] = role;
+    layout.tangent_to_ambient.emplace_back(layout.tangent, static_cast<int>(cov->names.size()));
+    layout.block_basis.push_back(basis.size() ? basis : Eigen::MatrixXd::Identity(size, size));
+    layout.tangent += basis.size() ? static_cast<int>(basis.cols()) : size;
+    cov->names.insert(cov->names.end(), names.begin(), names.end());
   };
   for (int k = 0; k < num_cameras; ++k) {
-    if (k == problem.master || !ceres_problem->HasParameterBlock(params.camera(k))) continue;
-    cov.camera_offset[k] = static_cast<int>(cov.names.size());
-    cov.camera_tangent[k] = tangent;
+    if (k == problem.master || !ceres_problem.HasParameterBlock(params.camera(k))) continue;
+    cov->camera_offset[k] = static_cast<int>(cov->names.size());
+    cov->camera_tangent[k] = layout.tangent;
     const std::string& c = problem.cameras[k].name;
     add_global(params.camera(k), 6, {c + ".rx", c + ".ry", c + ".rz", c + ".tx", c + ".ty", c + ".tz"}, {});
   }
-  if (estimate_n) {
-    cov.index_offset = static_cast<int>(cov.names.size());
-    cov.index_tangent = tangent;
+  if (glass.index) {
+    cov->index_offset = static_cast<int>(cov->names.size());
+    cov->index_tangent = layout.tangent;
     add_global(params.n(), 1, {"n"}, {});
   }
-  if (estimate_d) {
-    cov.thickness_offset = static_cast<int>(cov.names.size());
-    cov.thickness_tangent = tangent;
+  if (glass.thickness) {
+    cov->thickness_offset = static_cast<int>(cov->names.size());
+    cov->thickness_tangent = layout.tangent;
     add_global(params.d(), 1, {"d"}, {});
   }
   static const char* kNames[kNumIntrinsics] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
-  const bool intrinsics_term = !options.refine_intrinsics && !options.intrinsics_covariance.empty();
-  int num_extra = 0;
-  std::vector<int> extra_col(num_cameras, -1);
+  layout.intrinsics_term = !options.refine_intrinsics && !options.intrinsics_covariance.empty();
+  layout.extra_col.assign(num_cameras, -1);
   for (int k = 0; k < num_cameras; ++k) {
     const double* intr = params.intrinsics(k);
-    if (!ceres_problem->HasParameterBlock(intr)) continue;
+    if (!ceres_problem.HasParameterBlock(intr)) continue;
     if (options.refine_intrinsics) {
-      cov.intrinsics_offset[k] = static_cast<int>(cov.names.size());
-      cov.intrinsics_tangent[k] = tangent;
+      cov->intrinsics_offset[k] = static_cast<int>(cov->names.size());
+      cov->intrinsics_tangent[k] = layout.tangent;
       std::vector<std::string> names;
       for (const char* n : kNames) names.push_back(problem.cameras[k].name + "." + n);
       add_global(intr, kNumIntrinsics, names, lens_basis);
-    } else if (intrinsics_term) {
+    } else if (layout.intrinsics_term) {
       BlockRole role;
-      role.extra = extra_col[k] = num_extra;
-      roles[intr] = role;
-      num_extra += kNumIntrinsics;
+      role.extra = layout.extra_col[k] = layout.num_extra;
+      layout.roles[intr] = role;
+      layout.num_extra += kNumIntrinsics;
     }
   }
-  int num_eliminated = 0;
   for (std::size_t k = 0; k < params.num_board(); ++k) {
-    if (ceres_problem->HasParameterBlock(params.board(k))) roles[params.board(k)].eliminate = num_eliminated++;
+    if (ceres_problem.HasParameterBlock(params.board(k))) {
+      layout.roles[params.board(k)].eliminate = layout.num_eliminated++;
+    }
   }
   for (std::size_t k = 0; k < params.num_intrinsic_board(); ++k) {
     double* b = params.intrinsic_board(k);
-    if (ceres_problem->HasParameterBlock(b)) roles[b].eliminate = num_eliminated++;
+    if (ceres_problem.HasParameterBlock(b)) layout.roles[b].eliminate = layout.num_eliminated++;
   }
-  int num_free = 0;
-  {
-    std::vector<double*> all;
-    ceres_problem->GetParameterBlocks(&all);
-    for (double* p : all) {
-      if (!ceres_problem->IsParameterBlockConstant(p)) num_free += ceres_problem->ParameterBlockTangentSize(p);
-    }
-  }
-  const int dof = 2 * num_residual_corners - num_free;
-  cov.noise_px = options.noise_px > 0 ? options.noise_px : (dof > 0 ? std::sqrt(2 * cost / dof) : 0);
+  return layout;
+}
 
-  if (options.compute_covariance && !cov.names.empty()) {
-    const int dim = static_cast<int>(cov.names.size());
-    const ReducedNormalEquations normal =
-        reduce_normal_equations(*ceres_problem, roles, num_eliminated, tangent, num_extra);
-    bool regular = false;
-    const Eigen::MatrixXd H_inv = symmetric_inverse(normal.H, &regular);
-    // Tangent -> reported (ambient) layout.
-    Eigen::MatrixXd T = Eigen::MatrixXd::Zero(dim, tangent);
-    for (std::size_t b = 0; b < tangent_to_ambient.size(); ++b) {
-      const auto [tc, ar] = tangent_to_ambient[b];
-      T.block(ar, tc, block_basis[b].rows(), block_basis[b].cols()) = block_basis[b];
+// p of the noise estimate's 2N - p: the tangent size of every parameter the solve moves.
+int free_parameter_count(const ceres::Problem& problem) {
+  std::vector<double*> all;
+  problem.GetParameterBlocks(&all);
+  int num_free = 0;
+  for (double* p : all) {
+    if (!problem.IsParameterBlockConstant(p)) num_free += problem.ParameterBlockTangentSize(p);
+  }
+  return num_free;
+}
+
+// What the fixed intrinsics' uncertainty adds: d theta / d I = -(J_theta^T J_theta)^-1 J_theta^T
+// J_I, reduced to the global rows; the cameras' intrinsics are independent estimates, so Sigma_I is
+// block diagonal. Carried into cov.matrix only when the system is regular.
+void add_fixed_intrinsics_term(const RigSolveOptions& options, const CovarianceLayout& layout,
+                               const Eigen::MatrixXd& T, const Eigen::MatrixXd& H_inv,
+                               const Eigen::MatrixXd& B, bool regular, RigCovariance* cov,
+                               std::vector<std::string>* warnings) {
+  const int dim = static_cast<int>(cov->names.size());
+  const Eigen::MatrixXd S = -(T * H_inv * B);
+  Eigen::MatrixXd term = Eigen::MatrixXd::Zero(dim, dim);
+  for (std::size_t k = 0; k < layout.extra_col.size(); ++k) {
+    if (layout.extra_col[k] < 0) continue;
+    const auto S_k = S.middleCols<kNumIntrinsics>(layout.extra_col[k]);
+    term += S_k * options.intrinsics_covariance[k] * S_k.transpose();
+  }
+  if (term.allFinite() && regular) {
+    cov->matrix += term;
+    cov->includes_intrinsics = true;
+  } else {
+    warnings->push_back(
+        "the intrinsics' uncertainty could not be carried into the 1 sigma (singular system)");
+  }
+}
+
+// Every estimated parameter's 1 sigma from the covariance's diagonal, and a warning when n is
+// poorly determined per pixel of noise.
+void record_sigmas(const RigSolveOptions& options, const Eigen::VectorXd& unit_var, RigSolution* sol) {
+  const RigCovariance& cov = sol->covariance;
+  const Eigen::VectorXd sd = cov.matrix.diagonal().cwiseMax(0).cwiseSqrt();
+  for (std::size_t k = 0; k < cov.camera_offset.size(); ++k) {
+    if (cov.camera_offset[k] >= 0) {
+      sol->camera_sigma[k].rotation_deg = sd.segment<3>(cov.camera_offset[k]) * 180 / M_PI;
+      sol->camera_sigma[k].t_mm = sd.segment<3>(cov.camera_offset[k] + 3);
     }
-    const Eigen::MatrixXd unit = T * H_inv * T.transpose();
-    cov.information = normal.H;
-    cov.tangent_to_layout = T;
-    cov.valid = regular && normal.ok && unit.allFinite();
-    const bool ok = unit.allFinite();
-    if (!cov.valid) {
-      sol.warnings.push_back("the Jacobian is rank deficient: the geometry does not determine every parameter" +
-                             std::string(ok ? " (sigmas from the pseudo-inverse)" : ""));
-    }
-    if (ok) {
-      cov.matrix = unit * (cov.noise_px * cov.noise_px);
-      if (intrinsics_term) {
-        // d theta / d I = -(J_theta^T J_theta)^-1 J_theta^T J_I, reduced to the global rows; the
-        // cameras' intrinsics are independent estimates, so Sigma_I is block diagonal.
-        const Eigen::MatrixXd S = -(T * H_inv * normal.B);
-        Eigen::MatrixXd term = Eigen::MatrixXd::Zero(dim, dim);
-        for (int k = 0; k < num_cameras; ++k) {
-          if (extra_col[k] < 0) continue;
-          const auto S_k = S.middleCols<kNumIntrinsics>(extra_col[k]);
-          term += S_k * options.intrinsics_covariance[static_cast<std::size_t>(k)] * S_k.transpose();
-        }
-        if (term.allFinite() && regular) {
-          cov.matrix += term;
-          cov.includes_intrinsics = true;
-        } else {
-          sol.warnings.push_back("the intrinsics' uncertainty could not be carried into the 1 sigma (singular system)");
-        }
-      }
-      const Eigen::VectorXd unit_var = unit.diagonal();
-      const Eigen::VectorXd sd = cov.matrix.diagonal().cwiseMax(0).cwiseSqrt();
-      for (int k = 0; k < num_cameras; ++k) {
-        if (cov.camera_offset[k] >= 0) {
-          sol.camera_sigma[k].rotation_deg = sd.segment<3>(cov.camera_offset[k]) * 180 / M_PI;
-          sol.camera_sigma[k].t_mm = sd.segment<3>(cov.camera_offset[k] + 3);
-        }
-        if (cov.intrinsics_offset[k] >= 0) {
-          for (int i = 0; i < kNumIntrinsics; ++i) sol.camera_sigma[k].intrinsics[i] = sd(cov.intrinsics_offset[k] + i);
-        }
-      }
-      if (cov.index_offset >= 0) sol.index.sigma = sd(cov.index_offset);
-      if (cov.thickness_offset >= 0) sol.thickness_mm.sigma = sd(cov.thickness_offset);
-      if (cov.index_offset >= 0) {
-        const double per_px = std::sqrt(std::max(0.0, unit_var(cov.index_offset)));
-        if (!cov.valid || per_px > options.index_sigma_warn_per_px) {
-          std::ostringstream msg;
-          msg.precision(3);
-          msg << "n is poorly determined by this geometry: 1 sigma " << per_px << " per px of noise (" << sol.index.sigma
-              << " at " << cov.noise_px << " px); add far-side cameras or tilt the board more";
-          sol.warnings.push_back(msg.str());
-        }
-      }
-      // Correlations, n-d first when both are free, then the largest.
-      std::vector<Correlation> all;
-      for (int i = 0; i < dim; ++i) {
-        for (int j = i + 1; j < dim; ++j) {
-          const double denom = std::sqrt(cov.matrix(i, i) * cov.matrix(j, j));
-          if (!(denom > 0)) continue;
-          all.push_back({cov.names[i], cov.names[j], cov.matrix(i, j) / denom});
-        }
-      }
-      std::stable_sort(all.begin(), all.end(), [](const Correlation& a, const Correlation& b) {
-        const bool an = a.a == "n" && a.b == "d", bn = b.a == "n" && b.b == "d";
-        if (an != bn) return an;
-        return std::abs(a.value) > std::abs(b.value);
-      });
-      if (all.size() > 10) all.resize(10);
-      sol.correlations = all;
-    } else {
-      cov.matrix.resize(0, 0);
-      if (estimate_n) {
-        sol.index.sigma = std::numeric_limits<double>::infinity();
-        sol.warnings.push_back("n cannot be determined by this geometry (covariance singular)");
-      }
+    if (cov.intrinsics_offset[k] >= 0) {
+      for (int i = 0; i < kNumIntrinsics; ++i)
+        sol->camera_sigma[k].intrinsics[i] = sd(cov.intrinsics_offset[k] + i);
     }
   }
+  if (cov.index_offset >= 0) sol->index.sigma = sd(cov.index_offset);
+  if (cov.thickness_offset >= 0) sol->thickness_mm.sigma = sd(cov.thickness_offset);
+  if (cov.index_offset >= 0) {
+    const double per_px = std::sqrt(std::max(0.0, unit_var(cov.index_offset)));
+    if (!cov.valid || per_px > options.index_sigma_warn_per_px) {
+      std::ostringstream msg;
+      msg.precision(3);
+      msg << "n is poorly determined by this geometry: 1 sigma " << per_px << " per px of noise ("
+          << sol->index.sigma << " at " << cov.noise_px
+          << " px); add far-side cameras or tilt the board more";
+      sol->warnings.push_back(msg.str());
+    }
+  }
+}
+
+// The largest correlations, n-d first when both are free (the pair the glass model is about).
+std::vector<Correlation> largest_correlations(const RigCovariance& cov) {
+  const int dim = static_cast<int>(cov.names.size());
+  std::vector<Correlation> all;
+  for (int i = 0; i < dim; ++i) {
+    for (int j = i + 1; j < dim; ++j) {
+      const double denom = std::sqrt(cov.matrix(i, i) * cov.matrix(j, j));
+      if (!(denom > 0)) continue;
+      all.push_back({cov.names[i], cov.names[j], cov.matrix(i, j) / denom});
+    }
+  }
+  std::stable_sort(all.begin(), all.end(), [](const Correlation& a, const Correlation& b) {
+    const bool an = a.a == "n" && a.b == "d", bn = b.a == "n" && b.b == "d";
+    if (an != bn) return an;
+    return std::abs(a.value) > std::abs(b.value);
+  });
+  if (all.size() > 10) all.resize(10);
+  return all;
+}
+
+// The covariance of the global parameters from the reduced normal equations (board poses
+// marginalised, not held fixed), at noise_px, and what follows from it: sigmas, correlations and
+// the warnings of a singular or weak geometry.
+void covariance_from_normal_equations(const RigSolveOptions& options, const CovarianceLayout& layout,
+                                      const ceres::Problem& ceres_problem, const GlassUnknowns& glass,
+                                      RigSolution* sol) {
+  RigCovariance& cov = sol->covariance;
+  const int dim = static_cast<int>(cov.names.size());
+  const ReducedNormalEquations normal = reduce_normal_equations(
+      ceres_problem, layout.roles, layout.num_eliminated, layout.tangent, layout.num_extra);
+  bool regular = false;
+  const Eigen::MatrixXd H_inv = symmetric_inverse(normal.H, &regular);
+  // Tangent -> reported (ambient) layout.
+  Eigen::MatrixXd T = Eigen::MatrixXd::Zero(dim, layout.tangent);
+  for (std::size_t b = 0; b < layout.tangent_to_ambient.size(); ++b) {
+    const auto [tc, ar] = layout.tangent_to_ambient[b];
+    T.block(ar, tc, layout.block_basis[b].rows(), layout.block_basis[b].cols()) = layout.block_basis[b];
+  }
+  const Eigen::MatrixXd unit = T * H_inv * T.transpose();
+  cov.information = normal.H;
+  cov.tangent_to_layout = T;
+  cov.valid = regular && normal.ok && unit.allFinite();
+  const bool ok = unit.allFinite();
+  if (!cov.valid) {
+    sol->warnings.push_back(
+        "the Jacobian is rank deficient: the geometry does not determine every parameter" +
+        std::string(ok ? " (sigmas from the pseudo-inverse)" : ""));
+  }
+  if (!ok) {
+    cov.matrix.resize(0, 0);
+    if (glass.index) {
+      sol->index.sigma = std::numeric_limits<double>::infinity();
+      sol->warnings.push_back("n cannot be determined by this geometry (covariance singular)");
+    }
+    return;
+  }
+  cov.matrix = unit * (cov.noise_px * cov.noise_px);
+  if (layout.intrinsics_term)
+    add_fixed_intrinsics_term(options, layout, T, H_inv, normal.B, regular, &cov, &sol->warnings);
+  record_sigmas(options, unit.diagonal(), sol);
+  sol->correlations = largest_correlations(cov);
+}
+
+// The uncertainty of the estimate: every estimated parameter's sigma and the covariance of the
+// global parameters, at the pixel noise given or estimated from the residuals (sqrt(SSR / dof)).
+void compute_covariance(const RigProblem& problem, const RigSolveOptions& options, const GlassUnknowns& glass,
+                        int num_residual_corners, double cost, BundleAdjustment* ba, RigSolution* sol) {
+  sol->camera_sigma.assign(problem.cameras.size(), CameraSigma{});
+  sol->index = {sol->state.index, 0, glass.index};
+  sol->thickness_mm = {sol->state.thickness_mm, 0, glass.thickness};
+  RigCovariance& cov = sol->covariance;
+  const CovarianceLayout layout = lay_out_covariance(problem, options, glass, ba, &cov);
+  const int dof = 2 * num_residual_corners - free_parameter_count(*ba->problem);
+  cov.noise_px = options.noise_px > 0 ? options.noise_px : (dof > 0 ? std::sqrt(2 * cost / dof) : 0);
+  if (options.compute_covariance && !cov.names.empty()) {
+    covariance_from_normal_equations(options, layout, *ba->problem, glass, sol);
+  }
+}
+
+}  // namespace
+
+RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& options, const RigState& start) {
+  check_options(problem, options);
+  validate_rig_problem(problem);
+  // Intrinsic views inform only the intrinsics: with them fixed they are left out.
+  const bool intrinsic_views = options.refine_intrinsics && !problem.intrinsic_observations.empty();
+  check_start(problem, start, intrinsic_views);
+  RigSolution sol;
+  sol.initial = start;
+  sol.state = start;
+  const GlassUnknowns glass = glass_unknowns(problem, options, &sol.warnings);
+  check_view_spread(problem, options, start, intrinsic_views, glass, &sol.warnings);
+  record_start_residuals(problem, options, start, intrinsic_views, &sol);
+
+  // The bundle adjustment, re-solved without the outliers each round finds.
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  BundleAdjustment ba(start, options);
+  ExcludedCorners excluded = no_corners_excluded(problem);
+  RoundResiduals residuals;
+  double cost = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int round = 0;; ++round) {
+    build_problem(problem, options, start, intrinsic_views, glass, excluded, &ba);
+    if (options.max_iterations > 0) {
+      solve_round(options, num_cameras, round, &ba, &sol);
+    } else {
+      sol.converged = true;
+    }
+    ba.params.write(&sol.state);
+    residuals = round_residuals(problem, options, intrinsic_views, sol.state);
+    const std::vector<double> norms = inlier_norms(residuals, excluded);
+    cost = 0;
+    for (double x : norms) cost += 0.5 * x * x;
+    if (options.outlier_sigmas <= 0) break;
+    if (!reject_outliers(residuals, norms, options, &excluded) || round >= options.max_outlier_rounds) break;
+  }
+  sol.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+  int num_residual_corners = summarise_global_residuals(problem, residuals.global, excluded.global, &sol);
+  if (intrinsic_views) {
+    num_residual_corners +=
+        summarise_intrinsic_residuals(problem, residuals.intrinsic, excluded.intrinsic, &sol);
+  }
+  compute_covariance(problem, options, glass, num_residual_corners, cost, &ba, &sol);
   return sol;
 }
 

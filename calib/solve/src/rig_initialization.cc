@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "rigcal/calib/formats/string_join.h"
+
 namespace rigcal {
 namespace {
 
@@ -134,7 +136,7 @@ bool pnp_view(const RigProblem& problem, const RigObservation& obs, const std::s
       const double rms = pixel_rms(c);
       if (rms < view.rms_px) {
         view.rms_px = rms;
-        view.board_to_camera = c;
+        view.camera_from_board = c;
       }
     }
   };
@@ -182,7 +184,7 @@ RigState initialize_rig(const RigProblem& problem, std::vector<std::string>* war
   std::vector<std::map<int, Pose>> views_of(num_cameras);
   std::vector<std::map<int, double>> rms_of(num_cameras);
   for (const ViewPose& v : views) {
-    views_of[v.camera][v.set] = v.board_to_camera;
+    views_of[v.camera][v.set] = v.camera_from_board;
     rms_of[v.camera][v.set] = v.rms_px;
   }
   std::vector<std::string> no_views;
@@ -190,10 +192,8 @@ RigState initialize_rig(const RigProblem& problem, std::vector<std::string>* war
     if (views_of[k].empty()) no_views.push_back(problem.cameras[k].name);
   }
   if (!no_views.empty()) {
-    std::string names;
-    for (const auto& n : no_views) names += (names.empty() ? "" : ", ") + n;
     throw RigCalibrationError(RigErrorKind::kInitialisationFailed,
-                              "PnP failed for every view of camera(s) " + names, no_views);
+                              "PnP failed for every view of camera(s) " + join(no_views), no_views);
   }
 
   // Relative pose of every camera pair with common sets: eq. (12), and eq. (13) with R' = I,
@@ -234,11 +234,9 @@ RigState initialize_rig(const RigProblem& problem, std::vector<std::string>* war
     if (!placed[k]) unplaced.push_back(problem.cameras[k].name);
   }
   if (!unplaced.empty()) {
-    std::string names;
-    for (const auto& n : unplaced) names += (names.empty() ? "" : ", ") + n;
-    throw RigCalibrationError(RigErrorKind::kDisconnected,
-                              "after PnP, camera(s) " + names + " share no usable set with the rest of the rig",
-                              unplaced);
+    throw RigCalibrationError(
+        RigErrorKind::kDisconnected,
+        "after PnP, camera(s) " + join(unplaced) + " share no usable set with the rest of the rig", unplaced);
   }
 
   // Board pose per set: from the master when it saw the set, else from the camera that saw it
@@ -266,7 +264,7 @@ RigState initialize_rig(const RigProblem& problem, std::vector<std::string>* war
       continue;
     }
     state.set_ids.push_back(set);
-    state.board_to_master.push_back(state.camera_from_master[best].inverse() * views_of[best][set]);
+    state.master_from_board.push_back(state.camera_from_master[best].inverse() * views_of[best][set]);
   }
   state.index = problem.glass.index;
   state.thickness_mm = problem.glass.thickness_mm;
@@ -275,9 +273,10 @@ RigState initialize_rig(const RigProblem& problem, std::vector<std::string>* war
   for (const RigObservation& obs : problem.intrinsic_observations) {
     ViewPose view;
     const bool ok = obs.ids.size() >= 4 && pnp_view(problem, obs, "intrinsic set", &view, warnings);
-    state.intrinsic_board_to_camera.push_back(
-        ok ? view.board_to_camera
-           : Pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())});
+    state.intrinsic_camera_from_board.push_back(
+        ok ? view.camera_from_board
+           : Pose{Eigen::Matrix3d::Identity(),
+                  Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())});
   }
   return state;
 }

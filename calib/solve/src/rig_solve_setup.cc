@@ -28,12 +28,18 @@ RigProblem rig_problem_frame(const RigConfig& rig) {
   return problem;
 }
 
+LensModel rig_lens_model(const RigConfig& rig) {
+  LensModel lens;
+  lens.fix_aspect = rig.calibration.fix_aspect_ratio;
+  lens.fix_k3 = rig.calibration.fix_k3;
+  lens.fix_tangential = rig.calibration.fix_tangential;
+  return lens;
+}
+
 RigSolveOptions rig_solve_options(const RigConfig& rig, bool refine_intrinsics) {
   RigSolveOptions solve;
   solve.refine_intrinsics = refine_intrinsics;
-  solve.lens.fix_aspect = rig.calibration.fix_aspect_ratio;
-  solve.lens.fix_k3 = rig.calibration.fix_k3;
-  solve.lens.fix_tangential = rig.calibration.fix_tangential;
+  solve.lens = rig_lens_model(rig);
   solve.loss = rig.calibration.robust_loss;
   solve.loss_scale_px = rig.calibration.loss_scale_px;
   solve.outlier_sigmas = rig.calibration.outlier_sigmas;
@@ -42,9 +48,7 @@ RigSolveOptions rig_solve_options(const RigConfig& rig, bool refine_intrinsics) 
 
 IntrinsicsInitOptions rig_intrinsics_init_options(const RigConfig& rig) {
   IntrinsicsInitOptions init;
-  init.zhang.fix_aspect = rig.calibration.fix_aspect_ratio;
-  init.zhang.fix_k3 = rig.calibration.fix_k3;
-  init.zhang.fix_tangential = rig.calibration.fix_tangential;
+  init.zhang.lens = rig_lens_model(rig);
   return init;
 }
 

@@ -216,8 +216,8 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
 
   std::vector<Eigen::Matrix3d> homographies;
   for (const auto& view : views) homographies.push_back(estimate_homography(view.board, view.pixels));
-  Eigen::Matrix3d K0 = zhang_closed_form(homographies, options.fix_skew, width, height, options.camera);
-  if (options.fix_aspect) {
+  Eigen::Matrix3d K0 = zhang_closed_form(homographies, options.lens.fix_skew, width, height, options.camera);
+  if (options.lens.fix_aspect) {
     const double f = 0.5 * (K0(0, 0) + K0(1, 1));
     K0(0, 0) = K0(1, 1) = f;
   }
@@ -232,20 +232,21 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
   size_t n_points = 0;
   for (size_t v = 0; v < views.size(); ++v) {
     for (size_t k = 0; k < views[v].board.size(); ++k) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ZhangResidual, 2, kNumIntrinsics, 6>(
-                                   new ZhangResidual{views[v].board[k], views[v].pixels[k], options.fix_aspect}),
-                               nullptr, intr, poses[v].data());
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<ZhangResidual, 2, kNumIntrinsics, 6>(
+              new ZhangResidual{views[v].board[k], views[v].pixels[k], options.lens.fix_aspect}),
+          nullptr, intr, poses[v].data());
       ++n_points;
     }
   }
   std::vector<int> fixed;
-  if (options.fix_aspect) fixed.push_back(kFy);
-  if (options.fix_skew) fixed.push_back(kSkew);
+  if (options.lens.fix_aspect) fixed.push_back(kFy);
+  if (options.lens.fix_skew) fixed.push_back(kSkew);
   if (options.fix_distortion) {
     for (int k = kK1; k <= kK3; ++k) fixed.push_back(k);
   } else {
-    if (options.fix_tangential) fixed.insert(fixed.end(), {kP1, kP2});
-    if (options.fix_k3) fixed.push_back(kK3);
+    if (options.lens.fix_tangential) fixed.insert(fixed.end(), {kP1, kP2});
+    if (options.lens.fix_k3) fixed.push_back(kK3);
   }
   if (!fixed.empty()) problem.SetManifold(intr, new ceres::SubsetManifold(kNumIntrinsics, fixed));
 
@@ -261,7 +262,7 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
   if (!summary.IsSolutionUsable()) {
     throw CalibrationInputError(options.camera + ": refinement failed: " + summary.message);
   }
-  if (options.fix_aspect) intr[kFy] = intr[kFx];
+  if (options.lens.fix_aspect) intr[kFy] = intr[kFx];
   result.iterations = static_cast<int>(summary.iterations.size());
 
   double ssr = 0;
@@ -276,7 +277,7 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
     }
     ssr += view_ssr;
     result.view_rms_px.push_back(std::sqrt(view_ssr / static_cast<double>(views[v].board.size())));
-    result.board_to_camera.push_back(params_to_pose(poses[v].data()));
+    result.camera_from_board.push_back(params_to_pose(poses[v].data()));
   }
   result.rms_px = std::sqrt(ssr / static_cast<double>(n_points));
   const int n_free = kNumIntrinsics - static_cast<int>(fixed.size()) + 6 * static_cast<int>(views.size());
@@ -303,7 +304,7 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
   Eigen::Matrix<double, kNumIntrinsics, kNumIntrinsics, Eigen::RowMajor> C;
   covariance.GetCovarianceBlock(intr, intr, C.data());
   result.covariance = C * var;
-  if (options.fix_aspect) {  // fy is fx
+  if (options.lens.fix_aspect) {  // fy is fx
     result.covariance.row(kFy) = result.covariance.row(kFx);
     result.covariance.col(kFy) = result.covariance.col(kFx);
   }

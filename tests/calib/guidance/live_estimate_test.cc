@@ -232,10 +232,10 @@ TEST(LiveEstimate, SuggestedIntrinsicPoseNarrowsTheIntrinsicsMost) {
   const RigCovariance now = s.live.solution()->covariance;
   std::vector<int> rows;
   for (int i = 0; i < kNumIntrinsics; ++i) rows.push_back(now.intrinsics_offset[kCamera] + i);
-  auto after = [&](const Pose& board_to_camera, std::uint64_t seed) {
+  auto after = [&](const Pose& camera_from_board, std::uint64_t seed) {
     LiveEstimator live = s.live;
     SimRng rng(seed);
-    live.add(test::simulated_intrinsic_set(s.truth, 900, kCamera, board_to_camera, kNoisePx, rng));
+    live.add(test::simulated_intrinsic_set(s.truth, 900, kCamera, camera_from_board, kNoisePx, rng));
     EXPECT_EQ(live.update().state, LiveState::kSolved);
     return normalised_trace(now, live.solution()->covariance, rows);
   };

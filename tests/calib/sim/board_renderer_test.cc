@@ -20,7 +20,7 @@ namespace rigcal {
 namespace {
 
 Eigen::Vector2d project(const SimRig& rig, int camera, const Pose& board_to_camera, const Eigen::Vector3d& P) {
-  const auto view = make_board_to_camera<double>(board_to_camera.R, board_to_camera.t);
+  const auto view = make_camera_from_board<double>(board_to_camera.R, board_to_camera.t);
   Eigen::Vector2d px;
   EXPECT_TRUE(project_board_point<double>(rig.cameras[camera].intrinsics.p.data(), view, rig.cameras[camera].side,
                                           rig.refractive_index, rig.thickness_mm, P, &px));

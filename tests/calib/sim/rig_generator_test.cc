@@ -101,7 +101,7 @@ TEST(BoardPoseSamplerTest, GlobalPosesShowTheWholeBoardToEveryCameraWithSpreadTi
     max_tilt = std::max(max_tilt, tilt);
     for (const SimCamera& cam : rig.cameras) {
       const Pose b2c = cam.from_master * p;
-      const auto view = make_board_to_camera<double>(b2c.R, b2c.t);
+      const auto view = make_camera_from_board<double>(b2c.R, b2c.t);
       for (const Eigen::Vector3d& corner :
            {Eigen::Vector3d(-2 * rig.square_mm, -2 * rig.square_mm, 0),
             Eigen::Vector3d((rig.cols + 1) * rig.square_mm, (rig.rows + 1) * rig.square_mm, 0)}) {
@@ -135,7 +135,7 @@ TEST(BoardPoseSamplerTest, RefractedProjectionMatchesTheCoreProjection) {
   const SimRig rig = generate_sim_rig(test::sim_test_rig(kFourCameras), 4);
   const SimCamera& cam = rig.cameras[2];
   const Pose b2c = cam.from_master * rig.rest_board_to_master;
-  const auto view = make_board_to_camera<double>(b2c.R, b2c.t);
+  const auto view = make_camera_from_board<double>(b2c.R, b2c.t);
   for (const Eigen::Vector2d& xy : {Eigen::Vector2d(0, 0), Eigen::Vector2d(150, 20), Eigen::Vector2d(70, 140)}) {
     Eigen::Vector2d mine, core;
     ASSERT_TRUE(project_print_point(cam.intrinsics, b2c, rig.thickness_mm, rig.refractive_index, xy, &mine));

@@ -61,15 +61,16 @@ TEST(CrossValidation, OnTheTrueModelHeldOutMatchesInSampleAndTheSpreadMatchesSig
 TEST(CrossValidation, HeldOutBoardPosesAreFittedWithTheRigFixed) {
   const testing::SyntheticRig rig = testing::make_synthetic_rig(testing::four_camera_rig(0, 3));
   RigState start = rig.truth;
-  for (Pose& p : start.board_to_master) {
+  for (Pose& p : start.master_from_board) {
     p.R = angle_axis_to_rotation(Eigen::Vector3d(0.01, -0.02, 0.015)) * p.R;
     p.t += Eigen::Vector3d(2, -1, 3);
   }
   const RigState fitted = fit_board_poses(rig.problem, RigSolveOptions{}, start);
-  ASSERT_EQ(fitted.board_to_master.size(), rig.truth.board_to_master.size());
-  for (std::size_t s = 0; s < fitted.board_to_master.size(); ++s) {
-    EXPECT_LT(rotation_distance_deg(fitted.board_to_master[s].R, rig.truth.board_to_master[s].R), 1e-7) << s;
-    EXPECT_LT((fitted.board_to_master[s].t - rig.truth.board_to_master[s].t).norm(), 1e-9) << s;
+  ASSERT_EQ(fitted.master_from_board.size(), rig.truth.master_from_board.size());
+  for (std::size_t s = 0; s < fitted.master_from_board.size(); ++s) {
+    EXPECT_LT(rotation_distance_deg(fitted.master_from_board[s].R, rig.truth.master_from_board[s].R), 1e-7)
+        << s;
+    EXPECT_LT((fitted.master_from_board[s].t - rig.truth.master_from_board[s].t).norm(), 1e-9) << s;
   }
   // The rig itself stays where it was.
   for (std::size_t k = 0; k < fitted.camera_from_master.size(); ++k) {

@@ -27,8 +27,9 @@ void expect_truth(const RigSolution& s, const RigState& truth, double tol) {
     EXPECT_LT(relative_translation_error(s.state.camera_from_master[k], truth.camera_from_master[k]), tol) << k;
   }
   for (std::size_t i = 0; i < truth.set_ids.size(); ++i) {
-    EXPECT_LT(relative_translation_error(s.state.board_to_master[i], truth.board_to_master[i]), tol) << i;
-    EXPECT_LT(rotation_distance_deg(s.state.board_to_master[i].R, truth.board_to_master[i].R), tol * 180) << i;
+    EXPECT_LT(relative_translation_error(s.state.master_from_board[i], truth.master_from_board[i]), tol) << i;
+    EXPECT_LT(rotation_distance_deg(s.state.master_from_board[i].R, truth.master_from_board[i].R), tol * 180)
+        << i;
   }
 }
 
@@ -450,8 +451,9 @@ TEST_P(JointProblem, ZeroNoiseRecoversTheTruth) {
     for (int i : {kSkew, kK1, kK2, kP1, kP2, kK3}) EXPECT_NEAR(p[i], truth[i], 1e-9) << "camera " << k << " " << i;
     EXPECT_GE(s.covariance.intrinsics_offset[k], 0);
   }
-  for (std::size_t o = 0; o < rig.truth.intrinsic_board_to_camera.size(); ++o) {
-    EXPECT_LT(relative_translation_error(s.state.intrinsic_board_to_camera[o], rig.truth.intrinsic_board_to_camera[o]),
+  for (std::size_t o = 0; o < rig.truth.intrinsic_camera_from_board.size(); ++o) {
+    EXPECT_LT(relative_translation_error(s.state.intrinsic_camera_from_board[o],
+                                         rig.truth.intrinsic_camera_from_board[o]),
               1e-9);
   }
   EXPECT_LT(s.final_rms_px, 1e-7);
@@ -515,7 +517,7 @@ TEST(JointProblem, LensModelSwitchesHoldTheirParameters) {
   opts.intrinsics.p[kP1] = opts.intrinsics.p[kP2] = 0;
   auto rig = testing::make_synthetic_rig(opts);
   IntrinsicsInitOptions init;
-  init.zhang.fix_aspect = init.zhang.fix_k3 = init.zhang.fix_tangential = true;
+  init.zhang.lens.fix_aspect = init.zhang.lens.fix_k3 = init.zhang.lens.fix_tangential = true;
   const auto starts = initialize_intrinsics(rig.problem, init);
   for (std::size_t k = 0; k < starts.size(); ++k) rig.problem.cameras[k].intrinsics = starts[k].intrinsics;
   RigSolveOptions options;

@@ -50,7 +50,7 @@ TEST(RigInitialization, ExactWithoutGlass) {
   }
   ASSERT_EQ(s.set_ids, rig.truth.set_ids);
   for (std::size_t i = 0; i < s.set_ids.size(); ++i) {
-    EXPECT_LT((s.board_to_master[i].t - rig.truth.board_to_master[i].t).norm(), 1e-6) << i;
+    EXPECT_LT((s.master_from_board[i].t - rig.truth.master_from_board[i].t).norm(), 1e-6) << i;
   }
 }
 
@@ -105,7 +105,7 @@ TEST(RigInitialization, ChainsThroughOtherCameras) {
   EXPECT_LT((s.camera_from_master[3].t - rig.truth.camera_from_master[3].t).norm(), 1e-6);
   // Sets the master did not see still get a board pose, through the other cameras.
   ASSERT_EQ(s.set_ids.size(), 20u);
-  EXPECT_LT((s.board_to_master[15].t - rig.truth.board_to_master[15].t).norm(), 1e-6);
+  EXPECT_LT((s.master_from_board[15].t - rig.truth.master_from_board[15].t).norm(), 1e-6);
 }
 
 // A view symmetric about the camera's tilt plane is where IPPE's two solutions can swap; the

@@ -107,10 +107,10 @@ TEST(ZhangCalibration, RecoversTruthWithoutNoise) {
     EXPECT_NEAR(r.intrinsics.p[k], truth.p[k], 1e-7 * std::max(1.0, std::abs(truth.p[k]))) << "parameter " << k;
   }
   EXPECT_LT(r.rms_px, 1e-8);
-  ASSERT_EQ(r.board_to_camera.size(), data.poses.size());
+  ASSERT_EQ(r.camera_from_board.size(), data.poses.size());
   for (size_t v = 0; v < data.poses.size(); ++v) {
-    EXPECT_LT(rotation_distance_deg(r.board_to_camera[v].R, data.poses[v].R), 1e-8);
-    EXPECT_LT((r.board_to_camera[v].t - data.poses[v].t).norm(), 1e-6);
+    EXPECT_LT(rotation_distance_deg(r.camera_from_board[v].R, data.poses[v].R), 1e-8);
+    EXPECT_LT((r.camera_from_board[v].t - data.poses[v].t).norm(), 1e-6);
     EXPECT_LT(r.view_rms_px[v], 1e-8);
   }
   EXPECT_EQ(r.sigma[kSkew], 0.0);
@@ -121,7 +121,7 @@ TEST(ZhangCalibration, RecoversSkewWhenFreed) {
   truth.p[kSkew] = 1.7;
   const Synthetic data = make_views(truth, 12, 0.0, 2);
   ZhangOptions opt;
-  opt.fix_skew = false;
+  opt.lens.fix_skew = false;
   const ZhangResult r = calibrate_zhang(data.views, kWidth, kHeight, opt);
   EXPECT_NEAR(r.intrinsics.p[kSkew], 1.7, 1e-6);
   EXPECT_NEAR(r.intrinsics.p[kFx], truth.p[kFx], 1e-6);
@@ -192,12 +192,12 @@ TEST(ZhangCalibration, AgreesWithOpenCV) {
   const Synthetic data = make_views(truth, 15, 0.25, 7);
   std::vector<FlagCase> cases(4);
   cases[0].cv_flags = 0;
-  cases[1].options.fix_aspect = true;
+  cases[1].options.lens.fix_aspect = true;
   cases[1].cv_flags = cv::CALIB_FIX_ASPECT_RATIO;
-  cases[2].options.fix_k3 = true;
+  cases[2].options.lens.fix_k3 = true;
   cases[2].cv_flags = cv::CALIB_FIX_K3;
-  cases[3].options.fix_tangential = true;
-  cases[3].options.fix_k3 = true;
+  cases[3].options.lens.fix_tangential = true;
+  cases[3].options.lens.fix_k3 = true;
   cases[3].cv_flags = cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K3;
   for (const auto& c : cases) {
     const ZhangResult r = calibrate_zhang(data.views, kWidth, kHeight, c.options);
@@ -207,13 +207,13 @@ TEST(ZhangCalibration, AgreesWithOpenCV) {
     EXPECT_LT(std::abs(r.intrinsics.p[kCx] - cv.K.at<double>(0, 2)), 0.5) << "flags " << c.cv_flags;
     EXPECT_LT(std::abs(r.intrinsics.p[kCy] - cv.K.at<double>(1, 2)), 0.5) << "flags " << c.cv_flags;
     EXPECT_NEAR(r.rms_px, cv.rms, 1e-3) << "flags " << c.cv_flags;
-    if (c.options.fix_k3) {
+    if (c.options.lens.fix_k3) {
       EXPECT_EQ(r.intrinsics.p[kK3], 0.0);
     }
-    if (c.options.fix_tangential) {
+    if (c.options.lens.fix_tangential) {
       EXPECT_EQ(r.intrinsics.p[kP1], 0.0);
     }
-    if (c.options.fix_aspect) {
+    if (c.options.lens.fix_aspect) {
       EXPECT_EQ(r.intrinsics.p[kFx], r.intrinsics.p[kFy]);
     }
   }
@@ -254,7 +254,7 @@ TEST(ZhangCalibration, BouguetLeftCameraMatchesPublishedCalibration) {
 
   ZhangOptions opt;
   opt.camera = "bouguet-left";
-  opt.fix_aspect = true;  // as OpenCV's calibration sample, whose result we compare with
+  opt.lens.fix_aspect = true;  // as OpenCV's calibration sample, whose result we compare with
   const ZhangResult r = calibrate_zhang(views, image_size.width, image_size.height, opt);
   EXPECT_NEAR(r.intrinsics.p[kFx], 535.9, 2.0);
   EXPECT_NEAR(r.intrinsics.p[kCx], 342.3, 2.0);

@@ -13,7 +13,6 @@
 
 #include <Eigen/Core>
 #include <array>
-#include <opencv2/core.hpp>
 
 namespace rigcal {
 
@@ -26,10 +25,8 @@ struct CameraIntrinsics {
 
   Eigen::Matrix3d K() const;
   std::array<double, 5> dist() const { return {p[kK1], p[kK2], p[kP1], p[kP2], p[kK3]}; }
-  static CameraIntrinsics from_K_dist(const Eigen::Matrix3d& K, const std::array<double, 5>& dist,
-                                      int width, int height);
-  cv::Mat cv_K() const;     // 3x3 CV_64F
-  cv::Mat cv_dist() const;  // 1x5 CV_64F
+  static CameraIntrinsics from_K_dist(const Eigen::Matrix3d& K, const std::array<double, 5>& dist, int width,
+                                      int height);
 };
 
 // Eqs (3)-(5): distorts a normalised point.
@@ -61,7 +58,7 @@ bool project_camera_point(const T* intr, const Eigen::Matrix<T, 3, 1>& Xc, Eigen
 }
 
 // project_camera_point<double> and, when J is given, d pixel / d Xc (eqs 1-5 differentiated by
-// hand: the closed-form Jacobian of the global solve, rig_reprojection_cost.h, which calls it per
+// hand: the closed-form Jacobian of the global solve, closed_form_reprojection_cost.h, which calls it per
 // corner and evaluation, hence inline).
 inline bool project_camera_point_with_jacobian(const double* k, const Eigen::Vector3d& Xc, Eigen::Vector2d* px,
                                                Eigen::Matrix<double, 2, 3>* J) {

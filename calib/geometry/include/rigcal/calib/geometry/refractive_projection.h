@@ -92,32 +92,42 @@ bool refractive_interface_point(const Eigen::Matrix<T, 3, 1>& C, const Eigen::Ma
   return true;
 }
 
-// A board -> camera transform with its camera centre in the board frame, computed once per view.
+// The R and t of a Ceres pose block [angle-axis(3), t(3)] of a transform X_to = R X_from + t
+// (docs/method.md, section 1).
 template <typename T>
-struct BoardToCamera {
+void pose_block_rt(const T* pose, Eigen::Matrix<T, 3, 3>* R, Eigen::Matrix<T, 3, 1>* t) {
+  ceres::AngleAxisToRotationMatrix(pose, ceres::ColumnMajorAdapter3x3(R->data()));
+  *t = Eigen::Matrix<T, 3, 1>(pose[3], pose[4], pose[5]);
+}
+
+// The camera_from_board transform of one view (X_camera = R X_board + t) with the camera centre in
+// the board frame, computed once per view.
+template <typename T>
+struct CameraFromBoard {
   Eigen::Matrix<T, 3, 3> R;
   Eigen::Matrix<T, 3, 1> t;
   Eigen::Matrix<T, 3, 1> centre;  // -R^T t
 };
 
 template <typename T>
-BoardToCamera<T> make_board_to_camera(const Eigen::Matrix<T, 3, 3>& R, const Eigen::Matrix<T, 3, 1>& t) {
+CameraFromBoard<T> make_camera_from_board(const Eigen::Matrix<T, 3, 3>& R, const Eigen::Matrix<T, 3, 1>& t) {
   return {R, t, -(R.transpose() * t)};
 }
 
-// From a Ceres pose block [angle-axis(3), t(3)].
+// From a Ceres pose block of camera_from_board.
 template <typename T>
-BoardToCamera<T> make_board_to_camera(const T* pose) {
+CameraFromBoard<T> make_camera_from_board(const T* pose) {
   Eigen::Matrix<T, 3, 3> R;
-  ceres::AngleAxisToRotationMatrix(pose, ceres::ColumnMajorAdapter3x3(R.data()));
-  return make_board_to_camera<T>(R, Eigen::Matrix<T, 3, 1>(pose[3], pose[4], pose[5]));
+  Eigen::Matrix<T, 3, 1> t;
+  pose_block_rt(pose, &R, &t);
+  return make_camera_from_board<T>(R, t);
 }
 
 // The point the camera's pinhole sees for board point P, in camera coordinates: P itself for a
 // front camera (or d == 0), the interface point Q for a back camera. False when the camera is on
 // the wrong side of the glass (front: not at z < 0; back: not at z > d).
 template <typename T>
-bool board_point_in_camera(const BoardToCamera<T>& cam, Side side, const T& n, const T& d,
+bool board_point_in_camera(const CameraFromBoard<T>& cam, Side side, const T& n, const T& d,
                            const Eigen::Matrix<T, 3, 1>& P, Eigen::Matrix<T, 3, 1>* X) {
   if (side == Side::kFront) {
     if (!(cam.centre(2) < T(0))) return false;
@@ -138,16 +148,16 @@ bool board_point_in_camera(const BoardToCamera<T>& cam, Side side, const T& n, c
 // Eq. (6) for a front camera (or d == 0), eq. (9) for a back camera. False (px untouched) when the
 // camera is on the wrong side of the glass or the point is not in front of it.
 template <typename T>
-bool project_board_point(const T* intrinsics, const BoardToCamera<T>& cam, Side side, const T& n, const T& d,
-                         const Eigen::Matrix<T, 3, 1>& P, Eigen::Matrix<T, 2, 1>* px) {
+bool project_board_point(const T* intrinsics, const CameraFromBoard<T>& cam, Side side, const T& n,
+                         const T& d, const Eigen::Matrix<T, 3, 1>& P, Eigen::Matrix<T, 2, 1>* px) {
   Eigen::Matrix<T, 3, 1> X;
   return board_point_in_camera<T>(cam, side, n, d, P, &X) && project_camera_point<T>(intrinsics, X, px);
 }
 
 template <typename T>
-bool project_board_point(const T* intrinsics, const T* board_to_camera, Side side, const T& n, const T& d,
+bool project_board_point(const T* intrinsics, const T* camera_from_board, Side side, const T& n, const T& d,
                          const Eigen::Matrix<T, 3, 1>& P, Eigen::Matrix<T, 2, 1>* px) {
-  return project_board_point<T>(intrinsics, make_board_to_camera<T>(board_to_camera), side, n, d, P, px);
+  return project_board_point<T>(intrinsics, make_camera_from_board<T>(camera_from_board), side, n, d, P, px);
 }
 
 // The paper's iterative ray tracing (section 2.2, steps 1-5, eq. 8), the reference the exact
@@ -163,7 +173,8 @@ bool paper_interface_point(const Eigen::Vector3d& C, const Eigen::Vector3d& P, d
                            int* iterations = nullptr, const PaperTraceOptions& options = {});
 
 // project_board_point with the paper's iteration in place of the exact solution.
-bool project_board_point_paper(const double* intrinsics, const double* board_to_camera, Side side, double n, double d,
-                               const Eigen::Vector3d& P, Eigen::Vector2d* px, const PaperTraceOptions& options = {});
+bool project_board_point_paper(const double* intrinsics, const double* camera_from_board, Side side, double n,
+                               double d, const Eigen::Vector3d& P, Eigen::Vector2d* px,
+                               const PaperTraceOptions& options = {});
 
 }  // namespace rigcal

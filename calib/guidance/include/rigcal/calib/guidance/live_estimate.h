@@ -106,19 +106,13 @@ class LiveEstimator {
   std::optional<Pose> locate_board(const std::vector<RigObservation>& views) const;
   std::vector<std::pair<int, Pose>> global_set_poses() const;
 
-  // Beyond the daemon's needs (tests, bench): the uncertainty predicted after adding a global set
-  // with the board at `board_to_master` (every camera that would see the whole board), or an
-  // intrinsic set of `camera` with the board at `board_to_camera`; state kWaiting before a first
-  // solution. And the current solution itself.
-  LiveUncertainty predict_global(const Pose& board_to_master) const;
-  LiveUncertainty predict_intrinsic(int camera, const Pose& board_to_camera) const;
-  // The same as full covariances (the layout of the solution's RigCovariance; invalid before a
-  // first solution).
-  RigCovariance predicted_global_covariance(const Pose& board_to_master) const;
-  RigCovariance predicted_intrinsic_covariance(int camera, const Pose& board_to_camera) const;
+  // Beyond the daemon's needs (tests, bench): the covariance predicted after adding a global set
+  // with the board at `master_from_board` (every camera that would see the whole board), or an
+  // intrinsic set of `camera` with the board at `camera_from_board`, in the layout of the
+  // solution's RigCovariance (invalid before a first solution). And the current solution itself.
+  RigCovariance predicted_global_covariance(const Pose& master_from_board) const;
+  RigCovariance predicted_intrinsic_covariance(int camera, const Pose& camera_from_board) const;
   const std::optional<RigSolution>& solution() const { return solution_; }
-  // The pose sampler's ranges for the candidates (suggestion_sampler_options() by default).
-  void set_sampler_options(const BoardPoseSamplerOptions& options) { sampler_ = options; }
   const RigProblem& problem() const { return problem_; }
 
  private:
@@ -127,7 +121,7 @@ class LiveEstimator {
 
   RigConfig rig_;
   RigSolveOptions options_;
-  BoardPoseSamplerOptions sampler_;
+  BoardPoseSamplerOptions sampler_;  // the candidates' ranges: suggestion_sampler_options()
   std::map<std::pair<int, bool>, LiveSet> sets_;
   RigProblem problem_;                  // of the last solution
   std::optional<RigSolution> solution_;

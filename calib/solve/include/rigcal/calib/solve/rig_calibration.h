@@ -87,13 +87,13 @@ struct RigProblem {
 struct RigState {
   std::vector<Pose> camera_from_master;  // per camera; the master's is the identity
   std::vector<int> set_ids;              // ascending
-  std::vector<Pose> board_to_master;     // per set, parallel to set_ids
+  std::vector<Pose> master_from_board;   // per set, parallel to set_ids
   double index = 1.5;
   double thickness_mm = 0;
   std::vector<CameraIntrinsics> intrinsics;  // per camera
   // Board -> camera per intrinsic observation, parallel to RigProblem::intrinsic_observations;
   // a non-finite t marks a view without a pose (its PnP failed), which the solve leaves out.
-  std::vector<Pose> intrinsic_board_to_camera;
+  std::vector<Pose> intrinsic_camera_from_board;
 
   int set_position(int set_id) const;  // index into set_ids, -1 when absent
 };

@@ -26,7 +26,7 @@ namespace rigcal {
 struct ViewPose {
   int set = 0;
   int camera = 0;
-  Pose board_to_camera;
+  Pose camera_from_board;
   double rms_px = 0;  // PnP reprojection rms (pinhole, no refraction)
 };
 

@@ -17,6 +17,10 @@ RigBoard rig_board(const RigConfig& rig);
 // board and glass (n and d estimated only when the glass has a thickness).
 RigProblem rig_problem_frame(const RigConfig& rig);
 
+// The lens model of calibration.fix_aspect_ratio, fix_k3 and fix_tangential: the one the
+// intrinsics' start (Zhang) and the solve share.
+LensModel rig_lens_model(const RigConfig& rig);
+
 // The solve's options from calibration.*: lens model, loss, outlier rejection; refine_intrinsics
 // as given (the joint problem, or the two-stage method's calibration.refine_intrinsics).
 RigSolveOptions rig_solve_options(const RigConfig& rig, bool refine_intrinsics);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "rigcal/calib/geometry/camera_model.h"
+#include "rigcal/calib/geometry/lens_model.h"
 #include "rigcal/calib/geometry/pose.h"
 
 namespace rigcal {
@@ -31,11 +32,10 @@ struct PlanarView {
 
 struct ZhangOptions {
   std::string camera = "camera";  // named in error messages
-  bool fix_skew = true;           // as cv::calibrateCamera, which has no skew
-  bool fix_aspect = false;        // fy = fx (OpenCV's CALIB_FIX_ASPECT_RATIO with ratio 1)
-  bool fix_k3 = false;            // CALIB_FIX_K3
-  bool fix_tangential = false;    // CALIB_ZERO_TANGENT_DIST
-  bool fix_distortion = false;    // all five coefficients stay zero
+  // Which intrinsics are free. The defaults are cv::calibrateCamera's (no skew); fix_aspect is its
+  // CALIB_FIX_ASPECT_RATIO with ratio 1, fix_k3 CALIB_FIX_K3, fix_tangential CALIB_ZERO_TANGENT_DIST.
+  LensModel lens{};
+  bool fix_distortion = false;  // all five coefficients stay zero
   int max_iterations = 200;
 };
 
@@ -43,7 +43,7 @@ struct ZhangResult {
   CameraIntrinsics intrinsics;
   std::array<double, kNumIntrinsics> sigma{};  // 1 sigma, same layout; 0 for fixed parameters
   Eigen::MatrixXd covariance;  // 10x10, same layout, at residual_sigma_px; fy's row is fx's with a fixed aspect
-  std::vector<Pose> board_to_camera;            // per view
+  std::vector<Pose> camera_from_board;            // per view
   std::vector<std::array<double, 6>> pose_sigma;  // per view, [angle-axis (rad), t (mm)]
   double rms_px = 0;                // sqrt(mean squared reprojection distance), as OpenCV
   std::vector<double> view_rms_px;  // per view

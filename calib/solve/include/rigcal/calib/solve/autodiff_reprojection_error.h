@@ -28,18 +28,18 @@
 #include <utility>
 #include <vector>
 
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
-#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 
 // Parameter blocks, in this order: [intrinsics(10)] board(6) [camera(6)] [n(1) d(1)].
 template <bool kIntrinsics, bool kCamera, bool kGlass>
-class RigReprojectionError {
+class AutodiffReprojectionError {
  public:
-  RigReprojectionError(std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector2d> pixels, Side side,
-                       const std::array<double, kNumIntrinsics>& fixed_intrinsics)
+  AutodiffReprojectionError(std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector2d> pixels,
+                            Side side, const std::array<double, kNumIntrinsics>& fixed_intrinsics)
       : points_(std::move(points)),
         pixels_(std::move(pixels)),
         side_(side),
@@ -63,20 +63,24 @@ class RigReprojectionError {
       for (int k = 0; k < kNumIntrinsics; ++k) fixed[k] = T(fixed_intrinsics_[k]);
       intrinsics = fixed.data();
     }
-    const BoardToCamera<T> board = make_board_to_camera<T>(blocks[next++]);
-    Eigen::Matrix<T, 3, 3> R = board.R;
-    Eigen::Matrix<T, 3, 1> t = board.t;
+    Eigen::Matrix<T, 3, 3> R_master_from_board;
+    Eigen::Matrix<T, 3, 1> t_master_from_board;
+    pose_block_rt(blocks[next++], &R_master_from_board, &t_master_from_board);
+    Eigen::Matrix<T, 3, 3> R = R_master_from_board;
+    Eigen::Matrix<T, 3, 1> t = t_master_from_board;
     if constexpr (kCamera) {
-      const BoardToCamera<T> camera = make_board_to_camera<T>(blocks[next++]);
-      R = camera.R * board.R;
-      t = camera.R * board.t + camera.t;
+      Eigen::Matrix<T, 3, 3> R_camera_from_master;
+      Eigen::Matrix<T, 3, 1> t_camera_from_master;
+      pose_block_rt(blocks[next++], &R_camera_from_master, &t_camera_from_master);
+      R = R_camera_from_master * R_master_from_board;
+      t = R_camera_from_master * t_master_from_board + t_camera_from_master;
     }
     T n(1), d(0);  // no glass block: the camera projects directly
     if constexpr (kGlass) {
       n = blocks[next][0];
       d = blocks[next + 1][0];
     }
-    const BoardToCamera<T> A = make_board_to_camera<T>(R, t);
+    const CameraFromBoard<T> A = make_camera_from_board<T>(R, t);
     for (std::size_t j = 0; j < points_.size(); ++j) {
       Eigen::Matrix<T, 3, 1> X;
       if (!board_point_in_camera<T>(A, side_, n, d, points_[j].cast<T>(), &X)) return false;
@@ -100,28 +104,32 @@ class RigReprojectionError {
   static ceres::CostFunction* Create(std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector2d> pixels,
                                      Side side, const std::array<double, kNumIntrinsics>& fixed_intrinsics) {
     const int num_residuals = static_cast<int>(2 * points.size());
-    auto* functor = new RigReprojectionError(std::move(points), std::move(pixels), side, fixed_intrinsics);
+    auto* functor =
+        new AutodiffReprojectionError(std::move(points), std::move(pixels), side, fixed_intrinsics);
     if constexpr (kIntrinsics && kCamera && kGlass) {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6, 6, 1, 1>(
-          functor, num_residuals);
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6, 6,
+                                             1, 1>(functor, num_residuals);
     } else if constexpr (kIntrinsics && kCamera) {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6, 6>(
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6, 6>(
           functor, num_residuals);
     } else if constexpr (kIntrinsics && kGlass) {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6, 1, 1>(
-          functor, num_residuals);
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6, 1,
+                                             1>(functor, num_residuals);
     } else if constexpr (kIntrinsics) {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6>(functor,
-                                                                                                       num_residuals);
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, kNumIntrinsics, 6>(
+          functor, num_residuals);
     } else if constexpr (kCamera && kGlass) {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, 6, 6, 1, 1>(functor,
-                                                                                              num_residuals);
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, 6, 6, 1, 1>(
+          functor, num_residuals);
     } else if constexpr (kCamera) {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, 6, 6>(functor, num_residuals);
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, 6, 6>(functor,
+                                                                                              num_residuals);
     } else if constexpr (kGlass) {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, 6, 1, 1>(functor, num_residuals);
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, 6, 1, 1>(
+          functor, num_residuals);
     } else {
-      return new ceres::AutoDiffCostFunction<RigReprojectionError, ceres::DYNAMIC, 6>(functor, num_residuals);
+      return new ceres::AutoDiffCostFunction<AutodiffReprojectionError, ceres::DYNAMIC, 6>(functor,
+                                                                                           num_residuals);
     }
   }
 
@@ -136,21 +144,25 @@ class RigReprojectionError {
 // Runtime dispatch to the instance with exactly these blocks. Templated on whether the intrinsics
 // are a block so that a caller instantiates (and compiles) only the four functors it can use.
 template <bool kIntrinsics>
-ceres::CostFunction* make_rig_reprojection_error(bool camera, bool glass, std::vector<Eigen::Vector3d> points,
-                                                 std::vector<Eigen::Vector2d> pixels, Side side,
-                                                 const std::array<double, kNumIntrinsics>& fixed_intrinsics) {
+ceres::CostFunction* make_autodiff_reprojection_error(
+    bool camera, bool glass, std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector2d> pixels,
+    Side side, const std::array<double, kNumIntrinsics>& fixed_intrinsics) {
   auto p = std::move(points);
   auto x = std::move(pixels);
   if (camera && glass) {
-    return RigReprojectionError<kIntrinsics, true, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
+    return AutodiffReprojectionError<kIntrinsics, true, true>::Create(std::move(p), std::move(x), side,
+                                                                      fixed_intrinsics);
   }
   if (camera) {
-    return RigReprojectionError<kIntrinsics, true, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
+    return AutodiffReprojectionError<kIntrinsics, true, false>::Create(std::move(p), std::move(x), side,
+                                                                       fixed_intrinsics);
   }
   if (glass) {
-    return RigReprojectionError<kIntrinsics, false, true>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
+    return AutodiffReprojectionError<kIntrinsics, false, true>::Create(std::move(p), std::move(x), side,
+                                                                       fixed_intrinsics);
   }
-  return RigReprojectionError<kIntrinsics, false, false>::Create(std::move(p), std::move(x), side, fixed_intrinsics);
+  return AutodiffReprojectionError<kIntrinsics, false, false>::Create(std::move(p), std::move(x), side,
+                                                                      fixed_intrinsics);
 }
 
 }  // namespace rigcal

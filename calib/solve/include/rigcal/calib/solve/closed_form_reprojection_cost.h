@@ -1,7 +1,7 @@
 #pragma once
 // The error term of the global bundle adjustment (eq. 14) with its Jacobian in closed form. Same
-// parameter blocks and residuals as RigReprojectionError (reprojection_error.h), which stays the
-// autodiff reference the tests hold this one to.
+// parameter blocks and residuals as AutodiffReprojectionError (autodiff_reprojection_error.h), which stays
+// the autodiff reference the tests hold this one to.
 //
 // Why a second form: with autodiff every corner carries Jets over all 14 parameters of its block
 // through the refraction, and that was most of the solve's time. Here the block's board -> camera
@@ -37,18 +37,18 @@
 #include <array>
 #include <vector>
 
-#include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/geometry/camera_model.h"
 
 namespace rigcal {
 
 // Parameter blocks, in this order: [intrinsics(10)] board(6) [camera(6)] [n(1) d(1)]; without the
 // intrinsics block they are fixed at `intrinsics`, with it `intrinsics` is unused.
-class RigReprojectionCost : public ceres::CostFunction {
+class ClosedFormReprojectionCost : public ceres::CostFunction {
  public:
-  RigReprojectionCost(bool intrinsics_block, bool camera_block, bool glass_blocks, std::vector<Eigen::Vector3d> points,
-                      std::vector<Eigen::Vector2d> pixels, Side side,
-                      const std::array<double, kNumIntrinsics>& intrinsics);
+  ClosedFormReprojectionCost(bool intrinsics_block, bool camera_block, bool glass_blocks,
+                             std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector2d> pixels,
+                             Side side, const std::array<double, kNumIntrinsics>& intrinsics);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 

@@ -1,8 +1,8 @@
-// The closed-form Jacobians of RigReprojectionCost against two independent references: the
-// autodiff functor RigReprojectionError (same residuals, derivatives by Jets) and central
+// The closed-form Jacobians of ClosedFormReprojectionCost against two independent references: the
+// autodiff functor AutodiffReprojectionError (same residuals, derivatives by Jets) and central
 // differences of the residuals, over front and back cameras, master and non-master blocks, with
 // and without distortion, with the intrinsics fixed and as a block (the joint problem), at steep angles.
-#include "rigcal/calib/solve/rig_reprojection_cost.h"
+#include "rigcal/calib/solve/closed_form_reprojection_cost.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <random>
 
 #include "rigcal/calib/geometry/pose.h"
-#include "rigcal/calib/solve/reprojection_error.h"
+#include "rigcal/calib/solve/autodiff_reprojection_error.h"
 
 namespace rigcal {
 namespace {
@@ -52,14 +52,15 @@ Fixture make_fixture(const Case& c, std::mt19937_64& rng) {
   if (c.distortion) f.intrinsics = {2604, 2598, 1296.5, 1024.5, 0.7, -0.21, 0.13, 1e-3, -7e-4, -0.02};
   const Eigen::Vector3d centre(6.5 * 12, 6 * 12, 0);
   const double height = 330 + 40 * U(rng);
-  const Eigen::Vector3d C =
-      centre + Eigen::Vector3d(c.off_axis_mm + 20 * U(rng), 20 * U(rng), c.side == Side::kFront ? -height : height);
+  const Eigen::Vector3d C = centre + Eigen::Vector3d(c.off_axis_mm + 20 * U(rng), 20 * U(rng),
+                                                     c.side == Side::kFront ? -height : height);
   const Pose A = look_at(C, centre + Eigen::Vector3d(10 * U(rng), 10 * U(rng), 0), M_PI * U(rng));
-  const Pose camera_from_master{Eigen::AngleAxisd(0.8 * U(rng), Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized())
-                                    .toRotationMatrix(),
-                                Eigen::Vector3d(150 * U(rng), 150 * U(rng), 60 * U(rng))};
-  const Pose board_to_master = c.camera_block ? camera_from_master.inverse() * A : A;
-  f.board = pose_to_params(board_to_master);
+  const Pose camera_from_master{
+      Eigen::AngleAxisd(0.8 * U(rng), Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized())
+          .toRotationMatrix(),
+      Eigen::Vector3d(150 * U(rng), 150 * U(rng), 60 * U(rng))};
+  const Pose master_from_board = c.camera_block ? camera_from_master.inverse() * A : A;
+  f.board = pose_to_params(master_from_board);
   f.camera = pose_to_params(camera_from_master);
   for (int j = 0; j < 13; ++j) {
     for (int i = 0; i < 14; ++i) {
@@ -101,19 +102,22 @@ Evaluation evaluate(const ceres::CostFunction& cost, const std::vector<double*>&
   return e;
 }
 
-class RigReprojectionCostTest : public ::testing::TestWithParam<Case> {};
+class ClosedFormReprojectionCostTest : public ::testing::TestWithParam<Case> {};
 
-TEST_P(RigReprojectionCostTest, MatchesAutodiffAndCentralDifferences) {
+TEST_P(ClosedFormReprojectionCostTest, MatchesAutodiffAndCentralDifferences) {
   const Case c = GetParam();
-  std::mt19937_64 rng(42 + static_cast<int>(c.side) + 2 * c.camera_block + 4 * c.distortion + 8 * c.intrinsics_block);
+  std::mt19937_64 rng(42 + static_cast<int>(c.side) + 2 * c.camera_block + 4 * c.distortion +
+                      8 * c.intrinsics_block);
   const bool glass = c.side == Side::kBack;
   for (int trial = 0; trial < 20; ++trial) {
     Fixture f = make_fixture(c, rng);
-    const RigReprojectionCost cost(c.intrinsics_block, c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics);
+    const ClosedFormReprojectionCost cost(c.intrinsics_block, c.camera_block, glass, f.points, f.pixels,
+                                          c.side, f.intrinsics);
     const std::unique_ptr<ceres::CostFunction> reference(
-        c.intrinsics_block
-            ? make_rig_reprojection_error<true>(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics)
-            : make_rig_reprojection_error<false>(c.camera_block, glass, f.points, f.pixels, c.side, f.intrinsics));
+        c.intrinsics_block ? make_autodiff_reprojection_error<true>(c.camera_block, glass, f.points, f.pixels,
+                                                                    c.side, f.intrinsics)
+                           : make_autodiff_reprojection_error<false>(c.camera_block, glass, f.points,
+                                                                     f.pixels, c.side, f.intrinsics));
     const std::vector<double*> blocks = blocks_of(f, c);
     const Evaluation ours = evaluate(cost, blocks);
     const Evaluation ad = evaluate(*reference, blocks);
@@ -149,7 +153,7 @@ TEST_P(RigReprojectionCostTest, MatchesAutodiffAndCentralDifferences) {
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    Cameras, RigReprojectionCostTest,
+    Cameras, ClosedFormReprojectionCostTest,
     ::testing::Values(Case{Side::kFront, false, false, 0}, Case{Side::kFront, true, true, 0},
                       Case{Side::kBack, false, false, 0}, Case{Side::kBack, true, false, 0},
                       Case{Side::kBack, true, true, 0}, Case{Side::kBack, true, false, 300},
@@ -157,14 +161,14 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{Side::kFront, true, false, 0, true}, Case{Side::kBack, true, true, 0, true},
                       Case{Side::kBack, false, true, 300, true}));
 
-TEST(RigReprojectionCost, WrongSideOfTheGlassFailsLikeTheReference) {
+TEST(ClosedFormReprojectionCost, WrongSideOfTheGlassFailsLikeTheReference) {
   std::mt19937_64 rng(7);
   // A front camera's pose used for a camera declared to be behind the glass, and vice versa.
   for (Side declared : {Side::kBack, Side::kFront}) {
     const Case geometry{declared == Side::kBack ? Side::kFront : Side::kBack, true, false, 0};
     Fixture f = make_fixture(geometry, rng);
     const bool glass = declared == Side::kBack;
-    const RigReprojectionCost cost(false, true, glass, f.points, f.pixels, declared, f.intrinsics);
+    const ClosedFormReprojectionCost cost(false, true, glass, f.points, f.pixels, declared, f.intrinsics);
     std::vector<double*> blocks{f.board.data(), f.camera.data()};
     if (glass) {
       blocks.push_back(&f.n);
@@ -176,16 +180,17 @@ TEST(RigReprojectionCost, WrongSideOfTheGlassFailsLikeTheReference) {
   }
 }
 
-TEST(RigReprojectionCost, ResidualsWithoutJacobiansEqualThoseWith) {
+TEST(ClosedFormReprojectionCost, ResidualsWithoutJacobiansEqualThoseWith) {
   std::mt19937_64 rng(9);
   const Case c{Side::kBack, true, true, 200};
   Fixture f = make_fixture(c, rng);
-  const RigReprojectionCost cost(false, true, true, f.points, f.pixels, c.side, f.intrinsics);
+  const ClosedFormReprojectionCost cost(false, true, true, f.points, f.pixels, c.side, f.intrinsics);
   const std::vector<double*> blocks = blocks_of(f, c);
   std::vector<double> plain(cost.num_residuals());
   ASSERT_TRUE(cost.Evaluate(blocks.data(), plain.data(), nullptr));
   const Evaluation full = evaluate(cost, blocks);
-  for (std::size_t r = 0; r < plain.size(); ++r) EXPECT_NEAR(plain[r], full.residuals[r], 1e-12 * std::abs(plain[r]));
+  for (std::size_t r = 0; r < plain.size(); ++r)
+    EXPECT_NEAR(plain[r], full.residuals[r], 1e-12 * std::abs(plain[r]));
 }
 
 }  // namespace

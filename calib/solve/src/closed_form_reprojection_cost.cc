@@ -1,10 +1,9 @@
-#include "rigcal/calib/solve/rig_reprojection_cost.h"
+#include "rigcal/calib/solve/closed_form_reprojection_cost.h"
 
 #include <ceres/jet.h>
 #include <ceres/rotation.h>
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <utility>
 
@@ -27,15 +26,16 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 
 // A = C_k B_i (camera == nullptr: the master, C_k = identity) and, when M is wanted, the
 // derivatives of its left perturbation (w, tau) with respect to the 12 pose parameters.
-void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eigen::Vector3d* t, Matrix6x12* M) {
+void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eigen::Vector3d* t,
+             Matrix6x12* M) {
   if (!M) {
-    const BoardToCamera<double> B = make_board_to_camera<double>(board);
-    *R = B.R;
-    *t = B.t;
+    pose_block_rt(board, R, t);
     if (camera) {
-      const BoardToCamera<double> C = make_board_to_camera<double>(camera);
-      *t = C.R * *t + C.t;
-      *R = C.R * *R;
+      Eigen::Matrix3d R_camera_from_master;
+      Eigen::Vector3d t_camera_from_master;
+      pose_block_rt(camera, &R_camera_from_master, &t_camera_from_master);
+      *t = R_camera_from_master * *t + t_camera_from_master;
+      *R = R_camera_from_master * *R;
     }
     return;
   }
@@ -44,10 +44,12 @@ void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eige
     b[i] = Jet12(board[i], i);
     c[i] = camera ? Jet12(camera[i], 6 + i) : Jet12(0.0);
   }
-  const BoardToCamera<Jet12> B = make_board_to_camera<Jet12>(b);
-  const BoardToCamera<Jet12> C = make_board_to_camera<Jet12>(c);
-  const Eigen::Matrix<Jet12, 3, 3> RA = C.R * B.R;
-  const Eigen::Matrix<Jet12, 3, 1> tA = C.R * B.t + C.t;
+  Eigen::Matrix<Jet12, 3, 3> R_master_from_board, R_camera_from_master;
+  Eigen::Matrix<Jet12, 3, 1> t_master_from_board, t_camera_from_master;
+  pose_block_rt(b, &R_master_from_board, &t_master_from_board);
+  pose_block_rt(c, &R_camera_from_master, &t_camera_from_master);
+  const Eigen::Matrix<Jet12, 3, 3> RA = R_camera_from_master * R_master_from_board;
+  const Eigen::Matrix<Jet12, 3, 1> tA = R_camera_from_master * t_master_from_board + t_camera_from_master;
   for (int r = 0; r < 3; ++r) {
     (*t)(r) = tA(r).a;
     for (int k = 0; k < 3; ++k) (*R)(r, k) = RA(r, k).a;
@@ -68,9 +70,10 @@ void compose(const double* board, const double* camera, Eigen::Matrix3d* R, Eige
 
 }  // namespace
 
-RigReprojectionCost::RigReprojectionCost(bool intrinsics_block, bool camera_block, bool glass_blocks,
-                                         std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector2d> pixels,
-                                         Side side, const std::array<double, kNumIntrinsics>& intrinsics)
+ClosedFormReprojectionCost::ClosedFormReprojectionCost(bool intrinsics_block, bool camera_block,
+                                                       bool glass_blocks, std::vector<Eigen::Vector3d> points,
+                                                       std::vector<Eigen::Vector2d> pixels, Side side,
+                                                       const std::array<double, kNumIntrinsics>& intrinsics)
     : intrinsics_block_(intrinsics_block),
       camera_block_(camera_block),
       glass_blocks_(glass_blocks),
@@ -88,7 +91,8 @@ RigReprojectionCost::RigReprojectionCost(bool intrinsics_block, bool camera_bloc
   }
 }
 
-bool RigReprojectionCost::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+bool ClosedFormReprojectionCost::Evaluate(double const* const* parameters, double* residuals,
+                                          double** jacobians) const {
   const int board_at = intrinsics_block_ ? 1 : 0;
   const int camera_at = camera_block_ ? board_at + 1 : -1;
   const int glass_at = camera_block_ ? board_at + 2 : board_at + 1;
@@ -114,7 +118,8 @@ bool RigReprojectionCost::Evaluate(double const* const* parameters, double* resi
 
   const int rows = num_residuals();
   const Eigen::Matrix3d t_skew = skew(t);
-  const Eigen::Matrix3d tk_skew = camera_block_ ? skew(Eigen::Vector3d(parameters[camera_at] + 3)) : Eigen::Matrix3d::Zero();
+  const Eigen::Matrix3d tk_skew =
+      camera_block_ ? skew(Eigen::Vector3d(parameters[camera_at] + 3)) : Eigen::Matrix3d::Zero();
   const Eigen::Matrix3d Rk = M.block<3, 3>(3, 3);  // d tau / d t_i
 
   for (std::size_t j = 0; j < points_.size(); ++j) {
@@ -156,7 +161,8 @@ bool RigReprojectionCost::Evaluate(double const* const* parameters, double* resi
     residuals[2 * j + 1] = pixels_[j](1) - px(1);
     const int row = static_cast<int>(2 * j);
     if (J_intr) {
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kNumIntrinsics, Eigen::RowMajor>>(J_intr, rows, kNumIntrinsics)
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kNumIntrinsics, Eigen::RowMajor>>(J_intr, rows,
+                                                                                         kNumIntrinsics)
           .middleRows<2>(row) = -projection_intrinsics_jacobian(intr, X);
     }
     if (!want) continue;

@@ -81,7 +81,8 @@ TEST(Experiment, SameSeedSameFiguresWithAnyThreadCount) {
   EXPECT_NE(a["scenarios"][0]["rows"][0]["rms"], c["scenarios"][0]["rows"][0]["rms"]);
 }
 
-TEST(Experiment, JsonHasTheIssueShape) {
+// The JSON shape docs/experiments.md documents.
+TEST(Experiment, JsonHasTheDocumentedShape) {
   ExperimentOptions opt;
   opt.scenarios = {"one_back_fixed_n", "pinhole_baseline"};
   opt.trials = 1;

@@ -118,9 +118,8 @@ CameraFromBoard<T> make_camera_from_board(const Eigen::Matrix<T, 3, 3>& R, const
 template <typename T>
 CameraFromBoard<T> make_camera_from_board(const T* pose) {
   Eigen::Matrix<T, 3, 3> R;
-  Eigen::Matrix<T, 3, 1> t;
-  pose_block_rt(pose, &R, &t);
-  return make_camera_from_board<T>(R, t);
+  ceres::AngleAxisToRotationMatrix(pose, ceres::ColumnMajorAdapter3x3(R.data()));
+  return make_camera_from_board<T>(R, Eigen::Matrix<T, 3, 1>(pose[3], pose[4], pose[5]));
 }
 
 // The point the camera's pinhole sees for board point P, in camera coordinates: P itself for a

@@ -44,14 +44,14 @@ void BM_RenderFrame(benchmark::State& state) {
   const int camera = static_cast<int>(state.range(0));
   const rigcal::PixelRays rays(scene.rig.cameras[camera].intrinsics);
   rigcal::SimRng rng(11);
-  const rigcal::Pose board_to_master = rigcal::sample_global_board_poses(scene.rig, 1, rng)[0];
-  const rigcal::Pose board_to_camera = scene.rig.cameras[camera].from_master * board_to_master;
+  const rigcal::Pose master_from_board = rigcal::sample_global_board_poses(scene.rig, 1, rng)[0];
+  const rigcal::Pose camera_from_board = scene.rig.cameras[camera].camera_from_master * master_from_board;
   rigcal::SensorOptions sensor;
   std::uint64_t seed = 1;
   tbb::task_arena arena(static_cast<int>(state.range(1)));
   for (auto _ : state) {
     arena.execute([&] {
-      cv::Mat img = rigcal::render_board(rays, board_to_camera, scene.board, sensor, seed++);
+      cv::Mat img = rigcal::render_board(rays, camera_from_board, scene.board, sensor, seed++);
       benchmark::DoNotOptimize(img.data);
     });
   }

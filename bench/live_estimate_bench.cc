@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
     }
     for (std::size_t k = 0; k < truth.cameras.size() && round < intrinsic; ++k) {
       live.add(rigcal::test::simulated_intrinsic_set(truth, id++, static_cast<int>(k),
-                                                     truth.cameras[k].from_master * intrinsic_poses[k][static_cast<std::size_t>(round)],
+                                                     truth.cameras[k].camera_from_master * intrinsic_poses[k][static_cast<std::size_t>(round)],
                                                      0.2, rng));
       update(("intr " + truth.cameras[k].name).c_str());
     }

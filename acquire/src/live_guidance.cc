@@ -182,7 +182,7 @@ json LiveGuidance::suggestion_json(const PoseSuggestion& s) const {
             {"principal_px", principal},
             {"enough", p.enough}}},
           {"outline", outline},
-          {"pose", pose_json(s.board_to_master)}};
+          {"pose", pose_json(s.board_pose)}};
 }
 
 void LiveGuidance::load_existing(const std::string& session_dir, const std::vector<int>& existing) {

@@ -34,11 +34,11 @@ std::vector<json> capture_sets(test::SimulatedRigDaemon& sim, ProtocolClient& co
   return out;
 }
 
-// The truth camera's image of a board point (board coordinates) at board_to_master.
-Eigen::Vector2d truth_pixel(const SimRig& truth, int camera, const Pose& board_to_master, const Eigen::Vector2d& xy) {
+// The truth camera's image of a board point (board coordinates) at master_from_board.
+Eigen::Vector2d truth_pixel(const SimRig& truth, int camera, const Pose& master_from_board, const Eigen::Vector2d& xy) {
   const SimCamera& c = truth.cameras[static_cast<std::size_t>(camera)];
   Eigen::Vector2d px(-1, -1);
-  project_print_point(c.intrinsics, c.from_master * board_to_master, truth.thickness_mm, truth.refractive_index, xy, &px);
+  project_print_point(c.intrinsics, c.camera_from_master * master_from_board, truth.thickness_mm, truth.refractive_index, xy, &px);
   return px;
 }
 

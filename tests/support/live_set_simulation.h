@@ -16,8 +16,8 @@
 
 namespace rigcal::test {
 
-// The corners of the board at `board_to_camera` that project inside the camera's image.
-inline RigObservation simulated_view(const SimRig& rig, int camera, const Pose& board_to_camera, bool direct,
+// The corners of the board at `camera_from_board` that project inside the camera's image.
+inline RigObservation simulated_view(const SimRig& rig, int camera, const Pose& camera_from_board, bool direct,
                                      double noise_px, SimRng& rng) {
   const SimCamera& cam = rig.cameras[static_cast<std::size_t>(camera)];
   RigObservation obs;
@@ -25,7 +25,7 @@ inline RigObservation simulated_view(const SimRig& rig, int camera, const Pose& 
   for (int id = 0; id < rig.cols * rig.rows; ++id) {
     const Eigen::Vector2d xy((id % rig.cols) * rig.square_mm, (id / rig.cols) * rig.square_mm);
     Eigen::Vector2d px;
-    if (!project_print_point(cam.intrinsics, board_to_camera, direct ? 0.0 : rig.thickness_mm, rig.refractive_index,
+    if (!project_print_point(cam.intrinsics, camera_from_board, direct ? 0.0 : rig.thickness_mm, rig.refractive_index,
                              xy, &px)) {
       continue;
     }
@@ -37,13 +37,13 @@ inline RigObservation simulated_view(const SimRig& rig, int camera, const Pose& 
   return obs;
 }
 
-// A global set with the board at `board_to_master`: every camera on its own side of the glass.
-inline LiveSet simulated_global_set(const SimRig& rig, int id, const Pose& board_to_master, double noise_px,
+// A global set with the board at `master_from_board`: every camera on its own side of the glass.
+inline LiveSet simulated_global_set(const SimRig& rig, int id, const Pose& master_from_board, double noise_px,
                                     SimRng& rng) {
   LiveSet set;
   set.set = id;
   for (std::size_t k = 0; k < rig.cameras.size(); ++k) {
-    const Pose A = rig.cameras[k].from_master * board_to_master;
+    const Pose A = rig.cameras[k].camera_from_master * master_from_board;
     const bool beyond = A.inverse().t.z() > rig.thickness_mm;
     if (beyond != (rig.cameras[k].side == Side::kBack)) continue;
     RigObservation obs = simulated_view(rig, static_cast<int>(k), A, false, noise_px, rng);
@@ -53,14 +53,14 @@ inline LiveSet simulated_global_set(const SimRig& rig, int id, const Pose& board
   return set;
 }
 
-// An intrinsic set of `camera` with the board at `board_to_camera` (the print facing it: direct).
-inline LiveSet simulated_intrinsic_set(const SimRig& rig, int id, int camera, const Pose& board_to_camera,
+// An intrinsic set of `camera` with the board at `camera_from_board` (the print facing it: direct).
+inline LiveSet simulated_intrinsic_set(const SimRig& rig, int id, int camera, const Pose& camera_from_board,
                                        double noise_px, SimRng& rng) {
   LiveSet set;
   set.set = id;
   set.intrinsic = true;
   set.camera = camera;
-  RigObservation obs = simulated_view(rig, camera, board_to_camera, true, noise_px, rng);
+  RigObservation obs = simulated_view(rig, camera, camera_from_board, true, noise_px, rng);
   obs.set = id;
   set.views.push_back(std::move(obs));
   return set;
@@ -86,7 +86,7 @@ inline int simulated_operator(const RigConfig& rig, std::uint64_t seed, Operator
   }
   for (std::size_t k = 0; k < truth.cameras.size(); ++k) {
     for (const Pose& p : sample_intrinsic_board_poses(truth, static_cast<int>(k), 2, rng)) {
-      live.add(simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].from_master * p, noise_px,
+      live.add(simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].camera_from_master * p, noise_px,
                                        rng));
     }
   }
@@ -104,7 +104,7 @@ inline int simulated_operator(const RigConfig& rig, std::uint64_t seed, Operator
         if (failure) *failure = s.predicted.message;
         return cap + 1;
       }
-      next = s.board_to_master;
+      next = s.board_pose;
     } else {
       const BoardPoseSamplerOptions options =
           strategy == OperatorStrategy::kRandomWide ? suggestion_sampler_options() : BoardPoseSamplerOptions{};

@@ -84,7 +84,7 @@ inline RigConfig small_glass_rig() {
   return rig;
 }
 
-// What the cameras of the truth rig see of the board at board_to_master.
+// What the cameras of the truth rig see of the board at master_from_board.
 class SimulatedScene {
  public:
   SimulatedScene(const RigConfig& rig, std::uint64_t seed, double noise_dn) : truth_(generate_sim_rig(rig, seed)) {
@@ -93,8 +93,8 @@ class SimulatedScene {
     sensor_.read_noise_dn = noise_dn;
   }
   const SimRig& truth() const { return truth_; }
-  cv::Mat render(std::size_t camera, const Pose& board_to_master, std::uint64_t seed) const {
-    return render_board(rays_[camera], truth_.cameras[camera].from_master * board_to_master, look_, sensor_, seed);
+  cv::Mat render(std::size_t camera, const Pose& master_from_board, std::uint64_t seed) const {
+    return render_board(rays_[camera], truth_.cameras[camera].camera_from_master * master_from_board, look_, sensor_, seed);
   }
 
  private:
@@ -181,9 +181,9 @@ struct SimulatedRigDaemon {
     loop.join();
     daemon.reset();
   }
-  // Every camera shows the board at board_to_master (noise from seed).
-  void show(const Pose& board_to_master, std::uint64_t seed) {
-    for (std::size_t c = 0; c < fakes.size(); ++c) fakes[c]->show(scene.render(c, board_to_master, seed * 16 + c));
+  // Every camera shows the board at master_from_board (noise from seed).
+  void show(const Pose& master_from_board, std::uint64_t seed) {
+    for (std::size_t c = 0; c < fakes.size(); ++c) fakes[c]->show(scene.render(c, master_from_board, seed * 16 + c));
   }
 };
 

@@ -151,13 +151,13 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
           o.cameras[k].side == Side::kBack ? angle_axis_to_rotation(Eigen::Vector3d(M_PI, 0, 0)) : Eigen::Matrix3d::Identity();
       const Eigen::Matrix3d R = angle_axis_to_rotation(aa) * flip;
       const Eigen::Vector3d at(15 * unit(rng), 15 * unit(rng), o.cameras[k].distance_mm * (1 + 0.1 * unit(rng)));
-      const Pose board_to_camera{R, at - R * centre};
+      const Pose camera_from_board{R, at - R * centre};
       RigObservation obs;
       obs.set = 1000 + v;
       obs.camera = static_cast<int>(k);
       for (int id = 0; id < o.cols * o.rows; ++id) {
         Eigen::Vector2d px;
-        if (!project_camera_point<double>(o.intrinsics.p.data(), board_to_camera * p.board.corner(id), &px)) continue;
+        if (!project_camera_point<double>(o.intrinsics.p.data(), camera_from_board * p.board.corner(id), &px)) continue;
         px += o.noise_px * Eigen::Vector2d(noise(rng), noise(rng));
         if (px.x() < 0 || px.y() < 0 || px.x() > o.intrinsics.width - 1 || px.y() > o.intrinsics.height - 1) continue;
         obs.ids.push_back(id);
@@ -165,7 +165,7 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
       }
       if (obs.ids.size() < 6) continue;
       p.intrinsic_observations.push_back(std::move(obs));
-      rig.truth.intrinsic_camera_from_board.push_back(board_to_camera);
+      rig.truth.intrinsic_camera_from_board.push_back(camera_from_board);
     }
   }
   return rig;

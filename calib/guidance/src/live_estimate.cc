@@ -406,8 +406,8 @@ SimRig estimated_rig(const RigConfig& rig, const RigProblem& problem, const RigS
     rotations.push_back(p.R);
     translations.push_back(p.t);
   }
-  sim.rest_board_to_master.R = robust_rotation_mean(rotations);
-  sim.rest_board_to_master.t = component_median(translations);
+  sim.rest_master_from_board.R = robust_rotation_mean(rotations);
+  sim.rest_master_from_board.t = component_median(translations);
   return sim;
 }
 
@@ -438,7 +438,7 @@ PoseSuggestion LiveEstimator::suggest_global(int candidates, std::uint64_t seed)
     if (score < best_score) {
       best_score = score;
       best.valid = true;
-      best.board_to_master = pose;
+      best.board_pose = pose;
       best.predicted = std::move(predicted);
       best.score = score;
     }
@@ -446,7 +446,7 @@ PoseSuggestion LiveEstimator::suggest_global(int candidates, std::uint64_t seed)
   if (!best.valid) return best;
   best.outline.assign(problem_.cameras.size(), {});
   for (std::size_t k = 0; k < problem_.cameras.size(); ++k) {
-    const Pose A = s.camera_from_master[k] * best.board_to_master;
+    const Pose A = s.camera_from_master[k] * best.board_pose;
     const Side side = problem_.cameras[k].side;
     if (!print_fully_visible(sim, static_cast<int>(k), A, 0, 90, &side)) continue;
     for (const Eigen::Vector2d& xy : grid_outline(problem_.board)) {
@@ -493,7 +493,7 @@ PoseSuggestion LiveEstimator::suggest_intrinsic(int camera, int candidates, std:
     if (score < best_score) {
       best_score = score;
       best.valid = true;
-      best.board_to_master = A;
+      best.board_pose = A;
       best.score = score;
       best.predicted = uncertainty_of(rig_, problem_, s, cov);
       best.predicted.global_sets = last_.global_sets;
@@ -507,7 +507,7 @@ PoseSuggestion LiveEstimator::suggest_intrinsic(int camera, int candidates, std:
   for (const Eigen::Vector2d& xy : grid_outline(problem_.board)) {
     // The print faces the camera: a direct view, whichever side the camera is on.
     Eigen::Vector2d px;
-    if (!project_print_point(intr, best.board_to_master, 0, 1, xy, &px)) {
+    if (!project_print_point(intr, best.board_pose, 0, 1, xy, &px)) {
       best.outline[static_cast<std::size_t>(camera)].clear();
       break;
     }

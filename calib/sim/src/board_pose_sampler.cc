@@ -35,9 +35,9 @@ std::vector<Eigen::Vector2d> print_outline(const SimRig& rig) {
 
 }  // namespace
 
-bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& board_to_camera, double thickness_mm,
+bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& camera_from_board, double thickness_mm,
                          double refractive_index, const Eigen::Vector2d& board_xy, Eigen::Vector2d* px) {
-  const Eigen::Vector3d C = board_to_camera.inverse().t;
+  const Eigen::Vector3d C = camera_from_board.inverse().t;
   const double d = thickness_mm;
   Eigen::Vector3d target(board_xy.x(), board_xy.y(), 0.0);
   if (C.z() >= 0 && C.z() <= d) return false;
@@ -60,7 +60,7 @@ bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& board_t
     const Eigen::Vector2d q = rho > 1e-12 ? Eigen::Vector2d(board_xy + x * horizontal / rho) : board_xy;
     target = {q.x(), q.y(), d};
   }
-  const Eigen::Vector3d Xc = board_to_camera * target;
+  const Eigen::Vector3d Xc = camera_from_board * target;
   Eigen::Vector2d p;
   if (!project_camera_point(intrinsics.p.data(), Xc, &p)) return false;
   // Far outside the view the distortion polynomial folds back: reject, do not trust it.
@@ -70,10 +70,10 @@ bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& board_t
   return true;
 }
 
-bool print_fully_visible(const SimRig& rig, int camera, const Pose& board_to_camera, double margin_px,
+bool print_fully_visible(const SimRig& rig, int camera, const Pose& camera_from_board, double margin_px,
                          double max_view_angle_deg, const Side* required_side, std::string* why) {
   const SimCamera& cam = rig.cameras[camera];
-  const Eigen::Vector3d C = board_to_camera.inverse().t;
+  const Eigen::Vector3d C = camera_from_board.inverse().t;
   auto fail = [&](const std::string& reason) {
     if (why) *why = reason;
     return false;
@@ -90,7 +90,7 @@ bool print_fully_visible(const SimRig& rig, int camera, const Pose& board_to_cam
   const int w = cam.intrinsics.width, h = cam.intrinsics.height;
   for (const Eigen::Vector2d& pt : print_outline(rig)) {
     Eigen::Vector2d px;
-    if (!project_print_point(cam.intrinsics, board_to_camera, rig.thickness_mm, rig.refractive_index, pt, &px))
+    if (!project_print_point(cam.intrinsics, camera_from_board, rig.thickness_mm, rig.refractive_index, pt, &px))
       return fail("the board is behind the camera or far outside its view");
     if (px.x() < margin_px || px.y() < margin_px || px.x() > w - 1 - margin_px || px.y() > h - 1 - margin_px)
       return fail("the board leaves the image");
@@ -121,17 +121,17 @@ std::vector<Pose> sample_global_board_poses(const SimRig& rig, int count, SimRng
            Eigen::AngleAxisd(spin * kDeg, Eigen::Vector3d::UnitZ()))
               .toRotationMatrix();
       const Pose rest_from_board{R, c0 + shift - R * c0};
-      const Pose board_to_master = rig.rest_board_to_master * rest_from_board;
+      const Pose master_from_board = rig.rest_master_from_board * rest_from_board;
       placed = true;
       for (int c = 0; c < ncam; ++c) {
-        const Pose board_to_camera = rig.cameras[c].from_master * board_to_master;
-        if (!print_fully_visible(rig, c, board_to_camera, options.margin_px, options.max_view_angle_deg,
+        const Pose camera_from_board = rig.cameras[c].camera_from_master * master_from_board;
+        if (!print_fully_visible(rig, c, camera_from_board, options.margin_px, options.max_view_angle_deg,
                                  &rig.cameras[c].side, &last_why[c])) {
           ++failures[c];
           placed = false;
         }
       }
-      if (placed) poses.push_back(board_to_master);
+      if (placed) poses.push_back(master_from_board);
     }
     if (!placed) {
       std::vector<std::string> blind;
@@ -153,8 +153,8 @@ std::vector<Pose> sample_intrinsic_board_poses(const SimRig& rig, int camera, in
                                                const BoardPoseSamplerOptions& options) {
   const SimCamera& cam = rig.cameras[camera];
   const Eigen::Vector3d c0 = rig.board_centre();
-  const double rest_distance = (cam.from_master * rig.rest_board_to_master * c0).norm();
-  const Pose camera_to_master = cam.from_master.inverse();
+  const double rest_distance = (cam.camera_from_master * rig.rest_master_from_board * c0).norm();
+  const Pose camera_to_master = cam.camera_from_master.inverse();
   const int w = cam.intrinsics.width, h = cam.intrinsics.height;
   const Side front = Side::kFront;
   std::vector<Pose> poses;
@@ -181,9 +181,9 @@ std::vector<Pose> sample_intrinsic_board_poses(const SimRig& rig, int camera, in
       const double tilt = rng.uniform(0.2, 1.0) * options.max_intrinsic_tilt_deg * scale;
       const double spin = rng.uniform(-2, 2) * options.max_spin_deg * scale;
       const Eigen::Matrix3d R = (Eigen::AngleAxisd(tilt * kDeg, axis) * Eigen::AngleAxisd(spin * kDeg, r)).toRotationMatrix() * R0;
-      const Pose board_to_camera{R, distance * r - R * c0};
-      placed = print_fully_visible(rig, camera, board_to_camera, options.margin_px, options.max_view_angle_deg, &front, &why);
-      if (placed) poses.push_back(camera_to_master * board_to_camera);
+      const Pose camera_from_board{R, distance * r - R * c0};
+      placed = print_fully_visible(rig, camera, camera_from_board, options.margin_px, options.max_view_angle_deg, &front, &why);
+      if (placed) poses.push_back(camera_to_master * camera_from_board);
     }
     if (!placed)
       throw std::invalid_argument("cannot place intrinsic set " + std::to_string(k + 1) + " of camera " + cam.name +

@@ -24,10 +24,10 @@ namespace {
 // glass is d + (x - wedge_x_mm) tan(wedge_deg) thick (0: the parallel slab of the model).
 class Tracer {
  public:
-  Tracer(const Pose& board_to_camera, double thickness_mm, double refractive_index, double wedge_deg = 0,
+  Tracer(const Pose& camera_from_board, double thickness_mm, double refractive_index, double wedge_deg = 0,
          double wedge_x_mm = 0)
-      : Rt_(board_to_camera.R.transpose()),
-        C_(-(board_to_camera.R.transpose() * board_to_camera.t)),
+      : Rt_(camera_from_board.R.transpose()),
+        C_(-(camera_from_board.R.transpose() * camera_from_board.t)),
         d_(thickness_mm),
         eta_(1.0 / refractive_index),
         face_normal_(-std::sin(wedge_deg * M_PI / 180), 0, std::cos(wedge_deg * M_PI / 180)),
@@ -352,24 +352,24 @@ PixelRays::PixelRays(const CameraIntrinsics& intrinsics) : intr_(intrinsics) {
                                 std::to_string(failed_row.load()) + " (not monotonic over the image)");
 }
 
-bool trace_to_print(const Pose& board_to_camera, double thickness_mm, double refractive_index,
+bool trace_to_print(const Pose& camera_from_board, double thickness_mm, double refractive_index,
                     const Eigen::Vector2d& xn, Eigen::Vector2d* board_xy) {
-  const Tracer tracer(board_to_camera, thickness_mm, refractive_index);
+  const Tracer tracer(camera_from_board, thickness_mm, refractive_index);
   double X, Y;
   if (!tracer.trace(xn.x(), xn.y(), &X, &Y)) return false;
   *board_xy = {X, Y};
   return true;
 }
 
-cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const BoardAppearance& board,
+cv::Mat render_board(const PixelRays& rays, const Pose& camera_from_board, const BoardAppearance& board,
                      const SensorOptions& options, std::uint64_t seed) {
   if (board.cols < 2 || board.rows < 2 || !(board.square_mm > 0))
     throw std::invalid_argument("render_board: the board needs >= 2x2 inner corners and a positive square size");
   if (options.bit_depth < 8 || options.bit_depth > 16)
     throw std::invalid_argument("render_board: bit depth " + std::to_string(options.bit_depth) + " is not in 8..16");
-  const Tracer tracer(board_to_camera, board.thickness_mm, board.refractive_index, board.wedge_deg,
+  const Tracer tracer(camera_from_board, board.thickness_mm, board.refractive_index, board.wedge_deg,
                       0.5 * (board.cols - 1) * board.square_mm);
-  const bool through_glass = (board_to_camera.R.transpose() * board_to_camera.t).z() < 0;
+  const bool through_glass = (camera_from_board.R.transpose() * camera_from_board.t).z() < 0;
   const Shader shader(board, through_glass && board.thickness_mm > 0 ? board.glass_transmittance : 1.0);
   const int w = rays.width(), h = rays.height(), gw = w + 1;
   cv::Mat radiance(h, w, CV_32F);

@@ -148,7 +148,7 @@ std::vector<ClassSpec> class_specs() {
 Eigen::Matrix3d rot(const Eigen::Vector3d& axis, double deg) { return angle_axis_to_rotation(axis * deg * kPi / 180); }
 
 struct Placed {
-  Pose board_to_camera;
+  Pose camera_from_board;
   std::vector<cv::Point2f> truth;
 };
 
@@ -226,8 +226,8 @@ bool place(const ClassSpec& c, const CameraIntrinsics& intr, Side side, const Ei
     if (std::isnan(dx) || std::isnan(dy)) return false;
     if (std::abs(dx) < 0.05 && std::abs(dy) < 0.05) {
       if (box.x < 3 || box.y < 3 || box.x + box.width > W - 4 || box.y + box.height > H - 4) return false;
-      out->board_to_camera.R = R;
-      out->board_to_camera.t = t;
+      out->camera_from_board.R = R;
+      out->camera_from_board.t = t;
       out->truth = inner;
       return true;
     }
@@ -306,7 +306,7 @@ std::vector<CorpusCase> render_detection_corpus(const CorpusOptions& options) {
       cc.format = kFormats[(ci + static_cast<std::size_t>(k)) % 3];
       sensor.bit_depth = cc.format == "png12" ? 12 : 8;
       const cv::Mat image =
-          render_board(rays, placed.board_to_camera, c.look, sensor, mix_seed(options.seed, 1000 * ci + k));
+          render_board(rays, placed.camera_from_board, c.look, sensor, mix_seed(options.seed, 1000 * ci + k));
       cc.file_bytes = encode(image, cc.format);
       cc.cols = c.cols;
       cc.rows = c.rows;

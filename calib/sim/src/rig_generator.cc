@@ -127,11 +127,11 @@ SimRig generate_sim_rig(const RigConfig& rig, std::uint64_t seed, const RigGener
     distance_scale *= 1.05;
   }
   // The master's frame is the reference: the board's rest pose is where the master sees it.
-  out.rest_board_to_master = from_board[master];
+  out.rest_master_from_board = from_board[master];
   const Pose master_from_board = from_board[master];
   for (std::size_t k = 0; k < out.cameras.size(); ++k)
-    out.cameras[k].from_master = from_board[k] * master_from_board.inverse();
-  out.cameras[master].from_master = Pose{};  // exactly, not up to round-off
+    out.cameras[k].camera_from_master = from_board[k] * master_from_board.inverse();
+  out.cameras[master].camera_from_master = Pose{};  // exactly, not up to round-off
   return out;
 }
 
@@ -161,20 +161,20 @@ SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth, 
     cam.name = cfg.name;
     cam.side = cfg.side;
     cam.intrinsics = CameraIntrinsics::from_K_dist(found->K, found->dist, found->width, found->height);
-    cam.from_master = {found->R, found->t_mm};
+    cam.camera_from_master = {found->R, found->t_mm};
     out.cameras.push_back(cam);
   }
   // Made relative to the rig's master, whatever the truth file's reference was.
-  const Pose master_from_ref = out.cameras[master].from_master;
-  for (SimCamera& cam : out.cameras) cam.from_master = cam.from_master * master_from_ref.inverse();
-  out.cameras[master].from_master = Pose{};
+  const Pose master_from_ref = out.cameras[master].camera_from_master;
+  for (SimCamera& cam : out.cameras) cam.camera_from_master = cam.camera_from_master * master_from_ref.inverse();
+  out.cameras[master].camera_from_master = Pose{};
 
   // Rest pose: the truth's first board pose when it has sets; otherwise the board centre where
   // the optical axes pass closest (least squares), its normal along the front cameras' view and
   // against the back cameras'.
   if (!truth.sets.empty()) {
     const Pose board_to_ref{truth.sets.front().board_R, truth.sets.front().board_t_mm};
-    out.rest_board_to_master = master_from_ref * board_to_ref;
+    out.rest_master_from_board = master_from_ref * board_to_ref;
     return out;
   }
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
@@ -182,7 +182,7 @@ SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth, 
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
   Eigen::Vector3d x_axis = Eigen::Vector3d::Zero();
   for (const SimCamera& cam : out.cameras) {
-    const Pose to_master = cam.from_master.inverse();
+    const Pose to_master = cam.camera_from_master.inverse();
     const Eigen::Vector3d C = to_master.t;
     const Eigen::Vector3d z = to_master.R.col(2);
     const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - z * z.transpose();
@@ -192,7 +192,7 @@ SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth, 
     normal += s * z;
     if (x_axis.isZero()) x_axis = s * to_master.R.col(0);
   }
-  const Pose master_to_master = out.cameras[master].from_master.inverse();
+  const Pose master_to_master = out.cameras[master].camera_from_master.inverse();
   Eigen::Vector3d centre = master_to_master.t + options.min_distance_mm * master_to_master.R.col(2);
   if (std::abs(A.determinant()) > 1e-9) centre = A.partialPivLu().solve(b);
   if (normal.norm() < 1e-9) normal = master_to_master.R.col(2);
@@ -204,17 +204,17 @@ SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth, 
   R.col(0) = x_axis;
   R.col(1) = normal.cross(x_axis);
   R.col(2) = normal;
-  out.rest_board_to_master = {R, centre - R * out.board_centre()};
+  out.rest_master_from_board = {R, centre - R * out.board_centre()};
   return out;
 }
 
-Eigen::Vector3d camera_centre_in_board(const SimCamera& camera, const Pose& board_to_master) {
-  const Pose board_to_camera = camera.from_master * board_to_master;
-  return board_to_camera.inverse().t;
+Eigen::Vector3d camera_centre_in_board(const SimCamera& camera, const Pose& master_from_board) {
+  const Pose camera_from_board = camera.camera_from_master * master_from_board;
+  return camera_from_board.inverse().t;
 }
 
 CalibrationResult sim_rig_to_calibration(const SimRig& rig, const std::vector<int>& set_ids,
-                                         const std::vector<Pose>& board_to_master) {
+                                         const std::vector<Pose>& master_from_board) {
   CalibrationResult out;
   out.master = rig.cameras[rig.master].name;
   out.thickness_mm = {rig.thickness_mm, 0, false};
@@ -227,15 +227,15 @@ CalibrationResult sim_rig_to_calibration(const SimRig& rig, const std::vector<in
     c.height = cam.intrinsics.height;
     c.K = cam.intrinsics.K();
     c.dist = cam.intrinsics.dist();
-    c.R = cam.from_master.R;
-    c.t_mm = cam.from_master.t;
+    c.R = cam.camera_from_master.R;
+    c.t_mm = cam.camera_from_master.t;
     out.cameras.push_back(c);
   }
-  for (std::size_t k = 0; k < set_ids.size() && k < board_to_master.size(); ++k) {
+  for (std::size_t k = 0; k < set_ids.size() && k < master_from_board.size(); ++k) {
     SetResult s;
     s.id = set_ids[k];
-    s.board_R = board_to_master[k].R;
-    s.board_t_mm = board_to_master[k].t;
+    s.board_R = master_from_board[k].R;
+    s.board_t_mm = master_from_board[k].t;
     out.sets.push_back(s);
   }
   return out;

@@ -74,13 +74,13 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed,
     from_board.push_back({R, -(R * C)});
     sim.cameras.push_back(cam);
   }
-  sim.rest_board_to_master = from_board[static_cast<std::size_t>(master)];
+  sim.rest_master_from_board = from_board[static_cast<std::size_t>(master)];
   const Pose master_from_board = from_board[static_cast<std::size_t>(master)];
   for (int k = 0; k < ncam; ++k) {
-    sim.cameras[static_cast<std::size_t>(k)].from_master =
+    sim.cameras[static_cast<std::size_t>(k)].camera_from_master =
         from_board[static_cast<std::size_t>(k)] * master_from_board.inverse();
   }
-  sim.cameras[static_cast<std::size_t>(master)].from_master = Pose{};
+  sim.cameras[static_cast<std::size_t>(master)].camera_from_master = Pose{};
 
   // Positions stratified along the rail and in depth, so that the views are not all at one
   // distance (which, nearly fronto-parallel, is what leaves a lone camera's focal length free).
@@ -107,16 +107,16 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed,
                                   rng.uniform(-30, 30),
                                   options.max_depth_shift_mm * (depth + retry) + rng.uniform(-20, 20));
       const Pose rest_from_board{R, centre + shift - R * centre};
-      const Pose board_to_master = sim.rest_board_to_master * rest_from_board;
+      const Pose master_from_board = sim.rest_master_from_board * rest_from_board;
       placed = true;
       for (int c = 0; c < ncam && placed; ++c) {
         const Side front = Side::kFront;
         placed = print_fully_visible(sim, c,
-                                     sim.cameras[static_cast<std::size_t>(c)].from_master * board_to_master,
+                                     sim.cameras[static_cast<std::size_t>(c)].camera_from_master * master_from_board,
                                      visible.margin_px, visible.max_view_angle_deg, &front, &why);
         if (!placed) why = "camera " + sim.cameras[static_cast<std::size_t>(c)].name + ": " + why;
       }
-      if (placed) out.sets.push_back({SetKind::kGlobal, -1, board_to_master});
+      if (placed) out.sets.push_back({SetKind::kGlobal, -1, master_from_board});
     }
     if (!placed) {
       throw std::invalid_argument("linear-array: cannot place board position " + std::to_string(s + 1) +

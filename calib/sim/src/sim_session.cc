@@ -159,12 +159,12 @@ void write_sets(const SimSessionOptions& options, const RigConfig& rig, const Si
         SimRng r(mix_seed(frame_seed, 9));
         frame_sensor.reflections = r.uniform() < 0.5 ? 1 + static_cast<int>(r.uniform() * 3) : 0;
       }
-      images.push_back(render_board(*rays[c], scenario.rig.cameras[c].from_master * planned.board_to_master,
+      images.push_back(render_board(*rays[c], scenario.rig.cameras[c].camera_from_master * planned.master_from_board,
                                     board, frame_sensor, frame_seed));
     }
     ids->push_back(writer.commit_set(
         make_record(rig, planned, scenario.seen[k], static_cast<int>(k), options.bayer), images));
-    poses->push_back(planned.board_to_master);
+    poses->push_back(planned.master_from_board);
   }
 }
 

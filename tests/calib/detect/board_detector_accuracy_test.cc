@@ -163,11 +163,11 @@ TEST(BoardDetectorAccuracy, BouguetReplicaGivesBackTheIntrinsicsItWasRenderedWit
     const cv::Vec3d rvec(extrinsics.at<double>(v, 0), extrinsics.at<double>(v, 1), extrinsics.at<double>(v, 2));
     const cv::Vec3d tvec = 1000.0 * cv::Vec3d(extrinsics.at<double>(v, 3), extrinsics.at<double>(v, 4),
                                               extrinsics.at<double>(v, 5));
-    Pose board_to_camera;
-    board_to_camera.R = angle_axis_to_rotation(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]));
-    board_to_camera.t = Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
+    Pose camera_from_board;
+    camera_from_board.R = angle_axis_to_rotation(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]));
+    camera_from_board.t = Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
     std::vector<uchar> jpeg;
-    ASSERT_TRUE(cv::imencode(".jpg", render_board(rays, board_to_camera, board, sensor, 7 + v), jpeg,
+    ASSERT_TRUE(cv::imencode(".jpg", render_board(rays, camera_from_board, board, sensor, 7 + v), jpeg,
                              {cv::IMWRITE_JPEG_QUALITY, 80}));
     const cv::Mat image = cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE);
     std::vector<cv::Point2f> true_corners;

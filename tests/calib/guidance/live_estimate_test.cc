@@ -62,7 +62,7 @@ TEST(LiveEstimate, WaitsNamingTheCameraThenSolvesAndNarrows) {
   EXPECT_DOUBLE_EQ(u.index_sigma, s.index.sigma);
   // Against the truth: within a few sigma.
   for (std::size_t k = 1; k < truth.cameras.size(); ++k) {
-    const Eigen::Vector3d err = s.state.camera_from_master[k].t - truth.cameras[k].from_master.t;
+    const Eigen::Vector3d err = s.state.camera_from_master[k].t - truth.cameras[k].camera_from_master.t;
     EXPECT_LT(err.cwiseAbs().maxCoeff(), 5 * u.cameras[k].position_mm + 1e-3) << truth.cameras[k].name;
   }
   EXPECT_LT(std::abs(s.state.index - truth.refractive_index), 5 * u.index_sigma + 1e-6);
@@ -153,7 +153,7 @@ Solved solved_paper_rig(std::uint64_t seed, bool targets = true) {
   }
   for (std::size_t k = 0; k < s.truth.cameras.size(); ++k) {
     for (const Pose& p : sample_intrinsic_board_poses(s.truth, static_cast<int>(k), 2, rng)) {
-      s.live.add(test::simulated_intrinsic_set(s.truth, id++, static_cast<int>(k), s.truth.cameras[k].from_master * p,
+      s.live.add(test::simulated_intrinsic_set(s.truth, id++, static_cast<int>(k), s.truth.cameras[k].camera_from_master * p,
                                                kNoisePx, rng));
     }
   }
@@ -173,7 +173,7 @@ TEST(LiveEstimate, SuggestionOutlineIsWhereTheCamerasWouldSeeTheBoard) {
   const int cols = s.truth.cols, rows = s.truth.rows;
   const int corner_ids[4] = {0, cols - 1, cols * rows - 1, (rows - 1) * cols};
   SimRng rng(1);
-  const LiveSet shown = test::simulated_global_set(s.truth, 1000, g.board_to_master, 0.0, rng);
+  const LiveSet shown = test::simulated_global_set(s.truth, 1000, g.board_pose, 0.0, rng);
   ASSERT_EQ(shown.views.size(), s.truth.cameras.size());  // every camera sees the suggested pose
   for (const RigObservation& v : shown.views) {
     const std::vector<Eigen::Vector2d>& outline = g.outline[static_cast<std::size_t>(v.camera)];
@@ -213,7 +213,7 @@ TEST(LiveEstimate, WithoutTargetsTheScoreIsTheNormalisedTrace) {
     const PoseSuggestion best = s.live.suggest_global(12, seed);
     ASSERT_TRUE(best.valid) << best.predicted.message;
     const RigCovariance& now = s.live.solution()->covariance;
-    EXPECT_NEAR(best.score, normalised_trace(now, s.live.predicted_global_covariance(best.board_to_master)),
+    EXPECT_NEAR(best.score, normalised_trace(now, s.live.predicted_global_covariance(best.board_pose)),
                 1e-9 * best.score);
     EXPECT_LT(best.score, normalised_trace(now, now));
     SimRng rng(seed + 50);
@@ -241,11 +241,11 @@ TEST(LiveEstimate, SuggestedIntrinsicPoseNarrowsTheIntrinsicsMost) {
   };
   const PoseSuggestion best = s.live.suggest_intrinsic(kCamera, 16, 2);
   ASSERT_TRUE(best.valid) << best.predicted.message;
-  const double suggested = after(best.board_to_master, 1);
+  const double suggested = after(best.board_pose, 1);
   SimRng rng(8);
   const std::vector<Pose> random = sample_intrinsic_board_poses(s.truth, kCamera, 4, rng);
   for (std::size_t k = 0; k < random.size(); ++k) {
-    const double r = after(s.truth.cameras[kCamera].from_master * random[k], 10 + k);
+    const double r = after(s.truth.cameras[kCamera].camera_from_master * random[k], 10 + k);
     std::printf("intrinsics of cam4, normalised trace after the set: suggested %.3f, random %.3f\n", suggested, r);
     EXPECT_LT(suggested, r);
   }

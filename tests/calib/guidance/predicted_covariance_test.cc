@@ -57,7 +57,7 @@ TEST(PredictedCovariance, TraceMatchesTheReSolveWithinTenPercent) {
     }
     for (std::size_t k = 0; k < truth.cameras.size(); ++k) {
       for (const Pose& p : sample_intrinsic_board_poses(truth, static_cast<int>(k), 2, rng)) {
-        live.add(test::simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].from_master * p,
+        live.add(test::simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].camera_from_master * p,
                                                kNoisePx, rng));
       }
     }
@@ -75,7 +75,7 @@ TEST(PredictedCovariance, TraceMatchesTheReSolveWithinTenPercent) {
       added.push_back(test::simulated_global_set(truth, id++, pose, kNoisePx, rng));
     }
     for (int k = 0; k < std::min<int>(2, static_cast<int>(truth.cameras.size())); ++k) {
-      const Pose A = truth.cameras[static_cast<std::size_t>(k)].from_master *
+      const Pose A = truth.cameras[static_cast<std::size_t>(k)].camera_from_master *
                      sample_intrinsic_board_poses(truth, k, 1, rng).front();
       predicted.push_back(live.predicted_intrinsic_covariance(k, A));
       added.push_back(test::simulated_intrinsic_set(truth, id++, k, A, kNoisePx, rng));

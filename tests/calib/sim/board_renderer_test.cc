@@ -19,8 +19,8 @@
 namespace rigcal {
 namespace {
 
-Eigen::Vector2d project(const SimRig& rig, int camera, const Pose& board_to_camera, const Eigen::Vector3d& P) {
-  const auto view = make_camera_from_board<double>(board_to_camera.R, board_to_camera.t);
+Eigen::Vector2d project(const SimRig& rig, int camera, const Pose& camera_from_board, const Eigen::Vector3d& P) {
+  const auto view = make_camera_from_board<double>(camera_from_board.R, camera_from_board.t);
   Eigen::Vector2d px;
   EXPECT_TRUE(project_board_point<double>(rig.cameras[camera].intrinsics.p.data(), view, rig.cameras[camera].side,
                                           rig.refractive_index, rig.thickness_mm, P, &px));
@@ -36,16 +36,16 @@ class BoardRendererTest : public ::testing::Test {
 // refractive projection: the renderer and the calibration core share the physics.
 TEST_F(BoardRendererTest, InverseTraceInvertsTheRefractiveProjection) {
   SimRng rng(5);
-  const Pose board_to_master = sample_global_board_poses(rig, 1, rng)[0];
+  const Pose master_from_board = sample_global_board_poses(rig, 1, rng)[0];
   for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
     const PixelRays rays(rig.cameras[c].intrinsics);
-    const Pose board_to_camera = rig.cameras[c].from_master * board_to_master;
+    const Pose camera_from_board = rig.cameras[c].camera_from_master * master_from_board;
     double worst = 0;
     for (int j = 0; j <= rays.height(); j += 37) {
       for (int i = 0; i <= rays.width(); i += 41) {
         Eigen::Vector2d xy;
-        ASSERT_TRUE(trace_to_print(board_to_camera, rig.thickness_mm, rig.refractive_index, rays.at(i, j), &xy));
-        const Eigen::Vector2d px = project(rig, c, board_to_camera, Eigen::Vector3d(xy.x(), xy.y(), 0));
+        ASSERT_TRUE(trace_to_print(camera_from_board, rig.thickness_mm, rig.refractive_index, rays.at(i, j), &xy));
+        const Eigen::Vector2d px = project(rig, c, camera_from_board, Eigen::Vector3d(xy.x(), xy.y(), 0));
         worst = std::max(worst, (px - Eigen::Vector2d(i - 0.5, j - 0.5)).norm());
       }
     }
@@ -65,8 +65,8 @@ TEST_F(BoardRendererTest, DetectedCornersMatchTheRefractiveProjectionOfTheTruth)
     double sum = 0;
     int count = 0;
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      const Pose board_to_camera = rig.cameras[c].from_master * poses[k];
-      const cv::Mat image = render_board(rays, board_to_camera, board, sensor, 100 * k + c);
+      const Pose camera_from_board = rig.cameras[c].camera_from_master * poses[k];
+      const cv::Mat image = render_board(rays, camera_from_board, board, sensor, 100 * k + c);
       DetectorOptions opt;
       opt.cols = rig.cols;
       opt.rows = rig.rows;
@@ -76,7 +76,7 @@ TEST_F(BoardRendererTest, DetectedCornersMatchTheRefractiveProjectionOfTheTruth)
       for (int j = 0; j < rig.rows; ++j) {
         for (int i = 0; i < rig.cols; ++i) {
           const Eigen::Vector2d truth =
-              project(rig, c, board_to_camera, Eigen::Vector3d(i * rig.square_mm, j * rig.square_mm, 0));
+              project(rig, c, camera_from_board, Eigen::Vector3d(i * rig.square_mm, j * rig.square_mm, 0));
           const cv::Point2f& got = det.corners[corner_id(i, j, rig.cols)];
           const double err = std::hypot(got.x - truth.x(), got.y - truth.y());
           ASSERT_LT(err, 0.5) << rig.cameras[c].name << " corner (" << i << ", " << j << ")";
@@ -114,14 +114,14 @@ TEST(BoardRendererEdges, EdgePixelsCarryTheExactCoverage) {
   sensor.read_noise_dn = 0;
   for (const double turn_deg : {0.0, std::atan(1.0 / 8) * 180 / M_PI, 30.0}) {
     // At 800 mm with f = 800 px the print is imaged at 1 px per mm, edges at fractions of a pixel.
-    Pose board_to_camera;
-    board_to_camera.R = angle_axis_to_rotation(Eigen::Vector3d(0, 0, turn_deg * M_PI / 180));
-    board_to_camera.t = Eigen::Vector3d(-40.3, -29.8, 800);
-    const cv::Mat image = render_board(rays, board_to_camera, board, sensor, 1);
-    const Eigen::Matrix3d Rt = board_to_camera.R.transpose();
+    Pose camera_from_board;
+    camera_from_board.R = angle_axis_to_rotation(Eigen::Vector3d(0, 0, turn_deg * M_PI / 180));
+    camera_from_board.t = Eigen::Vector3d(-40.3, -29.8, 800);
+    const cv::Mat image = render_board(rays, camera_from_board, board, sensor, 1);
+    const Eigen::Matrix3d Rt = camera_from_board.R.transpose();
     auto print_value = [&](double u, double v) {  // pixel position -> print radiance
       const Eigen::Vector3d ray((u - intr.p[kCx]) / 800, (v - intr.p[kCy]) / 800, 1);
-      const Eigen::Vector3d dir = Rt * ray, C = -(Rt * board_to_camera.t);
+      const Eigen::Vector3d dir = Rt * ray, C = -(Rt * camera_from_board.t);
       const double X = C.x() - C.z() / dir.z() * dir.x(), Y = C.y() - C.z() / dir.z() * dir.y();
       const double a = std::floor(X / 20), b = std::floor(Y / 20);
       if (a < -1 || a > 4 || b < -1 || b > 3) return X >= -40 && X < 120 && Y >= -40 && Y < 100 ? 220.0 : 90.0;
@@ -152,9 +152,9 @@ TEST(BoardRendererEdges, EdgePixelsCarryTheExactCoverage) {
 TEST(BoardRendererFullSizeTest, BackCameraCornersMatchAtFullSize) {
   const SimRig rig = generate_sim_rig(test::sim_test_rig({Side::kFront, Side::kBack}, 2592, 2048), 3);
   SimRng rng(4);
-  const Pose board_to_camera = rig.cameras[1].from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board = rig.cameras[1].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[1].intrinsics);
-  const cv::Mat image = render_board(rays, board_to_camera, board_appearance(rig), SensorOptions{}, 9);
+  const cv::Mat image = render_board(rays, camera_from_board, board_appearance(rig), SensorOptions{}, 9);
   DetectorOptions opt;
   opt.cols = rig.cols;
   opt.rows = rig.rows;
@@ -164,7 +164,7 @@ TEST(BoardRendererFullSizeTest, BackCameraCornersMatchAtFullSize) {
   double sum = 0;
   for (int j = 0; j < rig.rows; ++j) {
     for (int i = 0; i < rig.cols; ++i) {
-      const Eigen::Vector2d truth = project(rig, 1, board_to_camera, Eigen::Vector3d(i * rig.square_mm, j * rig.square_mm, 0));
+      const Eigen::Vector2d truth = project(rig, 1, camera_from_board, Eigen::Vector3d(i * rig.square_mm, j * rig.square_mm, 0));
       const cv::Point2f& got = det.corners[corner_id(i, j, rig.cols)];
       sum += std::hypot(got.x - truth.x(), got.y - truth.y());
     }
@@ -177,30 +177,30 @@ TEST(BoardRendererFullSizeTest, BackCameraCornersMatchAtFullSize) {
 // Ignoring the glass would move a back camera's corners by pixels: the test above can fail.
 TEST_F(BoardRendererTest, GlassShiftsTheBackCamerasImage) {
   SimRng rng(8);
-  const Pose board_to_camera = rig.cameras[2].from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board = rig.cameras[2].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[2].intrinsics);
   BoardAppearance with_glass = board_appearance(rig), no_glass = board_appearance(rig);
   no_glass.thickness_mm = 0;
   SensorOptions clean;
   clean.read_noise_dn = 0;
-  const cv::Mat a = render_board(rays, board_to_camera, with_glass, clean, 1);
-  const cv::Mat b = render_board(rays, board_to_camera, no_glass, clean, 1);
+  const cv::Mat a = render_board(rays, camera_from_board, with_glass, clean, 1);
+  const cv::Mat b = render_board(rays, camera_from_board, no_glass, clean, 1);
   EXPECT_GT(cv::norm(a, b, cv::NORM_L1) / a.total(), 1.0);
 }
 
 TEST_F(BoardRendererTest, SameSeedGivesIdenticalBytesWithAnyThreadCount) {
   SimRng rng(3);
-  const Pose board_to_camera = rig.cameras[3].from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board = rig.cameras[3].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[3].intrinsics);
   SensorOptions sensor;
   sensor.reflections = 2;
   sensor.vignetting = 0.2;
   cv::Mat one, two, other;
   tbb::task_arena(1).execute(
-      [&] { one = render_board(rays, board_to_camera, board_appearance(rig), sensor, 77); });
+      [&] { one = render_board(rays, camera_from_board, board_appearance(rig), sensor, 77); });
   tbb::task_arena(2).execute(
-      [&] { two = render_board(rays, board_to_camera, board_appearance(rig), sensor, 77); });
-  other = render_board(rays, board_to_camera, board_appearance(rig), sensor, 78);
+      [&] { two = render_board(rays, camera_from_board, board_appearance(rig), sensor, 77); });
+  other = render_board(rays, camera_from_board, board_appearance(rig), sensor, 78);
   ASSERT_EQ(one.size(), two.size());
   EXPECT_EQ(cv::countNonZero(one != two), 0);
   EXPECT_GT(cv::countNonZero(one != other), 0);
@@ -210,16 +210,16 @@ TEST_F(BoardRendererTest, SameSeedGivesIdenticalBytesWithAnyThreadCount) {
 // darker than G sites by the documented gains.
 TEST_F(BoardRendererTest, BayerMosaicIsRggb) {
   SimRng rng(3);
-  const Pose board_to_camera = rig.cameras[0].from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board = rig.cameras[0].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[0].intrinsics);
   SensorOptions sensor;
   sensor.read_noise_dn = 0;
   sensor.bayer = true;
   const BoardAppearance board = board_appearance(rig);
-  const cv::Mat img = render_board(rays, board_to_camera, board, sensor, 1);
+  const cv::Mat img = render_board(rays, camera_from_board, board, sensor, 1);
   // The outer corner square (-1, -1) is black, so the margin just outside it is white.
   const double x = -rig.square_mm - 0.5 * rig.margin_mm, y = -rig.square_mm - 0.5 * rig.margin_mm;
-  const Eigen::Vector2d px = project(rig, 0, board_to_camera, Eigen::Vector3d(x, y, 0));
+  const Eigen::Vector2d px = project(rig, 0, camera_from_board, Eigen::Vector3d(x, y, 0));
   const int u = static_cast<int>(px.x()) & ~1, v = static_cast<int>(px.y()) & ~1;
   EXPECT_NEAR(img.at<std::uint8_t>(v, u), 0.85 * board.white_dn, 1.5);          // R
   EXPECT_NEAR(img.at<std::uint8_t>(v, u + 1), board.white_dn, 1.5);             // G

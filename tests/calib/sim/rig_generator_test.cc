@@ -21,12 +21,12 @@ TEST(RigGeneratorTest, CamerasSitOnTheirSideLookingAtTheBoardCentre) {
   const RigConfig cfg = test::sim_test_rig(kFourCameras);
   const SimRig rig = generate_sim_rig(cfg, 4);
   ASSERT_EQ(rig.cameras.size(), 4u);
-  EXPECT_TRUE(rig.cameras[0].from_master.R.isIdentity(0));
-  EXPECT_TRUE(rig.cameras[0].from_master.t.isZero(0));
+  EXPECT_TRUE(rig.cameras[0].camera_from_master.R.isIdentity(0));
+  EXPECT_TRUE(rig.cameras[0].camera_from_master.t.isZero(0));
   const Eigen::Vector3d centre = rig.board_centre();
   for (const SimCamera& cam : rig.cameras) {
-    const Pose board_to_camera = cam.from_master * rig.rest_board_to_master;
-    const Eigen::Vector3d C = camera_centre_in_board(cam, rig.rest_board_to_master);
+    const Pose camera_from_board = cam.camera_from_master * rig.rest_master_from_board;
+    const Eigen::Vector3d C = camera_centre_in_board(cam, rig.rest_master_from_board);
     if (cam.side == Side::kFront) {
       EXPECT_LT(C.z(), 0) << cam.name;
       EXPECT_GE((C - centre).norm(), 300 - 1e-9) << cam.name;
@@ -38,7 +38,7 @@ TEST(RigGeneratorTest, CamerasSitOnTheirSideLookingAtTheBoardCentre) {
       EXPECT_LE((C - face).norm(), 400 + 1e-9) << cam.name;
     }
     // The optical axis passes through the board centre.
-    const Eigen::Vector3d Xc = board_to_camera * centre;
+    const Eigen::Vector3d Xc = camera_from_board * centre;
     EXPECT_NEAR(Xc.x() / Xc.z(), 0, 1e-12) << cam.name;
     EXPECT_NEAR(Xc.y() / Xc.z(), 0, 1e-12) << cam.name;
     // Off the board normal by the documented 12-25 deg (two cameras per side).
@@ -55,25 +55,25 @@ TEST(RigGeneratorTest, SameSeedSameRigOtherSeedOtherRig) {
   const RigConfig cfg = test::sim_test_rig(kFourCameras);
   const SimRig a = generate_sim_rig(cfg, 9), b = generate_sim_rig(cfg, 9), c = generate_sim_rig(cfg, 10);
   for (std::size_t k = 0; k < a.cameras.size(); ++k) {
-    EXPECT_EQ(a.cameras[k].from_master.t, b.cameras[k].from_master.t);
+    EXPECT_EQ(a.cameras[k].camera_from_master.t, b.cameras[k].camera_from_master.t);
     EXPECT_EQ(a.cameras[k].intrinsics.p, b.cameras[k].intrinsics.p);
   }
-  EXPECT_NE(a.cameras[1].from_master.t, c.cameras[1].from_master.t);
+  EXPECT_NE(a.cameras[1].camera_from_master.t, c.cameras[1].camera_from_master.t);
 }
 
 TEST(RigGeneratorTest, TruthRoundTripKeepsCamerasAndGlass) {
   const RigConfig cfg = test::sim_test_rig(kFourCameras);
   const SimRig rig = generate_sim_rig(cfg, 4);
-  const CalibrationResult truth = sim_rig_to_calibration(rig, {7}, {rig.rest_board_to_master});
+  const CalibrationResult truth = sim_rig_to_calibration(rig, {7}, {rig.rest_master_from_board});
   const SimRig back = sim_rig_from_truth(cfg, truth);
   EXPECT_EQ(back.thickness_mm, rig.thickness_mm);
   EXPECT_EQ(back.refractive_index, rig.refractive_index);
   for (std::size_t k = 0; k < rig.cameras.size(); ++k) {
-    EXPECT_TRUE(back.cameras[k].from_master.R.isApprox(rig.cameras[k].from_master.R, 1e-12));
-    EXPECT_LT((back.cameras[k].from_master.t - rig.cameras[k].from_master.t).norm(), 1e-9);
+    EXPECT_TRUE(back.cameras[k].camera_from_master.R.isApprox(rig.cameras[k].camera_from_master.R, 1e-12));
+    EXPECT_LT((back.cameras[k].camera_from_master.t - rig.cameras[k].camera_from_master.t).norm(), 1e-9);
     EXPECT_EQ(back.cameras[k].intrinsics.p, rig.cameras[k].intrinsics.p);
   }
-  EXPECT_LT((back.rest_board_to_master.t - rig.rest_board_to_master.t).norm(), 1e-9);
+  EXPECT_LT((back.rest_master_from_board.t - rig.rest_master_from_board.t).norm(), 1e-9);
 }
 
 TEST(RigGeneratorTest, TruthMissingACameraIsRefused) {
@@ -96,11 +96,11 @@ TEST(BoardPoseSamplerTest, GlobalPosesShowTheWholeBoardToEveryCameraWithSpreadTi
   ASSERT_EQ(poses.size(), 12u);
   double min_tilt = 180, max_tilt = 0;
   for (const Pose& p : poses) {
-    const double tilt = rotation_distance_deg(p.R, rig.rest_board_to_master.R);
+    const double tilt = rotation_distance_deg(p.R, rig.rest_master_from_board.R);
     min_tilt = std::min(min_tilt, tilt);
     max_tilt = std::max(max_tilt, tilt);
     for (const SimCamera& cam : rig.cameras) {
-      const Pose b2c = cam.from_master * p;
+      const Pose b2c = cam.camera_from_master * p;
       const auto view = make_camera_from_board<double>(b2c.R, b2c.t);
       for (const Eigen::Vector3d& corner :
            {Eigen::Vector3d(-2 * rig.square_mm, -2 * rig.square_mm, 0),
@@ -126,7 +126,7 @@ TEST(BoardPoseSamplerTest, IntrinsicPosesTurnThePrintTowardsTheCamera) {
     for (const Pose& p : sample_intrinsic_board_poses(rig, c, 5, rng)) {
       EXPECT_LT(camera_centre_in_board(rig.cameras[c], p).z(), 0) << rig.cameras[c].name;
       std::string why;
-      EXPECT_TRUE(print_fully_visible(rig, c, rig.cameras[c].from_master * p, 5, 70, nullptr, &why)) << why;
+      EXPECT_TRUE(print_fully_visible(rig, c, rig.cameras[c].camera_from_master * p, 5, 70, nullptr, &why)) << why;
     }
   }
 }
@@ -134,7 +134,7 @@ TEST(BoardPoseSamplerTest, IntrinsicPosesTurnThePrintTowardsTheCamera) {
 TEST(BoardPoseSamplerTest, RefractedProjectionMatchesTheCoreProjection) {
   const SimRig rig = generate_sim_rig(test::sim_test_rig(kFourCameras), 4);
   const SimCamera& cam = rig.cameras[2];
-  const Pose b2c = cam.from_master * rig.rest_board_to_master;
+  const Pose b2c = cam.camera_from_master * rig.rest_master_from_board;
   const auto view = make_camera_from_board<double>(b2c.R, b2c.t);
   for (const Eigen::Vector2d& xy : {Eigen::Vector2d(0, 0), Eigen::Vector2d(150, 20), Eigen::Vector2d(70, 140)}) {
     Eigen::Vector2d mine, core;
@@ -149,7 +149,7 @@ TEST(BoardPoseSamplerTest, RefractedProjectionMatchesTheCoreProjection) {
 TEST(BoardPoseSamplerTest, CameraPointingAwayIsNamed) {
   SimRig rig = generate_sim_rig(test::sim_test_rig(kFourCameras), 4);
   const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  rig.cameras[2].from_master = Pose{half_turn, Eigen::Vector3d::Zero()} * rig.cameras[2].from_master;
+  rig.cameras[2].camera_from_master = Pose{half_turn, Eigen::Vector3d::Zero()} * rig.cameras[2].camera_from_master;
   SimRng rng(1);
   try {
     sample_global_board_poses(rig, 3, rng);

@@ -105,10 +105,10 @@ TEST_F(SessionRenderTest, SameSeedSameBytesOtherSeedOtherImages) {
 
 TEST_F(SessionRenderTest, CameraPointingAwayIsNamedAndNothingIsWritten) {
   const SimRig rig = generate_sim_rig(cfg_, 5);
-  CalibrationResult truth = sim_rig_to_calibration(rig, {1}, {rig.rest_board_to_master});
+  CalibrationResult truth = sim_rig_to_calibration(rig, {1}, {rig.rest_master_from_board});
   // cam2 turned half round about its y axis: it looks away from the board.
   truth.cameras[1].R = Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitY()).toRotationMatrix() *
-                       rig.cameras[1].from_master.R;
+                       rig.cameras[1].camera_from_master.R;
   save_calibration((dir_ / "away.yaml").string(), truth);
   SimSessionOptions o = options("away");
   o.truth_in = (dir_ / "away.yaml").string();
@@ -167,7 +167,7 @@ TEST_F(SessionRenderTest, LinearArrayScenarioLaysTheCamerasOnARail) {
   ASSERT_EQ(sc.rig.cameras.size(), 20u);
   ASSERT_EQ(sc.sets.size(), 5u);
   std::vector<Eigen::Vector3d> centres;
-  for (const SimCamera& cam : sc.rig.cameras) centres.push_back(cam.from_master.inverse().t);
+  for (const SimCamera& cam : sc.rig.cameras) centres.push_back(cam.camera_from_master.inverse().t);
   const Eigen::Vector3d dir = (centres.back() - centres.front()).normalized();
   for (std::size_t k = 0; k < centres.size(); ++k) {
     const Eigen::Vector3d off = centres[k] - centres.front();
@@ -183,7 +183,7 @@ TEST_F(SessionRenderTest, LinearArrayScenarioLaysTheCamerasOnARail) {
     sparse_views += sc.seen[s][19];
     for (int c = 0; c < 20; ++c) {
       const Side front = Side::kFront;
-      EXPECT_TRUE(print_fully_visible(sc.rig, c, sc.rig.cameras[static_cast<std::size_t>(c)].from_master * sc.sets[s].board_to_master,
+      EXPECT_TRUE(print_fully_visible(sc.rig, c, sc.rig.cameras[static_cast<std::size_t>(c)].camera_from_master * sc.sets[s].master_from_board,
                                       10, 65, &front))
           << "set " << s << " camera " << c;
     }

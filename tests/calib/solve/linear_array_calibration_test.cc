@@ -38,7 +38,7 @@ TEST(LinearArrayCalibration, GlobalSetsOnlyCalibrateEveryCameraAndAStraightRail)
     for (int k = 0; k < ncam; ++k) {
       if (!sc.seen[s][static_cast<std::size_t>(k)]) continue;
       const SimCamera& cam = sc.rig.cameras[static_cast<std::size_t>(k)];
-      const Pose A = cam.from_master * sc.sets[s].board_to_master;
+      const Pose A = cam.camera_from_master * sc.sets[s].master_from_board;
       RigObservation obs;
       obs.set = static_cast<int>(s) + 1;
       obs.camera = k;
@@ -70,7 +70,7 @@ TEST(LinearArrayCalibration, GlobalSetsOnlyCalibrateEveryCameraAndAStraightRail)
   ASSERT_TRUE(s.covariance.valid);
   const Eigen::Vector3d view = Eigen::Vector3d::UnitZ();  // the master's optical axis, the rail's too
   std::vector<Eigen::Vector3d> truth;
-  for (const SimCamera& cam : sc.rig.cameras) truth.push_back(cam.from_master.inverse().t);
+  for (const SimCamera& cam : sc.rig.cameras) truth.push_back(cam.camera_from_master.inverse().t);
   const Eigen::Vector3d dir = (truth.back() - truth.front()).normalized();
   const Eigen::Vector3d across = view.cross(dir).normalized();
   for (int k = 0; k < ncam; ++k) {

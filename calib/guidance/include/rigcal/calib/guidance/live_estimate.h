@@ -73,7 +73,7 @@ struct PoseSuggestion {
   bool valid = false;
   bool intrinsic = false;
   int camera = -1;           // intrinsic suggestions: the camera
-  Pose board_to_master;      // global: X_master = R X_board + t; intrinsic: board -> that camera
+  Pose board_pose;  // global: master_from_board; intrinsic: camera_from_board of that camera
   LiveUncertainty predicted; // the uncertainty predicted after adding this pose
   // Per camera (parallel to the rig's cameras): the outline of the board's checker area (its 4
   // outer corners of the inner-corner grid, in order) in full-resolution pixels, through the glass

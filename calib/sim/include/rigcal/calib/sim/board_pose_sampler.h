@@ -39,12 +39,12 @@ struct BoardPoseSamplerOptions {
 // Image of a point on the print (board coordinates, z = 0), through the glass when the camera is
 // beyond it; false when it does not project into the camera. Exact refraction in the plane of
 // incidence, solved by bisection (independent of the renderer's inverse path).
-bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& board_to_camera, double thickness_mm,
+bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& camera_from_board, double thickness_mm,
                          double refractive_index, const Eigen::Vector2d& board_xy, Eigen::Vector2d* px);
 
 // Whether the camera sees the whole print with margin_px to spare; when `required_side` is given
 // the camera must also be on that side of the glass. On false, *why says what failed.
-bool print_fully_visible(const SimRig& rig, int camera, const Pose& board_to_camera, double margin_px,
+bool print_fully_visible(const SimRig& rig, int camera, const Pose& camera_from_board, double margin_px,
                          double max_view_angle_deg, const Side* required_side, std::string* why = nullptr);
 
 // Board-to-master poses of `count` global sets. Throws std::invalid_argument naming the camera

@@ -96,14 +96,14 @@ class PixelRays {
 // Where the ray of normalised image point xn meets the print, in board coordinates, for a camera
 // with the given board-to-camera pose; false when it misses (points away, total reflection).
 // Throws std::invalid_argument when the camera centre lies inside the glass (0 <= z <= d).
-bool trace_to_print(const Pose& board_to_camera, double thickness_mm, double refractive_index,
+bool trace_to_print(const Pose& camera_from_board, double thickness_mm, double refractive_index,
                     const Eigen::Vector2d& xn, Eigen::Vector2d* board_xy);
 
 // Renders the frame, CV_8UC1 (Mono8, or raw BayerRG8 when options.bayer; CV_16UC1 for a bit depth
 // above 8). Throws std::invalid_argument for a bit depth outside 8..16. Noise, reflections and
 // clutter come from `seed` only: the same seed gives the same bytes with any number of threads. Runs in
 // the caller's TBB arena.
-cv::Mat render_board(const PixelRays& rays, const Pose& board_to_camera, const BoardAppearance& board,
+cv::Mat render_board(const PixelRays& rays, const Pose& camera_from_board, const BoardAppearance& board,
                      const SensorOptions& options, std::uint64_t seed);
 
 }  // namespace rigcal

@@ -33,7 +33,7 @@ struct SimCamera {
   std::string name;
   Side side = Side::kFront;
   CameraIntrinsics intrinsics;
-  Pose from_master;  // X_camera = R X_master + t (calibration.yaml's R, t_mm)
+  Pose camera_from_master;  // X_camera = R X_master + t (calibration.yaml's R, t_mm)
 };
 
 struct SimRig {
@@ -45,7 +45,7 @@ struct SimRig {
   double margin_mm = 0;  // white margin round the checker pattern
   double thickness_mm = 0;
   double refractive_index = 1.5;
-  Pose rest_board_to_master;  // X_master = R X_board + t with the board at rest
+  Pose rest_master_from_board;  // X_master = R X_board + t with the board at rest
 
   // The centre of the inner-corner grid, in board coordinates.
   Eigen::Vector3d board_centre() const;
@@ -81,11 +81,11 @@ SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth,
                           const RigGeneratorOptions& options = {});
 
 // Camera centre in board coordinates for a board pose in master coordinates.
-Eigen::Vector3d camera_centre_in_board(const SimCamera& camera, const Pose& board_to_master);
+Eigen::Vector3d camera_centre_in_board(const SimCamera& camera, const Pose& master_from_board);
 
 // The calibration.yaml-shaped truth of a rig and the board poses of its sets (ids and poses in
 // the same order); n and d marked as not estimated.
 CalibrationResult sim_rig_to_calibration(const SimRig& rig, const std::vector<int>& set_ids,
-                                         const std::vector<Pose>& board_to_master);
+                                         const std::vector<Pose>& master_from_board);
 
 }  // namespace rigcal

@@ -40,7 +40,7 @@ struct SimSessionOptions {
 struct PlannedSet {
   SetKind kind = SetKind::kGlobal;
   int camera = -1;  // intrinsic sets
-  Pose board_to_master;
+  Pose master_from_board;
 };
 
 // Every set's board pose, in the order render_session renders them (global sets, then each

@@ -48,12 +48,9 @@ const std::vector<CommandSpec>& command_specs() {
 }
 
 std::string known_commands() {
-  std::string out;
-  for (const auto& spec : command_specs()) {
-    if (!out.empty()) out += ", ";
-    out += spec.name;
-  }
-  return out;
+  std::vector<std::string> names;
+  for (const auto& spec : command_specs()) names.emplace_back(spec.name);
+  return join(names);
 }
 
 // Deep nesting is refused before parsing: a 64 KiB line of '[' must cost nothing.

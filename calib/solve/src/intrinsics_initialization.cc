@@ -114,7 +114,7 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
     if (determined[static_cast<std::size_t>(k)]) continue;
     const RigCamera& cam = problem.cameras[static_cast<std::size_t>(k)];
     std::vector<double> fx, fy;
-    std::string donors;
+    std::vector<std::string> donors;
     for (int j = 0; j < num_cameras; ++j) {
       const RigCamera& other = problem.cameras[static_cast<std::size_t>(j)];
       if (!determined[static_cast<std::size_t>(j)] || other.intrinsics.width != cam.intrinsics.width ||
@@ -123,7 +123,7 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
       }
       fx.push_back(out[static_cast<std::size_t>(j)].intrinsics.p[kFx]);
       fy.push_back(out[static_cast<std::size_t>(j)].intrinsics.p[kFy]);
-      donors += (donors.empty() ? "" : ", ") + other.name;
+      donors.push_back(other.name);
     }
     if (fx.empty()) {
       throw CalibrationInputError(
@@ -144,7 +144,7 @@ std::vector<CameraIntrinsicsStart> initialize_intrinsics(const RigProblem& probl
     std::ostringstream note;
     note.precision(4);
     note << "camera " << cam.name << ": intrinsics started from the rig (" << join(why_not[k], "; ")
-         << "): f = " << s.intrinsics.p[kFx] << " px, the median of " << donors
+         << "): f = " << s.intrinsics.p[kFx] << " px, the median of " << join(donors)
          << ", principal point at the image centre, no distortion; its pose from PnP, then solved jointly";
     s.note = note.str();
   }

@@ -140,7 +140,8 @@ bool integral_in_range(const json& value, long long lo, long long hi, long long&
     }
   } else if (value.is_number_float()) {
     const double d = value.get<double>();
-    if (!std::isfinite(d) || d != std::floor(d) || d < static_cast<double>(lo) || d > static_cast<double>(hi)) {
+    if (!std::isfinite(d) || d != std::floor(d) || d < static_cast<double>(lo) ||
+        d > static_cast<double>(hi)) {
       return false;
     }
     out = static_cast<long long>(d);
@@ -153,8 +154,8 @@ bool integral_in_range(const json& value, long long lo, long long hi, long long&
 Request build_request(const json& object, const CommandSpec& spec, const std::vector<std::string>& names) {
   for (auto it = object.begin(); it != object.end(); ++it) {
     if (it.key() == "id" || it.key() == "cmd") continue;
-    const bool allowed = std::any_of(spec.members.begin(), spec.members.end(),
-                                     [&](const char* m) { return it.key() == m; });
+    const bool allowed =
+        std::any_of(spec.members.begin(), spec.members.end(), [&](const char* m) { return it.key() == m; });
     if (!allowed) {
       const std::string list = join(spec.members);
       throw RequestError("unknown argument " + quote_value(json(it.key())) + " for " + spec.name +
@@ -180,8 +181,8 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
       }
       if (auto l = object.find("limit"); l != object.end()) {
         if (!integral_in_range(*l, 1, kMaxListSetsLimit, v)) {
-          throw RequestError("limit must be an integer in [1, " + std::to_string(kMaxListSetsLimit) + "], got " +
-                             quote_value(*l));
+          throw RequestError("limit must be an integer in [1, " + std::to_string(kMaxListSetsLimit) +
+                             "], got " + quote_value(*l));
         }
         req.limit = static_cast<int>(v);
       }
@@ -228,7 +229,8 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
     case Command::kPreview: {
       req.stop = optional_bool(object, "stop", false);
       if (auto c = object.find("cameras"); c != object.end()) {
-        if (!c->is_array()) throw RequestError("cameras must be a list of camera names, got " + quote_value(*c));
+        if (!c->is_array())
+          throw RequestError("cameras must be a list of camera names, got " + quote_value(*c));
         std::set<std::string> seen;
         for (const auto& name : *c) {
           if (!name.is_string()) throw RequestError("cameras must hold names, got " + quote_value(name));
@@ -305,17 +307,20 @@ const char* to_string(Feature feature) { return feature == Feature::kExposureUs 
 ParsedRequest parse_request(std::string_view line, const std::vector<std::string>& camera_names) {
   ParsedRequest out;
   if (line.size() > kMaxRequestLine) {
-    out.error_reply = error_reply(nullptr, "request line longer than " + std::to_string(kMaxRequestLine) + " bytes");
+    out.error_reply =
+        error_reply(nullptr, "request line longer than " + std::to_string(kMaxRequestLine) + " bytes");
     return out;
   }
   if (!nesting_within(line, kMaxNesting)) {
-    out.error_reply = error_reply(nullptr, "request nested deeper than " + std::to_string(kMaxNesting) + " levels");
+    out.error_reply =
+        error_reply(nullptr, "request nested deeper than " + std::to_string(kMaxNesting) + " levels");
     return out;
   }
   json object = json::parse(line.begin(), line.end(), nullptr, /*allow_exceptions=*/false);
   if (object.is_discarded()) {
-    out.error_reply = error_reply(nullptr, "request is not valid JSON; send one JSON object per line, e.g. "
-                                           "{\"id\":1,\"cmd\":\"status\"}");
+    out.error_reply = error_reply(nullptr,
+                                  "request is not valid JSON; send one JSON object per line, e.g. "
+                                  "{\"id\":1,\"cmd\":\"status\"}");
     return out;
   }
   if (!object.is_object()) {
@@ -327,10 +332,12 @@ ParsedRequest parse_request(std::string_view line, const std::vector<std::string
   try {
     auto c = object.find("cmd");
     if (c == object.end()) throw RequestError("missing \"cmd\"; commands are " + known_commands());
-    if (!c->is_string()) throw RequestError("cmd must be a string, got " + type_name(*c) + " " + quote_value(*c));
+    if (!c->is_string())
+      throw RequestError("cmd must be a string, got " + type_name(*c) + " " + quote_value(*c));
     const std::string name = c->get<std::string>();
     const auto& specs = command_specs();
-    auto spec = std::find_if(specs.begin(), specs.end(), [&](const CommandSpec& s) { return name == s.name; });
+    auto spec =
+        std::find_if(specs.begin(), specs.end(), [&](const CommandSpec& s) { return name == s.name; });
     if (spec == specs.end()) {
       throw RequestError("unknown command " + quote_value(*c) + "; commands are " + known_commands());
     }
@@ -369,7 +376,8 @@ std::string to_line(const json& message) {
 
 json request_from_args(const std::vector<std::string>& args) {
   const std::string usage =
-      "commands: status | cameras | list_sets [OFFSET [LIMIT]] | reload | doctor | capture_global [--no-board-check] | "
+      "commands: status | cameras | list_sets [OFFSET [LIMIT]] | reload | doctor | capture_global "
+      "[--no-board-check] | "
       "capture_intrinsic CAMERA [--no-board-check] | set_feature CAMERA exposure_us|gain_db VALUE | "
       "delete_set ID | auto-capture on|off [--intrinsic CAMERA]";
   if (args.empty()) throw std::invalid_argument("no command given; " + usage);
@@ -399,7 +407,8 @@ json request_from_args(const std::vector<std::string>& args) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used != rest[k].size()) throw std::invalid_argument("list_sets: OFFSET and LIMIT must be integers, got " + rest[k]);
+      if (used != rest[k].size())
+        throw std::invalid_argument("list_sets: OFFSET and LIMIT must be integers, got " + rest[k]);
       req[k == 0 ? "offset" : "limit"] = v;
     }
   } else if (cmd == "capture_global") {
@@ -420,7 +429,8 @@ json request_from_args(const std::vector<std::string>& args) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != rest[2].size()) throw std::invalid_argument("set_feature: VALUE must be a number, got " + rest[2]);
+    if (used != rest[2].size())
+      throw std::invalid_argument("set_feature: VALUE must be a number, got " + rest[2]);
     req["value"] = value;
   } else if (cmd == "delete_set") {
     expect(1, "delete_set ID");
@@ -431,7 +441,8 @@ json request_from_args(const std::vector<std::string>& args) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != rest[0].size()) throw std::invalid_argument("delete_set: ID must be a set number, got " + rest[0]);
+    if (used != rest[0].size())
+      throw std::invalid_argument("delete_set: ID must be a set number, got " + rest[0]);
     req["set"] = id;
   } else if (cmd == "auto-capture" || cmd == "auto_capture") {
     const std::string form = "auto-capture on|off [--intrinsic CAMERA]";
@@ -441,7 +452,8 @@ json request_from_args(const std::vector<std::string>& args) {
       rest.resize(1);
     }
     expect(1, form);
-    if (rest[0] != "on" && rest[0] != "off") throw std::invalid_argument("usage: " + form + " (got " + rest[0] + ")");
+    if (rest[0] != "on" && rest[0] != "off")
+      throw std::invalid_argument("usage: " + form + " (got " + rest[0] + ")");
     req["cmd"] = "auto_capture";
     req["enabled"] = rest[0] == "on";
     req["kind"] = camera.empty() ? "global" : "intrinsic";
@@ -501,8 +513,8 @@ std::string predicted_text(const json& p) {
   std::string out = "position " + figure(p.value("position_mm", json())) + " mm, orientation " +
                     figure(p.value("orientation_deg", json())) + " deg";
   if (p.contains("index") && p["index"].is_number()) out += ", n " + figure(p["index"]);
-  out += ", focal " + figure(p.value("focal_px", json())) + " px, principal " + figure(p.value("principal_px", json())) +
-         " px" + (p.value("enough", false) ? " (enough)" : "");
+  out += ", focal " + figure(p.value("focal_px", json())) + " px, principal " +
+         figure(p.value("principal_px", json())) + " px" + (p.value("enough", false) ? " (enough)" : "");
   return out;
 }
 
@@ -512,10 +524,11 @@ std::string guidance_to_text(const json& g, const json& a) {
   std::ostringstream os;
   if (g.is_object()) {
     const std::string state = g.value("state", std::string("?"));
-    os << "guidance: " << state << ", " << g.value("global_sets", 0) << " global and " << g.value("intrinsic_sets", 0)
-       << " intrinsic sets";
+    os << "guidance: " << state << ", " << g.value("global_sets", 0) << " global and "
+       << g.value("intrinsic_sets", 0) << " intrinsic sets";
     if (state == "solved" || state == "solving") {
-      os << ", rms " << figure(g.value("rms_px", json())) << " px, update " << figure(g.value("solve_ms", json())) << " ms";
+      os << ", rms " << figure(g.value("rms_px", json())) << " px, update "
+         << figure(g.value("solve_ms", json())) << " ms";
     }
     os << "\n";
     if (!g.value("message", std::string()).empty()) os << "  " << g["message"].get<std::string>() << "\n";
@@ -523,17 +536,18 @@ std::string guidance_to_text(const json& g, const json& a) {
     const bool figures = state == "solved" || state == "solving";
     if (figures && g.contains("cameras") && g["cameras"].is_array() && !g["cameras"].empty()) {
       char line[256];
-      std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %s\n", "1 sigma", "position mm", "orientation deg",
-                    "focal px", "principal px");
+      std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %s\n", "1 sigma", "position mm",
+                    "orientation deg", "focal px", "principal px");
       os << line;
       for (const json& c : g["cameras"]) {
         const bool master = c.value("master", false);
         const std::string name = c.value("name", std::string("?")) + (master ? " (master)" : "");
-        const std::string pos = master ? "-" : against(c.value("position_mm", json()), t.value("position_mm", json()));
+        const std::string pos =
+            master ? "-" : against(c.value("position_mm", json()), t.value("position_mm", json()));
         const std::string ori =
             master ? "-" : against(c.value("orientation_deg", json()), t.value("orientation_deg", json()));
-        std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", name.c_str(), pos.c_str(), ori.c_str(),
-                      against(c.value("focal_px", json()), t.value("focal_px", json())).c_str(),
+        std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", name.c_str(), pos.c_str(),
+                      ori.c_str(), against(c.value("focal_px", json()), t.value("focal_px", json())).c_str(),
                       against(c.value("principal_px", json()), t.value("principal_px", json())).c_str(),
                       c.value("met", true) ? "met" : "NOT MET");
         os << line;
@@ -542,9 +556,9 @@ std::string guidance_to_text(const json& g, const json& a) {
     for (const char* key : {"index", "thickness_mm"}) {
       const json v = g.value(key, json());
       if (!v.is_object()) continue;
-      os << "  " << (std::string(key) == "index" ? "n" : "d mm") << " " << figure(v.value("value", json())) << ", 1 sigma "
-         << against(v.value("sigma", json()), v.value("target", json())) << (v.value("met", true) ? " met" : " NOT MET")
-         << "\n";
+      os << "  " << (std::string(key) == "index" ? "n" : "d mm") << " " << figure(v.value("value", json()))
+         << ", 1 sigma " << against(v.value("sigma", json()), v.value("target", json()))
+         << (v.value("met", true) ? " met" : " NOT MET") << "\n";
     }
     if (!g.value("has_targets", false)) {
       os << "  no targets in the rig file (quality.target_sigma_*)\n";
@@ -554,7 +568,8 @@ std::string guidance_to_text(const json& g, const json& a) {
       os << "  not enough yet; limiting: " << g.value("limiting", std::string("?")) << "\n";
     }
     if (g.contains("suggestion") && g["suggestion"].is_object()) {
-      os << "  next global set, predicted: " << predicted_text(g["suggestion"].value("predicted", json())) << "\n";
+      os << "  next global set, predicted: " << predicted_text(g["suggestion"].value("predicted", json()))
+         << "\n";
     }
     if (g.contains("intrinsic_suggestions") && g["intrinsic_suggestions"].is_array()) {
       for (const json& s : g["intrinsic_suggestions"]) {
@@ -588,7 +603,8 @@ std::string guidance_to_text(const json& g, const json& a) {
 
 std::string reply_to_text(const json& reply) {
   if (!reply.is_object()) return scalar_text(reply) + "\n";
-  if (reply.value("ok", false) == false) return "error: " + scalar_text(reply.value("error", json("unknown"))) + "\n";
+  if (reply.value("ok", false) == false)
+    return "error: " + scalar_text(reply.value("error", json("unknown"))) + "\n";
   json body = reply;
   body.erase("id");
   body.erase("ok");

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
-#include <regex>
 #include <set>
 
 #include "rigcal/calib/formats/atomic_file.h"
@@ -90,19 +89,47 @@ std::string section(const std::string& html, const std::string& title) {
   return html.substr(at, next == std::string::npos ? std::string::npos : next - at);
 }
 
+// Every text between `open` and the next `close` on one line of `text`, in order.
+std::vector<std::string> between(const std::string& text, const std::string& open, const std::string& close) {
+  std::vector<std::string> out;
+  std::size_t at = text.find(open);
+  while (at != std::string::npos) {
+    const std::size_t begin = at + open.size();
+    const std::size_t end = text.find(close, begin);
+    if (end == std::string::npos) break;
+    const std::string inner = text.substr(begin, end - begin);
+    if (inner.find('\n') == std::string::npos) {
+      out.push_back(inner);
+      at = text.find(open, end + close.size());
+    } else {
+      at = text.find(open, at + 1);
+    }
+  }
+  return out;
+}
+
+// The cells (<td> and <th>, with or without attributes) of a row's inner text, in order.
+std::vector<std::string> cells(const std::string& row) {
+  std::vector<std::string> out;
+  std::size_t at = row.find("<t");
+  while (at != std::string::npos) {
+    const bool cell = at + 2 < row.size() && (row[at + 2] == 'd' || row[at + 2] == 'h');
+    const std::size_t open_end = cell ? row.find('>', at) : std::string::npos;
+    const std::size_t close = open_end == std::string::npos ? std::string::npos : row.find("</t", open_end);
+    if (close == std::string::npos) {
+      at = row.find("<t", at + 2);
+      continue;
+    }
+    out.push_back(row.substr(open_end + 1, close - open_end - 1));
+    at = row.find("<t", close + 3);
+  }
+  return out;
+}
+
 // The cells (<td> and <th>) of every table row of `text`, in order.
 std::vector<std::vector<std::string>> rows(const std::string& text) {
   std::vector<std::vector<std::string>> out;
-  const std::regex row("<tr>(.*?)</tr>");
-  const std::regex cell("<t[dh][^>]*>(.*?)</t[dh]>");
-  for (auto r = std::sregex_iterator(text.begin(), text.end(), row); r != std::sregex_iterator(); ++r) {
-    const std::string inner = (*r)[1];
-    std::vector<std::string> cells;
-    for (auto c = std::sregex_iterator(inner.begin(), inner.end(), cell); c != std::sregex_iterator(); ++c) {
-      cells.push_back((*c)[1]);
-    }
-    out.push_back(cells);
-  }
+  for (const std::string& row : between(text, "<tr>", "</tr>")) out.push_back(cells(row));
   return out;
 }
 
@@ -211,12 +238,7 @@ TEST_F(Report, OutliersTableHasARowPerOutlierGiven) {
 TEST_F(Report, WarningsAreListedEscapedAndOnlyWhenThereAreAny) {
   ReportInput in = known_input();
   const std::string warnings = section(write(in), "Warnings");
-  const std::regex item("<li>(.*?)</li>");
-  std::vector<std::string> items;
-  for (auto m = std::sregex_iterator(warnings.begin(), warnings.end(), item); m != std::sregex_iterator();
-       ++m) {
-    items.push_back((*m)[1]);
-  }
+  const std::vector<std::string> items = between(warnings, "<li>", "</li>");
   EXPECT_EQ(items, (std::vector<std::string>{"sets/000004/cam2.png: no board used (blurred &lt;edge&gt;)",
                                              "second warning"}));
   in.warnings.clear();
@@ -235,10 +257,8 @@ TEST_F(Report, NoCameraNameReachesThePageUnescaped) {
 // every camera has its five plots.
 TEST_F(Report, EveryLinkedImageIsWrittenBesideThePage) {
   const std::string html = write(known_input());
-  const std::regex img("<img src=\"([^\"]*)\">");
   std::set<std::string> files;
-  for (auto m = std::sregex_iterator(html.begin(), html.end(), img); m != std::sregex_iterator(); ++m) {
-    std::string src = (*m)[1];
+  for (const std::string& src : between(html, "<img src=\"", "\">")) {
     // Percent-decoding, the way a browser resolves the link.
     std::string name;
     for (std::size_t k = 0; k < src.size(); ++k) {

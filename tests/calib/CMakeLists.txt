@@ -45,7 +45,9 @@ rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc ${
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_mrcal_interop_test rigcal-detect)
 rigcal_add_test(calib_board_locator_test SOURCES detect/board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")
-rigcal_add_test(calib_board_detector_hard_corpus_test SOURCES detect/board_detector_hard_corpus_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")
+# About 100 s under the sanitizers on two idle cores, 300 s and more on a loaded machine: 600 s.
+rigcal_add_test(calib_board_detector_hard_corpus_test SOURCES detect/board_detector_hard_corpus_test.cc
+  LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit" TIMEOUT 600)
 rigcal_add_test(calib_live_estimate_test SOURCES guidance/live_estimate_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")
 rigcal_add_test(calib_predicted_covariance_test SOURCES guidance/predicted_covariance_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")
 # 10 seeds x ~30 live updates: 15 s in a release build, 5 min under the sanitizers, hence slow; the

@@ -20,17 +20,7 @@ namespace fs = std::filesystem;
 class CornerCacheTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    test::ViewSpec v;
-    v.cols = 9;
-    v.rows = 6;
-    v.square = 20;
-    v.size = cv::Size(800, 600);
-    v.focal_px = 800;
-    v.distance = 400;
-    v.tilt_x_deg = 15;
-    v.blur_sigma_px = 0.7;
-    v.supersample = 4;
-    view_ = test::render_view(v);
+    view_ = test::render_view(test::easy_9x6_view());
     image_ = (dir_ / "view.png").string();
     ASSERT_TRUE(cv::imwrite(image_, test::to_mono8(view_.image)));
     opt_.cols = 9;

@@ -38,17 +38,7 @@ ToolRun run(const std::string& args) {
 class RigcalDetectTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    test::ViewSpec v;
-    v.cols = 9;
-    v.rows = 6;
-    v.square = 20;
-    v.size = cv::Size(800, 600);
-    v.focal_px = 800;
-    v.distance = 400;
-    v.tilt_x_deg = 15;
-    v.blur_sigma_px = 0.7;
-    v.supersample = 4;
-    view_ = test::render_view(v);
+    view_ = test::render_view(test::easy_9x6_view());
     board_ = (dir_ / "board.png").string();
     blank_ = (dir_ / "blank.png").string();
     ASSERT_TRUE(cv::imwrite(board_, test::to_mono8(view_.image)));
@@ -78,7 +68,7 @@ TEST_F(RigcalDetectTest, AllReadExitsZeroAndWritesCornersVnl) {
 TEST_F(RigcalDetectTest, UnreadableInputExitsTwoNamingTheReason) {
   std::ofstream(dir_ / "notes.png") << "hello";
   const ToolRun r = run("--board 9x6 " + board_ + " " + (dir_ / "missing.png").string() + " " +
-                    (dir_ / "notes.png").string());
+                        (dir_ / "notes.png").string());
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("missing.png: unreadable: missing file"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("notes.png: unreadable: not an image"), std::string::npos) << r.out;

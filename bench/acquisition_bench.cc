@@ -17,9 +17,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "support/gv_emulator.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
+#include "support/gv_emulator.h"
 #include "support/test_rig.h"
 
 namespace fs = std::filesystem;
@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
     for (int c = 0; c < cameras; ++c) {
       const std::string address = "127.0.0." + std::to_string(21 + c);
       addresses.push_back(std::make_unique<test::LoopbackAddress>(address));
-      emulators.push_back(std::make_unique<test::GvEmulator>(address, "BENCH" + std::to_string(c), width, height,
+      emulators.push_back(std::make_unique<test::GvEmulator>(address, "BENCH" + std::to_string(c), width,
+                                                             height,
                                                              test::recorded_frames(c * 2, 2, width, height)));
       rig.cameras[c].backend = Backend::kAravis;
       rig.cameras[c].device = "BENCH" + std::to_string(c);
@@ -117,15 +118,17 @@ int main(int argc, char** argv) {
     dropped += s.counters.failed + s.counters.underruns + s.counters.overflows;
   capture.close();
 
-  std::printf("backend %s, %d cameras, %dx%d Mono8, %d sets, session on %s\n", backend.c_str(), cameras, width,
-              height, sets, out_dir.c_str());
+  std::printf("backend %s, %d cameras, %dx%d Mono8, %d sets, session on %s\n", backend.c_str(), cameras,
+              width, height, sets, out_dir.c_str());
   if (!latency_ms.empty())
     std::printf("trigger -> set committed: median %.1f ms, worst %.1f ms\n", percentile(latency_ms, 0.5),
                 *std::max_element(latency_ms.begin(), latency_ms.end()));
   std::printf("sustained: %.2f sets/s (%zu committed, %d rejected, %llu frames dropped/failed)\n",
-              latency_ms.size() / elapsed, latency_ms.size(), rejected, static_cast<unsigned long long>(dropped));
+              latency_ms.size() / elapsed, latency_ms.size(), rejected,
+              static_cast<unsigned long long>(dropped));
   if (!first_reason.empty()) std::printf("first rejection: %s\n", first_reason.c_str());
-  std::printf("RSS: %ld MiB at set 1, %ld MiB at set %zu (", rss_first / 1024, rss_last / 1024, latency_ms.size());
+  std::printf("RSS: %ld MiB at set 1, %ld MiB at set %zu (", rss_first / 1024, rss_last / 1024,
+              latency_ms.size());
   for (const auto& [n, kib] : rss_trace) std::printf(" %zu:%ld", n, kib / 1024);
   std::printf(" )\n");
   if (!keep) {

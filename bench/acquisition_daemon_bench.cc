@@ -18,10 +18,10 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "rigcal/calib/formats/rig_config.h"
 #include "support/daemon_process.h"
 #include "support/drawn_board.h"
 #include "support/in_process_daemon.h"
-#include "rigcal/calib/formats/rig_config.h"
 
 namespace {
 
@@ -102,20 +102,23 @@ int main(int argc, char** argv) {
   int status_requests = 200;
   app.add_option("--cameras", n_cameras)->check(CLI::Range(1, 16));
   app.add_option("--ctl-sets", ctl_sets, "sets timed through rigcal-ctl")->check(CLI::Range(1, 10000));
-  app.add_option("--sets", total_sets, "sets in the session when memory is read")->check(CLI::Range(1, 100000));
+  app.add_option("--sets", total_sets, "sets in the session when memory is read")
+      ->check(CLI::Range(1, 100000));
   app.add_option("--width", width);
   app.add_option("--height", height);
   app.add_flag("--keep", keep, "keep the scratch directory");
-  app.add_option("--status-requests", status_requests, "status requests timed per case")->check(CLI::Range(10, 100000));
+  app.add_option("--status-requests", status_requests, "status requests timed per case")
+      ->check(CLI::Range(10, 100000));
   app.add_flag("--status-only", status_only, "only the status latency with a camera retried");
   CLI11_PARSE(app, argc, argv);
 
   const Stats calm = status_latency(n_cameras, status_requests, false);
   const Stats retried = status_latency(n_cameras, status_requests, true);
-  std::printf("status, %d fake cameras previewed at 10 fps, %zu requests 10 ms apart: all connected median %.2f ms, "
-              "p99 %.2f ms, worst %.2f ms; cam2 unreachable and retried every 2 s (1.5 s an attempt) median "
-              "%.2f ms, p99 %.2f ms, worst %.2f ms\n",
-              n_cameras, retried.n, calm.median, calm.p99, calm.worst, retried.median, retried.p99, retried.worst);
+  std::printf(
+      "status, %d fake cameras previewed at 10 fps, %zu requests 10 ms apart: all connected median %.2f ms, "
+      "p99 %.2f ms, worst %.2f ms; cam2 unreachable and retried every 2 s (1.5 s an attempt) median "
+      "%.2f ms, p99 %.2f ms, worst %.2f ms\n",
+      n_cameras, retried.n, calm.median, calm.p99, calm.worst, retried.median, retried.p99, retried.worst);
   if (status_only) return 0;
 
   const fs::path dir = fs::temp_directory_path() / ("rigcal-daemon-bench-" + std::to_string(::getpid()));
@@ -131,7 +134,8 @@ int main(int argc, char** argv) {
     c.width = width;
     c.height = height;
     fs::create_directories(c.device);
-    cv::imwrite(c.device + "/frame-00.png", rigcal::test::drawn_board(width, height, 9, 6, 3 * sq, 3 * sq, sq));
+    cv::imwrite(c.device + "/frame-00.png",
+                rigcal::test::drawn_board(width, height, 9, 6, 3 * sq, 3 * sq, sq));
     cv::imwrite(c.device + "/frame-01.png",
                 rigcal::test::drawn_board(width, height, 9, 6, 3 * sq + sq / 2, 3 * sq + sq / 3, sq));
     rig.cameras.push_back(c);
@@ -151,7 +155,8 @@ int main(int argc, char** argv) {
   const pid_t pid = rigcal::test::spawn({RIGCAL_ACQUIRE_BIN, "--config", config, "--session", session},
                                         (dir / "daemon.log").string());
   if (!rigcal::test::wait_for_socket(rig.daemon.socket, pid, 60000)) {
-    std::fprintf(stderr, "daemon did not start:\n%s\n", rigcal::test::slurp((dir / "daemon.log").string()).c_str());
+    std::fprintf(stderr, "daemon did not start:\n%s\n",
+                 rigcal::test::slurp((dir / "daemon.log").string()).c_str());
     return 1;
   }
   const long rss_start = status_kb(pid, "VmRSS");
@@ -160,7 +165,8 @@ int main(int argc, char** argv) {
   std::vector<double> ctl_ms, daemon_ms;
   for (int k = 0; k < ctl_sets; ++k) {
     const auto t0 = Clock::now();
-    const auto r = rigcal::test::run_program({RIGCAL_CTL_BIN, "--config", config, "capture_global"}, dir.string());
+    const auto r =
+        rigcal::test::run_program({RIGCAL_CTL_BIN, "--config", config, "capture_global"}, dir.string());
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     if (r.code != 0) {
       std::fprintf(stderr, "capture %d failed: %s\n", k, r.err.c_str());
@@ -217,17 +223,22 @@ int main(int argc, char** argv) {
   const int exit_code = rigcal::test::terminate(pid);
 
   const Stats c = stats(ctl_ms), d = stats(daemon_ms), p = stats(preview_ms);
-  std::printf("rigcal-acquire, %d fake cameras at %dx%d Mono8 (drawn 9x6 board, PNG level %d, board check on)\n",
-              n_cameras, width, height, rig.storage.png_compression);
-  std::printf("trigger-to-committed through rigcal-ctl (%zu sets): median %.1f ms, p95 %.1f ms, worst %.1f ms\n", c.n,
-              c.median, c.p95, c.worst);
-  std::printf("  same on an open connection (%zu sets): median %.1f ms, worst %.1f ms\n", d.n, d.median, d.worst);
-  std::printf("preview latency, frame arrival to event decoded (%zu events, 648 px, 10 fps/camera): median %.1f ms, "
-              "p95 %.1f ms, worst %.1f ms\n",
-              p.n, p.median, p.p95, p.worst);
-  std::printf("daemon memory: RSS %.1f MiB at start, %.1f MiB after %d sets (peak %.1f MiB); sets in session: %s\n",
-              rss_start / 1024.0, rss_end / 1024.0, committed, hwm / 1024.0,
-              status ? (*status)["sets"].dump().c_str() : "?");
+  std::printf(
+      "rigcal-acquire, %d fake cameras at %dx%d Mono8 (drawn 9x6 board, PNG level %d, board check on)\n",
+      n_cameras, width, height, rig.storage.png_compression);
+  std::printf(
+      "trigger-to-committed through rigcal-ctl (%zu sets): median %.1f ms, p95 %.1f ms, worst %.1f ms\n", c.n,
+      c.median, c.p95, c.worst);
+  std::printf("  same on an open connection (%zu sets): median %.1f ms, worst %.1f ms\n", d.n, d.median,
+              d.worst);
+  std::printf(
+      "preview latency, frame arrival to event decoded (%zu events, 648 px, 10 fps/camera): median %.1f ms, "
+      "p95 %.1f ms, worst %.1f ms\n",
+      p.n, p.median, p.p95, p.worst);
+  std::printf(
+      "daemon memory: RSS %.1f MiB at start, %.1f MiB after %d sets (peak %.1f MiB); sets in session: %s\n",
+      rss_start / 1024.0, rss_end / 1024.0, committed, hwm / 1024.0,
+      status ? (*status)["sets"].dump().c_str() : "?");
   std::printf("daemon exit after SIGTERM: %d\n", exit_code);
   if (!keep) fs::remove_all(dir);
   return 0;

@@ -3,8 +3,8 @@
 // without a board. Prints Google Benchmark's table, then the median and worst time per image of
 // each method over all the views (the figures quoted in docs/detection.md). Then the hard corpus
 // (detection_corpus.h), one row per class: found by ours / SB (EXHAUSTIVE | ACCURACY, full
-// resolution) / the classic detector (full resolution, CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_FAST_CHECK), the mean corner
-// error of ours and SB against the truth, and our median and worst time.
+// resolution) / the classic detector (full resolution, CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_FAST_CHECK), the
+// mean corner error of ours and SB against the truth, and our median and worst time.
 //
 //   board_detector_bench [--sb=0] [--corpus=0]   (--sb=0 skips the seconds-per-image SB runs,
 //                                                 --corpus=0 the hard corpus)
@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "support/checkerboard_render.h"
-#include "support/corpus_case_image.h"
 #include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/sim/detection_corpus.h"
+#include "support/checkerboard_render.h"
+#include "support/corpus_case_image.h"
 
 namespace {
 
@@ -57,7 +57,8 @@ cv::Mat clutter(std::uint64_t seed) {
   // An indoor-looking frame without a board: gradient, blobs, rectangles and straight edges.
   cv::Mat img(2048, 2592, CV_8U);
   for (int y = 0; y < img.rows; ++y)
-    for (int x = 0; x < img.cols; ++x) img.at<uchar>(y, x) = static_cast<uchar>(60 + 80 * x / img.cols + 40 * y / img.rows);
+    for (int x = 0; x < img.cols; ++x)
+      img.at<uchar>(y, x) = static_cast<uchar>(60 + 80 * x / img.cols + 40 * y / img.rows);
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> X(0, 2591), Y(0, 2047), S(20, 400), V(0, 255);
   for (int k = 0; k < 120; ++k) {
@@ -202,16 +203,18 @@ void run_hard_corpus(bool with_sb) {
     return v.empty() ? 0.0 : s / static_cast<double>(v.size());
   };
   std::printf("\nhard corpus, per image on one core (thread CPU)\n");
-  std::printf("| class | found ours / SB / classic | mean error ours | mean error SB | ours median ms | ours worst ms | SB median ms |\n");
+  std::printf(
+      "| class | found ours / SB / classic | mean error ours | mean error SB | ours median ms | ours worst "
+      "ms | SB median ms |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   for (const std::string& cls : order) {
     const Row& r = rows[cls];
-    std::printf("| %s | %d / %d / %d of %d | %.4f px | %.4f px | %.1f | %.1f | %.0f |\n", cls.c_str(), r.ours, r.sb,
-                r.classic, r.views, mean(r.ours_err), mean(r.sb_err), median(r.ours_ms),
+    std::printf("| %s | %d / %d / %d of %d | %.4f px | %.4f px | %.1f | %.1f | %.0f |\n", cls.c_str(), r.ours,
+                r.sb, r.classic, r.views, mean(r.ours_err), mean(r.sb_err), median(r.ours_ms),
                 *std::max_element(r.ours_ms.begin(), r.ours_ms.end()), median(r.sb_ms));
   }
-  std::printf("hard corpus, detect_board over %zu images: median %.1f ms, worst %.1f ms\n", all_ms.size(), median(all_ms),
-              *std::max_element(all_ms.begin(), all_ms.end()));
+  std::printf("hard corpus, detect_board over %zu images: median %.1f ms, worst %.1f ms\n", all_ms.size(),
+              median(all_ms), *std::max_element(all_ms.begin(), all_ms.end()));
 }
 
 }  // namespace
@@ -230,13 +233,19 @@ int main(int argc, char** argv) {
   }
   const int n = static_cast<int>(frames().size());
   for (int k = 0; k < n; ++k)
-    benchmark::RegisterBenchmark(("detect_board/" + frames()[static_cast<size_t>(k)].name).c_str(), BM_detect_board)
-        ->Arg(k)->Iterations(7)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("detect_board/" + frames()[static_cast<size_t>(k)].name).c_str(),
+                                 BM_detect_board)
+        ->Arg(k)
+        ->Iterations(7)
+        ->Unit(benchmark::kMillisecond);
   if (with_sb)
     for (int k = 0; k < n; ++k)
-      benchmark::RegisterBenchmark(("findChessboardCornersSB_full/" + frames()[static_cast<size_t>(k)].name).c_str(),
-                                   BM_findChessboardCornersSB_full)
-          ->Arg(k)->Iterations(1)->Unit(benchmark::kMillisecond);
+      benchmark::RegisterBenchmark(
+          ("findChessboardCornersSB_full/" + frames()[static_cast<size_t>(k)].name).c_str(),
+          BM_findChessboardCornersSB_full)
+          ->Arg(k)
+          ->Iterations(1)
+          ->Unit(benchmark::kMillisecond);
   int argn = static_cast<int>(args.size());
   benchmark::Initialize(&argn, args.data());
   benchmark::RunSpecifiedBenchmarks();

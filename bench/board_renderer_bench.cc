@@ -59,7 +59,13 @@ void BM_RenderFrame(benchmark::State& state) {
                  std::to_string(state.range(1)) + " thread(s)");
 }
 // Args: camera (0 front, 1 back), threads.
-BENCHMARK(BM_RenderFrame)->Args({0, 1})->Args({0, 2})->Args({1, 1})->Args({1, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderFrame)
+    ->Args({0, 1})
+    ->Args({0, 2})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_PixelRays(benchmark::State& state) {
   static const Scene scene;

@@ -13,15 +13,16 @@
 // gain of the choice (a vs c) and of the range (c vs b) can be told apart.
 //
 //   live_estimate_bench [--global 20] [--intrinsic 15] [--candidates 32] [--seed 1]
-//   live_estimate_bench --operator 10 [--candidates 16] [--target-mm 0.15] [--target-deg 0.02] [--target-index 1.5e-3]
+//   live_estimate_bench --operator 10 [--candidates 16] [--target-mm 0.15] [--target-deg 0.02]
+//   [--target-index 1.5e-3]
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 
-#include "support/live_set_simulation.h"
 #include "rigcal/calib/guidance/live_estimate.h"
+#include "support/live_set_simulation.h"
 
 namespace {
 
@@ -40,8 +41,8 @@ void print_row(const rigcal::LiveUncertainty& u, const char* what) {
     principal = std::max(principal, c.principal_px);
   }
   std::printf("%-9s %3d %4d  %-7s %8.1f %6.3f  %8.4f %9.5f %9.2e %7.3f %7.3f  %s\n", what, u.global_sets,
-              u.intrinsic_sets, rigcal::to_string(u.state), u.solve_ms, u.rms_px, pos, deg, u.index_sigma, focal,
-              principal, u.state == rigcal::LiveState::kSolved ? "" : u.message.c_str());
+              u.intrinsic_sets, rigcal::to_string(u.state), u.solve_ms, u.rms_px, pos, deg, u.index_sigma,
+              focal, principal, u.state == rigcal::LiveState::kSolved ? "" : u.message.c_str());
 }
 
 double median(std::vector<int> v) {
@@ -56,27 +57,32 @@ int run_operator(rigcal::RigConfig rig, int seeds, int candidates, double mm, do
   rig.quality.target_sigma_deg = deg;
   rig.quality.target_sigma_index = index;
   constexpr int kCap = 40;
-  std::printf("simulated operator, paper rig, targets %g mm, %g deg, n %g; %d candidates per suggestion; cap %d\n", mm,
-              deg, index, candidates, kCap);
+  std::printf(
+      "simulated operator, paper rig, targets %g mm, %g deg, n %g; %d candidates per suggestion; cap %d\n",
+      mm, deg, index, candidates, kCap);
   std::vector<int> a, b, c;
   for (int seed = 1; seed <= seeds; ++seed) {
     const auto s = static_cast<std::uint64_t>(seed);
     std::string why;
-    a.push_back(rigcal::test::simulated_operator(rig, s, OperatorStrategy::kSuggested, candidates, kCap, 0.2, &why));
-    b.push_back(rigcal::test::simulated_operator(rig, s, OperatorStrategy::kRandom, candidates, kCap, 0.2, &why));
-    c.push_back(rigcal::test::simulated_operator(rig, s, OperatorStrategy::kRandomWide, candidates, kCap, 0.2, &why));
-    std::printf("seed %2d: (a) suggested %2d, (b) random %2d, (c) random wide %2d %s\n", seed, a.back(), b.back(), c.back(),
-                why.c_str());
+    a.push_back(
+        rigcal::test::simulated_operator(rig, s, OperatorStrategy::kSuggested, candidates, kCap, 0.2, &why));
+    b.push_back(
+        rigcal::test::simulated_operator(rig, s, OperatorStrategy::kRandom, candidates, kCap, 0.2, &why));
+    c.push_back(
+        rigcal::test::simulated_operator(rig, s, OperatorStrategy::kRandomWide, candidates, kCap, 0.2, &why));
+    std::printf("seed %2d: (a) suggested %2d, (b) random %2d, (c) random wide %2d %s\n", seed, a.back(),
+                b.back(), c.back(), why.c_str());
   }
-  std::printf("medians: (a) suggested %.1f, (b) random %.1f, (c) random wide %.1f; a/b %.2f, a/c %.2f\n", median(a),
-              median(b), median(c), median(a) / median(b), median(a) / median(c));
+  std::printf("medians: (a) suggested %.1f, (b) random %.1f, (c) random wide %.1f; a/b %.2f, a/c %.2f\n",
+              median(a), median(b), median(c), median(a) / median(b), median(a) / median(c));
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("Time of the live estimate's update and of the next-pose suggestion on the paper rig (one core)");
+  CLI::App app(
+      "Time of the live estimate's update and of the next-pose suggestion on the paper rig (one core)");
   int global = 20, intrinsic = 15, candidates = 32;
   std::uint64_t seed = 1;
   app.add_option("--global", global, "global sets")->check(CLI::Range(3, 1000));
@@ -92,19 +98,23 @@ int main(int argc, char** argv) {
   app.add_option("--target-index", target_index, "--operator: quality.target_sigma_index");
   CLI11_PARSE(app, argc, argv);
 
-  const rigcal::RigConfig rig = rigcal::load_rig_config(std::string(RIGCAL_SOURCE_DIR) + "/config/paper-rig.yaml");
-  if (operator_seeds > 0) return run_operator(rig, operator_seeds, candidates, target_mm, target_deg, target_index);
+  const rigcal::RigConfig rig =
+      rigcal::load_rig_config(std::string(RIGCAL_SOURCE_DIR) + "/config/paper-rig.yaml");
+  if (operator_seeds > 0)
+    return run_operator(rig, operator_seeds, candidates, target_mm, target_deg, target_index);
   const rigcal::SimRig truth = rigcal::generate_sim_rig(rig, seed);
   rigcal::SimRng rng(rigcal::mix_seed(seed, 1));
   const std::vector<rigcal::Pose> global_poses = rigcal::sample_global_board_poses(truth, global, rng);
   std::vector<std::vector<rigcal::Pose>> intrinsic_poses;
   for (std::size_t k = 0; k < truth.cameras.size(); ++k) {
-    intrinsic_poses.push_back(rigcal::sample_intrinsic_board_poses(truth, static_cast<int>(k), intrinsic, rng));
+    intrinsic_poses.push_back(
+        rigcal::sample_intrinsic_board_poses(truth, static_cast<int>(k), intrinsic, rng));
   }
-  std::printf("paper rig, %zu cameras, board %dx%d, %d global + %d intrinsic sets per camera, 0.2 px, one core\n",
-              truth.cameras.size(), truth.cols, truth.rows, global, intrinsic);
-  std::printf("%-9s %3s %4s  %-7s %8s %6s  %8s %9s %9s %7s %7s\n", "added", "glb", "intr", "state", "update_ms",
-              "rms_px", "pos_mm", "orient_deg", "sigma_n", "f_px", "c_px");
+  std::printf(
+      "paper rig, %zu cameras, board %dx%d, %d global + %d intrinsic sets per camera, 0.2 px, one core\n",
+      truth.cameras.size(), truth.cols, truth.rows, global, intrinsic);
+  std::printf("%-9s %3s %4s  %-7s %8s %6s  %8s %9s %9s %7s %7s\n", "added", "glb", "intr", "state",
+              "update_ms", "rms_px", "pos_mm", "orient_deg", "sigma_n", "f_px", "c_px");
   rigcal::LiveEstimator live(rig);
   int id = 1;
   double worst_ms = 0, total_ms = 0;
@@ -121,28 +131,34 @@ int main(int argc, char** argv) {
       }
     };
     if (round < global) {
-      live.add(rigcal::test::simulated_global_set(truth, id++, global_poses[static_cast<std::size_t>(round)], 0.2, rng));
+      live.add(rigcal::test::simulated_global_set(truth, id++, global_poses[static_cast<std::size_t>(round)],
+                                                  0.2, rng));
       update("global");
     }
     for (std::size_t k = 0; k < truth.cameras.size() && round < intrinsic; ++k) {
-      live.add(rigcal::test::simulated_intrinsic_set(truth, id++, static_cast<int>(k),
-                                                     truth.cameras[k].camera_from_master * intrinsic_poses[k][static_cast<std::size_t>(round)],
-                                                     0.2, rng));
+      live.add(rigcal::test::simulated_intrinsic_set(
+          truth, id++, static_cast<int>(k),
+          truth.cameras[k].camera_from_master * intrinsic_poses[k][static_cast<std::size_t>(round)], 0.2,
+          rng));
       update(("intr " + truth.cameras[k].name).c_str());
     }
     if ((round + 1) % 5 == 0 && live.solution()) {
       auto t0 = Clock::now();
-      const rigcal::PoseSuggestion g = live.suggest_global(candidates, seed + static_cast<std::uint64_t>(round));
+      const rigcal::PoseSuggestion g =
+          live.suggest_global(candidates, seed + static_cast<std::uint64_t>(round));
       const double g_ms = ms_since(t0);
       t0 = Clock::now();
-      const rigcal::PoseSuggestion i = live.suggest_intrinsic(2, candidates, seed + static_cast<std::uint64_t>(round));
+      const rigcal::PoseSuggestion i =
+          live.suggest_intrinsic(2, candidates, seed + static_cast<std::uint64_t>(round));
       const double i_ms = ms_since(t0);
-      std::printf("suggestion after %d global sets: global %.1f ms (%d candidates, %s), intrinsic of cam3 %.1f ms (%s)\n",
-                  round + 1, g_ms, candidates, g.valid ? "valid" : g.predicted.message.c_str(), i_ms,
-                  i.valid ? "valid" : i.predicted.message.c_str());
+      std::printf(
+          "suggestion after %d global sets: global %.1f ms (%d candidates, %s), intrinsic of cam3 %.1f ms "
+          "(%s)\n",
+          round + 1, g_ms, candidates, g.valid ? "valid" : g.predicted.message.c_str(), i_ms,
+          i.valid ? "valid" : i.predicted.message.c_str());
     }
   }
-  std::printf("updates: %d, mean %.1f ms, worst %.1f ms (target <= 1000 ms)\n", updates, total_ms / std::max(updates, 1),
-              worst_ms);
+  std::printf("updates: %d, mean %.1f ms, worst %.1f ms (target <= 1000 ms)\n", updates,
+              total_ms / std::max(updates, 1), worst_ms);
   return 0;
 }

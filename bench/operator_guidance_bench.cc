@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "support/simulated_operator.h"
 
@@ -41,8 +41,10 @@ int main(int argc, char** argv) {
   int seeds = 10, first_seed = 1, max_sets = 60, candidates = 64;
   double scale = 0.25;
   double target_mm = 0.05, target_deg = 0.01, target_index = 0;
-  app.add_option("--rig", rig_path, "rig.yaml (its cameras become fake cameras showing the simulator's frames)");
-  app.add_option("--seeds", seeds, "number of seeds (truth rig and random poses)")->check(CLI::PositiveNumber);
+  app.add_option("--rig", rig_path,
+                 "rig.yaml (its cameras become fake cameras showing the simulator's frames)");
+  app.add_option("--seeds", seeds, "number of seeds (truth rig and random poses)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--first-seed", first_seed, "first seed");
   app.add_option("--max-sets", max_sets, "give up after this many sets")->check(CLI::PositiveNumber);
   app.add_option("--scale", scale, "image size relative to the rig file's (the focal length scales with it)")
@@ -52,7 +54,8 @@ int main(int argc, char** argv) {
   app.add_option("--target-deg", target_deg, "quality.target_sigma_deg (0: the rig file's)");
   app.add_option("--target-index", target_index, "quality.target_sigma_index (0: the rig file's)");
   std::string dump_path;
-  app.add_option("--dump-guidance", dump_path, "write the last guidance (G) of the first seed's run (a) to this file");
+  app.add_option("--dump-guidance", dump_path,
+                 "write the last guidance (G) of the first seed's run (a) to this file");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
 
@@ -65,14 +68,16 @@ int main(int argc, char** argv) {
   if (target_deg > 0) rig.quality.target_sigma_deg = target_deg;
   if (target_index > 0) rig.quality.target_sigma_index = target_index;
   if (!rig.quality.has_targets()) {
-    std::fprintf(stderr, "operator_guidance_bench: no quality.target_sigma_* in %s and none given\n", rig_path.c_str());
+    std::fprintf(stderr, "operator_guidance_bench: no quality.target_sigma_* in %s and none given\n",
+                 rig_path.c_str());
     return 2;
   }
-  std::printf("rig %s, %zu cameras at %dx%d (scale %.2f); targets: position %g mm, orientation %g deg, index %g, "
-              "focal %g px, principal %g px; %d candidates\n",
-              rig.name.c_str(), rig.cameras.size(), rig.cameras[0].width, rig.cameras[0].height, scale,
-              rig.quality.target_sigma_mm, rig.quality.target_sigma_deg, rig.quality.target_sigma_index,
-              rig.quality.target_sigma_focal_px, rig.quality.target_sigma_principal_px, candidates);
+  std::printf(
+      "rig %s, %zu cameras at %dx%d (scale %.2f); targets: position %g mm, orientation %g deg, index %g, "
+      "focal %g px, principal %g px; %d candidates\n",
+      rig.name.c_str(), rig.cameras.size(), rig.cameras[0].width, rig.cameras[0].height, scale,
+      rig.quality.target_sigma_mm, rig.quality.target_sigma_deg, rig.quality.target_sigma_index,
+      rig.quality.target_sigma_focal_px, rig.quality.target_sigma_principal_px, candidates);
   std::printf("%6s %14s %14s %10s %10s\n", "seed", "(a) suggested", "(b) random", "refused", "followed");
   std::vector<double> a_sets, b_sets, publish, solve;
   for (int s = first_seed; s < first_seed + seeds; ++s) {
@@ -101,10 +106,12 @@ int main(int argc, char** argv) {
     }
   }
   const double ma = median(a_sets), mb = median(b_sets);
-  std::printf("median sets to the targets: (a) suggested %.1f, (b) random %.1f, ratio %.2f\n", ma, mb, ma / mb);
-  std::printf("capture committed -> guidance published: median %.0f ms, 90th percentile %.0f ms, max %.0f ms "
-              "(the update itself: median %.0f ms, max %.0f ms) over %zu sets\n",
-              median(publish), percentile(publish, 0.9), percentile(publish, 1.0), median(solve),
-              percentile(solve, 1.0), publish.size());
+  std::printf("median sets to the targets: (a) suggested %.1f, (b) random %.1f, ratio %.2f\n", ma, mb,
+              ma / mb);
+  std::printf(
+      "capture committed -> guidance published: median %.0f ms, 90th percentile %.0f ms, max %.0f ms "
+      "(the update itself: median %.0f ms, max %.0f ms) over %zu sets\n",
+      median(publish), percentile(publish, 0.9), percentile(publish, 1.0), median(solve),
+      percentile(solve, 1.0), publish.size());
   return 0;
 }

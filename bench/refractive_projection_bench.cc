@@ -54,8 +54,8 @@ void BM_ExactJet14(benchmark::State& state) {
     std::array<Jet, 6> pose;
     for (int i = 0; i < 6; ++i) pose[i] = Jet(v.pose[i], i);
     Eigen::Matrix<Jet, 2, 1> px;
-    benchmark::DoNotOptimize(rigcal::project_board_point<Jet>(intr.data(), pose.data(), rigcal::Side::kBack,
-                                                              Jet(1.5, 12), Jet(4.0, 13), v.P.cast<Jet>(), &px));
+    benchmark::DoNotOptimize(rigcal::project_board_point<Jet>(
+        intr.data(), pose.data(), rigcal::Side::kBack, Jet(1.5, 12), Jet(4.0, 13), v.P.cast<Jet>(), &px));
     benchmark::DoNotOptimize(px);
   }
 }

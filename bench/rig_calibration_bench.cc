@@ -74,7 +74,8 @@ void BM_JointPaperRig(benchmark::State& state) {
     benchmark::DoNotOptimize(s.state.index);
   }
   state.counters["ba_iterations"] = iterations;
-  state.counters["corners"] = static_cast<double>(4 * 20 * 182 + rig.problem.intrinsic_observations.size() * 182);
+  state.counters["corners"] =
+      static_cast<double>(4 * 20 * 182 + rig.problem.intrinsic_observations.size() * 182);
 }
 BENCHMARK(BM_JointPaperRig)->Arg(0)->Arg(1)->ArgName("covariance")->Unit(benchmark::kMillisecond);
 

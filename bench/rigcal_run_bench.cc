@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "rigcal/calib/pipeline/calibration_pipeline.h"
 #include "rigcal/calib/formats/session.h"
+#include "rigcal/calib/pipeline/calibration_pipeline.h"
 #include "rigcal/calib/sim/sim_session.h"
 
 namespace {
@@ -29,7 +29,9 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 std::vector<std::string> session_images(const std::string& session_dir) {
   std::vector<std::string> paths;

@@ -49,7 +49,8 @@ cv::Mat shrink_to_gray8(const Frame& frame, int max_width, double* scale) {
     if (scale) *scale = 1;
     return gray;
   }
-  const int height = std::max(1, static_cast<int>(std::lround(gray.rows * static_cast<double>(max_width) / gray.cols)));
+  const int height =
+      std::max(1, static_cast<int>(std::lround(gray.rows * static_cast<double>(max_width) / gray.cols)));
   cv::Mat small;
   cv::resize(gray, small, cv::Size(max_width, height), 0, 0, cv::INTER_AREA);
   if (scale) *scale = static_cast<double>(gray.cols) / max_width;
@@ -71,7 +72,8 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   for (const auto& c : rig_.cameras) names_.push_back(c.name);
 
   board_checks_.initialize(std::max(1, static_cast<int>(rig_.cameras.size())));
-  capture_ = cameras.empty() ? std::make_unique<RigCapture>(rig_) : std::make_unique<RigCapture>(rig_, std::move(cameras));
+  capture_ = cameras.empty() ? std::make_unique<RigCapture>(rig_)
+                             : std::make_unique<RigCapture>(rig_, std::move(cameras));
   try {
     capture_->open();
   } catch (const CameraError& e) {
@@ -97,7 +99,8 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   try {
     server_ = std::make_unique<ControlServer>(
         options_.socket_path.empty() ? rig_.daemon.socket : options_.socket_path, server_options(options_),
-        [this](ClientId c, std::string_view line) { on_line(c, line); }, [this](ClientId c) { on_disconnect(c); });
+        [this](ClientId c, std::string_view line) { on_line(c, line); },
+        [this](ClientId c) { on_disconnect(c); });
   } catch (const std::exception& e) {
     capture_->close();
     throw DaemonError(std::string("cannot serve the control socket: ") + e.what());
@@ -105,7 +108,8 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   // Last, so that a start that fails (a camera, the socket) leaves no empty session behind: under
   // Restart=on-failure that would be one more every few seconds.
   try {
-    const std::string dir = options_.session_dir.empty() ? new_session_dir(rig_.storage.root) : options_.session_dir;
+    const std::string dir =
+        options_.session_dir.empty() ? new_session_dir(rig_.storage.root) : options_.session_dir;
     store_ = std::make_unique<SessionStore>(dir, rig_);
   } catch (const std::exception& e) {
     server_.reset();
@@ -122,8 +126,8 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   auto_ = std::make_unique<AutoCapture>(rig_.auto_capture, names_, rig_.board.cols * rig_.board.rows);
   if (rig_.auto_capture.enabled) auto_->set_mode({true, false, -1});
 
-  spdlog::info("rig {}: {} cameras open; session {} (next set {}); listening on {}", rig_.name, rig_.cameras.size(),
-               store_->dir(), store_->next_set_id(), server_->path());
+  spdlog::info("rig {}: {} cameras open; session {} (next set {}); listening on {}", rig_.name,
+               rig_.cameras.size(), store_->dir(), store_->next_set_id(), server_->path());
 }
 
 AcquisitionDaemon::~AcquisitionDaemon() {

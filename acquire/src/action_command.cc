@@ -56,16 +56,14 @@ std::optional<ActionCommand> decode_action_command(const std::uint8_t* data, std
   const std::uint16_t command = static_cast<std::uint16_t>((data[2] << 8) | data[3]);
   const std::uint16_t length = static_cast<std::uint16_t>((data[4] << 8) | data[5]);
   const bool scheduled = flags & kFlagScheduled;
-  if (command != kActionCmd || length != (scheduled ? 20 : 12) || size != 8u + length)
-    return std::nullopt;
+  if (command != kActionCmd || length != (scheduled ? 20 : 12) || size != 8u + length) return std::nullopt;
   ActionCommand cmd;
   cmd.acknowledge = flags & kFlagAck;
   cmd.request_id = static_cast<std::uint16_t>((data[6] << 8) | data[7]);
   cmd.device_key = get32(data + 8);
   cmd.group_key = get32(data + 12);
   cmd.group_mask = get32(data + 16);
-  if (scheduled)
-    cmd.action_time_ns = (std::uint64_t{get32(data + 20)} << 32) | get32(data + 24);
+  if (scheduled) cmd.action_time_ns = (std::uint64_t{get32(data + 20)} << 32) | get32(data + 24);
   return cmd;
 }
 
@@ -95,8 +93,8 @@ void ActionSender::send(ActionCommand cmd, const std::vector<std::string>& addre
     to.sin_port = htons(port_);
     if (::inet_pton(AF_INET, address.c_str(), &to.sin_addr) != 1)
       throw std::system_error(EINVAL, std::generic_category(), "action command: bad address " + address);
-    if (::sendto(fd_, packet.data(), packet.size(), 0, reinterpret_cast<const sockaddr*>(&to),
-                 sizeof to) != static_cast<ssize_t>(packet.size()))
+    if (::sendto(fd_, packet.data(), packet.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to) !=
+        static_cast<ssize_t>(packet.size()))
       throw std::system_error(errno, std::generic_category(), "action command to " + address);
   }
 }

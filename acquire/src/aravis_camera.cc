@@ -20,15 +20,24 @@ namespace {
 
 FrameStatus to_frame_status(ArvBufferStatus s) {
   switch (s) {
-    case ARV_BUFFER_STATUS_SUCCESS: return FrameStatus::kSuccess;
-    case ARV_BUFFER_STATUS_CLEARED: return FrameStatus::kCleared;
-    case ARV_BUFFER_STATUS_TIMEOUT: return FrameStatus::kTimeout;
-    case ARV_BUFFER_STATUS_MISSING_PACKETS: return FrameStatus::kMissingPackets;
-    case ARV_BUFFER_STATUS_WRONG_PACKET_ID: return FrameStatus::kWrongPacketId;
-    case ARV_BUFFER_STATUS_SIZE_MISMATCH: return FrameStatus::kSizeMismatch;
-    case ARV_BUFFER_STATUS_FILLING: return FrameStatus::kFilling;
-    case ARV_BUFFER_STATUS_ABORTED: return FrameStatus::kAborted;
-    default: return FrameStatus::kUnknown;
+    case ARV_BUFFER_STATUS_SUCCESS:
+      return FrameStatus::kSuccess;
+    case ARV_BUFFER_STATUS_CLEARED:
+      return FrameStatus::kCleared;
+    case ARV_BUFFER_STATUS_TIMEOUT:
+      return FrameStatus::kTimeout;
+    case ARV_BUFFER_STATUS_MISSING_PACKETS:
+      return FrameStatus::kMissingPackets;
+    case ARV_BUFFER_STATUS_WRONG_PACKET_ID:
+      return FrameStatus::kWrongPacketId;
+    case ARV_BUFFER_STATUS_SIZE_MISMATCH:
+      return FrameStatus::kSizeMismatch;
+    case ARV_BUFFER_STATUS_FILLING:
+      return FrameStatus::kFilling;
+    case ARV_BUFFER_STATUS_ABORTED:
+      return FrameStatus::kAborted;
+    default:
+      return FrameStatus::kUnknown;
   }
 }
 
@@ -145,7 +154,8 @@ void AravisCamera::stop_locked() {
     arv_stream_get_statistics(stream, &completed, &failures, &underruns);
     std::lock_guard<std::mutex> q(queue_mutex_);
     base_underruns_ += underruns;
-    if (ARV_IS_GV_STREAM(stream)) base_missing_ += arv_stream_get_info_uint64_by_name(stream, "n_missing_packets");
+    if (ARV_IS_GV_STREAM(stream))
+      base_missing_ += arv_stream_get_info_uint64_by_name(stream, "n_missing_packets");
     stream_underruns_ = stream_missing_ = 0;
     g_object_unref(stream);
     stream_ = nullptr;
@@ -238,7 +248,8 @@ void AravisCamera::apply_config_locked(const TriggerConfig& trigger) {
   GError* err = nullptr;
   const PixelFormatInfo format = pixel_format_info(config_.pixel_format);
   if (!format.supported())
-    fail("pixel format " + config_.pixel_format + " cannot be stored (use an unpacked Mono or Bayer format)", nullptr);
+    fail("pixel format " + config_.pixel_format + " cannot be stored (use an unpacked Mono or Bayer format)",
+         nullptr);
   arv_camera_set_pixel_format_from_string(cam, config_.pixel_format.c_str(), &err);
   if (err) fail("PixelFormat=" + config_.pixel_format, err);
   pixel_format_ = config_.pixel_format;
@@ -261,16 +272,22 @@ void AravisCamera::apply_config_locked(const TriggerConfig& trigger) {
   if (err) fail(gain_feature_ + "=" + std::to_string(config_.gain_db), err);
   exposure_us_ = config_.exposure_us;
   gain_ = config_.gain_db;
-  if (exposure_feature_ == "ExposureTimeRaw") exposure_us_ = double(arv_camera_get_integer(cam, "ExposureTimeRaw", &err));
-  else if (!exposure_feature_.empty()) exposure_us_ = arv_camera_get_float(cam, exposure_feature_.c_str(), &err);
+  if (exposure_feature_ == "ExposureTimeRaw")
+    exposure_us_ = double(arv_camera_get_integer(cam, "ExposureTimeRaw", &err));
+  else if (!exposure_feature_.empty())
+    exposure_us_ = arv_camera_get_float(cam, exposure_feature_.c_str(), &err);
   g_clear_error(&err);
-  if (gain_feature_ == "GainRaw") gain_ = double(arv_camera_get_integer(cam, "GainRaw", &err));
-  else if (!gain_feature_.empty()) gain_ = arv_camera_get_float(cam, gain_feature_.c_str(), &err);
+  if (gain_feature_ == "GainRaw")
+    gain_ = double(arv_camera_get_integer(cam, "GainRaw", &err));
+  else if (!gain_feature_.empty())
+    gain_ = arv_camera_get_float(cam, gain_feature_.c_str(), &err);
   g_clear_error(&err);
 
   if (arv_camera_is_gv_device(cam)) {
-    if (config_.packet_size > 0) arv_camera_gv_set_packet_size(cam, config_.packet_size, &err);
-    else arv_camera_gv_auto_packet_size(cam, &err);
+    if (config_.packet_size > 0)
+      arv_camera_gv_set_packet_size(cam, config_.packet_size, &err);
+    else
+      arv_camera_gv_auto_packet_size(cam, &err);
     if (err) fail("GigE packet size", err);
     if (config_.packet_delay_ns > 0) {
       arv_camera_gv_set_packet_delay(cam, config_.packet_delay_ns, &err);
@@ -282,8 +299,12 @@ void AravisCamera::apply_config_locked(const TriggerConfig& trigger) {
   if (err) fail("AcquisitionMode=Continuous", err);
   std::string source;
   switch (trigger.mode) {
-    case TriggerMode::kSoftware: source = "Software"; break;
-    case TriggerMode::kHardware: source = trigger.line; break;
+    case TriggerMode::kSoftware:
+      source = "Software";
+      break;
+    case TriggerMode::kHardware:
+      source = trigger.line;
+      break;
     case TriggerMode::kAction:
       source = "Action1";
       if (probe(cam, {"ActionSelector"}) == "ActionSelector") {
@@ -305,18 +326,22 @@ void AravisCamera::apply_config_locked(const TriggerConfig& trigger) {
 void AravisCamera::set_feature(const std::string& feature, const std::string& value) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!camera_) throw CameraError(name(), "not open");
-  ArvGcNode* node = arv_device_get_feature(arv_camera_get_device(reinterpret_cast<ArvCamera*>(camera_)), feature.c_str());
+  ArvGcNode* node =
+      arv_device_get_feature(arv_camera_get_device(reinterpret_cast<ArvCamera*>(camera_)), feature.c_str());
   if (!node || !ARV_IS_GC_FEATURE_NODE(node)) fail("no feature " + feature, nullptr);
   GError* err = nullptr;
-  if (ARV_IS_GC_COMMAND(node)) arv_gc_command_execute(ARV_GC_COMMAND(node), &err);
-  else arv_gc_feature_node_set_value_from_string(ARV_GC_FEATURE_NODE(node), value.c_str(), &err);
+  if (ARV_IS_GC_COMMAND(node))
+    arv_gc_command_execute(ARV_GC_COMMAND(node), &err);
+  else
+    arv_gc_feature_node_set_value_from_string(ARV_GC_FEATURE_NODE(node), value.c_str(), &err);
   if (err) fail(feature + "=" + value, err);
 }
 
 std::string AravisCamera::get_feature(const std::string& feature) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!camera_) throw CameraError(name(), "not open");
-  ArvGcNode* node = arv_device_get_feature(arv_camera_get_device(reinterpret_cast<ArvCamera*>(camera_)), feature.c_str());
+  ArvGcNode* node =
+      arv_device_get_feature(arv_camera_get_device(reinterpret_cast<ArvCamera*>(camera_)), feature.c_str());
   if (!node || !ARV_IS_GC_FEATURE_NODE(node)) fail("no feature " + feature, nullptr);
   GError* err = nullptr;
   const char* v = arv_gc_feature_node_get_value_as_string(ARV_GC_FEATURE_NODE(node), &err);
@@ -337,7 +362,8 @@ void AravisCamera::start() {
   if (ARV_IS_GV_STREAM(stream)) {
     // A frame still incomplete after the trigger timeout is missing anyway; until then Aravis
     // keeps waiting for its packets (and resends) instead of failing it after 100 ms.
-    const guint retention_us = static_cast<guint>(std::max(100, trigger_ ? trigger_->timeout_ms : 1000)) * 1000u;
+    const guint retention_us =
+        static_cast<guint>(std::max(100, trigger_ ? trigger_->timeout_ms : 1000)) * 1000u;
     g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, "packet-resend",
                  ARV_GV_STREAM_PACKET_RESEND_ALWAYS, "frame-retention", retention_us, nullptr);
   }
@@ -424,8 +450,10 @@ void AravisCamera::reader() {
     }
     last_raw_id_ = raw_id;
     f.frame_id = unwrapped_id_;
-    if (f.status == FrameStatus::kSuccess) ++counters_.completed;
-    else ++counters_.failed;
+    if (f.status == FrameStatus::kSuccess)
+      ++counters_.completed;
+    else
+      ++counters_.failed;
     if (queue_.size() >= max_queue) {
       queue_.pop_front();
       ++counters_.overflows;

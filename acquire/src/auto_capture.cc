@@ -28,7 +28,8 @@ double mean_square_px(const RigObservation& view, int cols) {
       ++n;
     }
     if (k + cols < count) {
-      sum += (view.pixels[static_cast<std::size_t>(k + cols)] - view.pixels[static_cast<std::size_t>(k)]).norm();
+      sum +=
+          (view.pixels[static_cast<std::size_t>(k + cols)] - view.pixels[static_cast<std::size_t>(k)]).norm();
       ++n;
     }
   }
@@ -106,7 +107,8 @@ std::optional<AutoCaptureFire> AutoCapture::observe(int camera, std::int64_t tim
     t.time_ns = time_ns;
     armed_ = true;
   } else {
-    const double motion = t.whole ? max_motion_px(t.corners, corners) : std::numeric_limits<double>::infinity();
+    const double motion =
+        t.whole ? max_motion_px(t.corners, corners) : std::numeric_limits<double>::infinity();
     if (motion > config_.still_px) {
       t.still_since_ns = time_ns;
       armed_ = true;
@@ -184,8 +186,9 @@ std::optional<AutoCaptureFire> AutoCapture::observe(int camera, std::int64_t tim
   armed_ = false;
   if (verdict.kind == DuplicateVerdict::kDuplicate) {
     state_ = AutoCaptureState::kDuplicate;
-    message_ = (verdict.message.empty() ? std::string("near-duplicate of a set already taken") : verdict.message) +
-               "; move the board to a new pose";
+    message_ =
+        (verdict.message.empty() ? std::string("near-duplicate of a set already taken") : verdict.message) +
+        "; move the board to a new pose";
     return std::nullopt;
   }
   state_ = AutoCaptureState::kCaptured;

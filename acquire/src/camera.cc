@@ -9,16 +9,26 @@ namespace rigcal {
 
 const char* to_string(FrameStatus status) {
   switch (status) {
-    case FrameStatus::kSuccess: return "success";
-    case FrameStatus::kCleared: return "cleared";
-    case FrameStatus::kTimeout: return "timeout";
-    case FrameStatus::kMissingPackets: return "missing_packets";
-    case FrameStatus::kWrongPacketId: return "wrong_packet_id";
-    case FrameStatus::kSizeMismatch: return "size_mismatch";
-    case FrameStatus::kFilling: return "filling";
-    case FrameStatus::kAborted: return "aborted";
-    case FrameStatus::kUnsupportedFormat: return "unsupported_format";
-    case FrameStatus::kUnknown: break;
+    case FrameStatus::kSuccess:
+      return "success";
+    case FrameStatus::kCleared:
+      return "cleared";
+    case FrameStatus::kTimeout:
+      return "timeout";
+    case FrameStatus::kMissingPackets:
+      return "missing_packets";
+    case FrameStatus::kWrongPacketId:
+      return "wrong_packet_id";
+    case FrameStatus::kSizeMismatch:
+      return "size_mismatch";
+    case FrameStatus::kFilling:
+      return "filling";
+    case FrameStatus::kAborted:
+      return "aborted";
+    case FrameStatus::kUnsupportedFormat:
+      return "unsupported_format";
+    case FrameStatus::kUnknown:
+      break;
   }
   return "unknown";
 }

@@ -49,7 +49,8 @@ void read_offers(const std::string& id, CameraProbe& p, CameraConfig& adopt, boo
     g_clear_error(&err);
     adopt.width = w;
     adopt.height = h;
-    if (arv_camera_is_exposure_time_available(cam, &err)) adopt.exposure_us = arv_camera_get_exposure_time(cam, &err);
+    if (arv_camera_is_exposure_time_available(cam, &err))
+      adopt.exposure_us = arv_camera_get_exposure_time(cam, &err);
     g_clear_error(&err);
     if (arv_camera_is_gain_available(cam, &err)) adopt.gain_db = arv_camera_get_gain(cam, &err);
     g_clear_error(&err);
@@ -64,8 +65,9 @@ std::vector<DiscoveredDevice> discover_devices() {
   std::lock_guard<std::mutex> lock(discovery_mutex());
   arv_update_device_list();
   for (unsigned i = 0; i < arv_get_n_devices(); ++i) {
-    out.push_back({text(arv_get_device_id(i)), text(arv_get_device_serial_nbr(i)), text(arv_get_device_model(i)),
-                   text(arv_get_device_vendor(i)), text(arv_get_device_protocol(i)), text(arv_get_device_address(i))});
+    out.push_back({text(arv_get_device_id(i)), text(arv_get_device_serial_nbr(i)),
+                   text(arv_get_device_model(i)), text(arv_get_device_vendor(i)),
+                   text(arv_get_device_protocol(i)), text(arv_get_device_address(i))});
   }
   return out;
 }
@@ -121,7 +123,8 @@ CameraProbe probe_camera(const CameraConfig& camera, const TriggerConfig& trigge
       const auto deadline = t0 + std::chrono::milliseconds(trigger.timeout_ms);
       std::optional<Frame> f;
       while (!f && std::chrono::steady_clock::now() < deadline) {
-        f = cam.pop_frame(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
+        f = cam.pop_frame(std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now()));
         if (!cam.connected()) break;
       }
       p.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -23,13 +23,16 @@ namespace rigcal {
 
 namespace {
 
-std::system_error errno_error(const std::string& what) { return std::system_error(errno, std::generic_category(), what); }
+std::system_error errno_error(const std::string& what) {
+  return std::system_error(errno, std::generic_category(), what);
+}
 
 sockaddr_un socket_address(const std::string& path) {
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   if (path.empty() || path.size() >= sizeof(addr.sun_path)) {
-    throw std::runtime_error("socket path \"" + path + "\" must be 1 to " + std::to_string(sizeof(addr.sun_path) - 1) +
+    throw std::runtime_error("socket path \"" + path + "\" must be 1 to " +
+                             std::to_string(sizeof(addr.sun_path) - 1) +
                              " bytes long (daemon.socket in the rig file)");
   }
   std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
@@ -60,7 +63,8 @@ ControlServer::ControlServer(std::string path, ControlServerOptions options, Lin
       throw std::runtime_error(path_ + " exists and is not a socket; remove it or change daemon.socket");
     }
     if (someone_listens(addr)) {
-      throw std::runtime_error("another daemon already serves " + path_ + "; stop it first (systemctl stop rigcal-acquire)");
+      throw std::runtime_error("another daemon already serves " + path_ +
+                               "; stop it first (systemctl stop rigcal-acquire)");
     }
     ::unlink(path_.c_str());  // stale: its daemon died without cleaning up
   }
@@ -167,7 +171,8 @@ void ControlServer::shed_connection() {
   }
   const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
   if (fd >= 0) {
-    const std::string line = to_line(error_reply(nullptr, "the daemon is out of file descriptors; retry later"));
+    const std::string line =
+        to_line(error_reply(nullptr, "the daemon is out of file descriptors; retry later"));
     [[maybe_unused]] ssize_t n = ::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
     ::close(fd);
   }
@@ -186,8 +191,9 @@ void ControlServer::accept_clients() {
     }
     std::lock_guard<std::mutex> lock(mutex_);
     if (static_cast<int>(clients_.size()) >= options_.max_clients) {
-      const std::string line = to_line(error_reply(nullptr, "too many clients (" + std::to_string(options_.max_clients) +
-                                                                "); close another connection and retry"));
+      const std::string line =
+          to_line(error_reply(nullptr, "too many clients (" + std::to_string(options_.max_clients) +
+                                           "); close another connection and retry"));
       [[maybe_unused]] ssize_t n = ::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
       ::close(fd);
       continue;
@@ -209,7 +215,8 @@ void ControlServer::read_client(ClientId id) {
     client = &it->second;
   }
   char buffer[65536];
-  std::size_t budget = 4 * sizeof(buffer);  // per poll round, so that one flooding client cannot starve others
+  std::size_t budget =
+      4 * sizeof(buffer);  // per poll round, so that one flooding client cannot starve others
   std::vector<std::string> lines;
   bool too_long = false;
   bool gone = false;

@@ -5,8 +5,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "rigcal/acquire/live_guidance.h"
 #include "daemon_time.h"
+#include "rigcal/acquire/live_guidance.h"
 
 namespace rigcal {
 

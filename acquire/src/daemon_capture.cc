@@ -57,7 +57,8 @@ json AcquisitionDaemon::set_feature(const Request& req) {
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     if (!cameras_[index].connected) {
-      return error_reply(req.id, "refused: camera " + req.camera + " is disconnected (" + cameras_[index].last_error +
+      return error_reply(req.id, "refused: camera " + req.camera + " is disconnected (" +
+                                     cameras_[index].last_error +
                                      "); the value is applied when it comes back only through reload");
     }
   }
@@ -68,8 +69,8 @@ json AcquisitionDaemon::set_feature(const Request& req) {
     --captures_waiting_;
     apply_feature(index, req.feature, req.value, &applied);
   } catch (const std::exception& e) {
-    return error_reply(req.id, std::string("camera ") + req.camera + " refused " + to_string(req.feature) + " " +
-                                   number_text(req.value) + ": " + e.what());
+    return error_reply(req.id, std::string("camera ") + req.camera + " refused " + to_string(req.feature) +
+                                   " " + number_text(req.value) + ": " + e.what());
   }
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
@@ -91,7 +92,8 @@ json AcquisitionDaemon::reload() {
   json errors = json::array();
   bool same_cameras = fresh.cameras.size() == rig_.cameras.size();
   for (std::size_t i = 0; same_cameras && i < fresh.cameras.size(); ++i) {
-    same_cameras = fresh.cameras[i].name == rig_.cameras[i].name && fresh.cameras[i].device == rig_.cameras[i].device &&
+    same_cameras = fresh.cameras[i].name == rig_.cameras[i].name &&
+                   fresh.cameras[i].device == rig_.cameras[i].device &&
                    fresh.cameras[i].backend == rig_.cameras[i].backend;
   }
   if (!same_cameras) not_applied.push_back("cameras added, removed or changed need a restart");
@@ -126,8 +128,8 @@ json AcquisitionDaemon::reload() {
       errors.push_back("camera " + c.name + ": " + e.what());
     }
   }
-  spdlog::info("reloaded exposure/gain from {}: {} cameras applied, {} errors", options_.config_path, applied.size(),
-               errors.size());
+  spdlog::info("reloaded exposure/gain from {}: {} cameras applied, {} errors", options_.config_path,
+               applied.size(), errors.size());
   return json{{"applied", applied}, {"not_applied", not_applied}, {"errors", errors}};
 }
 
@@ -135,8 +137,8 @@ Sighting AcquisitionDaemon::detect(const Frame& frame, bool global) const {
   // rigcal-run's decision on the full-resolution frame (docs/detection.md, "One decision
   // everywhere"): shrinking it first would refuse boards of small squares and scale the blur gate.
   Sighting s;
-  const DetectorOptions opts =
-      rig_detector_options(rig_, rig_.camera_index(frame.camera), global ? SetKind::kGlobal : SetKind::kIntrinsic);
+  const DetectorOptions opts = rig_detector_options(rig_, rig_.camera_index(frame.camera),
+                                                    global ? SetKind::kGlobal : SetKind::kIntrinsic);
   try {
     s.detection = detect_board(frame.image, opts, pixel_format_info(frame.pixel_format).bayer_pattern);
   } catch (const std::exception& e) {

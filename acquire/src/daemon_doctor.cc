@@ -30,7 +30,8 @@ json AcquisitionDaemon::doctor(const Request& req) {
     p.height = camera.height;
     p.frame_bytes = stored_frame_bytes(camera);
     if (i >= statuses.size() || !statuses[i].connected) {
-      p.open_error = "the daemon has lost it: " + (i < statuses.size() ? statuses[i].last_error : std::string("?"));
+      p.open_error =
+          "the daemon has lost it: " + (i < statuses.size() ? statuses[i].last_error : std::string("?"));
       return p;
     }
     // Open and configured at start: what the device offers was accepted then.

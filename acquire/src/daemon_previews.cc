@@ -47,8 +47,8 @@ void AcquisitionDaemon::note_connection(std::size_t index, bool connected, const
     } else {
       s.lost_at_ns = now;
       s.last_reconnect_try_ns = now;
-      s.last_error = "lost at " + iso_time(now) + ": " + (reason.empty() ? "no answer" : reason) + "; reconnecting every " +
-                     seconds_text(options_.reconnect_period_s);
+      s.last_error = "lost at " + iso_time(now) + ": " + (reason.empty() ? "no answer" : reason) +
+                     "; reconnecting every " + seconds_text(options_.reconnect_period_s);
       text = s.last_error;
       s.sighting.reset();
     }
@@ -73,7 +73,8 @@ void AcquisitionDaemon::broadcast_event(const json& event) {
   for (ClientId id : targets) server_->send(id, line);
 }
 
-void AcquisitionDaemon::publish_preview(std::size_t index, const Frame& frame, const std::optional<Sighting>& sighting) {
+void AcquisitionDaemon::publish_preview(std::size_t index, const Frame& frame,
+                                        const std::optional<Sighting>& sighting) {
   const std::string& name = rig_.cameras[index].name;
   const std::int64_t now = host_time_ns();
   std::vector<std::pair<ClientId, int>> targets;
@@ -163,8 +164,9 @@ void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     last_detect = cameras_[index].last_detect_ns;
   }
-  const double detect_hz =
-      auto_->status().mode.enabled ? std::max(options_.detect_hz, options_.auto_capture_detect_hz) : options_.detect_hz;
+  const double detect_hz = auto_->status().mode.enabled
+                               ? std::max(options_.detect_hz, options_.auto_capture_detect_hz)
+                               : options_.detect_hz;
   bool want_detect = now - last_detect >= static_cast<std::int64_t>(kNsPerS / detect_hz);
   if (want_detect) {
     std::lock_guard<std::mutex> lock(detect_mutex_);
@@ -198,7 +200,8 @@ void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
     s.seq++;
     seq = s.seq;
     s.arrivals.push_back(set.received_time_ns);
-    while (!s.arrivals.empty() && set.received_time_ns - s.arrivals.front() > kFpsWindowNs) s.arrivals.pop_front();
+    while (!s.arrivals.empty() && set.received_time_ns - s.arrivals.front() > kFpsWindowNs)
+      s.arrivals.pop_front();
     s.last_frame_ns = set.received_time_ns;
     if (want_detect) s.last_detect_ns = now;
   }
@@ -231,7 +234,8 @@ void AcquisitionDaemon::reconnect_camera(std::size_t index) {
       apply_feature(index, Feature::kExposureUs, exposure, nullptr);
       apply_feature(index, Feature::kGainDb, gain, nullptr);
     } catch (const std::exception& e) {
-      spdlog::warn("camera {}: reapplying exposure/gain after reconnect: {}", rig_.cameras[index].name, e.what());
+      spdlog::warn("camera {}: reapplying exposure/gain after reconnect: {}", rig_.cameras[index].name,
+                   e.what());
     }
   }
   const std::string error = capture_->status()[index].last_error;

@@ -5,8 +5,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "rigcal/acquire/live_guidance.h"
 #include "daemon_time.h"
+#include "rigcal/acquire/live_guidance.h"
 
 namespace rigcal {
 
@@ -21,7 +21,8 @@ void AcquisitionDaemon::on_line(ClientId client, std::string_view line) {
   }
   const Request& req = *parsed.request;
   const bool slow = req.cmd == Command::kCaptureGlobal || req.cmd == Command::kCaptureIntrinsic ||
-                    req.cmd == Command::kSetFeature || req.cmd == Command::kReload || req.cmd == Command::kDoctor;
+                    req.cmd == Command::kSetFeature || req.cmd == Command::kReload ||
+                    req.cmd == Command::kDoctor;
   if (!slow) {
     json reply;
     try {
@@ -105,18 +106,23 @@ json AcquisitionDaemon::handle(ClientId client, const Request& req) {
       mode.intrinsic = req.intrinsic;
       mode.camera = req.intrinsic ? rig_.camera_index(req.camera) : -1;
       auto_->set_mode(mode);
-      spdlog::info("auto-capture {}{}", req.enabled ? "on for " : "off", req.enabled ? (req.intrinsic ? "intrinsic sets of " + req.camera : std::string("global sets")) : std::string());
+      spdlog::info("auto-capture {}{}", req.enabled ? "on for " : "off",
+                   req.enabled
+                       ? (req.intrinsic ? "intrinsic sets of " + req.camera : std::string("global sets"))
+                       : std::string());
       pump_cv_.notify_all();
       return ok_reply(req.id, {{"auto_capture", auto_capture_state()}});
     }
     default:
-      return error_reply(req.id, std::string("internal error: ") + to_string(req.cmd) + " is not a quick command");
+      return error_reply(req.id,
+                         std::string("internal error: ") + to_string(req.cmd) + " is not a quick command");
   }
 }
 
 protocol::AutoCaptureState AcquisitionDaemon::auto_capture_state() const {
   const AutoCaptureStatus a = auto_->status();
-  const bool has_camera = a.mode.intrinsic && a.mode.camera >= 0 && a.mode.camera < static_cast<int>(names_.size());
+  const bool has_camera =
+      a.mode.intrinsic && a.mode.camera >= 0 && a.mode.camera < static_cast<int>(names_.size());
   protocol::AutoCaptureState m;
   m.enabled = a.mode.enabled;
   m.kind = a.mode.intrinsic ? "intrinsic" : "global";

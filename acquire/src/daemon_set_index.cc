@@ -83,7 +83,8 @@ void AcquisitionDaemon::load_sets() {
   for (std::string line; std::getline(log, line);) {
     // A line cut by a crash mid-append is not JSON: that set's quality is simply unknown.
     const json entry = json::parse(line, nullptr, false);
-    if (entry.is_object() && entry.contains("set") && entry["set"].is_number_integer() && entry.contains("frames")) {
+    if (entry.is_object() && entry.contains("set") && entry["set"].is_number_integer() &&
+        entry.contains("frames")) {
       sets_.set_quality(entry["set"].get<int>(), entry["frames"]);
     }
   }

@@ -41,7 +41,8 @@ RigConfig rig_of_devices(const std::vector<DiscoveredDevice>& devices) {
   return rig;
 }
 
-DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptions& options, const CameraProber& prober) {
+DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptions& options,
+                        const CameraProber& prober) {
   DoctorReport report;
   auto add = [&](std::vector<Check> checks) {
     for (auto& c : checks) report.checks.push_back(std::move(c));
@@ -49,20 +50,23 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
 
   const UsbProbe usb = probe_usb(options.sys_root, options.dev_root);
   // Discovery waits about a second for GigE answers: only when there is an Aravis camera to find.
-  const bool need_aravis = !given || std::any_of(given->cameras.begin(), given->cameras.end(), [](const CameraConfig& c) {
-                             return c.backend == Backend::kAravis;
-                           });
-  const std::vector<DiscoveredDevice> devices = need_aravis ? discover_devices() : std::vector<DiscoveredDevice>{};
+  const bool need_aravis =
+      !given || std::any_of(given->cameras.begin(), given->cameras.end(),
+                            [](const CameraConfig& c) { return c.backend == Backend::kAravis; });
+  const std::vector<DiscoveredDevice> devices =
+      need_aravis ? discover_devices() : std::vector<DiscoveredDevice>{};
   RigConfig rig = given ? *given : rig_of_devices(devices);
   const bool adopt_current = !given;
 
   if (!usb.ok) {
     report.checks.push_back({CheckLevel::kWarning, "usb", "libusb", "enumeration",
-                             "cannot list USB devices: " + usb.error, "check that /dev/bus/usb is mounted (usbfs)"});
+                             "cannot list USB devices: " + usb.error,
+                             "check that /dev/bus/usb is mounted (usbfs)"});
   } else {
     report.checks.push_back({CheckLevel::kOk, "usb", "libusb", "enumeration",
-                             std::to_string(usb.devices_on_bus) + " USB devices, " + std::to_string(usb.devices.size()) +
-                                 " of them Basler (vendor 2676)", ""});
+                             std::to_string(usb.devices_on_bus) + " USB devices, " +
+                                 std::to_string(usb.devices.size()) + " of them Basler (vendor 2676)",
+                             ""});
   }
 
   std::vector<const CameraConfig*> cameras;
@@ -75,10 +79,11 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
     }
   }
   if (!given && devices.empty() && usb.devices.empty()) {
-    report.checks.push_back({CheckLevel::kError, "camera", "(none)", "found",
-                             "no camera: Aravis lists no device and libusb no Basler USB device",
-                             "check cables and power; USB3 cameras need the udev rule and the group rigcal, GigE "
-                             "cameras an address in the subnet of the interface they are cabled to"});
+    report.checks.push_back(
+        {CheckLevel::kError, "camera", "(none)", "found",
+         "no camera: Aravis lists no device and libusb no Basler USB device",
+         "check cables and power; USB3 cameras need the udev rule and the group rigcal, GigE "
+         "cameras an address in the subnet of the interface they are cabled to"});
   }
 
   // USB devices.
@@ -119,7 +124,8 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
   std::vector<UsbStreamNeed> needs;
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     const CameraProbe& p = probes[i];
-    const bool is_usb = (p.device && p.device->is_usb()) || (!p.device && usb_with_serial(usb.devices, cameras[i]->device));
+    const bool is_usb =
+        (p.device && p.device->is_usb()) || (!p.device && usb_with_serial(usb.devices, cameras[i]->device));
     if (!is_usb) continue;
     std::uint64_t bytes = stored_frame_bytes(effective[i]);
     if (bytes == 0) bytes = p.frame_bytes;
@@ -145,10 +151,12 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
   std::map<std::string, std::vector<GigeCamera>> by_interface;
   for (const auto& g : rig_gige) {
     const auto a = parse_ipv4(g.address);
-    if (const NetInterface* i = a ? interface_for(interfaces, a->value) : nullptr) by_interface[i->name].push_back(g);
+    if (const NetInterface* i = a ? interface_for(interfaces, a->value) : nullptr)
+      by_interface[i->name].push_back(g);
   }
   for (const auto& i : interfaces) {
-    if (auto it = by_interface.find(i.name); it != by_interface.end()) add(check_gige_interface(i, interfaces, sysctls, it->second));
+    if (auto it = by_interface.find(i.name); it != by_interface.end())
+      add(check_gige_interface(i, interfaces, sysctls, it->second));
   }
   for (const auto& g : rig_gige) add(check_gige_camera(g, interfaces, all_gige));
 
@@ -217,8 +225,10 @@ void log_startup_doctor(const std::string& config_path, const std::string& socke
   options.service_user.clear();   // whoever runs the daemon
   const DoctorReport report = run_doctor(rig, options);
   for (const Check& c : report.checks) {
-    if (c.level == CheckLevel::kError) spdlog::error("doctor: {}", format_check(c));
-    else if (c.level == CheckLevel::kWarning) spdlog::warn("doctor: {}", format_check(c));
+    if (c.level == CheckLevel::kError)
+      spdlog::error("doctor: {}", format_check(c));
+    else if (c.level == CheckLevel::kWarning)
+      spdlog::warn("doctor: {}", format_check(c));
   }
   if (report.exit_code() != 0) {
     spdlog::info("doctor: {} errors, {} warnings (rigcal-doctor --config {} for the whole report)",

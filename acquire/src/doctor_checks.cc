@@ -22,7 +22,8 @@ constexpr int kGvspOverhead = 36;  // IP 20 + UDP 8 + GVSP 8 bytes per stream pa
 
 Check make(CheckLevel level, std::string area, std::string subject, std::string name, std::string message,
            std::string fix = {}) {
-  return Check{level, std::move(area), std::move(subject), std::move(name), std::move(message), std::move(fix)};
+  return Check{level,           std::move(area),    std::move(subject),
+               std::move(name), std::move(message), std::move(fix)};
 }
 
 std::string mib_text(double bytes) {
@@ -62,35 +63,44 @@ const UsbDevice* usb_device_with_serial(const std::vector<UsbDevice>& devices, c
   return nullptr;
 }
 
-std::string permission_fix(const UserFacts& user, bool udev_rule_installed, const std::string& devnode_group) {
+std::string permission_fix(const UserFacts& user, bool udev_rule_installed,
+                           const std::string& devnode_group) {
   if (!udev_rule_installed) {
     return std::string("install the udev rule: install -m 644 udev/") + kUdevRuleName +
            " /etc/udev/rules.d/ && udevadm control --reload && udevadm trigger --subsystem-match=usb "
            "--attr-match=idVendor=2676 (it gives Basler devices mode 0660, group rigcal)";
   }
   if (devnode_group != kRigcalGroup) {
-    return std::string("the rule ") + kUdevRuleName + " is installed but has not been applied to this device: "
-           "udevadm control --reload && udevadm trigger --subsystem-match=usb --attr-match=idVendor=2676, or replug it";
+    return std::string("the rule ") + kUdevRuleName +
+           " is installed but has not been applied to this device: "
+           "udevadm control --reload && udevadm trigger --subsystem-match=usb --attr-match=idVendor=2676, or "
+           "replug it";
   }
   if (user.listed_in_rigcal_group) {
-    return "user " + user.name + " is in the group rigcal since the last login: log in again (or run newgrp rigcal)";
+    return "user " + user.name +
+           " is in the group rigcal since the last login: log in again (or run newgrp rigcal)";
   }
-  return "add the user to the group the udev rule grants: usermod -aG rigcal " + user.name + ", then log in again";
+  return "add the user to the group the udev rule grants: usermod -aG rigcal " + user.name +
+         ", then log in again";
 }
 
 }  // namespace
 
 const char* to_string(CheckLevel level) {
   switch (level) {
-    case CheckLevel::kOk: return "ok";
-    case CheckLevel::kWarning: return "warning";
-    case CheckLevel::kError: return "error";
+    case CheckLevel::kOk:
+      return "ok";
+    case CheckLevel::kWarning:
+      return "warning";
+    case CheckLevel::kError:
+      return "error";
   }
   return "?";
 }
 
 int DoctorReport::count(CheckLevel level) const {
-  return static_cast<int>(std::count_if(checks.begin(), checks.end(), [&](const Check& c) { return c.level == level; }));
+  return static_cast<int>(
+      std::count_if(checks.begin(), checks.end(), [&](const Check& c) { return c.level == level; }));
 }
 
 int DoctorReport::exit_code() const {
@@ -110,12 +120,18 @@ std::string format_check(const Check& c) {
 
 const char* to_string(UsbSpeed speed) {
   switch (speed) {
-    case UsbSpeed::kLow: return "LowSpeed (USB 1, 1.5 Mb/s)";
-    case UsbSpeed::kFull: return "FullSpeed (USB 1, 12 Mb/s)";
-    case UsbSpeed::kHigh: return "HighSpeed (USB 2, 480 Mb/s)";
-    case UsbSpeed::kSuper: return "SuperSpeed (USB 3, 5 Gb/s)";
-    case UsbSpeed::kSuperPlus: return "SuperSpeed+ (USB 3.1+, 10 Gb/s or more)";
-    case UsbSpeed::kUnknown: break;
+    case UsbSpeed::kLow:
+      return "LowSpeed (USB 1, 1.5 Mb/s)";
+    case UsbSpeed::kFull:
+      return "FullSpeed (USB 1, 12 Mb/s)";
+    case UsbSpeed::kHigh:
+      return "HighSpeed (USB 2, 480 Mb/s)";
+    case UsbSpeed::kSuper:
+      return "SuperSpeed (USB 3, 5 Gb/s)";
+    case UsbSpeed::kSuperPlus:
+      return "SuperSpeed+ (USB 3.1+, 10 Gb/s or more)";
+    case UsbSpeed::kUnknown:
+      break;
   }
   return "unknown speed";
 }
@@ -143,22 +159,25 @@ std::vector<Check> check_usb_device(const UsbDevice& d, const UserFacts& user, b
       break;
     case UsbSpeed::kUnknown:
       out.push_back(make(CheckLevel::kWarning, "usb", subject, "speed",
-                         what + ": the negotiated speed is not reported", "check that port " + d.port_path +
+                         what + ": the negotiated speed is not reported",
+                         "check that port " + d.port_path +
                              " is a USB3 (SuperSpeed, blue) port, directly or through a USB3 hub"));
       break;
     default:
-      out.push_back(make(CheckLevel::kError, "usb", subject, "speed",
-                         what + " on port " + d.port_path + " runs at " + to_string(d.speed) +
-                             ": a USB3 Vision camera streams a fraction of its rate there, or not at full resolution",
-                         "plug it into a USB3 (SuperSpeed) port or hub, with a USB3 cable; port " + d.port_path +
-                             " (bus " + std::to_string(d.bus) + ") or a hub on the way is USB2 only"));
+      out.push_back(
+          make(CheckLevel::kError, "usb", subject, "speed",
+               what + " on port " + d.port_path + " runs at " + to_string(d.speed) +
+                   ": a USB3 Vision camera streams a fraction of its rate there, or not at full resolution",
+               "plug it into a USB3 (SuperSpeed) port or hub, with a USB3 cable; port " + d.port_path +
+                   " (bus " + std::to_string(d.bus) + ") or a hub on the way is USB2 only"));
   }
   if (d.can_open) {
     out.push_back(make(CheckLevel::kOk, "usb", subject, "permission",
                        user.name + " can open " + (d.devnode.empty() ? "it" : d.devnode)));
   } else {
     std::string msg = user.name + " cannot open " + (d.devnode.empty() ? "it" : d.devnode);
-    if (!d.devnode_group.empty()) msg += " (mode " + octal(d.devnode_mode) + ", group " + d.devnode_group + ")";
+    if (!d.devnode_group.empty())
+      msg += " (mode " + octal(d.devnode_mode) + ", group " + d.devnode_group + ")";
     if (!d.open_error.empty()) msg += ": " + d.open_error;
     msg += "; Aravis then silently does not list the camera";
     out.push_back(make(CheckLevel::kError, "usb", subject, "permission", msg,
@@ -178,8 +197,10 @@ Check check_usbfs_memory(std::optional<long> usbfs_mb, const std::vector<UsbStre
   const long need_mb = static_cast<long>(std::ceil(need / kMiB));
   const std::string fix =
       "raise it: echo 1000 > /sys/module/usbcore/parameters/usbfs_memory_mb now, and for every boot "
-      "usbcore.usbfs_memory_mb=1000 on the kernel command line (or udev/rigcal-usbfs.conf into /etc/modprobe.d/ "
-      "when usbcore is a module); the udev rule " + std::string(kUdevRuleName) + " raises it when a camera is plugged in";
+      "usbcore.usbfs_memory_mb=1000 on the kernel command line (or udev/rigcal-usbfs.conf into "
+      "/etc/modprobe.d/ "
+      "when usbcore is a module); the udev rule " +
+      std::string(kUdevRuleName) + " raises it when a camera is plugged in";
   const std::string subject = "usbfs";
   if (!usbfs_mb) {
     return make(needs.empty() ? CheckLevel::kOk : CheckLevel::kWarning, "usb", subject, "usbfs_memory",
@@ -190,19 +211,22 @@ Check check_usbfs_memory(std::optional<long> usbfs_mb, const std::vector<UsbStre
     return make(CheckLevel::kOk, "usb", subject, "usbfs_memory",
                 "usbfs_memory_mb " + std::to_string(*usbfs_mb) + " (no USB camera in the rig)");
   }
-  const std::string needs_text = std::to_string(needs.size()) + " USB camera" + (needs.size() == 1 ? "" : "s") +
-                                 " (" + who + ") need " + std::to_string(need_mb) + " MiB of stream buffers";
+  const std::string needs_text = std::to_string(needs.size()) + " USB camera" +
+                                 (needs.size() == 1 ? "" : "s") + " (" + who + ") need " +
+                                 std::to_string(need_mb) + " MiB of stream buffers";
   if (*usbfs_mb == 0) {
-    return make(CheckLevel::kOk, "usb", subject, "usbfs_memory", "usbfs_memory_mb 0 (no limit); " + needs_text);
+    return make(CheckLevel::kOk, "usb", subject, "usbfs_memory",
+                "usbfs_memory_mb 0 (no limit); " + needs_text);
   }
   if (*usbfs_mb < need_mb) {
     return make(CheckLevel::kError, "usb", subject, "usbfs_memory",
-                "usbfs_memory_mb " + std::to_string(*usbfs_mb) + " < " + std::to_string(need_mb) + ": " + needs_text +
-                    "; streaming stops with LIBUSB_ERROR_NO_MEM",
+                "usbfs_memory_mb " + std::to_string(*usbfs_mb) + " < " + std::to_string(need_mb) + ": " +
+                    needs_text + "; streaming stops with LIBUSB_ERROR_NO_MEM",
                 fix);
   }
-  return make(CheckLevel::kOk, "usb", subject, "usbfs_memory",
-              "usbfs_memory_mb " + std::to_string(*usbfs_mb) + " >= " + std::to_string(need_mb) + ": " + needs_text);
+  return make(
+      CheckLevel::kOk, "usb", subject, "usbfs_memory",
+      "usbfs_memory_mb " + std::to_string(*usbfs_mb) + " >= " + std::to_string(need_mb) + ": " + needs_text);
 }
 
 // ---- GigE -----------------------------------------------------------------------------------
@@ -217,8 +241,8 @@ std::optional<Ipv4Address> parse_ipv4(const std::string& text) {
 
 std::string to_string(const Ipv4Address& address) {
   const std::uint32_t v = address.value;
-  return std::to_string(v >> 24) + "." + std::to_string((v >> 16) & 255) + "." + std::to_string((v >> 8) & 255) +
-         "." + std::to_string(v & 255);
+  return std::to_string(v >> 24) + "." + std::to_string((v >> 16) & 255) + "." +
+         std::to_string((v >> 8) & 255) + "." + std::to_string(v & 255);
 }
 
 bool same_subnet(const Ipv4Address& interface_address, std::uint32_t other) {
@@ -243,7 +267,8 @@ const NetInterface* interface_for(const std::vector<NetInterface>& interfaces, s
 
 int gige_packet_size_for_mtu(int mtu) { return std::clamp(mtu, 0, 65535); }
 
-std::vector<Check> check_gige_interface(const NetInterface& iface, const std::vector<NetInterface>& interfaces,
+std::vector<Check> check_gige_interface(const NetInterface& iface,
+                                        const std::vector<NetInterface>& interfaces,
                                         const NetSysctls& sysctls, const std::vector<GigeCamera>& cameras) {
   std::vector<Check> out;
   const std::string& subject = iface.name;
@@ -264,21 +289,24 @@ std::vector<Check> check_gige_interface(const NetInterface& iface, const std::ve
     out.push_back(make(CheckLevel::kOk, "gige", subject, "mtu",
                        "MTU " + std::to_string(iface.mtu) + ": " + packets + reaches));
   } else {
-    out.push_back(make(CheckLevel::kWarning, "gige", subject, "mtu",
-                       "MTU " + std::to_string(iface.mtu) + ": " + packets +
-                           "; every packet costs the host an interrupt and a copy" + reaches,
-                       "enable jumbo frames: ip link set dev " + iface.name +
-                           " mtu 9000 (and make it permanent in the interface's configuration; a switch on the way "
-                           "must carry them too)"));
+    out.push_back(
+        make(CheckLevel::kWarning, "gige", subject, "mtu",
+             "MTU " + std::to_string(iface.mtu) + ": " + packets +
+                 "; every packet costs the host an interrupt and a copy" + reaches,
+             "enable jumbo frames: ip link set dev " + iface.name +
+                 " mtu 9000 (and make it permanent in the interface's configuration; a switch on the way "
+                 "must carry them too)"));
   }
 
   if (iface.loopback || !iface.speed_mbps || *iface.speed_mbps <= 0) {
-    out.push_back(make(CheckLevel::kOk, "gige", subject, "link_speed",
-                       iface.loopback ? "loopback (no link speed)" : "the link speed is not reported (virtual link)"));
+    out.push_back(
+        make(CheckLevel::kOk, "gige", subject, "link_speed",
+             iface.loopback ? "loopback (no link speed)" : "the link speed is not reported (virtual link)"));
   } else if (*iface.speed_mbps < 1000) {
-    out.push_back(make(CheckLevel::kError, "gige", subject, "link_speed",
-                       "link at " + std::to_string(*iface.speed_mbps) + " Mb/s: GigE cameras need 1000 Mb/s" + reaches,
-                       "check the cable (Cat5e or better), the switch port and ethtool " + iface.name));
+    out.push_back(
+        make(CheckLevel::kError, "gige", subject, "link_speed",
+             "link at " + std::to_string(*iface.speed_mbps) + " Mb/s: GigE cameras need 1000 Mb/s" + reaches,
+             "check the cable (Cat5e or better), the switch port and ethtool " + iface.name));
   } else {
     out.push_back(make(CheckLevel::kOk, "gige", subject, "link_speed",
                        "link at " + std::to_string(*iface.speed_mbps) + " Mb/s"));
@@ -292,14 +320,16 @@ std::vector<Check> check_gige_interface(const NetInterface& iface, const std::ve
     out.push_back(make(CheckLevel::kWarning, "gige", subject, "receive_buffer",
                        "/proc/sys/net/core/rmem_max is not readable", sysctl_fix));
   } else {
-    const std::string values = "net.core.rmem_max " + std::to_string(*sysctls.rmem_max) + ", rmem_default " +
-                               (sysctls.rmem_default ? std::to_string(*sysctls.rmem_default) : std::string("?"));
+    const std::string values =
+        "net.core.rmem_max " + std::to_string(*sysctls.rmem_max) + ", rmem_default " +
+        (sysctls.rmem_default ? std::to_string(*sysctls.rmem_default) : std::string("?"));
     if (static_cast<std::uint64_t>(*sysctls.rmem_max) < frame) {
-      out.push_back(make(CheckLevel::kWarning, "gige", subject, "receive_buffer",
-                         values + " < one frame per stream (" + frame_text +
-                             "): packets that arrive while the stream thread waits are dropped, frames come out "
-                             "missing_packets",
-                         sysctl_fix));
+      out.push_back(
+          make(CheckLevel::kWarning, "gige", subject, "receive_buffer",
+               values + " < one frame per stream (" + frame_text +
+                   "): packets that arrive while the stream thread waits are dropped, frames come out "
+                   "missing_packets",
+               sysctl_fix));
     } else {
       out.push_back(make(CheckLevel::kOk, "gige", subject, "receive_buffer",
                          values + " >= one frame per stream (" + frame_text + ")"));
@@ -331,9 +361,9 @@ std::vector<Check> check_gige_interface(const NetInterface& iface, const std::ve
   } else {
     out.push_back(make(CheckLevel::kOk, "gige", subject, "rp_filter",
                        "rp_filter " + std::to_string(iface.rp_filter) +
-                           (iface.rp_filter == 0 ? " (off)"
-                                                 : iface.rp_filter == 1 ? " (strict; the cameras' subnet is on no other interface)"
-                                                                        : " (loose)")));
+                           (iface.rp_filter == 0   ? " (off)"
+                            : iface.rp_filter == 1 ? " (strict; the cameras' subnet is on no other interface)"
+                                                   : " (loose)")));
   }
   return out;
 }
@@ -357,14 +387,16 @@ std::vector<Check> check_gige_camera(const GigeCamera& camera, const std::vector
         subnets.push_back(i.name + " " + to_string(a) + "/" + std::to_string(a.prefix));
     }
     const std::string host = join(subnets);
-    out.push_back(make(CheckLevel::kError, "gige", subject, "subnet",
-                       "camera at " + camera.address + " is on no subnet of this host (" +
-                           (host.empty() ? "no IPv4 address" : host) +
-                           "): discovery may see it by broadcast, but control and stream packets are routed away",
-                       "give the camera an address in the subnet of the interface it is cabled to (or that "
-                       "interface an address in the camera's subnet)"));
+    out.push_back(
+        make(CheckLevel::kError, "gige", subject, "subnet",
+             "camera at " + camera.address + " is on no subnet of this host (" +
+                 (host.empty() ? "no IPv4 address" : host) +
+                 "): discovery may see it by broadcast, but control and stream packets are routed away",
+             "give the camera an address in the subnet of the interface it is cabled to (or that "
+             "interface an address in the camera's subnet)"));
   } else {
-    out.push_back(make(CheckLevel::kOk, "gige", subject, "subnet", "camera at " + camera.address + " via " + iface->name));
+    out.push_back(make(CheckLevel::kOk, "gige", subject, "subnet",
+                       "camera at " + camera.address + " via " + iface->name));
   }
 
   std::vector<std::string> clashes;
@@ -383,11 +415,13 @@ std::vector<Check> check_gige_camera(const GigeCamera& camera, const std::vector
   if (!clashes.empty() || !host_clash.empty()) {
     std::string msg = "address " + camera.address + " is also used by ";
     if (!clashes.empty()) msg += "device " + list_or_none(clashes);
-    if (!host_clash.empty()) msg += (clashes.empty() ? "" : " and ") + std::string("this host's ") + host_clash;
+    if (!host_clash.empty())
+      msg += (clashes.empty() ? "" : " and ") + std::string("this host's ") + host_clash;
     out.push_back(make(CheckLevel::kError, "gige", subject, "ip_conflict", msg,
                        "give every camera its own address, outside the host's own"));
   } else {
-    out.push_back(make(CheckLevel::kOk, "gige", subject, "ip_conflict", "no other device at " + camera.address));
+    out.push_back(
+        make(CheckLevel::kOk, "gige", subject, "ip_conflict", "no other device at " + camera.address));
   }
   return out;
 }
@@ -401,8 +435,8 @@ const DiscoveredDevice* find_device(const std::vector<DiscoveredDevice>& devices
   return nullptr;
 }
 
-std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig& trigger, const CameraProbe& probe,
-                                    const std::vector<UsbDevice>& usb_devices,
+std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig& trigger,
+                                    const CameraProbe& probe, const std::vector<UsbDevice>& usb_devices,
                                     const std::vector<DiscoveredDevice>& devices) {
   std::vector<Check> out;
   const std::string& subject = cam.name;
@@ -417,8 +451,9 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
       } else {
         why = "a Basler USB device with serial " + cam.device + " is on port " + usb->port_path + " at " +
               to_string(usb->speed) + ", but Aravis does not list it";
-        fix = usb->speed == UsbSpeed::kHigh || usb->speed == UsbSpeed::kFull ? "plug it into a USB3 port"
-                                                                              : "replug it; check dmesg for USB errors";
+        fix = usb->speed == UsbSpeed::kHigh || usb->speed == UsbSpeed::kFull
+                  ? "plug it into a USB3 port"
+                  : "replug it; check dmesg for USB errors";
       }
     } else {
       std::vector<std::string> seen_devices;
@@ -427,8 +462,10 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
       const std::string seen = join(seen_devices);
       why = "no device with serial, id or address \"" + cam.device + "\"; Aravis sees " +
             (seen.empty() ? std::string("no device") : seen);
-      fix = "check the cable and power, the serial in the rig file (arv-tool-0.8 lists devices), and for GigE the "
-            "camera's IP configuration";
+      fix =
+          "check the cable and power, the serial in the rig file (arv-tool-0.8 lists devices), and for GigE "
+          "the "
+          "camera's IP configuration";
     }
     out.push_back(make(CheckLevel::kError, "camera", subject, "found", why, fix));
     return out;
@@ -441,19 +478,22 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
     return out;
   }
   if (!probe.opened) {
-    out.push_back(make(CheckLevel::kError, "camera", subject, "found",
-                       "found " + dev.id + " (" + where + ") but cannot open it: " + probe.open_error,
-                       "another process may own it (stop rigcal-acquire, or ask it: rigcal-app's Doctor panel); "
-                       "for USB check the permission line"));
+    out.push_back(
+        make(CheckLevel::kError, "camera", subject, "found",
+             "found " + dev.id + " (" + where + ") but cannot open it: " + probe.open_error,
+             "another process may own it (stop rigcal-acquire, or ask it: rigcal-app's Doctor panel); "
+             "for USB check the permission line"));
     return out;
   }
-  out.push_back(make(CheckLevel::kOk, "camera", subject, "found",
-                     dev.id + " serial " + dev.serial + " (" + (dev.model.empty() ? "" : dev.model + ", ") + where + ")"));
+  out.push_back(make(
+      CheckLevel::kOk, "camera", subject, "found",
+      dev.id + " serial " + dev.serial + " (" + (dev.model.empty() ? "" : dev.model + ", ") + where + ")"));
 
   const PixelFormatInfo info = pixel_format_info(cam.pixel_format);
   if (!info.supported()) {
     out.push_back(make(CheckLevel::kError, "camera", subject, "pixel_format",
-                       cam.pixel_format + " cannot be stored by rigcal", "use an unpacked Mono or Bayer format"));
+                       cam.pixel_format + " cannot be stored by rigcal",
+                       "use an unpacked Mono or Bayer format"));
   } else if (!probe.pixel_formats.empty() && !contains(probe.pixel_formats, cam.pixel_format)) {
     out.push_back(
         make(CheckLevel::kError, "camera", subject, "pixel_format",
@@ -471,16 +511,23 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
                          "image_size " + size + " exceeds the camera's " + max,
                          "set image_size to at most " + max + " in the rig file"));
     } else {
-      out.push_back(make(CheckLevel::kOk, "camera", subject, "image_size",
-                         size + (probe.max_width > 0 ? " (camera max " + max + ")" : " (accepted by the camera)")));
+      out.push_back(
+          make(CheckLevel::kOk, "camera", subject, "image_size",
+               size + (probe.max_width > 0 ? " (camera max " + max + ")" : " (accepted by the camera)")));
     }
   }
 
   std::string source;
   switch (trigger.mode) {
-    case TriggerMode::kSoftware: source = "Software"; break;
-    case TriggerMode::kAction: source = "Action1"; break;
-    case TriggerMode::kHardware: source = trigger.line; break;
+    case TriggerMode::kSoftware:
+      source = "Software";
+      break;
+    case TriggerMode::kAction:
+      source = "Action1";
+      break;
+    case TriggerMode::kHardware:
+      source = trigger.line;
+      break;
   }
   if (!probe.trigger_sources.empty() && !contains(probe.trigger_sources, source)) {
     out.push_back(make(CheckLevel::kError, "camera", subject, "trigger",
@@ -492,8 +539,10 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
                        "configuring the rig file's settings failed: " + probe.configure_error,
                        "fix that setting in the rig file"));
   } else {
-    std::string msg = std::string("trigger mode ") + to_string(trigger.mode) + " (TriggerSource=" + source + ") set";
-    if (probe.packet_size > 0) msg += "; negotiated packet size " + std::to_string(probe.packet_size) + " bytes";
+    std::string msg =
+        std::string("trigger mode ") + to_string(trigger.mode) + " (TriggerSource=" + source + ") set";
+    if (probe.packet_size > 0)
+      msg += "; negotiated packet size " + std::to_string(probe.packet_size) + " bytes";
     out.push_back(make(CheckLevel::kOk, "camera", subject, "trigger", msg));
   }
 
@@ -505,9 +554,10 @@ std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig
     } else {
       out.push_back(make(CheckLevel::kError, "camera", subject, "test_frame",
                          "no complete frame within " + limit + ": " + probe.frame_status,
-                         dev.is_gige() ? "see the gige lines (MTU, receive buffer, rp_filter) and the camera's packet "
-                                         "delay; a firewall must let UDP from the camera in"
-                                       : "see the usb lines (speed, usbfs memory)"));
+                         dev.is_gige()
+                             ? "see the gige lines (MTU, receive buffer, rp_filter) and the camera's packet "
+                               "delay; a firewall must let UDP from the camera in"
+                             : "see the usb lines (speed, usbfs memory)"));
     }
   }
   return out;
@@ -524,10 +574,14 @@ std::optional<double> link_bytes_per_s(const CameraProbe& probe, const std::vect
   }
   if (const UsbDevice* u = usb_device_with_serial(usb_devices, probe.device->serial)) {
     switch (u->speed) {
-      case UsbSpeed::kSuperPlus: return kUsbSuperSpeedPlusBytesPerS;
-      case UsbSpeed::kSuper: return kUsbSuperSpeedBytesPerS;
-      case UsbSpeed::kHigh: return kUsbHighSpeedBytesPerS;
-      default: return std::nullopt;
+      case UsbSpeed::kSuperPlus:
+        return kUsbSuperSpeedPlusBytesPerS;
+      case UsbSpeed::kSuper:
+        return kUsbSuperSpeedBytesPerS;
+      case UsbSpeed::kHigh:
+        return kUsbHighSpeedBytesPerS;
+      default:
+        return std::nullopt;
     }
   }
   return std::nullopt;
@@ -545,8 +599,8 @@ std::vector<Check> check_timing(const std::vector<CameraTiming>& cameras, const 
     if (c.link_bytes_per_s && *c.link_bytes_per_s > 0) {
       const double transfer_ms = static_cast<double>(c.frame_bytes) / *c.link_bytes_per_s * 1000;
       total_ms += transfer_ms;
-      msg += " + transfer " + ms_text(transfer_ms) + " (" + mib_text(static_cast<double>(c.frame_bytes)) + " at " +
-             mib_text(*c.link_bytes_per_s) + "/s) = " + ms_text(total_ms);
+      msg += " + transfer " + ms_text(transfer_ms) + " (" + mib_text(static_cast<double>(c.frame_bytes)) +
+             " at " + mib_text(*c.link_bytes_per_s) + "/s) = " + ms_text(total_ms);
     } else {
       msg += " + transfer (link rate unknown)";
     }
@@ -561,15 +615,16 @@ std::vector<Check> check_timing(const std::vector<CameraTiming>& cameras, const 
                              ": every frame would be missing",
                          "raise trigger.timeout_ms or shorten the exposure"));
     } else if (lag_ms > trigger.max_spread_ms) {
-      out.push_back(make(CheckLevel::kWarning, "camera", c.camera, "timing",
-                         msg + "; its frames begin arriving " + ms_text(lag_ms) +
-                             " after those of the shortest exposure, more than trigger.max_spread_ms " +
-                             ms_text(trigger.max_spread_ms) + ": every global set is rejected as spread",
-                         "give the cameras similar exposures (compensate with gain), or raise trigger.max_spread_ms"));
+      out.push_back(
+          make(CheckLevel::kWarning, "camera", c.camera, "timing",
+               msg + "; its frames begin arriving " + ms_text(lag_ms) +
+                   " after those of the shortest exposure, more than trigger.max_spread_ms " +
+                   ms_text(trigger.max_spread_ms) + ": every global set is rejected as spread",
+               "give the cameras similar exposures (compensate with gain), or raise trigger.max_spread_ms"));
     } else {
       char spread[96];
-      std::snprintf(spread, sizeof spread, "; within trigger.timeout_ms %d and max_spread_ms %.1f", trigger.timeout_ms,
-                    trigger.max_spread_ms);
+      std::snprintf(spread, sizeof spread, "; within trigger.timeout_ms %d and max_spread_ms %.1f",
+                    trigger.timeout_ms, trigger.max_spread_ms);
       out.push_back(make(CheckLevel::kOk, "camera", c.camera, "timing", msg + spread));
     }
   }
@@ -594,12 +649,15 @@ Check check_storage(const StorageFacts& s, const std::vector<CameraConfig>& came
   std::uint64_t global_set = 0;
   for (const auto& c : cameras) global_set += stored_frame_bytes(c);
   const std::uint64_t avail = *s.available_bytes;
-  const std::string where = s.root + (s.probed != s.root && !s.probed.empty() ? " (on " + s.probed + ")" : "");
+  const std::string where =
+      s.root + (s.probed != s.root && !s.probed.empty() ? " (on " + s.probed + ")" : "");
   if (global_set == 0) {
-    return make(CheckLevel::kOk, "host", subject, "space", mib_text(static_cast<double>(avail)) + " free at " + where);
+    return make(CheckLevel::kOk, "host", subject, "space",
+                mib_text(static_cast<double>(avail)) + " free at " + where);
   }
   const std::uint64_t n = avail / global_set;
-  const std::uint64_t recommended = kRecommendedGlobalSets * global_set + kRecommendedIntrinsicSets * global_set;
+  const std::uint64_t recommended =
+      kRecommendedGlobalSets * global_set + kRecommendedIntrinsicSets * global_set;
   const std::string msg = mib_text(static_cast<double>(avail)) + " free at " + where + ": room for " +
                           std::to_string(n) + " global sets of " + mib_text(static_cast<double>(global_set)) +
                           " (uncompressed)";
@@ -620,18 +678,21 @@ Check check_storage(const StorageFacts& s, const std::vector<CameraConfig>& came
 Check check_socket_dir(const DirFacts& dir, const ServiceUser& user) {
   const std::string subject = "socket";
   if (!user.exists) {
-    return make(CheckLevel::kError, "host", subject, "socket_dir", "the service user " + user.name + " does not exist",
+    return make(CheckLevel::kError, "host", subject, "socket_dir",
+                "the service user " + user.name + " does not exist",
                 "create it (docs/daemon.md, \"Installing the service\"): useradd --system --gid rigcal "
                 "--no-create-home --shell /usr/sbin/nologin rigcal");
   }
   if (!dir.exists) {
     if (dir.path == "/run/rigcal") {
-      return make(CheckLevel::kWarning, "host", subject, "socket_dir",
-                  dir.path + " does not exist: systemd creates it (RuntimeDirectory=rigcal) when the service starts",
-                  "running rigcal-acquire by hand: install -d -o " + user.name + " -g rigcal -m 0750 " + dir.path);
+      return make(
+          CheckLevel::kWarning, "host", subject, "socket_dir",
+          dir.path + " does not exist: systemd creates it (RuntimeDirectory=rigcal) when the service starts",
+          "running rigcal-acquire by hand: install -d -o " + user.name + " -g rigcal -m 0750 " + dir.path);
     }
-    return make(CheckLevel::kError, "host", subject, "socket_dir", dir.path + " does not exist",
-                "install -d -o " + user.name + " -g rigcal -m 0750 " + dir.path + ", or set daemon.socket elsewhere");
+    return make(
+        CheckLevel::kError, "host", subject, "socket_dir", dir.path + " does not exist",
+        "install -d -o " + user.name + " -g rigcal -m 0750 " + dir.path + ", or set daemon.socket elsewhere");
   }
   if (!dir.is_dir) {
     return make(CheckLevel::kError, "host", subject, "socket_dir", dir.path + " is not a directory",
@@ -647,13 +708,15 @@ Check check_socket_dir(const DirFacts& dir, const ServiceUser& user) {
   } else {
     can = (dir.mode & 0003) == 0003;
   }
-  const std::string facts = dir.path + " (owner " + dir.owner + ", group " + dir.group + ", mode " + octal(dir.mode) + ")";
+  const std::string facts =
+      dir.path + " (owner " + dir.owner + ", group " + dir.group + ", mode " + octal(dir.mode) + ")";
   if (!can) {
     return make(CheckLevel::kError, "host", subject, "socket_dir",
                 user.name + " cannot create the control socket in " + facts,
                 "chown " + user.name + ":rigcal " + dir.path + " && chmod 0750 " + dir.path);
   }
-  return make(CheckLevel::kOk, "host", subject, "socket_dir", user.name + " can create the control socket in " + facts);
+  return make(CheckLevel::kOk, "host", subject, "socket_dir",
+              user.name + " can create the control socket in " + facts);
 }
 
 Check check_rigcal_group(bool group_exists, const UserFacts& user) {

@@ -29,8 +29,10 @@ bool is_image_file(const fs::path& p) {
 // The recorded image in the depth the configured pixel format delivers.
 cv::Mat convert_for(const cv::Mat& raw, const PixelFormatInfo& format) {
   cv::Mat img = raw;
-  if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
-  else if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+  if (img.channels() == 3)
+    cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+  else if (img.channels() == 4)
+    cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
   if (format.bits <= 8 && img.depth() == CV_16U) {
     img.convertTo(img, CV_8U, 1.0 / 256);
   } else if (format.bits > 8 && img.depth() == CV_8U) {
@@ -83,13 +85,12 @@ void FakeCamera::open() {
   if (open_) return;
   if (!plugged_) throw CameraError(name(), "fake camera unplugged");
   const PixelFormatInfo format = pixel_format_info(config_.pixel_format);
-  if (!format.supported())
-    throw CameraError(name(), "unsupported pixel format " + config_.pixel_format);
+  if (!format.supported()) throw CameraError(name(), "unsupported pixel format " + config_.pixel_format);
   if (sources_.empty()) {
     sources_ = fake_camera_sources(config_.device, name());
     if (sources_.empty())
-      throw CameraError(name(), "nothing to replay in " + config_.device +
-                                    " (no sets/*/" + name() + ".png, no images)");
+      throw CameraError(
+          name(), "nothing to replay in " + config_.device + " (no sets/*/" + name() + ".png, no images)");
     std::size_t bytes = 0;
     for (std::size_t i = 0; i < sources_.size() && bytes < kCacheBytes; ++i) {
       const cv::Mat& img = image_at(i);
@@ -162,14 +163,18 @@ void FakeCamera::configure(const TriggerConfig& trigger) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!connected_) throw CameraError(name(), "not connected");
   switch (trigger.mode) {
-    case TriggerMode::kSoftware: features_["TriggerSource"] = "Software"; break;
+    case TriggerMode::kSoftware:
+      features_["TriggerSource"] = "Software";
+      break;
     case TriggerMode::kAction:
       features_["ActionDeviceKey"] = std::to_string(trigger.action_device_key);
       features_["ActionGroupKey"] = std::to_string(trigger.action_group_key);
       features_["ActionGroupMask"] = std::to_string(trigger.action_group_mask);
       features_["TriggerSource"] = "Action1";
       break;
-    case TriggerMode::kHardware: features_["TriggerSource"] = trigger.line; break;
+    case TriggerMode::kHardware:
+      features_["TriggerSource"] = trigger.line;
+      break;
   }
   features_["TriggerMode"] = "On";
 }
@@ -379,8 +384,10 @@ void FakeCamera::worker() {
     // widen the spread of frames that were due together.
     f.system_timestamp_ns = due;
     ++delivered_since_open_;
-    if (f.status == FrameStatus::kSuccess) ++counters_.completed;
-    else ++counters_.failed;
+    if (f.status == FrameStatus::kSuccess)
+      ++counters_.completed;
+    else
+      ++counters_.failed;
     ready_.push_back(std::move(f));
     cv_.notify_all();
   }

@@ -85,7 +85,8 @@ UserFacts probe_current_user() {
   if (!g) return u;
   const gid_t rigcal = g->gr_gid;
   std::vector<gid_t> now(static_cast<std::size_t>(std::max(getgroups(0, nullptr), 0)));
-  if (!now.empty()) now.resize(static_cast<std::size_t>(std::max(getgroups(static_cast<int>(now.size()), now.data()), 0)));
+  if (!now.empty())
+    now.resize(static_cast<std::size_t>(std::max(getgroups(static_cast<int>(now.size()), now.data()), 0)));
   u.in_rigcal_group = getegid() == rigcal || std::find(now.begin(), now.end(), rigcal) != now.end();
   for (char** m = g->gr_mem; m && *m; ++m) {
     if (u.name == *m) u.listed_in_rigcal_group = true;
@@ -98,7 +99,8 @@ bool group_exists(const std::string& name) { return getgrnam(name.c_str()) != nu
 
 bool udev_rule_installed(const std::string& etc_root) {
   std::error_code ec;
-  for (const std::string& dir : {etc_root + "/udev/rules.d", std::string("/lib/udev/rules.d"), std::string("/usr/lib/udev/rules.d")}) {
+  for (const std::string& dir :
+       {etc_root + "/udev/rules.d", std::string("/lib/udev/rules.d"), std::string("/usr/lib/udev/rules.d")}) {
     if (fs::exists(dir + "/" + kUdevRuleName, ec)) return true;
   }
   return false;

@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <set>
 
-#include "rigcal/calib/formats/fixed_decimals.h"
 #include "rigcal/calib/detect/session_detections.h"
+#include "rigcal/calib/formats/fixed_decimals.h"
 
 namespace rigcal {
 
@@ -53,7 +53,8 @@ RigObservation observation(int set, int camera, const std::vector<cv::Point2f>& 
 
 }  // namespace
 
-LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const json&)> publish, LiveGuidanceOptions options)
+LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const json&)> publish,
+                           LiveGuidanceOptions options)
     : rig_(rig), publish_(std::move(publish)), options_(options), estimator_(rig) {
   g_ = figures_json(estimator_.last());
   g_["message"] = "no set yet";
@@ -113,7 +114,8 @@ json LiveGuidance::figures_json(const LiveUncertainty& u) const {
   }
   json thickness = nullptr;
   if (u.thickness_estimated) {
-    thickness = {{"value", u.thickness_mm}, {"sigma", u.thickness_sigma_mm}, {"target", nullptr}, {"met", true}};
+    thickness = {
+        {"value", u.thickness_mm}, {"sigma", u.thickness_sigma_mm}, {"target", nullptr}, {"met", true}};
   }
   json cameras = json::array();
   for (const LiveCameraSigma& c : u.cameras) {
@@ -172,17 +174,18 @@ json LiveGuidance::suggestion_json(const PoseSuggestion& s) const {
     outline[rig_.cameras[c].name] = pts;
   }
   const bool has_camera = s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(rig_.cameras.size());
-  return {{"kind", s.intrinsic ? "intrinsic" : "global"},
-          {"camera", has_camera ? json(rig_.cameras[static_cast<std::size_t>(s.camera)].name) : json(nullptr)},
-          {"predicted",
-           {{"position_mm", position},
-            {"orientation_deg", orientation},
-            {"index", p.index_estimated ? json(p.index_sigma) : json(nullptr)},
-            {"focal_px", focal},
-            {"principal_px", principal},
-            {"enough", p.enough}}},
-          {"outline", outline},
-          {"pose", pose_json(s.board_pose)}};
+  return {
+      {"kind", s.intrinsic ? "intrinsic" : "global"},
+      {"camera", has_camera ? json(rig_.cameras[static_cast<std::size_t>(s.camera)].name) : json(nullptr)},
+      {"predicted",
+       {{"position_mm", position},
+        {"orientation_deg", orientation},
+        {"index", p.index_estimated ? json(p.index_sigma) : json(nullptr)},
+        {"focal_px", focal},
+        {"principal_px", principal},
+        {"enough", p.enough}}},
+      {"outline", outline},
+      {"pose", pose_json(s.board_pose)}};
 }
 
 void LiveGuidance::load_existing(const std::string& session_dir, const std::vector<int>& existing) {
@@ -196,10 +199,12 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
     return;
   }
   const std::set<int> wanted(existing.begin(), existing.end());
-  frames.erase(std::remove_if(frames.begin(), frames.end(), [&](const SessionFrame& f) { return !wanted.count(f.set_id); }),
+  frames.erase(std::remove_if(frames.begin(), frames.end(),
+                              [&](const SessionFrame& f) { return !wanted.count(f.set_id); }),
                frames.end());
   if (frames.empty()) return;
-  const std::string what = "detecting the board in the " + std::to_string(wanted.size()) + " sets already in the session";
+  const std::string what =
+      "detecting the board in the " + std::to_string(wanted.size()) + " sets already in the session";
   {
     std::lock_guard<std::mutex> lock(mutex_);
     g_["message"] = what;
@@ -213,7 +218,8 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
       detect_session_frames(&frames, rig_, nullptr, [&](int done, int total) {
         std::lock_guard<std::mutex> lock(mutex_);
         if (stopping_) throw Stopped{};
-        if (done % 8 == 0) g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
+        if (done % 8 == 0)
+          g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
       });
     });
   } catch (const Stopped&) {
@@ -221,7 +227,8 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
   }
   std::map<std::pair<int, bool>, LiveSet> loaded;
   for (const SessionFrame& f : frames) {
-    if (!f.detection.found || static_cast<int>(f.detection.corners.size()) != rig_.board.cols * rig_.board.rows) {
+    if (!f.detection.found ||
+        static_cast<int>(f.detection.corners.size()) != rig_.board.cols * rig_.board.rows) {
       continue;
     }
     const bool intrinsic = f.kind == SetKind::kIntrinsic;
@@ -328,7 +335,9 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
       if (u.cameras[c].focal_px <= 0) continue;  // intrinsics fixed: nothing to suggest
       const int camera = static_cast<int>(c);
       const PoseSuggestion s = best_suggestion(
-          [&](int count, std::uint64_t chunk_seed) { return estimator_.suggest_intrinsic(camera, count, chunk_seed); },
+          [&](int count, std::uint64_t chunk_seed) {
+            return estimator_.suggest_intrinsic(camera, count, chunk_seed);
+          },
           options_.intrinsic_candidates, seed + 7919 * (c + 1), &cut);
       if (s.valid && !cut) intrinsic.push_back(suggestion_json(s));
     }
@@ -357,7 +366,8 @@ DuplicateVerdict LiveGuidance::check_duplicate(const std::vector<RigObservation>
       }
     }
     double rms = 0;
-    const int id = image_space_duplicate(views, taken, cols, rows, rig_.board.square_mm, a.min_distance_mm, &rms);
+    const int id =
+        image_space_duplicate(views, taken, cols, rows, rig_.board.square_mm, a.min_distance_mm, &rms);
     if (id < 0) return {};
     return {DuplicateVerdict::kDuplicate, "near-duplicate of set " + std::to_string(id) + " (corners " +
                                               fixed_decimals(rms, 1) + " px from it; " + why + ")"};
@@ -365,14 +375,17 @@ DuplicateVerdict LiveGuidance::check_duplicate(const std::vector<RigObservation>
   if (mode.intrinsic) return image_space(true, mode.camera, "compared in the image");
 
   std::unique_lock<std::mutex> est(estimator_mutex_, std::try_to_lock);
-  if (!est.owns_lock()) return {DuplicateVerdict::kDeferred, "waiting for the live estimate to check for a near-duplicate"};
+  if (!est.owns_lock())
+    return {DuplicateVerdict::kDeferred, "waiting for the live estimate to check for a near-duplicate"};
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!ops_.empty()) return {DuplicateVerdict::kDeferred, "waiting for the live estimate to check for a near-duplicate"};
+    if (!ops_.empty())
+      return {DuplicateVerdict::kDeferred, "waiting for the live estimate to check for a near-duplicate"};
   }
   const std::optional<Pose> now = estimator_.locate_board(views);
   if (!now) return image_space(false, -1, "no live estimate yet, compared in the image");
-  const Eigen::Vector3d centre(0.5 * (cols - 1) * rig_.board.square_mm, 0.5 * (rows - 1) * rig_.board.square_mm, 0);
+  const Eigen::Vector3d centre(0.5 * (cols - 1) * rig_.board.square_mm,
+                               0.5 * (rows - 1) * rig_.board.square_mm, 0);
   const Eigen::Vector3d c_now = *now * centre;
   for (const auto& [id, pose] : estimator_.global_set_poses()) {
     const double mm = (pose * centre - c_now).norm();

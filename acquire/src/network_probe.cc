@@ -30,7 +30,8 @@ std::vector<NetInterface> probe_interfaces(const std::string& sys_root, const st
   if (getifaddrs(&list) != 0) return out;
   for (ifaddrs* a = list; a; a = a->ifa_next) {
     if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET || !a->ifa_name) continue;
-    auto it = std::find_if(out.begin(), out.end(), [&](const NetInterface& i) { return i.name == a->ifa_name; });
+    auto it =
+        std::find_if(out.begin(), out.end(), [&](const NetInterface& i) { return i.name == a->ifa_name; });
     if (it == out.end()) {
       NetInterface i;
       i.name = a->ifa_name;
@@ -43,7 +44,8 @@ std::vector<NetInterface> probe_interfaces(const std::string& sys_root, const st
     addr.prefix = 32;
     if (a->ifa_netmask) {
       addr.prefix = static_cast<int>(
-          std::bitset<32>(ntohl(reinterpret_cast<const sockaddr_in*>(a->ifa_netmask)->sin_addr.s_addr)).count());
+          std::bitset<32>(ntohl(reinterpret_cast<const sockaddr_in*>(a->ifa_netmask)->sin_addr.s_addr))
+              .count());
     }
     it->addresses.push_back(addr);
   }

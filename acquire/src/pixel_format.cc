@@ -11,11 +11,16 @@ PixelFormatInfo pixel_format_info(const std::string& name) {
     rest = name.substr(4);
   } else if (name.rfind("Bayer", 0) == 0 && name.size() > 7) {
     const std::string p = name.substr(5, 2);
-    if (p == "RG") info.bayer_pattern = "RGGB";
-    else if (p == "BG") info.bayer_pattern = "BGGR";
-    else if (p == "GR") info.bayer_pattern = "GRBG";
-    else if (p == "GB") info.bayer_pattern = "GBRG";
-    else return PixelFormatInfo{};
+    if (p == "RG")
+      info.bayer_pattern = "RGGB";
+    else if (p == "BG")
+      info.bayer_pattern = "BGGR";
+    else if (p == "GR")
+      info.bayer_pattern = "GRBG";
+    else if (p == "GB")
+      info.bayer_pattern = "GBRG";
+    else
+      return PixelFormatInfo{};
     rest = name.substr(7);
   } else {
     return PixelFormatInfo{};

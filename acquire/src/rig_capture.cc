@@ -8,12 +8,18 @@ namespace rigcal {
 
 const char* to_string(RejectCause cause) {
   switch (cause) {
-    case RejectCause::kNone: return "none";
-    case RejectCause::kMissing: return "missing";
-    case RejectCause::kBadStatus: return "bad_status";
-    case RejectCause::kSpread: return "spread";
-    case RejectCause::kDisconnected: return "disconnected";
-    case RejectCause::kTriggerFailed: return "trigger_failed";
+    case RejectCause::kNone:
+      return "none";
+    case RejectCause::kMissing:
+      return "missing";
+    case RejectCause::kBadStatus:
+      return "bad_status";
+    case RejectCause::kSpread:
+      return "spread";
+    case RejectCause::kDisconnected:
+      return "disconnected";
+    case RejectCause::kTriggerFailed:
+      return "trigger_failed";
   }
   return "unknown";
 }
@@ -87,7 +93,8 @@ bool RigCapture::reconnect(std::size_t index) {
 
 void RigCapture::publish(std::size_t index) {
   const Camera& cam = *cameras_[index];
-  CameraStatus s{cam.name(), cam.serial(), cam.is_open(), cam.connected(), cam.counters(), 0, cam.last_error()};
+  CameraStatus s{cam.name(), cam.serial(),    cam.is_open(), cam.connected(), cam.counters(),
+                 0,          cam.last_error()};
   std::lock_guard<std::mutex> lock(status_mutex_);
   s.resyncs = tracks_[index].resyncs;
   published_[index] = std::move(s);
@@ -158,8 +165,9 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
   for (std::size_t i : targets) {
     Camera& cam = *cameras_[i];
     if (!cam.connected())
-      add_problem(out, cam.name(), RejectCause::kDisconnected,
-                  "disconnected" + (cam.last_error().empty() ? std::string() : " (" + cam.last_error() + ")"));
+      add_problem(
+          out, cam.name(), RejectCause::kDisconnected,
+          "disconnected" + (cam.last_error().empty() ? std::string() : " (" + cam.last_error() + ")"));
   }
   if (!out.problems.empty()) return out;
 
@@ -185,8 +193,8 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
     Camera& cam = *cameras_[i];
     FrameTrack& track = tracks_[i];
     for (;;) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       std::optional<Frame> f = cam.pop_frame(std::max(left, std::chrono::milliseconds(0)));
       if (!f) {
         if (!cam.connected())
@@ -216,9 +224,9 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
   out.received_time_ns = host_time_ns();
 
   if (!out.frames.empty()) {
-    auto [lo, hi] = std::minmax_element(out.frames.begin(), out.frames.end(), [](const Frame& a, const Frame& b) {
-      return a.system_timestamp_ns < b.system_timestamp_ns;
-    });
+    auto [lo, hi] = std::minmax_element(
+        out.frames.begin(), out.frames.end(),
+        [](const Frame& a, const Frame& b) { return a.system_timestamp_ns < b.system_timestamp_ns; });
     out.spread_ms = (hi->system_timestamp_ns - lo->system_timestamp_ns) / 1e6;
   }
   if (out.spread_ms > rig_.trigger.max_spread_ms)

@@ -10,8 +10,8 @@
 #include <cerrno>
 #include <cstring>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/control_protocol.h"
 
@@ -40,7 +40,8 @@ std::string errno_text(const char* what) { return std::string(what) + ": " + std
 std::string probe_control_socket(const std::string& socket_path, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   const auto left_ms = [&] {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     return static_cast<int>(std::max<std::int64_t>(left.count(), 0));
   };
   sockaddr_un addr{};
@@ -65,7 +66,8 @@ std::string probe_control_socket(const std::string& socket_path, std::chrono::mi
     if (n < 0 && (errno == EPIPE || errno == ECONNRESET)) break;
     if (n < 0 && errno != EAGAIN && errno != EINTR) return errno_text("send");
     pollfd p{fd.get(), POLLOUT, 0};
-    if (::poll(&p, 1, left_ms()) == 0) return "request not taken within " + std::to_string(timeout.count()) + " ms";
+    if (::poll(&p, 1, left_ms()) == 0)
+      return "request not taken within " + std::to_string(timeout.count()) + " ms";
   }
   std::string buffer;
   for (;;) {

@@ -41,12 +41,14 @@ SetIndex::Text SetIndex::intern(std::string_view value) {
 }
 
 std::vector<SetIndex::SetEntry>::iterator SetIndex::find(int id) {
-  auto it = std::lower_bound(sets_.begin(), sets_.end(), id, [](const SetEntry& s, int v) { return s.id < v; });
+  auto it =
+      std::lower_bound(sets_.begin(), sets_.end(), id, [](const SetEntry& s, int v) { return s.id < v; });
   return it != sets_.end() && it->id == id ? it : sets_.end();
 }
 
 std::vector<SetIndex::SetEntry>::const_iterator SetIndex::find(int id) const {
-  auto it = std::lower_bound(sets_.begin(), sets_.end(), id, [](const SetEntry& s, int v) { return s.id < v; });
+  auto it =
+      std::lower_bound(sets_.begin(), sets_.end(), id, [](const SetEntry& s, int v) { return s.id < v; });
   return it != sets_.end() && it->id == id ? it : sets_.end();
 }
 
@@ -91,7 +93,8 @@ void SetIndex::put(const SetRecord& set, const json& quality) {
     sets_.push_back(std::move(entry));
     return;
   }
-  auto it = std::lower_bound(sets_.begin(), sets_.end(), set.id, [](const SetEntry& s, int v) { return s.id < v; });
+  auto it =
+      std::lower_bound(sets_.begin(), sets_.end(), set.id, [](const SetEntry& s, int v) { return s.id < v; });
   if (it != sets_.end() && it->id == set.id) {
     *it = std::move(entry);
   } else {
@@ -120,21 +123,16 @@ json SetIndex::to_json(const SetEntry& set) const {
   for (const FrameEntry& f : set.frames) {
     json quality = nullptr;
     if (f.quality_known) {
-      quality = {{"found", f.found},
-                 {"reason", text(f.reason)},
-                 {"corners", f.corners},
-                 {"expected", f.expected},
-                 {"sharpness_px", f.sharpness_px},
-                 {"tilt_deg", f.tilt_deg}};
+      quality = {{"found", f.found},       {"reason", text(f.reason)},       {"corners", f.corners},
+                 {"expected", f.expected}, {"sharpness_px", f.sharpness_px}, {"tilt_deg", f.tilt_deg}};
     }
-    frames.push_back({{"camera", text(f.camera)}, {"file", text(f.file)}, {"status", text(f.status)}, {"quality", quality}});
+    frames.push_back({{"camera", text(f.camera)},
+                      {"file", text(f.file)},
+                      {"status", text(f.status)},
+                      {"quality", quality}});
   }
-  return json{{"id", set.id},
-              {"kind", to_string(set.kind)},
-              {"camera", text(set.camera)},
-              {"created", set.created},
-              {"spread_ms", set.spread_ms},
-              {"frames", std::move(frames)}};
+  return json{{"id", set.id},           {"kind", to_string(set.kind)}, {"camera", text(set.camera)},
+              {"created", set.created}, {"spread_ms", set.spread_ms},  {"frames", std::move(frames)}};
 }
 
 json SetIndex::entry(int id) const {

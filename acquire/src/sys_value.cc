@@ -8,7 +8,8 @@ std::optional<std::string> read_sys_value(const std::string& path) {
   std::ifstream in(path);
   std::string line;
   if (!in || !std::getline(in, line)) return std::nullopt;
-  while (!line.empty() && (line.back() == ' ' || line.back() == '\n' || line.back() == '\r' || line.back() == '\t'))
+  while (!line.empty() &&
+         (line.back() == ' ' || line.back() == '\n' || line.back() == '\r' || line.back() == '\t'))
     line.pop_back();
   return line;
 }

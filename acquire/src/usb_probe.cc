@@ -19,11 +19,16 @@ namespace fs = std::filesystem;
 
 UsbSpeed from_libusb(int speed) {
   switch (speed) {
-    case LIBUSB_SPEED_LOW: return UsbSpeed::kLow;
-    case LIBUSB_SPEED_FULL: return UsbSpeed::kFull;
-    case LIBUSB_SPEED_HIGH: return UsbSpeed::kHigh;
-    case LIBUSB_SPEED_SUPER: return UsbSpeed::kSuper;
-    default: return speed > LIBUSB_SPEED_SUPER ? UsbSpeed::kSuperPlus : UsbSpeed::kUnknown;
+    case LIBUSB_SPEED_LOW:
+      return UsbSpeed::kLow;
+    case LIBUSB_SPEED_FULL:
+      return UsbSpeed::kFull;
+    case LIBUSB_SPEED_HIGH:
+      return UsbSpeed::kHigh;
+    case LIBUSB_SPEED_SUPER:
+      return UsbSpeed::kSuper;
+    default:
+      return speed > LIBUSB_SPEED_SUPER ? UsbSpeed::kSuperPlus : UsbSpeed::kUnknown;
   }
 }
 
@@ -46,8 +51,10 @@ void stat_devnode(UsbDevice& d) {
   struct stat st {};
   if (::stat(d.devnode.c_str(), &st) != 0) return;
   d.devnode_mode = st.st_mode & 07777;
-  if (const group* g = getgrgid(st.st_gid)) d.devnode_group = g->gr_name;
-  else d.devnode_group = std::to_string(st.st_gid);
+  if (const group* g = getgrgid(st.st_gid))
+    d.devnode_group = g->gr_name;
+  else
+    d.devnode_group = std::to_string(st.st_gid);
 }
 
 }  // namespace
@@ -73,12 +80,14 @@ std::vector<UsbDevice> usb_devices_from_sysfs(const std::string& sys_root, std::
     UsbDevice d;
     d.port_path = name;
     d.vendor_id = vendor_id;
-    d.product_id = static_cast<std::uint16_t>(read_sys_long(entry.path().string() + "/idProduct", 16).value_or(0));
+    d.product_id =
+        static_cast<std::uint16_t>(read_sys_long(entry.path().string() + "/idProduct", 16).value_or(0));
     read_sysfs_usb_device(sys_root, d);
     d.open_error = "not tried (recorded tree)";
     out.push_back(d);
   }
-  std::sort(out.begin(), out.end(), [](const UsbDevice& a, const UsbDevice& b) { return a.port_path < b.port_path; });
+  std::sort(out.begin(), out.end(),
+            [](const UsbDevice& a, const UsbDevice& b) { return a.port_path < b.port_path; });
   return out;
 }
 

@@ -1,8 +1,8 @@
 // rigcal-acquire: the daemon that owns the rig's cameras and serves the control protocol
 // (docs/protocol.md, docs/daemon.md).
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/doctor.h"
@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
   }
   // Before any thread exists, so that only the signal thread sees SIGTERM/SIGHUP.
   rigcal::block_daemon_signals();
-  // What would stop a camera, said before the rig is opened (docs/acquisition.md, "Before the first capture").
+  // What would stop a camera, said before the rig is opened (docs/acquisition.md, "Before the first
+  // capture").
   rigcal::log_startup_doctor(options.config_path, options.socket_path, options.session_dir);
   try {
     rigcal::AcquisitionDaemon daemon(options);

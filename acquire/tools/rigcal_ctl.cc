@@ -31,8 +31,8 @@ int unreachable(const std::string& socket, const std::string& why) {
 // One request on an open connection: its reply (lines that are events or replies to other ids,
 // as a subscribed connection carries, are skipped), or the reason there is none in *why.
 std::optional<nlohmann::json> request_reply(int fd, const nlohmann::json& request, std::string& buffer,
-                                       std::chrono::steady_clock::time_point deadline, double timeout_s,
-                                       std::string* why) {
+                                            std::chrono::steady_clock::time_point deadline, double timeout_s,
+                                            std::string* why) {
   const std::string line = rigcal::to_line(request);
   for (std::size_t sent = 0; sent < line.size();) {
     const ssize_t n = ::send(fd, line.data() + sent, line.size() - sent, MSG_NOSIGNAL);
@@ -52,7 +52,8 @@ std::optional<nlohmann::json> request_reply(int fd, const nlohmann::json& reques
       if (reply.value("id", nlohmann::json()) != request["id"] && !reply["id"].is_null()) continue;
       return reply;
     }
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       *why = "no reply within " + std::to_string(timeout_s) + " s";
       return std::nullopt;
@@ -82,17 +83,20 @@ int main(int argc, char** argv) {
   app.add_option("--socket", socket_path, "control socket path")->excludes(config_opt);
   app.add_flag("--json", raw_json, "print the reply as pretty JSON");
   bool no_board_check = false;
-  app.add_flag("--no-board-check", no_board_check, "capture_*: store the set even if a camera misses the board");
+  app.add_flag("--no-board-check", no_board_check,
+               "capture_*: store the set even if a camera misses the board");
   std::string intrinsic_camera;
-  app.add_option("--intrinsic", intrinsic_camera, "auto-capture: of intrinsic sets of this camera (default: global sets)");
+  app.add_option("--intrinsic", intrinsic_camera,
+                 "auto-capture: of intrinsic sets of this camera (default: global sets)");
   app.add_option("--timeout", timeout_s, "seconds to wait for the reply")->check(CLI::PositiveNumber);
-  app.add_option("command", words,
-                 "COMMAND [ARGS]: status, cameras, list_sets [OFFSET [LIMIT]] (without OFFSET: every set, all "
-                 "pages as one reply), reload, capture_global, capture_intrinsic CAMERA, "
-                 "set_feature CAMERA FEATURE VALUE, delete_set ID, doctor, auto-capture on|off [--intrinsic CAMERA]. "
-                 "status prints the live guidance: per camera the 1 sigma of position, orientation, focal length and "
-                 "principal point against the rig file's targets (value / target), the sets used, enough or what "
-                 "limits, and the next suggested pose's predicted sigma")
+  app.add_option(
+         "command", words,
+         "COMMAND [ARGS]: status, cameras, list_sets [OFFSET [LIMIT]] (without OFFSET: every set, all "
+         "pages as one reply), reload, capture_global, capture_intrinsic CAMERA, "
+         "set_feature CAMERA FEATURE VALUE, delete_set ID, doctor, auto-capture on|off [--intrinsic CAMERA]. "
+         "status prints the live guidance: per camera the 1 sigma of position, orientation, focal length and "
+         "principal point against the rig file's targets (value / target), the sets used, enough or what "
+         "limits, and the next suggested pose's predicted sigma")
       ->required();
   app.allow_extras(false);
   app.prefix_command(false);
@@ -135,8 +139,9 @@ int main(int argc, char** argv) {
   if (fd < 0 || ::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0) {
     return unreachable(socket_path, std::strerror(errno));
   }
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                             std::chrono::duration<double>(timeout_s));
   std::string buffer;
   std::string why;
   std::optional<nlohmann::json> reply = request_reply(fd, request, buffer, deadline, timeout_s, &why);

@@ -4,17 +4,18 @@
 #include <iostream>
 #include <optional>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "rigcal/acquire/doctor.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/version.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"rigcal-doctor: checks USB3 ports and permissions, GigE interfaces, each camera and the host "
-               "(exit 0 all ok, 1 warnings, 2 errors)"};
+  CLI::App app{
+      "rigcal-doctor: checks USB3 ports and permissions, GigE interfaces, each camera and the host "
+      "(exit 0 all ok, 1 warnings, 2 errors)"};
   app.set_version_flag("--version", std::string("rigcal-doctor ") + rigcal::kVersion);
   std::string config;
   rigcal::DoctorOptions options;
@@ -51,8 +52,8 @@ int main(int argc, char** argv) {
     std::cout << rigcal::report_to_json(report).dump(1) << "\n";
   } else {
     for (const auto& c : report.checks) std::cout << rigcal::format_check(c) << "\n";
-    std::cout << report.count(rigcal::CheckLevel::kError) << " errors, " << report.count(rigcal::CheckLevel::kWarning)
-              << " warnings\n";
+    std::cout << report.count(rigcal::CheckLevel::kError) << " errors, "
+              << report.count(rigcal::CheckLevel::kWarning) << " warnings\n";
   }
   return report.exit_code();
 }

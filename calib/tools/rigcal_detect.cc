@@ -21,9 +21,9 @@
 #include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/detect/corner_cache.h"
 #include "rigcal/calib/detect/corners_vnl.h"
-#include "rigcal/calib/formats/format_error.h"
 #include "rigcal/calib/detect/rig_detector_options.h"
 #include "rigcal/calib/detect/session_detections.h"
+#include "rigcal/calib/formats/format_error.h"
 #include "rigcal/version.h"
 
 namespace {
@@ -146,8 +146,8 @@ Tally print_results(const std::vector<Job>& jobs, const std::vector<Result>& res
       e.corners = d.corners;
       e.levels.assign(d.corners.size(), 0);
       std::printf("%s: found (%s, %s) %.1f ms  edge %.2f px  area %.1f%%  tilt %.1f deg%s\n",
-                  jobs[k].name.c_str(), d.method.c_str(), d.luminance.c_str(), d.elapsed_ms,
-                  d.sharpness, 100 * d.area_fraction, d.tilt_deg,
+                  jobs[k].name.c_str(), d.method.c_str(), d.luminance.c_str(), d.elapsed_ms, d.sharpness,
+                  100 * d.area_fraction, d.tilt_deg,
                   d.orientation_unique ? "" : "  (ids consistent within the view only)");
     } else {
       std::printf("%s: not found: %s (%.1f ms)\n", jobs[k].name.c_str(), d.reason.c_str(), d.elapsed_ms);

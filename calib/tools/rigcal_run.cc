@@ -9,10 +9,10 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "rigcal/calib/pipeline/calibration_comparison.h"
-#include "rigcal/calib/pipeline/calibration_pipeline.h"
 #include "rigcal/calib/formats/format_error.h"
 #include "rigcal/calib/geometry/pose.h"
+#include "rigcal/calib/pipeline/calibration_comparison.h"
+#include "rigcal/calib/pipeline/calibration_pipeline.h"
 #include "rigcal/version.h"
 
 namespace {
@@ -26,10 +26,13 @@ nlohmann::json to_json(const rigcal::PipelineResult& r) {
   j["quality_ok"] = r.quality_ok;
   j["quality_reason"] = r.quality_reason;
   j["warnings"] = r.warnings;
-  j["refractive_index"] = {{"value", c.refractive_index.value}, {"sigma", c.refractive_index.sigma},
+  j["refractive_index"] = {{"value", c.refractive_index.value},
+                           {"sigma", c.refractive_index.sigma},
                            {"estimated", c.refractive_index.estimated}};
-  j["residuals"] = {{"rms_px", c.residuals.rms_px}, {"mean_px", c.residuals.mean_px},
-                    {"std_px", c.residuals.std_px}, {"count", c.residuals.count},
+  j["residuals"] = {{"rms_px", c.residuals.rms_px},
+                    {"mean_px", c.residuals.mean_px},
+                    {"std_px", c.residuals.std_px},
+                    {"count", c.residuals.count},
                     {"outliers", c.residuals.outliers}};
   for (const rigcal::CameraCalibration& cam : c.cameras) {
     j["cameras"].push_back({{"name", cam.name},
@@ -87,9 +90,10 @@ nlohmann::json to_json(const rigcal::PipelineResult& r) {
 
 void print_validation(const rigcal::PipelineResult& r) {
   const rigcal::CrossValidation& v = *r.validation;
-  std::printf("\nvalidation, %d folds (spread: jackknife 1 sigma of the %d fold fits / the full fit's 1 sigma; "
-              "about 1 +- %.2f when the model is right):\n",
-              v.folds, v.folds, 1 / std::sqrt(2.0 * v.spread_dof));
+  std::printf(
+      "\nvalidation, %d folds (spread: jackknife 1 sigma of the %d fold fits / the full fit's 1 sigma; "
+      "about 1 +- %.2f when the model is right):\n",
+      v.folds, v.folds, 1 / std::sqrt(2.0 * v.spread_dof));
   std::printf("%-10s %12s %12s %8s %12s\n", "camera", "in-sample px", "held-out px", "ratio", "pose spread");
   for (std::size_t k = 0; k < v.cameras.size(); ++k) {
     const rigcal::CameraValidation& cv = v.cameras[k];
@@ -107,15 +111,16 @@ void print_validation(const rigcal::PipelineResult& r) {
 
 void print_comparison(const rigcal::PipelineResult& r, const std::string& path) {
   const rigcal::CalibrationDifference& d = *r.comparison;
-  std::printf("\nbeside %s (this minus that; 1 sigma of the difference from both files, taken as independent):\n",
-              path.c_str());
+  std::printf(
+      "\nbeside %s (this minus that; 1 sigma of the difference from both files, taken as independent):\n",
+      path.c_str());
   std::printf("%-10s %11s %11s %28s %28s %10s\n", "camera", "angle deg", "|dt| mm", "dt [mm]", "1 sigma [mm]",
               "chi2/dof");
   for (const rigcal::CameraDifference& c : d.cameras) {
     if (c.dof == 0) continue;
-    std::printf("%-10s %11.5f %11.4f %9.4f %9.4f %9.4f %9.4f %9.4f %9.4f %6.1f/%d\n", c.name.c_str(), c.angle_deg,
-                c.distance_mm, c.t_mm(0), c.t_mm(1), c.t_mm(2), c.t_sigma_mm(0), c.t_sigma_mm(1), c.t_sigma_mm(2),
-                c.chi2, c.dof);
+    std::printf("%-10s %11.5f %11.4f %9.4f %9.4f %9.4f %9.4f %9.4f %9.4f %6.1f/%d\n", c.name.c_str(),
+                c.angle_deg, c.distance_mm, c.t_mm(0), c.t_mm(1), c.t_mm(2), c.t_sigma_mm(0), c.t_sigma_mm(1),
+                c.t_sigma_mm(2), c.chi2, c.dof);
   }
   if (d.index_sigma > 0) std::printf("n: %+.6f +- %.6f\n", d.index, d.index_sigma);
   std::printf("chi2 %.1f for %d degrees of freedom\n", d.chi2, d.dof);
@@ -127,15 +132,17 @@ void print_summary(const rigcal::PipelineResult& r, const std::string& compare_p
   if (!r.report_path.empty()) std::printf("report:      %s\n", r.report_path.c_str());
   std::printf("global sets: %zu, corners: %d, outliers removed: %d\n", c.sets.size(), c.residuals.count,
               c.residuals.outliers);
-  std::printf("residuals:   RMS %.4f px, mean %.4f px, std %.4f px\n", c.residuals.rms_px, c.residuals.mean_px,
-              c.residuals.std_px);
+  std::printf("residuals:   RMS %.4f px, mean %.4f px, std %.4f px\n", c.residuals.rms_px,
+              c.residuals.mean_px, c.residuals.std_px);
   if (c.refractive_index.estimated) {
     std::printf("glass:       n = %.5f +- %.5f (1 sigma), d = %.3f mm\n", c.refractive_index.value,
                 c.refractive_index.sigma, c.thickness_mm.value);
   } else {
-    std::printf("glass:       n = %.5f (fixed), d = %.3f mm\n", c.refractive_index.value, c.thickness_mm.value);
+    std::printf("glass:       n = %.5f (fixed), d = %.3f mm\n", c.refractive_index.value,
+                c.thickness_mm.value);
   }
-  std::printf("%-10s %-6s %9s %28s %22s\n", "camera", "side", "RMS px", "t [mm] (from master)", "1 sigma t [mm]");
+  std::printf("%-10s %-6s %9s %28s %22s\n", "camera", "side", "RMS px", "t [mm] (from master)",
+              "1 sigma t [mm]");
   for (const rigcal::CameraCalibration& cam : c.cameras) {
     std::printf("%-10s %-6s %9.4f %9.3f %9.3f %9.3f %7.4f %7.4f %7.4f\n", cam.name.c_str(),
                 rigcal::to_string(cam.side), cam.residuals.rms_px, cam.t_mm(0), cam.t_mm(1), cam.t_mm(2),
@@ -161,20 +168,23 @@ int main(int argc, char** argv) {
   app.add_option("--corners", options.corners_path,
                  "mrcal corners.vnl to take the detections from instead of detecting (rows name images by "
                  "their path relative to the session, ids in the board frame; docs/detection.md)");
-  app.add_flag("--two-stage", options.two_stage,
-               "Zhang per camera on its intrinsic sets, then the global solve with those intrinsics fixed "
-               "(the paper's method), instead of the joint solve over all views (rig file: calibration.method)");
+  app.add_flag(
+      "--two-stage", options.two_stage,
+      "Zhang per camera on its intrinsic sets, then the global solve with those intrinsics fixed "
+      "(the paper's method), instead of the joint solve over all views (rig file: calibration.method)");
   app.add_option("--out", options.out_dir, "Output directory (default SESSION/calibration)");
   app.add_flag("--force", options.force, "Overwrite an earlier result in the output directory");
   app.add_flag("--json", json, "Print the summary as JSON");
   app.add_option("--threads", options.threads, "Worker threads (default: all cores)");
-  app.add_option("--validate", options.validate_folds,
-                 "Validate on data the fit never saw: fit K more times, each without one of K folds of the sets, "
-                 "and report held-out against in-sample RMS and the pose spread against the 1 sigma")
+  app.add_option(
+         "--validate", options.validate_folds,
+         "Validate on data the fit never saw: fit K more times, each without one of K folds of the sets, "
+         "and report held-out against in-sample RMS and the pose spread against the 1 sigma")
       ->check(CLI::Range(2, 1000));
-  app.add_option("--compare", options.compare_path,
-                 "A calibration.yaml of the same rig (e.g. from another session): print and report every camera's "
-                 "pose difference with its 1 sigma from both files")
+  app.add_option(
+         "--compare", options.compare_path,
+         "A calibration.yaml of the same rig (e.g. from another session): print and report every camera's "
+         "pose difference with its 1 sigma from both files")
       ->check(CLI::ExistingFile);
   app.add_option("--truth", truth_path, "A truth.yaml (rigcal-sim render) to print the result beside");
   bool no_report = false, no_exports = false;

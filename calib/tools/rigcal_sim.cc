@@ -8,8 +8,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/experiment/experiment.h"
+#include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/format_error.h"
 #include "rigcal/calib/sim/sim_scenario.h"
 #include "rigcal/calib/sim/sim_session.h"
@@ -22,32 +22,43 @@ void add_render_command(CLI::App& app, rigcal::SimSessionOptions& opt) {
   render->add_option("--rig", opt.rig_path, "rig.yaml")->required()->check(CLI::ExistingFile);
   render->add_option("--out", opt.out_dir, "Session directory to create")->required();
   render->add_option("--sets", opt.global_sets, "Global sets (seen by every camera)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--intrinsic-sets", opt.intrinsic_sets, "Intrinsic sets per camera")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  render->add_option("--seed", opt.seed, "Random seed (same seed: byte-identical images)")->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  render->add_option("--seed", opt.seed, "Random seed (same seed: byte-identical images)")
+      ->capture_default_str();
   render->add_option("--truth", opt.truth_out, "Where to write truth.yaml (default SESSION/truth.yaml)");
-  render->add_option("--truth-in", opt.truth_in, "Use the cameras' intrinsics and poses of this calibration.yaml")
+  render
+      ->add_option("--truth-in", opt.truth_in,
+                   "Use the cameras' intrinsics and poses of this calibration.yaml")
       ->check(CLI::ExistingFile);
   render->add_option("--replay-rig", opt.replay_rig_out,
                      "Also write a rig.yaml whose fake cameras replay the rendered session");
   render->add_option("--noise", opt.noise_sigma, "Read noise sigma in DN")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--blur", opt.blur_sigma_px, "Optics blur sigma in px")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--vignetting", opt.vignetting, "Relative fall-off at the image corners (0..1)")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   render->add_option("--threads", opt.threads, "Worker threads (0: all cores)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   render->add_flag("--bayer", opt.bayer, "Write BayerRG8 (RGGB) frames instead of Mono8");
   render->add_flag("--reflections", opt.reflections, "Add specular reflections (outliers)");
-  render->add_option("--wedge", opt.wedge_deg,
-                     "Glass wedge in deg: the far face tilted about the board's y axis, a model error the "
-                     "calibration does not know of (default 0: parallel faces)")
+  render
+      ->add_option("--wedge", opt.wedge_deg,
+                   "Glass wedge in deg: the far face tilted about the board's y axis, a model error the "
+                   "calibration does not know of (default 0: parallel faces)")
       ->capture_default_str();
-  render->add_option("--scenario", opt.scenario,
-                     "A scenario instead of the generated rig: linear-array (the rig file's cameras on a rail, "
-                     "global sets only, --sets board positions, default 5; docs/simulator.md)")
+  render
+      ->add_option("--scenario", opt.scenario,
+                   "A scenario instead of the generated rig: linear-array (the rig file's cameras on a rail, "
+                   "global sets only, --sets board positions, default 5; docs/simulator.md)")
       ->check(CLI::IsMember(rigcal::sim_scenario_names()));
 }
 
@@ -57,12 +68,18 @@ struct ExperimentCommand {
 };
 
 void add_experiment_command(CLI::App& app, ExperimentCommand& cmd) {
-  CLI::App* exp = app.add_subcommand("experiment", "The paper's synthetic experiment, section 4.1 (docs/experiments.md)");
-  exp->add_option("--trials", cmd.options.trials, "Trials per noise level")->capture_default_str()->check(CLI::Range(1, 1000000));
-  exp->add_option("--views", cmd.options.views, "Board views per trial")->capture_default_str()->check(CLI::Range(3, 1000));
+  CLI::App* exp =
+      app.add_subcommand("experiment", "The paper's synthetic experiment, section 4.1 (docs/experiments.md)");
+  exp->add_option("--trials", cmd.options.trials, "Trials per noise level")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  exp->add_option("--views", cmd.options.views, "Board views per trial")
+      ->capture_default_str()
+      ->check(CLI::Range(3, 1000));
   exp->add_option("--seed", cmd.options.seed, "Random seed (same seed: same figures)")->capture_default_str();
   exp->add_option("--threads", cmd.options.threads, "Worker threads (0: all cores)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   exp->add_option("--scenario", cmd.options.scenarios, "Scenarios to run (default: all)")
       ->check(CLI::IsMember(rigcal::experiment_scenario_names()));
   exp->add_option("--noise", cmd.options.noise_px, "Noise levels in px (default 0 to 0.4 in 0.05 steps)");

@@ -58,8 +58,10 @@ class DaemonTest : public ::testing::Test {
       const fs::path dir = scratch_.path() / "rec" / name;
       fs::create_directories(dir);
       if (sees) {
-        cv::imwrite((dir / "frame-00.png").string(), test::drawn_board(kWidth, kHeight, kCols, kRows, 250, 250, 80));
-        cv::imwrite((dir / "frame-01.png").string(), test::drawn_board(kWidth, kHeight, kCols, kRows, 330, 300, 76));
+        cv::imwrite((dir / "frame-00.png").string(),
+                    test::drawn_board(kWidth, kHeight, kCols, kRows, 250, 250, 80));
+        cv::imwrite((dir / "frame-01.png").string(),
+                    test::drawn_board(kWidth, kHeight, kCols, kRows, 330, 300, 76));
       } else {
         cv::imwrite((dir / "frame-00.png").string(), test::blank_frame(kWidth, kHeight));
       }
@@ -82,7 +84,8 @@ class DaemonTest : public ::testing::Test {
     std::vector<std::string> args = {RIGCAL_ACQUIRE_BIN, "--config", config(), "--session", session()};
     args.insert(args.end(), extra.begin(), extra.end());
     pid_ = test::spawn(args, (scratch_.path() / "daemon.log").string());
-    ASSERT_TRUE(test::wait_for_socket(socket(), pid_, 30000)) << test::slurp((scratch_.path() / "daemon.log").string());
+    ASSERT_TRUE(test::wait_for_socket(socket(), pid_, 30000))
+        << test::slurp((scratch_.path() / "daemon.log").string());
   }
 
   test::RunResult ctl(std::vector<std::string> words) {
@@ -168,7 +171,8 @@ TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
   r = ctl({"--json", "reload"});
   ASSERT_EQ(r.code, 0) << r.out;
   r = ctl({"--json", "status"});
-  EXPECT_DOUBLE_EQ(json::parse(r.out)["cameras"][0]["exposure_us"].get<double>(), rig_.cameras[0].exposure_us);
+  EXPECT_DOUBLE_EQ(json::parse(r.out)["cameras"][0]["exposure_us"].get<double>(),
+                   rig_.cameras[0].exposure_us);
 
   // SIGHUP reloads too.
   ASSERT_EQ(ctl({"set_feature", "cam2", "gain_db", "6"}).code, 0);
@@ -176,7 +180,8 @@ TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
   bool reverted = false;
   for (int k = 0; k < 100 && !reverted; ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    reverted = json::parse(ctl({"--json", "status"}).out)["cameras"][1]["gain_db"].get<double>() == rig_.cameras[1].gain_db;
+    reverted = json::parse(ctl({"--json", "status"}).out)["cameras"][1]["gain_db"].get<double>() ==
+               rig_.cameras[1].gain_db;
   }
   EXPECT_TRUE(reverted);
 
@@ -292,10 +297,11 @@ TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
   planned.board.glass.thickness_mm = 2;
   const fs::path recorded = scratch_.path() / "recorded", truth = scratch_.path() / "truth.yaml";
   save_rig_config((scratch_.path() / "planned.yaml").string(), planned);
-  test::RunResult r = test::run_program({RIGCAL_SIM_BIN, "render", "--rig", (scratch_.path() / "planned.yaml").string(),
-                                         "--out", recorded.string(), "--sets", "4", "--intrinsic-sets", "4", "--seed",
-                                         "3", "--truth", truth.string(), "--replay-rig", config()},
-                                        scratch_.str());
+  test::RunResult r =
+      test::run_program({RIGCAL_SIM_BIN, "render", "--rig", (scratch_.path() / "planned.yaml").string(),
+                         "--out", recorded.string(), "--sets", "4", "--intrinsic-sets", "4", "--seed", "3",
+                         "--truth", truth.string(), "--replay-rig", config()},
+                        scratch_.str());
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   rig_ = load_rig_config(config());
   rig_.daemon.socket = (scratch_.path() / "acq.sock").string();
@@ -310,8 +316,10 @@ TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
   for (const SetResult& pose : truth_cal.sets) {
     const SetRecord set = load_set_record((recorded / "sets" / set_dir_name(pose.id)).string());
     for (const FrameRecord& frame : set.frames) {
-      const CameraCalibration& cam = truth_cal.cameras[static_cast<std::size_t>(rig_.camera_index(frame.camera))];
-      const Eigen::Vector3d centre = pose.board_R * Eigen::Vector3d(6.5 * kSquareMm, 6 * kSquareMm, 0) + pose.board_t_mm;
+      const CameraCalibration& cam =
+          truth_cal.cameras[static_cast<std::size_t>(rig_.camera_index(frame.camera))];
+      const Eigen::Vector3d centre =
+          pose.board_R * Eigen::Vector3d(6.5 * kSquareMm, 6 * kSquareMm, 0) + pose.board_t_mm;
       const double px = cam.K(0, 0) * kSquareMm / (cam.R * centre + cam.t_mm).z();
       min_px = std::min(min_px, px);
       max_px = std::max(max_px, px);
@@ -323,7 +331,8 @@ TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
   start_daemon();
   for (int id : list_set_ids(recorded.string())) {
     const SetRecord set = load_set_record((recorded / "sets" / set_dir_name(id)).string());
-    r = set.kind == SetKind::kGlobal ? ctl({"--json", "capture_global"}) : ctl({"--json", "capture_intrinsic", set.camera});
+    r = set.kind == SetKind::kGlobal ? ctl({"--json", "capture_global"})
+                                     : ctl({"--json", "capture_intrinsic", set.camera});
     ASSERT_EQ(r.code, 0) << "recorded set " << id << ": " << r.err;
     for (const json& f : json::parse(r.out)["set"]["frames"]) {
       EXPECT_EQ(f["quality"]["found"], true) << "recorded set " << id << ": " << f.dump();
@@ -344,7 +353,8 @@ TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
   const CameraCalibration& true_back = truth_cal.cameras[1];
   for (int c = 0; c < 3; ++c) {
     EXPECT_LE(std::abs(back.t_mm(c) - true_back.t_mm(c)), 5 * back.sigma.t_mm(c) + 1e-3)
-        << "cam2 t_mm[" << c << "] " << back.t_mm(c) << " +- " << back.sigma.t_mm(c) << ", truth " << true_back.t_mm(c);
+        << "cam2 t_mm[" << c << "] " << back.t_mm(c) << " +- " << back.sigma.t_mm(c) << ", truth "
+        << true_back.t_mm(c);
   }
 }
 
@@ -361,7 +371,8 @@ TEST_F(DaemonTest, SurvivesTenThousandMalformedRequests) {
   // without reading their replies: both must not hold up anyone else.
   ProtocolClient lazy;
   ASSERT_TRUE(lazy.connect(socket()));
-  ASSERT_TRUE(lazy.send_raw(R"({"cmd":"preview","max_fps":30,"max_width":4096})" "\n"));
+  ASSERT_TRUE(lazy.send_raw(R"({"cmd":"preview","max_fps":30,"max_width":4096})"
+                            "\n"));
   ProtocolClient flooder;
   ASSERT_TRUE(flooder.connect(socket()));
 
@@ -442,7 +453,9 @@ TEST_F(DaemonTest, SurvivesTenThousandMalformedRequests) {
     }
     // Meanwhile the flooder piles up unread replies.
     std::string flood;
-    for (int k = 0; k < 200; ++k) flood += R"({"cmd":"list_sets"})" "\n";
+    for (int k = 0; k < 200; ++k)
+      flood += R"({"cmd":"list_sets"})"
+               "\n";
     flooder.send_raw(flood);
   }
   EXPECT_EQ(answered, kRequests);
@@ -521,7 +534,8 @@ TEST_F(DaemonTest, SigtermFinishesTheSetInFlight) {
   start_daemon();
   ProtocolClient c;
   ASSERT_TRUE(c.connect(socket()));
-  ASSERT_TRUE(c.send_raw(R"({"id":"last","cmd":"capture_global"})" "\n"));
+  ASSERT_TRUE(c.send_raw(R"({"id":"last","cmd":"capture_global"})"
+                         "\n"));
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ::kill(pid_, SIGTERM);
   auto reply = c.read_reply(10000);
@@ -563,13 +577,14 @@ TEST_F(DaemonTest, SecondDaemonOnTheSameSessionIsRefusedByItsLock) {
   write_rig({{"cam1", true}});
   start_daemon();
   const std::string other_socket = (scratch_.path() / "other.sock").string();
-  const pid_t second = test::spawn({RIGCAL_ACQUIRE_BIN, "--config", config(), "--session", session(), "--socket",
-                                    other_socket},
-                                   (scratch_.path() / "second.log").string());
+  const pid_t second = test::spawn(
+      {RIGCAL_ACQUIRE_BIN, "--config", config(), "--session", session(), "--socket", other_socket},
+      (scratch_.path() / "second.log").string());
   const int code = test::terminate_after(second, 20000);
   const std::string log = test::slurp((scratch_.path() / "second.log").string());
   EXPECT_EQ(code, 1) << log;
-  EXPECT_NE(log.find("session " + session() + " is in use by another rigcal-acquire (pid " + std::to_string(pid_) + ")"),
+  EXPECT_NE(log.find("session " + session() + " is in use by another rigcal-acquire (pid " +
+                     std::to_string(pid_) + ")"),
             std::string::npos)
       << log;
   EXPECT_FALSE(fs::exists(other_socket));
@@ -597,8 +612,8 @@ TEST_F(DaemonTest, EmulatorLostMidSessionIsRefusedByNameThenComesBack) {
   for (int k = 0; k < 2; ++k) {
     addresses.push_back(std::make_unique<test::LoopbackAddress>("127.0.0." + std::to_string(71 + k)));
     if (!addresses.back()->usable()) GTEST_SKIP() << "cannot add " << addresses.back()->address() << " to lo";
-    emulators.push_back(std::make_unique<test::GvEmulator>(addresses.back()->address(), "H7EMU" + std::to_string(k), w, h,
-                                                           std::vector<cv::Mat>{board}));
+    emulators.push_back(std::make_unique<test::GvEmulator>(
+        addresses.back()->address(), "H7EMU" + std::to_string(k), w, h, std::vector<cv::Mat>{board}));
     ASSERT_TRUE(emulators.back()->running());
   }
   rig_.name = "emulated";
@@ -635,7 +650,8 @@ TEST_F(DaemonTest, EmulatorLostMidSessionIsRefusedByNameThenComesBack) {
   EXPECT_EQ(ctl({"capture_intrinsic", "gv1"}).code, 0);  // the rest of the rig still works
   EXPECT_EQ(list_set_ids(session()), (std::vector<int>{1, 2}));
 
-  emulators[1] = std::make_unique<test::GvEmulator>(addresses[1]->address(), "H7EMU1", w, h, std::vector<cv::Mat>{board});
+  emulators[1] = std::make_unique<test::GvEmulator>(addresses[1]->address(), "H7EMU1", w, h,
+                                                    std::vector<cv::Mat>{board});
   bool back = false;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(40);
   while (!back && std::chrono::steady_clock::now() < deadline) {

@@ -111,7 +111,8 @@ TEST(ActionSender, DeliversParsablePacketsWithIncreasingRequestIds) {
 // device key and group key equal its own and the group masks share a bit.
 class ActionCamera : public Camera {
  public:
-  ActionCamera(CameraConfig c, std::uint32_t own_mask) : Camera(std::move(c)), listener_(kGvcpPort), mask_(own_mask) {}
+  ActionCamera(CameraConfig c, std::uint32_t own_mask)
+      : Camera(std::move(c)), listener_(kGvcpPort), mask_(own_mask) {}
   bool bound() const { return listener_.bound(); }
   void open() override { open_ = true; }
   void close() override { open_ = false; }

@@ -7,10 +7,10 @@
 
 #include <fstream>
 
-#include "support/gv_emulator.h"
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
 #include "rigcal/calib/formats/session.h"
+#include "support/gv_emulator.h"
 #include "support/test_rig.h"
 
 namespace rigcal {
@@ -36,7 +36,7 @@ class AravisEmulators : public ::testing::Test {
       rig_.cameras[i].backend = Backend::kAravis;
       rig_.cameras[i].device = serials_[i];
     }
-    rig_.trigger.timeout_ms = 10000;  // a loaded 2-core CI host moves 3 x 5 MB through loopback slowly
+    rig_.trigger.timeout_ms = 10000;    // a loaded 2-core CI host moves 3 x 5 MB through loopback slowly
     rig_.trigger.max_spread_ms = 1000;  // loopback, one CPU core per 5 MB stream: not a sync test
   }
 
@@ -139,13 +139,15 @@ TEST_F(AravisEmulators, ReconnectWhoseConfigurationFailsStaysDisconnectedUntilIt
   EXPECT_FALSE(capture.reconnect(1));
   EXPECT_FALSE(capture.camera(1).connected()) << "announced back though it does not stream";
   EXPECT_FALSE(capture.status()[1].connected);
-  EXPECT_NE(capture.status()[1].last_error.find("TriggerSource"), std::string::npos) << capture.status()[1].last_error;
+  EXPECT_NE(capture.status()[1].last_error.find("TriggerSource"), std::string::npos)
+      << capture.status()[1].last_error;
   const CapturedSet refused = capture.capture();
   ASSERT_EQ(refused.problems.size(), 1u) << refused.reason;
   EXPECT_EQ(refused.problems[0].cause, RejectCause::kDisconnected);
 
   emulators_[1].reset();
-  emulators_[1] = std::make_unique<test::GvEmulator>(address, serials_[1], kW, kH, test::recorded_frames(3, 3, kW, kH));
+  emulators_[1] =
+      std::make_unique<test::GvEmulator>(address, serials_[1], kW, kH, test::recorded_frames(3, 3, kW, kH));
   ASSERT_TRUE(emulators_[1]->running());
   ASSERT_TRUE(capture.reconnect(1)) << capture.status()[1].last_error;
   EXPECT_TRUE(capture.camera(1).connected());

@@ -31,7 +31,7 @@ AutoCaptureConfig config() {
 }
 
 struct Stream {
-  AutoCapture ac{config(), {"cam1", "cam2", "cam3"}, kCols * kRows};
+  AutoCapture ac{config(), {"cam1", "cam2", "cam3"}, kCols* kRows};
   std::int64_t now = 0;
   std::mt19937 rng{7};
   int fires = 0;
@@ -210,16 +210,16 @@ TEST(ImageSpaceDuplicateTest, WithinTheImageOfMinDistanceInEveryCamera) {
       {view(3, 0, grid({50, 50})), view(3, 1, grid({300, 50}))},
       {view(7, 0, grid({200, 200})), view(7, 1, grid({400, 200}))}};
   double rms = 0;
-  EXPECT_EQ(image_space_duplicate({view(0, 0, grid({80, 50})), view(0, 1, grid({330, 50}))}, taken, kCols, kRows, 10,
-                                  20, &rms),
+  EXPECT_EQ(image_space_duplicate({view(0, 0, grid({80, 50})), view(0, 1, grid({330, 50}))}, taken, kCols,
+                                  kRows, 10, 20, &rms),
             3);
   EXPECT_NEAR(rms, 30, 1e-9);
   // One camera 45 px away: new.
-  EXPECT_EQ(image_space_duplicate({view(0, 0, grid({80, 50})), view(0, 1, grid({345, 50}))}, taken, kCols, kRows, 10,
-                                   20),
+  EXPECT_EQ(image_space_duplicate({view(0, 0, grid({80, 50})), view(0, 1, grid({345, 50}))}, taken, kCols,
+                                  kRows, 10, 20),
             -1);
-  EXPECT_EQ(image_space_duplicate({view(0, 0, grid({200, 210})), view(0, 1, grid({400, 190}))}, taken, kCols, kRows,
-                                  10, 20),
+  EXPECT_EQ(image_space_duplicate({view(0, 0, grid({200, 210})), view(0, 1, grid({400, 190}))}, taken, kCols,
+                                  kRows, 10, 20),
             7);
   // A camera the taken set has no view of: new.
   EXPECT_EQ(image_space_duplicate({view(0, 2, grid({50, 50}))}, taken, kCols, kRows, 10, 20), -1);

@@ -79,7 +79,8 @@ TEST(ControlProtocol, MalformedLinesGetErrorsWithoutId) {
   EXPECT_NE(parse_error("[1,2,3]").find("must be a JSON object"), std::string::npos);
   EXPECT_NE(parse_error("\"status\"").find("must be a JSON object"), std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"status"} trailing)").find("not valid JSON"), std::string::npos);
-  EXPECT_NE(parse_error(std::string(40, '[') + std::string(40, ']')).find("nested deeper"), std::string::npos);
+  EXPECT_NE(parse_error(std::string(40, '[') + std::string(40, ']')).find("nested deeper"),
+            std::string::npos);
   EXPECT_NE(parse_error(std::string(kMaxRequestLine + 1, ' ')).find("longer than"), std::string::npos);
   // Brackets inside strings are not nesting.
   EXPECT_NE(parse_error(R"({"cmd":"x","a":")" + std::string(100, '[') + R"("})").find("unknown command"),
@@ -93,16 +94,20 @@ TEST(ControlProtocol, BadCommandsKeepTheirId) {
   EXPECT_NE(p.error_reply["error"].get<std::string>().find("capture_global"), std::string::npos);
   EXPECT_NE(parse_error(R"({"id":1})").find("missing \"cmd\""), std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":7})").find("cmd must be a string"), std::string::npos);
-  EXPECT_NE(parse_error(R"({"cmd":"status","verbose":true})").find("unknown argument \"verbose\""), std::string::npos);
-  EXPECT_NE(parse_error(R"({"cmd":"capture_global","camra":"cam1"})").find("takes check_board"), std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"status","verbose":true})").find("unknown argument \"verbose\""),
+            std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"capture_global","camra":"cam1"})").find("takes check_board"),
+            std::string::npos);
 }
 
 TEST(ControlProtocol, ArgumentsAreValidated) {
   EXPECT_NE(parse_error(R"({"cmd":"capture_intrinsic"})").find("cam1, cam2, cam3"), std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"capture_intrinsic","camera":"cam9"})").find("unknown camera \"cam9\""),
             std::string::npos);
-  EXPECT_NE(parse_error(R"({"cmd":"capture_intrinsic","camera":3})").find("camera name string"), std::string::npos);
-  EXPECT_NE(parse_error(R"({"cmd":"capture_global","check_board":"no"})").find("true or false"), std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"capture_intrinsic","camera":3})").find("camera name string"),
+            std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"capture_global","check_board":"no"})").find("true or false"),
+            std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"set_feature","camera":"cam1","feature":"Gain","value":1})")
                 .find("exposure_us or gain_db"),
             std::string::npos);
@@ -122,7 +127,8 @@ TEST(ControlProtocol, ArgumentsAreValidated) {
   EXPECT_NE(parse_error(R"({"cmd":"preview","max_fps":31})").find("max_fps"), std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"preview","max_width":8})").find("max_width"), std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"preview","max_width":100.5})").find("max_width"), std::string::npos);
-  EXPECT_NE(parse_error(R"({"cmd":"preview","cameras":"cam1"})").find("list of camera names"), std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"preview","cameras":"cam1"})").find("list of camera names"),
+            std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"preview","cameras":["cam1","camX"]})").find("unknown camera \"camX\""),
             std::string::npos);
 }
@@ -138,7 +144,9 @@ TEST(ControlProtocol, SetIdsMustBePositiveIntegers) {
 
 TEST(ControlProtocol, RandomBytesNeverThrow) {
   std::mt19937 rng(7);
-  const std::string alphabet = "{}[]\",:0123456789.-eE truefalsnul\\\x01\xff\xc3" "cmdidstatus";
+  const std::string alphabet =
+      "{}[]\",:0123456789.-eE truefalsnul\\\x01\xff\xc3"
+      "cmdidstatus";
   for (int k = 0; k < 5000; ++k) {
     std::string line(rng() % 200, ' ');
     for (char& c : line) c = k % 2 ? static_cast<char>(rng()) : alphabet[rng() % alphabet.size()];
@@ -169,9 +177,13 @@ TEST(ControlProtocol, RepliesAndLines) {
 
 TEST(ControlProtocol, Base64MatchesRfc4648) {
   // RFC 4648 section 10 test vectors.
-  const std::vector<std::pair<std::string, std::string>> vectors = {
-      {"", ""}, {"f", "Zg=="}, {"fo", "Zm8="}, {"foo", "Zm9v"}, {"foob", "Zm9vYg=="}, {"fooba", "Zm9vYmE="},
-      {"foobar", "Zm9vYmFy"}};
+  const std::vector<std::pair<std::string, std::string>> vectors = {{"", ""},
+                                                                    {"f", "Zg=="},
+                                                                    {"fo", "Zm8="},
+                                                                    {"foo", "Zm9v"},
+                                                                    {"foob", "Zm9vYg=="},
+                                                                    {"fooba", "Zm9vYmE="},
+                                                                    {"foobar", "Zm9vYmFy"}};
   for (const auto& [plain, encoded] : vectors) {
     EXPECT_EQ(base64_encode(reinterpret_cast<const std::uint8_t*>(plain.data()), plain.size()), encoded);
     const auto back = base64_decode(encoded);
@@ -210,9 +222,14 @@ TEST(ControlProtocol, CtlArgumentsBecomeRequests) {
   EXPECT_DOUBLE_EQ(r["value"].get<double>(), 8000);
   EXPECT_EQ(request_from_args({"delete_set", "5"})["set"], json(5));
   // What rigcal-ctl builds, the daemon's parser accepts.
-  for (const auto& args : std::vector<std::vector<std::string>>{
-           {"status"}, {"cameras"}, {"list_sets"}, {"reload"}, {"capture_global"}, {"capture_intrinsic", "cam1"},
-           {"set_feature", "cam3", "gain_db", "2"}, {"delete_set", "12"}}) {
+  for (const auto& args : std::vector<std::vector<std::string>>{{"status"},
+                                                                {"cameras"},
+                                                                {"list_sets"},
+                                                                {"reload"},
+                                                                {"capture_global"},
+                                                                {"capture_intrinsic", "cam1"},
+                                                                {"set_feature", "cam3", "gain_db", "2"},
+                                                                {"delete_set", "12"}}) {
     EXPECT_TRUE(parse_request(to_line(request_from_args(args)), kCams).request.has_value()) << args[0];
   }
   EXPECT_THROW(request_from_args({}), std::invalid_argument);
@@ -234,7 +251,8 @@ TEST(ControlProtocol, RepliesPrintAsReadableLines) {
 
 TEST(ControlProtocol, DoctorTakesNoArguments) {
   EXPECT_EQ(parse_ok(R"({"id":3,"cmd":"doctor"})").cmd, Command::kDoctor);
-  EXPECT_NE(parse_error(R"({"cmd":"doctor","camera":"cam1"})").find("doctor (it takes none)"), std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"doctor","camera":"cam1"})").find("doctor (it takes none)"),
+            std::string::npos);
   EXPECT_EQ(request_from_args({"doctor"})["cmd"], "doctor");
   EXPECT_THROW(request_from_args({"doctor", "cam1"}), std::invalid_argument);
 }
@@ -260,10 +278,12 @@ TEST(ControlProtocol, AutoCaptureTakesAKindAndForIntrinsicACamera) {
   EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":1})").find("got 1"), std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"both"})").find("global or intrinsic"),
             std::string::npos);
-  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"intrinsic"})").find("cameras are cam1, cam2, cam3"),
+  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"intrinsic"})")
+                .find("cameras are cam1, cam2, cam3"),
             std::string::npos);
-  EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"intrinsic","camera":"cam9"})").find("cam9"),
-            std::string::npos);
+  EXPECT_NE(
+      parse_error(R"({"cmd":"auto_capture","enabled":true,"kind":"intrinsic","camera":"cam9"})").find("cam9"),
+      std::string::npos);
   EXPECT_NE(parse_error(R"({"cmd":"auto_capture","enabled":true,"camera":"cam1"})").find("takes no camera"),
             std::string::npos);
 
@@ -288,7 +308,8 @@ namespace rigcal {
 namespace {
 
 TEST(ControlProtocol, StatusPrintsTheGuidanceAsATable) {
-  const json g = json::parse(R"J({"state":"solved","message":"","global_sets":12,"intrinsic_sets":30,"rms_px":0.11,
+  const json g =
+      json::parse(R"J({"state":"solved","message":"","global_sets":12,"intrinsic_sets":30,"rms_px":0.11,
     "solve_ms":420.5,"index":{"value":1.5163,"sigma":2.1e-5,"target":1e-4,"met":true},"thickness_mm":null,
     "targets":{"position_mm":0.02,"orientation_deg":0.005,"index":1e-4,"focal_px":null,"principal_px":null},
     "cameras":[{"name":"cam1","master":true,"position_mm":0,"orientation_deg":0,"focal_px":0.21,"principal_px":0.30,"met":true},
@@ -296,9 +317,13 @@ TEST(ControlProtocol, StatusPrintsTheGuidanceAsATable) {
     "has_targets":true,"enough":false,"limiting":"cam3 position 0.031 mm (target 0.020 mm)","history":[],
     "suggestion":{"kind":"global","camera":null,"predicted":{"position_mm":0.025,"orientation_deg":0.0041,"index":1.9e-5,
       "focal_px":0.2,"principal_px":0.3,"enough":false},"outline":{}},"intrinsic_suggestions":[]})J");
-  const json a = {{"enabled", true}, {"kind", "global"}, {"camera", nullptr}, {"state", "moving"},
+  const json a = {{"enabled", true},
+                  {"kind", "global"},
+                  {"camera", nullptr},
+                  {"state", "moving"},
                   {"message", "board moving (cam2)"}};
-  const std::string text = reply_to_text(json{{"id", 1}, {"ok", true}, {"rig", "r"}, {"guidance", g}, {"auto_capture", a}});
+  const std::string text =
+      reply_to_text(json{{"id", 1}, {"ok", true}, {"rig", "r"}, {"guidance", g}, {"auto_capture", a}});
   EXPECT_NE(text.find("rig: r\n"), std::string::npos) << text;
   EXPECT_NE(text.find("guidance: solved, 12 global and 30 intrinsic sets"), std::string::npos) << text;
   EXPECT_NE(text.find("cam1 (master)"), std::string::npos) << text;
@@ -309,7 +334,8 @@ TEST(ControlProtocol, StatusPrintsTheGuidanceAsATable) {
   EXPECT_NE(text.find("next global set, predicted: position 0.025 mm, orientation 0.0041 deg, n 1.9e-05"),
             std::string::npos)
       << text;
-  EXPECT_NE(text.find("auto-capture: on for global sets, moving: board moving (cam2)"), std::string::npos) << text;
+  EXPECT_NE(text.find("auto-capture: on for global sets, moving: board moving (cam2)"), std::string::npos)
+      << text;
   EXPECT_EQ(text.find("guidance.cameras"), std::string::npos) << "not flattened";
 }
 

@@ -68,7 +68,8 @@ struct EchoServer {
 double cpu_seconds() {
   rusage u{};
   ::getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         (u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
 }
 
 TEST(ControlServer, SocketIsMode0660OfTheDaemonsGroup) {
@@ -101,7 +102,8 @@ TEST(ControlServer, IdleAndTricklingClientsAreClosedListenersAreNot) {
   for (ProtocolClient* c : {&idle, &trickle}) {
     auto reply = c->read_reply(2000);
     ASSERT_TRUE(reply);
-    EXPECT_NE(reply->value("error", "").find("no complete request for 0.3 s"), std::string::npos) << reply->dump();
+    EXPECT_NE(reply->value("error", "").find("no complete request for 0.3 s"), std::string::npos)
+        << reply->dump();
     EXPECT_FALSE(c->read_line(2000));
     EXPECT_TRUE(c->closed());
   }

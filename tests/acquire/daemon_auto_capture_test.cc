@@ -14,9 +14,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "support/simulated_operator.h"
-#include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/formats/session.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
+#include "support/simulated_operator.h"
 
 namespace rigcal {
 namespace {
@@ -40,11 +40,13 @@ Pose interpolate(const Pose& a, const Pose& b, double s) {
 std::vector<Pose> distinct_poses(const SimRig& truth, int count, std::uint64_t seed) {
   SimRng rng(seed);
   const std::vector<Pose> candidates = sample_global_board_poses(truth, 24, rng);
-  const Eigen::Vector3d centre(0.5 * (truth.cols - 1) * truth.square_mm, 0.5 * (truth.rows - 1) * truth.square_mm, 0);
+  const Eigen::Vector3d centre(0.5 * (truth.cols - 1) * truth.square_mm,
+                               0.5 * (truth.rows - 1) * truth.square_mm, 0);
   std::vector<Pose> out;
   for (const Pose& p : candidates) {
     bool apart = true;
-    for (const Pose& q : out) apart = apart && ((p * centre - q * centre).norm() > 40 || rotation_distance_deg(p.R, q.R) > 12);
+    for (const Pose& q : out)
+      apart = apart && ((p * centre - q * centre).norm() > 40 || rotation_distance_deg(p.R, q.R) > 12);
     if (apart) out.push_back(p);
     if (static_cast<int>(out.size()) == count) break;
   }
@@ -92,7 +94,8 @@ Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, cons
     r.segment.push_back(0);
   }
   for (std::size_t s = 0; s < stills.size(); ++s) {
-    for (int k = 1; k <= kMovingFrames; ++k) add(interpolate(at, stills[s], k / (kMovingFrames + 1.0)), 0, true, &last);
+    for (int k = 1; k <= kMovingFrames; ++k)
+      add(interpolate(at, stills[s], k / (kMovingFrames + 1.0)), 0, true, &last);
     add(stills[s], static_cast<int>(s + 1), true, &last);
     for (int k = 1; k < kStillFrames; ++k) add(stills[s], static_cast<int>(s + 1), false, &last);
     at = stills[s];
@@ -199,10 +202,12 @@ TEST_P(DaemonAutoCapture, OncePerStillPeriodNeverMovingNeverANearDuplicate) {
     EXPECT_EQ(e["kind"], "global");
     EXPECT_TRUE(e["camera"].is_null());
     const int id = e["set"].get<int>();
-    EXPECT_NE(e["message"].get<std::string>().find("auto-captured global set " + std::to_string(id)), std::string::npos);
+    EXPECT_NE(e["message"].get<std::string>().find("auto-captured global set " + std::to_string(id)),
+              std::string::npos);
     std::set<int> seen;
     for (std::size_t c = 0; c < sim.rig.cameras.size(); ++c) {
-      const fs::path png = fs::path(sim.options.session_dir) / "sets" / set_dir_name(id) / (sim.rig.cameras[c].name + ".png");
+      const fs::path png =
+          fs::path(sim.options.session_dir) / "sets" / set_dir_name(id) / (sim.rig.cameras[c].name + ".png");
       const int k = frame_index(replay.frames[c], cv::imread(png.string(), cv::IMREAD_UNCHANGED));
       ASSERT_GE(k, 0) << png;
       seen.insert(replay.segment[static_cast<std::size_t>(k)]);
@@ -220,7 +225,8 @@ TEST_P(DaemonAutoCapture, OncePerStillPeriodNeverMovingNeverANearDuplicate) {
   // pose once the estimate exists, in the image before.
   ASSERT_FALSE(duplicate_messages.empty());
   const std::string& why = duplicate_messages.back();
-  EXPECT_NE(why.find("near-duplicate of set " + std::to_string(announced[0]["set"].get<int>())), std::string::npos)
+  EXPECT_NE(why.find("near-duplicate of set " + std::to_string(announced[0]["set"].get<int>())),
+            std::string::npos)
       << why;
   EXPECT_NE(why.find(prior_sets > 0 ? " deg from it" : " px from it"), std::string::npos) << why;
 }
@@ -245,7 +251,8 @@ TEST(DaemonAutoCaptureIntrinsic, TakesTheOneCamerasStillBoardOnceAndNotItsDuplic
   ASSERT_TRUE(control.connect(sim.socket()));
   ASSERT_TRUE(events.connect(sim.socket()));
   ASSERT_TRUE(events.request({{"cmd", "watch"}}));
-  auto on = control.request({{"cmd", "auto_capture"}, {"enabled", true}, {"kind", "intrinsic"}, {"camera", "cam2"}});
+  auto on = control.request(
+      {{"cmd", "auto_capture"}, {"enabled", true}, {"kind", "intrinsic"}, {"camera", "cam2"}});
   ASSERT_TRUE(on && on->value("ok", false));
   EXPECT_EQ((*on)["auto_capture"]["kind"], "intrinsic");
   EXPECT_EQ((*on)["auto_capture"]["camera"], "cam2");
@@ -271,7 +278,8 @@ TEST(DaemonAutoCaptureIntrinsic, TakesTheOneCamerasStillBoardOnceAndNotItsDuplic
   ASSERT_EQ(got.size(), 1u) << json(got).dump();
   EXPECT_EQ(got[0]["kind"], "intrinsic");
   EXPECT_EQ(got[0]["camera"], "cam2");
-  EXPECT_NE(got[0]["message"].get<std::string>().find("intrinsic set 1 of cam2"), std::string::npos) << got[0];
+  EXPECT_NE(got[0]["message"].get<std::string>().find("intrinsic set 1 of cam2"), std::string::npos)
+      << got[0];
   auto sets = control.request({{"cmd", "list_sets"}});
   ASSERT_TRUE(sets);
   ASSERT_EQ((*sets)["total"], 1);
@@ -283,7 +291,8 @@ TEST(DaemonAutoCaptureIntrinsic, TakesTheOneCamerasStillBoardOnceAndNotItsDuplic
   auto st = control.request({{"cmd", "status"}});
   ASSERT_TRUE(st);
   EXPECT_EQ((*st)["auto_capture"]["state"], "duplicate") << (*st)["auto_capture"];
-  EXPECT_NE((*st)["auto_capture"]["message"].get<std::string>().find("near-duplicate of set 1"), std::string::npos);
+  EXPECT_NE((*st)["auto_capture"]["message"].get<std::string>().find("near-duplicate of set 1"),
+            std::string::npos);
 
   got = hold(sim.scene.render(1, poses[1], 3), 3000);
   ASSERT_EQ(got.size(), 1u) << json(got).dump();

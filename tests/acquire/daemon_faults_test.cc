@@ -24,7 +24,9 @@ using nlohmann::json;
 using test::ProtocolClient;
 using Clock = std::chrono::steady_clock;
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 // Waits until status reports camera `index` connected or not.
 bool wait_connected(ProtocolClient& client, std::size_t index, bool connected, int timeout_ms) {
@@ -51,7 +53,8 @@ TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCamerasReconnect
 
   ProtocolClient viewer;
   ASSERT_TRUE(viewer.connect(d.socket()));
-  ASSERT_TRUE(viewer.request({{"cmd", "preview"}, {"cameras", {"cam0", "cam2"}}, {"max_fps", 20}, {"max_width", 64}}));
+  ASSERT_TRUE(viewer.request(
+      {{"cmd", "preview"}, {"cameras", {"cam0", "cam2"}}, {"max_fps", 20}, {"max_width", 64}}));
   std::mutex seen_mutex;
   std::map<std::string, int> seen;  // previews per camera
   std::atomic<bool> stop{false};
@@ -87,9 +90,10 @@ TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCamerasReconnect
   stop = true;
   reader.join();
   std::sort(latencies.begin(), latencies.end());
-  std::printf("status while cam1's reconnect is stuck: median %.2f ms, p99 %.2f ms over %zu requests "
-              "(figures: acquisition_daemon_bench)\n",
-              latencies[latencies.size() / 2], latencies[latencies.size() * 99 / 100], latencies.size());
+  std::printf(
+      "status while cam1's reconnect is stuck: median %.2f ms, p99 %.2f ms over %zu requests "
+      "(figures: acquisition_daemon_bench)\n",
+      latencies[latencies.size() / 2], latencies[latencies.size() * 99 / 100], latencies.size());
   EXPECT_TRUE(held) << "status or previews waited for cam1's reconnect attempt";
   std::lock_guard<std::mutex> lock(seen_mutex);
   EXPECT_GE(seen["cam0"], 5);
@@ -109,7 +113,8 @@ TEST(DaemonFaults, ALostCameraComesBackWhenItsReconnectIsLetGo) {
     // Refused at once, not queued behind the attempt.
     auto refused = control.request({{"cmd", "capture_global"}, {"check_board", false}});
     ASSERT_TRUE(refused);
-    EXPECT_EQ(refused->value("error", "").rfind("refused: camera cam1 is disconnected", 0), 0u) << refused->dump();
+    EXPECT_EQ(refused->value("error", "").rfind("refused: camera cam1 is disconnected", 0), 0u)
+        << refused->dump();
     EXPECT_TRUE(stuck.still_held());
   }
   // The attempt let go fails (still unplugged); the retries go on and find the camera back.

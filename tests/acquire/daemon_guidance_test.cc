@@ -8,8 +8,8 @@
 
 #include <cstdio>
 
-#include "support/simulated_operator.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
+#include "support/simulated_operator.h"
 
 namespace rigcal {
 namespace {
@@ -35,10 +35,12 @@ std::vector<json> capture_sets(test::SimulatedRigDaemon& sim, ProtocolClient& co
 }
 
 // The truth camera's image of a board point (board coordinates) at master_from_board.
-Eigen::Vector2d truth_pixel(const SimRig& truth, int camera, const Pose& master_from_board, const Eigen::Vector2d& xy) {
+Eigen::Vector2d truth_pixel(const SimRig& truth, int camera, const Pose& master_from_board,
+                            const Eigen::Vector2d& xy) {
   const SimCamera& c = truth.cameras[static_cast<std::size_t>(camera)];
   Eigen::Vector2d px(-1, -1);
-  project_print_point(c.intrinsics, c.camera_from_master * master_from_board, truth.thickness_mm, truth.refractive_index, xy, &px);
+  project_print_point(c.intrinsics, c.camera_from_master * master_from_board, truth.thickness_mm,
+                      truth.refractive_index, xy, &px);
   return px;
 }
 
@@ -79,7 +81,8 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
     EXPECT_TRUE(g["suggestion"].is_null()) << "the figures go out before the suggestion";
   }
   // More sets, smaller sigma.
-  EXPECT_LT(gs[4]["cameras"][1]["position_mm"].get<double>(), gs[2]["cameras"][1]["position_mm"].get<double>());
+  EXPECT_LT(gs[4]["cameras"][1]["position_mm"].get<double>(),
+            gs[2]["cameras"][1]["position_mm"].get<double>());
 
   // The suggestion follows the figures, for the same update; its outline is where the truth rig
   // would see the suggested pose (the estimate after five sets is good to a few pixels).
@@ -91,7 +94,8 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
   EXPECT_EQ(s["kind"], "global");
   EXPECT_TRUE(s["camera"].is_null());
   EXPECT_GT(s["predicted"]["position_mm"].get<double>(), 0);
-  EXPECT_LE(s["predicted"]["position_mm"].get<double>(), gs[4]["cameras"][1]["position_mm"].get<double>() * 1.0001);
+  EXPECT_LE(s["predicted"]["position_mm"].get<double>(),
+            gs[4]["cameras"][1]["position_mm"].get<double>() * 1.0001);
   const Pose suggested = test::pose_from_json(s["pose"]);
   const SimRig& truth = sim.scene.truth();
   const double w = (truth.cols - 1) * truth.square_mm, h = (truth.rows - 1) * truth.square_mm;
@@ -103,7 +107,8 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
     for (const json& p : outline) {
       const Eigen::Vector2d px(p[0].get<double>(), p[1].get<double>());
       double nearest = 1e9;
-      for (const Eigen::Vector2d& xy : grid_corners) nearest = std::min(nearest, (truth_pixel(truth, c, suggested, xy) - px).norm());
+      for (const Eigen::Vector2d& xy : grid_corners)
+        nearest = std::min(nearest, (truth_pixel(truth, c, suggested, xy) - px).norm());
       EXPECT_LT(nearest, 3.0) << "cam" << c + 1;
     }
   }
@@ -114,7 +119,8 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
     auto line = events.read_line(60000);
     ASSERT_TRUE(line.has_value()) << "no intrinsic suggestions";
     const json e = json::parse(*line, nullptr, false);
-    if (e.value("event", "") == "guidance" && !e["guidance"]["intrinsic_suggestions"].empty()) intrinsic = e["guidance"];
+    if (e.value("event", "") == "guidance" && !e["guidance"]["intrinsic_suggestions"].empty())
+      intrinsic = e["guidance"];
   }
   EXPECT_EQ((*intrinsic)["update"], gs[4]["update"]);
   EXPECT_EQ((*intrinsic)["suggestion"], s) << "the global suggestion stays";
@@ -127,7 +133,8 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
     EXPECT_EQ(is["outline"].size(), 1u);
     EXPECT_EQ(is["outline"][name].size(), 4u);
     EXPECT_GT(is["predicted"]["focal_px"].get<double>(), 0);
-    EXPECT_LT(is["predicted"]["focal_px"].get<double>(), gs[4]["cameras"][static_cast<std::size_t>(c)]["focal_px"].get<double>());
+    EXPECT_LT(is["predicted"]["focal_px"].get<double>(),
+              gs[4]["cameras"][static_cast<std::size_t>(c)]["focal_px"].get<double>());
   }
 
   status = control.request({{"cmd", "status"}});
@@ -180,8 +187,8 @@ TEST(DaemonGuidance, SimulatedOperatorMeetsTheTargetsSoonerWithTheSuggestions) {
     EXPECT_GT(a.followed, 0);
     EXPECT_EQ(b.followed, 0);
     EXPECT_EQ(a.publish_ms.size(), static_cast<std::size_t>(a.sets));
-    std::printf("seed %d: targets met after %d suggested sets (%d followed), %d random sets\n", static_cast<int>(seed),
-                a.sets, a.followed, b.sets);
+    std::printf("seed %d: targets met after %d suggested sets (%d followed), %d random sets\n",
+                static_cast<int>(seed), a.sets, a.followed, b.sets);
     suggested += a.sets;
     random += b.sets;
   }

@@ -18,10 +18,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "rigcal/calib/formats/session.h"
 #include "support/daemon_process.h"
 #include "support/heap_bytes.h"
 #include "support/in_process_daemon.h"
-#include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
 namespace {
@@ -53,7 +53,9 @@ double rss_mb() {
   return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1 << 20);
 }
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 struct Latency {
   double median = 0, p99 = 0;
@@ -120,7 +122,8 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
   std::atomic<int> previews{0};
   std::thread reader([&] {
     while (!stop) {
-      if (auto line = viewer.read_line(100); line && line->find("\"preview\"") != std::string::npos) ++previews;
+      if (auto line = viewer.read_line(100); line && line->find("\"preview\"") != std::string::npos)
+        ++previews;
     }
   });
 
@@ -172,7 +175,8 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
       }
       lost->set_plugged(true);
     }
-    if (rng() % 100 == 0) d.fakes[rng() % cams.size()]->delay_next_frame(std::chrono::milliseconds(200));  // late
+    if (rng() % 100 == 0)
+      d.fakes[rng() % cams.size()]->delay_next_frame(std::chrono::milliseconds(200));  // late
     if (rng() % 100 == 0) {  // a lost trigger: no frame, no id spent
       d.fakes[rng() % cams.size()]->ignore_next_triggers(1);
       ++lost_triggers;
@@ -201,20 +205,23 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
   auto final_status = c.request({{"cmd", "status"}});
   ASSERT_TRUE(final_status);
   std::uint64_t resyncs = 0;
-  for (const json& cam : (*final_status)["cameras"]) resyncs += cam["counters"]["resyncs"].get<std::uint64_t>();
+  for (const json& cam : (*final_status)["cameras"])
+    resyncs += cam["counters"]["resyncs"].get<std::uint64_t>();
   stop = true;
   reader.join();
 
-  std::printf("%d sets in %.1f s (%d rejected for dropped/late frames or lost triggers, %d refused while a camera "
-              "was lost, %d reconnects, %d lost triggers, %llu resyncs, %d previews)\n",
-              stored, elapsed_s, failed, refused, reconnects, lost_triggers,
-              static_cast<unsigned long long>(resyncs), previews.load());
+  std::printf(
+      "%d sets in %.1f s (%d rejected for dropped/late frames or lost triggers, %d refused while a camera "
+      "was lost, %d reconnects, %d lost triggers, %llu resyncs, %d previews)\n",
+      stored, elapsed_s, failed, refused, reconnects, lost_triggers, static_cast<unsigned long long>(resyncs),
+      previews.load());
   std::printf("%8s %6s %8s %8s\n", "sets", "fds", "RSS MB", "heap MB");
   for (const Sample& s : samples) std::printf("%8d %6zu %8.1f %8.2f\n", s.sets, s.fds, s.rss_mb, s.heap_mb);
   for (const Window& w : windows) {
-    std::printf("after %d sets: status median %.2f ms, p99 %.2f ms (60); list_sets of %d sets median %.2f ms, "
-                "p99 %.2f ms (20)\n",
-                w.sets, w.status.median, w.status.p99, page, w.list.median, w.list.p99);
+    std::printf(
+        "after %d sets: status median %.2f ms, p99 %.2f ms (60); list_sets of %d sets median %.2f ms, "
+        "p99 %.2f ms (20)\n",
+        w.sets, w.status.median, w.status.p99, page, w.list.median, w.list.p99);
   }
 
   EXPECT_GT(previews.load(), 0);
@@ -231,7 +238,8 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
   // it kept before took ~4.5 kB a set and a board-check thread per frame leaked 0.8 kB more, which
   // over the 1800 sets after the baseline of the long soak is 12 MB: heap and RSS would both fail.
   ASSERT_GE(samples.size(), 3u);
-  const Sample& settled = *std::find_if(samples.begin(), samples.end(), [&](const Sample& s) { return s.sets >= first_window; });
+  const Sample& settled =
+      *std::find_if(samples.begin(), samples.end(), [&](const Sample& s) { return s.sets >= first_window; });
   const Sample& last = samples.back();
   const int later_sets = last.sets - settled.sets;
   EXPECT_LE(last.fds, samples.front().fds + 4) << "descriptors leak";
@@ -240,7 +248,8 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
   // RSS also moves by a few MB as glibc returns the top of its heaps or not; under the sanitizers
   // it holds their quarantine and shadow: there the heap figure above is the measure.
   if (!test::kSanitizedHeap) {
-    EXPECT_LT(last.rss_mb - settled.rss_mb, 6.0 + 1e-3 * later_sets) << "RSS grows (" << later_sets << " sets)";
+    EXPECT_LT(last.rss_mb - settled.rss_mb, 6.0 + 1e-3 * later_sets)
+        << "RSS grows (" << later_sets << " sets)";
   }
   // As fast at the end as at the start, as medians (a loaded CI host moves single requests, not the
   // middle of 60): generous ratios, with a floor of a few ms for sub-millisecond replies. A reply

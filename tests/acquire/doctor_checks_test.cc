@@ -51,7 +51,8 @@ UserFacts operator_user() {
   return u;
 }
 
-CameraConfig acA2500(const std::string& name, const std::string& serial, const std::string& format = "Mono8") {
+CameraConfig acA2500(const std::string& name, const std::string& serial,
+                     const std::string& format = "Mono8") {
   CameraConfig c;
   c.name = name;
   c.device = serial;
@@ -211,17 +212,20 @@ TEST(GigeInterfaceRule, Mtu1500IsAWarningWithThePacketSizeAndTheFix) {
 TEST(GigeInterfaceRule, KernelDefaultReceiveBufferIsBelowOneFrame) {
   const NetInterface eth1 = recorded_interface("eth1", kUntunedSys, kUntunedProc, "192.168.10.1", 24);
   const std::vector<GigeCamera> cams = {{"cam1", "1", "192.168.10.11", kFrame}};
-  const Check c = find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kUntunedProc), cams), "receive_buffer");
+  const Check c =
+      find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kUntunedProc), cams), "receive_buffer");
   EXPECT_EQ(c.level, CheckLevel::kWarning);
   EXPECT_THAT(c.message, HasSubstr("rmem_max 212992"));
   EXPECT_THAT(c.message, HasSubstr("5.1 MiB"));
   EXPECT_THAT(c.fix, HasSubstr("60-rigcal-gige.conf"));
-  EXPECT_EQ(find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kTunedProc), cams), "receive_buffer").level,
-            CheckLevel::kOk);
+  EXPECT_EQ(
+      find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kTunedProc), cams), "receive_buffer").level,
+      CheckLevel::kOk);
   // A small frame fits even the default.
   const std::vector<GigeCamera> small = {{"cam1", "1", "192.168.10.11", 320 * 240}};
-  EXPECT_EQ(find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kUntunedProc), small), "receive_buffer").level,
-            CheckLevel::kOk);
+  EXPECT_EQ(
+      find(check_gige_interface(eth1, {eth1}, read_net_sysctls(kUntunedProc), small), "receive_buffer").level,
+      CheckLevel::kOk);
 }
 
 TEST(GigeInterfaceRule, StrictRpFilterWarnsWhenAnotherInterfaceSharesTheSubnet) {
@@ -257,7 +261,8 @@ TEST(GigeInterfaceRule, SlowLinksAreErrors) {
 }
 
 TEST(GigeCameraRule, ACameraOnAnotherSubnetIsAnError) {
-  const std::vector<NetInterface> host = {recorded_interface("eth1", kTunedSys, kTunedProc, "192.168.10.1", 24)};
+  const std::vector<NetInterface> host = {
+      recorded_interface("eth1", kTunedSys, kTunedProc, "192.168.10.1", 24)};
   const GigeCamera stray{"cam2", "22", "192.168.11.20", kFrame};
   const Check c = find(check_gige_camera(stray, host, {stray}), "subnet");
   EXPECT_EQ(c.level, CheckLevel::kError);
@@ -346,7 +351,8 @@ TEST(RigCameraRule, NotFoundSaysWhy) {
   EXPECT_THAT(c.message, HasSubstr("port 2-1.3"));
   EXPECT_THAT(c.message, HasSubstr("cannot open"));
   // Nothing anywhere: what Aravis does see.
-  const std::vector<DiscoveredDevice> seen = {{"Basler-9", "9", "acA", "Basler", "GigEVision", "192.168.10.9"}};
+  const std::vector<DiscoveredDevice> seen = {
+      {"Basler-9", "9", "acA", "Basler", "GigEVision", "192.168.10.9"}};
   c = check_rig_camera(cam, TriggerConfig{}, absent, {}, seen).at(0);
   EXPECT_THAT(c.message, HasSubstr("\"22000001\""));
   EXPECT_THAT(c.message, HasSubstr("Basler-9 (serial 9, 192.168.10.9)"));
@@ -409,11 +415,12 @@ TEST(TimingRule, ExposurePlusTransferAgainstTimeoutAndSpread) {
   EXPECT_THAT(c.message, HasSubstr("transfer 42.5 ms"));
   EXPECT_THAT(c.message, HasSubstr("= 52.5 ms"));
   trigger.timeout_ms = 40;
-  EXPECT_EQ(check_timing({{"cam1", 10000, kFrame, rate, std::nullopt}}, trigger).at(0).level, CheckLevel::kError);
+  EXPECT_EQ(check_timing({{"cam1", 10000, kFrame, rate, std::nullopt}}, trigger).at(0).level,
+            CheckLevel::kError);
   // A camera exposing 8 ms longer than the others starts its frames 8 ms later: > max_spread_ms 5.
   trigger.timeout_ms = 1000;
-  const auto spread = check_timing({{"cam1", 10000, kFrame, rate, std::nullopt}, {"cam2", 18000, kFrame, rate, 70.0}},
-                                   trigger);
+  const auto spread = check_timing(
+      {{"cam1", 10000, kFrame, rate, std::nullopt}, {"cam2", 18000, kFrame, rate, 70.0}}, trigger);
   EXPECT_EQ(spread[0].level, CheckLevel::kOk);
   EXPECT_EQ(spread[1].level, CheckLevel::kWarning);
   EXPECT_THAT(spread[1].message, HasSubstr("8.0 ms after"));
@@ -430,7 +437,8 @@ TEST(TimingRule, ExposurePlusTransferAgainstTimeoutAndSpread) {
 // ---- Host -----------------------------------------------------------------------------------
 
 TEST(StorageRule, AFullDiskHasRoomForNoSet) {
-  const std::vector<CameraConfig> rig = {acA2500("a", "1"), acA2500("b", "2"), acA2500("c", "3"), acA2500("d", "4")};
+  const std::vector<CameraConfig> rig = {acA2500("a", "1"), acA2500("b", "2"), acA2500("c", "3"),
+                                         acA2500("d", "4")};
   StorageFacts full{"/srv/rigcal/sessions", "/srv/rigcal/sessions", std::uint64_t{3} << 20, ""};
   Check c = check_storage(full, rig);
   EXPECT_EQ(c.level, CheckLevel::kError);
@@ -464,7 +472,8 @@ TEST(StorageProbe, AFilledTmpfsHasRoomForNoSet) {
   test::ScratchDir dir("doctor-tmpfs");
   const std::filesystem::path mnt = dir.path() / "mnt";
   std::filesystem::create_directories(mnt);
-  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=1m") != 0) GTEST_SKIP() << "cannot mount tmpfs: " << strerror(errno);
+  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=1m") != 0)
+    GTEST_SKIP() << "cannot mount tmpfs: " << strerror(errno);
   struct Unmount {
     std::filesystem::path p;
     ~Unmount() { umount2(p.c_str(), MNT_DETACH); }

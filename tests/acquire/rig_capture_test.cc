@@ -76,7 +76,8 @@ TEST(RigCapture, DroppedFrameRejectsTheSetNamingTheCamera) {
   ASSERT_EQ(set.problems.size(), 1u);
   EXPECT_EQ(set.problems[0].camera, "cam1");
   EXPECT_EQ(set.problems[0].cause, RejectCause::kMissing);
-  EXPECT_NE(set.reason.find("camera cam1: no frame within 300 ms of the trigger"), std::string::npos) << set.reason;
+  EXPECT_NE(set.reason.find("camera cam1: no frame within 300 ms of the trigger"), std::string::npos)
+      << set.reason;
 }
 
 TEST(RigCapture, LateFrameRejectsItsSetAndIsNotTakenForTheNext) {
@@ -98,9 +99,7 @@ TEST(RigCapture, LateFrameRejectsItsSetAndIsNotTakenForTheNext) {
 }
 
 TEST(RigCapture, SpreadWiderThanAllowedIsRejected) {
-  Fixture f([](RigConfig& rig) {
-    rig.cameras[2].fake.latency_ms = 150;
-  });
+  Fixture f([](RigConfig& rig) { rig.cameras[2].fake.latency_ms = 150; });
   const CapturedSet set = f.capture->capture();
   EXPECT_FALSE(set.complete);
   ASSERT_EQ(set.problems.size(), 1u);

@@ -41,7 +41,8 @@ class DoctorBinary : public ::testing::Test {
 
   void SetUp() override {
     if (geteuid() != 0) GTEST_SKIP() << "needs root for a network namespace (unshare --net)";
-    if (std::system("unshare --net true 2>/dev/null") != 0) GTEST_SKIP() << "cannot create a network namespace";
+    if (std::system("unshare --net true 2>/dev/null") != 0)
+      GTEST_SKIP() << "cannot create a network namespace";
   }
 
   // Runs `binary args` (rigcal-doctor by default) in a new network namespace with lo up and
@@ -58,7 +59,8 @@ class DoctorBinary : public ::testing::Test {
     // Wait until every emulator listens on its GVCP port (at most 10 s).
     script << "for t in $(seq 100); do [ $(ss -Hlun 'sport = :3956' | wc -l) -ge " << emulators
            << " ] && break; sleep 0.1; done\n"
-           << "'" << binary << "' " << args << " > '" << (dir / "out.txt").string() << "' 2> '" << (dir / "err.txt").string() << "'\n"
+           << "'" << binary << "' " << args << " > '" << (dir / "out.txt").string() << "' 2> '"
+           << (dir / "err.txt").string() << "'\n"
            << "rc=$?\n"
            << "for p in $pids; do kill $p; done\nwait\nexit $rc\n";
     script.close();
@@ -76,7 +78,8 @@ class DoctorBinary : public ::testing::Test {
     rig << "rig: {name: doctor-test, master: cam1}\ncameras:\n";
     for (int i = 1; i <= cameras; ++i) {
       rig << "  - {name: cam" << i << ", device: RIGDOC" << i
-          << ", backend: aravis, side: front, image_size: [512, 512], pixel_format: Mono8, exposure_us: 2000}\n";
+          << ", backend: aravis, side: front, image_size: [512, 512], pixel_format: Mono8, exposure_us: "
+             "2000}\n";
     }
     rig << "board: {inner_corners: [9, 6], square_mm: 20}\n"
         << "trigger: {mode: software, timeout_ms: 5000, max_spread_ms: 5}\n"
@@ -94,7 +97,8 @@ std::vector<std::string> lines(const std::string& out, const std::string& level,
   std::vector<std::string> found;
   std::istringstream in(out);
   for (std::string line; std::getline(in, line);) {
-    if (line.rfind(level + " ", 0) == 0 && line.find("  " + check + ": ") != std::string::npos) found.push_back(line);
+    if (line.rfind(level + " ", 0) == 0 && line.find("  " + check + ": ") != std::string::npos)
+      found.push_back(line);
   }
   return found;
 }
@@ -105,8 +109,10 @@ TEST_F(DoctorBinary, FindsThreeEmulatorsTakesAFrameFromEachAndReportsLoopback) {
   for (int i = 1; i <= 3; ++i) {
     const std::string cam = "cam" + std::to_string(i);
     bool found = false, frame = false;
-    for (const auto& l : lines(r.out, "ok", "found")) found = found || l.find(" " + cam + " ") != std::string::npos;
-    for (const auto& l : lines(r.out, "ok", "test_frame")) frame = frame || l.find(" " + cam + " ") != std::string::npos;
+    for (const auto& l : lines(r.out, "ok", "found"))
+      found = found || l.find(" " + cam + " ") != std::string::npos;
+    for (const auto& l : lines(r.out, "ok", "test_frame"))
+      frame = frame || l.find(" " + cam + " ") != std::string::npos;
     EXPECT_TRUE(found) << cam;
     EXPECT_TRUE(frame) << cam;
   }
@@ -188,8 +194,8 @@ TEST_F(DoctorBinary, TheDaemonAnswersTheDoctorRequestWithItsOwnCameras) {
   const std::string sock = (scratch_.path() / "run" / "acquire.sock").string();
   // The daemon owns the emulators; rigcal-ctl asks it for the report, then it is stopped.
   std::ofstream(scratch_.path() / "with_daemon.sh")
-      << "'" << RIGCAL_ACQUIRE_BIN << "' --config '" << rig << "' > '" << (scratch_.path() / "daemon.log").string()
-      << "' 2>&1 &\nd=$!\n"
+      << "'" << RIGCAL_ACQUIRE_BIN << "' --config '" << rig << "' > '"
+      << (scratch_.path() / "daemon.log").string() << "' 2>&1 &\nd=$!\n"
       << "for t in $(seq 300); do [ -S '" << sock << "' ] && break; sleep 0.1; done\n"
       << "'" << RIGCAL_CTL_BIN << "' --socket '" << sock << "' --timeout 120 \"$@\"\nrc=$?\n"
       << "kill $d; wait $d\nexit $rc\n";
@@ -213,7 +219,8 @@ TEST_F(DoctorBinary, TheDaemonAnswersTheDoctorRequestWithItsOwnCameras) {
   bool socket_checked = false;
   for (const auto& c : reply["checks"]) {
     if (c["check"] == "socket_dir") {
-      socket_checked = c["message"].get<std::string>().find((scratch_.path() / "run").string()) != std::string::npos;
+      socket_checked =
+          c["message"].get<std::string>().find((scratch_.path() / "run").string()) != std::string::npos;
     }
   }
   EXPECT_TRUE(socket_checked);
@@ -221,8 +228,9 @@ TEST_F(DoctorBinary, TheDaemonAnswersTheDoctorRequestWithItsOwnCameras) {
 
 TEST_F(DoctorBinary, RigcalAcquireLogsTheErrorsAtStart) {
   const std::string rig = write_rig(2);
-  const DoctorRun r = run(1, "--config '" + rig + "' --socket '" + (scratch_.path() / "run" / "a.sock").string() + "'",
-                          RIGCAL_ACQUIRE_BIN);
+  const DoctorRun r =
+      run(1, "--config '" + rig + "' --socket '" + (scratch_.path() / "run" / "a.sock").string() + "'",
+          RIGCAL_ACQUIRE_BIN);
   const std::string log = r.out + r.err;
   SCOPED_TRACE(log);
   EXPECT_EQ(r.exit_code, 1);  // cam2 cannot be opened
@@ -231,7 +239,8 @@ TEST_F(DoctorBinary, RigcalAcquireLogsTheErrorsAtStart) {
   ASSERT_NE(doctor, std::string::npos);
   ASSERT_NE(refusal, std::string::npos);
   EXPECT_LT(doctor, refusal);
-  EXPECT_EQ(log.find("doctor: error   camera cam1"), std::string::npos);  // found, and not opened by the doctor
+  EXPECT_EQ(log.find("doctor: error   camera cam1"),
+            std::string::npos);  // found, and not opened by the doctor
 }
 
 }  // namespace

@@ -13,22 +13,22 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <functional>
 #include <thread>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "support/daemon_process.h"
-#include "support/third_party_threads.h"
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/acquire/service_notify.h"
+#include "support/daemon_process.h"
 #include "support/test_rig.h"
+#include "support/third_party_threads.h"
 
 namespace rigcal {
 namespace {
@@ -65,7 +65,8 @@ class NotifySocket {
   bool wait_for(const std::string& what, std::chrono::milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     for (;;) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       if (left.count() <= 0) return false;
       const std::optional<std::string> m = receive(left);
       if (m && m->rfind(what, 0) == 0) return true;
@@ -75,7 +76,8 @@ class NotifySocket {
     const auto deadline = std::chrono::steady_clock::now() + during;
     int n = 0;
     for (;;) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       if (left.count() <= 0) return n;
       const std::optional<std::string> m = receive(left);
       if (m && m->rfind(what, 0) == 0) ++n;
@@ -177,7 +179,8 @@ struct Service {
     rig.daemon.socket = (dir.path() / "acq.sock").string();
     save_rig_config((dir.path() / "rig.yaml").string(), rig);
     std::vector<std::unique_ptr<Camera>> cameras;
-    for (const CameraConfig& c : rig.cameras) cameras.push_back(std::make_unique<HangingCamera>(c, camera_stall));
+    for (const CameraConfig& c : rig.cameras)
+      cameras.push_back(std::make_unique<HangingCamera>(c, camera_stall));
     DaemonOptions options;
     options.config_path = (dir.path() / "rig.yaml").string();
     options.session_dir = (dir.path() / "session").string();
@@ -213,8 +216,8 @@ TEST(ServiceWatchdogTest, ReadyOnceTheSocketIsUpThenPingsWhileTheDaemonMakesProg
 
 // Engages `stall` on a pinging service: no ping while it holds (`during` runs then), pings again
 // once it is released.
-void expect_no_pings_while_stalled(Service& service, Stall& stall, const std::string& what,
-                                   const std::function<void()>& during = [] {}) {
+void expect_no_pings_while_stalled(
+    Service& service, Stall& stall, const std::string& what, const std::function<void()>& during = [] {}) {
   ASSERT_TRUE(service.notify.wait_for("WATCHDOG=1", 10000ms));
   stall.engage();
   ASSERT_TRUE(stall.wait_entered(5000ms)) << "the " << what << " never reached the stall";
@@ -296,7 +299,8 @@ TEST(RigcalAcquireServiceTest, TellsSystemdReadyPingsAndStopping) {
   EXPECT_TRUE(notify.wait_for("STOPPING=1", 30000ms));
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << test::slurp((dir.path() / "acquire.log").string());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << test::slurp((dir.path() / "acquire.log").string());
 }
 
 TEST(ProbeControlSocketTest, NamesWhyThereIsNoAnswer) {

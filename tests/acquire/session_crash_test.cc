@@ -94,12 +94,14 @@ TEST(SessionCrash, SigkillDuringCommitsLeavesOnlyWholeSets) {
     SessionWriter create(session.string(), info);
     t0 = std::chrono::steady_clock::now();
     SetRecord probe;
-    for (const std::string& c : kCameras) probe.frames.push_back(FrameRecord{c, "", "", 0, 0, 0, 0, 0, "success", "Mono8", ""});
+    for (const std::string& c : kCameras)
+      probe.frames.push_back(FrameRecord{c, "", "", 0, 0, 0, 0, 0, "success", "Mono8", ""});
     std::vector<cv::Mat> images;
     for (std::size_t c = 0; c < kCameras.size(); ++c) images.push_back(image_for(1, c));
     create.commit_set(probe, images);
   }
-  const auto commit_us = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count();
+  const auto commit_us =
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count();
   std::mt19937 rng(20261214);
   std::uniform_int_distribution<long> delay_us(0, std::max<long>(500, 2 * commit_us));
   int kills = 0, interrupted = 0, committed = 0;

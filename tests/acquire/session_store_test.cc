@@ -116,7 +116,8 @@ TEST(SessionStore, OneStorePerSessionTheSecondIsRefusedNamingTheHolder) {
     } catch (const std::runtime_error& e) {
       const std::string msg = e.what();
       EXPECT_NE(msg.find("is in use by another rigcal-acquire (pid " + std::to_string(::getpid()) + ")"),
-                std::string::npos) << msg;
+                std::string::npos)
+          << msg;
       EXPECT_NE(msg.find(session.string()), std::string::npos) << msg;
     }
     EXPECT_EQ(first.commit(make_set(0)), 1);
@@ -186,7 +187,8 @@ TEST(SessionStore, SixteenBitAndBayerAreStoredLosslessly) {
   const CapturedSet mono12 = make_set(1, 64, 48, "Mono12");
   const int id12 = store.commit(mono12);
   expect_stored(session, id12, mono12);
-  const cv::Mat back = cv::imread((session / "sets" / set_dir_name(id12) / "cam0.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat back =
+      cv::imread((session / "sets" / set_dir_name(id12) / "cam0.png").string(), cv::IMREAD_UNCHANGED);
   EXPECT_EQ(back.depth(), CV_16U);
 
   const CapturedSet bayer = make_set(2, 64, 48, "BayerRG8");
@@ -194,7 +196,8 @@ TEST(SessionStore, SixteenBitAndBayerAreStoredLosslessly) {
   expect_stored(session, idb, bayer);
   const SetRecord rec = load_set_record((session / "sets" / set_dir_name(idb)).string());
   for (const FrameRecord& f : rec.frames) EXPECT_EQ(f.bayer_pattern, "RGGB");
-  const cv::Mat raw = cv::imread((session / "sets" / set_dir_name(idb) / "cam0.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat raw =
+      cv::imread((session / "sets" / set_dir_name(idb) / "cam0.png").string(), cv::IMREAD_UNCHANGED);
   EXPECT_EQ(raw.channels(), 1);  // raw mosaic, not demosaiced
 }
 
@@ -237,7 +240,8 @@ TEST(SessionStore, DiskFullOnTmpfsAndRecoveryWhenSpaceReturns) {
   ScratchDir dir("tmpfs");
   const fs::path mnt = dir.path() / "mnt";
   fs::create_directories(mnt);
-  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=2m") != 0) GTEST_SKIP() << "cannot mount tmpfs: " << strerror(errno);
+  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=2m") != 0)
+    GTEST_SKIP() << "cannot mount tmpfs: " << strerror(errno);
   struct Unmount {
     fs::path p;
     ~Unmount() { umount2(p.c_str(), MNT_DETACH); }

@@ -32,19 +32,21 @@ SetRecord record(int id, int cameras, SetKind kind = SetKind::kGlobal) {
 }
 
 json quality(bool found, const std::string& reason, int corners, double sharpness, double tilt) {
-  return {{"found", found}, {"reason", reason}, {"corners", corners}, {"expected", 54},
-          {"sharpness_px", sharpness}, {"tilt_deg", tilt}};
+  return {{"found", found}, {"reason", reason},          {"corners", corners},
+          {"expected", 54}, {"sharpness_px", sharpness}, {"tilt_deg", tilt}};
 }
 
 // The protocol's set object (docs/protocol.md, list_sets), written out from its parts.
 json expected_entry(const SetRecord& s, const json& q) {
   json frames = json::array();
   for (const FrameRecord& f : s.frames) {
-    frames.push_back({{"camera", f.camera}, {"file", f.file}, {"status", f.status},
+    frames.push_back({{"camera", f.camera},
+                      {"file", f.file},
+                      {"status", f.status},
                       {"quality", q.is_object() && q.contains(f.camera) ? q[f.camera] : json(nullptr)}});
   }
-  return {{"id", s.id}, {"kind", to_string(s.kind)}, {"camera", s.camera}, {"created", s.created},
-          {"spread_ms", s.spread_ms}, {"frames", frames}};
+  return {{"id", s.id},           {"kind", to_string(s.kind)}, {"camera", s.camera},
+          {"created", s.created}, {"spread_ms", s.spread_ms},  {"frames", frames}};
 }
 
 TEST(SetIndex, EntriesAreTheProtocolsSetObjects) {
@@ -59,7 +61,8 @@ TEST(SetIndex, EntriesAreTheProtocolsSetObjects) {
   EXPECT_EQ(index.entry(1).dump(), expected_entry(global, q).dump());
   EXPECT_EQ(index.entry(2).dump(), expected_entry(intrinsic, nullptr).dump());
   EXPECT_TRUE(index.entry(3).is_null());
-  EXPECT_EQ(index.page(0, 10).dump(), json::array({expected_entry(global, q), expected_entry(intrinsic, nullptr)}).dump());
+  EXPECT_EQ(index.page(0, 10).dump(),
+            json::array({expected_entry(global, q), expected_entry(intrinsic, nullptr)}).dump());
 }
 
 TEST(SetIndex, QualityRecordedLaterOverridesAndUnreadableQualityIsNull) {
@@ -118,8 +121,9 @@ TEST(SetIndex, ASetOfFourCamerasCostsAFewHundredBytes) {
       json q = json::object();
       for (int c = 0; c < 4; ++c) {
         // Varying numbers, and a reason per set that names its figure, as the detector's do.
-        q["cam" + std::to_string(c)] = quality(id % 3 == 0, id % 3 ? "blurred: " + std::to_string(id % 97) + " px" : "",
-                                               54 * (id % 3 == 0), 0.01 * id, 0.003 * id);
+        q["cam" + std::to_string(c)] =
+            quality(id % 3 == 0, id % 3 ? "blurred: " + std::to_string(id % 97) + " px" : "",
+                    54 * (id % 3 == 0), 0.01 * id, 0.003 * id);
       }
       index.put(record(id, 4), q);
     }

@@ -72,7 +72,8 @@ class FakeDaemon {
         }
         json reply = cmd == "bad" ? json{{"id", (*it)["id"]}, {"ok", false}, {"error", "refused: no"}}
                                   : json{{"id", (*it)["id"]}, {"ok", true}, {"echo", cmd}};
-        out += reply.dump() + "\n" + json{{"event", "sets"}, {"action", "added"}, {"data", "Zm9vYmFy"}}.dump() + "\n";
+        out += reply.dump() + "\n" +
+               json{{"event", "sets"}, {"action", "added"}, {"data", "Zm9vYmFy"}}.dump() + "\n";
       }
       if (::send(conn_fd_, out.data(), out.size(), MSG_NOSIGNAL) < 0) break;
     }
@@ -98,7 +99,8 @@ bool eventually(F&& condition) {
 }
 
 std::string socket_path() {
-  return (std::filesystem::temp_directory_path() / ("rigcal_cc_" + std::to_string(::getpid()) + ".sock")).string();
+  return (std::filesystem::temp_directory_path() / ("rigcal_cc_" + std::to_string(::getpid()) + ".sock"))
+      .string();
 }
 
 TEST(ControlClient, MatchesRepliesByIdAndRoutesEvents) {

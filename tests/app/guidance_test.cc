@@ -108,8 +108,12 @@ TEST(Guidance, WaitingAndFailedStatesCarryTheirMessageAndNoSuggestion) {
                         {"solve_ms", 0},
                         {"index", nullptr},
                         {"thickness_mm", nullptr},
-                        {"targets", {{"position_mm", nullptr}, {"orientation_deg", nullptr}, {"index", nullptr},
-                                     {"focal_px", nullptr}, {"principal_px", nullptr}}},
+                        {"targets",
+                         {{"position_mm", nullptr},
+                          {"orientation_deg", nullptr},
+                          {"index", nullptr},
+                          {"focal_px", nullptr},
+                          {"principal_px", nullptr}}},
                         {"cameras", json::array()},
                         {"has_targets", false},
                         {"enough", false},
@@ -159,7 +163,8 @@ TEST(Guidance, TheTilesShowTheSuggestionOfTheCaptureMode) {
 // Status replies and events cross: what the GUI shows is the newest update, with the suggestions
 // of that update kept when a copy without them (its first publication) arrives late.
 TEST(Guidance, KeepsTheNewestUpdateAndItsSuggestions) {
-  const rigcal::app::Guidance shown = rigcal::app::parse_guidance(example_guidance());  // update 8, suggestions
+  const rigcal::app::Guidance shown =
+      rigcal::app::parse_guidance(example_guidance());  // update 8, suggestions
   json figures_only = example_guidance();
   figures_only["suggestion"] = nullptr;
   figures_only["intrinsic_suggestions"] = json::array();
@@ -267,7 +272,8 @@ TEST(Guidance, RefusesBadValuesNamingTheMember) {
 }
 
 TEST(AutoCapture, ParsesTheProtocolsStatusAndEvent) {
-  const auto a = rigcal::app::parse_auto_capture(json::parse(R"({"enabled":false,"kind":"global","camera":null,
+  const auto a =
+      rigcal::app::parse_auto_capture(json::parse(R"({"enabled":false,"kind":"global","camera":null,
       "still_s":1.0,"still_px":1.0,"min_distance_mm":20,"min_distance_deg":5,
       "state":"off","message":"cam3 does not see the whole board"})"));
   EXPECT_FALSE(a.enabled);
@@ -294,7 +300,8 @@ TEST(AutoCapture, ParsesTheProtocolsStatusAndEvent) {
   EXPECT_EQ(e.message, "auto-captured global set 17 (board still for 1.0 s)");
   const auto bare = rigcal::app::parse_auto_capture_event(
       json{{"event", "auto_capture"}, {"set", 4}, {"kind", "intrinsic"}, {"camera", "cam2"}});
-  EXPECT_EQ(bare.message, "auto-captured intrinsic set 4 of cam2") << "announced even without the daemon's text";
+  EXPECT_EQ(bare.message, "auto-captured intrinsic set 4 of cam2")
+      << "announced even without the daemon's text";
 }
 
 TEST(AutoCapture, RefusesBadValuesNamingTheMember) {

@@ -11,11 +11,23 @@ using nlohmann::json;
 
 json event_2x3() {
   // Pixels 0..5 -> "AAECAwQF".
-  return json{{"event", "preview"}, {"camera", "cam1"}, {"seq", 42}, {"width", 3}, {"height", 2}, {"scale", 4.0},
-              {"format", "mono8"}, {"timestamp_ns", 5}, {"data", "AAECAwQF"},
+  return json{{"event", "preview"},
+              {"camera", "cam1"},
+              {"seq", 42},
+              {"width", 3},
+              {"height", 2},
+              {"scale", 4.0},
+              {"format", "mono8"},
+              {"timestamp_ns", 5},
+              {"data", "AAECAwQF"},
               {"detection",
-               {{"found", true}, {"reason", ""}, {"seq", 40}, {"corners", {{1.0, 2.0}, {3.5, 2.5}}},
-                {"origin", {1.0, 2.0}}, {"x_end", {3.5, 2.5}}, {"expected", 2}}}};
+               {{"found", true},
+                {"reason", ""},
+                {"seq", 40},
+                {"corners", {{1.0, 2.0}, {3.5, 2.5}}},
+                {"origin", {1.0, 2.0}},
+                {"x_end", {3.5, 2.5}},
+                {"expected", 2}}}};
 }
 
 TEST(PreviewFeed, ParsesAProtocolEvent) {
@@ -35,8 +47,9 @@ TEST(PreviewFeed, ParsesAProtocolEvent) {
 
 TEST(PreviewFeed, NotFoundDetectionHasNullOriginAndAReason) {
   json e = event_2x3();
-  e["detection"] = {{"found", false}, {"reason", "no board found"}, {"seq", 1}, {"corners", json::array()},
-                    {"origin", nullptr}, {"x_end", nullptr}, {"expected", 54}};
+  e["detection"] = {
+      {"found", false},    {"reason", "no board found"}, {"seq", 1},      {"corners", json::array()},
+      {"origin", nullptr}, {"x_end", nullptr},           {"expected", 54}};
   const auto f = rigcal::app::parse_preview_event(e);
   ASSERT_TRUE(f.detection);
   EXPECT_FALSE(f.detection->found);

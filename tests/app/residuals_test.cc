@@ -22,10 +22,10 @@ TEST(ResidualsByCamera, GroupsPerCameraAndLeavesOutliersOut) {
   cal.cameras.resize(2);
   cal.cameras[0].name = "front";
   cal.cameras[1].name = "back";
-  const std::vector<ResidualSample> samples{
-      sample(1, 0, 3, 4),  sample(1, 0, 0, 0), sample(2, 0, 6, 8, true),  // |r| = 5, 0; outlier 10
-      sample(2, 1, 1, 0),  sample(3, 1, 0, -1),                           // |r| = 1, 1
-      sample(4, 7, 1, 1)};                                                // unknown camera: ignored
+  const std::vector<ResidualSample> samples{sample(1, 0, 3, 4),       sample(1, 0, 0, 0),
+                                            sample(2, 0, 6, 8, true),  // |r| = 5, 0; outlier 10
+                                            sample(2, 1, 1, 0),       sample(3, 1, 0, -1),  // |r| = 1, 1
+                                            sample(4, 7, 1, 1)};  // unknown camera: ignored
   const ResidualSet r = residuals_by_camera(cal, samples);
   ASSERT_EQ(r.cameras.size(), 2u);
   EXPECT_EQ(r.cameras[0].camera, "front");

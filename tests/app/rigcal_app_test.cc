@@ -65,7 +65,8 @@ void write_file(const fs::path& path, const std::string& text) {
 // A child process with stdout and stderr in a file; killed (by its pid) if still running at the end.
 class Child {
  public:
-  Child(const std::vector<std::string>& args, const fs::path& log, const std::vector<std::string>& extra_env = {}) {
+  Child(const std::vector<std::string>& args, const fs::path& log,
+        const std::vector<std::string>& extra_env = {}) {
     std::vector<char*> argv;
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
@@ -110,7 +111,8 @@ class Child {
   // Exit status, or -1 if it did not end in time (a safety net, not a speed requirement).
   int wait_for(std::chrono::seconds limit) {
     const auto end = std::chrono::steady_clock::now() + limit;
-    while (running() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    while (running() && std::chrono::steady_clock::now() < end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (!exited_) return -1;
     return WIFEXITED(status_) ? WEXITSTATUS(status_) : 128 + WTERMSIG(status_);
   }
@@ -143,8 +145,8 @@ cv::Mat outline_colour(const cv::Mat& bgr) {
 // Points sampled along the outline's edges (full-resolution pixels of a `full_width` wide image,
 // mapped into the tile's rectangle) that lie inside the tile, and how many of them have the
 // outline colour within 3 px.
-std::pair<int, int> outline_drawn(const cv::Mat& mask, const cv::Rect& tile, const std::vector<cv::Point2d>& outline,
-                                  int full_width) {
+std::pair<int, int> outline_drawn(const cv::Mat& mask, const cv::Rect& tile,
+                                  const std::vector<cv::Point2d>& outline, int full_width) {
   const double s = static_cast<double>(tile.width) / full_width;
   int sampled = 0;
   int hit = 0;
@@ -172,7 +174,8 @@ cv::Rect tile_rect(const nlohmann::json& layout, const std::string& camera) {
 }  // namespace
 
 TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
-  ASSERT_TRUE(fs::exists(kDaemon)) << "the daemon " << kDaemon << " is not built: this test needs rigcal-acquire";
+  ASSERT_TRUE(fs::exists(kDaemon)) << "the daemon " << kDaemon
+                                   << " is not built: this test needs rigcal-acquire";
   ASSERT_TRUE(fs::exists(kApp)) << kApp << " is not built";
   ASSERT_TRUE(fs::exists(kSim)) << kSim << " is not built";
   const rigcal::test::ScratchDir scratch("app-test");
@@ -182,8 +185,8 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
   // shows the same board pose.
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
-    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(), "--sets",
-               "3", "--intrinsic-sets", "0", "--seed", "7", "--threads", "2"},
+    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
+               "--sets", "3", "--intrinsic-sets", "0", "--seed", "7", "--threads", "2"},
               dir / "sim.log");
     ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
   }
@@ -199,7 +202,8 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
   for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  ASSERT_TRUE(client.connected()) << "the daemon never answered on its socket:\n" << read_text(dir / "daemon.log");
+  ASSERT_TRUE(client.connected()) << "the daemon never answered on its socket:\n"
+                                  << read_text(dir / "daemon.log");
   const rigcal::app::Reply before = ask(client, {{"cmd", "list_sets"}});
   ASSERT_TRUE(before.ok) << before.error;
   ASSERT_TRUE(before.body["sets"].empty()) << "a fresh session has no sets";
@@ -211,7 +215,9 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
   ASSERT_TRUE(app.started());
   const int app_status = app.wait_for(std::chrono::seconds(150));
   const std::string app_log = read_text(dir / "app.log");
-  ASSERT_EQ(app_status, 0) << "rigcal-app failed:\n" << app_log << "\ndaemon:\n" << read_text(dir / "daemon.log");
+  ASSERT_EQ(app_status, 0) << "rigcal-app failed:\n"
+                           << app_log << "\ndaemon:\n"
+                           << read_text(dir / "daemon.log");
   EXPECT_NE(app_log.find("captured"), std::string::npos) << app_log;
   // One set is too few for the live estimate: the Guidance tab (the first) has the daemon's reason.
   EXPECT_NE(app_log.find("rigcal-app: guidance: waiting, "), std::string::npos) << app_log;
@@ -222,7 +228,8 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
   const std::string session = status.body.value("session", std::string());
   const std::vector<int> ids = rigcal::list_set_ids(session);
   ASSERT_EQ(ids.size(), 1u) << "exactly the one set the GUI captured, in " << session;
-  const rigcal::SetRecord set = rigcal::load_set_record((fs::path(session) / "sets" / rigcal::set_dir_name(ids[0])).string());
+  const rigcal::SetRecord set =
+      rigcal::load_set_record((fs::path(session) / "sets" / rigcal::set_dir_name(ids[0])).string());
   EXPECT_EQ(set.kind, rigcal::SetKind::kGlobal);
   ASSERT_EQ(set.frames.size(), 4u);
   for (const rigcal::FrameRecord& f : set.frames) {
@@ -243,7 +250,8 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
     SCOPED_TRACE(cam);
     ASSERT_TRUE(layout["tiles"].contains(cam)) << layout.dump();
     const auto& r = layout["tiles"][cam];
-    const cv::Rect rect(cv::Point(r[0].get<int>(), r[1].get<int>()), cv::Point(r[2].get<int>(), r[3].get<int>()));
+    const cv::Rect rect(cv::Point(r[0].get<int>(), r[1].get<int>()),
+                        cv::Point(r[2].get<int>(), r[3].get<int>()));
     ASSERT_GT(rect.area(), 100 * 80);
     const cv::Mat tile = img(rect & cv::Rect(0, 0, img.cols, img.rows));
     cv::Mat gray;
@@ -329,8 +337,8 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   constexpr int kSets = 5;
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
-    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(), "--sets",
-               std::to_string(kSets), "--intrinsic-sets", "0", "--seed", "11", "--threads", "2"},
+    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
+               "--sets", std::to_string(kSets), "--intrinsic-sets", "0", "--seed", "11", "--threads", "2"},
               dir / "sim.log");
     ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
   }
@@ -367,7 +375,8 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  ASSERT_EQ(expected.state, rigcal::app::GuidanceState::kSolved) << expected.message << "\n" << read_text(dir / "daemon.log");
+  ASSERT_EQ(expected.state, rigcal::app::GuidanceState::kSolved) << expected.message << "\n"
+                                                                 << read_text(dir / "daemon.log");
   ASSERT_EQ(expected.global_sets, kSets);
   ASSERT_TRUE(expected.has_targets);
   ASSERT_FALSE(expected.enough);
@@ -377,9 +386,17 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
 
   // Previews at half the width: the outline must be scaled from full resolution.
   const fs::path shot = dir / "guidance.png";
-  Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
-             shot.string(), "--frames", "20", "--tab", "guidance", "--preview-width", "320", "--auto-capture-after",
-             "5", "--timeout", "90", "--max-fps", "30"},
+  Child app({"xvfb-run",    "-a",
+             "-s",          "-screen 0 1600x1000x24",
+             kApp,          "--config",
+             rig.string(),  "--screenshot",
+             shot.string(), "--frames",
+             "20",          "--tab",
+             "guidance",    "--preview-width",
+             "320",         "--auto-capture-after",
+             "5",           "--timeout",
+             "90",          "--max-fps",
+             "30"},
             dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
   ASSERT_TRUE(app.started());
   const int app_status = app.wait_for(std::chrono::seconds(150));
@@ -387,8 +404,9 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   ASSERT_EQ(app_status, 0) << app_log << "\ndaemon:\n" << read_text(dir / "daemon.log");
   std::string on;
   for (const auto& [camera, outline] : expected.suggestion->outline) on += " " + camera;
-  const std::string line = "rigcal-app: guidance: solved, " + std::to_string(kSets) + " global + 0 intrinsic sets, limiting " +
-                           expected.limiting + ", next pose on:" + on;
+  const std::string line = "rigcal-app: guidance: solved, " + std::to_string(kSets) +
+                           " global + 0 intrinsic sets, limiting " + expected.limiting +
+                           ", next pose on:" + on;
   EXPECT_NE(app_log.find(line), std::string::npos) << line << "\n" << app_log;
   // The toggle reached the daemon.
   EXPECT_NE(app_log.find("rigcal-app: auto-capture: on"), std::string::npos) << app_log;
@@ -428,9 +446,27 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   }
   ASSERT_NE(intrinsic, nullptr) << "no intrinsic suggestion with an outline: " << raw.dump();
   const fs::path ishot = dir / "intrinsic.png";
-  Child iapp({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
-              ishot.string(), "--frames", "20", "--tab", "guidance", "--preview-width", "320", "--intrinsic",
-              intrinsic->camera, "--timeout", "90", "--max-fps", "30"},
+  Child iapp({"xvfb-run",
+              "-a",
+              "-s",
+              "-screen 0 1600x1000x24",
+              kApp,
+              "--config",
+              rig.string(),
+              "--screenshot",
+              ishot.string(),
+              "--frames",
+              "20",
+              "--tab",
+              "guidance",
+              "--preview-width",
+              "320",
+              "--intrinsic",
+              intrinsic->camera,
+              "--timeout",
+              "90",
+              "--max-fps",
+              "30"},
              dir / "iapp.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
   ASSERT_TRUE(iapp.started());
   ASSERT_EQ(iapp.wait_for(std::chrono::seconds(150)), 0) << read_text(dir / "iapp.log");
@@ -464,8 +500,8 @@ TEST(RigcalApp, AnnouncesTheAutoCaptureItTurnedOn) {
   const fs::path dir = scratch.path();
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
-    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(), "--sets",
-               "1", "--intrinsic-sets", "0", "--seed", "5", "--threads", "2"},
+    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
+               "--sets", "1", "--intrinsic-sets", "0", "--seed", "5", "--threads", "2"},
               dir / "sim.log");
     ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
   }
@@ -482,8 +518,8 @@ TEST(RigcalApp, AnnouncesTheAutoCaptureItTurnedOn) {
 
   const fs::path shot = dir / "auto.png";
   Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
-             shot.string(), "--frames", "10", "--auto-capture-after", "2", "--wait-auto-captures", "1", "--timeout",
-             "90", "--max-fps", "30"},
+             shot.string(), "--frames", "10", "--auto-capture-after", "2", "--wait-auto-captures", "1",
+             "--timeout", "90", "--max-fps", "30"},
             dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
   ASSERT_TRUE(app.started());
   const int app_status = app.wait_for(std::chrono::seconds(150));
@@ -498,9 +534,11 @@ TEST(RigcalApp, AnnouncesTheAutoCaptureItTurnedOn) {
   const std::string announced = "rigcal-app: 1 auto-captures announced, the last: ";
   const std::size_t at = app_log.find(announced);
   ASSERT_NE(at, std::string::npos) << app_log;
-  const std::string rest = app_log.substr(at + announced.size(), app_log.find('\n', at) - at - announced.size());
+  const std::string rest =
+      app_log.substr(at + announced.size(), app_log.find('\n', at) - at - announced.size());
   EXPECT_NE(rest.find("global set " + std::to_string(ids[0])), std::string::npos) << rest;
-  EXPECT_NE(app_log.find("[info] auto-capture: auto-captured"), std::string::npos) << "no log line:\n" << app_log;
+  EXPECT_NE(app_log.find("[info] auto-capture: auto-captured"), std::string::npos) << "no log line:\n"
+                                                                                   << app_log;
 
   // The status bar (the bottom tenth) shows it in the announcement's green (0.4, 1, 0.4), which
   // no other status-bar text uses.

@@ -40,9 +40,10 @@ RenderedView render_view(const ViewSpec& v) {
   const cv::Matx33d R = rot_z(v.turn_deg) * rot_x(v.tilt_x_deg) * rot_y(v.tilt_y_deg) * flip;
   const cv::Vec3d centre((v.cols - 1) * v.square / 2, (v.rows - 1) * v.square / 2, 0);
   const cv::Vec3d t = cv::Vec3d(v.offset_px.x * v.distance / v.focal_px,
-                                v.offset_px.y * v.distance / v.focal_px, v.distance) - R * centre;
-  const cv::Matx33d K(v.focal_px, 0, (v.size.width - 1) / 2.0, 0, v.focal_px,
-                      (v.size.height - 1) / 2.0, 0, 0, 1);
+                                v.offset_px.y * v.distance / v.focal_px, v.distance) -
+                      R * centre;
+  const cv::Matx33d K(v.focal_px, 0, (v.size.width - 1) / 2.0, 0, v.focal_px, (v.size.height - 1) / 2.0, 0, 0,
+                      1);
   // X_cam = R X + t with X = (x, y, 0): image ~ K [r1 r2 t] (x, y, 1).
   const cv::Matx33d M(R(0, 0), R(0, 1), t[0], R(1, 0), R(1, 1), t[1], R(2, 0), R(2, 1), t[2]);
   RenderedView out;

@@ -24,7 +24,8 @@ inline LoadedImage decode_case(const CorpusCase& c) {
 // Mean distance from each found corner to its nearest true corner: OpenCV's detectors number the
 // grid their own way, so ids cannot pair them (ids are checked by board_detector_hard_corpus_test).
 // Neighbours are at least 8 px apart and errors below 1 px, so the nearest is the right one.
-inline double mean_nearest_error(const std::vector<cv::Point2f>& found, const std::vector<cv::Point2f>& truth) {
+inline double mean_nearest_error(const std::vector<cv::Point2f>& found,
+                                 const std::vector<cv::Point2f>& truth) {
   double sum = 0;
   for (const cv::Point2f& p : found) {
     double best = 1e30;

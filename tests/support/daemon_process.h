@@ -9,9 +9,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fcntl.h>
 #include <chrono>
 #include <cstring>
-#include <fcntl.h>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -56,8 +56,10 @@ struct RunResult {
 // Runs a program to completion, capturing stdout and stderr.
 inline RunResult run_program(const std::vector<std::string>& args, const std::string& scratch) {
   static int counter = 0;
-  const std::string out_path = scratch + "/run-" + std::to_string(::getpid()) + "-" + std::to_string(counter) + ".out";
-  const std::string err_path = scratch + "/run-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".err";
+  const std::string out_path =
+      scratch + "/run-" + std::to_string(::getpid()) + "-" + std::to_string(counter) + ".out";
+  const std::string err_path =
+      scratch + "/run-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".err";
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -130,7 +132,8 @@ class ProtocolClient {
         buffer_.erase(0, nl + 1);
         return line;
       }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       if (left.count() <= 0) return std::nullopt;
       pollfd p{fd_, POLLIN, 0};
       if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
@@ -149,7 +152,8 @@ class ProtocolClient {
   std::optional<nlohmann::json> read_reply(int timeout_ms) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
     for (;;) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       auto line = read_line(static_cast<int>(std::max<long long>(0, left.count())));
       if (!line) return std::nullopt;
       nlohmann::json j = nlohmann::json::parse(*line, nullptr, false);
@@ -194,7 +198,8 @@ inline int terminate(pid_t pid, int timeout_ms = 10000) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   int status = 0;
   while (std::chrono::steady_clock::now() < deadline) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (::waitpid(pid, &status, WNOHANG) == pid)
+      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ::kill(pid, SIGKILL);
@@ -208,7 +213,8 @@ inline int terminate_after(pid_t pid, int timeout_ms) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   int status = 0;
   while (std::chrono::steady_clock::now() < deadline) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (::waitpid(pid, &status, WNOHANG) == pid)
+      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ::kill(pid, SIGKILL);

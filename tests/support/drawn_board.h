@@ -11,13 +11,13 @@ namespace rigcal::test {
 // Inner corner (0, 0) at (ox, oy), squares of sq pixels.
 inline cv::Mat drawn_board(int width, int height, int cols, int rows, int ox, int oy, int sq) {
   cv::Mat img(height, width, CV_8UC1, cv::Scalar(128));
-  cv::rectangle(img, cv::Point(ox - 2 * sq, oy - 2 * sq), cv::Point(ox + (cols + 1) * sq, oy + (rows + 1) * sq),
-                cv::Scalar(255), cv::FILLED);
+  cv::rectangle(img, cv::Point(ox - 2 * sq, oy - 2 * sq),
+                cv::Point(ox + (cols + 1) * sq, oy + (rows + 1) * sq), cv::Scalar(255), cv::FILLED);
   for (int b = -1; b < rows; ++b) {
     for (int a = -1; a < cols; ++a) {
       if (((a + b) % 2 + 2) % 2 != 0) continue;
-      cv::rectangle(img, cv::Point(ox + a * sq, oy + b * sq), cv::Point(ox + (a + 1) * sq - 1, oy + (b + 1) * sq - 1),
-                    cv::Scalar(0), cv::FILLED);
+      cv::rectangle(img, cv::Point(ox + a * sq, oy + b * sq),
+                    cv::Point(ox + (a + 1) * sq - 1, oy + (b + 1) * sq - 1), cv::Scalar(0), cv::FILLED);
     }
   }
   return img;

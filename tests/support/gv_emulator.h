@@ -30,7 +30,8 @@ class LoopbackAddress {
   ~LoopbackAddress() {
     if (!added_) return;
     const std::string cmd = "ip addr del " + address_ + "/8 dev lo 2>/dev/null";
-    if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "could not remove %s from lo\n", address_.c_str());
+    if (std::system(cmd.c_str()) != 0)
+      std::fprintf(stderr, "could not remove %s from lo\n", address_.c_str());
   }
   const std::string& address() const { return address_; }
   // Whether the address is usable now (added here, or already present).
@@ -52,7 +53,8 @@ inline std::vector<cv::Mat> recorded_frames(int first, int n, int width, int hei
   std::vector<cv::Mat> out;
   for (int k = 0; k < n; ++k) {
     char path[128];
-    std::snprintf(path, sizeof path, "/usr/share/doc/opencv-doc/examples/data/left%02d.jpg", 1 + (first + k) % 9);
+    std::snprintf(path, sizeof path, "/usr/share/doc/opencv-doc/examples/data/left%02d.jpg",
+                  1 + (first + k) % 9);
     cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
     if (img.empty()) {
       img = cv::Mat(height, width, CV_8UC1);

@@ -7,11 +7,11 @@
 #include <thread>
 #include <vector>
 
-#include "support/third_party_threads.h"
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "support/test_rig.h"
+#include "support/third_party_threads.h"
 
 namespace rigcal::test {
 

@@ -9,28 +9,29 @@
 #include <string>
 #include <vector>
 
-#include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/guidance/live_estimate.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/rig_generator.h"
 #include "rigcal/calib/sim/sim_random.h"
 
 namespace rigcal::test {
 
 // The corners of the board at `camera_from_board` that project inside the camera's image.
-inline RigObservation simulated_view(const SimRig& rig, int camera, const Pose& camera_from_board, bool direct,
-                                     double noise_px, SimRng& rng) {
+inline RigObservation simulated_view(const SimRig& rig, int camera, const Pose& camera_from_board,
+                                     bool direct, double noise_px, SimRng& rng) {
   const SimCamera& cam = rig.cameras[static_cast<std::size_t>(camera)];
   RigObservation obs;
   obs.camera = camera;
   for (int id = 0; id < rig.cols * rig.rows; ++id) {
     const Eigen::Vector2d xy((id % rig.cols) * rig.square_mm, (id / rig.cols) * rig.square_mm);
     Eigen::Vector2d px;
-    if (!project_print_point(cam.intrinsics, camera_from_board, direct ? 0.0 : rig.thickness_mm, rig.refractive_index,
-                             xy, &px)) {
+    if (!project_print_point(cam.intrinsics, camera_from_board, direct ? 0.0 : rig.thickness_mm,
+                             rig.refractive_index, xy, &px)) {
       continue;
     }
     px += noise_px * Eigen::Vector2d(rng.normal(), rng.normal());
-    if (px.x() < 0 || px.y() < 0 || px.x() > cam.intrinsics.width - 1 || px.y() > cam.intrinsics.height - 1) continue;
+    if (px.x() < 0 || px.y() < 0 || px.x() > cam.intrinsics.width - 1 || px.y() > cam.intrinsics.height - 1)
+      continue;
     obs.ids.push_back(id);
     obs.pixels.push_back(px);
   }
@@ -70,13 +71,14 @@ inline LiveSet simulated_intrinsic_set(const SimRig& rig, int id, int camera, co
 // sets until the rig file's targets are met; returns the number added (cap + 1 when the cap is
 // reached first). How the next board pose is chosen:
 enum class OperatorStrategy {
-  kSuggested,    // LiveEstimator::suggest_global's pose
-  kRandom,       // a random pose from the pose sampler at its defaults
-  kRandomWide,   // a random pose from the sampler at the suggestions' ranges (suggestion_sampler_options)
+  kSuggested,   // LiveEstimator::suggest_global's pose
+  kRandom,      // a random pose from the pose sampler at its defaults
+  kRandomWide,  // a random pose from the sampler at the suggestions' ranges (suggestion_sampler_options)
 };
 
-inline int simulated_operator(const RigConfig& rig, std::uint64_t seed, OperatorStrategy strategy, int candidates,
-                              int cap, double noise_px = 0.2, std::string* failure = nullptr) {
+inline int simulated_operator(const RigConfig& rig, std::uint64_t seed, OperatorStrategy strategy,
+                              int candidates, int cap, double noise_px = 0.2,
+                              std::string* failure = nullptr) {
   const SimRig truth = generate_sim_rig(rig, seed);
   SimRng rng(mix_seed(seed, 1));
   LiveEstimator live(rig);
@@ -86,8 +88,8 @@ inline int simulated_operator(const RigConfig& rig, std::uint64_t seed, Operator
   }
   for (std::size_t k = 0; k < truth.cameras.size(); ++k) {
     for (const Pose& p : sample_intrinsic_board_poses(truth, static_cast<int>(k), 2, rng)) {
-      live.add(simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].camera_from_master * p, noise_px,
-                                       rng));
+      live.add(simulated_intrinsic_set(truth, id++, static_cast<int>(k),
+                                       truth.cameras[k].camera_from_master * p, noise_px, rng));
     }
   }
   for (int added = 0; added <= cap; ++added) {
@@ -99,15 +101,17 @@ inline int simulated_operator(const RigConfig& rig, std::uint64_t seed, Operator
     if (u.enough) return added;
     Pose next;
     if (strategy == OperatorStrategy::kSuggested) {
-      const PoseSuggestion s = live.suggest_global(candidates, mix_seed(seed, 100 + static_cast<std::uint64_t>(added)));
+      const PoseSuggestion s =
+          live.suggest_global(candidates, mix_seed(seed, 100 + static_cast<std::uint64_t>(added)));
       if (!s.valid) {
         if (failure) *failure = s.predicted.message;
         return cap + 1;
       }
       next = s.board_pose;
     } else {
-      const BoardPoseSamplerOptions options =
-          strategy == OperatorStrategy::kRandomWide ? suggestion_sampler_options() : BoardPoseSamplerOptions{};
+      const BoardPoseSamplerOptions options = strategy == OperatorStrategy::kRandomWide
+                                                  ? suggestion_sampler_options()
+                                                  : BoardPoseSamplerOptions{};
       next = sample_global_board_poses(truth, 1, rng, options).front();
     }
     live.add(simulated_global_set(truth, id++, next, noise_px, rng));

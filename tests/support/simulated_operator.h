@@ -18,15 +18,15 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "support/daemon_process.h"
-#include "support/third_party_threads.h"
-#include "support/test_rig.h"
 #include "rigcal/acquire/acquisition_daemon.h"
 #include "rigcal/acquire/fake_camera.h"
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/board_renderer.h"
-#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/sim/rig_generator.h"
+#include "support/daemon_process.h"
+#include "support/test_rig.h"
+#include "support/third_party_threads.h"
 
 namespace rigcal::test {
 
@@ -39,20 +39,21 @@ struct OperatorOptions {
 };
 
 struct OperatorResult {
-  int sets = 0;          // global sets committed when the targets were met (or max_sets)
-  bool enough = false;   // the targets were met
-  int followed = 0;      // sets taken at the suggested pose
-  int refused = 0;       // suggested poses the board check refused (a camera did not see it whole)
+  int sets = 0;                    // global sets committed when the targets were met (or max_sets)
+  bool enough = false;             // the targets were met
+  int followed = 0;                // sets taken at the suggested pose
+  int refused = 0;                 // suggested poses the board check refused (a camera did not see it whole)
   std::vector<double> publish_ms;  // capture reply received to its guidance received
   std::vector<double> solve_ms;    // the update's own time (G.solve_ms)
   nlohmann::json last_guidance;
-  std::string error;     // why the run stopped early, if it did
+  std::string error;  // why the run stopped early, if it did
 };
 
 inline Pose pose_from_json(const nlohmann::json& p) {
   Pose pose;
   for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) pose.R(i, j) = p["R"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].get<double>();
+    for (int j = 0; j < 3; ++j)
+      pose.R(i, j) = p["R"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].get<double>();
     pose.t(i) = p["t_mm"][static_cast<std::size_t>(i)].get<double>();
   }
   return pose;
@@ -64,7 +65,8 @@ inline RigConfig small_glass_rig() {
   RigConfig rig;
   rig.name = "small-glass";
   rig.master = "cam1";
-  for (const auto& [name, side] : std::vector<std::pair<std::string, Side>>{{"cam1", Side::kFront}, {"cam2", Side::kBack}}) {
+  for (const auto& [name, side] :
+       std::vector<std::pair<std::string, Side>>{{"cam1", Side::kFront}, {"cam2", Side::kBack}}) {
     CameraConfig c;
     c.name = name;
     c.side = side;
@@ -87,14 +89,16 @@ inline RigConfig small_glass_rig() {
 // What the cameras of the truth rig see of the board at master_from_board.
 class SimulatedScene {
  public:
-  SimulatedScene(const RigConfig& rig, std::uint64_t seed, double noise_dn) : truth_(generate_sim_rig(rig, seed)) {
+  SimulatedScene(const RigConfig& rig, std::uint64_t seed, double noise_dn)
+      : truth_(generate_sim_rig(rig, seed)) {
     for (const SimCamera& c : truth_.cameras) rays_.emplace_back(c.intrinsics);
     look_ = board_appearance(truth_);
     sensor_.read_noise_dn = noise_dn;
   }
   const SimRig& truth() const { return truth_; }
   cv::Mat render(std::size_t camera, const Pose& master_from_board, std::uint64_t seed) const {
-    return render_board(rays_[camera], truth_.cameras[camera].camera_from_master * master_from_board, look_, sensor_, seed);
+    return render_board(rays_[camera], truth_.cameras[camera].camera_from_master * master_from_board, look_,
+                        sensor_, seed);
   }
 
  private:
@@ -123,12 +127,13 @@ inline RigConfig fake_backend_rig(RigConfig rig, const std::filesystem::path& di
 
 // The next guidance event on `events` with update > after (and, with want_suggestion, a
 // suggestion or a state that will never have one); nullopt on timeout.
-inline std::optional<nlohmann::json> next_guidance(ProtocolClient& events, std::uint64_t after, bool want_suggestion,
-                                                   int timeout_ms) {
+inline std::optional<nlohmann::json> next_guidance(ProtocolClient& events, std::uint64_t after,
+                                                   bool want_suggestion, int timeout_ms) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   for (;;) {
     const auto left =
-        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now())
+            .count();
     if (left <= 0) return std::nullopt;
     auto line = events.read_line(static_cast<int>(left));
     if (!line) return std::nullopt;
@@ -136,7 +141,8 @@ inline std::optional<nlohmann::json> next_guidance(ProtocolClient& events, std::
     if (!e.is_object() || e.value("event", "") != "guidance") continue;
     const nlohmann::json& g = e["guidance"];
     if (g.value("update", std::uint64_t{0}) <= after) continue;
-    if (!want_suggestion || !g["suggestion"].is_null() || g.value("state", "") != "solved" || g.value("enough", false)) {
+    if (!want_suggestion || !g["suggestion"].is_null() || g.value("state", "") != "solved" ||
+        g.value("enough", false)) {
       return g;
     }
   }
@@ -183,7 +189,8 @@ struct SimulatedRigDaemon {
   }
   // Every camera shows the board at master_from_board (noise from seed).
   void show(const Pose& master_from_board, std::uint64_t seed) {
-    for (std::size_t c = 0; c < fakes.size(); ++c) fakes[c]->show(scene.render(c, master_from_board, seed * 16 + c));
+    for (std::size_t c = 0; c < fakes.size(); ++c)
+      fakes[c]->show(scene.render(c, master_from_board, seed * 16 + c));
   }
 };
 
@@ -194,7 +201,8 @@ inline OperatorResult run_simulated_operator(const RigConfig& rig_template, cons
   sim.start();
 
   ProtocolClient control, events;
-  if (!control.connect(sim.socket()) || !events.connect(sim.socket()) || !events.request({{"cmd", "watch"}})) {
+  if (!control.connect(sim.socket()) || !events.connect(sim.socket()) ||
+      !events.request({{"cmd", "watch"}})) {
     out.error = "cannot reach the daemon";
     return out;
   }
@@ -236,7 +244,8 @@ inline OperatorResult run_simulated_operator(const RigConfig& rig_template, cons
       out.error = "no guidance after set " + std::to_string(out.sets);
       break;
     }
-    out.publish_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_reply).count());
+    out.publish_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_reply).count());
     out.solve_ms.push_back(figures->value("solve_ms", 0.0));
     g = *figures;
     if (g.value("enough", false)) {

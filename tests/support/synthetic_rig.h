@@ -43,9 +43,9 @@ struct SyntheticRigOptions {
   double thickness_mm = 4;
   double index = 1.5;
   int sets = 20;
-  double max_board_tilt_deg = 15;   // per axis, about the board centre
-  double max_board_shift_mm = 20;   // per axis
-  double max_board_spin_deg = 0;    // about the board normal, on top of the tilt
+  double max_board_tilt_deg = 15;  // per axis, about the board centre
+  double max_board_shift_mm = 20;  // per axis
+  double max_board_spin_deg = 0;   // about the board normal, on top of the tilt
   double noise_px = 0;
   unsigned seed = 1;
   unsigned noise_seed = 0;  // 0: the noise comes from `seed`'s stream; else its own (same geometry)
@@ -64,7 +64,8 @@ struct SyntheticRig {
 inline Pose look_at(const Eigen::Vector3d& target, const CameraPlacement& c) {
   const double tilt = c.tilt_deg * M_PI / 180, az = c.azimuth_deg * M_PI / 180;
   const double sign = c.side == Side::kFront ? -1 : 1;
-  const Eigen::Vector3d dir(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), sign * std::cos(tilt));
+  const Eigen::Vector3d dir(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az),
+                            sign * std::cos(tilt));
   const Eigen::Vector3d C = target + c.distance_mm * dir;
   const Eigen::Vector3d z = (target - C).normalized();
   Eigen::Vector3d x = z.cross(Eigen::Vector3d(0, 1, 0));
@@ -102,7 +103,8 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
     world_to_camera.push_back(look_at(centre, c));
   }
   const Pose master_from_world = world_to_camera[o.master];
-  for (const Pose& w : world_to_camera) rig.truth.camera_from_master.push_back(w * master_from_world.inverse());
+  for (const Pose& w : world_to_camera)
+    rig.truth.camera_from_master.push_back(w * master_from_world.inverse());
   for (std::size_t k = 0; k < o.cameras.size(); ++k) rig.truth.intrinsics.push_back(o.intrinsics);
   rig.truth.index = o.index;
   rig.truth.thickness_mm = o.thickness_mm;
@@ -116,9 +118,12 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
   for (int s = 0; s < o.sets; ++s) {
     // Board -> world: a rotation about the board centre and a shift.
     const Eigen::Vector3d aa(tilt(rng) * M_PI / 180, tilt(rng) * M_PI / 180, tilt(rng) * M_PI / 180);
-    const double spin = std::uniform_real_distribution<double>(-1, 1)(rng) * o.max_board_spin_deg * M_PI / 180;
-    const Eigen::Matrix3d R = angle_axis_to_rotation(aa) * angle_axis_to_rotation(Eigen::Vector3d(0, 0, spin));
-    const Pose board_to_world{R, centre - R * centre + Eigen::Vector3d(shift(rng), shift(rng), shift(rng) / 2)};
+    const double spin =
+        std::uniform_real_distribution<double>(-1, 1)(rng) * o.max_board_spin_deg * M_PI / 180;
+    const Eigen::Matrix3d R =
+        angle_axis_to_rotation(aa) * angle_axis_to_rotation(Eigen::Vector3d(0, 0, spin));
+    const Pose board_to_world{R,
+                              centre - R * centre + Eigen::Vector3d(shift(rng), shift(rng), shift(rng) / 2)};
     rig.truth.set_ids.push_back(s);
     rig.truth.master_from_board.push_back(master_from_world * board_to_world);
     for (std::size_t k = 0; k < o.cameras.size(); ++k) {
@@ -133,33 +138,39 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
           continue;
         }
         px += o.noise_px * Eigen::Vector2d(noise(rng), noise(rng));
-        if (px.x() < 0 || px.y() < 0 || px.x() > o.intrinsics.width - 1 || px.y() > o.intrinsics.height - 1) continue;
+        if (px.x() < 0 || px.y() < 0 || px.x() > o.intrinsics.width - 1 || px.y() > o.intrinsics.height - 1)
+          continue;
         obs.ids.push_back(id);
         obs.pixels.push_back(px);
       }
       if (!obs.ids.empty()) p.observations.push_back(std::move(obs));
     }
   }
-  std::uniform_real_distribution<double> itilt(-o.max_intrinsic_tilt_deg, o.max_intrinsic_tilt_deg), unit(-1, 1);
+  std::uniform_real_distribution<double> itilt(-o.max_intrinsic_tilt_deg, o.max_intrinsic_tilt_deg),
+      unit(-1, 1);
   for (std::size_t k = 0; k < o.cameras.size(); ++k) {
     for (int v = 0; v < o.intrinsic_sets; ++v) {
       // The board centre on the optical axis near the camera's rig distance, facing the camera.
       // A back camera's corners are numbered as through the glass (board_detector.h), so its
       // view of the turned-round print is that of a camera beyond it, at z > 0.
       const Eigen::Vector3d aa(itilt(rng) * M_PI / 180, itilt(rng) * M_PI / 180, unit(rng) * 0.3);
-      const Eigen::Matrix3d flip =
-          o.cameras[k].side == Side::kBack ? angle_axis_to_rotation(Eigen::Vector3d(M_PI, 0, 0)) : Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d flip = o.cameras[k].side == Side::kBack
+                                       ? angle_axis_to_rotation(Eigen::Vector3d(M_PI, 0, 0))
+                                       : Eigen::Matrix3d::Identity();
       const Eigen::Matrix3d R = angle_axis_to_rotation(aa) * flip;
-      const Eigen::Vector3d at(15 * unit(rng), 15 * unit(rng), o.cameras[k].distance_mm * (1 + 0.1 * unit(rng)));
+      const Eigen::Vector3d at(15 * unit(rng), 15 * unit(rng),
+                               o.cameras[k].distance_mm * (1 + 0.1 * unit(rng)));
       const Pose camera_from_board{R, at - R * centre};
       RigObservation obs;
       obs.set = 1000 + v;
       obs.camera = static_cast<int>(k);
       for (int id = 0; id < o.cols * o.rows; ++id) {
         Eigen::Vector2d px;
-        if (!project_camera_point<double>(o.intrinsics.p.data(), camera_from_board * p.board.corner(id), &px)) continue;
+        if (!project_camera_point<double>(o.intrinsics.p.data(), camera_from_board * p.board.corner(id), &px))
+          continue;
         px += o.noise_px * Eigen::Vector2d(noise(rng), noise(rng));
-        if (px.x() < 0 || px.y() < 0 || px.x() > o.intrinsics.width - 1 || px.y() > o.intrinsics.height - 1) continue;
+        if (px.x() < 0 || px.y() < 0 || px.x() > o.intrinsics.width - 1 || px.y() > o.intrinsics.height - 1)
+          continue;
         obs.ids.push_back(id);
         obs.pixels.push_back(px);
       }

@@ -19,15 +19,17 @@ namespace rigcal::test {
 inline cv::Mat noise_image(int width, int height, int seed, int type = CV_8UC1) {
   cv::Mat img(height, width, type);
   cv::RNG rng(static_cast<std::uint64_t>(seed) * 7919 + 17);
-  if (type == CV_8UC1) rng.fill(img, cv::RNG::UNIFORM, 0, 256);
-  else rng.fill(img, cv::RNG::UNIFORM, 0, 4096);
+  if (type == CV_8UC1)
+    rng.fill(img, cv::RNG::UNIFORM, 0, 256);
+  else
+    rng.fill(img, cv::RNG::UNIFORM, 0, 4096);
   return img;
 }
 
 // dir/<camera>/frame-NN.png for n frames per camera; returns the images written, [camera][k].
 inline std::vector<std::vector<cv::Mat>> write_recordings(const std::filesystem::path& dir,
-                                                          const std::vector<std::string>& cameras,
-                                                          int n, int width, int height) {
+                                                          const std::vector<std::string>& cameras, int n,
+                                                          int width, int height) {
   std::vector<std::vector<cv::Mat>> out;
   for (std::size_t c = 0; c < cameras.size(); ++c) {
     std::filesystem::create_directories(dir / cameras[c]);

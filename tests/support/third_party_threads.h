@@ -14,7 +14,8 @@ namespace rigcal::test {
 #if defined(__SANITIZE_THREAD__)
 inline const bool kThirdPartyLoopsSerial = [] {
   cv::setNumThreads(1);
-  static const oneapi::tbb::global_control one_thread(oneapi::tbb::global_control::max_allowed_parallelism, 1);
+  static const oneapi::tbb::global_control one_thread(oneapi::tbb::global_control::max_allowed_parallelism,
+                                                      1);
   return true;
 }();
 #endif

@@ -49,13 +49,16 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log) {
 TEST(FakeRigReplay, FarSideCamerasAsAccurateAsNearSideOnes) {
   const rigcal::test::ScratchDir scratch("replay");
   const fs::path work = scratch.path();
-  const std::string sim = RIGCAL_SIM_EXE, acquire = RIGCAL_ACQUIRE_EXE, ctl = RIGCAL_CTL_EXE, rigcal_run = RIGCAL_RUN_EXE;
+  const std::string sim = RIGCAL_SIM_EXE, acquire = RIGCAL_ACQUIRE_EXE, ctl = RIGCAL_CTL_EXE,
+                    rigcal_run = RIGCAL_RUN_EXE;
   const std::string rig = std::string(RIGCAL_SOURCE_DIR) + "/config/paper-rig.yaml";
-  const fs::path recorded = work / "recorded", captured = work / "captured", replay_rig = work / "replay-rig.yaml";
+  const fs::path recorded = work / "recorded", captured = work / "captured",
+                 replay_rig = work / "replay-rig.yaml";
 
-  ASSERT_EQ(run(sim + " render --rig " + rig + " --out " + recorded.string() + " --sets 12 --intrinsic-sets 10" +
-                " --seed 3 --truth " + (work / "truth.yaml").string() + " --replay-rig " + replay_rig.string()),
-            0);
+  ASSERT_EQ(
+      run(sim + " render --rig " + rig + " --out " + recorded.string() + " --sets 12 --intrinsic-sets 10" +
+          " --seed 3 --truth " + (work / "truth.yaml").string() + " --replay-rig " + replay_rig.string()),
+      0);
   const RigConfig replay = load_rig_config(replay_rig.string());
 
   const pid_t daemon = spawn({acquire, "--config", replay_rig.string(), "--session", captured.string()},
@@ -72,13 +75,15 @@ TEST(FakeRigReplay, FarSideCamerasAsAccurateAsNearSideOnes) {
   const std::vector<int> ids = list_set_ids(recorded.string());
   for (int id : ids) {
     const SetRecord set = load_set_record((recorded / "sets" / set_dir_name(id)).string());
-    const std::string cmd = set.kind == SetKind::kGlobal ? "capture_global" : "capture_intrinsic " + set.camera;
+    const std::string cmd =
+        set.kind == SetKind::kGlobal ? "capture_global" : "capture_intrinsic " + set.camera;
     ASSERT_EQ(run(ctl_cmd + cmd + " > /dev/null"), 0) << cmd << " for recorded set " << id;
   }
   ::kill(daemon, SIGTERM);
   int status = 0;
   ASSERT_EQ(::waitpid(daemon, &status, 0), daemon);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "rigcal-acquire did not exit cleanly on SIGTERM";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "rigcal-acquire did not exit cleanly on SIGTERM";
   ASSERT_EQ(list_set_ids(captured.string()).size(), ids.size());
 
   ASSERT_EQ(run(rigcal_run + " " + captured.string() + " --out " + (work / "calibration").string() + " > " +

@@ -13,10 +13,14 @@ double now_s() {
 
 const char* to_string(CalibrationJob::State state) {
   switch (state) {
-    case CalibrationJob::State::kIdle: return "idle";
-    case CalibrationJob::State::kRunning: return "running";
-    case CalibrationJob::State::kDone: return "done";
-    case CalibrationJob::State::kFailed: return "failed";
+    case CalibrationJob::State::kIdle:
+      return "idle";
+    case CalibrationJob::State::kRunning:
+      return "running";
+    case CalibrationJob::State::kDone:
+      return "done";
+    case CalibrationJob::State::kFailed:
+      return "failed";
   }
   return "?";
 }

@@ -18,8 +18,8 @@ void add_corners(const FrameAnalysis& f, const CoverageThresholds& t, cv::Mat* h
 
 }  // namespace
 
-RigCoverage compute_coverage(const std::vector<std::string>& cameras,
-                             const std::map<int, SetAnalysis>& sets, const CoverageThresholds& t) {
+RigCoverage compute_coverage(const std::vector<std::string>& cameras, const std::map<int, SetAnalysis>& sets,
+                             const CoverageThresholds& t) {
   RigCoverage rig;
   for (const std::string& name : cameras) {
     CameraCoverage c;
@@ -49,16 +49,19 @@ RigCoverage compute_coverage(const std::vector<std::string>& cameras,
       c.tilt_std_deg = std::sqrt(var / static_cast<double>(tilts.size()));
     }
     if (c.intrinsic_views < t.min_intrinsic_views) {
-      c.missing.push_back(std::to_string(t.min_intrinsic_views - c.intrinsic_views) + " more intrinsic view(s)");
+      c.missing.push_back(std::to_string(t.min_intrinsic_views - c.intrinsic_views) +
+                          " more intrinsic view(s)");
     }
     if (c.intrinsic_cell_fraction < t.min_cell_fraction) {
-      c.missing.push_back("intrinsic views reach " + std::to_string(static_cast<int>(c.intrinsic_cell_fraction * 100)) +
-                          "% of the image cells, need " + std::to_string(static_cast<int>(t.min_cell_fraction * 100)) +
-                          "%: move the board into the empty cells");
+      c.missing.push_back(
+          "intrinsic views reach " + std::to_string(static_cast<int>(c.intrinsic_cell_fraction * 100)) +
+          "% of the image cells, need " + std::to_string(static_cast<int>(t.min_cell_fraction * 100)) +
+          "%: move the board into the empty cells");
     }
     if (c.tilt_max_deg - c.tilt_min_deg < t.min_tilt_range_deg) {
-      c.missing.push_back("board tilts span " + std::to_string(static_cast<int>(c.tilt_max_deg - c.tilt_min_deg)) +
-                          " deg, need " + std::to_string(static_cast<int>(t.min_tilt_range_deg)) + " deg");
+      c.missing.push_back("board tilts span " +
+                          std::to_string(static_cast<int>(c.tilt_max_deg - c.tilt_min_deg)) + " deg, need " +
+                          std::to_string(static_cast<int>(t.min_tilt_range_deg)) + " deg");
     }
     c.ready = c.missing.empty();
     rig.cameras.push_back(std::move(c));

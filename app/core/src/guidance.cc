@@ -62,7 +62,8 @@ PoseSuggestionView parse_suggestion(const json& s, const std::string& where) {
   PoseSuggestionView v;
   v.intrinsic = parse_kind(s, where) == AutoCaptureKind::kIntrinsic;
   v.camera = text(s, "camera", where);
-  if (v.intrinsic && v.camera.empty()) fail(member(where, "camera"), "an intrinsic suggestion names its camera");
+  if (v.intrinsic && v.camera.empty())
+    fail(member(where, "camera"), "an intrinsic suggestion names its camera");
   if (const json* p = find(s, "predicted"); p && !p->is_null()) {
     const std::string w = member(where, "predicted");
     v.predicted = parse_figures(*p, w);
@@ -73,7 +74,8 @@ PoseSuggestionView parse_suggestion(const json& s, const std::string& where) {
     require_object(*o, w);
     for (const auto& [camera, points] : o->items()) {
       const std::string wc = w + "." + camera;
-      if (!points.is_array() || points.size() != 4) fail(wc, "expected 4 [x, y] points, got " + points.dump());
+      if (!points.is_array() || points.size() != 4)
+        fail(wc, "expected 4 [x, y] points, got " + points.dump());
       std::vector<cv::Point2d>& out = v.outline[camera];
       for (std::size_t k = 0; k < points.size(); ++k) {
         const json& p = points[k];
@@ -93,10 +95,14 @@ PoseSuggestionView parse_suggestion(const json& s, const std::string& where) {
 
 const char* to_string(GuidanceState state) {
   switch (state) {
-    case GuidanceState::kWaiting: return "waiting";
-    case GuidanceState::kSolving: return "solving";
-    case GuidanceState::kSolved: return "solved";
-    case GuidanceState::kFailed: return "failed";
+    case GuidanceState::kWaiting:
+      return "waiting";
+    case GuidanceState::kSolving:
+      return "solving";
+    case GuidanceState::kSolved:
+      return "solved";
+    case GuidanceState::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -126,7 +132,8 @@ Guidance parse_guidance(const json& g) {
   out.solve_ms = sigma(g, "solve_ms", where);
   out.index = parse_parameter(g, "index", where);
   out.thickness_mm = parse_parameter(g, "thickness_mm", where);
-  if (const json* t = find(g, "targets"); t && !t->is_null()) out.targets = parse_figures(*t, member(where, "targets"));
+  if (const json* t = find(g, "targets"); t && !t->is_null())
+    out.targets = parse_figures(*t, member(where, "targets"));
   for_each_element(g, "cameras", where, [&](const json& c, const std::string& w) {
     require_object(c, w);
     GuidanceCamera cam;
@@ -183,8 +190,9 @@ AutoCaptureEvent parse_auto_capture_event(const json& e) {
   out.camera = m.camera.value_or("");
   out.message = m.message;
   if (out.message.empty()) {
-    out.message = "auto-captured " + std::string(out.kind == AutoCaptureKind::kGlobal ? "global" : "intrinsic") +
-                  " set " + std::to_string(out.set) + (out.camera.empty() ? "" : " of " + out.camera);
+    out.message = "auto-captured " +
+                  std::string(out.kind == AutoCaptureKind::kGlobal ? "global" : "intrinsic") + " set " +
+                  std::to_string(out.set) + (out.camera.empty() ? "" : " of " + out.camera);
   }
   return out;
 }
@@ -193,7 +201,8 @@ Guidance newer_guidance(const Guidance& current, Guidance incoming) {
   if (incoming.update < current.update) return current;
   if (incoming.update == current.update && incoming.update > 0) {
     if (!incoming.suggestion) incoming.suggestion = current.suggestion;
-    if (incoming.intrinsic_suggestions.empty()) incoming.intrinsic_suggestions = current.intrinsic_suggestions;
+    if (incoming.intrinsic_suggestions.empty())
+      incoming.intrinsic_suggestions = current.intrinsic_suggestions;
   }
   return incoming;
 }

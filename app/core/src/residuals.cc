@@ -4,7 +4,6 @@
 #include <cmath>
 #include <set>
 
-
 namespace rigcal::app {
 
 ResidualSet residuals_by_camera(const CalibrationResult& cal, const std::vector<ResidualSample>& samples) {

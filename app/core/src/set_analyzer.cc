@@ -46,10 +46,9 @@ void SetAnalyzer::sync(const std::vector<int>& set_ids) {
       }
     }
     if (dropped) ++generation_;
-    queue_.erase(std::remove_if(queue_.begin(), queue_.end(),
-                                [&](int id) {
-                                  return std::find(set_ids.begin(), set_ids.end(), id) == set_ids.end();
-                                }),
+    queue_.erase(std::remove_if(
+                     queue_.begin(), queue_.end(),
+                     [&](int id) { return std::find(set_ids.begin(), set_ids.end(), id) == set_ids.end(); }),
                  queue_.end());
     for (int id : set_ids) {
       if (results_.count(id) == 0 && std::find(queue_.begin(), queue_.end(), id) == queue_.end()) {
@@ -100,8 +99,7 @@ void SetAnalyzer::run() {
 SetAnalysis SetAnalyzer::analyse(const std::string& session_dir, const RigConfig& rig, int id) const {
   SetAnalysis out;
   out.id = id;
-  const std::string set_dir =
-      (std::filesystem::path(session_dir) / "sets" / set_dir_name(id)).string();
+  const std::string set_dir = (std::filesystem::path(session_dir) / "sets" / set_dir_name(id)).string();
   SetRecord record;
   try {
     record = load_set_record(set_dir);

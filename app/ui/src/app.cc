@@ -150,7 +150,6 @@ void App::calibrate() {
   job_.start(std::move(options));
 }
 
-
 void App::run_doctor() {
   if (doctor_.in_flight) return;
   doctor_.in_flight = true;
@@ -222,7 +221,8 @@ void App::take_guidance(const json& g) {
   if (g.is_null()) return;
   try {
     Guidance incoming = parse_guidance(g);
-    guidance_.guidance = guidance_.received ? newer_guidance(guidance_.guidance, std::move(incoming)) : std::move(incoming);
+    guidance_.guidance =
+        guidance_.received ? newer_guidance(guidance_.guidance, std::move(incoming)) : std::move(incoming);
     guidance_.received = true;
     guidance_.error.clear();
   } catch (const std::exception& e) {
@@ -290,7 +290,8 @@ void App::poll_status() {
   if (!client_->connected()) return;
   const auto now = std::chrono::steady_clock::now();
   // The auto-capture state (moving / still / ...) changes within a second: follow it closer.
-  const double period = auto_capture_.status.enabled ? std::min(options_.status_period_s, 0.25) : options_.status_period_s;
+  const double period =
+      auto_capture_.status.enabled ? std::min(options_.status_period_s, 0.25) : options_.status_period_s;
   if (!status_in_flight_ && now - last_status_ >= std::chrono::duration<double>(period)) {
     status_in_flight_ = true;
     last_status_ = now;
@@ -440,7 +441,8 @@ void App::frame() {
   draw_capture_panel(*this);
   ImGui::Separator();
   const auto tab_flags = [&](const char* name) {
-    return !tab_applied_ && options_.initial_tab == name ? ImGuiTabItemFlags_SetSelected : ImGuiTabItemFlags_None;
+    return !tab_applied_ && options_.initial_tab == name ? ImGuiTabItemFlags_SetSelected
+                                                         : ImGuiTabItemFlags_None;
   };
   if (ImGui::BeginTabBar("panels")) {
     if (ImGui::BeginTabItem("Guidance", nullptr, tab_flags("guidance"))) {

@@ -13,34 +13,35 @@
 
 #include <imgui.h>
 
+#include "preview_textures.h"
 #include "rigcal/app/calibration_job.h"
 #include "rigcal/app/control_client.h"
 #include "rigcal/app/coverage.h"
 #include "rigcal/app/daemon_state.h"
 #include "rigcal/app/guidance.h"
 #include "rigcal/app/preview_feed.h"
-#include "preview_textures.h"
 #include "rigcal/app/residuals.h"
-#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/app/set_analyzer.h"
+#include "rigcal/calib/formats/rig_config.h"
 #include "ui_queue.h"
 
 namespace rigcal::app {
 
 struct AppOptions {
   std::string rig_path;
-  std::string socket;         // empty: daemon.socket of the rig file
-  double preview_fps = 10;    // per camera, asked of the daemon
+  std::string socket;       // empty: daemon.socket of the rig file
+  double preview_fps = 10;  // per camera, asked of the daemon
   int preview_width = 648;
   double status_period_s = 1.0;
-  std::string initial_tab;  // "guidance", "sets", "coverage", "calibrate" or "doctor": selected in the first frame
+  std::string
+      initial_tab;  // "guidance", "sets", "coverage", "calibrate" or "doctor": selected in the first frame
   std::string intrinsic_camera;  // non-empty: start in intrinsic capture mode for this camera of the rig
 };
 
 struct CameraView {
   PreviewFeed::Slot slot;  // latest preview frame uploaded to the texture
   bool has_frame = false;
-  float exposure_us = 0;   // slider values; synced from status until the operator drags them
+  float exposure_us = 0;  // slider values; synced from status until the operator drags them
   float gain_db = 0;
   bool controls_synced = false;
   std::string feature_message;
@@ -53,8 +54,8 @@ struct CaptureState {
   CaptureMode mode = CaptureMode::kGlobal;
   int intrinsic_camera = 0;  // index into rig.cameras
   bool in_flight = false;
-  int requests = 0;   // captures asked for
-  int answered = 0;   // replies received
+  int requests = 0;  // captures asked for
+  int answered = 0;  // replies received
   int succeeded = 0;
   std::string message;
   bool message_error = false;
@@ -73,7 +74,7 @@ struct DoctorState {
 struct GuidanceView {
   bool received = false;  // a guidance object has been read
   Guidance guidance;
-  std::string error;      // why the last one could not be read (the previous one stays shown)
+  std::string error;  // why the last one could not be read (the previous one stays shown)
 };
 
 // Auto-capture as the daemon reports it, the toggle's request, and the announcements.
@@ -81,9 +82,9 @@ struct AutoCaptureView {
   bool known = false;  // the daemon has reported its auto-capture state
   AutoCaptureStatus status;
   bool in_flight = false;
-  std::string error;  // the daemon's refusal of the last toggle
-  int announcements = 0;      // auto-captures announced since the start
-  std::string announcement;   // the last one, with its local time
+  std::string error;         // the daemon's refusal of the last toggle
+  int announcements = 0;     // auto-captures announced since the start
+  std::string announcement;  // the last one, with its local time
   std::chrono::steady_clock::time_point announced_at{};
 };
 
@@ -141,7 +142,7 @@ class App {
 
   // For --screenshot: every camera has shown a preview frame with a detection.
   bool all_previews_arrived() const;
-  bool sets_settled() const;  // no capture in flight, every listed set analysed
+  bool sets_settled() const;      // no capture in flight, every listed set analysed
   bool guidance_settled() const;  // guidance received and not in the middle of an update
 
  private:

@@ -44,7 +44,8 @@ void draw_scatter(const CameraResiduals& r, float size, float range) {
   dl->AddLine(ImVec2(c.x, p0.y), ImVec2(c.x, p0.y + size), IM_COL32(90, 90, 90, 255));
   const float s = size * 0.5f / range;
   for (const cv::Point2f& e : r.residuals) {
-    const ImVec2 p(std::clamp(c.x + e.x * s, p0.x, p0.x + size), std::clamp(c.y + e.y * s, p0.y, p0.y + size));
+    const ImVec2 p(std::clamp(c.x + e.x * s, p0.x, p0.x + size),
+                   std::clamp(c.y + e.y * s, p0.y, p0.y + size));
     dl->AddRectFilled(p, ImVec2(p.x + 1.5f, p.y + 1.5f), IM_COL32(120, 200, 255, 200));
   }
   ImGui::Dummy(ImVec2(size, size));
@@ -66,7 +67,8 @@ void draw_calibrate_panel(App& app) {
     ImGui::TextColored(ImVec4(1, 0.6f, 0.2f, 1), "(coverage not ready)");
   }
   if (running) {
-    const float frac = job.progress.total > 0 ? static_cast<float>(job.progress.done) / job.progress.total : 0.0f;
+    const float frac =
+        job.progress.total > 0 ? static_cast<float>(job.progress.done) / job.progress.total : 0.0f;
     const std::string overlay = job.progress.stage + " " + std::to_string(job.progress.done) + "/" +
                                 std::to_string(job.progress.total);
     ImGui::ProgressBar(frac, ImVec2(-1, 0), overlay.c_str());
@@ -89,13 +91,14 @@ void draw_calibrate_panel(App& app) {
   ImGui::Separator();
   ImGui::TextColored(res.quality_ok ? ImVec4(0.3f, 1, 0.3f, 1) : ImVec4(1, 0.4f, 0.3f, 1), "quality %s %s",
                      res.quality_ok ? "passed" : "FAILED:", res.quality_reason.c_str());
-  ImGui::Text("n = %.4f +- %.4f%s   d = %.3f +- %.3f mm%s", cal.refractive_index.value, cal.refractive_index.sigma,
-              cal.refractive_index.estimated ? "" : " (fixed)", cal.thickness_mm.value, cal.thickness_mm.sigma,
-              cal.thickness_mm.estimated ? "" : " (fixed)");
+  ImGui::Text("n = %.4f +- %.4f%s   d = %.3f +- %.3f mm%s", cal.refractive_index.value,
+              cal.refractive_index.sigma, cal.refractive_index.estimated ? "" : " (fixed)",
+              cal.thickness_mm.value, cal.thickness_mm.sigma, cal.thickness_mm.estimated ? "" : " (fixed)");
   ImGui::Text("all residuals: rms %.3f px, mean %.3f, sd %.3f px over %d (outliers %d)", cal.residuals.rms_px,
               cal.residuals.mean_px, cal.residuals.std_px, cal.residuals.count, cal.residuals.outliers);
   if (ImGui::BeginTable("cams", 6, ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg)) {
-    for (const char* h : {"camera", "side", "rms px", "mean +- sd px", "count", "Zhang rms"}) ImGui::TableSetupColumn(h);
+    for (const char* h : {"camera", "side", "rms px", "mean +- sd px", "count", "Zhang rms"})
+      ImGui::TableSetupColumn(h);
     ImGui::TableHeadersRow();
     for (const CameraCalibration& c : cal.cameras) {
       ImGui::TableNextRow();
@@ -120,9 +123,10 @@ void draw_calibrate_panel(App& app) {
     float range = 0.5f;
     for (const CameraResiduals& r : residuals->cameras) range = std::max(range, static_cast<float>(r.max_px));
     range = std::ceil(range * 2.0f) / 2.0f;
-    ImGui::Text("residuals at the solution over %d set(s), outliers apart; histogram of |r| in [0, %.1f] px, "
-                "scatter +-%.1f px",
-                residuals->sets_used, range, range);
+    ImGui::Text(
+        "residuals at the solution over %d set(s), outliers apart; histogram of |r| in [0, %.1f] px, "
+        "scatter +-%.1f px",
+        residuals->sets_used, range, range);
     for (const CameraResiduals& r : residuals->cameras) {
       ImGui::PushID(r.camera.c_str());
       const std::vector<float> hist = residual_histogram(r.residuals, 24, range);
@@ -131,8 +135,8 @@ void draw_calibrate_panel(App& app) {
       const std::string overlay = r.camera + " rms " + rms + " px" +
                                   (r.outliers > 0 ? ", " + std::to_string(r.outliers) + " outliers" : "");
       ImGui::BeginGroup();
-      ImGui::PlotHistogram("##hist", hist.data(), static_cast<int>(hist.size()), 0, overlay.c_str(), 0.0f, FLT_MAX,
-                           ImVec2(ImGui::GetContentRegionAvail().x - 110.0f, 96));
+      ImGui::PlotHistogram("##hist", hist.data(), static_cast<int>(hist.size()), 0, overlay.c_str(), 0.0f,
+                           FLT_MAX, ImVec2(ImGui::GetContentRegionAvail().x - 110.0f, 96));
       ImGui::EndGroup();
       ImGui::SameLine();
       draw_scatter(r, 96, range);
@@ -143,7 +147,8 @@ void draw_calibrate_panel(App& app) {
   path_row("calibration", res.calibration_path);
   if (!res.report_path.empty()) path_row("report", res.report_path);
   for (const std::string& p : res.export_paths) path_row("export", p);
-  for (const std::string& w : res.warnings) ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "warning: %s", w.c_str());
+  for (const std::string& w : res.warnings)
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "warning: %s", w.c_str());
 }
 
 }  // namespace rigcal::app

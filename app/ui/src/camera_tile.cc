@@ -28,8 +28,8 @@ void draw_arrow(ImDrawList* dl, ImVec2 from, ImVec2 to, ImU32 colour, const char
 
 // The suggested pose's outline (full-resolution pixels) over the preview, its corner 0 marked,
 // with what it is predicted to give.
-void draw_suggestion(ImDrawList* dl, const PoseSuggestionView& s, const std::string& camera, ImVec2 p0, ImVec2 p1,
-                     float tile_scale, double preview_scale) {
+void draw_suggestion(ImDrawList* dl, const PoseSuggestionView& s, const std::string& camera, ImVec2 p0,
+                     ImVec2 p1, float tile_scale, double preview_scale) {
   const auto it = s.outline.find(camera);
   if (it == s.outline.end() || it->second.size() < 3 || preview_scale <= 0) return;
   // full = (preview + 0.5) * scale - 0.5 (docs/protocol.md); preview pixel k spans [k, k+1) on the tile.
@@ -40,7 +40,8 @@ void draw_suggestion(ImDrawList* dl, const PoseSuggestionView& s, const std::str
   std::vector<ImVec2> points;
   for (const cv::Point2d& f : it->second) points.push_back(to_screen(f));
   dl->PushClipRect(p0, p1, true);
-  dl->AddPolyline(points.data(), static_cast<int>(points.size()), kSuggestionColour, ImDrawFlags_Closed, 3.0f);
+  dl->AddPolyline(points.data(), static_cast<int>(points.size()), kSuggestionColour, ImDrawFlags_Closed,
+                  3.0f);
   dl->AddCircleFilled(points[0], 6.0f, kSuggestionColour);
   dl->PopClipRect();
   std::string caption = s.intrinsic ? "next intrinsic pose" : "next pose";
@@ -76,8 +77,9 @@ void draw_camera_tiles(App& app) {
   const int rows = (n + cols - 1) / cols;
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   const ImGuiStyle& style = ImGui::GetStyle();
-  const ImVec2 size((avail.x - style.ItemSpacing.x * static_cast<float>(cols - 1)) / static_cast<float>(cols),
-                    (avail.y - style.ItemSpacing.y * static_cast<float>(rows - 1)) / static_cast<float>(rows));
+  const ImVec2 size(
+      (avail.x - style.ItemSpacing.x * static_cast<float>(cols - 1)) / static_cast<float>(cols),
+      (avail.y - style.ItemSpacing.y * static_cast<float>(rows - 1)) / static_cast<float>(rows));
   for (int k = 0; k < n; ++k) {
     if (k % cols != 0) ImGui::SameLine();
     draw_camera_tile(app, cameras[static_cast<std::size_t>(k)], size);
@@ -92,15 +94,17 @@ void draw_camera_tile(App& app, const CameraConfig& camera, ImVec2 size) {
   {
     const ImVec2 p = ImGui::GetCursorScreenPos();
     const float r = ImGui::GetTextLineHeight() * 0.35f;
-    ImGui::GetWindowDrawList()->AddCircleFilled(ImVec2(p.x + r, p.y + ImGui::GetTextLineHeight() * 0.5f), r,
-                                                connected ? IM_COL32(60, 230, 60, 255) : IM_COL32(230, 60, 60, 255));
+    ImGui::GetWindowDrawList()->AddCircleFilled(
+        ImVec2(p.x + r, p.y + ImGui::GetTextLineHeight() * 0.5f), r,
+        connected ? IM_COL32(60, 230, 60, 255) : IM_COL32(230, 60, 60, 255));
     ImGui::Dummy(ImVec2(2 * r + 2, ImGui::GetTextLineHeight()));
     ImGui::SameLine();
   }
   ImGui::Text("%s  (%s%s)", camera.name.c_str(), to_string(camera.side),
               camera.name == app.rig().master ? ", master" : "");
   ImGui::SameLine();
-  ImGui::TextDisabled("cam %.1f fps  preview %.1f fps", state ? state->fps : 0.0, app.feed().fps(camera.name));
+  ImGui::TextDisabled("cam %.1f fps  preview %.1f fps", state ? state->fps : 0.0,
+                      app.feed().fps(camera.name));
 
   const float controls_h = ImGui::GetFrameHeightWithSpacing() * 2.0f + 4.0f;
   const ImVec2 area(ImGui::GetContentRegionAvail().x, ImGui::GetContentRegionAvail().y - controls_h);
@@ -108,7 +112,8 @@ void draw_camera_tile(App& app, const CameraConfig& camera, ImVec2 size) {
   const ImVec2 top_left = ImGui::GetCursorScreenPos();
   ImDrawList* dl = ImGui::GetWindowDrawList();
   if (tex && area.x > 4 && area.y > 4) {
-    const float s = std::min(area.x / static_cast<float>(tex->width), area.y / static_cast<float>(tex->height));
+    const float s =
+        std::min(area.x / static_cast<float>(tex->width), area.y / static_cast<float>(tex->height));
     const ImVec2 img(static_cast<float>(tex->width) * s, static_cast<float>(tex->height) * s);
     const ImVec2 p0(top_left.x + (area.x - img.x) * 0.5f, top_left.y);
     const ImVec2 p1(p0.x + img.x, p0.y + img.y);
@@ -136,7 +141,8 @@ void draw_camera_tile(App& app, const CameraConfig& camera, ImVec2 size) {
         for (const cv::Point2f& c : det->corners) dl->AddCircleFilled(to_screen(c), 2.0f, kNotFoundColour);
       }
       dl->AddRect(p0, p1, kNotFoundColour, 0.0f, 0, 3.0f);
-      const std::string reason = det ? (det->reason.empty() ? "board not found" : det->reason) : "no detection yet";
+      const std::string reason =
+          det ? (det->reason.empty() ? "board not found" : det->reason) : "no detection yet";
       const ImVec2 text = ImGui::CalcTextSize(reason.c_str());
       dl->AddRectFilled(ImVec2(p0.x + 6, p0.y + 6), ImVec2(p0.x + 14 + text.x, p0.y + 10 + text.y),
                         IM_COL32(0, 0, 0, 190));
@@ -154,7 +160,8 @@ void draw_camera_tile(App& app, const CameraConfig& camera, ImVec2 size) {
   ImGui::PushItemWidth(ImGui::GetContentRegionAvail().x * 0.6f);
   ImGui::PushID(camera.name.c_str());
   if (!view.controls_synced) ImGui::BeginDisabled();
-  ImGui::SliderFloat("exposure (us)", &view.exposure_us, 10.0f, 1000000.0f, "%.0f", ImGuiSliderFlags_Logarithmic);
+  ImGui::SliderFloat("exposure (us)", &view.exposure_us, 10.0f, 1000000.0f, "%.0f",
+                     ImGuiSliderFlags_Logarithmic);
   if (ImGui::IsItemDeactivatedAfterEdit()) app.set_feature(camera.name, "exposure_us", view.exposure_us);
   ImGui::SliderFloat("gain (dB)", &view.gain_db, 0.0f, 48.0f, "%.1f");
   if (ImGui::IsItemDeactivatedAfterEdit()) app.set_feature(camera.name, "gain_db", view.gain_db);

@@ -18,7 +18,8 @@ void draw_capture_panel(App& app) {
   ImGui::SameLine();
   const auto& cameras = app.rig().cameras;
   ImGui::SetNextItemWidth(120);
-  const char* preview = cameras.empty() ? "" : cameras[static_cast<std::size_t>(cs.intrinsic_camera)].name.c_str();
+  const char* preview =
+      cameras.empty() ? "" : cameras[static_cast<std::size_t>(cs.intrinsic_camera)].name.c_str();
   if (ImGui::BeginCombo("##intrinsic_camera", preview)) {
     for (int i = 0; i < static_cast<int>(cameras.size()); ++i) {
       if (ImGui::Selectable(cameras[static_cast<std::size_t>(i)].name.c_str(), i == cs.intrinsic_camera)) {
@@ -31,7 +32,8 @@ void draw_capture_panel(App& app) {
 
   const bool can = app.client().connected() && !cs.in_flight;
   if (!can) ImGui::BeginDisabled();
-  const char* label = cs.mode == CaptureMode::kGlobal ? "Capture global set  [space]" : "Capture intrinsic set  [space]";
+  const char* label =
+      cs.mode == CaptureMode::kGlobal ? "Capture global set  [space]" : "Capture intrinsic set  [space]";
   if (ImGui::Button(label, ImVec2(260, 32))) app.capture();
   if (!can) ImGui::EndDisabled();
   ImGui::SameLine();
@@ -49,8 +51,9 @@ void draw_capture_panel(App& app) {
   const bool can_toggle = app.client().connected() && ac.known && !ac.in_flight;
   bool enabled = ac.status.enabled;
   if (!can_toggle) ImGui::BeginDisabled();
-  if (ImGui::Checkbox(cs.mode == CaptureMode::kGlobal ? "auto-capture global sets" : "auto-capture intrinsic sets",
-                      &enabled)) {
+  if (ImGui::Checkbox(
+          cs.mode == CaptureMode::kGlobal ? "auto-capture global sets" : "auto-capture intrinsic sets",
+          &enabled)) {
     app.set_auto_capture(enabled);
   }
   if (!can_toggle) ImGui::EndDisabled();
@@ -62,15 +65,16 @@ void draw_capture_panel(App& app) {
   } else if (ac.status.enabled) {
     const bool intrinsic = ac.status.kind == AutoCaptureKind::kIntrinsic;
     ImGui::TextColored(ac.status.state == "still" ? ImVec4(0.4f, 1, 0.4f, 1) : ImVec4(1, 0.8f, 0.3f, 1),
-                       "%s%s: %s", intrinsic ? "intrinsic " : "global", intrinsic ? ac.status.camera.c_str() : "",
-                       ac.status.state.c_str());
+                       "%s%s: %s", intrinsic ? "intrinsic " : "global",
+                       intrinsic ? ac.status.camera.c_str() : "", ac.status.state.c_str());
     if (!ac.status.message.empty()) {
       ImGui::SameLine();
       ImGui::TextDisabled("%s", ac.status.message.c_str());
     }
   }
   if (app.status().valid && !app.status().rig_complete && cs.mode == CaptureMode::kGlobal) {
-    ImGui::TextColored(ImVec4(1, 0.6f, 0.3f, 1), "not every camera is connected: global capture will be refused");
+    ImGui::TextColored(ImVec4(1, 0.6f, 0.3f, 1),
+                       "not every camera is connected: global capture will be refused");
   }
 }
 

@@ -20,7 +20,8 @@ void draw_heat_map(const CameraCoverage& c, float width) {
   const int gr = c.heat.rows;
   const int gc = c.heat.cols;
   if (gr == 0 || gc == 0) return;
-  const float aspect = c.image_size.width > 0 ? static_cast<float>(c.image_size.height) / c.image_size.width : 0.8f;
+  const float aspect =
+      c.image_size.width > 0 ? static_cast<float>(c.image_size.height) / c.image_size.width : 0.8f;
   const ImVec2 size(width, width * aspect);
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   ImDrawList* dl = ImGui::GetWindowDrawList();
@@ -34,7 +35,8 @@ void draw_heat_map(const CameraCoverage& c, float width) {
     for (int x = 0; x < gc; ++x) {
       const int count = c.heat.at<int>(y, x);
       const ImVec2 a(p0.x + static_cast<float>(x) * cw, p0.y + static_cast<float>(y) * ch);
-      const ImU32 col = count == 0 ? IM_COL32(25, 25, 35, 255) : heat_colour(static_cast<float>(count) / max_count);
+      const ImU32 col =
+          count == 0 ? IM_COL32(25, 25, 35, 255) : heat_colour(static_cast<float>(count) / max_count);
       dl->AddRectFilled(a, ImVec2(a.x + cw - 1, a.y + ch - 1), col);
     }
   }
@@ -67,12 +69,14 @@ void draw_coverage_panel(App& app) {
     ImGui::EndGroup();
     ImGui::SameLine();
     ImGui::BeginGroup();
-    ImGui::TextColored(c.ready ? ImVec4(0.3f, 1, 0.3f, 1) : ImVec4(1, 0.6f, 0.2f, 1), "%s  %s", c.camera.c_str(),
-                       c.ready ? "ready" : "not ready");
-    ImGui::Text("views: %d global, %d intrinsic (need %d)", c.global_views, c.intrinsic_views, t.min_intrinsic_views);
-    ImGui::Text("intrinsic cells: %.0f%% (need %.0f%%)", c.intrinsic_cell_fraction * 100, t.min_cell_fraction * 100);
-    ImGui::Text("tilt: %.0f .. %.0f deg, sd %.1f (span need %.0f)", c.tilt_min_deg, c.tilt_max_deg, c.tilt_std_deg,
-                t.min_tilt_range_deg);
+    ImGui::TextColored(c.ready ? ImVec4(0.3f, 1, 0.3f, 1) : ImVec4(1, 0.6f, 0.2f, 1), "%s  %s",
+                       c.camera.c_str(), c.ready ? "ready" : "not ready");
+    ImGui::Text("views: %d global, %d intrinsic (need %d)", c.global_views, c.intrinsic_views,
+                t.min_intrinsic_views);
+    ImGui::Text("intrinsic cells: %.0f%% (need %.0f%%)", c.intrinsic_cell_fraction * 100,
+                t.min_cell_fraction * 100);
+    ImGui::Text("tilt: %.0f .. %.0f deg, sd %.1f (span need %.0f)", c.tilt_min_deg, c.tilt_max_deg,
+                c.tilt_std_deg, t.min_tilt_range_deg);
     ImGui::PushTextWrapPos(0.0f);
     for (const std::string& m : c.missing) ImGui::TextDisabled("- %s", m.c_str());
     ImGui::PopTextWrapPos();

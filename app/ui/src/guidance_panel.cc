@@ -34,7 +34,8 @@ void sigma_cell(double sigma, const std::optional<double>& target, bool solved) 
   }
 }
 
-void parameter_line(const char* name, const char* unit, const std::optional<EstimatedParameter>& p, bool solved) {
+void parameter_line(const char* name, const char* unit, const std::optional<EstimatedParameter>& p,
+                    bool solved) {
   if (!p) {
     ImGui::TextDisabled("%s: fixed (not estimated)", name);
     return;
@@ -53,7 +54,8 @@ void parameter_line(const char* name, const char* unit, const std::optional<Esti
 
 // A small log-scale plot of one figure over the updates, with its target as a dashed line.
 void draw_trend(const char* title, const std::vector<GuidancePoint>& history,
-                std::optional<double> SigmaFigures::*member, const std::optional<double>& target, ImVec2 size) {
+                std::optional<double> SigmaFigures::*member, const std::optional<double>& target,
+                ImVec2 size) {
   std::vector<std::pair<int, double>> points;
   for (std::size_t k = 0; k < history.size(); ++k) {
     const std::optional<double>& v = history[k].sigma.*member;
@@ -99,10 +101,12 @@ void draw_trend(const char* title, const std::vector<GuidancePoint>& history,
     if (target && *target > 0) {
       const float y = at(0, *target).y;
       const ImU32 c = ImGui::ColorConvertFloat4ToU32(kMetColour);
-      for (float x = left; x < right; x += 8) dl->AddLine(ImVec2(x, y), ImVec2(std::min(x + 4, right), y), c, 1.0f);
+      for (float x = left; x < right; x += 8)
+        dl->AddLine(ImVec2(x, y), ImVec2(std::min(x + 4, right), y), c, 1.0f);
     }
-    const ImU32 line = target && points.back().second > *target ? ImGui::ColorConvertFloat4ToU32(kNotMetColour)
-                                                                 : IM_COL32(120, 180, 255, 255);
+    const ImU32 line = target && points.back().second > *target
+                           ? ImGui::ColorConvertFloat4ToU32(kNotMetColour)
+                           : IM_COL32(120, 180, 255, 255);
     for (std::size_t k = 0; k < points.size(); ++k) {
       const ImVec2 q = at(points[k].first, points[k].second);
       if (k > 0) dl->AddLine(at(points[k - 1].first, points[k - 1].second), q, line, 2.0f);
@@ -147,9 +151,10 @@ void draw_auto_capture(App& app) {
     ImGui::TextColored(c, "auto-capture %s%s: %s", intrinsic ? "intrinsic " : "global",
                        intrinsic ? s.camera.c_str() : "", s.state.c_str());
     ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
-    ImGui::TextWrapped("a set is taken when the board is still %.1f s (corners within %.1f px) and %g mm or %g deg "
-                       "from every set",
-                       s.still_s, s.still_px, s.min_distance_mm, s.min_distance_deg);
+    ImGui::TextWrapped(
+        "a set is taken when the board is still %.1f s (corners within %.1f px) and %g mm or %g deg "
+        "from every set",
+        s.still_s, s.still_px, s.min_distance_mm, s.min_distance_deg);
     ImGui::PopStyleColor();
   }
   if (!s.message.empty()) ImGui::TextWrapped("%s", s.message.c_str());
@@ -160,7 +165,8 @@ void draw_auto_capture(App& app) {
 void draw_verdict(const Guidance& g, bool solved) {
   switch (g.state) {
     case GuidanceState::kWaiting:
-      ImGui::TextColored(kWaitingColour, "waiting: %s", g.message.empty() ? "not enough sets yet" : g.message.c_str());
+      ImGui::TextColored(kWaitingColour, "waiting: %s",
+                         g.message.empty() ? "not enough sets yet" : g.message.c_str());
       break;
     case GuidanceState::kFailed:
       ImGui::TextColored(kFailedColour, "live solve failed: %s", g.message.c_str());
@@ -168,10 +174,12 @@ void draw_verdict(const Guidance& g, bool solved) {
     case GuidanceState::kSolving:
       ImGui::TextColored(kWaitingColour, "solving... (the figures below are of the previous update)");
       break;
-    case GuidanceState::kSolved: break;
+    case GuidanceState::kSolved:
+      break;
   }
-  ImGui::Text("%s from %d global + %d intrinsic sets", g.state == GuidanceState::kSolved ? "live estimate" : "last estimate",
-              g.global_sets, g.intrinsic_sets);
+  ImGui::Text("%s from %d global + %d intrinsic sets",
+              g.state == GuidanceState::kSolved ? "live estimate" : "last estimate", g.global_sets,
+              g.intrinsic_sets);
   ImGui::SameLine();
   ImGui::TextDisabled("rms %.3g px, update %.0f ms", g.rms_px, g.solve_ms);
 
@@ -190,7 +198,8 @@ void draw_verdict(const Guidance& g, bool solved) {
 
 // 1 sigma per camera: pose (the master defines the frame) and intrinsics, against the targets.
 void draw_sigma_table(const Guidance& g, bool solved) {
-  const ImGuiTableFlags flags = ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp;
+  const ImGuiTableFlags flags =
+      ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp;
   if (g.cameras.empty() || !ImGui::BeginTable("sigma", 6, flags)) return;
   ImGui::TableSetupColumn("1 sigma");
   ImGui::TableSetupColumn("position mm");
@@ -242,7 +251,8 @@ void draw_trends(const Guidance& g) {
   const GuidancePoint& first = g.history.front();
   const GuidancePoint& last = g.history.back();
   ImGui::TextDisabled("trend over %zu updates (%d..%d sets, worst camera, log scale; dashed: target)",
-                      g.history.size(), first.global_sets + first.intrinsic_sets, last.global_sets + last.intrinsic_sets);
+                      g.history.size(), first.global_sets + first.intrinsic_sets,
+                      last.global_sets + last.intrinsic_sets);
   const float w = (ImGui::GetContentRegionAvail().x - ImGui::GetStyle().ItemSpacing.x) * 0.5f;
   const ImVec2 size(w, 70);
   draw_trend("position mm", g.history, &SigmaFigures::position_mm, g.targets.position_mm, size);
@@ -260,8 +270,8 @@ void draw_suggestions(App& app, const Guidance& g) {
   const PoseSuggestionView* s = app.suggestion();
   const ImVec4 outline = ImGui::ColorConvertU32ToFloat4(kSuggestionColour);
   if (s) {
-    ImGui::TextColored(outline, "Next pose%s%s: the outline on the tiles", s->intrinsic ? " for intrinsics of " : "",
-                       s->intrinsic ? s->camera.c_str() : "");
+    ImGui::TextColored(outline, "Next pose%s%s: the outline on the tiles",
+                       s->intrinsic ? " for intrinsics of " : "", s->intrinsic ? s->camera.c_str() : "");
     predicted_line(*s);
   } else if (app.capture_state().mode == CaptureMode::kIntrinsic) {
     ImGui::TextDisabled("no intrinsic pose suggested for the camera selected");
@@ -271,7 +281,8 @@ void draw_suggestions(App& app, const Guidance& g) {
   bool listed = false;
   for (const PoseSuggestionView& i : g.intrinsic_suggestions) {
     if (&i == s) continue;
-    if (!listed) ImGui::TextDisabled("intrinsic poses (capture mode intrinsic, select the camera to see its outline):");
+    if (!listed)
+      ImGui::TextDisabled("intrinsic poses (capture mode intrinsic, select the camera to see its outline):");
     listed = true;
     ImGui::TextDisabled("  %s: focal %s px, principal %s px after it", i.camera.c_str(),
                         figure(i.predicted.focal_px).c_str(), figure(i.predicted.principal_px).c_str());
@@ -284,8 +295,9 @@ void draw_guidance_panel(App& app) {
   const GuidanceView& view = app.guidance();
   if (!view.error.empty()) ImGui::TextColored(kFailedColour, "unreadable guidance: %s", view.error.c_str());
   if (!view.received) {
-    ImGui::TextDisabled(app.client().connected() ? "no guidance from the daemon yet (it publishes it after a set)"
-                                                 : "daemon not connected");
+    ImGui::TextDisabled(app.client().connected()
+                            ? "no guidance from the daemon yet (it publishes it after a set)"
+                            : "daemon not connected");
     draw_auto_capture(app);
     return;
   }

@@ -12,8 +12,8 @@
 #include <optional>
 #include <thread>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "app.h"
 #include "rigcal/calib/formats/rig_config.h"
@@ -39,7 +39,8 @@ std::optional<CommandLine> parse_command_line(int argc, char** argv, int* exit_c
   rigcal::app::Script& s = c.script;
   cli.add_option("--config", c.app.rig_path, "rig.yaml")->required();
   cli.add_option("--socket", c.app.socket, "control socket (default: daemon.socket of the rig file)");
-  cli.add_option("--screenshot", s.screenshot, "render, save this PNG (and PNG.json with the tile layout), exit");
+  cli.add_option("--screenshot", s.screenshot,
+                 "render, save this PNG (and PNG.json with the tile layout), exit");
   cli.add_option("--frames", s.frames, "with --screenshot: render at least this many frames")
       ->check(CLI::Range(1, 1000000));
   cli.add_option("--capture-after", s.capture_after, "press the capture button at this frame (tests)")
@@ -57,12 +58,14 @@ std::optional<CommandLine> parse_command_line(int argc, char** argv, int* exit_c
   cli.add_option("--wait-auto-captures", s.wait_auto_captures,
                  "with --screenshot: wait until this many auto-captures were announced")
       ->check(CLI::Range(0, 1000000));
-  cli.add_option("--timeout", s.timeout_s, "with --screenshot: stop waiting for previews and sets after this many s")
+  cli.add_option("--timeout", s.timeout_s,
+                 "with --screenshot: stop waiting for previews and sets after this many s")
       ->check(CLI::Range(1.0, 3600.0));
   cli.add_option("--max-fps", c.max_fps, "frame-rate cap, 0 = uncapped")->check(CLI::Range(0.0, 1000.0));
   cli.add_option("--preview-fps", c.app.preview_fps, "preview frames per second per camera")
       ->check(CLI::Range(0.1, 30.0));
-  cli.add_option("--preview-width", c.app.preview_width, "preview width in pixels")->check(CLI::Range(16, 4096));
+  cli.add_option("--preview-width", c.app.preview_width, "preview width in pixels")
+      ->check(CLI::Range(16, 4096));
   cli.add_option("--width", c.width, "window width")->check(CLI::Range(640, 8192));
   cli.add_option("--height", c.height, "window height")->check(CLI::Range(480, 8192));
   try {
@@ -129,8 +132,8 @@ void close_window(GLFWwindow* window) {
 }
 
 // Draws one frame of the app into the back buffer; returns the framebuffer's size.
-void draw_frame(GLFWwindow* window, rigcal::app::App& app, rigcal::app::ScriptedRun& script, int frame, int* fb_w,
-                int* fb_h) {
+void draw_frame(GLFWwindow* window, rigcal::app::App& app, rigcal::app::ScriptedRun& script, int frame,
+                int* fb_w, int* fb_h) {
   glfwPollEvents();
   ImGui_ImplOpenGL3_NewFrame();
   ImGui_ImplGlfw_NewFrame();
@@ -178,7 +181,8 @@ int run(GLFWwindow* window, const CommandLine& c, rigcal::app::App& app) {
     }
     glfwSwapBuffers(window);
     if (c.max_fps > 0) {
-      next_frame += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / c.max_fps));
+      next_frame +=
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / c.max_fps));
       const auto now = Clock::now();
       if (next_frame > now) {
         std::this_thread::sleep_until(next_frame);

@@ -12,10 +12,17 @@ void PreviewTextures::upload(const std::string& key, const cv::Mat& image) {
   if (image.empty() || image.depth() != CV_8U) return;
   cv::Mat rgba;
   switch (image.channels()) {
-    case 1: cv::cvtColor(image, rgba, cv::COLOR_GRAY2RGBA); break;
-    case 3: cv::cvtColor(image, rgba, cv::COLOR_BGR2RGBA); break;
-    case 4: cv::cvtColor(image, rgba, cv::COLOR_BGRA2RGBA); break;
-    default: return;
+    case 1:
+      cv::cvtColor(image, rgba, cv::COLOR_GRAY2RGBA);
+      break;
+    case 3:
+      cv::cvtColor(image, rgba, cv::COLOR_BGR2RGBA);
+      break;
+    case 4:
+      cv::cvtColor(image, rgba, cv::COLOR_BGRA2RGBA);
+      break;
+    default:
+      return;
   }
   Texture& tex = textures_[key];
   if (tex.id == 0) {
@@ -33,13 +40,11 @@ void PreviewTextures::upload(const std::string& key, const cv::Mat& image) {
   glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
   if (!rgba.isContinuous()) rgba = rgba.clone();
   if (tex.width != rgba.cols || tex.height != rgba.rows) {
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, rgba.cols, rgba.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-                 rgba.data);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, rgba.cols, rgba.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
     tex.width = rgba.cols;
     tex.height = rgba.rows;
   } else {
-    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, rgba.cols, rgba.rows, GL_RGBA, GL_UNSIGNED_BYTE,
-                    rgba.data);
+    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, rgba.cols, rgba.rows, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
   }
 }
 

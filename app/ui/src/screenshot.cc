@@ -48,7 +48,8 @@ bool save_screenshot(const std::string& path, int width, int height, std::string
     *error = "cannot encode " + path + " as PNG: " + e.what();
     return false;
   }
-  return write_atomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), error);
+  return write_atomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()),
+                          error);
 }
 
 bool save_layout(const std::string& path, int width, int height, float scale,

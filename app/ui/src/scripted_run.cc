@@ -12,7 +12,8 @@ void ScriptedRun::press_due_buttons(App& app, int frame) {
     app.calibrate();
     calibrate_pressed_ = true;
   }
-  if (script_.doctor_after >= 0 && frame >= script_.doctor_after && !doctor_pressed_ && app.client().connected()) {
+  if (script_.doctor_after >= 0 && frame >= script_.doctor_after && !doctor_pressed_ &&
+      app.client().connected()) {
     app.run_doctor();
     doctor_pressed_ = true;
   }
@@ -36,22 +37,22 @@ bool ScriptedRun::screenshot_due(const App& app, int frame) {
   const bool captured = script_.capture_after < 0 || app.capture_state().answered > 0;
   const auto job = app.calibration().state;
   using State = CalibrationJob::State;
-  const bool calibrated =
-      script_.calibrate_after < 0 || job == State::kFailed || (job == State::kDone && app.residuals().has_value());
+  const bool calibrated = script_.calibrate_after < 0 || job == State::kFailed ||
+                          (job == State::kDone && app.residuals().has_value());
   const bool doctored = script_.doctor_after < 0 || (doctor_pressed_ && !app.doctor().in_flight);
   // A screenshot of the Guidance tab waits for the daemon's guidance.
   const bool guided = app.options().initial_tab != "guidance" || app.guidance_settled();
   const bool toggled =
       (script_.auto_capture_after < 0 || (auto_capture_pressed_ && !app.auto_capture().in_flight)) &&
       app.auto_capture().announcements >= script_.wait_auto_captures;
-  const bool ready =
-      app.all_previews_arrived() && captured && calibrated && doctored && guided && toggled && app.sets_settled();
+  const bool ready = app.all_previews_arrived() && captured && calibrated && doctored && guided && toggled &&
+                     app.sets_settled();
   const double waited = std::chrono::duration<double>(Clock::now() - start_).count();
   if (ready) return true;
   if (waited <= script_.timeout_s) return false;
-  std::fprintf(stderr, "rigcal-app: gave up waiting after %.0f s (previews %s, capture %s, guidance %s)\n", waited,
-               app.all_previews_arrived() ? "arrived" : "missing", captured ? "answered" : "unanswered",
-               guided ? "arrived" : "missing");
+  std::fprintf(stderr, "rigcal-app: gave up waiting after %.0f s (previews %s, capture %s, guidance %s)\n",
+               waited, app.all_previews_arrived() ? "arrived" : "missing",
+               captured ? "answered" : "unanswered", guided ? "arrived" : "missing");
   gave_up_ = true;
   return true;
 }
@@ -60,7 +61,8 @@ void ScriptedRun::print_summary(const App& app, int frames_drawn) const {
   if (previews_frame_ >= 0 && frames_drawn > previews_frame_) {
     const double s = std::chrono::duration<double>(Clock::now() - previews_at_).count();
     std::printf("rigcal-app: %d frames in %.2f s with %zu cameras previewing: %.1f fps\n",
-                frames_drawn - previews_frame_, s, app.rig().cameras.size(), (frames_drawn - previews_frame_) / s);
+                frames_drawn - previews_frame_, s, app.rig().cameras.size(),
+                (frames_drawn - previews_frame_) / s);
   } else {
     std::printf("rigcal-app: %d frames, previews never arrived from every camera\n", frames_drawn);
   }
@@ -70,8 +72,8 @@ void ScriptedRun::print_summary(const App& app, int frames_drawn) const {
   if (doctor_pressed_) {
     const DoctorState& d = app.doctor();
     if (d.has_result) {
-      std::printf("rigcal-app: doctor: %d errors, %d warnings, %zu checks\n", d.result.errors, d.result.warnings,
-                  d.result.checks.size());
+      std::printf("rigcal-app: doctor: %d errors, %d warnings, %zu checks\n", d.result.errors,
+                  d.result.warnings, d.result.checks.size());
     } else {
       std::printf("rigcal-app: doctor: no report: %s\n", d.error.c_str());
     }
@@ -82,9 +84,12 @@ void ScriptedRun::print_summary(const App& app, int frames_drawn) const {
     if (const PoseSuggestionView* s = app.suggestion()) {
       for (const auto& [camera, outline] : s->outline) on += " " + camera;
     }
-    const std::string verdict = !g.has_targets ? "no targets" : g.enough ? "enough" : "limiting " + g.limiting;
-    std::printf("rigcal-app: guidance: %s, %d global + %d intrinsic sets, %s, next pose on:%s\n", to_string(g.state),
-                g.global_sets, g.intrinsic_sets, verdict.c_str(), on.empty() ? " none" : on.c_str());
+    const std::string verdict = !g.has_targets ? "no targets"
+                                : g.enough     ? "enough"
+                                               : "limiting " + g.limiting;
+    std::printf("rigcal-app: guidance: %s, %d global + %d intrinsic sets, %s, next pose on:%s\n",
+                to_string(g.state), g.global_sets, g.intrinsic_sets, verdict.c_str(),
+                on.empty() ? " none" : on.c_str());
   }
   if (auto_capture_pressed_) {
     const AutoCaptureView& a = app.auto_capture();

@@ -59,7 +59,8 @@ void draw_sets_panel(App& app) {
         ImGui::CloseCurrentPopup();
       }
       ImGui::SameLine();
-      if (ImGui::Button("Cancel", ImVec2(120, 0)) || ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape))) {
+      if (ImGui::Button("Cancel", ImVec2(120, 0)) ||
+          ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape))) {
         app.pending_delete().reset();
         ImGui::CloseCurrentPopup();
       }
@@ -72,12 +73,13 @@ void draw_sets_panel(App& app) {
       const Texture* tex = app.textures().find("set:" + std::to_string(s.id) + ":" + q.camera);
       if (tex) {
         ImGui::Image(imgui_id(*tex), ImVec2(kThumbW, kThumbW * static_cast<float>(tex->height) /
-                                                        static_cast<float>(tex->width)));
+                                                         static_cast<float>(tex->width)));
       } else {
         ImGui::Dummy(ImVec2(kThumbW, kThumbW * 0.75f));
       }
       const FrameAnalysis* f = find_frame(a, q.camera);
-      const ImVec4 colour = (q.has_quality ? q.found : f && f->found) ? ImVec4(0.4f, 1, 0.4f, 1) : ImVec4(1, 0.4f, 0.4f, 1);
+      const ImVec4 colour =
+          (q.has_quality ? q.found : f && f->found) ? ImVec4(0.4f, 1, 0.4f, 1) : ImVec4(1, 0.4f, 0.4f, 1);
       if (q.has_quality) {
         ImGui::TextColored(colour, "%s %d/%d", q.camera.c_str(), q.corners, q.expected);
       } else {

@@ -19,7 +19,8 @@ void draw_status_bar(App& app) {
                         st.rig.c_str(), st.trigger_mode.c_str(), st.sets, st.next_set_id,
                         st.capturing ? "  capturing" : "");
   } else {
-    ImGui::TextColored(ImVec4(1, 0.35f, 0.35f, 1), "daemon not connected, retrying: %s", client.last_error().c_str());
+    ImGui::TextColored(ImVec4(1, 0.35f, 0.35f, 1), "daemon not connected, retrying: %s",
+                       client.last_error().c_str());
   }
   ImGui::SameLine(ImGui::GetWindowContentRegionMax().x - 150.0f);
   ImGui::Text("UI %.0f fps", app.ui_fps());
@@ -27,7 +28,8 @@ void draw_status_bar(App& app) {
   for (const CameraState& c : st.cameras) {
     if (!first) ImGui::SameLine(0, 24);
     first = false;
-    ImGui::TextColored(c.connected ? ImVec4(0.3f, 1, 0.3f, 1) : ImVec4(1, 0.35f, 0.35f, 1), "%s", c.name.c_str());
+    ImGui::TextColored(c.connected ? ImVec4(0.3f, 1, 0.3f, 1) : ImVec4(1, 0.35f, 0.35f, 1), "%s",
+                       c.name.c_str());
     ImGui::SameLine();
     ImGui::Text("%s %.1f fps, dropped %llu", c.connected ? "on" : "OFF", c.fps,
                 static_cast<unsigned long long>(c.failed + c.missing));

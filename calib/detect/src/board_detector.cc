@@ -22,8 +22,7 @@ namespace rigcal {
 namespace {
 
 double now_ms() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
@@ -33,8 +32,8 @@ double neighbour_distance(const std::vector<cv::Point2f>& g, int cols, int rows,
   double d = 1e30;
   auto consider = [&](int cc, int rr) {
     if (cc < 0 || cc >= cols || rr < 0 || rr >= rows) return;
-    d = std::min(d, static_cast<double>(cv::norm(g[static_cast<size_t>(k)] -
-                                                 g[static_cast<size_t>(rr * cols + cc)])));
+    d = std::min(
+        d, static_cast<double>(cv::norm(g[static_cast<size_t>(k)] - g[static_cast<size_t>(rr * cols + cc)])));
   };
   consider(c - 1, r);
   consider(c + 1, r);
@@ -79,7 +78,8 @@ bool refine_corners(const cv::Mat& gray, int cols, int rows, double scale, std::
     const double d = neighbour_distance(start, cols, rows, k);
     // Near the image border the window shrinks to fit: cornerSubPix would otherwise read
     // replicated border pixels as image content.
-    const int to_border = std::min({cvRound(p0.x), cvRound(p0.y), gray.cols - 1 - cvRound(p0.x), gray.rows - 1 - cvRound(p0.y)});
+    const int to_border = std::min(
+        {cvRound(p0.x), cvRound(p0.y), gray.cols - 1 - cvRound(p0.x), gray.rows - 1 - cvRound(p0.y)});
     const bool outer = k % cols == 0 || k % cols == cols - 1 || k / cols == 0 || k / cols == rows - 1;
     const double small_cap = (outer ? kSmallWindowOuter : kSmallWindowInner) * scale;
     const double fitted = std::min({kSmallWindowFraction * d, std::max(small_cap, kWindowFraction * d),
@@ -90,7 +90,8 @@ bool refine_corners(const cv::Mat& gray, int cols, int rows, double scale, std::
       return false;
     }
     const int half = win + pad;
-    const cv::Rect roi = cv::Rect(cvRound(p0.x) - half, cvRound(p0.y) - half, 2 * half + 1, 2 * half + 1) & whole;
+    const cv::Rect roi =
+        cv::Rect(cvRound(p0.x) - half, cvRound(p0.y) - half, 2 * half + 1, 2 * half + 1) & whole;
     cv::GaussianBlur(gray(roi), smooth, cv::Size(), sigma);
     const cv::Point2f offset(static_cast<float>(roi.x), static_cast<float>(roi.y));
     std::vector<cv::Point2f> p{p0 - offset};
@@ -114,7 +115,8 @@ constexpr double kRefineSpacing = 16;
 bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* grid, std::string* why) {
   std::vector<double> spacing;
   for (int k = 0; k < cols * rows; ++k) spacing.push_back(neighbour_distance(*grid, cols, rows, k));
-  std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2), spacing.end());
+  std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2),
+                   spacing.end());
   const double d = spacing[spacing.size() / 2];
   if (d >= kRefineSpacing) return refine_corners(gray, cols, rows, 1, grid, why);
   const int k = static_cast<int>(std::ceil(kRefineSpacing / std::max(d, 1.0)));
@@ -126,10 +128,12 @@ bool refine(const cv::Mat& gray, int cols, int rows, std::vector<cv::Point2f>* g
   cv::resize(gray(roi), big, cv::Size(roi.width * k, roi.height * k), 0, 0, cv::INTER_CUBIC);
   // Pixel centres map as in cv::resize: big = (full - roi + 0.5) * k - 0.5.
   for (cv::Point2f& p : *grid)
-    p = cv::Point2f(static_cast<float>((p.x - roi.x + 0.5) * k - 0.5), static_cast<float>((p.y - roi.y + 0.5) * k - 0.5));
+    p = cv::Point2f(static_cast<float>((p.x - roi.x + 0.5) * k - 0.5),
+                    static_cast<float>((p.y - roi.y + 0.5) * k - 0.5));
   const bool ok = refine_corners(big, cols, rows, k, grid, why);
   for (cv::Point2f& p : *grid)
-    p = cv::Point2f(static_cast<float>((p.x + 0.5) / k - 0.5 + roi.x), static_cast<float>((p.y + 0.5) / k - 0.5 + roi.y));
+    p = cv::Point2f(static_cast<float>((p.x + 0.5) / k - 0.5 + roi.x),
+                    static_cast<float>((p.y + 0.5) / k - 0.5 + roi.y));
   return ok;
 }
 
@@ -143,8 +147,7 @@ float patch_mean(const cv::Mat& gray, cv::Point2f c, int radius) {
 // Mean grey of the squares the colour rule calls white minus those it calls black, for the
 // labelling corner(i, j) = grid[label(i, j)].
 template <typename Label>
-double colour_score(const cv::Mat& gray, const std::vector<cv::Point2f>& g, int cols, int rows,
-                    Label label) {
+double colour_score(const cv::Mat& gray, const std::vector<cv::Point2f>& g, int cols, int rows, Label label) {
   double white = 0, black = 0;
   int nw = 0, nb = 0;
   for (int b = 0; b + 1 < rows; ++b)
@@ -179,11 +182,12 @@ struct WholeBoardCheck {
   int undecided = 0;  // sides (of 4) whose outer squares the image border cuts off
 };
 
-WholeBoardCheck check_whole_board(const cv::Mat& gray, const std::vector<cv::Point2f>& grid, int cols, int rows,
-                                  const cv::Mat& H) {
+WholeBoardCheck check_whole_board(const cv::Mat& gray, const std::vector<cv::Point2f>& grid, int cols,
+                                  int rows, const cv::Mat& H) {
   WholeBoardCheck check;
   double spacing = 0;
-  for (int k = 0; k + 1 < cols; ++k) spacing += cv::norm(grid[static_cast<size_t>(k + 1)] - grid[static_cast<size_t>(k)]);
+  for (int k = 0; k + 1 < cols; ++k)
+    spacing += cv::norm(grid[static_cast<size_t>(k + 1)] - grid[static_cast<size_t>(k)]);
   const int radius = std::clamp(static_cast<int>(0.15 * spacing / std::max(cols - 1, 1)), 1, 8);
   const cv::Rect inside(radius, radius, gray.cols - 2 * radius, gray.rows - 2 * radius);
   // Mean grey of the square centres from + k step, k < count; NaN outside the image.
@@ -194,7 +198,7 @@ WholeBoardCheck check_whole_board(const cv::Mat& gray, const std::vector<cv::Poi
     std::vector<double> v;
     for (const cv::Point2f& p : img) {
       v.push_back(inside.contains(cv::Point(cvRound(p.x), cvRound(p.y))) ? patch_mean(gray, p, radius)
-                                                                      : std::nan(""));
+                                                                         : std::nan(""));
     }
     return v;
   };
@@ -233,7 +237,8 @@ WholeBoardCheck check_whole_board(const cv::Mat& gray, const std::vector<cv::Poi
     for (int k = 0; k < side.count; ++k) {
       if (std::isnan(ring[k]) || std::isnan(beyond[k])) continue;
       ++valid;
-      if ((beyond[k] - mid) * (ring[k] - mid) < 0 && std::abs(beyond[k] - ring[k]) > 0.5 * contrast) ++opposite;
+      if ((beyond[k] - mid) * (ring[k] - mid) < 0 && std::abs(beyond[k] - ring[k]) > 0.5 * contrast)
+        ++opposite;
       if (k + 1 < side.count && !std::isnan(ring[k + 1]) && !std::isnan(beyond[k + 1])) {
         ++valid_pairs;
         const double step = beyond[k + 1] - beyond[k];
@@ -258,7 +263,8 @@ WholeBoardCheck check_whole_board(const cv::Mat& gray, const std::vector<cv::Poi
 double edge_width(const cv::Mat& gray, cv::Size pattern, const std::vector<cv::Point2f>& corners) {
   double spacing = 1e30;
   for (int k = 0; k + 1 < pattern.width; ++k)
-    spacing = std::min(spacing, static_cast<double>(cv::norm(corners[static_cast<size_t>(k + 1)] - corners[static_cast<size_t>(k)])));
+    spacing = std::min(spacing, static_cast<double>(cv::norm(corners[static_cast<size_t>(k + 1)] -
+                                                             corners[static_cast<size_t>(k)])));
   constexpr double kMeasurable = 16;
   try {
     if (spacing >= kMeasurable) return cv::estimateChessboardSharpness(gray, pattern, corners)[0];
@@ -271,7 +277,8 @@ double edge_width(const cv::Mat& gray, cv::Size pattern, const std::vector<cv::P
     cv::resize(gray(roi), big, cv::Size(roi.width * k, roi.height * k), 0, 0, cv::INTER_LINEAR);
     std::vector<cv::Point2f> scaled;
     for (const cv::Point2f& p : corners)
-      scaled.emplace_back(static_cast<float>((p.x - roi.x + 0.5) * k - 0.5), static_cast<float>((p.y - roi.y + 0.5) * k - 0.5));
+      scaled.emplace_back(static_cast<float>((p.x - roi.x + 0.5) * k - 0.5),
+                          static_cast<float>((p.y - roi.y + 0.5) * k - 0.5));
     return cv::estimateChessboardSharpness(big, pattern, scaled)[0] / k;
   } catch (const cv::Exception&) {
     return 0;
@@ -335,7 +342,9 @@ cv::Mat scale16(const cv::Mat& img16, std::string* how) {
 }
 
 const char* image_signature(const std::string& bytes) {
-  auto starts = [&](const char* sig, size_t n) { return bytes.size() >= n && std::memcmp(bytes.data(), sig, n) == 0; };
+  auto starts = [&](const char* sig, size_t n) {
+    return bytes.size() >= n && std::memcmp(bytes.data(), sig, n) == 0;
+  };
   if (starts("\x89PNG\r\n\x1a\n", 8)) return "PNG";
   if (starts("\xff\xd8\xff", 3)) return "JPEG";
   if (starts("II*\0", 4) || starts("MM\0*", 4)) return "TIFF";
@@ -362,8 +371,8 @@ bool looks_truncated(const std::string& bytes, const std::string& format) {
 
 void validate_detector_options(const DetectorOptions& o) {
   if (o.cols < 2 || o.rows < 2)
-    throw std::invalid_argument("board must have at least 2x2 inner corners, got " +
-                                std::to_string(o.cols) + "x" + std::to_string(o.rows));
+    throw std::invalid_argument("board must have at least 2x2 inner corners, got " + std::to_string(o.cols) +
+                                "x" + std::to_string(o.rows));
   if (o.need_unique_orientation) {
     const std::string problem = board_orientation_problem(o.cols, o.rows);
     if (!problem.empty()) throw std::invalid_argument(problem);
@@ -448,11 +457,13 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   if (!H.empty()) {
     const WholeBoardCheck whole = check_whole_board(gray, grid, o.cols, o.rows, H);
     if (whole.continues)
-      return finish("the board has more inner corners than " + std::to_string(o.cols) + "x" + std::to_string(o.rows) +
+      return finish("the board has more inner corners than " + std::to_string(o.cols) + "x" +
+                    std::to_string(o.rows) +
                     " (its squares continue beyond the detected grid): is the board size right?");
     if (whole.undecided == 4)
-      return finish("cannot tell whether the board is whole: beyond its outer squares lies the image border on "
-                    "every side (a part of a larger board would look the same)");
+      return finish(
+          "cannot tell whether the board is whole: beyond its outer squares lies the image border on "
+          "every side (a part of a larger board would look the same)");
     if (whole.undecided > 0)
       det.note = "whole-board check undecided on " + std::to_string(whole.undecided) +
                  " side(s) cut by the image border, decided on the others";
@@ -466,9 +477,7 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   const cv::Point2f ey = (G(0, rows - 1) - G(0, 0)) + (G(cols - 1, rows - 1) - G(cols - 1, 0));
   const bool right_handed = ex.x * ey.y - ex.y * ey.x > 0;
   const bool mirror = right_handed != (o.side == Side::kFront);
-  auto base = [&](int i, int j) {
-    return static_cast<size_t>(j * cols + (mirror ? cols - 1 - i : i));
-  };
+  auto base = [&](int i, int j) { return static_cast<size_t>(j * cols + (mirror ? cols - 1 - i : i)); };
   auto turned = [&](int i, int j) { return base(cols - 1 - i, rows - 1 - j); };
   bool half_turn = false;
   det.orientation_unique = board_orientation_problem(cols, rows).empty();
@@ -488,8 +497,7 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
   det.corners.resize(grid.size());
   for (int j = 0; j < rows; ++j)
     for (int i = 0; i < cols; ++i)
-      det.corners[static_cast<size_t>(corner_id(i, j, cols))] =
-          grid[half_turn ? turned(i, j) : base(i, j)];
+      det.corners[static_cast<size_t>(corner_id(i, j, cols))] = grid[half_turn ? turned(i, j) : base(i, j)];
 
   // Quality.
   const std::vector<cv::Point2f> quad{det.corners[0], det.corners[static_cast<size_t>(cols - 1)],
@@ -501,8 +509,8 @@ BoardDetection detect_board(const cv::Mat& image, const DetectorOptions& o,
 
   for (size_t k = 0; k < det.corners.size(); ++k) {
     const cv::Point2f p = det.corners[k];
-    const double m = std::min({static_cast<double>(p.x), static_cast<double>(p.y),
-                               gray.cols - 1.0 - p.x, gray.rows - 1.0 - p.y});
+    const double m = std::min(
+        {static_cast<double>(p.x), static_cast<double>(p.y), gray.cols - 1.0 - p.x, gray.rows - 1.0 - p.y});
     if (m < o.border_margin_px)
       return finish("partial board: corner " + std::to_string(k) + " is " + fixed_decimals(m, 1) +
                     " px from the image border");

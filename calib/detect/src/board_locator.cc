@@ -27,7 +27,8 @@ Level reduce(const cv::Mat& gray, int factor, cv::Point2d offset = {0, 0}) {
     return l;
   }
   const cv::Size size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor));
-  cv::resize(gray(cv::Rect(0, 0, size.width * factor, size.height * factor)), l.image, size, 0, 0, cv::INTER_AREA);
+  cv::resize(gray(cv::Rect(0, 0, size.width * factor, size.height * factor)), l.image, size, 0, 0,
+             cv::INTER_AREA);
   l.scale = 1.0 / factor;
   return l;
 }
@@ -75,8 +76,9 @@ bool smooth_lattice(const std::vector<cv::Point2f>& g, cv::Size pattern) {
 
 bool classic(const Level& level, cv::Size pattern, std::vector<cv::Point2f>* grid) {
   std::vector<cv::Point2f> pts;
-  if (!cv::findChessboardCorners(level.image, pattern, pts,
-                                 cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_FILTER_QUADS) ||
+  if (!cv::findChessboardCorners(
+          level.image, pattern, pts,
+          cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_FILTER_QUADS) ||
       !smooth_lattice(pts, pattern))
     return false;
   *grid = to_full(pts, level);
@@ -87,7 +89,8 @@ bool classic(const Level& level, cv::Size pattern, std::vector<cv::Point2f>* gri
 // Saturated glare takes the top of the histogram, so equalisation can spread the board's own
 // greys apart unevenly; on the hard corpus each way fails on a glare view the other finds
 // (seeds 1 and 2, docs/detection.md), at 200-450 ms per try on a board's region.
-bool sector_based(const Level& level, cv::Size pattern, std::vector<cv::Point2f>* grid, bool also_unnormalised) {
+bool sector_based(const Level& level, cv::Size pattern, std::vector<cv::Point2f>* grid,
+                  bool also_unnormalised) {
   std::vector<cv::Point2f> pts;
   const auto found = [&](int flags) {
     return cv::findChessboardCornersSB(level.image, pattern, pts, flags) && smooth_lattice(pts, pattern);
@@ -135,16 +138,19 @@ std::vector<Junction> strongest_junctions(const cv::Mat& level, std::size_t coun
   }
   const auto stronger = [](const Junction& a, const Junction& b) { return a.strength > b.strength; };
   if (found.size() > count) {
-    std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(count), found.end(), stronger);
+    std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(count), found.end(),
+                     stronger);
     found.resize(count);
   }
   // Weak maxima along edges and in noise lie between true junctions and would halve the spacing;
   // a board's junctions share its contrast, so they are within a factor of a few of each other.
   if (found.size() > reference) {
-    std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(reference), found.end(), stronger);
+    std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(reference), found.end(),
+                     stronger);
     const float floor = 0.1f * found[reference].strength;
-    found.erase(std::remove_if(found.begin(), found.end(), [&](const Junction& j) { return j.strength < floor; }),
-                found.end());
+    found.erase(
+        std::remove_if(found.begin(), found.end(), [&](const Junction& j) { return j.strength < floor; }),
+        found.end());
   }
   return found;
 }
@@ -152,7 +158,8 @@ std::vector<Junction> strongest_junctions(const cv::Mat& level, std::size_t coun
 // Union-find over junction indices.
 int root(std::vector<int>& parent, int i) {
   while (parent[static_cast<std::size_t>(i)] != i) {
-    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    parent[static_cast<std::size_t>(i)] =
+        parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
     i = parent[static_cast<std::size_t>(i)];
   }
   return i;
@@ -188,11 +195,13 @@ constexpr int kEdgePad = 8;
 
 cv::Mat padded_at_frame_edges(const cv::Mat& gray, const BoardRegion& r) {
   const cv::Rect frame(0, 0, gray.cols, gray.rows);
-  const cv::Rect wanted(r.box.x - kEdgePad, r.box.y - kEdgePad, r.box.width + 2 * kEdgePad, r.box.height + 2 * kEdgePad);
+  const cv::Rect wanted(r.box.x - kEdgePad, r.box.y - kEdgePad, r.box.width + 2 * kEdgePad,
+                        r.box.height + 2 * kEdgePad);
   const cv::Rect inside = wanted & frame;
   const cv::Mat box = gray(r.box).clone();
   std::vector<uchar> values(box.datastart, box.dataend);
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() * 9 / 10), values.end());
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() * 9 / 10),
+                   values.end());
   const uchar white = values[values.size() * 9 / 10];
   cv::Mat out(wanted.size(), CV_8UC1, cv::Scalar(white));
   gray(inside).copyTo(out(cv::Rect(inside.x - wanted.x, inside.y - wanted.y, inside.width, inside.height)));
@@ -217,8 +226,12 @@ std::vector<BoardRegion> find_board_regions(const cv::Mat& gray, int min_junctio
   // Nearest neighbour of each junction, by a sweep over x.
   std::vector<int> by_x(static_cast<std::size_t>(n));
   std::iota(by_x.begin(), by_x.end(), 0);
-  std::sort(by_x.begin(), by_x.end(), [&](int a, int b) { return pts[static_cast<std::size_t>(a)].x < pts[static_cast<std::size_t>(b)].x; });
-  auto P = [&](int k) -> const Junction& { return pts[static_cast<std::size_t>(by_x[static_cast<std::size_t>(k)])]; };
+  std::sort(by_x.begin(), by_x.end(), [&](int a, int b) {
+    return pts[static_cast<std::size_t>(a)].x < pts[static_cast<std::size_t>(b)].x;
+  });
+  auto P = [&](int k) -> const Junction& {
+    return pts[static_cast<std::size_t>(by_x[static_cast<std::size_t>(k)])];
+  };
   std::vector<float> nearest(static_cast<std::size_t>(n), 1e9f);
   constexpr float kMinSpacing = 2.5f;  // closer maxima are one junction split by noise
   for (int k = 0; k < n; ++k) {
@@ -265,22 +278,26 @@ std::vector<BoardRegion> find_board_regions(const cv::Mat& gray, int min_junctio
       x1 = std::max(x1, P(k).x);
       y1 = std::max(y1, P(k).y);
     }
-    std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2), spacing.end());
+    std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2),
+                     spacing.end());
     BoardRegion r;
     r.square_px = spacing[spacing.size() / 2] / level.scale;
     if (r.square_px < kFinestLattice) continue;
     r.junctions = static_cast<int>(g.size());
     const double margin = 1.5 * r.square_px;
     const auto full = [&](float v) { return (v + 0.5) / level.scale - 0.5; };
-    r.box = cv::Rect(cv::Point(static_cast<int>(std::floor(full(x0) - margin)), static_cast<int>(std::floor(full(y0) - margin))),
-                     cv::Point(static_cast<int>(std::ceil(full(x1) + margin)) + 1, static_cast<int>(std::ceil(full(y1) + margin)) + 1)) &
+    r.box = cv::Rect(cv::Point(static_cast<int>(std::floor(full(x0) - margin)),
+                               static_cast<int>(std::floor(full(y0) - margin))),
+                     cv::Point(static_cast<int>(std::ceil(full(x1) + margin)) + 1,
+                               static_cast<int>(std::ceil(full(y1) + margin)) + 1)) &
             frame;
     if (r.box.area() > 0) regions.push_back(r);
   }
   return regions;
 }
 
-bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Point2f>* grid, std::string* method) {
+bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Point2f>* grid,
+                       std::string* method) {
   // 1. The whole frame at about 648 px: boards whose squares are large (rig views at 2592x2048)
   //    are found here in 2-3 ms.
   const Level coarse = reduce(gray, reduction_factor(gray, kClassicLongSide));
@@ -300,7 +317,8 @@ bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Po
       const double g = std::sqrt(static_cast<double>(expected) / r.junctions);
       const cv::Point2d c(r.box.x + 0.5 * r.box.width, r.box.y + 0.5 * r.box.height);
       const cv::Size2d size(g * r.box.width, g * r.box.height);
-      r.box = cv::Rect(cv::Point(static_cast<int>(c.x - 0.5 * size.width), static_cast<int>(c.y - 0.5 * size.height)),
+      r.box = cv::Rect(cv::Point(static_cast<int>(c.x - 0.5 * size.width),
+                                 static_cast<int>(c.y - 0.5 * size.height)),
                        cv::Size(static_cast<int>(size.width), static_cast<int>(size.height))) &
               cv::Rect(0, 0, gray.cols, gray.rows);
     }
@@ -312,9 +330,14 @@ bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Po
       if (static_cast<double>(crop.total()) * k * k > kMaxEnlargedArea) continue;
       level = enlarge(crop, k, offset);
     } else {
-      level = reduce(crop, r.square_px > kLargestSquare ? static_cast<int>(r.square_px / kTargetSquare) : 1, offset);
+      level = reduce(crop, r.square_px > kLargestSquare ? static_cast<int>(r.square_px / kTargetSquare) : 1,
+                     offset);
     }
-    const std::string where = "region " + size_of(crop) + (level.scale == 1 ? "" : level.scale > 1 ? " x" + std::to_string(static_cast<int>(level.scale)) : " /" + std::to_string(static_cast<int>(std::lround(1 / level.scale))));
+    const std::string where =
+        "region " + size_of(crop) +
+        (level.scale == 1  ? ""
+         : level.scale > 1 ? " x" + std::to_string(static_cast<int>(level.scale))
+                           : " /" + std::to_string(static_cast<int>(std::lround(1 / level.scale))));
     if (classic(level, pattern, grid)) {
       *method = "classic@" + where;
       return true;

@@ -10,19 +10,17 @@
 #include "rigcal/calib/formats/sha256.h"
 
 namespace rigcal {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 std::string corner_cache_key(const std::string& file_bytes, const DetectorOptions& o,
                              const std::string& bayer_pattern) {
   std::ostringstream id;
   id.precision(17);
-  id << "rigcal-detect v" << kBoardDetectorVersion << " content " << sha256_hex(file_bytes)
-     << " size " << file_bytes.size() << " board " << o.cols << "x" << o.rows << " side "
-     << to_string(o.side) << " unique " << o.need_unique_orientation << " edge "
-     << o.max_edge_width_px << " area " << o.min_area_fraction << " tilt " << o.max_tilt_deg
-     << " margin " << o.border_margin_px << " f " << o.focal_px << " bayer " << bayer_pattern;
+  id << "rigcal-detect v" << kBoardDetectorVersion << " content " << sha256_hex(file_bytes) << " size "
+     << file_bytes.size() << " board " << o.cols << "x" << o.rows << " side " << to_string(o.side)
+     << " unique " << o.need_unique_orientation << " edge " << o.max_edge_width_px << " area "
+     << o.min_area_fraction << " tilt " << o.max_tilt_deg << " margin " << o.border_margin_px << " f "
+     << o.focal_px << " bayer " << bayer_pattern;
   return sha256_hex(id.str());
 }
 
@@ -38,8 +36,7 @@ std::optional<BoardDetection> CornerCache::lookup(const std::string& key) const 
     BoardDetection d;
     d.found = j.at("found").get<bool>();
     d.reason = j.at("reason").get<std::string>();
-    for (const auto& p : j.at("corners"))
-      d.corners.emplace_back(p.at(0).get<float>(), p.at(1).get<float>());
+    for (const auto& p : j.at("corners")) d.corners.emplace_back(p.at(0).get<float>(), p.at(1).get<float>());
     d.orientation_unique = j.at("orientation_unique").get<bool>();
     d.sharpness = j.at("sharpness").get<double>();
     d.area_fraction = j.at("area_fraction").get<double>();

@@ -40,7 +40,8 @@ double number(const std::string& s, const std::string& source, int line, const c
 std::string coordinate_text(float v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.5f", static_cast<double>(v));
-  if (static_cast<float>(std::strtod(buf, nullptr)) != v) std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
+  if (static_cast<float>(std::strtod(buf, nullptr)) != v)
+    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
   return buf;
 }
 
@@ -66,8 +67,8 @@ std::string corners_vnl_to_string(const std::vector<VnlEntry>& entries, int cols
         out += e.filename + " - - -\n";
         continue;
       }
-      out += e.filename + " " + coordinate_text(e.corners[k].x) + " " + coordinate_text(e.corners[k].y) + " " +
-             std::to_string(level) + "\n";
+      out += e.filename + " " + coordinate_text(e.corners[k].x) + " " + coordinate_text(e.corners[k].y) +
+             " " + std::to_string(level) + "\n";
     }
   }
   return out;
@@ -77,8 +78,8 @@ void write_corners_vnl(const std::string& path, const std::vector<VnlEntry>& ent
   write_file_atomically(path, corners_vnl_to_string(entries, cols, rows));
 }
 
-std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::string& source,
-                                        int cols, int rows) {
+std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::string& source, int cols,
+                                        int rows) {
   const size_t n = static_cast<size_t>(cols) * static_cast<size_t>(rows);
   std::vector<Row> data;
   bool have_level = true, seen_legend = false;
@@ -88,13 +89,16 @@ std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::stri
     ++line_no;
     std::vector<std::string> w = split_ws(line);
     if (w.empty()) continue;
-    if (w[0].rfind("##", 0) == 0 || w[0].rfind("#!", 0) == 0) continue;  // vnlog comments (mrgingham's first line)
+    if (w[0].rfind("##", 0) == 0 || w[0].rfind("#!", 0) == 0)
+      continue;  // vnlog comments (mrgingham's first line)
     if (w[0][0] == '#') {
       // The first other comment is vnlog's legend naming the columns; later ones are comments.
       if (seen_legend || !data.empty()) continue;
       seen_legend = true;
-      if (w[0] == "#") w.erase(w.begin());
-      else w[0] = w[0].substr(1);
+      if (w[0] == "#")
+        w.erase(w.begin());
+      else
+        w[0] = w[0].substr(1);
       const bool with = w == std::vector<std::string>{"filename", "x", "y", "level"};
       const bool without = w == std::vector<std::string>{"filename", "x", "y"};
       if (!with && !without)
@@ -109,8 +113,8 @@ std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::stri
     // mrgingham writes an image without a detection as "filename - -" under a legend with level.
     if (w.size() == 3 && have_level && w[1] == "-" && w[2] == "-") w.push_back("-");
     if (w.size() != want)
-      throw FormatError(source, line_no, "", "expected " + std::to_string(want) + " fields, got " +
-                                                 std::to_string(w.size()));
+      throw FormatError(source, line_no, "",
+                        "expected " + std::to_string(want) + " fields, got " + std::to_string(w.size()));
     data.push_back({line_no, w[0], w[1], w[2], have_level ? w[3] : "0"});
   }
 
@@ -129,9 +133,9 @@ std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::stri
     }
     if (count != n)
       throw FormatError(source, data[start].line, e.filename,
-                        e.filename + " has " + std::to_string(count) + " rows, a " +
-                            std::to_string(cols) + "x" + std::to_string(rows) + " board needs " +
-                            std::to_string(n) + " (or one '- - -' row)");
+                        e.filename + " has " + std::to_string(count) + " rows, a " + std::to_string(cols) +
+                            "x" + std::to_string(rows) + " board needs " + std::to_string(n) +
+                            " (or one '- - -' row)");
     for (size_t k = start; k < end; ++k) {
       const Row& r = data[k];
       if (r.x == "-" || r.y == "-" || r.level == "-") {

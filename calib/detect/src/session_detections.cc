@@ -92,8 +92,8 @@ void detect_session_frames(std::vector<SessionFrame>* frames, const RigConfig& r
   const int total = static_cast<int>(frames->size());
   tbb::parallel_for(0, total, [&](int k) {
     SessionFrame& f = (*frames)[static_cast<size_t>(k)];
-    f.detection = detect_board_in_file(f.path, rig_detector_options(rig, f.camera, f.kind), f.bayer_pattern, cache,
-                                       &f.readable);
+    f.detection = detect_board_in_file(f.path, rig_detector_options(rig, f.camera, f.kind), f.bayer_pattern,
+                                       cache, &f.readable);
     const int n = ++done;
     if (progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
@@ -102,8 +102,8 @@ void detect_session_frames(std::vector<SessionFrame>* frames, const RigConfig& r
   });
 }
 
-std::string board_frame_numbering_problem(const cv::Mat& gray, const std::vector<cv::Point2f>& corners, int cols,
-                                          int rows, Side side) {
+std::string board_frame_numbering_problem(const cv::Mat& gray, const std::vector<cv::Point2f>& corners,
+                                          int cols, int rows, Side side) {
   // board_detector.h: a front camera sees +x turned towards +y clockwise on screen (positive in
   // image coordinates, y down), a back camera counter-clockwise.
   const cv::Point2f x = corners[static_cast<size_t>(cols - 1)] - corners[0];
@@ -128,8 +128,8 @@ std::string board_frame_numbering_problem(const cv::Mat& gray, const std::vector
   return "";
 }
 
-void read_session_corners(std::vector<SessionFrame>* frames, const std::string& session_dir, const RigConfig& rig,
-                          const std::string& vnl_path) {
+void read_session_corners(std::vector<SessionFrame>* frames, const std::string& session_dir,
+                          const RigConfig& rig, const std::string& vnl_path) {
   const int cols = rig.board.cols, rows = rig.board.rows;
   const size_t n = static_cast<size_t>(cols) * static_cast<size_t>(rows);
   const std::vector<VnlEntry> entries = load_corners_vnl(vnl_path, cols, rows);
@@ -151,11 +151,13 @@ void read_session_corners(std::vector<SessionFrame>* frames, const std::string& 
       throw FormatError(vnl_path, e.line, e.filename,
                         e.filename + " is not an image of the session " + session.string() +
                             " (rows name a set's image by its path relative to the session directory, e.g. " +
-                            (frames->empty() ? std::string("sets/000001/cam1.png") : (*frames)[0].file) + ")");
+                            (frames->empty() ? std::string("sets/000001/cam1.png") : (*frames)[0].file) +
+                            ")");
     }
     if (const auto seen = taken.find(it->second); seen != taken.end()) {
-      throw FormatError(vnl_path, e.line, e.filename,
-                        e.filename + " is named again (first at line " + std::to_string(seen->second->line) + ")");
+      throw FormatError(
+          vnl_path, e.line, e.filename,
+          e.filename + " is named again (first at line " + std::to_string(seen->second->line) + ")");
     }
     taken[it->second] = &e;
   }
@@ -193,8 +195,8 @@ void read_session_corners(std::vector<SessionFrame>* frames, const std::string& 
         if (d.reason.empty()) d.reason = img.error;
         return;
       }
-      const std::string problem =
-          board_frame_numbering_problem(gray, e.corners, cols, rows, rig.cameras[static_cast<size_t>(f.camera)].side);
+      const std::string problem = board_frame_numbering_problem(
+          gray, e.corners, cols, rows, rig.cameras[static_cast<size_t>(f.camera)].side);
       if (!problem.empty()) {
         problems[k] = e.filename + " (camera " + rig.cameras[static_cast<size_t>(f.camera)].name + ", " +
                       to_string(rig.cameras[static_cast<size_t>(f.camera)].side) + ", global set " +

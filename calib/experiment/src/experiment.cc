@@ -52,7 +52,8 @@ const Spec kSpecs[] = {
     {"one_back_estimated_n", "one back camera, n estimated (paper Fig. 7)", Kind::kOneBackEstimatedN},
     {"two_back", "two back cameras, n estimated (paper Fig. 8)", Kind::kTwoBack},
     {"four_cameras", "two front and two back cameras, n estimated", Kind::kFourCameras},
-    {"pinhole_baseline", "the four_cameras data solved with refraction ignored (d = 0)", Kind::kPinholeBaseline},
+    {"pinhole_baseline", "the four_cameras data solved with refraction ignored (d = 0)",
+     Kind::kPinholeBaseline},
 };
 
 bool one_camera(Kind k) { return k == Kind::kOneBackFixedN || k == Kind::kOneBackEstimatedN; }
@@ -125,8 +126,8 @@ bool project(const RigCamera& cam, const Pose& camera_from_board, bool refractio
              Eigen::Vector2d* px) {
   const CameraFromBoard<double> b2c =
       make_camera_from_board<double>(camera_from_board.R, camera_from_board.t);
-  return project_board_point<double>(cam.intrinsics.p.data(), b2c, cam.side, kIndex, refraction ? kThicknessMm : 0.0,
-                                     P, px);
+  return project_board_point<double>(cam.intrinsics.p.data(), b2c, cam.side, kIndex,
+                                     refraction ? kThicknessMm : 0.0, P, px);
 }
 
 // The board attitude of section 4.1 in the reference frame (see experiment.h), centre on the
@@ -139,14 +140,15 @@ Pose draw_board_pose(SimRng& rng, double nominal_alpha_deg) {
   const Eigen::Matrix3d R = rot(Eigen::Vector3d::UnitZ(), beta) * rot(Eigen::Vector3d::UnitY(), gamma) *
                             rot(Eigen::Vector3d::UnitX(), alpha);
   const double distance = rng.uniform(kMinDistanceMm, kMaxDistanceMm);
-  const Eigen::Vector3d dir = Eigen::Vector3d(rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04), 1).normalized();
+  const Eigen::Vector3d dir =
+      Eigen::Vector3d(rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04), 1).normalized();
   const Eigen::Vector3d centre((kCols - 1) * kSquareMm / 2, (kRows - 1) * kSquareMm / 2, 0);
   return {R, distance * dir - R * centre};
 }
 
 struct TrialData {
-  std::vector<Pose> master_from_board;                  // per set
-  std::vector<std::vector<Eigen::Vector2d>> pixels;     // [set * cameras + camera][corner], exact
+  std::vector<Pose> master_from_board;               // per set
+  std::vector<std::vector<Eigen::Vector2d>> pixels;  // [set * cameras + camera][corner], exact
 };
 
 TrialData make_trial(const RigTruth& rig, int views, SimRng& rng) {
@@ -154,7 +156,8 @@ TrialData make_trial(const RigTruth& rig, int views, SimRng& rng) {
   TrialData data;
   int attempts = 0;
   while (static_cast<int>(data.master_from_board.size()) < views) {
-    if (++attempts > 1000 * views) throw std::logic_error("experiment: cannot place the board in every camera's view");
+    if (++attempts > 1000 * views)
+      throw std::logic_error("experiment: cannot place the board in every camera's view");
     const Pose master_from_board = rig.master_from_reference * draw_board_pose(rng, rig.nominal_alpha_deg);
     std::vector<std::vector<Eigen::Vector2d>> set_pixels;
     bool visible = true;
@@ -186,13 +189,15 @@ struct Prediction {
 
 using Jet13 = ceres::Jet<double, 13>;
 
-Prediction predict(const RigTruth& rig, const TrialData& data, bool refraction, bool estimate_n, bool per_view) {
+Prediction predict(const RigTruth& rig, const TrialData& data, bool refraction, bool estimate_n,
+                   bool per_view) {
   const RigBoard board = paper_board();
   const int sets = static_cast<int>(data.master_from_board.size());
   const int ncam = static_cast<int>(rig.cameras.size());
   const int nparam = 6 * sets + 6 * (ncam - 1) + (estimate_n ? 1 : 0);
   Eigen::MatrixXd info = Eigen::MatrixXd::Zero(nparam, nparam);
-  const auto perturbed = [](const Pose& p, int offset, Eigen::Matrix<Jet13, 3, 3>* R, Eigen::Matrix<Jet13, 3, 1>* t) {
+  const auto perturbed = [](const Pose& p, int offset, Eigen::Matrix<Jet13, 3, 3>* R,
+                            Eigen::Matrix<Jet13, 3, 1>* t) {
     Jet13 w[3];
     for (int i = 0; i < 3; ++i) w[i] = Jet13(0.0, offset + i);
     Eigen::Matrix<Jet13, 3, 3> dR;
@@ -216,7 +221,8 @@ Prediction predict(const RigTruth& rig, const TrialData& data, bool refraction, 
       Eigen::Matrix<double, 13, 13> local = Eigen::Matrix<double, 13, 13>::Zero();
       for (int id = 0; id < board.num_corners(); ++id) {
         Eigen::Matrix<Jet13, 2, 1> px;
-        if (!project_board_point<Jet13>(intr, b2c, rig.cameras[k].side, n, d, board.corner(id).cast<Jet13>(), &px)) {
+        if (!project_board_point<Jet13>(intr, b2c, rig.cameras[k].side, n, d, board.corner(id).cast<Jet13>(),
+                                        &px)) {
           return {};
         }
         for (int r = 0; r < 2; ++r) local.selfadjointView<Eigen::Lower>().rankUpdate(px(r).v);
@@ -289,7 +295,8 @@ struct TrialOutcome {
 };
 
 TrialOutcome run_trial(Kind kind, const RigTruth& rig, const ExperimentOptions& opt, int trial) {
-  const std::uint64_t trial_seed = mix_seed(mix_seed(opt.seed, data_stream(kind)), static_cast<std::uint64_t>(trial));
+  const std::uint64_t trial_seed =
+      mix_seed(mix_seed(opt.seed, data_stream(kind)), static_cast<std::uint64_t>(trial));
   SimRng geometry_rng(trial_seed);
   const TrialData data = make_trial(rig, opt.views, geometry_rng);
   const bool per_view = one_camera(kind);
@@ -360,7 +367,8 @@ TrialOutcome run_trial(Kind kind, const RigTruth& rig, const ExperimentOptions& 
   return out;
 }
 
-ExperimentRow aggregate(const std::vector<TrialOutcome>& trials, size_t level, double sigma, bool per_camera) {
+ExperimentRow aggregate(const std::vector<TrialOutcome>& trials, size_t level, double sigma,
+                        bool per_camera) {
   ExperimentRow row;
   row.noise_px = sigma;
   size_t units = 0;
@@ -450,9 +458,11 @@ ExperimentResult run_experiment(const ExperimentOptions& options) {
   if (options.threads < 0) throw std::invalid_argument("experiment: --threads must be >= 0");
   if (options.noise_px.empty()) throw std::invalid_argument("experiment: no noise levels");
   for (double s : options.noise_px) {
-    if (!(s >= 0) || !std::isfinite(s)) throw std::invalid_argument("experiment: noise levels must be finite and >= 0");
+    if (!(s >= 0) || !std::isfinite(s))
+      throw std::invalid_argument("experiment: noise levels must be finite and >= 0");
   }
-  const std::vector<std::string> names = options.scenarios.empty() ? experiment_scenario_names() : options.scenarios;
+  const std::vector<std::string> names =
+      options.scenarios.empty() ? experiment_scenario_names() : options.scenarios;
   std::vector<const Spec*> specs;
   for (const auto& n : names) specs.push_back(&find_spec(n));
 
@@ -496,12 +506,12 @@ std::string experiment_table(const ExperimentScenario& sc) {
   std::snprintf(line, sizeof(line), "%s: %s (%d camera%s; %.1f s)\n", sc.name.c_str(), sc.description.c_str(),
                 sc.cameras, sc.cameras == 1 ? "" : "s", sc.wall_s);
   out += line;
-  std::snprintf(line, sizeof(line), "%6s %10s %10s | %9s %9s %9s | %9s %9s %9s | %9s %9s %9s | %4s\n", "noise",
-                "rel_rot", "rel_trans", "rms_rot", "crb_rot", "bias_rot", "rms_t", "crb_t", "bias_t", "rms_n",
-                "crb_n", "bias_n", "fail");
+  std::snprintf(line, sizeof(line), "%6s %10s %10s | %9s %9s %9s | %9s %9s %9s | %9s %9s %9s | %4s\n",
+                "noise", "rel_rot", "rel_trans", "rms_rot", "crb_rot", "bias_rot", "rms_t", "crb_t", "bias_t",
+                "rms_n", "crb_n", "bias_n", "fail");
   out += line;
-  std::snprintf(line, sizeof(line), "%6s %10s %10s | %9s %9s %9s | %9s %9s %9s | %9s %9s %9s | %4s\n", "px", "", "",
-                "deg", "deg", "deg", "mm", "mm", "mm", "", "", "", "");
+  std::snprintf(line, sizeof(line), "%6s %10s %10s | %9s %9s %9s | %9s %9s %9s | %9s %9s %9s | %4s\n", "px",
+                "", "", "deg", "deg", "deg", "mm", "mm", "mm", "", "", "", "");
   out += line;
   for (const auto& r : sc.rows) {
     char n_part[64];
@@ -510,10 +520,10 @@ std::string experiment_table(const ExperimentScenario& sc) {
     } else {
       std::snprintf(n_part, sizeof(n_part), "%9s %9s %9s", "-", "-", "-");
     }
-    std::snprintf(line, sizeof(line), "%6.2f %10.3e %10.3e | %9.2e %9.2e %9.2e | %9.2e %9.2e %9.2e | %s | %4d\n",
-                  r.noise_px, r.rel_rot_err, r.rel_trans_err, r.rms.rot_err_deg, r.crb.rot_err_deg,
-                  r.bias.rot_err_deg, r.rms.trans_err_mm, r.crb.trans_err_mm, r.bias.trans_err_mm, n_part,
-                  r.failed_trials);
+    std::snprintf(line, sizeof(line),
+                  "%6.2f %10.3e %10.3e | %9.2e %9.2e %9.2e | %9.2e %9.2e %9.2e | %s | %4d\n", r.noise_px,
+                  r.rel_rot_err, r.rel_trans_err, r.rms.rot_err_deg, r.crb.rot_err_deg, r.bias.rot_err_deg,
+                  r.rms.trans_err_mm, r.crb.trans_err_mm, r.bias.trans_err_mm, n_part, r.failed_trials);
     out += line;
   }
   if (!sc.units.empty()) {
@@ -522,8 +532,8 @@ std::string experiment_table(const ExperimentScenario& sc) {
       std::snprintf(line, sizeof(line), "%6.2f", r.noise_px);
       out += line;
       for (size_t u = 0; u < r.unit_rms.size() && u < sc.units.size(); ++u) {
-        std::snprintf(line, sizeof(line), "  %s %9.2e / %9.2e", sc.units[u].c_str(), r.unit_rms[u].trans_err_mm,
-                      r.unit_bias[u].trans_err_mm);
+        std::snprintf(line, sizeof(line), "  %s %9.2e / %9.2e", sc.units[u].c_str(),
+                      r.unit_rms[u].trans_err_mm, r.unit_bias[u].trans_err_mm);
         out += line;
       }
       out += "\n";
@@ -553,7 +563,8 @@ nlohmann::json experiment_to_json(const ExperimentResult& result) {
       if (!r.unit_rms.empty()) {
         nlohmann::json per_camera = nlohmann::json::array();
         for (size_t u = 0; u < r.unit_rms.size() && u < sc.units.size(); ++u) {
-          per_camera.push_back({{"camera", sc.units[u]}, {"rms", errors(r.unit_rms[u])}, {"bias", errors(r.unit_bias[u])}});
+          per_camera.push_back(
+              {{"camera", sc.units[u]}, {"rms", errors(r.unit_rms[u])}, {"bias", errors(r.unit_bias[u])}});
         }
         rows.back()["per_camera"] = per_camera;
       }

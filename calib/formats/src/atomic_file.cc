@@ -33,7 +33,8 @@ void fsync_directory(const std::string& dir) {
 namespace {
 
 // Writes content to the open fd; on failure closes it and throws naming path.
-void write_all(int fd, std::string_view content, const std::string& path, const std::string& unlink_on_failure) {
+void write_all(int fd, std::string_view content, const std::string& path,
+               const std::string& unlink_on_failure) {
   auto fail = [&](const std::string& what) {
     const int saved = errno;
     ::close(fd);
@@ -107,7 +108,8 @@ void rename_or_throw(const std::string& from, const std::string& to, const std::
 void replace_directory(const std::string& staged, const std::string& final_dir) {
   namespace fs = std::filesystem;
   const fs::path final_path(final_dir);
-  const fs::path old = final_path.parent_path() / (final_path.filename().string() + ".old-" + std::to_string(::getpid()));
+  const fs::path old =
+      final_path.parent_path() / (final_path.filename().string() + ".old-" + std::to_string(::getpid()));
   if (fs::exists(final_path)) fs::rename(final_path, old);
   fs::rename(staged, final_path);
   fs::remove_all(old);

@@ -1,6 +1,5 @@
 #include "rigcal/calib/formats/calibration_file.h"
 
-
 #include <Eigen/LU>
 #include <cmath>
 #include <map>
@@ -153,7 +152,8 @@ Correlation parse_correlation(const Value& v) {
 }
 
 CalibrationInputs parse_inputs(const Value& v) {
-  const Map m = v.map({"session", "set_ids", "session_yaml_sha256", "rigcal_version", "intrinsics_file", "corners_file"});
+  const Map m = v.map(
+      {"session", "set_ids", "session_yaml_sha256", "rigcal_version", "intrinsics_file", "corners_file"});
   CalibrationInputs in;
   if (auto x = m.optional("session")) in.session = x->string();
   if (auto x = m.optional("set_ids")) {

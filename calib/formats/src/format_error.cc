@@ -11,6 +11,9 @@ std::string compose(const std::string& file, int line, const std::string& what) 
 }  // namespace
 
 FormatError::FormatError(std::string file, int line, std::string key, const std::string& what)
-    : std::runtime_error(compose(file, line, what)), file_(std::move(file)), line_(line), key_(std::move(key)) {}
+    : std::runtime_error(compose(file, line, what)),
+      file_(std::move(file)),
+      line_(line),
+      key_(std::move(key)) {}
 
 }  // namespace rigcal

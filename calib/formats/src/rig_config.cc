@@ -167,8 +167,9 @@ StorageConfig parse_storage(const Value& v) {
 }
 
 QualityConfig parse_quality(const Value& v) {
-  const Map m = v.map({"max_rms_px", "min_global_sets", "min_intrinsic_sets", "target_sigma_mm", "target_sigma_deg",
-                       "target_sigma_index", "target_sigma_focal_px", "target_sigma_principal_px"});
+  const Map m =
+      v.map({"max_rms_px", "min_global_sets", "min_intrinsic_sets", "target_sigma_mm", "target_sigma_deg",
+             "target_sigma_index", "target_sigma_focal_px", "target_sigma_principal_px"});
   QualityConfig q;
   if (auto x = m.optional("max_rms_px")) q.max_rms_px = x->number_above(0);
   if (auto x = m.optional("min_global_sets")) q.min_global_sets = x->integer_at_least(1);
@@ -193,8 +194,8 @@ AutoCaptureConfig parse_auto_capture(const Value& v) {
 }
 
 CalibrationConfig parse_calibration(const Value& v) {
-  const Map m = v.map({"method", "fix_aspect_ratio", "fix_k3", "fix_tangential", "refine_intrinsics", "robust_loss",
-                       "loss_scale_px", "outlier_sigmas"});
+  const Map m = v.map({"method", "fix_aspect_ratio", "fix_k3", "fix_tangential", "refine_intrinsics",
+                       "robust_loss", "loss_scale_px", "outlier_sigmas"});
   CalibrationConfig c;
   if (auto x = m.optional("method")) {
     c.method = parse_enum<CalibrationMethod>(
@@ -205,8 +206,9 @@ CalibrationConfig parse_calibration(const Value& v) {
   if (auto x = m.optional("fix_tangential")) c.fix_tangential = x->boolean();
   if (auto x = m.optional("refine_intrinsics")) c.refine_intrinsics = x->boolean();
   if (auto x = m.optional("robust_loss")) {
-    c.robust_loss = parse_enum<RobustLossKind>(
-        *x, {{"none", RobustLossKind::kNone}, {"huber", RobustLossKind::kHuber}, {"cauchy", RobustLossKind::kCauchy}});
+    c.robust_loss = parse_enum<RobustLossKind>(*x, {{"none", RobustLossKind::kNone},
+                                                    {"huber", RobustLossKind::kHuber},
+                                                    {"cauchy", RobustLossKind::kCauchy}});
   }
   if (auto x = m.optional("loss_scale_px")) c.loss_scale_px = x->number_above(0);
   if (auto x = m.optional("outlier_sigmas")) c.outlier_sigmas = x->number_at_least(0);
@@ -263,8 +265,8 @@ int RigConfig::camera_index(const std::string& camera_name) const {
 }
 
 RigConfig rig_config_from_value(const Value& doc) {
-  const Map top = doc.map({"rig", "cameras", "board", "trigger", "storage", "daemon", "quality", "auto_capture",
-                                 "calibration"});
+  const Map top = doc.map(
+      {"rig", "cameras", "board", "trigger", "storage", "daemon", "quality", "auto_capture", "calibration"});
   RigConfig rig;
   const Map r = top.required("rig").map({"name", "master"});
   rig.name = name_value(r.required("name"));

@@ -100,7 +100,8 @@ int SessionWriter::commit_set(SetRecord set, const std::vector<cv::Mat>& images)
   const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, png_compression_};
   std::vector<std::future<bool>> jobs;
   for (size_t k = 0; k < images.size(); ++k)
-    jobs.push_back(std::async(std::launch::async, [&, k] { return cv::imencode(".png", images[k], encoded[k], params); }));
+    jobs.push_back(std::async(std::launch::async,
+                              [&, k] { return cv::imencode(".png", images[k], encoded[k], params); }));
   for (size_t k = 0; k < images.size(); ++k)
     if (!jobs[k].get())
       throw std::invalid_argument("commit_set: camera " + set.frames[k].camera + ": PNG encoding failed");
@@ -118,8 +119,9 @@ int SessionWriter::commit_set(SetRecord set, const std::vector<cv::Mat>& images)
       throw std::system_error(ec ? ec : std::make_error_code(std::errc::file_exists),
                               "cannot create directory " + tmp.string());
     for (size_t k = 0; k < encoded.size(); ++k)
-      write_file_synced((tmp / set.frames[k].file).string(),
-                        std::string_view(reinterpret_cast<const char*>(encoded[k].data()), encoded[k].size()));
+      write_file_synced(
+          (tmp / set.frames[k].file).string(),
+          std::string_view(reinterpret_cast<const char*>(encoded[k].data()), encoded[k].size()));
     const std::string yaml = set_record_to_yaml(set);
     write_file_synced((tmp / "set.yaml").string(), yaml);
     fsync_directory(tmp.string());
@@ -131,8 +133,10 @@ int SessionWriter::commit_set(SetRecord set, const std::vector<cv::Mat>& images)
   // The set is visible from here on: its id is consumed even if the fsync below fails.
   ++next_id_;
   try {
-    if (sync_directory_) sync_directory_(sets.string());
-    else fsync_directory(sets.string());
+    if (sync_directory_)
+      sync_directory_(sets.string());
+    else
+      fsync_directory(sets.string());
   } catch (const std::system_error& e) {
     throw SetNotDurable(set.id, e);
   }

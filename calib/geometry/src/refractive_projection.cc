@@ -8,7 +8,8 @@
 namespace rigcal {
 
 bool solve_interface_fraction(double rho2, double h_air, double h_glass, double n, double* s) {
-  if (!std::isfinite(rho2) || !std::isfinite(h_air) || !std::isfinite(h_glass) || !std::isfinite(n)) return false;
+  if (!std::isfinite(rho2) || !std::isfinite(h_air) || !std::isfinite(h_glass) || !std::isfinite(n))
+    return false;
   if (!(h_air > 0) || h_glass < 0 || !(n > 0) || rho2 < 0) return false;
   if (h_glass == 0) {
     *s = 0;
@@ -46,8 +47,8 @@ bool solve_interface_fraction(double rho2, double h_air, double h_glass, double 
   return true;
 }
 
-bool paper_interface_point(const Eigen::Vector3d& C, const Eigen::Vector3d& P, double n, double d, Eigen::Vector3d* Q,
-                           int* iterations, const PaperTraceOptions& options) {
+bool paper_interface_point(const Eigen::Vector3d& C, const Eigen::Vector3d& P, double n, double d,
+                           Eigen::Vector3d* Q, int* iterations, const PaperTraceOptions& options) {
   if (!(C.z() > d) || !(n > 0) || P.z() > d || !C.allFinite() || !P.allFinite()) return false;
   const Eigen::Vector3d normal(0, 0, 1);  // towards the camera, against the incident ray
   // Step 1: the straight line from the camera centre to P crosses S1 (z = d).
@@ -76,7 +77,8 @@ bool project_board_point_paper(const double* intrinsics, const double* camera_fr
                                double d, const Eigen::Vector3d& P, Eigen::Vector2d* px,
                                const PaperTraceOptions& options) {
   const CameraFromBoard<double> cam = make_camera_from_board<double>(camera_from_board);
-  if (side == Side::kFront || !(d > 0)) return project_board_point<double>(intrinsics, cam, side, n, d, P, px);
+  if (side == Side::kFront || !(d > 0))
+    return project_board_point<double>(intrinsics, cam, side, n, d, P, px);
   if (!(cam.centre.z() > d)) return false;
   Eigen::Vector3d Q;
   if (!paper_interface_point(cam.centre, P, n, d, &Q, nullptr, options)) return false;

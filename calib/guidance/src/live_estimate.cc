@@ -6,11 +6,11 @@
 #include <limits>
 #include <sstream>
 
-#include "rigcal/calib/sim/board_pose_sampler.h"
-#include "rigcal/calib/solve/intrinsics_initialization.h"
-#include "rigcal/calib/guidance/predicted_covariance.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
+#include "rigcal/calib/guidance/predicted_covariance.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/rig_generator.h"
+#include "rigcal/calib/solve/intrinsics_initialization.h"
 #include "rigcal/calib/solve/rig_initialization.h"
 #include "rigcal/calib/solve/rig_solve_setup.h"
 
@@ -42,7 +42,8 @@ std::vector<TargetRatio> target_ratios(const LiveUncertainty& u, const QualityCo
   auto add = [&](const std::string& what, double sigma, double target, const std::string& unit) {
     if (!(target > 0)) return;
     const std::string suffix = unit.empty() ? "" : " " + unit;
-    out.push_back({what + " " + format(sigma) + suffix + " (target " + format(target) + suffix + ")", sigma / target});
+    out.push_back(
+        {what + " " + format(sigma) + suffix + " (target " + format(target) + suffix + ")", sigma / target});
   };
   for (const LiveCameraSigma& c : u.cameras) {
     if (!c.master) {
@@ -50,7 +51,8 @@ std::vector<TargetRatio> target_ratios(const LiveUncertainty& u, const QualityCo
       add(c.name + " orientation", c.orientation_deg, q.target_sigma_deg, "deg");
     }
     if (c.focal_px > 0) add(c.name + " focal length", c.focal_px, q.target_sigma_focal_px, "px");
-    if (c.principal_px > 0) add(c.name + " principal point", c.principal_px, q.target_sigma_principal_px, "px");
+    if (c.principal_px > 0)
+      add(c.name + " principal point", c.principal_px, q.target_sigma_principal_px, "px");
   }
   if (u.index_estimated) add("n", u.index_sigma, q.target_sigma_index, "");
   return out;
@@ -61,8 +63,9 @@ LiveUncertainty uncertainty_of(const RigConfig& rig, const RigProblem& problem, 
                                const RigCovariance& cov) {
   LiveUncertainty u;
   u.state = LiveState::kSolved;
-  const Eigen::VectorXd sd = cov.matrix.size() ? Eigen::VectorXd(cov.matrix.diagonal().cwiseMax(0).cwiseSqrt())
-                                               : Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cov.names.size()));
+  const Eigen::VectorXd sd = cov.matrix.size()
+                                 ? Eigen::VectorXd(cov.matrix.diagonal().cwiseMax(0).cwiseSqrt())
+                                 : Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cov.names.size()));
   for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
     LiveCameraSigma c;
     c.name = problem.cameras[k].name;
@@ -95,7 +98,8 @@ LiveUncertainty uncertainty_of(const RigConfig& rig, const RigProblem& problem, 
     const bool pose_ok = c.master || ((!(q.target_sigma_mm > 0) || c.position_mm <= q.target_sigma_mm) &&
                                       (!(q.target_sigma_deg > 0) || c.orientation_deg <= q.target_sigma_deg));
     const bool focal_ok = !(q.target_sigma_focal_px > 0) || c.focal_px <= q.target_sigma_focal_px;
-    const bool principal_ok = !(q.target_sigma_principal_px > 0) || c.principal_px <= q.target_sigma_principal_px;
+    const bool principal_ok =
+        !(q.target_sigma_principal_px > 0) || c.principal_px <= q.target_sigma_principal_px;
     c.met = pose_ok && focal_ok && principal_ok;
   }
   double worst = 1;
@@ -169,7 +173,9 @@ BoardPoseSamplerOptions suggestion_sampler_options() {
 }
 
 LiveEstimator::LiveEstimator(const RigConfig& rig)
-    : rig_(rig), options_(rig_solve_options(rig, /*refine_intrinsics=*/true)), sampler_(suggestion_sampler_options()) {
+    : rig_(rig),
+      options_(rig_solve_options(rig, /*refine_intrinsics=*/true)),
+      sampler_(suggestion_sampler_options()) {
   // One core; outlier rounds each re-solve, so one round at most (docs/guidance.md).
   options_.num_threads = 1;
   options_.max_outlier_rounds = std::min(options_.max_outlier_rounds, 1);
@@ -240,8 +246,9 @@ RigState LiveEstimator::warm_start(const RigProblem& problem) const {
     const ViewPose* best = nullptr;
     for (const ViewPose& v : views) {
       if (v.set != obs.set) continue;
-      const bool better = !best || (v.camera == problem.master && best->camera != problem.master) ||
-                          ((v.camera == problem.master) == (best->camera == problem.master) && v.rms_px < best->rms_px);
+      const bool better =
+          !best || (v.camera == problem.master && best->camera != problem.master) ||
+          ((v.camera == problem.master) == (best->camera == problem.master) && v.rms_px < best->rms_px);
       if (better) best = &v;
     }
     if (!best) continue;  // no pose: the solve leaves the set out
@@ -309,12 +316,15 @@ LiveUncertainty LiveEstimator::update() {
       }
     }
     if (!solved) {
-      const std::vector<CameraIntrinsicsStart> starts = initialize_intrinsics(problem, rig_intrinsics_init_options(rig_));
-      for (std::size_t k = 0; k < problem.cameras.size(); ++k) problem.cameras[k].intrinsics = starts[k].intrinsics;
+      const std::vector<CameraIntrinsicsStart> starts =
+          initialize_intrinsics(problem, rig_intrinsics_init_options(rig_));
+      for (std::size_t k = 0; k < problem.cameras.size(); ++k)
+        problem.cameras[k].intrinsics = starts[k].intrinsics;
       solution = calibrate_rig(problem, options_);
     }
   } catch (const RigCalibrationError& e) {
-    const bool more_sets = e.kind() == RigErrorKind::kTooFewViews || e.kind() == RigErrorKind::kDisconnected ||
+    const bool more_sets = e.kind() == RigErrorKind::kTooFewViews ||
+                           e.kind() == RigErrorKind::kDisconnected ||
                            e.kind() == RigErrorKind::kParallelViews;
     out.state = more_sets ? LiveState::kWaiting : LiveState::kFailed;
     out.message = e.what();
@@ -391,7 +401,8 @@ namespace {
 SimRig estimated_rig(const RigConfig& rig, const RigProblem& problem, const RigState& s) {
   SimRig sim;
   for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
-    sim.cameras.push_back({problem.cameras[k].name, problem.cameras[k].side, s.intrinsics[k], s.camera_from_master[k]});
+    sim.cameras.push_back(
+        {problem.cameras[k].name, problem.cameras[k].side, s.intrinsics[k], s.camera_from_master[k]});
   }
   sim.master = problem.master;
   sim.cols = problem.board.cols;
@@ -519,7 +530,8 @@ PoseSuggestion LiveEstimator::suggest_intrinsic(int camera, int candidates, std:
 std::optional<Pose> LiveEstimator::locate_board(const std::vector<RigObservation>& views) const {
   if (!solution_) return std::nullopt;
   RigProblem pnp = problem_;
-  for (std::size_t k = 0; k < pnp.cameras.size(); ++k) pnp.cameras[k].intrinsics = solution_->state.intrinsics[k];
+  for (std::size_t k = 0; k < pnp.cameras.size(); ++k)
+    pnp.cameras[k].intrinsics = solution_->state.intrinsics[k];
   pnp.observations.clear();
   pnp.intrinsic_observations.clear();
   for (const RigObservation& v : views) {

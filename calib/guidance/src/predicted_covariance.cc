@@ -14,8 +14,9 @@ using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowM
 
 }  // namespace
 
-Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptions& options, const RigState& state,
-                                  const RigCovariance& covariance, const PlannedSet& set) {
+Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptions& options,
+                                  const RigState& state, const RigCovariance& covariance,
+                                  const PlannedSet& set) {
   const Eigen::Index dim = covariance.information.rows();
   const Eigen::MatrixXd lens_basis = lens_model_basis(options.lens);
   const std::array<double, 6> board = pose_to_params(set.board);
@@ -27,11 +28,12 @@ Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptio
     const RigCamera& cam = problem.cameras[static_cast<std::size_t>(camera)];
     const CameraIntrinsics& intr = state.intrinsics[static_cast<std::size_t>(camera)];
     const bool cam_block = !set.intrinsic && camera != problem.master;
-    const bool glass =
-        !set.intrinsic && options.model_refraction && cam.side == Side::kBack && problem.glass.thickness_mm > 0;
+    const bool glass = !set.intrinsic && options.model_refraction && cam.side == Side::kBack &&
+                       problem.glass.thickness_mm > 0;
     // An intrinsic view is direct; its side only says where the camera must stay (rig_calibration.cc).
     const Side side = set.intrinsic ? (set.board.inverse().t.z() < 0 ? Side::kFront : Side::kBack) : cam.side;
-    const std::array<double, 6> camera_pose = pose_to_params(state.camera_from_master[static_cast<std::size_t>(camera)]);
+    const std::array<double, 6> camera_pose =
+        pose_to_params(state.camera_from_master[static_cast<std::size_t>(camera)]);
     std::vector<const double*> params;
     std::vector<int> sizes;
     if (options.refine_intrinsics) {
@@ -66,7 +68,8 @@ Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptio
         jac_ptr[b] = jac[b].data();
       }
       Eigen::VectorXd residual(rows);
-      if (!cost.Evaluate(params.data(), residual.data(), jac_ptr.data()) || !residual.allFinite()) return false;
+      if (!cost.Evaluate(params.data(), residual.data(), jac_ptr.data()) || !residual.allFinite())
+        return false;
       Eigen::MatrixXd G = Eigen::MatrixXd::Zero(rows, dim);
       std::size_t b = 0;
       if (options.refine_intrinsics) {
@@ -110,7 +113,8 @@ Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptio
   return GtG - BtG.transpose() * BtB.solve(BtG);
 }
 
-double normalised_trace(const RigCovariance& reference, const RigCovariance& covariance, const std::vector<int>& rows) {
+double normalised_trace(const RigCovariance& reference, const RigCovariance& covariance,
+                        const std::vector<int>& rows) {
   const Eigen::Index n = reference.matrix.rows();
   if (covariance.matrix.rows() != n) return 0;
   double sum = 0;

@@ -29,7 +29,8 @@ CalibrationDifference calibration_difference(const CalibrationResult& a, const C
     CameraDifference d;
     d.name = ca.name;
     d.rotation_deg = (rotation_to_angle_axis(ca.R) - rotation_to_angle_axis(cb->R)) * 180 / M_PI;
-    d.rotation_sigma_deg = (ca.sigma.rotation_deg.array().square() + cb->sigma.rotation_deg.array().square()).sqrt();
+    d.rotation_sigma_deg =
+        (ca.sigma.rotation_deg.array().square() + cb->sigma.rotation_deg.array().square()).sqrt();
     d.t_mm = ca.t_mm - cb->t_mm;
     d.t_sigma_mm = (ca.sigma.t_mm.array().square() + cb->sigma.t_mm.array().square()).sqrt();
     d.angle_deg = rotation_distance_deg(ca.R, cb->R);

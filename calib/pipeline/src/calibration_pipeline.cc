@@ -127,8 +127,8 @@ std::vector<SessionFrame> detect(const PipelineOptions& options, const RigConfig
   std::vector<SessionFrame> frames;
   try {
     frames = list_session_frames(options.session_dir, rig, warnings);
-    const bool any_global =
-        std::any_of(frames.begin(), frames.end(), [](const SessionFrame& f) { return f.kind == SetKind::kGlobal; });
+    const bool any_global = std::any_of(frames.begin(), frames.end(),
+                                        [](const SessionFrame& f) { return f.kind == SetKind::kGlobal; });
     const std::string ambiguous = board_orientation_problem(rig.board.cols, rig.board.rows);
     if (any_global && !ambiguous.empty()) {
       throw PipelineError("rig file board.inner_corners " + std::to_string(rig.board.cols) + "x" +

@@ -14,7 +14,8 @@ const cv::Scalar kGrid(225, 225, 225);
 const cv::Scalar kBlue(200, 110, 30);
 const cv::Scalar kRed(40, 40, 210);
 
-void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.45, const cv::Scalar& color = kInk) {
+void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.45,
+          const cv::Scalar& color = kInk) {
   cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, color, 1, cv::LINE_AA);
 }
 
@@ -47,8 +48,9 @@ cv::Point2d PlotFrame::to_pixel(double x, double y) const {
   return {area.x + fx * area.width, py};
 }
 
-PlotFrame make_plot(int width, int height, double x0, double x1, double y0, double y1, const std::string& title,
-                    const std::string& x_label, const std::string& y_label, bool y_down) {
+PlotFrame make_plot(int width, int height, double x0, double x1, double y0, double y1,
+                    const std::string& title, const std::string& x_label, const std::string& y_label,
+                    bool y_down) {
   PlotFrame f;
   f.canvas = cv::Mat(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   f.area = cv::Rect(64, 34, width - 84, height - 84);
@@ -61,7 +63,8 @@ PlotFrame make_plot(int width, int height, double x0, double x1, double y0, doub
   for (double x = std::ceil(f.x0 / xs) * xs; x <= f.x1 + 1e-9 * xs; x += xs) {
     const cv::Point2d p = f.to_pixel(x, f.y0);
     cv::line(f.canvas, {int(p.x), f.area.y}, {int(p.x), f.area.y + f.area.height}, kGrid, 1);
-    text(f.canvas, tick_label(std::abs(x) < 1e-12 * xs ? 0 : x), {int(p.x) - 14, f.area.y + f.area.height + 18}, 0.4);
+    text(f.canvas, tick_label(std::abs(x) < 1e-12 * xs ? 0 : x),
+         {int(p.x) - 14, f.area.y + f.area.height + 18}, 0.4);
   }
   const double ys = tick_step(f.y1 - f.y0, 6);
   for (double y = std::ceil(f.y0 / ys) * ys; y <= f.y1 + 1e-9 * ys; y += ys) {
@@ -76,7 +79,8 @@ PlotFrame make_plot(int width, int height, double x0, double x1, double y0, doub
   return f;
 }
 
-cv::Mat plot_residual_scatter(const std::vector<Eigen::Vector2d>& residuals, const std::string& title, double limit_px) {
+cv::Mat plot_residual_scatter(const std::vector<Eigen::Vector2d>& residuals, const std::string& title,
+                              double limit_px) {
   const double lim = limit_px > 0 ? limit_px : 1.0;
   PlotFrame f = make_plot(480, 480, -lim, lim, -lim, lim, title, "du [px]", "dv [px]", true);
   double sum2 = 0;
@@ -96,8 +100,8 @@ cv::Mat plot_residual_scatter(const std::vector<Eigen::Vector2d>& residuals, con
   return f.canvas;
 }
 
-cv::Mat plot_histogram(const std::vector<double>& values, int bins, double max_value, const std::string& title,
-                       const std::string& x_label) {
+cv::Mat plot_histogram(const std::vector<double>& values, int bins, double max_value,
+                       const std::string& title, const std::string& x_label) {
   bins = std::max(bins, 1);
   const double top = max_value > 0 ? max_value : 1.0;
   std::vector<int> counts(bins, 0);
@@ -110,26 +114,30 @@ cv::Mat plot_histogram(const std::vector<double>& values, int bins, double max_v
   for (int b = 0; b < bins; ++b) {
     const cv::Point2d lo = f.to_pixel(top * b / bins, 0);
     const cv::Point2d hi = f.to_pixel(top * (b + 1) / bins, counts[b]);
-    cv::rectangle(f.canvas, cv::Point(int(lo.x) + 1, int(hi.y)), cv::Point(int(hi.x) - 1, int(lo.y)), kBlue, -1);
+    cv::rectangle(f.canvas, cv::Point(int(lo.x) + 1, int(hi.y)), cv::Point(int(hi.x) - 1, int(lo.y)), kBlue,
+                  -1);
   }
   return f.canvas;
 }
 
-cv::Mat plot_residual_vectors(const std::vector<Eigen::Vector2d>& pixels, const std::vector<Eigen::Vector2d>& residuals,
-                              int image_width, int image_height, double scale, const std::string& title) {
+cv::Mat plot_residual_vectors(const std::vector<Eigen::Vector2d>& pixels,
+                              const std::vector<Eigen::Vector2d>& residuals, int image_width,
+                              int image_height, double scale, const std::string& title) {
   const int w = 640;
-  const int h = std::max(200, int(std::lround(84 + (w - 84) * double(image_height) / std::max(image_width, 1))));
+  const int h =
+      std::max(200, int(std::lround(84 + (w - 84) * double(image_height) / std::max(image_width, 1))));
   PlotFrame f = make_plot(w, h, 0, image_width, 0, image_height, title, "u [px]", "v [px]", true);
   for (size_t k = 0; k < pixels.size() && k < residuals.size(); ++k) {
     const cv::Point2d a = f.to_pixel(pixels[k](0), pixels[k](1));
-    const cv::Point2d b = f.to_pixel(pixels[k](0) + scale * residuals[k](0), pixels[k](1) + scale * residuals[k](1));
+    const cv::Point2d b =
+        f.to_pixel(pixels[k](0) + scale * residuals[k](0), pixels[k](1) + scale * residuals[k](1));
     cv::line(f.canvas, a, b, kBlue, 1, cv::LINE_AA);
   }
   return f.canvas;
 }
 
-cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height, int cells_x,
-                      int cells_y, const std::string& title) {
+cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height,
+                      int cells_x, int cells_y, const std::string& title) {
   cells_x = std::max(cells_x, 1);
   cells_y = std::max(cells_y, 1);
   cv::Mat counts(cells_y, cells_x, CV_32F, cv::Scalar(0));
@@ -144,7 +152,8 @@ cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_widt
   for (int y = 0; y < cells_y; ++y)
     for (int x = 0; x < cells_x; ++x) empty += counts.at<float>(y, x) == 0;
   const int w = 640;
-  const int h = std::max(200, int(std::lround(84 + (w - 84) * double(image_height) / std::max(image_width, 1))));
+  const int h =
+      std::max(200, int(std::lround(84 + (w - 84) * double(image_height) / std::max(image_width, 1))));
   PlotFrame f = make_plot(w, h, 0, image_width, 0, image_height, title, "u [px]", "v [px]", true);
   cv::Mat gray;
   counts.convertTo(gray, CV_8U, peak > 0 ? 255.0 / peak : 0);
@@ -153,9 +162,11 @@ cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_widt
   for (int y = 0; y < cells_y; ++y) {
     for (int x = 0; x < cells_x; ++x) {
       const cv::Point2d a = f.to_pixel(double(x) * image_width / cells_x, double(y) * image_height / cells_y);
-      const cv::Point2d b = f.to_pixel(double(x + 1) * image_width / cells_x, double(y + 1) * image_height / cells_y);
+      const cv::Point2d b =
+          f.to_pixel(double(x + 1) * image_width / cells_x, double(y + 1) * image_height / cells_y);
       const cv::Vec3b c = colored.at<cv::Vec3b>(y, x);
-      const cv::Scalar fill = counts.at<float>(y, x) == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(c[0], c[1], c[2]);
+      const cv::Scalar fill =
+          counts.at<float>(y, x) == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(c[0], c[1], c[2]);
       cv::rectangle(f.canvas, cv::Point(int(a.x), int(a.y)), cv::Point(int(b.x), int(b.y)), fill, -1);
     }
   }
@@ -165,8 +176,8 @@ cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_widt
   return f.canvas;
 }
 
-cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<RatioSeries>& series, double band_lo,
-                    double band_hi, const std::string& title, const std::string& y_label) {
+cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<RatioSeries>& series,
+                    double band_lo, double band_hi, const std::string& title, const std::string& y_label) {
   double top = std::max({band_hi, 1.0});
   for (const RatioSeries& r : series) {
     for (double v : r.values) {
@@ -179,8 +190,8 @@ cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<Ra
   // The band, drawn over the grid but under the dots.
   cv::Mat band = f.canvas.clone();
   const cv::Point2d lo = f.to_pixel(-0.5, band_lo), hi = f.to_pixel(n - 0.5, band_hi);
-  cv::rectangle(band, cv::Point(int(lo.x) + 1, int(hi.y)), cv::Point(int(hi.x) - 1, int(lo.y)), cv::Scalar(200, 235, 200),
-                -1);
+  cv::rectangle(band, cv::Point(int(lo.x) + 1, int(hi.y)), cv::Point(int(hi.x) - 1, int(lo.y)),
+                cv::Scalar(200, 235, 200), -1);
   cv::addWeighted(band, 0.6, f.canvas, 0.4, 0, f.canvas);
   cv::line(f.canvas, f.to_pixel(-0.5, 1), f.to_pixel(n - 0.5, 1), kInk, 1, cv::LINE_AA);
   const cv::Scalar colours[] = {kBlue, kRed, cv::Scalar(40, 140, 40)};
@@ -197,7 +208,8 @@ cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<Ra
   }
   for (std::size_t i = 0; i < labels.size(); ++i) {
     const cv::Point2d p = f.to_pixel(static_cast<double>(i), 0);
-    text(f.canvas, labels[i], {int(p.x) - 4 * static_cast<int>(labels[i].size()), f.area.y + f.area.height + 34}, 0.42);
+    text(f.canvas, labels[i],
+         {int(p.x) - 4 * static_cast<int>(labels[i].size()), f.area.y + f.area.height + 34}, 0.42);
   }
   return f.canvas;
 }

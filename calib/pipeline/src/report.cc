@@ -25,11 +25,20 @@ std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -171,9 +180,11 @@ void write_comparison(std::ostream& html, const CalibrationDifference& d, const 
 
 void write_head(std::ostream& html) {
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>rigcal report</title>\n"
-       << "<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;margin:1em 0}"
+       << "<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;"
+          "margin:1em 0}"
        << "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}"
-       << "td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}img{margin:4px;border:1px solid #ddd}</style>"
+       << "td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}img{margin:4px;border:1px solid "
+          "#ddd}</style>"
        << "</head><body>\n";
 }
 
@@ -201,8 +212,10 @@ void write_glass(std::ostream& html, const CalibrationResult& cal) {
 
 // Eqs 15-16 per camera and over all.
 void write_residuals(std::ostream& html, const CalibrationResult& cal) {
-  html << "<h2>Residuals (eqs 15&ndash;16)</h2>\n<table><tr><th class=l>camera</th><th class=l>side</th><th>RMS px"
-       << "</th><th>mean px</th><th>std px</th><th>corners</th><th>outliers</th><th>intrinsic RMS px</th></tr>\n";
+  html << "<h2>Residuals (eqs 15&ndash;16)</h2>\n<table><tr><th class=l>camera</th><th "
+          "class=l>side</th><th>RMS px"
+       << "</th><th>mean px</th><th>std px</th><th>corners</th><th>outliers</th><th>intrinsic RMS "
+          "px</th></tr>\n";
   for (const CameraCalibration& c : cal.cameras) {
     html << "<tr><td class=l>" << html_escape(c.name) << "</td><td class=l>" << to_string(c.side)
          << "</td><td>" << fixed_decimals(c.residuals.rms_px, 4) << "</td><td>"
@@ -219,9 +232,10 @@ void write_residuals(std::ostream& html, const CalibrationResult& cal) {
 // Every camera's pose relative to the master and intrinsics with their 1 sigma, what that 1 sigma
 // covers (docs/method.md section 5), and the largest correlations.
 void write_cameras(std::ostream& html, const CalibrationResult& cal, bool sigma_includes_intrinsics) {
-  html << "<h2>Cameras relative to the master, with 1&sigma;</h2>\n<table><tr><th class=l>camera</th>"
-       << "<th>rotation vector [deg]</th><th>&sigma; [deg]</th><th>t [mm]</th><th>&sigma; [mm]</th><th>fx</th>"
-       << "<th>fy</th><th>cx</th><th>cy</th><th>&sigma; fx, fy, cx, cy</th><th>k1, k2, p1, p2, k3</th></tr>\n";
+  html
+      << "<h2>Cameras relative to the master, with 1&sigma;</h2>\n<table><tr><th class=l>camera</th>"
+      << "<th>rotation vector [deg]</th><th>&sigma; [deg]</th><th>t [mm]</th><th>&sigma; [mm]</th><th>fx</th>"
+      << "<th>fy</th><th>cx</th><th>cy</th><th>&sigma; fx, fy, cx, cy</th><th>k1, k2, p1, p2, k3</th></tr>\n";
   for (const CameraCalibration& c : cal.cameras) {
     const Eigen::Vector3d v = rotation_to_angle_axis(c.R) * 180.0 / M_PI;
     std::vector<std::string> dist;
@@ -240,7 +254,9 @@ void write_cameras(std::ostream& html, const CalibrationResult& cal, bool sigma_
             "intrinsics.</p>\n";
   } else {
     html << "<p>The intrinsics"
-         << (cal.inputs.intrinsics_file.empty() ? "" : " come from " + html_escape(cal.inputs.intrinsics_file) + " and")
+         << (cal.inputs.intrinsics_file.empty()
+                 ? ""
+                 : " come from " + html_escape(cal.inputs.intrinsics_file) + " and")
          << " are taken as exact: the 1&sigma; covers the corner noise of the global sets only.</p>\n";
   }
   if (!cal.correlations.empty()) {
@@ -305,7 +321,8 @@ void write_camera_plots(std::ostream& html, const ReportInput& input, size_t ci,
 
 void write_sets(std::ostream& html, const CalibrationResult& cal) {
   std::vector<SetResult> sets = cal.sets;
-  std::sort(sets.begin(), sets.end(), [](const SetResult& a, const SetResult& b) { return a.rms_px > b.rms_px; });
+  std::sort(sets.begin(), sets.end(),
+            [](const SetResult& a, const SetResult& b) { return a.rms_px > b.rms_px; });
   html << "<h2>Sets, worst first</h2>\n<table><tr><th>set</th><th>RMS px</th><th>corners</th></tr>\n";
   for (const SetResult& s : sets) {
     html << "<tr><td>" << s.id << "</td><td>" << fixed_decimals(s.rms_px, 4) << "</td><td>" << s.count
@@ -330,7 +347,8 @@ void write_outliers(std::ostream& html, const CalibrationResult& cal,
   if (outliers == 0) {
     html << "<p>None.</p>\n";
   } else {
-    html << "<table><tr><th>set</th><th class=l>camera</th><th>corner</th><th>pixel</th><th>|residual| px</th></tr>\n"
+    html << "<table><tr><th>set</th><th class=l>camera</th><th>corner</th><th>pixel</th><th>|residual| "
+            "px</th></tr>\n"
          << rows.str() << "</table>\n";
   }
 }

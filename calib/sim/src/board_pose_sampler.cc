@@ -35,8 +35,9 @@ std::vector<Eigen::Vector2d> print_outline(const SimRig& rig) {
 
 }  // namespace
 
-bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& camera_from_board, double thickness_mm,
-                         double refractive_index, const Eigen::Vector2d& board_xy, Eigen::Vector2d* px) {
+bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& camera_from_board,
+                         double thickness_mm, double refractive_index, const Eigen::Vector2d& board_xy,
+                         Eigen::Vector2d* px) {
   const Eigen::Vector3d C = camera_from_board.inverse().t;
   const double d = thickness_mm;
   Eigen::Vector3d target(board_xy.x(), board_xy.y(), 0.0);
@@ -81,16 +82,20 @@ bool print_fully_visible(const SimRig& rig, int camera, const Pose& camera_from_
   const bool behind = C.z() > rig.thickness_mm;
   if (!behind && C.z() >= 0) return fail("inside the glass");
   if (required_side) {
-    if (*required_side == Side::kFront && behind) return fail("on the wrong side of the glass (a front camera beyond it)");
-    if (*required_side == Side::kBack && !behind) return fail("on the wrong side of the glass (a back camera on the print side)");
+    if (*required_side == Side::kFront && behind)
+      return fail("on the wrong side of the glass (a front camera beyond it)");
+    if (*required_side == Side::kBack && !behind)
+      return fail("on the wrong side of the glass (a back camera on the print side)");
   }
   const Eigen::Vector3d view = C - rig.board_centre();
   const double angle = std::acos(std::min(1.0, std::abs(view.z()) / view.norm())) / kDeg;
-  if (angle > max_view_angle_deg) return fail("views the board at " + std::to_string(angle) + " deg, too obliquely");
+  if (angle > max_view_angle_deg)
+    return fail("views the board at " + std::to_string(angle) + " deg, too obliquely");
   const int w = cam.intrinsics.width, h = cam.intrinsics.height;
   for (const Eigen::Vector2d& pt : print_outline(rig)) {
     Eigen::Vector2d px;
-    if (!project_print_point(cam.intrinsics, camera_from_board, rig.thickness_mm, rig.refractive_index, pt, &px))
+    if (!project_print_point(cam.intrinsics, camera_from_board, rig.thickness_mm, rig.refractive_index, pt,
+                             &px))
       return fail("the board is behind the camera or far outside its view");
     if (px.x() < margin_px || px.y() < margin_px || px.x() > w - 1 - margin_px || px.y() > h - 1 - margin_px)
       return fail("the board leaves the image");
@@ -140,10 +145,13 @@ std::vector<Pose> sample_global_board_poses(const SimRig& rig, int count, SimRng
           blind.push_back("camera " + rig.cameras[c].name +
                           " cannot see the board in any sampled pose (is it pointing away?): " + last_why[c]);
       if (!blind.empty()) throw std::invalid_argument(join(blind, "; "));
-      const int worst = static_cast<int>(std::max_element(failures.begin(), failures.end()) - failures.begin());
-      throw std::invalid_argument("cannot place global set " + std::to_string(k + 1) + " so that every camera sees the whole board: camera " +
-                                  rig.cameras[worst].name + " failed " + std::to_string(failures[worst]) + " of " +
-                                  std::to_string(options.max_attempts) + " attempts (" + last_why[worst] + ")");
+      const int worst =
+          static_cast<int>(std::max_element(failures.begin(), failures.end()) - failures.begin());
+      throw std::invalid_argument("cannot place global set " + std::to_string(k + 1) +
+                                  " so that every camera sees the whole board: camera " +
+                                  rig.cameras[worst].name + " failed " + std::to_string(failures[worst]) +
+                                  " of " + std::to_string(options.max_attempts) + " attempts (" +
+                                  last_why[worst] + ")");
     }
   }
   return poses;
@@ -180,14 +188,16 @@ std::vector<Pose> sample_intrinsic_board_poses(const SimRig& rig, int camera, in
       const Eigen::Vector3d axis = std::cos(psi) * R0.col(0) + std::sin(psi) * R0.col(1);
       const double tilt = rng.uniform(0.2, 1.0) * options.max_intrinsic_tilt_deg * scale;
       const double spin = rng.uniform(-2, 2) * options.max_spin_deg * scale;
-      const Eigen::Matrix3d R = (Eigen::AngleAxisd(tilt * kDeg, axis) * Eigen::AngleAxisd(spin * kDeg, r)).toRotationMatrix() * R0;
+      const Eigen::Matrix3d R =
+          (Eigen::AngleAxisd(tilt * kDeg, axis) * Eigen::AngleAxisd(spin * kDeg, r)).toRotationMatrix() * R0;
       const Pose camera_from_board{R, distance * r - R * c0};
-      placed = print_fully_visible(rig, camera, camera_from_board, options.margin_px, options.max_view_angle_deg, &front, &why);
+      placed = print_fully_visible(rig, camera, camera_from_board, options.margin_px,
+                                   options.max_view_angle_deg, &front, &why);
       if (placed) poses.push_back(camera_to_master * camera_from_board);
     }
     if (!placed)
-      throw std::invalid_argument("cannot place intrinsic set " + std::to_string(k + 1) + " of camera " + cam.name +
-                                  " with the whole board in view (" + why + ")");
+      throw std::invalid_argument("cannot place intrinsic set " + std::to_string(k + 1) + " of camera " +
+                                  cam.name + " with the whole board in view (" + why + ")");
   }
   return poses;
 }

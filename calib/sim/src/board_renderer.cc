@@ -12,8 +12,8 @@
 #include <string>
 
 #include "rigcal/calib/geometry/board_numbering.h"
-#include "rigcal/calib/sim/sim_random.h"
 #include "rigcal/calib/geometry/snell.h"
+#include "rigcal/calib/sim/sim_random.h"
 
 namespace rigcal {
 
@@ -268,9 +268,11 @@ cv::Mat clutter_layer(cv::Size size, int count, std::uint64_t seed) {
       const cv::Point2d c(rng.uniform(0, w), rng.uniform(0, h));
       const double sigma = rng.uniform(2, 0.02 * std::max(w, h));
       const int r = static_cast<int>(std::ceil(3 * sigma));
-      for (int y = std::max(0, static_cast<int>(c.y) - r); y <= std::min(size.height - 1, static_cast<int>(c.y) + r); ++y) {
+      for (int y = std::max(0, static_cast<int>(c.y) - r);
+           y <= std::min(size.height - 1, static_cast<int>(c.y) + r); ++y) {
         float* row = layer.ptr<float>(y);
-        for (int x = std::max(0, static_cast<int>(c.x) - r); x <= std::min(size.width - 1, static_cast<int>(c.x) + r); ++x) {
+        for (int x = std::max(0, static_cast<int>(c.x) - r);
+             x <= std::min(size.width - 1, static_cast<int>(c.x) + r); ++x) {
           const double d2 = ((x - c.x) * (x - c.x) + (y - c.y) * (y - c.y)) / (sigma * sigma);
           row[x] += static_cast<float>(amplitude * std::exp(-0.5 * d2));
         }
@@ -364,9 +366,11 @@ bool trace_to_print(const Pose& camera_from_board, double thickness_mm, double r
 cv::Mat render_board(const PixelRays& rays, const Pose& camera_from_board, const BoardAppearance& board,
                      const SensorOptions& options, std::uint64_t seed) {
   if (board.cols < 2 || board.rows < 2 || !(board.square_mm > 0))
-    throw std::invalid_argument("render_board: the board needs >= 2x2 inner corners and a positive square size");
+    throw std::invalid_argument(
+        "render_board: the board needs >= 2x2 inner corners and a positive square size");
   if (options.bit_depth < 8 || options.bit_depth > 16)
-    throw std::invalid_argument("render_board: bit depth " + std::to_string(options.bit_depth) + " is not in 8..16");
+    throw std::invalid_argument("render_board: bit depth " + std::to_string(options.bit_depth) +
+                                " is not in 8..16");
   const Tracer tracer(camera_from_board, board.thickness_mm, board.refractive_index, board.wedge_deg,
                       0.5 * (board.cols - 1) * board.square_mm);
   const bool through_glass = (camera_from_board.R.transpose() * camera_from_board.t).z() < 0;
@@ -374,7 +378,8 @@ cv::Mat render_board(const PixelRays& rays, const Pose& camera_from_board, const
   const int w = rays.width(), h = rays.height(), gw = w + 1;
   cv::Mat radiance(h, w, CV_32F);
   tbb::enumerable_thread_specific<BandBuffers> buffers;
-  const cv::Mat clutter = options.clutter > 0 ? clutter_layer(cv::Size(w, h), options.clutter, seed) : cv::Mat();
+  const cv::Mat clutter =
+      options.clutter > 0 ? clutter_layer(cv::Size(w, h), options.clutter, seed) : cv::Mat();
 
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& range) {
     const int r0 = range.begin(), r1 = range.end();
@@ -451,11 +456,13 @@ cv::Mat render_board(const PixelRays& rays, const Pose& camera_from_board, const
         }
         if (options.bayer) v *= bayer_gain[j & 1][i & 1];
         if (noisy) {
-          const double shot = options.electrons_per_dn > 0 ? std::max(v, 0.0) / options.electrons_per_dn : 0.0;
+          const double shot =
+              options.electrons_per_dn > 0 ? std::max(v, 0.0) / options.electrons_per_dn : 0.0;
           v += std::sqrt(options.read_noise_dn * options.read_noise_dn + shot) * rng.normal();
         }
         if (wide)
-          image.ptr<std::uint16_t>(j)[i] = static_cast<std::uint16_t>(std::clamp(v * scale, 0.0, full_scale) + 0.5);
+          image.ptr<std::uint16_t>(j)[i] =
+              static_cast<std::uint16_t>(std::clamp(v * scale, 0.0, full_scale) + 0.5);
         else
           image.ptr<std::uint8_t>(j)[i] = static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0) + 0.5);
       }

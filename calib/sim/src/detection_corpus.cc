@@ -6,10 +6,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
-#include "rigcal/calib/sim/board_renderer.h"
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
+#include "rigcal/calib/sim/board_renderer.h"
 #include "rigcal/calib/sim/sim_random.h"
 
 namespace rigcal {
@@ -31,7 +31,7 @@ struct ClassSpec {
   double max_tilt_deg = 30;
   Placement placement = Placement::kInside;
   double thickness_mm = 4;
-  BoardAppearance look;   // cols, rows, square and glass are set from the fields above
+  BoardAppearance look;  // cols, rows, square and glass are set from the fields above
   SensorOptions sensor;
 };
 
@@ -145,7 +145,9 @@ std::vector<ClassSpec> class_specs() {
   return v;
 }
 
-Eigen::Matrix3d rot(const Eigen::Vector3d& axis, double deg) { return angle_axis_to_rotation(axis * deg * kPi / 180); }
+Eigen::Matrix3d rot(const Eigen::Vector3d& axis, double deg) {
+  return angle_axis_to_rotation(axis * deg * kPi / 180);
+}
 
 struct Placed {
   Pose camera_from_board;
@@ -156,7 +158,8 @@ struct Placed {
 bool project(const CameraIntrinsics& intr, const CameraFromBoard<double>& cam, Side side, double n, double d,
              double x, double y, cv::Point2f* px) {
   Eigen::Vector2d p;
-  if (!project_board_point<double>(intr.p.data(), cam, side, n, d, Eigen::Vector3d(x, y, 0), &p)) return false;
+  if (!project_board_point<double>(intr.p.data(), cam, side, n, d, Eigen::Vector3d(x, y, 0), &p))
+    return false;
   *px = cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
   return true;
 }
@@ -176,8 +179,8 @@ cv::Rect2d bounds(const std::vector<cv::Point2f>& pts) {
 // moved until what must be inside the frame is: for kInside the whole print with its margin; for
 // an edge placement the inner corners nearest that edge at 0.35 squares from it, so the outer
 // ring of squares is cut by the edge.
-bool place(const ClassSpec& c, const CameraIntrinsics& intr, Side side, const Eigen::Matrix3d& R, cv::Point2d aim,
-           double n, Placed* out) {
+bool place(const ClassSpec& c, const CameraIntrinsics& intr, Side side, const Eigen::Matrix3d& R,
+           cv::Point2d aim, double n, Placed* out) {
   const double s = c.square_mm;
   const double Z = c.focal_px * s / c.square_px;
   const Eigen::Vector3d centre_b((c.cols - 1) * s / 2, (c.rows - 1) * s / 2, 0);
@@ -219,10 +222,12 @@ bool place(const ClassSpec& c, const CameraIntrinsics& intr, Side side, const Ei
     };
     const bool horizontal_edge = c.placement == Placement::kLeft || c.placement == Placement::kRight;
     const bool vertical_edge = c.placement == Placement::kTop || c.placement == Placement::kBottom;
-    dx = horizontal_edge ? (c.placement == Placement::kLeft ? edge_gap - box.x : W - 1 - edge_gap - (box.x + box.width))
-                         : inside(all.x, all.width, W);
-    dy = vertical_edge ? (c.placement == Placement::kTop ? edge_gap - box.y : H - 1 - edge_gap - (box.y + box.height))
-                       : inside(all.y, all.height, H);
+    dx = horizontal_edge
+             ? (c.placement == Placement::kLeft ? edge_gap - box.x : W - 1 - edge_gap - (box.x + box.width))
+             : inside(all.x, all.width, W);
+    dy = vertical_edge
+             ? (c.placement == Placement::kTop ? edge_gap - box.y : H - 1 - edge_gap - (box.y + box.height))
+             : inside(all.y, all.height, H);
     if (std::isnan(dx) || std::isnan(dy)) return false;
     if (std::abs(dx) < 0.05 && std::abs(dy) < 0.05) {
       if (box.x < 3 || box.y < 3 || box.x + box.width > W - 4 || box.y + box.height > H - 4) return false;
@@ -276,9 +281,10 @@ std::vector<CorpusCase> render_detection_corpus(const CorpusOptions& options) {
     c.look.thickness_mm = c.thickness_mm;
     c.look.refractive_index = n;
     Eigen::Matrix3d K;
-    K << c.focal_px, 0, (c.size.width - 1) / 2.0 + 7.3, 0, c.focal_px, (c.size.height - 1) / 2.0 - 5.1, 0, 0, 1;
-    const CameraIntrinsics intr = CameraIntrinsics::from_K_dist(K, {c.k1, c.k2, 2e-4, -3e-4, 0}, c.size.width,
-                                                                c.size.height);
+    K << c.focal_px, 0, (c.size.width - 1) / 2.0 + 7.3, 0, c.focal_px, (c.size.height - 1) / 2.0 - 5.1, 0, 0,
+        1;
+    const CameraIntrinsics intr =
+        CameraIntrinsics::from_K_dist(K, {c.k1, c.k2, 2e-4, -3e-4, 0}, c.size.width, c.size.height);
     const PixelRays rays(intr);
     SimRng rng(mix_seed(options.seed, 0xc0de + ci));
     for (int k = 0; k < options.per_class; ++k) {
@@ -286,8 +292,9 @@ std::vector<CorpusCase> render_detection_corpus(const CorpusOptions& options) {
       const double turn = 90.0 * (k % 4) + rng.uniform(-8, 8);
       // Front cameras see the print with the board's z along the optical axis, back cameras with
       // it flipped about x (board_renderer.h: the side follows from where the centre lies).
-      const Eigen::Matrix3d facing = side == Side::kFront ? Eigen::Matrix3d::Identity()
-                                                          : Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
+      const Eigen::Matrix3d facing = side == Side::kFront
+                                         ? Eigen::Matrix3d::Identity()
+                                         : Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
       Placed placed;
       bool ok = false;
       for (int attempt = 0; attempt < 200 && !ok; ++attempt) {

@@ -65,7 +65,8 @@ CameraIntrinsics generate_intrinsics(int width, int height, std::uint64_t seed,
 SimRig generate_sim_rig(const RigConfig& rig, std::uint64_t seed, const RigGeneratorOptions& options) {
   if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
   const int master = rig.master_index();
-  if (master < 0) throw std::invalid_argument("the rig's master camera '" + rig.master + "' is not one of its cameras");
+  if (master < 0)
+    throw std::invalid_argument("the rig's master camera '" + rig.master + "' is not one of its cameras");
   SimRig out;
   out.master = master;
   out.cols = rig.board.cols;
@@ -104,7 +105,8 @@ SimRig generate_sim_rig(const RigConfig& rig, std::uint64_t seed, const RigGener
       const Eigen::Vector3d dir(std::sin(off_axis * kDeg) * std::cos(azimuth * kDeg),
                                 std::sin(off_axis * kDeg) * std::sin(azimuth * kDeg),
                                 (side ? 1.0 : -1.0) * std::cos(off_axis * kDeg));
-      const Eigen::Vector3d face = side ? Eigen::Vector3d(centre + Eigen::Vector3d(0, 0, out.thickness_mm)) : centre;
+      const Eigen::Vector3d face =
+          side ? Eigen::Vector3d(centre + Eigen::Vector3d(0, 0, out.thickness_mm)) : centre;
       const Eigen::Vector3d C = face + distance * dir;
       from_board.push_back(look_at(C, centre, roll * kDeg));
       out.cameras.push_back(cam);
@@ -135,10 +137,12 @@ SimRig generate_sim_rig(const RigConfig& rig, std::uint64_t seed, const RigGener
   return out;
 }
 
-SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth, const RigGeneratorOptions& options) {
+SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth,
+                          const RigGeneratorOptions& options) {
   if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
   const int master = rig.master_index();
-  if (master < 0) throw std::invalid_argument("the rig's master camera '" + rig.master + "' is not one of its cameras");
+  if (master < 0)
+    throw std::invalid_argument("the rig's master camera '" + rig.master + "' is not one of its cameras");
   SimRig out;
   out.master = master;
   out.cols = rig.board.cols;
@@ -151,7 +155,8 @@ SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth, 
     const CameraCalibration* found = nullptr;
     for (const CameraCalibration& c : truth.cameras)
       if (c.name == cfg.name) found = &c;
-    if (!found) throw std::invalid_argument("camera " + cfg.name + " of the rig is missing from the truth file");
+    if (!found)
+      throw std::invalid_argument("camera " + cfg.name + " of the rig is missing from the truth file");
     if (found->width != cfg.width || found->height != cfg.height)
       throw std::invalid_argument("camera " + cfg.name + ": the truth file's image size " +
                                   std::to_string(found->width) + "x" + std::to_string(found->height) +
@@ -166,7 +171,8 @@ SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth, 
   }
   // Made relative to the rig's master, whatever the truth file's reference was.
   const Pose master_from_ref = out.cameras[master].camera_from_master;
-  for (SimCamera& cam : out.cameras) cam.camera_from_master = cam.camera_from_master * master_from_ref.inverse();
+  for (SimCamera& cam : out.cameras)
+    cam.camera_from_master = cam.camera_from_master * master_from_ref.inverse();
   out.cameras[master].camera_from_master = Pose{};
 
   // Rest pose: the truth's first board pose when it has sets; otherwise the board centre where

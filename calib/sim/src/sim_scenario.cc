@@ -111,9 +111,9 @@ SimScenario linear_array_scenario(const RigConfig& rig, std::uint64_t seed,
       placed = true;
       for (int c = 0; c < ncam && placed; ++c) {
         const Side front = Side::kFront;
-        placed = print_fully_visible(sim, c,
-                                     sim.cameras[static_cast<std::size_t>(c)].camera_from_master * master_from_board,
-                                     visible.margin_px, visible.max_view_angle_deg, &front, &why);
+        placed = print_fully_visible(
+            sim, c, sim.cameras[static_cast<std::size_t>(c)].camera_from_master * master_from_board,
+            visible.margin_px, visible.max_view_angle_deg, &front, &why);
         if (!placed) why = "camera " + sim.cameras[static_cast<std::size_t>(c)].name + ": " + why;
       }
       if (placed) out.sets.push_back({SetKind::kGlobal, -1, master_from_board});

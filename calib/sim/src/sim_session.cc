@@ -8,12 +8,12 @@
 #include <memory>
 #include <stdexcept>
 
+#include "rigcal/calib/formats/session_writer.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/board_renderer.h"
 #include "rigcal/calib/sim/rig_generator.h"
-#include "rigcal/calib/sim/sim_scenario.h"
-#include "rigcal/calib/formats/session_writer.h"
 #include "rigcal/calib/sim/sim_random.h"
+#include "rigcal/calib/sim/sim_scenario.h"
 
 namespace rigcal {
 
@@ -21,8 +21,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-SetRecord make_record(const RigConfig& rig, const PlannedSet& planned, const std::vector<bool>& seen, int index,
-                      bool bayer) {
+SetRecord make_record(const RigConfig& rig, const PlannedSet& planned, const std::vector<bool>& seen,
+                      int index, bool bayer) {
   SetRecord set;
   set.kind = planned.kind;
   if (planned.kind == SetKind::kIntrinsic) set.camera = rig.cameras[planned.camera].name;
@@ -49,10 +49,12 @@ SetRecord make_record(const RigConfig& rig, const PlannedSet& planned, const std
 
 }  // namespace
 
-std::vector<PlannedSet> plan_session(const SimRig& sim, int global_sets, int intrinsic_sets, std::uint64_t seed) {
+std::vector<PlannedSet> plan_session(const SimRig& sim, int global_sets, int intrinsic_sets,
+                                     std::uint64_t seed) {
   std::vector<PlannedSet> plan;
   SimRng global_rng(mix_seed(seed, 1));
-  for (const Pose& p : sample_global_board_poses(sim, global_sets, global_rng)) plan.push_back({SetKind::kGlobal, -1, p});
+  for (const Pose& p : sample_global_board_poses(sim, global_sets, global_rng))
+    plan.push_back({SetKind::kGlobal, -1, p});
   for (int c = 0; c < static_cast<int>(sim.cameras.size()); ++c) {
     SimRng rng(mix_seed(seed, 100 + static_cast<std::uint64_t>(c)));
     for (const Pose& p : sample_intrinsic_board_poses(sim, c, intrinsic_sets, rng))
@@ -66,7 +68,8 @@ namespace {
 void check_session_options(const SimSessionOptions& options) {
   if (options.global_sets < 0 || options.intrinsic_sets < 0)
     throw std::invalid_argument("the numbers of sets must not be negative");
-  if (options.global_sets + options.intrinsic_sets == 0) throw std::invalid_argument("nothing to render: no sets asked for");
+  if (options.global_sets + options.intrinsic_sets == 0)
+    throw std::invalid_argument("nothing to render: no sets asked for");
   if (options.out_dir.empty()) throw std::invalid_argument("no output session directory given");
   std::error_code ec;
   if (fs::exists(options.out_dir, ec) && !fs::is_empty(options.out_dir, ec))
@@ -78,8 +81,10 @@ void check_session_options(const SimSessionOptions& options) {
 // truth file (its sets planned by plan_sets).
 SimScenario simulated_rig(const SimSessionOptions& options, const RigConfig& rig) {
   if (options.scenario == "linear-array") {
-    if (options.intrinsic_sets != 0) throw std::invalid_argument("the linear-array scenario has no intrinsic sets");
-    if (!options.truth_in.empty()) throw std::invalid_argument("a scenario makes its own truth: no truth file with it");
+    if (options.intrinsic_sets != 0)
+      throw std::invalid_argument("the linear-array scenario has no intrinsic sets");
+    if (!options.truth_in.empty())
+      throw std::invalid_argument("a scenario makes its own truth: no truth file with it");
     LinearArrayOptions la;
     la.positions = options.global_sets;
     la.sparse_views = std::min(la.sparse_views, la.positions);
@@ -159,7 +164,8 @@ void write_sets(const SimSessionOptions& options, const RigConfig& rig, const Si
         SimRng r(mix_seed(frame_seed, 9));
         frame_sensor.reflections = r.uniform() < 0.5 ? 1 + static_cast<int>(r.uniform() * 3) : 0;
       }
-      images.push_back(render_board(*rays[c], scenario.rig.cameras[c].camera_from_master * planned.master_from_board,
+      images.push_back(render_board(*rays[c],
+                                    scenario.rig.cameras[c].camera_from_master * planned.master_from_board,
                                     board, frame_sensor, frame_seed));
     }
     ids->push_back(writer.commit_set(
@@ -209,8 +215,9 @@ CalibrationResult render_session(const SimSessionOptions& options) {
   truth.inputs.session = options.out_dir;
   truth.inputs.set_ids = ids;
   truth.inputs.rigcal_version = rigcal_version();
-  save_calibration(options.truth_out.empty() ? (fs::path(options.out_dir) / "truth.yaml").string() : options.truth_out,
-                   truth);
+  save_calibration(
+      options.truth_out.empty() ? (fs::path(options.out_dir) / "truth.yaml").string() : options.truth_out,
+      truth);
   return truth;
 }
 

@@ -57,8 +57,10 @@ Eigen::Matrix<double, 6, 1> pose_vector(const Pose& p) {
 RigState fit_board_poses(const RigProblem& problem, const RigSolveOptions& options, const RigState& start) {
   RigState out = start;
   std::unique_ptr<ceres::LossFunction> loss;
-  if (options.loss == RobustLossKind::kHuber) loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
-  if (options.loss == RobustLossKind::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
+  if (options.loss == RobustLossKind::kHuber)
+    loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
+  if (options.loss == RobustLossKind::kCauchy)
+    loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
   std::map<int, std::vector<const RigObservation*>> by_set;
   for (const RigObservation& obs : problem.observations) by_set[obs.set].push_back(&obs);
   for (const auto& [set, observations] : by_set) {
@@ -116,19 +118,21 @@ RigState fit_board_poses(const RigProblem& problem, const RigSolveOptions& optio
   return out;
 }
 
-CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions& options, const RigSolution& full,
-                               int folds, const std::function<void(int, int)>& progress) {
+CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions& options,
+                               const RigSolution& full, int folds,
+                               const std::function<void(int, int)>& progress) {
   const std::vector<int>& set_ids = full.state.set_ids;
   if (folds < 2 || static_cast<int>(set_ids.size()) < folds) {
-    throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                              "validation needs 2 or more folds and at least one global set per fold: " +
-                                  std::to_string(folds) + " folds for " + std::to_string(set_ids.size()) +
-                                  " global sets");
+    throw RigCalibrationError(
+        RigErrorKind::kInvalidInput,
+        "validation needs 2 or more folds and at least one global set per fold: " + std::to_string(folds) +
+            " folds for " + std::to_string(set_ids.size()) + " global sets");
   }
   if (!full.covariance.valid) {
-    throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                              "validation compares the fold fits with the full fit's 1 sigma, and the full fit's "
-                              "covariance is not valid (the geometry does not determine every parameter)");
+    throw RigCalibrationError(
+        RigErrorKind::kInvalidInput,
+        "validation compares the fold fits with the full fit's 1 sigma, and the full fit's "
+        "covariance is not valid (the geometry does not determine every parameter)");
   }
   const int num_cameras = static_cast<int>(problem.cameras.size());
   // Interleaved folds: set position p goes to fold p % K, so every fold spans the session.
@@ -142,10 +146,12 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
     for (int k = 0; k < num_cameras; ++k) {
       std::vector<std::pair<int, std::size_t>> mine;
       for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
-        if (problem.intrinsic_observations[o].camera == k) mine.emplace_back(problem.intrinsic_observations[o].set, o);
+        if (problem.intrinsic_observations[o].camera == k)
+          mine.emplace_back(problem.intrinsic_observations[o].set, o);
       }
       std::sort(mine.begin(), mine.end());
-      for (std::size_t r = 0; r < mine.size(); ++r) intrinsic_fold[mine[r].second] = static_cast<int>(r) % folds;
+      for (std::size_t r = 0; r < mine.size(); ++r)
+        intrinsic_fold[mine[r].second] = static_cast<int>(r) % folds;
     }
   }
 
@@ -204,7 +210,8 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
                                 e.cameras());
     }
     out.iterations += fit.iterations;
-    for (int k = 0; k < num_cameras; ++k) out.cameras[k].fold_poses.push_back(fit.state.camera_from_master[k]);
+    for (int k = 0; k < num_cameras; ++k)
+      out.cameras[k].fold_poses.push_back(fit.state.camera_from_master[k]);
 
     // The held-out sets at the fold's rig: their board poses start where the full fit put them.
     RigState rig = fit.state;

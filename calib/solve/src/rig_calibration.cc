@@ -22,13 +22,20 @@ namespace rigcal {
 
 const char* to_string(RigErrorKind kind) {
   switch (kind) {
-    case RigErrorKind::kInvalidInput: return "invalid input";
-    case RigErrorKind::kBadCorner: return "bad corner";
-    case RigErrorKind::kTooFewViews: return "too few views";
-    case RigErrorKind::kDisconnected: return "disconnected cameras";
-    case RigErrorKind::kParallelViews: return "parallel views";
-    case RigErrorKind::kInitialisationFailed: return "initialisation failed";
-    case RigErrorKind::kSolveFailed: return "solve failed";
+    case RigErrorKind::kInvalidInput:
+      return "invalid input";
+    case RigErrorKind::kBadCorner:
+      return "bad corner";
+    case RigErrorKind::kTooFewViews:
+      return "too few views";
+    case RigErrorKind::kDisconnected:
+      return "disconnected cameras";
+    case RigErrorKind::kParallelViews:
+      return "parallel views";
+    case RigErrorKind::kInitialisationFailed:
+      return "initialisation failed";
+    case RigErrorKind::kSolveFailed:
+      return "solve failed";
   }
   return "unknown";
 }
@@ -51,7 +58,8 @@ namespace {
 
 // The camera sees the print through glass in this solve.
 bool through_glass(const RigProblem& problem, const RigSolveOptions& options, int camera) {
-  return options.model_refraction && problem.cameras[camera].side == Side::kBack && problem.glass.thickness_mm > 0;
+  return options.model_refraction && problem.cameras[camera].side == Side::kBack &&
+         problem.glass.thickness_mm > 0;
 }
 
 CameraFromBoard<double> view_transform(const RigState& state, int camera, int set_position) {
@@ -78,7 +86,8 @@ class Params {
       if (p.t.allFinite()) set_pose(intrinsic_board(k), p);
     }
     for (std::size_t k = 0; k < num_cameras_; ++k) set_pose(camera(k), s.camera_from_master[k]);
-    for (std::size_t k = 0; k < num_intrinsics_; ++k) std::copy_n(s.intrinsics[k].p.data(), kNumIntrinsics, intrinsics(k));
+    for (std::size_t k = 0; k < num_intrinsics_; ++k)
+      std::copy_n(s.intrinsics[k].p.data(), kNumIntrinsics, intrinsics(k));
     *n() = s.index;
     *d() = s.thickness_mm;
   }
@@ -102,7 +111,8 @@ class Params {
   void write(RigState* s) {
     for (std::size_t k = 0; k < num_board_; ++k) s->master_from_board[k] = params_to_pose(board(k));
     for (std::size_t k = 0; k < num_cameras_; ++k) s->camera_from_master[k] = params_to_pose(camera(k));
-    for (std::size_t k = 0; k < num_intrinsics_; ++k) std::copy_n(intrinsics(k), kNumIntrinsics, s->intrinsics[k].p.data());
+    for (std::size_t k = 0; k < num_intrinsics_; ++k)
+      std::copy_n(intrinsics(k), kNumIntrinsics, s->intrinsics[k].p.data());
     for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
       if (s->intrinsic_camera_from_board[k].t.allFinite()) {
         s->intrinsic_camera_from_board[k] = params_to_pose(intrinsic_board(k));
@@ -124,7 +134,8 @@ class Params {
 // One observation's parameter blocks in the order of its error term (closed_form_reprojection_cost.h):
 // intrinsics, board pose, [camera pose,] [n, d]. The intrinsics are always a block (constant when
 // fixed, so Ceres asks for no derivatives), which lets the covariance see their Jacobian.
-std::vector<double*> observation_blocks(Params& params, int camera, int set_position, bool cam_block, bool glass) {
+std::vector<double*> observation_blocks(Params& params, int camera, int set_position, bool cam_block,
+                                        bool glass) {
   std::vector<double*> blocks{params.intrinsics(camera), params.board(set_position)};
   if (cam_block) blocks.push_back(params.camera(camera));
   if (glass) {
@@ -159,8 +170,8 @@ struct ReducedNormalEquations {
 };
 
 ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
-                                               const std::map<const double*, BlockRole>& roles, int num_eliminated,
-                                               int num_global, int num_extra) {
+                                               const std::map<const double*, BlockRole>& roles,
+                                               int num_eliminated, int num_global, int num_extra) {
   using Mat = Eigen::MatrixXd;
   using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   // Per eliminated pose: A, and its coupling to every global / extra block it touches.
@@ -223,7 +234,8 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
         e = role.eliminate;
         J_e = weight * jac[b];
       } else if (role.col >= 0) {
-        J_g.emplace_back(role.col, role.basis.size() ? Mat(weight * jac[b] * role.basis) : Mat(weight * jac[b]));
+        J_g.emplace_back(role.col,
+                         role.basis.size() ? Mat(weight * jac[b] * role.basis) : Mat(weight * jac[b]));
       } else if (role.extra >= 0) {
         J_x.emplace_back(role.extra, weight * jac[b]);
       }
@@ -301,11 +313,11 @@ ResidualStats stats_of(const std::vector<double>& norms, int outliers) {
     sum += x;
     sum2 += x * x;
   }
-  s.mean_px = sum / s.count;                  // eq. (15)
+  s.mean_px = sum / s.count;  // eq. (15)
   s.rms_px = std::sqrt(sum2 / s.count);
   double var = 0;
   for (double x : norms) var += (x - s.mean_px) * (x - s.mean_px);
-  s.std_px = std::sqrt(var / s.count);        // eq. (16)
+  s.std_px = std::sqrt(var / s.count);  // eq. (16)
   return s;
 }
 
@@ -360,15 +372,17 @@ void validate_rig_problem(const RigProblem& problem) {
   const int num_cameras = static_cast<int>(problem.cameras.size());
   if (num_cameras == 0) throw RigCalibrationError(RigErrorKind::kInvalidInput, "the rig has no cameras");
   if (problem.master < 0 || problem.master >= num_cameras) {
-    throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                              "master index " + std::to_string(problem.master) + " is not a camera of the rig");
+    throw RigCalibrationError(RigErrorKind::kInvalidInput, "master index " + std::to_string(problem.master) +
+                                                               " is not a camera of the rig");
   }
   if (problem.board.cols < 2 || problem.board.rows < 2 || !(problem.board.square_mm > 0)) {
-    throw RigCalibrationError(RigErrorKind::kInvalidInput, "board needs at least 2x2 inner corners and square_mm > 0");
+    throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                              "board needs at least 2x2 inner corners and square_mm > 0");
   }
   const RigGlass& g = problem.glass;
   if (!std::isfinite(g.thickness_mm) || g.thickness_mm < 0 || !std::isfinite(g.index) || !(g.index >= 1)) {
-    throw RigCalibrationError(RigErrorKind::kInvalidInput, "glass needs thickness_mm >= 0 and refractive index >= 1");
+    throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                              "glass needs thickness_mm >= 0 and refractive index >= 1");
   }
   if (g.estimate_thickness && !(g.thickness_mm > 0)) {
     throw RigCalibrationError(RigErrorKind::kInvalidInput,
@@ -378,13 +392,13 @@ void validate_rig_problem(const RigProblem& problem) {
     const auto& p = cam.intrinsics.p;
     for (double v : p) {
       if (!std::isfinite(v)) {
-        throw RigCalibrationError(RigErrorKind::kInvalidInput, "camera " + cam.name + ": non-finite intrinsics",
-                                  {cam.name});
+        throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                  "camera " + cam.name + ": non-finite intrinsics", {cam.name});
       }
     }
     if (!(p[kFx] > 0) || !(p[kFy] > 0)) {
-      throw RigCalibrationError(RigErrorKind::kInvalidInput, "camera " + cam.name + ": focal lengths must be > 0",
-                                {cam.name});
+      throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                "camera " + cam.name + ": focal lengths must be > 0", {cam.name});
     }
   }
 
@@ -394,15 +408,17 @@ void validate_rig_problem(const RigProblem& problem) {
   auto check = [&](const RigObservation& obs, bool intrinsic) {
     const std::string set_name = (intrinsic ? "intrinsic set " : "set ") + std::to_string(obs.set);
     if (obs.camera < 0 || obs.camera >= num_cameras) {
-      throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                                set_name + ": observation of unknown camera index " + std::to_string(obs.camera));
+      throw RigCalibrationError(
+          RigErrorKind::kInvalidInput,
+          set_name + ": observation of unknown camera index " + std::to_string(obs.camera));
     }
     const RigCamera& cam = problem.cameras[obs.camera];
     const std::string where = set_name + ", camera " + cam.name;
     if (obs.ids.size() != obs.pixels.size()) {
-      throw RigCalibrationError(RigErrorKind::kInvalidInput, where + ": " + std::to_string(obs.ids.size()) +
-                                                                 " ids but " + std::to_string(obs.pixels.size()) +
-                                                                 " pixels", {cam.name});
+      throw RigCalibrationError(RigErrorKind::kInvalidInput,
+                                where + ": " + std::to_string(obs.ids.size()) + " ids but " +
+                                    std::to_string(obs.pixels.size()) + " pixels",
+                                {cam.name});
     }
     if (!(intrinsic ? seen_intrinsic : seen).insert({obs.set, obs.camera}).second) {
       throw RigCalibrationError(RigErrorKind::kInvalidInput, where + ": observed twice", {cam.name});
@@ -411,9 +427,9 @@ void validate_rig_problem(const RigProblem& problem) {
     for (std::size_t k = 0; k < obs.ids.size(); ++k) {
       const int id = obs.ids[k];
       if (id < 0 || id >= problem.board.num_corners() || !ids.insert(id).second) {
-        throw RigCalibrationError(RigErrorKind::kInvalidInput,
-                                  where + ": corner id " + std::to_string(id) + " is out of range or repeated",
-                                  {cam.name});
+        throw RigCalibrationError(
+            RigErrorKind::kInvalidInput,
+            where + ": corner id " + std::to_string(id) + " is out of range or repeated", {cam.name});
       }
       const Eigen::Vector2d& px = obs.pixels[k];
       const int w = cam.intrinsics.width, h = cam.intrinsics.height;
@@ -468,7 +484,8 @@ void validate_rig_problem(const RigProblem& problem) {
   }
   if (!cut.empty()) {
     throw RigCalibrationError(RigErrorKind::kDisconnected,
-                              "camera(s) " + join(cut) + " never see the board in a set together with master " +
+                              "camera(s) " + join(cut) +
+                                  " never see the board in a set together with master " +
                                   problem.cameras[problem.master].name +
                                   " or a camera connected to it; capture sets that they share",
                               cut);
@@ -1025,7 +1042,8 @@ CovarianceLayout lay_out_covariance(const RigProblem& problem, const RigSolveOpt
   cov->intrinsics_tangent.assign(num_cameras, -1);
   CovarianceLayout layout;
   const Eigen::MatrixXd lens_basis = lens_model_basis(options.lens);
-  auto add_global = [&](const double* p, int size, const std::vector<std::string>& names, const Eigen::MatrixXd& basis) {
+  auto add_global = [&](const double* p, int size, const std::vector<std::string>& names,
+                        const Eigen::MatrixXd& basis) {
     BlockRole role;
     role.col = layout.tangent;
     role.basis = basis;

@@ -79,8 +79,8 @@ Eigen::Vector3d component_median(std::vector<Eigen::Vector3d> vectors) {
 namespace {
 
 // Step 1 for one view; false (with a warning) when PnP fails.
-bool pnp_view(const RigProblem& problem, const RigObservation& obs, const std::string& set_name, ViewPose* out,
-              std::vector<std::string>* warnings) {
+bool pnp_view(const RigProblem& problem, const RigObservation& obs, const std::string& set_name,
+              ViewPose* out, std::vector<std::string>* warnings) {
   const RigCamera& cam = problem.cameras[obs.camera];
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> normalized;
@@ -119,7 +119,8 @@ bool pnp_view(const RigProblem& problem, const RigObservation& obs, const std::s
     int count = 0;
     for (std::size_t k = 0; k < obs.ids.size(); ++k) {
       Eigen::Vector2d px;
-      if (!project_camera_point<double>(cam.intrinsics.p.data(), pose * problem.board.corner(obs.ids[k]), &px)) {
+      if (!project_camera_point<double>(cam.intrinsics.p.data(), pose * problem.board.corner(obs.ids[k]),
+                                        &px)) {
         return std::numeric_limits<double>::infinity();
       }
       sum += (px - obs.pixels[k]).squaredNorm();
@@ -148,7 +149,8 @@ bool pnp_view(const RigProblem& problem, const RigObservation& obs, const std::s
     if (!(view.rms_px < 5.0)) {
       std::vector<cv::Mat> rv, tv;
       cv::solvePnPGeneric(object, normalized, I, cv::noArray(), rv, tv, false, cv::SOLVEPNP_ITERATIVE);
-      for (std::size_t c = 0; c < rv.size(); ++c) cv::solvePnPRefineLM(object, normalized, I, cv::noArray(), rv[c], tv[c]);
+      for (std::size_t c = 0; c < rv.size(); ++c)
+        cv::solvePnPRefineLM(object, normalized, I, cv::noArray(), rv[c], tv[c]);
       candidates.clear();
       add_candidates(rv, tv);
       pick();
@@ -157,7 +159,8 @@ bool pnp_view(const RigProblem& problem, const RigObservation& obs, const std::s
     candidates.clear();
   }
   if (!std::isfinite(view.rms_px)) {
-    if (warnings) warnings->push_back(where.str() + ": PnP failed or put the board behind the camera; view skipped");
+    if (warnings)
+      warnings->push_back(where.str() + ": PnP failed or put the board behind the camera; view skipped");
     return false;
   }
   *out = view;
@@ -260,7 +263,8 @@ RigState initialize_rig(const RigProblem& problem, std::vector<std::string>* war
       }
     }
     if (best < 0) {
-      if (warnings) warnings->push_back("set " + std::to_string(set) + ": no camera has a usable view; set skipped");
+      if (warnings)
+        warnings->push_back("set " + std::to_string(set) + ": no camera has a usable view; set skipped");
       continue;
     }
     state.set_ids.push_back(set);

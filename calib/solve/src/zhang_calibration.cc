@@ -56,8 +56,8 @@ std::string view_context(const std::string& camera, size_t view) {
 
 void validate(const std::vector<PlanarView>& views, int width, int height, const std::string& camera) {
   if (width <= 0 || height <= 0) {
-    throw CalibrationInputError(camera + ": image size must be positive, got " + std::to_string(width) +
-                                "x" + std::to_string(height));
+    throw CalibrationInputError(camera + ": image size must be positive, got " + std::to_string(width) + "x" +
+                                std::to_string(height));
   }
   if (views.size() < 3) {
     throw CalibrationInputError(camera + ": Zhang calibration needs at least 3 views of the board, got " +
@@ -154,8 +154,8 @@ Eigen::Matrix3d estimate_homography(const std::vector<Eigen::Vector3d>& board,
   return H / H(2, 2);
 }
 
-Eigen::Matrix3d zhang_closed_form(const std::vector<Eigen::Matrix3d>& homographies, bool fix_skew,
-                                  int width, int height, const std::string& camera) {
+Eigen::Matrix3d zhang_closed_form(const std::vector<Eigen::Matrix3d>& homographies, bool fix_skew, int width,
+                                  int height, const std::string& camera) {
   const size_t min_views = fix_skew ? 2 : 3;
   if (homographies.size() < min_views) {
     throw CalibrationInputError(camera + ": the closed form needs at least " + std::to_string(min_views) +
@@ -271,7 +271,8 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
     for (size_t k = 0; k < views[v].board.size(); ++k) {
       double r[2];
       if (!ZhangResidual{views[v].board[k], views[v].pixels[k], false}(intr, poses[v].data(), r)) {
-        throw CalibrationInputError(view_context(options.camera, v) + ": board behind the camera after refinement");
+        throw CalibrationInputError(view_context(options.camera, v) +
+                                    ": board behind the camera after refinement");
       }
       view_ssr += r[0] * r[0] + r[1] * r[1];
     }
@@ -308,7 +309,8 @@ ZhangResult calibrate_zhang(const std::vector<PlanarView>& views, int width, int
     result.covariance.row(kFy) = result.covariance.row(kFx);
     result.covariance.col(kFy) = result.covariance.col(kFx);
   }
-  for (int k = 0; k < kNumIntrinsics; ++k) result.sigma[k] = std::sqrt(std::max(0.0, result.covariance(k, k)));
+  for (int k = 0; k < kNumIntrinsics; ++k)
+    result.sigma[k] = std::sqrt(std::max(0.0, result.covariance(k, k)));
   for (const auto& p : poses) {
     Eigen::Matrix<double, 6, 6, Eigen::RowMajor> P;
     covariance.GetCovarianceBlock(p.data(), p.data(), P.data());

@@ -14,12 +14,12 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "support/checkerboard_render.h"
-#include "support/corpus_case_image.h"
 #include "rigcal/calib/detect/board_detector.h"
+#include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/sim/board_renderer.h"
 #include "rigcal/calib/sim/detection_corpus.h"
-#include "rigcal/calib/geometry/pose.h"
+#include "support/checkerboard_render.h"
+#include "support/corpus_case_image.h"
 
 namespace rigcal {
 namespace {
@@ -65,7 +65,8 @@ TEST(BoardDetectorAccuracy, NoWorseThanSectorBasedDetectorWithAccuracyFlag) {
     const double theirs = test::mean_nearest_error(sb, r.truth);
     RecordProperty("view_" + std::to_string(&w - views.data()),
                    "ours " + std::to_string(ours) + " px, SB+ACCURACY " + std::to_string(theirs) + " px");
-    std::printf("view %td: mean corner error ours %.4f px, SB+ACCURACY %.4f px\n", &w - views.data(), ours, theirs);
+    std::printf("view %td: mean corner error ours %.4f px, SB+ACCURACY %.4f px\n", &w - views.data(), ours,
+                theirs);
     EXPECT_LE(ours, theirs * 1.25) << "view " << (&w - views.data());
     ours_total += ours;
     sb_total += theirs;
@@ -110,10 +111,11 @@ TEST(BoardDetectorAccuracy, HardCorpusFoundWhereverSectorBasedDetectorFindsItAnd
   }
   std::printf("%-14s %6s %6s %6s %10s %10s\n", "class", "views", "ours", "SB", "ours px", "SB px");
   for (const auto& [cls, t] : by_class) {
-    const double ours = t.corners ? t.ours_error / t.corners : 0, theirs = t.corners ? t.sb_error / t.corners : 0;
+    const double ours = t.corners ? t.ours_error / t.corners : 0,
+                 theirs = t.corners ? t.sb_error / t.corners : 0;
     std::printf("%-14s %6d %6d %6d %10.4f %10.4f\n", cls.c_str(), t.views, t.ours, t.sb, ours, theirs);
-    RecordProperty(cls, "found ours " + std::to_string(t.ours) + " SB " + std::to_string(t.sb) + ", mean error ours " +
-                            std::to_string(ours) + " SB " + std::to_string(theirs));
+    RecordProperty(cls, "found ours " + std::to_string(t.ours) + " SB " + std::to_string(t.sb) +
+                            ", mean error ours " + std::to_string(ours) + " SB " + std::to_string(theirs));
     EXPECT_LE(ours, theirs) << cls;
   }
 }
@@ -135,10 +137,12 @@ TEST(BoardDetectorAccuracy, BouguetReplicaGivesBackTheIntrinsicsItWasRenderedWit
   fs["extrinsic_parameters"] >> extrinsics;  // per view: rvec, tvec in metres (25 mm squares)
   ASSERT_EQ(extrinsics.rows, 13);
   ASSERT_EQ(extrinsics.cols, 6);
-  const Eigen::Matrix3d K_e = (Eigen::Matrix3d() << K.at<double>(0, 0), K.at<double>(0, 1), K.at<double>(0, 2),
-                               0, K.at<double>(1, 1), K.at<double>(1, 2), 0, 0, 1).finished();
+  const Eigen::Matrix3d K_e = (Eigen::Matrix3d() << K.at<double>(0, 0), K.at<double>(0, 1),
+                               K.at<double>(0, 2), 0, K.at<double>(1, 1), K.at<double>(1, 2), 0, 0, 1)
+                                  .finished();
   const CameraIntrinsics truth = CameraIntrinsics::from_K_dist(
-      K_e, {dist.at<double>(0), dist.at<double>(1), dist.at<double>(2), dist.at<double>(3), dist.at<double>(4)},
+      K_e,
+      {dist.at<double>(0), dist.at<double>(1), dist.at<double>(2), dist.at<double>(3), dist.at<double>(4)},
       640, 480);
   const PixelRays rays(truth);
   BoardAppearance board;
@@ -160,7 +164,8 @@ TEST(BoardDetectorAccuracy, BouguetReplicaGivesBackTheIntrinsicsItWasRenderedWit
   std::vector<std::vector<cv::Point2f>> ours, reference;
   double ours_error = 0, reference_error = 0;
   for (int v = 0; v < extrinsics.rows; ++v) {
-    const cv::Vec3d rvec(extrinsics.at<double>(v, 0), extrinsics.at<double>(v, 1), extrinsics.at<double>(v, 2));
+    const cv::Vec3d rvec(extrinsics.at<double>(v, 0), extrinsics.at<double>(v, 1),
+                         extrinsics.at<double>(v, 2));
     const cv::Vec3d tvec = 1000.0 * cv::Vec3d(extrinsics.at<double>(v, 3), extrinsics.at<double>(v, 4),
                                               extrinsics.at<double>(v, 5));
     Pose camera_from_board;
@@ -199,13 +204,15 @@ TEST(BoardDetectorAccuracy, BouguetReplicaGivesBackTheIntrinsicsItWasRenderedWit
   auto zhang = [&](const std::vector<std::vector<cv::Point2f>>& corners, double* rms) {
     cv::Mat K_fit = cv::Mat::eye(3, 3, CV_64F), dist_fit;
     std::vector<cv::Mat> r, t;
-    *rms = cv::calibrateCamera(objects, corners, cv::Size(640, 480), K_fit, dist_fit, r, t, cv::CALIB_FIX_ASPECT_RATIO);
+    *rms = cv::calibrateCamera(objects, corners, cv::Size(640, 480), K_fit, dist_fit, r, t,
+                               cv::CALIB_FIX_ASPECT_RATIO);
     return K_fit;
   };
   double rms = 0, rms_reference = 0;
   const cv::Mat K_ours = zhang(ours, &rms), K_reference = zhang(reference, &rms_reference);
   const double n = 13.0 * 54.0;
-  std::printf("replica truth f %.2f c (%.2f, %.2f)\n", K.at<double>(0, 0), K.at<double>(0, 2), K.at<double>(1, 2));
+  std::printf("replica truth f %.2f c (%.2f, %.2f)\n", K.at<double>(0, 0), K.at<double>(0, 2),
+              K.at<double>(1, 2));
   std::printf("ours:   mean corner error %.4f px, f %.2f c (%.2f, %.2f), RMS %.3f px\n", ours_error / n,
               K_ours.at<double>(0, 0), K_ours.at<double>(0, 2), K_ours.at<double>(1, 2), rms);
   std::printf("OpenCV: mean corner error %.4f px, f %.2f c (%.2f, %.2f), RMS %.3f px\n", reference_error / n,

@@ -8,9 +8,9 @@
 
 #include <map>
 
-#include "support/corpus_case_image.h"
 #include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/sim/detection_corpus.h"
+#include "support/corpus_case_image.h"
 
 namespace rigcal {
 namespace {
@@ -96,7 +96,8 @@ TEST(BoardDetectorHardCorpus, BoardsCutByEachImageEdgeAreFoundAndSayWhatWasNotCh
     // The corpus puts the outermost corners 0.35 squares from the edge: the ring is cut.
     EXPECT_LT(nearest_edge, 0.5 * c.square_px) << c.name;
     // The cut side is decided from its visible part when a tilt leaves enough of it in the image.
-    EXPECT_TRUE(d.note.empty() || d.note.find("undecided on 1 side") != std::string::npos) << c.name << ": " << d.note;
+    EXPECT_TRUE(d.note.empty() || d.note.find("undecided on 1 side") != std::string::npos)
+        << c.name << ": " << d.note;
     undecided += !d.note.empty();
   }
   EXPECT_EQ(edge_views, 16);

@@ -96,7 +96,8 @@ TEST(BoardDetector, QualityMeasuresFollowTheView) {
   ASSERT_TRUE(a.found && b.found) << a.reason << " / " << b.reason;
   // True tilt: acos(cos(tilt_x) cos(tilt_y)).
   EXPECT_NEAR(a.tilt_deg, 10.0, 2.0);
-  EXPECT_NEAR(b.tilt_deg, std::acos(std::cos(50 * CV_PI / 180) * std::cos(10 * CV_PI / 180)) * 180 / CV_PI, 2.0);
+  EXPECT_NEAR(b.tilt_deg, std::acos(std::cos(50 * CV_PI / 180) * std::cos(10 * CV_PI / 180)) * 180 / CV_PI,
+              2.0);
   std::vector<cv::Point2f> quad{flat.truth[0], flat.truth[8], flat.truth[53], flat.truth[45]};
   EXPECT_NEAR(a.area_fraction, cv::contourArea(quad) / (1000.0 * 800.0), 1e-3);
   EXPECT_GT(a.sharpness, 1.0);
@@ -207,7 +208,8 @@ std::vector<std::string> bouguet(const std::string& side) {
 
 TEST(RealData, BouguetAllDetectedAndEveryViewFitsZhangsModel) {
   const auto left = existing(bouguet("left")), right = existing(bouguet("right"));
-  if (left.size() != 13 || right.size() != 13) GTEST_SKIP() << "opencv-doc's example images are not installed";
+  if (left.size() != 13 || right.size() != 13)
+    GTEST_SKIP() << "opencv-doc's example images are not installed";
   std::vector<std::vector<cv::Point2f>> image_pts;
   std::vector<std::vector<cv::Point3f>> object_pts;
   std::vector<cv::Point3f> board;
@@ -239,7 +241,8 @@ TEST(RealData, BouguetAllDetectedAndEveryViewFitsZhangsModel) {
   cv::computeCorrespondEpilines(all_l, 1, F, lines);
   double worst = 0;
   for (size_t m = 0; m < all_r.size(); ++m)
-    worst = std::max(worst, std::abs(static_cast<double>(lines[m][0] * all_r[m].x + lines[m][1] * all_r[m].y + lines[m][2])) /
+    worst = std::max(worst, std::abs(static_cast<double>(lines[m][0] * all_r[m].x + lines[m][1] * all_r[m].y +
+                                                         lines[m][2])) /
                                 std::hypot(lines[m][0], lines[m][1]));
   EXPECT_LT(worst, 5.0);  // uncorrected lens distortion alone leaves ~2.5 px
 
@@ -264,7 +267,8 @@ TEST(RealData, BouguetAllDetectedAndEveryViewFitsZhangsModel) {
     reference_pts.push_back(p);
   }
   // Returns the overall RMS; per_view gets each view's RMS.
-  auto zhang = [&](const std::vector<std::vector<cv::Point2f>>& pts, cv::Mat* K, std::vector<double>* per_view) {
+  auto zhang = [&](const std::vector<std::vector<cv::Point2f>>& pts, cv::Mat* K,
+                   std::vector<double>* per_view) {
     *K = cv::Mat::eye(3, 3, CV_64F);
     cv::Mat dist;
     std::vector<cv::Mat> rv, tv;
@@ -274,7 +278,8 @@ TEST(RealData, BouguetAllDetectedAndEveryViewFitsZhangsModel) {
     for (size_t v = 0; v < pts.size(); ++v) {
       std::vector<cv::Point2f> projected;
       cv::projectPoints(object_pts[v], rv[v], tv[v], *K, dist, projected);
-      per_view->push_back(cv::norm(projected, pts[v], cv::NORM_L2) / std::sqrt(static_cast<double>(pts[v].size())));
+      per_view->push_back(cv::norm(projected, pts[v], cv::NORM_L2) /
+                          std::sqrt(static_cast<double>(pts[v].size())));
     }
     return rms;
   };
@@ -294,7 +299,8 @@ TEST(RealData, BouguetAllDetectedAndEveryViewFitsZhangsModel) {
   EXPECT_NEAR(K.at<double>(0, 2), 342.28, 3.0);
   EXPECT_NEAR(K.at<double>(1, 2), 235.57, 3.0);
   std::printf("Bouguet left: ours f %.2f c (%.2f, %.2f) RMS %.3f px; OpenCV's pipeline f %.2f RMS %.3f px\n",
-              K.at<double>(0, 0), K.at<double>(0, 2), K.at<double>(1, 2), rms, K_ref.at<double>(0, 0), rms_ref);
+              K.at<double>(0, 0), K.at<double>(0, 2), K.at<double>(1, 2), rms, K_ref.at<double>(0, 0),
+              rms_ref);
 }
 
 // A smaller board size than the print: no view may yield a part of the 9x6 board as a 7x4 grid

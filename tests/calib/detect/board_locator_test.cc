@@ -6,9 +6,9 @@
 
 #include <gtest/gtest.h>
 
-#include "support/corpus_case_image.h"
 #include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/sim/detection_corpus.h"
+#include "support/corpus_case_image.h"
 
 namespace rigcal {
 namespace {
@@ -29,7 +29,8 @@ TEST(BoardLocator, RegionContainsTheBoardAndMeasuresItsSquares) {
     ASSERT_FALSE(regions.empty()) << c.name;
     const BoardRegion& r = regions.front();
     for (const cv::Point2f& p : c.truth)
-      ASSERT_TRUE(r.box.contains(cv::Point(cvRound(p.x), cvRound(p.y)))) << c.name << ": corner " << p << " outside " << r.box;
+      ASSERT_TRUE(r.box.contains(cv::Point(cvRound(p.x), cvRound(p.y))))
+          << c.name << ": corner " << p << " outside " << r.box;
     // The nominal size holds at the board's centre; tilt (up to 30 degrees) shortens one axis.
     EXPECT_GT(r.square_px, 0.75 * c.square_px) << c.name;
     EXPECT_LT(r.square_px, 1.15 * c.square_px) << c.name;

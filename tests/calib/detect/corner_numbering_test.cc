@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "support/checkerboard_render.h"
 #include "rigcal/calib/detect/board_detector.h"
+#include "support/checkerboard_render.h"
 
 namespace rigcal {
 namespace {
@@ -66,16 +66,15 @@ std::string case_name(const ::testing::TestParamInfo<Case>& info) {
          std::to_string(static_cast<int>(c.turn));
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    FrontAndBackAtQuarterTurns, NumberingTest,
-    ::testing::Values(Case{9, 6, Side::kFront, 0}, Case{9, 6, Side::kFront, 90},
-                      Case{9, 6, Side::kFront, 180}, Case{9, 6, Side::kFront, 270},
-                      Case{9, 6, Side::kBack, 0}, Case{9, 6, Side::kBack, 90},
-                      Case{9, 6, Side::kBack, 180}, Case{9, 6, Side::kBack, 270},
-                      Case{6, 9, Side::kFront, 90}, Case{6, 9, Side::kBack, 180},
-                      Case{14, 13, Side::kFront, 0}, Case{14, 13, Side::kFront, 90},
-                      Case{14, 13, Side::kBack, 180}, Case{14, 13, Side::kBack, 270}),
-    case_name);
+INSTANTIATE_TEST_SUITE_P(FrontAndBackAtQuarterTurns, NumberingTest,
+                         ::testing::Values(Case{9, 6, Side::kFront, 0}, Case{9, 6, Side::kFront, 90},
+                                           Case{9, 6, Side::kFront, 180}, Case{9, 6, Side::kFront, 270},
+                                           Case{9, 6, Side::kBack, 0}, Case{9, 6, Side::kBack, 90},
+                                           Case{9, 6, Side::kBack, 180}, Case{9, 6, Side::kBack, 270},
+                                           Case{6, 9, Side::kFront, 90}, Case{6, 9, Side::kBack, 180},
+                                           Case{14, 13, Side::kFront, 0}, Case{14, 13, Side::kFront, 90},
+                                           Case{14, 13, Side::kBack, 180}, Case{14, 13, Side::kBack, 270}),
+                         case_name);
 
 TEST(Numbering, WrongSideDeclaredGivesTheMirroredIds) {
   // A back view declared front must not silently agree with the truth: the side is what fixes

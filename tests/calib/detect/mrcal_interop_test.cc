@@ -53,8 +53,8 @@ TEST(MrcalInterop, MrcalCalibratesOurCornersToTheTrueIntrinsics) {
   if (!fs::exists(mrcal)) GTEST_SKIP() << "mrcal is not installed (Debian package mrcal)";
   const test::ScratchDir scratch("mrcal-interop");
   const fs::path dir = scratch.path();
-  const double poses[][3] = {{0, 20, 10},   {30, -25, 15}, {60, 10, -30}, {90, -15, -20},
-                             {120, 30, 5},  {150, -5, 35}, {200, 25, -25}, {250, -30, 10}};
+  const double poses[][3] = {{0, 20, 10},  {30, -25, 15}, {60, 10, -30},  {90, -15, -20},
+                             {120, 30, 5}, {150, -5, 35}, {200, 25, -25}, {250, -30, 10}};
   std::string files;
   for (int k = 0; k < 8; ++k) {
     test::ViewSpec v;
@@ -145,7 +145,8 @@ TEST(MrcalInterop, MrcalOnOpenCVsOwnBouguetCornersAgreesWithOurs) {
                     &log),
               0)
         << log;
-    ASSERT_TRUE(read_mrcal_intrinsics(outdir / "camera-0.cameramodel", &fit->fx, &fit->fy, &fit->cx, &fit->cy));
+    ASSERT_TRUE(
+        read_mrcal_intrinsics(outdir / "camera-0.cameramodel", &fit->fx, &fit->fy, &fit->cx, &fit->cy));
     const size_t at = log.find("Noutliers: ");
     ASSERT_NE(at, std::string::npos) << log;
     fit->outliers = std::stoi(log.substr(at + 11));

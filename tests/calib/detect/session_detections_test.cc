@@ -89,7 +89,8 @@ class SessionDetections : public ::testing::Test {
   static size_t first_global_back() {
     for (size_t k = 0; k < detected_->size(); ++k) {
       const SessionFrame& f = (*detected_)[k];
-      if (f.kind == SetKind::kGlobal && rig_->cameras[static_cast<size_t>(f.camera)].side == Side::kBack) return k;
+      if (f.kind == SetKind::kGlobal && rig_->cameras[static_cast<size_t>(f.camera)].side == Side::kBack)
+        return k;
     }
     throw std::logic_error("no global back view");
   }
@@ -138,7 +139,8 @@ TEST_F(SessionDetections, AnImageNotInTheSessionIsNamedWithItsLine) {
   int line = 0;
   const std::string what = read(e, nullptr, &line);
   EXPECT_EQ(line, first_line(e, 2)) << what;
-  EXPECT_NE(what.find("corners.vnl:" + std::to_string(line) + ": sets/000009/cam1.png is not an image of the session"),
+  EXPECT_NE(what.find("corners.vnl:" + std::to_string(line) +
+                      ": sets/000009/cam1.png is not an image of the session"),
             std::string::npos)
       << what;
 }
@@ -149,7 +151,8 @@ TEST_F(SessionDetections, AnImageNamedTwiceIsRefused) {
   int line = 0;
   const std::string what = read(e, nullptr, &line);
   EXPECT_EQ(line, first_line(e, e.size() - 1)) << what;
-  EXPECT_NE(what.find("is named again (first at line " + std::to_string(first_line(e, 1)) + ")"), std::string::npos)
+  EXPECT_NE(what.find("is named again (first at line " + std::to_string(first_line(e, 1)) + ")"),
+            std::string::npos)
       << what;
 }
 
@@ -173,7 +176,8 @@ TEST_F(SessionDetections, AWrongNumberOfPointsIsNamedWithItsLine) {
     ADD_FAILURE() << "a block of 181 rows was read";
   } catch (const FormatError& err) {
     EXPECT_EQ(err.line(), first_line(e, 1));
-    EXPECT_NE(std::string(err.what()).find("has 181 rows, a 14x13 board needs 182"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("has 181 rows, a 14x13 board needs 182"), std::string::npos)
+        << err.what();
   }
 }
 
@@ -187,7 +191,8 @@ TEST_F(SessionDetections, AGlobalViewNumberedMirroredOrTurnedIsRefused) {
     const std::vector<cv::Point2f> c = e[k].corners;
     for (int j = 0; j < rows; ++j) {
       for (int i = 0; i < cols; ++i) {
-        const int from = half_turn ? corner_id(cols - 1 - i, rows - 1 - j, cols) : corner_id(cols - 1 - i, j, cols);
+        const int from =
+            half_turn ? corner_id(cols - 1 - i, rows - 1 - j, cols) : corner_id(cols - 1 - i, j, cols);
         e[k].corners[static_cast<size_t>(corner_id(i, j, cols))] = c[static_cast<size_t>(from)];
       }
     }
@@ -220,12 +225,14 @@ TEST_F(SessionDetections, MissesAndPartialViewsAreNotUsedAndUnnamedFramesHaveNoB
   std::vector<SessionFrame> frames;
   ASSERT_EQ(read(e, &frames), "");
   EXPECT_FALSE(frames[0].detection.found);
-  EXPECT_NE(frames[0].detection.reason.find("no detection in"), std::string::npos) << frames[0].detection.reason;
+  EXPECT_NE(frames[0].detection.reason.find("no detection in"), std::string::npos)
+      << frames[0].detection.reason;
   EXPECT_FALSE(frames[1].detection.found);
   EXPECT_NE(frames[1].detection.reason.find("1 of 182 corners marked '-'"), std::string::npos)
       << frames[1].detection.reason;
   EXPECT_FALSE(frames.back().detection.found);
-  EXPECT_NE(frames.back().detection.reason.find("not in"), std::string::npos) << frames.back().detection.reason;
+  EXPECT_NE(frames.back().detection.reason.find("not in"), std::string::npos)
+      << frames.back().detection.reason;
   for (size_t k = 2; k + 1 < frames.size(); ++k) EXPECT_TRUE(frames[k].detection.found) << frames[k].file;
 }
 

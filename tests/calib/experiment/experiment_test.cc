@@ -93,7 +93,8 @@ TEST(Experiment, JsonHasTheDocumentedShape) {
     ASSERT_TRUE(s["name"].is_string());
     ASSERT_EQ(s["rows"].size(), 2u);
     for (const auto& row : s["rows"]) {
-      for (const char* key : {"noise_px", "rel_rot_err", "rel_trans_err"}) EXPECT_TRUE(row[key].is_number()) << key;
+      for (const char* key : {"noise_px", "rel_rot_err", "rel_trans_err"})
+        EXPECT_TRUE(row[key].is_number()) << key;
       for (const char* block : {"rms", "crb"}) {
         EXPECT_TRUE(row[block]["rot_err_deg"].is_number());
         EXPECT_TRUE(row[block]["trans_err_mm"].is_number());

@@ -147,7 +147,8 @@ void expect_equal(const RigConfig& x, const RigConfig& y) {
   expect_same(x.quality.target_sigma_deg, y.quality.target_sigma_deg, "target_sigma_deg");
   expect_same(x.quality.target_sigma_index, y.quality.target_sigma_index, "target_sigma_index");
   expect_same(x.quality.target_sigma_focal_px, y.quality.target_sigma_focal_px, "target_sigma_focal_px");
-  expect_same(x.quality.target_sigma_principal_px, y.quality.target_sigma_principal_px, "target_sigma_principal_px");
+  expect_same(x.quality.target_sigma_principal_px, y.quality.target_sigma_principal_px,
+              "target_sigma_principal_px");
   EXPECT_EQ(x.auto_capture.enabled, y.auto_capture.enabled);
   expect_same(x.auto_capture.still_s, y.auto_capture.still_s, "still_s");
   expect_same(x.auto_capture.still_px, y.auto_capture.still_px, "still_px");
@@ -427,8 +428,8 @@ TEST(RigConfigErrors, OutOfRangeValues) {
                      "quality.target_sigma_mm", "must be > 0, got 0");
   expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nquality:\n  target_sigma_index: -1e-4",
                      "quality.target_sigma_index", "must be > 0");
-  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nauto_capture:\n  still_s: 0", "auto_capture.still_s",
-                     "must be > 0, got 0");
+  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nauto_capture:\n  still_s: 0",
+                     "auto_capture.still_s", "must be > 0, got 0");
   expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nauto_capture:\n  min_distance_deg: -1",
                      "auto_capture.min_distance_deg", "must be >= 0");
   expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nauto_capture:\n  enabled: maybe",

@@ -52,7 +52,8 @@ std::vector<Case> random_cases(int count, double max_tilt, unsigned seed) {
   std::vector<Case> cases;
   for (int k = 0; k < count; ++k) {
     const Vec3 target(bx(rng), by(rng), 0);
-    cases.push_back({back_camera_looking_at(target, dist(rng), tilt(rng), az(rng), roll(rng)), Vec3(bx(rng), by(rng), 0)});
+    cases.push_back({back_camera_looking_at(target, dist(rng), tilt(rng), az(rng), roll(rng)),
+                     Vec3(bx(rng), by(rng), 0)});
   }
   return cases;
 }
@@ -88,8 +89,10 @@ TEST(RefractiveProjection, AgreesWithThePapersRayTracing) {
   double worst = 0;
   for (const Case& c : random_cases(2000, 75 * M_PI / 180, 2)) {
     Eigen::Vector2d exact, paper;
-    const bool ok_exact = project_board_point<double>(intr.data(), c.pose.data(), Side::kBack, n, d, c.P, &exact);
-    const bool ok_paper = project_board_point_paper(intr.data(), c.pose.data(), Side::kBack, n, d, c.P, &paper);
+    const bool ok_exact =
+        project_board_point<double>(intr.data(), c.pose.data(), Side::kBack, n, d, c.P, &exact);
+    const bool ok_paper =
+        project_board_point_paper(intr.data(), c.pose.data(), Side::kBack, n, d, c.P, &paper);
     ASSERT_EQ(ok_exact, ok_paper);
     if (!ok_exact) continue;
     ++compared;

@@ -9,11 +9,11 @@
 #include <cmath>
 #include <cstdio>
 
-#include "support/live_set_simulation.h"
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/guidance/live_estimate.h"
 #include "rigcal/calib/guidance/predicted_covariance.h"
-#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/solve/rig_solve_setup.h"
+#include "support/live_set_simulation.h"
 
 namespace rigcal {
 namespace {
@@ -70,7 +70,8 @@ TEST(LiveEstimate, WaitsNamingTheCameraThenSolvesAndNarrows) {
   // The warm start: the same minimum as a solve from the initialisation, in fewer iterations.
   {
     RigProblem cold = live.problem();
-    const std::vector<CameraIntrinsicsStart> starts = initialize_intrinsics(cold, rig_intrinsics_init_options(rig));
+    const std::vector<CameraIntrinsicsStart> starts =
+        initialize_intrinsics(cold, rig_intrinsics_init_options(rig));
     for (std::size_t k = 0; k < cold.cameras.size(); ++k) cold.cameras[k].intrinsics = starts[k].intrinsics;
     const RigSolution fresh = calibrate_rig(cold, rig_solve_options(rig, true));
     EXPECT_LT(s.iterations, fresh.iterations);
@@ -153,8 +154,8 @@ Solved solved_paper_rig(std::uint64_t seed, bool targets = true) {
   }
   for (std::size_t k = 0; k < s.truth.cameras.size(); ++k) {
     for (const Pose& p : sample_intrinsic_board_poses(s.truth, static_cast<int>(k), 2, rng)) {
-      s.live.add(test::simulated_intrinsic_set(s.truth, id++, static_cast<int>(k), s.truth.cameras[k].camera_from_master * p,
-                                               kNoisePx, rng));
+      s.live.add(test::simulated_intrinsic_set(s.truth, id++, static_cast<int>(k),
+                                               s.truth.cameras[k].camera_from_master * p, kNoisePx, rng));
     }
   }
   return s;
@@ -181,7 +182,10 @@ TEST(LiveEstimate, SuggestionOutlineIsWhereTheCamerasWouldSeeTheBoard) {
     for (int c = 0; c < 4; ++c) {
       const auto at = std::find(v.ids.begin(), v.ids.end(), corner_ids[c]);
       ASSERT_NE(at, v.ids.end());
-      EXPECT_LT((v.pixels[static_cast<std::size_t>(at - v.ids.begin())] - outline[static_cast<std::size_t>(c)]).norm(), 6.0)
+      EXPECT_LT(
+          (v.pixels[static_cast<std::size_t>(at - v.ids.begin())] - outline[static_cast<std::size_t>(c)])
+              .norm(),
+          6.0)
           << s.truth.cameras[static_cast<std::size_t>(v.camera)].name << " corner " << c;
     }
   }
@@ -246,7 +250,8 @@ TEST(LiveEstimate, SuggestedIntrinsicPoseNarrowsTheIntrinsicsMost) {
   const std::vector<Pose> random = sample_intrinsic_board_poses(s.truth, kCamera, 4, rng);
   for (std::size_t k = 0; k < random.size(); ++k) {
     const double r = after(s.truth.cameras[kCamera].camera_from_master * random[k], 10 + k);
-    std::printf("intrinsics of cam4, normalised trace after the set: suggested %.3f, random %.3f\n", suggested, r);
+    std::printf("intrinsics of cam4, normalised trace after the set: suggested %.3f, random %.3f\n",
+                suggested, r);
     EXPECT_LT(suggested, r);
   }
 }

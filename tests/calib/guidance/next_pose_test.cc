@@ -12,15 +12,15 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "support/live_set_simulation.h"
 #include "rigcal/calib/guidance/live_estimate.h"
+#include "support/live_set_simulation.h"
 
 namespace rigcal {
 namespace {
 
 constexpr double kNoisePx = 0.2;
 constexpr int kSeeds = 10;
-constexpr int kCap = 40;           // sets added before giving up (counted as kCap + 1)
+constexpr int kCap = 40;  // sets added before giving up (counted as kCap + 1)
 constexpr int kCandidates = 16;
 
 RigConfig targeted_paper_rig() {
@@ -42,11 +42,13 @@ TEST(NextPose, SuggestedPosesReachTheTargetsInFewerSets) {
   std::vector<int> guided, random;
   for (int seed = 1; seed <= kSeeds; ++seed) {
     std::string failure;
-    guided.push_back(test::simulated_operator(rig, static_cast<std::uint64_t>(seed), test::OperatorStrategy::kSuggested,
-                                              kCandidates, kCap, kNoisePx, &failure));
+    guided.push_back(test::simulated_operator(rig, static_cast<std::uint64_t>(seed),
+                                              test::OperatorStrategy::kSuggested, kCandidates, kCap, kNoisePx,
+                                              &failure));
     EXPECT_TRUE(failure.empty()) << failure;
-    random.push_back(test::simulated_operator(rig, static_cast<std::uint64_t>(seed), test::OperatorStrategy::kRandom,
-                                              kCandidates, kCap, kNoisePx, &failure));
+    random.push_back(test::simulated_operator(rig, static_cast<std::uint64_t>(seed),
+                                              test::OperatorStrategy::kRandom, kCandidates, kCap, kNoisePx,
+                                              &failure));
     EXPECT_TRUE(failure.empty()) << failure;
     std::printf("seed %d: suggested %d sets, random %d sets\n", seed, guided.back(), random.back());
   }

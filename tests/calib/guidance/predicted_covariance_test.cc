@@ -10,17 +10,17 @@
 // Gaussian noise of 0.2 px (live_set_simulation.h); no images are rendered, which keeps the test
 // within seconds (under the sanitizers too). The trace compared is the normalised one
 // (normalised_trace: every parameter in units of its 1 sigma before the set), so that no unit
-// dominates (the requirement: within 10 %); the reduction of that trace is held to 30 %. The prediction is made at the pose the estimate places the board (the truth's pose:
-// the master frame is the master camera's in both), the actual figure re-estimates the pixel noise
-// from the new residuals, as the live estimate does.
+// dominates (the requirement: within 10 %); the reduction of that trace is held to 30 %. The prediction is
+// made at the pose the estimate places the board (the truth's pose: the master frame is the master camera's
+// in both), the actual figure re-estimates the pixel noise from the new residuals, as the live estimate does.
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-#include "support/live_set_simulation.h"
 #include "rigcal/calib/guidance/live_estimate.h"
 #include "rigcal/calib/guidance/predicted_covariance.h"
+#include "support/live_set_simulation.h"
 #include "support/sim_test_rig.h"
 
 namespace rigcal {
@@ -36,7 +36,8 @@ struct Case {
 std::vector<Case> rigs() {
   std::vector<Case> out;
   out.push_back({"paper", load_rig_config(std::string(RIGCAL_SOURCE_DIR) + "/config/paper-rig.yaml")});
-  out.push_back({"opaque-stereo", load_rig_config(std::string(RIGCAL_SOURCE_DIR) + "/config/opaque-stereo.yaml")});
+  out.push_back(
+      {"opaque-stereo", load_rig_config(std::string(RIGCAL_SOURCE_DIR) + "/config/opaque-stereo.yaml")});
   RigConfig small = test::sim_test_rig({Side::kFront, Side::kBack, Side::kBack});
   small.board.glass.estimate_thickness = true;
   small.calibration.fix_aspect_ratio = true;
@@ -57,8 +58,8 @@ TEST(PredictedCovariance, TraceMatchesTheReSolveWithinTenPercent) {
     }
     for (std::size_t k = 0; k < truth.cameras.size(); ++k) {
       for (const Pose& p : sample_intrinsic_board_poses(truth, static_cast<int>(k), 2, rng)) {
-        live.add(test::simulated_intrinsic_set(truth, id++, static_cast<int>(k), truth.cameras[k].camera_from_master * p,
-                                               kNoisePx, rng));
+        live.add(test::simulated_intrinsic_set(truth, id++, static_cast<int>(k),
+                                               truth.cameras[k].camera_from_master * p, kNoisePx, rng));
       }
     }
     const LiveUncertainty start = live.update();
@@ -90,10 +91,11 @@ TEST(PredictedCovariance, TraceMatchesTheReSolveWithinTenPercent) {
       const double actual = normalised_trace(before, after.solution()->covariance);
       const double rel = std::abs(pred - actual) / actual;
       worst = std::max(worst, rel);
-      std::printf("%-16s %s set: trace before %.2f, predicted %.3f, actual %.3f (%.1f %%); reduction predicted "
-                  "%.3f, actual %.3f\n",
-                  c.name.c_str(), added[i].intrinsic ? "intrinsic" : "global   ", p, pred, actual, 100 * rel,
-                  p - pred, p - actual);
+      std::printf(
+          "%-16s %s set: trace before %.2f, predicted %.3f, actual %.3f (%.1f %%); reduction predicted "
+          "%.3f, actual %.3f\n",
+          c.name.c_str(), added[i].intrinsic ? "intrinsic" : "global   ", p, pred, actual, 100 * rel,
+          p - pred, p - actual);
       EXPECT_LT(rel, 0.10) << c.name << " case " << i;
       // The stricter figure, what the set changes: the re-solve re-estimates the pixel noise from
       // its residuals (a few % at these corner counts), which bounds how closely it can match.

@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "rigcal/calib/pipeline/calibration_difference.h"
 #include "rigcal/calib/geometry/pose.h"
+#include "rigcal/calib/pipeline/calibration_difference.h"
 
 namespace rigcal {
 namespace {

@@ -76,7 +76,8 @@ bool write_bouguet_session(const fs::path& dir, std::size_t intrinsic_sets = 14)
   info.rigcal_version = rigcal_version();
   info.host = "test";
   SessionWriter writer(dir.string(), info);
-  for (const auto& [left, right] : pairs) writer.commit_set(frame_set(SetKind::kGlobal, {"left", "right"}), {left, right});
+  for (const auto& [left, right] : pairs)
+    writer.commit_set(frame_set(SetKind::kGlobal, {"left", "right"}), {left, right});
   for (std::size_t k = 0; k < pairs.size() && k < intrinsic_sets; ++k) {
     writer.commit_set(frame_set(SetKind::kIntrinsic, {"left"}), {pairs[k].first});
     writer.commit_set(frame_set(SetKind::kIntrinsic, {"right"}), {pairs[k].second});
@@ -95,8 +96,8 @@ void expect_pipeline_error(const PipelineOptions& options, const std::vector<std
 }
 
 // A run on the Bouguet session with an intrinsics file that does not fit it.
-PipelineOptions with_intrinsics(const fs::path& session, const fs::path& dir, const CalibrationResult& intrinsics,
-                                const std::string& name) {
+PipelineOptions with_intrinsics(const fs::path& session, const fs::path& dir,
+                                const CalibrationResult& intrinsics, const std::string& name) {
   save_calibration((dir / (name + ".yaml")).string(), intrinsics);
   PipelineOptions options;
   options.session_dir = session.string();
@@ -119,7 +120,8 @@ class BouguetSession : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
   void SetUp() override {
-    if (!available_) GTEST_SKIP() << "Bouguet's images (Debian opencv-doc) are not installed in " << kBouguetDir;
+    if (!available_)
+      GTEST_SKIP() << "Bouguet's images (Debian opencv-doc) are not installed in " << kBouguetDir;
   }
   static fs::path session() { return dir_->path() / "session"; }
   static inline test::ScratchDir* dir_ = nullptr;
@@ -222,7 +224,8 @@ TEST_F(BouguetSession, IntrinsicsFileForOtherCamerasIsRefused) {
   c.width = 640;
   c.height = 480;
   other.cameras.push_back(c);
-  expect_pipeline_error(with_intrinsics(session(), dir_->path(), other, "other"), {"no intrinsics for camera left"});
+  expect_pipeline_error(with_intrinsics(session(), dir_->path(), other, "other"),
+                        {"no intrinsics for camera left"});
 }
 
 TEST_F(BouguetSession, IntrinsicsFileWithOtherImageSizeIsRefused) {
@@ -305,8 +308,8 @@ TEST(CalibrationPipeline, SetNamingAMissingImageIsWarnedAndSkipped) {
   test::ScratchDir dir("pipeline");
   if (!write_bouguet_session(dir.path() / "s")) GTEST_SKIP() << "opencv-doc images not installed";
   // Remove one image of a global set: the set is still used for the other camera.
-  const fs::path victim = dir.path() / "s" / "sets" / set_dir_name(list_set_ids((dir.path() / "s").string())[0]) /
-                          "right.png";
+  const fs::path victim =
+      dir.path() / "s" / "sets" / set_dir_name(list_set_ids((dir.path() / "s").string())[0]) / "right.png";
   ASSERT_TRUE(fs::remove(victim));
   PipelineOptions options;
   options.session_dir = (dir.path() / "s").string();

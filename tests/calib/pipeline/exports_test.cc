@@ -167,8 +167,9 @@ TEST(Exports, MrcalRefusesSkew) {
   EXPECT_NE(why.find("skew"), std::string::npos);
 }
 
-// mrcal itself (Debian's python3-mrcal, run by Debian's /usr/bin/python3) reads our .cameramodel and must project a point exactly
-// as our camera model does: an independent check of the lens-model and extrinsics conventions.
+// mrcal itself (Debian's python3-mrcal, run by Debian's /usr/bin/python3) reads our .cameramodel and must
+// project a point exactly as our camera model does: an independent check of the lens-model and extrinsics
+// conventions.
 TEST(Exports, MrcalProjectsLikeOurModel) {
   if (std::system("/usr/bin/python3 -c 'import mrcal' 2>/dev/null") != 0) {
     GTEST_SKIP() << "python3-mrcal is not installed (scripts/install-deps installs it)";

@@ -35,7 +35,8 @@ class RenderedValidation : public ::testing::Test {
   static void SetUpTestSuite() {
     scratch_ = new test::ScratchDir("rendered-validation");
     dir_ = new fs::path(scratch_->path());
-    save_rig_config((*dir_ / "rig.yaml").string(), test::sim_test_rig({Side::kFront, Side::kBack, Side::kBack}));
+    save_rig_config((*dir_ / "rig.yaml").string(),
+                    test::sim_test_rig({Side::kFront, Side::kBack, Side::kBack}));
     render("flat", 3, 0, "");
     flat_ = new PipelineResult(calibrate("flat", 10, ""));
   }
@@ -47,7 +48,8 @@ class RenderedValidation : public ::testing::Test {
 
   static std::string session(const std::string& name) { return (*dir_ / name).string(); }
 
-  static void render(const std::string& name, std::uint64_t seed, double wedge_deg, const std::string& truth_in) {
+  static void render(const std::string& name, std::uint64_t seed, double wedge_deg,
+                     const std::string& truth_in) {
     SimSessionOptions sim;
     sim.rig_path = (*dir_ / "rig.yaml").string();
     sim.out_dir = session(name);
@@ -138,9 +140,10 @@ TEST_F(RenderedValidation, CompareFindsAKnownMoveAndNothingElse) {
   EXPECT_GT(moved.t_mm(0) / moved.t_sigma_mm(0), 5);
   // cam3 and n did not change: chi2 over 7 components, 99.9 % below 24.3.
   chi2 = d.cameras[2].chi2 + std::pow(d.index / d.index_sigma, 2);
-  std::printf("unchanged cam3 and n: chi2 %.2f for 7 dof; moved cam2: dt %.4f %.4f %.4f mm +- %.4f %.4f %.4f\n", chi2,
-              moved.t_mm(0), moved.t_mm(1), moved.t_mm(2), moved.t_sigma_mm(0), moved.t_sigma_mm(1),
-              moved.t_sigma_mm(2));
+  std::printf(
+      "unchanged cam3 and n: chi2 %.2f for 7 dof; moved cam2: dt %.4f %.4f %.4f mm +- %.4f %.4f %.4f\n", chi2,
+      moved.t_mm(0), moved.t_mm(1), moved.t_mm(2), moved.t_sigma_mm(0), moved.t_sigma_mm(1),
+      moved.t_sigma_mm(2));
   EXPECT_LT(chi2, 24.3);
   EXPECT_EQ(d.cameras[2].dof, 6);
   EXPECT_TRUE(fs::exists(fs::path(r.report_path).parent_path() / "comparison.png"));

@@ -71,13 +71,15 @@ class OneSigmaAgreement {
     const double z = std::abs(a - b) / std::hypot(sigma_a, sigma_b);
     sum_z2_ += z * z;
     ++count_;
-    table_ << what << ": " << a << " +- " << sigma_a << " vs " << b << " +- " << sigma_b << ", z " << z << "\n";
+    table_ << what << ": " << a << " +- " << sigma_a << " vs " << b << " +- " << sigma_b << ", z " << z
+           << "\n";
     EXPECT_LE(z, 3) << what;
   }
   void expect_agreement() const {
     ASSERT_GT(count_, 0);
     EXPECT_LE(std::sqrt(sum_z2_ / count_), 1.0) << table_.str();
-    std::printf("%sRMS z %.3f over %d parameters\n", table_.str().c_str(), std::sqrt(sum_z2_ / count_), count_);
+    std::printf("%sRMS z %.3f over %d parameters\n", table_.str().c_str(), std::sqrt(sum_z2_ / count_),
+                count_);
   }
 
  private:
@@ -129,7 +131,9 @@ class RunCorners : public ::testing::Test {
            " --out " + (*dir_ / out).string() + (two_stage ? " --two-stage" : "") +
            " --threads 1 --no-report --no-exports";
   }
-  static std::string calibration(const std::string& out) { return (*dir_ / out / "calibration.yaml").string(); }
+  static std::string calibration(const std::string& out) {
+    return (*dir_ / out / "calibration.yaml").string();
+  }
 
   static inline test::ScratchDir* scratch_ = nullptr;
   static inline fs::path* dir_ = nullptr;
@@ -147,7 +151,8 @@ TEST_F(RunCorners, OwnDetectionsRoundTripToTheIdenticalCalibration) {
   const ToolRun r = run(rigcal_run(vnl, "own"));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(without_corners_file(calibration("own")), without_corners_file(calibration("detected")));
-  EXPECT_EQ(load_calibration(calibration("own")).inputs.corners_file, fs::absolute(vnl).lexically_normal().string());
+  EXPECT_EQ(load_calibration(calibration("own")).inputs.corners_file,
+            fs::absolute(vnl).lexically_normal().string());
   EXPECT_EQ(load_calibration(calibration("detected")).inputs.corners_file, "");
 }
 
@@ -177,14 +182,16 @@ TEST_F(RunCorners, OpenCvCornersGiveTheSameCalibrationWithinOneSigma) {
   for (const SessionFrame& f : list_session_frames(*session_, *rig_, &warnings)) {
     const cv::Mat gray = to_gray8(load_image(f.path).image, "");
     std::vector<cv::Point2f> grid;
-    ASSERT_TRUE(cv::findChessboardCornersSB(gray, cv::Size(cols, rows), grid, cv::CALIB_CB_NORMALIZE_IMAGE)) << f.file;
+    ASSERT_TRUE(cv::findChessboardCornersSB(gray, cv::Size(cols, rows), grid, cv::CALIB_CB_NORMALIZE_IMAGE))
+        << f.file;
     // SB's own positions, even with CALIB_CB_ACCURACY (5x the time), are 0.04-0.12 px RMS off on
     // these 22 px squares, biased enough to move f by 0.5 % (docs/detection.md, "Interop");
     // OpenCV's saddle refinement takes them to the corners.
     cv::cornerSubPix(gray, grid, cv::Size(5, 5), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
     // An intrinsic set turns the print towards its camera, which then sees it as a front camera.
-    const Side side = f.kind == SetKind::kGlobal ? rig_->cameras[static_cast<size_t>(f.camera)].side : Side::kFront;
+    const Side side =
+        f.kind == SetKind::kGlobal ? rig_->cameras[static_cast<size_t>(f.camera)].side : Side::kFront;
     std::string why;
     VnlEntry e;
     e.filename = f.file;
@@ -211,7 +218,8 @@ TEST_F(RunCorners, OpenCvCornersGiveTheSameCalibrationWithinOneSigma) {
     const double values_a[] = {a.K(0, 0), a.K(1, 1), a.K(0, 2), a.K(1, 2)};
     const double values_b[] = {b.K(0, 0), b.K(1, 1), b.K(0, 2), b.K(1, 2)};
     for (size_t p = 0; p < 4; ++p) {
-      agreement.add(a.name + " " + names[p], values_a[p], a.sigma.intrinsics[p], values_b[p], b.sigma.intrinsics[p]);
+      agreement.add(a.name + " " + names[p], values_a[p], a.sigma.intrinsics[p], values_b[p],
+                    b.sigma.intrinsics[p]);
     }
     if (a.name == ours.master) continue;
     for (int c = 0; c < 3; ++c) {
@@ -233,7 +241,8 @@ TEST_F(RunCorners, BadRowsExitTwoNamingTheFileAndLine) {
   write_corners_vnl(vnl, {e}, rig_->board.cols, rig_->board.rows);
   ToolRun r = run(rigcal_run(vnl, "bad"));
   EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find(vnl + ":2: sets/000001/cam9.png is not an image of the session"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(vnl + ":2: sets/000001/cam9.png is not an image of the session"), std::string::npos)
+      << r.out;
   EXPECT_FALSE(fs::exists(calibration("bad")));
 
   std::ofstream(vnl) << "# filename x y level\nsets/000001/cam1.png 1 2 0\n";
@@ -251,7 +260,8 @@ TEST_F(RunCorners, BadRowsExitTwoNamingTheFileAndLine) {
 // intrinsic sets only. On a rendered 10 x 10 board the intrinsics from its corners, through the
 // --corners reader and the same Zhang calibration rigcal-run runs, agree with ours within 1 sigma.
 TEST(MrginghamCorners, GiveTheSameIntrinsicsWithinOneSigma) {
-  if (!fs::exists("/usr/bin/mrgingham")) GTEST_SKIP() << "mrgingham (Debian package mrgingham) is not installed";
+  if (!fs::exists("/usr/bin/mrgingham"))
+    GTEST_SKIP() << "mrgingham (Debian package mrgingham) is not installed";
   const test::ScratchDir scratch("run-corners-mrgingham");
   const fs::path dir = scratch.path();
   RigConfig rig = test::sim_test_rig({Side::kFront});

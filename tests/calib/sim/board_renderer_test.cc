@@ -10,26 +10,29 @@
 #include <cstdio>
 
 #include "rigcal/calib/detect/board_detector.h"
+#include "rigcal/calib/geometry/refractive_projection.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/board_renderer.h"
-#include "rigcal/calib/geometry/refractive_projection.h"
 #include "rigcal/calib/sim/rig_generator.h"
 #include "support/sim_test_rig.h"
 
 namespace rigcal {
 namespace {
 
-Eigen::Vector2d project(const SimRig& rig, int camera, const Pose& camera_from_board, const Eigen::Vector3d& P) {
+Eigen::Vector2d project(const SimRig& rig, int camera, const Pose& camera_from_board,
+                        const Eigen::Vector3d& P) {
   const auto view = make_camera_from_board<double>(camera_from_board.R, camera_from_board.t);
   Eigen::Vector2d px;
-  EXPECT_TRUE(project_board_point<double>(rig.cameras[camera].intrinsics.p.data(), view, rig.cameras[camera].side,
-                                          rig.refractive_index, rig.thickness_mm, P, &px));
+  EXPECT_TRUE(project_board_point<double>(rig.cameras[camera].intrinsics.p.data(), view,
+                                          rig.cameras[camera].side, rig.refractive_index, rig.thickness_mm, P,
+                                          &px));
   return px;
 }
 
 class BoardRendererTest : public ::testing::Test {
  protected:
-  const SimRig rig = generate_sim_rig(test::sim_test_rig({Side::kFront, Side::kFront, Side::kBack, Side::kBack}), 21);
+  const SimRig rig =
+      generate_sim_rig(test::sim_test_rig({Side::kFront, Side::kFront, Side::kBack, Side::kBack}), 21);
 };
 
 // Every pixel's traced board point projects back onto that pixel through the independent exact
@@ -44,7 +47,8 @@ TEST_F(BoardRendererTest, InverseTraceInvertsTheRefractiveProjection) {
     for (int j = 0; j <= rays.height(); j += 37) {
       for (int i = 0; i <= rays.width(); i += 41) {
         Eigen::Vector2d xy;
-        ASSERT_TRUE(trace_to_print(camera_from_board, rig.thickness_mm, rig.refractive_index, rays.at(i, j), &xy));
+        ASSERT_TRUE(
+            trace_to_print(camera_from_board, rig.thickness_mm, rig.refractive_index, rays.at(i, j), &xy));
         const Eigen::Vector2d px = project(rig, c, camera_from_board, Eigen::Vector3d(xy.x(), xy.y(), 0));
         worst = std::max(worst, (px - Eigen::Vector2d(i - 0.5, j - 0.5)).norm());
       }
@@ -124,7 +128,8 @@ TEST(BoardRendererEdges, EdgePixelsCarryTheExactCoverage) {
       const Eigen::Vector3d dir = Rt * ray, C = -(Rt * camera_from_board.t);
       const double X = C.x() - C.z() / dir.z() * dir.x(), Y = C.y() - C.z() / dir.z() * dir.y();
       const double a = std::floor(X / 20), b = std::floor(Y / 20);
-      if (a < -1 || a > 4 || b < -1 || b > 3) return X >= -40 && X < 120 && Y >= -40 && Y < 100 ? 220.0 : 90.0;
+      if (a < -1 || a > 4 || b < -1 || b > 3)
+        return X >= -40 && X < 120 && Y >= -40 && Y < 100 ? 220.0 : 90.0;
       return square_is_black(static_cast<int>(a), static_cast<int>(b)) ? 20.0 : 220.0;
     };
     double worst = 0;
@@ -136,7 +141,8 @@ TEST(BoardRendererEdges, EdgePixelsCarryTheExactCoverage) {
         if (c00 == c11 && c00 == c10 && c00 == c01) continue;
         double sum = 0;
         for (int j = 0; j < 256; ++j)
-          for (int i = 0; i < 256; ++i) sum += print_value(u - 0.5 + (i + 0.5) / 256, v - 0.5 + (j + 0.5) / 256);
+          for (int i = 0; i < 256; ++i)
+            sum += print_value(u - 0.5 + (i + 0.5) / 256, v - 0.5 + (j + 0.5) / 256);
         worst = std::max(worst, std::abs(image.at<std::uint8_t>(v, u) - sum / 65536));
         ++edge_pixels;
       }
@@ -152,7 +158,8 @@ TEST(BoardRendererEdges, EdgePixelsCarryTheExactCoverage) {
 TEST(BoardRendererFullSizeTest, BackCameraCornersMatchAtFullSize) {
   const SimRig rig = generate_sim_rig(test::sim_test_rig({Side::kFront, Side::kBack}, 2592, 2048), 3);
   SimRng rng(4);
-  const Pose camera_from_board = rig.cameras[1].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board =
+      rig.cameras[1].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[1].intrinsics);
   const cv::Mat image = render_board(rays, camera_from_board, board_appearance(rig), SensorOptions{}, 9);
   DetectorOptions opt;
@@ -164,7 +171,8 @@ TEST(BoardRendererFullSizeTest, BackCameraCornersMatchAtFullSize) {
   double sum = 0;
   for (int j = 0; j < rig.rows; ++j) {
     for (int i = 0; i < rig.cols; ++i) {
-      const Eigen::Vector2d truth = project(rig, 1, camera_from_board, Eigen::Vector3d(i * rig.square_mm, j * rig.square_mm, 0));
+      const Eigen::Vector2d truth =
+          project(rig, 1, camera_from_board, Eigen::Vector3d(i * rig.square_mm, j * rig.square_mm, 0));
       const cv::Point2f& got = det.corners[corner_id(i, j, rig.cols)];
       sum += std::hypot(got.x - truth.x(), got.y - truth.y());
     }
@@ -177,7 +185,8 @@ TEST(BoardRendererFullSizeTest, BackCameraCornersMatchAtFullSize) {
 // Ignoring the glass would move a back camera's corners by pixels: the test above can fail.
 TEST_F(BoardRendererTest, GlassShiftsTheBackCamerasImage) {
   SimRng rng(8);
-  const Pose camera_from_board = rig.cameras[2].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board =
+      rig.cameras[2].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[2].intrinsics);
   BoardAppearance with_glass = board_appearance(rig), no_glass = board_appearance(rig);
   no_glass.thickness_mm = 0;
@@ -190,7 +199,8 @@ TEST_F(BoardRendererTest, GlassShiftsTheBackCamerasImage) {
 
 TEST_F(BoardRendererTest, SameSeedGivesIdenticalBytesWithAnyThreadCount) {
   SimRng rng(3);
-  const Pose camera_from_board = rig.cameras[3].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board =
+      rig.cameras[3].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[3].intrinsics);
   SensorOptions sensor;
   sensor.reflections = 2;
@@ -210,7 +220,8 @@ TEST_F(BoardRendererTest, SameSeedGivesIdenticalBytesWithAnyThreadCount) {
 // darker than G sites by the documented gains.
 TEST_F(BoardRendererTest, BayerMosaicIsRggb) {
   SimRng rng(3);
-  const Pose camera_from_board = rig.cameras[0].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
+  const Pose camera_from_board =
+      rig.cameras[0].camera_from_master * sample_global_board_poses(rig, 1, rng)[0];
   const PixelRays rays(rig.cameras[0].intrinsics);
   SensorOptions sensor;
   sensor.read_noise_dn = 0;

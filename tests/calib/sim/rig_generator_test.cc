@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/rig_generator.h"
 #include "support/sim_test_rig.h"
 
@@ -126,7 +126,8 @@ TEST(BoardPoseSamplerTest, IntrinsicPosesTurnThePrintTowardsTheCamera) {
     for (const Pose& p : sample_intrinsic_board_poses(rig, c, 5, rng)) {
       EXPECT_LT(camera_centre_in_board(rig.cameras[c], p).z(), 0) << rig.cameras[c].name;
       std::string why;
-      EXPECT_TRUE(print_fully_visible(rig, c, rig.cameras[c].camera_from_master * p, 5, 70, nullptr, &why)) << why;
+      EXPECT_TRUE(print_fully_visible(rig, c, rig.cameras[c].camera_from_master * p, 5, 70, nullptr, &why))
+          << why;
     }
   }
 }
@@ -136,7 +137,8 @@ TEST(BoardPoseSamplerTest, RefractedProjectionMatchesTheCoreProjection) {
   const SimCamera& cam = rig.cameras[2];
   const Pose b2c = cam.camera_from_master * rig.rest_master_from_board;
   const auto view = make_camera_from_board<double>(b2c.R, b2c.t);
-  for (const Eigen::Vector2d& xy : {Eigen::Vector2d(0, 0), Eigen::Vector2d(150, 20), Eigen::Vector2d(70, 140)}) {
+  for (const Eigen::Vector2d& xy :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(150, 20), Eigen::Vector2d(70, 140)}) {
     Eigen::Vector2d mine, core;
     ASSERT_TRUE(project_print_point(cam.intrinsics, b2c, rig.thickness_mm, rig.refractive_index, xy, &mine));
     ASSERT_TRUE(project_board_point<double>(cam.intrinsics.p.data(), view, Side::kBack, rig.refractive_index,
@@ -149,7 +151,8 @@ TEST(BoardPoseSamplerTest, RefractedProjectionMatchesTheCoreProjection) {
 TEST(BoardPoseSamplerTest, CameraPointingAwayIsNamed) {
   SimRig rig = generate_sim_rig(test::sim_test_rig(kFourCameras), 4);
   const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  rig.cameras[2].camera_from_master = Pose{half_turn, Eigen::Vector3d::Zero()} * rig.cameras[2].camera_from_master;
+  rig.cameras[2].camera_from_master =
+      Pose{half_turn, Eigen::Vector3d::Zero()} * rig.cameras[2].camera_from_master;
   SimRng rng(1);
   try {
     sample_global_board_poses(rig, 3, rng);

@@ -54,7 +54,8 @@ TEST_F(SessionRenderTest, SessionReadsBackWithItsTruth) {
     EXPECT_EQ(set.camera, global ? "" : (id == 3 ? "cam1" : "cam2")) << id;
     ASSERT_EQ(set.frames.size(), global ? 2u : 1u) << id;
     for (const FrameRecord& f : set.frames) {
-      const cv::Mat img = cv::imread((fs::path(session) / "sets" / set_dir_name(id) / f.file).string(), cv::IMREAD_UNCHANGED);
+      const cv::Mat img =
+          cv::imread((fs::path(session) / "sets" / set_dir_name(id) / f.file).string(), cv::IMREAD_UNCHANGED);
       ASSERT_FALSE(img.empty()) << f.file;
       EXPECT_EQ(img.type(), CV_8UC1);
       EXPECT_EQ(img.cols, 640);
@@ -107,8 +108,9 @@ TEST_F(SessionRenderTest, CameraPointingAwayIsNamedAndNothingIsWritten) {
   const SimRig rig = generate_sim_rig(cfg_, 5);
   CalibrationResult truth = sim_rig_to_calibration(rig, {1}, {rig.rest_master_from_board});
   // cam2 turned half round about its y axis: it looks away from the board.
-  truth.cameras[1].R = Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitY()).toRotationMatrix() *
-                       rig.cameras[1].camera_from_master.R;
+  truth.cameras[1].R =
+      Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+      rig.cameras[1].camera_from_master.R;
   save_calibration((dir_ / "away.yaml").string(), truth);
   SimSessionOptions o = options("away");
   o.truth_in = (dir_ / "away.yaml").string();
@@ -162,7 +164,8 @@ TEST_F(SessionRenderTest, EveryShippedRigRendersForSeeds1To20) {
 // The linear-array scenario: cameras on a straight rail at the given spacing, global sets only,
 // every camera sees every position whole but the sparse one, which sees 3.
 TEST_F(SessionRenderTest, LinearArrayScenarioLaysTheCamerasOnARail) {
-  const RigConfig rig = load_rig_config((fs::path(RIGCAL_SOURCE_DIR) / "config" / "linear-array.yaml").string());
+  const RigConfig rig =
+      load_rig_config((fs::path(RIGCAL_SOURCE_DIR) / "config" / "linear-array.yaml").string());
   const SimScenario sc = linear_array_scenario(rig, 7);
   ASSERT_EQ(sc.rig.cameras.size(), 20u);
   ASSERT_EQ(sc.sets.size(), 5u);
@@ -183,8 +186,10 @@ TEST_F(SessionRenderTest, LinearArrayScenarioLaysTheCamerasOnARail) {
     sparse_views += sc.seen[s][19];
     for (int c = 0; c < 20; ++c) {
       const Side front = Side::kFront;
-      EXPECT_TRUE(print_fully_visible(sc.rig, c, sc.rig.cameras[static_cast<std::size_t>(c)].camera_from_master * sc.sets[s].master_from_board,
-                                      10, 65, &front))
+      EXPECT_TRUE(print_fully_visible(
+          sc.rig, c,
+          sc.rig.cameras[static_cast<std::size_t>(c)].camera_from_master * sc.sets[s].master_from_board, 10,
+          65, &front))
           << "set " << s << " camera " << c;
     }
   }

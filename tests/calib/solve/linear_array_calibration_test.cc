@@ -7,10 +7,10 @@
 
 #include <random>
 
-#include "rigcal/calib/solve/intrinsics_initialization.h"
-#include "rigcal/calib/solve/rig_calibration.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/sim/sim_scenario.h"
+#include "rigcal/calib/solve/intrinsics_initialization.h"
+#include "rigcal/calib/solve/rig_calibration.h"
 
 namespace rigcal {
 namespace {

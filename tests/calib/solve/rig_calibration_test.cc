@@ -24,7 +24,8 @@ void expect_truth(const RigSolution& s, const RigState& truth, double tol) {
   for (std::size_t k = 0; k < truth.camera_from_master.size(); ++k) {
     if (truth.camera_from_master[k].t.norm() < 1e-9) continue;  // the master
     EXPECT_LT(relative_rotation_error(s.state.camera_from_master[k], truth.camera_from_master[k]), tol) << k;
-    EXPECT_LT(relative_translation_error(s.state.camera_from_master[k], truth.camera_from_master[k]), tol) << k;
+    EXPECT_LT(relative_translation_error(s.state.camera_from_master[k], truth.camera_from_master[k]), tol)
+        << k;
   }
   for (std::size_t i = 0; i < truth.set_ids.size(); ++i) {
     EXPECT_LT(relative_translation_error(s.state.master_from_board[i], truth.master_from_board[i]), tol) << i;
@@ -99,7 +100,8 @@ TEST(RigCalibration, RefinedIntrinsicsRecoverTruthFromAPerturbedStart) {
   expect_truth(s, rig.truth, 1e-8);
   for (int k = 0; k < 4; ++k) {
     for (int i = 0; i < kNumIntrinsics; ++i) {
-      EXPECT_NEAR(s.state.intrinsics[k].p[i], opts.intrinsics.p[i], 1e-6 * std::max(1.0, std::abs(opts.intrinsics.p[i])))
+      EXPECT_NEAR(s.state.intrinsics[k].p[i], opts.intrinsics.p[i],
+                  1e-6 * std::max(1.0, std::abs(opts.intrinsics.p[i])))
           << "camera " << k << " intrinsic " << i;
     }
     EXPECT_GE(s.covariance.intrinsics_offset[k], 0);
@@ -253,8 +255,8 @@ TEST(RigCalibration, ProgressCallbackSeesIterationsAndCanStop) {
   EXPECT_LE(s.iterations, 3 * (options.max_outlier_rounds + 1));
 }
 
-RigErrorKind error_kind(const RigProblem& problem, const RigSolveOptions& options, std::vector<std::string>* cameras,
-                        std::string* what) {
+RigErrorKind error_kind(const RigProblem& problem, const RigSolveOptions& options,
+                        std::vector<std::string>* cameras, std::string* what) {
   try {
     calibrate_rig(problem, options);
   } catch (const RigCalibrationError& e) {
@@ -269,7 +271,8 @@ RigErrorKind error_kind(const RigProblem& problem, const RigSolveOptions& option
 TEST(RigCalibration, TooFewViewsNamesTheCamera) {
   auto rig = make_synthetic_rig(four_camera_rig());
   auto& obs = rig.problem.observations;
-  obs.erase(std::remove_if(obs.begin(), obs.end(), [](const RigObservation& o) { return o.camera == 3 && o.set > 1; }),
+  obs.erase(std::remove_if(obs.begin(), obs.end(),
+                           [](const RigObservation& o) { return o.camera == 3 && o.set > 1; }),
             obs.end());
   std::vector<std::string> cams;
   std::string what;
@@ -321,7 +324,8 @@ TEST(RigCalibration, ParallelViewsAreRefusedWhenEstimatingTheIndex) {
 }
 
 TEST(RigCalibration, NanAndOutOfImageCornersAreBadInput) {
-  for (const Eigen::Vector2d& bad : {Eigen::Vector2d(NAN, 10), Eigen::Vector2d(2600, 10), Eigen::Vector2d(5, -3)}) {
+  for (const Eigen::Vector2d& bad :
+       {Eigen::Vector2d(NAN, 10), Eigen::Vector2d(2600, 10), Eigen::Vector2d(5, -3)}) {
     auto rig = make_synthetic_rig(four_camera_rig());
     rig.problem.observations[5].pixels[17] = bad;
     std::vector<std::string> cams;
@@ -362,8 +366,9 @@ TEST(RigCalibration, IndexFromOneBackCameraWarnsAndReportsSigma) {
   const RigSolution s = calibrate_rig(rig.problem, RigSolveOptions{});
   EXPECT_TRUE(s.index.estimated);
   EXPECT_GT(s.index.sigma, 0);
-  const bool warned = std::any_of(s.warnings.begin(), s.warnings.end(),
-                                  [](const std::string& w) { return w.find("n is poorly determined") != std::string::npos; });
+  const bool warned = std::any_of(s.warnings.begin(), s.warnings.end(), [](const std::string& w) {
+    return w.find("n is poorly determined") != std::string::npos;
+  });
   EXPECT_TRUE(warned);
   const RigSolution four = calibrate_rig(make_synthetic_rig(four_camera_rig(0.2)).problem, RigSolveOptions{});
   EXPECT_GT(s.index.sigma, 3 * four.index.sigma);
@@ -405,10 +410,14 @@ struct JointCase {
 };
 
 std::vector<testing::CameraPlacement> front_only() {
-  return {{"f1", Side::kFront, 20, 0, 350, 0}, {"f2", Side::kFront, 25, 180, 380, 5}, {"f3", Side::kFront, 15, 90, 360, -2}};
+  return {{"f1", Side::kFront, 20, 0, 350, 0},
+          {"f2", Side::kFront, 25, 180, 380, 5},
+          {"f3", Side::kFront, 15, 90, 360, -2}};
 }
 std::vector<testing::CameraPlacement> back_only() {
-  return {{"b1", Side::kBack, 20, 90, 330, -3}, {"b2", Side::kBack, 30, -90, 400, 2}, {"b3", Side::kBack, 15, 0, 360, 1}};
+  return {{"b1", Side::kBack, 20, 90, 330, -3},
+          {"b2", Side::kBack, 30, -90, 400, 2},
+          {"b3", Side::kBack, 15, 0, 360, 1}};
 }
 
 testing::SyntheticRigOptions joint_rig(const JointCase& c, double noise_px, unsigned seed) {
@@ -447,8 +456,10 @@ TEST_P(JointProblem, ZeroNoiseRecoversTheTruth) {
   const auto& truth = rig.truth.intrinsics[0].p;
   for (std::size_t k = 0; k < rig.problem.cameras.size(); ++k) {
     const auto& p = s.state.intrinsics[k].p;
-    for (int i : {kFx, kFy, kCx, kCy}) EXPECT_NEAR(p[i], truth[i], 1e-9 * truth[i]) << "camera " << k << " " << i;
-    for (int i : {kSkew, kK1, kK2, kP1, kP2, kK3}) EXPECT_NEAR(p[i], truth[i], 1e-9) << "camera " << k << " " << i;
+    for (int i : {kFx, kFy, kCx, kCy})
+      EXPECT_NEAR(p[i], truth[i], 1e-9 * truth[i]) << "camera " << k << " " << i;
+    for (int i : {kSkew, kK1, kK2, kP1, kP2, kK3})
+      EXPECT_NEAR(p[i], truth[i], 1e-9) << "camera " << k << " " << i;
     EXPECT_GE(s.covariance.intrinsics_offset[k], 0);
   }
   for (std::size_t o = 0; o < rig.truth.intrinsic_camera_from_board.size(); ++o) {
@@ -499,7 +510,8 @@ TEST(JointProblem, NoisyErrorsAreConsistentWithTheJointCovariance) {
         ++n_intr;
       }
       EXPECT_EQ(s.covariance.matrix(off + kSkew, off + kSkew), 0.0);  // the lens model fixes the skew
-      EXPECT_NEAR(s.camera_sigma[k].intrinsics[kFx], std::sqrt(s.covariance.matrix(off + kFx, off + kFx)), 1e-15);
+      EXPECT_NEAR(s.camera_sigma[k].intrinsics[kFx], std::sqrt(s.covariance.matrix(off + kFx, off + kFx)),
+                  1e-15);
     }
     sum_n += std::pow(s.state.index - 1.5, 2) / std::pow(s.index.sigma, 2);
   }
@@ -537,7 +549,8 @@ TEST(JointProblem, LensModelSwitchesHoldTheirParameters) {
   }
 }
 
-// A camera with too few views for Zhang starts from the rig (the focal length of the cameras of its image size) and is then solved jointly.
+// A camera with too few views for Zhang starts from the rig (the focal length of the cameras of its image
+// size) and is then solved jointly.
 TEST(JointProblem, CameraWithTooFewViewsStartsFromTheRig) {
   auto opts = joint_rig(JointCase{"front", front_only(), 0, 0}, 0.1, 5);
   auto rig = testing::make_synthetic_rig(opts);
@@ -563,9 +576,10 @@ TEST(JointProblem, CameraWithTooFewViewsStartsFromTheRig) {
 // Without any camera of its image size to borrow from, a camera without a usable Zhang is named.
 TEST(JointProblem, NoStartForACameraIsNamed) {
   auto rig = testing::make_synthetic_rig(joint_rig(JointCase{"front", front_only(), 0, 0}, 0.1, 5));
-  rig.problem.observations.erase(std::remove_if(rig.problem.observations.begin(), rig.problem.observations.end(),
-                                                [](const RigObservation& o) { return o.camera == 1 && o.set >= 2; }),
-                                 rig.problem.observations.end());
+  rig.problem.observations.erase(
+      std::remove_if(rig.problem.observations.begin(), rig.problem.observations.end(),
+                     [](const RigObservation& o) { return o.camera == 1 && o.set >= 2; }),
+      rig.problem.observations.end());
   rig.problem.cameras[1].intrinsics.width = 1000;
   try {
     initialize_intrinsics(rig.problem, IntrinsicsInitOptions{});

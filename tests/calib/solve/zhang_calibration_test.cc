@@ -57,8 +57,8 @@ Synthetic make_views(const CameraIntrinsics& cam, int n_views, double noise_px, 
     bool inside = true;
     for (const auto& X : board) {
       Eigen::Vector2d px;
-      if (!project_camera_point(cam.p.data(), Eigen::Vector3d(R * X + t), &px) || px(0) < 0 ||
-          px(1) < 0 || px(0) > kWidth - 1 || px(1) > kHeight - 1) {
+      if (!project_camera_point(cam.p.data(), Eigen::Vector3d(R * X + t), &px) || px(0) < 0 || px(1) < 0 ||
+          px(0) > kWidth - 1 || px(1) > kHeight - 1) {
         inside = false;
         break;
       }
@@ -104,7 +104,8 @@ TEST(ZhangCalibration, RecoversTruthWithoutNoise) {
   const Synthetic data = make_views(truth, 12, 0.0, 1);
   const ZhangResult r = calibrate_zhang(data.views, kWidth, kHeight);
   for (int k = 0; k < kNumIntrinsics; ++k) {
-    EXPECT_NEAR(r.intrinsics.p[k], truth.p[k], 1e-7 * std::max(1.0, std::abs(truth.p[k]))) << "parameter " << k;
+    EXPECT_NEAR(r.intrinsics.p[k], truth.p[k], 1e-7 * std::max(1.0, std::abs(truth.p[k])))
+        << "parameter " << k;
   }
   EXPECT_LT(r.rms_px, 1e-8);
   ASSERT_EQ(r.camera_from_board.size(), data.poses.size());
@@ -290,7 +291,8 @@ TEST(ZhangCalibration, RejectsParallelViews) {
   std::normal_distribution<double> noise(0.0, 0.2);
   std::vector<PlanarView> views;
   // Same 25 deg tilt in every view; only in-plane rotation and position change.
-  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(25.0 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d tilt =
+      Eigen::AngleAxisd(25.0 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
   for (int v = 0; v < 6; ++v) {
     const Eigen::Vector3d t(-100 + 10 * v, -90 + 5 * v, 550 + 20 * v);
     PlanarView view;

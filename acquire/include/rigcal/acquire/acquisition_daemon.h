@@ -59,21 +59,21 @@ class DaemonError : public std::runtime_error {
 
 struct DaemonOptions {
   std::string config_path;
-  std::string session_dir;          // empty: a new directory under storage.root
-  std::string socket_path;          // empty: daemon.socket of the rig file
-  double detect_hz = 2;             // board detection per camera when nobody needs more
-  double auto_capture_detect_hz = 5;  // at least this while auto-capture is on
+  std::string session_dir;                 // empty: a new directory under storage.root
+  std::string socket_path;                 // empty: daemon.socket of the rig file
+  double detect_hz = 2;                    // board detection per camera when nobody needs more
+  double auto_capture_detect_hz = 5;       // at least this while auto-capture is on
   int guidance_global_candidates = 64;     // candidate poses of a global suggestion
   int guidance_intrinsic_candidates = 32;  // of each camera's intrinsic suggestion
-  double reconnect_period_s = 2;    // between attempts to reach a lost camera
-  double idle_timeout_s = 60;       // a client without a complete request this long is closed
-  std::function<void()> before_request;  // test hook: runs on the control loop before each request
+  double reconnect_period_s = 2;           // between attempts to reach a lost camera
+  double idle_timeout_s = 60;              // a client without a complete request this long is closed
+  std::function<void()> before_request;    // test hook: runs on the control loop before each request
 };
 
 // The board detector's view of one full-resolution frame.
 struct Sighting {
   BoardDetection detection;
-  std::uint64_t seq = 0;   // the preview frame it was computed on (0: a captured set's frame)
+  std::uint64_t seq = 0;  // the preview frame it was computed on (0: a captured set's frame)
 };
 
 // "Aravis sees: Aravis-Fake-X (serial X, model M, 127.0.0.2), ..." (or that it sees nothing).
@@ -201,18 +201,18 @@ class AcquisitionDaemon {
   std::unique_ptr<SessionStore> store_;
   std::unique_ptr<ControlServer> server_;
   // The board check of a set's frames, one task a frame, on the capture thread and TBB's workers:
-  // at most one thread a camera, and no more than the cores (TBB's default worker count). TBB's workers live as long as the process, unlike a
-  // thread started per frame (std::async): OpenCV keeps the thread-local data of every thread
-  // that ran one of its parallel loops (~0.8 kB) after the thread has ended, a leak of 3 kB a set
-  // of four cameras. And not cv::parallel_for_: OpenCV runs a parallel loop started while another
+  // at most one thread a camera, and no more than the cores (TBB's default worker count). TBB's workers live
+  // as long as the process, unlike a thread started per frame (std::async): OpenCV keeps the thread-local
+  // data of every thread that ran one of its parallel loops (~0.8 kB) after the thread has ended, a leak of 3
+  // kB a set of four cameras. And not cv::parallel_for_: OpenCV runs a parallel loop started while another
   // one runs anywhere in the process (the preview detector's) serially, one frame after the other.
   oneapi::tbb::task_arena board_checks_;
 
-  std::mutex rig_mutex_;                 // every use of the cameras
+  std::mutex rig_mutex_;                  // every use of the cameras
   std::atomic<int> captures_waiting_{0};  // the pump yields while > 0
-  mutable std::mutex state_mutex_;       // cameras_, sets_
+  mutable std::mutex state_mutex_;        // cameras_, sets_
   std::vector<CameraState> cameras_;
-  SetIndex sets_;                        // what list_sets shows, with each frame's board check
+  SetIndex sets_;  // what list_sets shows, with each frame's board check
 
   // The live guidance (its own worker thread) and auto-capture (fed by the preview detector).
   std::unique_ptr<LiveGuidance> guidance_;

@@ -17,8 +17,8 @@ struct ActionCommand {
   std::uint32_t group_key = 0;
   std::uint32_t group_mask = 0;
   std::optional<std::uint64_t> action_time_ns;  // scheduled action (flag 0x80), camera clock
-  bool acknowledge = false;                      // flag 0x01: cameras answer ACTION_ACK
-  std::uint16_t request_id = 1;                  // non-zero
+  bool acknowledge = false;                     // flag 0x01: cameras answer ACTION_ACK
+  std::uint16_t request_id = 1;                 // non-zero
 };
 
 // Big-endian wire format: 0x42, flags, 0x0100, payload length, request id, keys, mask [, time].

@@ -74,7 +74,7 @@ class AravisCamera : public Camera {
   std::atomic<std::uint64_t> generation_{0};
   std::optional<TriggerConfig> trigger_;
   bool acquiring_ = false;
-  bool rearm_ = false;  // lost while armed: arm again once reconnected
+  bool rearm_ = false;                    // lost while armed: arm again once reconnected
   std::string serial_, model_, address_;  // written under queue_mutex_, read under either
   std::string exposure_feature_, gain_feature_;
   double exposure_us_ = 0, gain_ = 0;
@@ -88,7 +88,7 @@ class AravisCamera : public Camera {
   std::uint64_t unwrapped_id_ = 0;
   bool have_id_ = false;
   CameraCounters counters_;
-  std::uint64_t base_underruns_ = 0, base_missing_ = 0;  // from streams already destroyed
+  std::uint64_t base_underruns_ = 0, base_missing_ = 0;      // from streams already destroyed
   std::uint64_t stream_underruns_ = 0, stream_missing_ = 0;  // the current stream's, per the reader
   std::string last_error_;
 };

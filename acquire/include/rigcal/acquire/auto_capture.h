@@ -19,8 +19,8 @@
 
 #include <Eigen/Core>
 
-#include "rigcal/calib/solve/rig_calibration.h"
 #include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/solve/rig_calibration.h"
 
 namespace rigcal {
 
@@ -69,7 +69,8 @@ class AutoCapture {
   // an armed board whose pose `check` finds new; the caller then captures and reports the
   // outcome with captured() or failed().
   std::optional<AutoCaptureFire> observe(int camera, std::int64_t time_ns, bool found,
-                                         const std::vector<Eigen::Vector2d>& corners, const DuplicateCheck& check);
+                                         const std::vector<Eigen::Vector2d>& corners,
+                                         const DuplicateCheck& check);
 
   // The outcome of a fire: the set committed, or why no set was taken. Either way the board
   // must move before the next fire.

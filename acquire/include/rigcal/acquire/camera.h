@@ -38,8 +38,8 @@ struct Frame {
   cv::Mat image;
   int width = 0;
   int height = 0;
-  std::string pixel_format;     // GenICam name: Mono8, Mono12, BayerRG8, ...
-  std::uint64_t frame_id = 0;   // camera frame counter, unwrapped to 64 bits (GigE ids are 16-bit)
+  std::string pixel_format;              // GenICam name: Mono8, Mono12, BayerRG8, ...
+  std::uint64_t frame_id = 0;            // camera frame counter, unwrapped to 64 bits (GigE ids are 16-bit)
   std::int64_t device_timestamp_ns = 0;  // camera clock
   std::int64_t system_timestamp_ns = 0;  // host CLOCK_REALTIME when the frame began arriving
   FrameStatus status = FrameStatus::kSuccess;

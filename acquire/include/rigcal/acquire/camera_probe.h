@@ -17,6 +17,7 @@ std::vector<DiscoveredDevice> discover_devices();
 // trigger.timeout_ms and closes it. With adopt_current the camera's own pixel format, size and
 // exposure are kept (rigcal-doctor without a rig file).
 CameraProbe probe_camera(const CameraConfig& camera, const TriggerConfig& trigger,
-                         const std::vector<DiscoveredDevice>& devices, bool adopt_current, bool take_frame = true);
+                         const std::vector<DiscoveredDevice>& devices, bool adopt_current,
+                         bool take_frame = true);
 
 }  // namespace rigcal

@@ -50,19 +50,19 @@ inline constexpr int kMaxListSetsLimit = 1000;
 struct Request {
   nlohmann::json id;  // echoed in the reply; null when absent
   Command cmd = Command::kStatus;
-  std::string camera;               // set_feature, capture_intrinsic
+  std::string camera;  // set_feature, capture_intrinsic
   Feature feature = Feature::kExposureUs;
-  double value = 0;                 // set_feature
-  bool check_board = true;          // capture_*
-  int set_id = 0;                   // delete_set
-  int offset = 0;                   // list_sets: sets skipped (in id order)
-  int limit = kMaxListSetsLimit;    // list_sets: at most this many
-  std::vector<std::string> cameras; // preview; empty = every camera
-  double max_fps = 5;               // preview
-  int max_width = 648;              // preview
-  bool stop = false;                // preview, watch
-  bool enabled = false;             // auto_capture
-  bool intrinsic = false;           // auto_capture: kind intrinsic (camera) rather than global
+  double value = 0;                  // set_feature
+  bool check_board = true;           // capture_*
+  int set_id = 0;                    // delete_set
+  int offset = 0;                    // list_sets: sets skipped (in id order)
+  int limit = kMaxListSetsLimit;     // list_sets: at most this many
+  std::vector<std::string> cameras;  // preview; empty = every camera
+  double max_fps = 5;                // preview
+  int max_width = 648;               // preview
+  bool stop = false;                 // preview, watch
+  bool enabled = false;              // auto_capture
+  bool intrinsic = false;            // auto_capture: kind intrinsic (camera) rather than global
 };
 
 // Either a request or the error reply to send back. Never throws, whatever the bytes.

@@ -18,9 +18,9 @@ namespace rigcal {
 using ClientId = std::uint64_t;
 
 struct ControlServerOptions {
-  std::size_t max_line = 65536;                // longer request line: error reply, then close
-  std::size_t droppable_limit = 2u << 20;      // droppable messages skipped above this backlog
-  std::size_t hard_limit = 16u << 20;          // any message beyond this backlog closes the client
+  std::size_t max_line = 65536;            // longer request line: error reply, then close
+  std::size_t droppable_limit = 2u << 20;  // droppable messages skipped above this backlog
+  std::size_t hard_limit = 16u << 20;      // any message beyond this backlog closes the client
   int max_clients = 64;
   unsigned socket_mode = 0660;
   // A connection without a complete request for this long is closed (with an error line), so
@@ -91,11 +91,11 @@ class ControlServer {
   LineHandler on_line_;
   DisconnectHandler on_disconnect_;
   int listen_fd_ = -1;
-  int wake_fd_ = -1;  // eventfd
+  int wake_fd_ = -1;   // eventfd
   int spare_fd_ = -1;  // given up to accept (and refuse) a connection when out of descriptors
   std::atomic<bool> stopping_{false};
   bool accept_paused_ = false;  // loop thread only
-  mutable std::mutex mutex_;  // guards clients_ (the loop thread holds it only briefly)
+  mutable std::mutex mutex_;    // guards clients_ (the loop thread holds it only briefly)
   std::map<ClientId, Client> clients_;
   ClientId next_id_ = 1;
 };

@@ -23,8 +23,8 @@ struct DoctorOptions {
   // The daemon's user (config/rigcal-acquire.service); empty: this process's user. Missing: this
   // process's user too (who would run rigcal-acquire by hand).
   std::string service_user = "rigcal";
-  bool probe_cameras = true;            // open each camera and take a test frame
-  int n_buffers = 8;                    // stream buffers per camera (AravisCamera's)
+  bool probe_cameras = true;  // open each camera and take a test frame
+  int n_buffers = 8;          // stream buffers per camera (AravisCamera's)
 };
 
 // How a camera is probed: by default probe_camera(); the daemon, which owns the cameras, asks

@@ -53,12 +53,12 @@ struct UsbDevice {
   int address = 0;        // device number on the bus (/dev/bus/usb/002/005)
   std::uint16_t vendor_id = 0;
   std::uint16_t product_id = 0;
-  std::string serial;     // iSerialNumber (Basler: the camera's serial number)
+  std::string serial;  // iSerialNumber (Basler: the camera's serial number)
   std::string product;
   UsbSpeed speed = UsbSpeed::kUnknown;
-  bool can_open = false;  // libusb_open() by this process succeeded
-  std::string open_error; // libusb's error name when it did not
-  std::string devnode;    // /dev/bus/usb/BBB/DDD
+  bool can_open = false;      // libusb_open() by this process succeeded
+  std::string open_error;     // libusb's error name when it did not
+  std::string devnode;        // /dev/bus/usb/BBB/DDD
   std::string devnode_group;  // its group and mode, to say which rule granted what
   unsigned devnode_mode = 0;
 };
@@ -67,8 +67,8 @@ struct UsbDevice {
 struct UserFacts {
   std::string name;
   bool root = false;
-  bool in_rigcal_group = false;          // in this process's groups
-  bool listed_in_rigcal_group = false;   // in /etc/group, perhaps only since the last login
+  bool in_rigcal_group = false;         // in this process's groups
+  bool listed_in_rigcal_group = false;  // in /etc/group, perhaps only since the last login
 };
 
 // The udev rule that grants the cameras to the group rigcal (udev/70-rigcal-basler-usb.rules).
@@ -95,7 +95,7 @@ struct Ipv4Address {
   int prefix = 32;          // of the interface address; 32 for a camera's
 };
 std::optional<Ipv4Address> parse_ipv4(const std::string& text);  // "192.168.10.11" (no prefix)
-std::string to_string(const Ipv4Address& address);                // without the prefix
+std::string to_string(const Ipv4Address& address);               // without the prefix
 bool same_subnet(const Ipv4Address& interface_address, std::uint32_t other);
 
 struct NetInterface {
@@ -116,8 +116,8 @@ struct NetSysctls {
 struct GigeCamera {
   std::string name;
   std::string serial;
-  std::string address;           // as Aravis reports it
-  std::uint64_t frame_bytes = 0; // one frame: what socket-buffer=auto asks the kernel for
+  std::string address;            // as Aravis reports it
+  std::uint64_t frame_bytes = 0;  // one frame: what socket-buffer=auto asks the kernel for
 };
 
 // The interface whose subnet holds the address (longest prefix), or nullptr.
@@ -129,7 +129,8 @@ int gige_packet_size_for_mtu(int mtu);
 
 // MTU, link speed, socket receive buffers and reverse-path filtering of an interface that
 // reaches the given cameras (interfaces: all of the host's, for subnets shared with another).
-std::vector<Check> check_gige_interface(const NetInterface& interface, const std::vector<NetInterface>& interfaces,
+std::vector<Check> check_gige_interface(const NetInterface& interface,
+                                        const std::vector<NetInterface>& interfaces,
                                         const NetSysctls& sysctls, const std::vector<GigeCamera>& cameras);
 
 // Same subnet as one of the host's interfaces; no other device and no host interface on its
@@ -155,8 +156,8 @@ struct CameraProbe {
   std::string camera;  // rig name
   std::optional<DiscoveredDevice> device;
   bool opened = false;
-  std::string open_error;        // empty with opened false: not opened (found only)
-  std::string pixel_format;      // the settings it was configured with
+  std::string open_error;    // empty with opened false: not opened (found only)
+  std::string pixel_format;  // the settings it was configured with
   int width = 0, height = 0;
   std::vector<std::string> pixel_formats;  // the camera's PixelFormat entries
   int max_width = 0, max_height = 0;       // Width/Height bounds
@@ -167,8 +168,8 @@ struct CameraProbe {
   std::uint64_t frame_bytes = 0;
   bool frame_tried = false;
   bool frame_ok = false;
-  std::string frame_status;     // buffer status, or why no frame came
-  double frame_ms = 0;          // software trigger to frame in the host
+  std::string frame_status;  // buffer status, or why no frame came
+  double frame_ms = 0;       // software trigger to frame in the host
 };
 
 // Found by serial (or why not: a USB device of that serial that cannot be opened, or one at
@@ -198,8 +199,8 @@ std::vector<Check> check_timing(const std::vector<CameraTiming>& cameras, const 
 // ---- Host -----------------------------------------------------------------------------------
 
 struct StorageFacts {
-  std::string root;            // storage.root
-  std::string probed;          // the existing directory statvfs() was asked about
+  std::string root;    // storage.root
+  std::string probed;  // the existing directory statvfs() was asked about
   std::optional<std::uint64_t> available_bytes;
   std::string error;
 };

@@ -19,8 +19,7 @@
 namespace rigcal {
 
 // The images the fake camera `camera_name` would replay from `source`, in order.
-std::vector<std::string> fake_camera_sources(const std::string& source,
-                                             const std::string& camera_name);
+std::vector<std::string> fake_camera_sources(const std::string& source, const std::string& camera_name);
 
 class FakeCamera : public Camera {
  public:

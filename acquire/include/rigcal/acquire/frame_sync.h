@@ -15,13 +15,13 @@
 namespace rigcal {
 
 struct FrameTrack {
-  std::uint64_t generation = 0;                 // Camera::generation() the ids below belong to
-  std::optional<std::uint64_t> expected_id;     // next id if the camera spent one per trigger
-  std::uint64_t unconfirmed = 0;                // triggers missed since the last matched frame
-  std::int64_t trigger_ns = 0;                  // host time of the trigger being waited for
-  std::int64_t previous_trigger_ns = 0;         // and of the one before
+  std::uint64_t generation = 0;                   // Camera::generation() the ids below belong to
+  std::optional<std::uint64_t> expected_id;       // next id if the camera spent one per trigger
+  std::uint64_t unconfirmed = 0;                  // triggers missed since the last matched frame
+  std::int64_t trigger_ns = 0;                    // host time of the trigger being waited for
+  std::int64_t previous_trigger_ns = 0;           // and of the one before
   std::optional<std::int64_t> trigger_offset_ns;  // host trigger time - device timestamp, last match
-  std::uint64_t resyncs = 0;                    // matched frames whose id was below the expected one
+  std::uint64_t resyncs = 0;                      // matched frames whose id was below the expected one
 };
 
 enum class FrameMatch {

@@ -25,8 +25,8 @@
 #include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/auto_capture.h"
-#include "rigcal/calib/guidance/live_estimate.h"
 #include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/guidance/live_estimate.h"
 
 namespace rigcal {
 
@@ -50,8 +50,8 @@ class LiveGuidance {
   void start(const std::string& session_dir, const std::vector<int>& existing_sets);
   void stop();
 
-  void add(LiveSet set);   // a committed set (views may be empty: nothing found; it is skipped)
-  void remove(int set);    // a deleted set
+  void add(LiveSet set);  // a committed set (views may be empty: nothing found; it is skipped)
+  void remove(int set);   // a deleted set
 
   nlohmann::json guidance() const;  // G as it stands (for status)
   std::uint64_t updates() const { return updates_; }
@@ -60,7 +60,8 @@ class LiveGuidance {
   // by the board pose (locate_board against global_set_poses: within min_distance_mm between the
   // board centres AND min_distance_deg), before a first solution and for intrinsic sets by the
   // image-space rule (image_space_duplicate). Deferred while an update holds the estimate.
-  DuplicateVerdict check_duplicate(const std::vector<RigObservation>& views, const AutoCaptureMode& mode) const;
+  DuplicateVerdict check_duplicate(const std::vector<RigObservation>& views,
+                                   const AutoCaptureMode& mode) const;
 
  private:
   struct Op {
@@ -72,8 +73,8 @@ class LiveGuidance {
   void load_existing(const std::string& session_dir, const std::vector<int>& existing);
   void apply(std::deque<Op>& ops);
   bool ops_pending() const;
-  PoseSuggestion best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest, int candidates,
-                                 std::uint64_t seed, bool* cut) const;
+  PoseSuggestion best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest,
+                                 int candidates, std::uint64_t seed, bool* cut) const;
   nlohmann::json figures_json(const LiveUncertainty& u) const;
   nlohmann::json suggestion_json(const PoseSuggestion& s) const;
 

@@ -11,10 +11,12 @@
 namespace rigcal {
 
 // Every interface with an IPv4 address, settings read from the trees.
-std::vector<NetInterface> probe_interfaces(const std::string& sys_root = "/sys", const std::string& proc_root = "/proc");
+std::vector<NetInterface> probe_interfaces(const std::string& sys_root = "/sys",
+                                           const std::string& proc_root = "/proc");
 
 // MTU, speed and rp_filter of an interface whose name (and addresses) are known.
-void read_interface_settings(NetInterface& interface, const std::string& sys_root, const std::string& proc_root);
+void read_interface_settings(NetInterface& interface, const std::string& sys_root,
+                             const std::string& proc_root);
 
 NetSysctls read_net_sysctls(const std::string& proc_root = "/proc");
 

@@ -43,16 +43,16 @@ struct CameraProblem {
 
 struct CapturedSet {
   bool complete = false;
-  std::string reason;                  // empty when complete: "camera cam2: no frame within 1000 ms of the trigger; ..."
+  std::string reason;  // empty when complete: "camera cam2: no frame within 1000 ms of the trigger; ..."
   std::vector<CameraProblem> problems;  // one per failing camera (or one for the whole set: kSpread)
   SetKind kind = SetKind::kGlobal;
-  std::string camera;                  // intrinsic sets: the camera
-  std::vector<Frame> frames;           // complete sets: one per camera, in rig order
-  std::uint64_t trigger_seq = 0;       // 1, 2, ... per RigCapture
-  std::int64_t trigger_time_ns = 0;    // host clock just before triggering
-  std::int64_t received_time_ns = 0;   // host clock when the last frame was in
-  double spread_ms = 0;                // of the frames that arrived
-  int stale_frames = 0;                // frames discarded as belonging to earlier triggers
+  std::string camera;                 // intrinsic sets: the camera
+  std::vector<Frame> frames;          // complete sets: one per camera, in rig order
+  std::uint64_t trigger_seq = 0;      // 1, 2, ... per RigCapture
+  std::int64_t trigger_time_ns = 0;   // host clock just before triggering
+  std::int64_t received_time_ns = 0;  // host clock when the last frame was in
+  double spread_ms = 0;               // of the frames that arrived
+  int stale_frames = 0;               // frames discarded as belonging to earlier triggers
 };
 
 struct CameraStatus {

@@ -36,7 +36,9 @@ class SessionStore {
   // SetNotDurable: the set is stored (visible, id consumed) but its directory sync failed.
   int commit(const CapturedSet& set);
   // Fault injection for tests (SessionWriter::set_directory_sync).
-  void set_directory_sync(std::function<void(const std::string&)> sync) { writer_.set_directory_sync(std::move(sync)); }
+  void set_directory_sync(std::function<void(const std::string&)> sync) {
+    writer_.set_directory_sync(std::move(sync));
+  }
   void delete_set(int id) { writer_.delete_set(id); }
   std::vector<int> set_ids() const;
 

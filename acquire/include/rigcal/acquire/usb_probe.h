@@ -14,9 +14,9 @@
 namespace rigcal {
 
 struct UsbProbe {
-  bool ok = false;            // libusb initialised and listed the bus
-  std::string error;          // why not
-  int devices_on_bus = 0;     // every USB device libusb listed, any vendor
+  bool ok = false;                 // libusb initialised and listed the bus
+  std::string error;               // why not
+  int devices_on_bus = 0;          // every USB device libusb listed, any vendor
   std::vector<UsbDevice> devices;  // those of the vendor asked for
 };
 
@@ -28,7 +28,8 @@ void read_sysfs_usb_device(const std::string& sys_root, UsbDevice& device);
 
 // Every device of the vendor recorded under sys_root/bus/usb/devices (no libusb: permissions
 // unknown, can_open false).
-std::vector<UsbDevice> usb_devices_from_sysfs(const std::string& sys_root, std::uint16_t vendor_id = kBaslerUsbVendorId);
+std::vector<UsbDevice> usb_devices_from_sysfs(const std::string& sys_root,
+                                              std::uint16_t vendor_id = kBaslerUsbVendorId);
 
 // sys_root/module/usbcore/parameters/usbfs_memory_mb.
 std::optional<long> read_usbfs_memory_mb(const std::string& sys_root = "/sys");

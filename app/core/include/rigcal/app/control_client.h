@@ -23,8 +23,8 @@ namespace rigcal::app {
 
 struct Reply {
   bool ok = false;
-  std::string error;     // the daemon's reason, or why no answer came (not connected, lost)
-  nlohmann::json body;   // the whole reply object
+  std::string error;    // the daemon's reason, or why no answer came (not connected, lost)
+  nlohmann::json body;  // the whole reply object
 };
 
 class ControlClient {

@@ -16,10 +16,10 @@ namespace rigcal::app {
 struct CoverageThresholds {
   int grid_cols = 8;  // heat-map cells across the image
   int grid_rows = 6;
-  int min_intrinsic_views = 3;        // rig.yaml quality.min_intrinsic_sets
-  double min_cell_fraction = 0.6;     // cells reached by a corner of an intrinsic view
-  double min_tilt_range_deg = 20.0;   // max - min board tilt over the camera's views
-  int min_global_sets = 3;            // rig.yaml quality.min_global_sets, every camera found
+  int min_intrinsic_views = 3;       // rig.yaml quality.min_intrinsic_sets
+  double min_cell_fraction = 0.6;    // cells reached by a corner of an intrinsic view
+  double min_tilt_range_deg = 20.0;  // max - min board tilt over the camera's views
+  int min_global_sets = 3;           // rig.yaml quality.min_global_sets, every camera found
 };
 
 struct CameraCoverage {
@@ -43,7 +43,7 @@ struct RigCoverage {
   std::vector<std::string> missing;
 };
 
-RigCoverage compute_coverage(const std::vector<std::string>& cameras,
-                             const std::map<int, SetAnalysis>& sets, const CoverageThresholds& t);
+RigCoverage compute_coverage(const std::vector<std::string>& cameras, const std::map<int, SetAnalysis>& sets,
+                             const CoverageThresholds& t);
 
 }  // namespace rigcal::app

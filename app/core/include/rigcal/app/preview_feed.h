@@ -19,7 +19,7 @@ namespace rigcal::app {
 struct PreviewDetection {
   bool found = false;
   std::string reason;
-  std::vector<cv::Point2f> corners;  // preview pixels, corners[j*cols + i]
+  std::vector<cv::Point2f> corners;   // preview pixels, corners[j*cols + i]
   std::optional<cv::Point2f> origin;  // corner id 0
   std::optional<cv::Point2f> x_end;   // corner id cols-1
   int expected = 0;
@@ -29,7 +29,7 @@ struct PreviewDetection {
 struct PreviewFrame {
   std::string camera;
   std::uint64_t seq = 0;
-  cv::Mat image;  // CV_8UC1, preview size
+  cv::Mat image;     // CV_8UC1, preview size
   double scale = 1;  // full-resolution pixels per preview pixel
   std::int64_t timestamp_ns = 0;
   std::optional<PreviewDetection> detection;

@@ -26,7 +26,8 @@ struct ResidualSet {
   int sets_used = 0;
 };
 
-ResidualSet residuals_by_camera(const CalibrationResult& calibration, const std::vector<ResidualSample>& samples);
+ResidualSet residuals_by_camera(const CalibrationResult& calibration,
+                                const std::vector<ResidualSample>& samples);
 
 // Counts of |residual| in `bins` equal bins over [0, max_px].
 std::vector<float> residual_histogram(const std::vector<cv::Point2f>& residuals, int bins, float max_px);

@@ -34,10 +34,10 @@ struct DetectorOptions {
 
   // Quality gates; a detection failing one has found == false, the reason says which, and the
   // corners are kept so that a viewer can still draw them.
-  double max_edge_width_px = 6.0;   // estimateChessboardSharpness average edge width; larger = blurred
-  double min_area_fraction = 0.005; // board's outer-corner quadrilateral / image area
-  double max_tilt_deg = 80.0;       // angle between board normal and optical axis
-  double border_margin_px = 2.0;    // a corner closer to the image border means a partial board
+  double max_edge_width_px = 6.0;    // estimateChessboardSharpness average edge width; larger = blurred
+  double min_area_fraction = 0.005;  // board's outer-corner quadrilateral / image area
+  double max_tilt_deg = 80.0;        // angle between board normal and optical axis
+  double border_margin_px = 2.0;     // a corner closer to the image border means a partial board
 
   // Focal length in pixels for the tilt estimate; 0: estimated from the view itself (principal
   // point assumed at the image centre), falling back to the image diagonal.
@@ -45,19 +45,20 @@ struct DetectorOptions {
 };
 
 struct BoardDetection {
-  bool found = false;   // all corners located, numbered and passing the quality gates
-  std::string reason;   // empty when found; why not otherwise (one line, for logs and reports)
+  bool found = false;                // all corners located, numbered and passing the quality gates
+  std::string reason;                // empty when found; why not otherwise (one line, for logs and reports)
   std::vector<cv::Point2f> corners;  // cols*rows, corners[id]; empty when the board was not located
   bool orientation_unique = false;   // ids follow the board frame (false: consistent within view)
   double sharpness = 0;      // average edge width in px (estimateChessboardSharpness), lower is sharper
   double area_fraction = 0;  // board's outer-corner quadrilateral / image area
   double tilt_deg = 0;       // angle between board normal and optical axis
-  std::string luminance;     // how the pixels became 8-bit grey: "mono8", "mono16>>4", "bayer_rggb8->gray", "bgr8->gray"
-  std::string method;        // which detector path succeeded, e.g. "classic@region 726x460 x2+subpix"
+  std::string
+      luminance;  // how the pixels became 8-bit grey: "mono8", "mono16>>4", "bayer_rggb8->gray", "bgr8->gray"
+  std::string method;  // which detector path succeeded, e.g. "classic@region 726x460 x2+subpix"
   // What could not be checked on a found board, e.g. the whole-board check on sides cut by the
   // image border; empty when everything was checked.
   std::string note;
-  double elapsed_ms = 0;     // wall time of detect_board
+  double elapsed_ms = 0;  // wall time of detect_board
 };
 
 // Throws std::invalid_argument for counts < 2, or an ambiguous board with need_unique_orientation.

@@ -27,6 +27,7 @@ std::vector<BoardRegion> find_board_regions(const cv::Mat& gray, int min_junctio
 // The grid of pattern.width x pattern.height inner corners in the detector's order (row by row,
 // pattern.width per row), to about a pixel; false when no stage finds it. method names the stage
 // that did and its image size, e.g. "classic@648x512" or "classic@region 411x305 x2".
-bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Point2f>* grid, std::string* method);
+bool locate_board_grid(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Point2f>* grid,
+                       std::string* method);
 
 }  // namespace rigcal

@@ -24,8 +24,8 @@ void write_corners_vnl(const std::string& path, const std::vector<VnlEntry>& ent
                        int rows);  // atomic
 
 // Throws FormatError naming source and line (bad number, a partial block of rows, wrong header).
-std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::string& source_name,
-                                        int cols, int rows);
+std::vector<VnlEntry> parse_corners_vnl(const std::string& text, const std::string& source_name, int cols,
+                                        int rows);
 std::vector<VnlEntry> load_corners_vnl(const std::string& path, int cols, int rows);
 
 }  // namespace rigcal

@@ -18,9 +18,9 @@ namespace rigcal {
 struct SessionFrame {
   int set_id = 0;
   SetKind kind = SetKind::kGlobal;
-  int camera = 0;            // index into rig.cameras
-  std::string file;          // relative to the session directory: sets/000001/cam1.png
-  std::string path;          // as opened
+  int camera = 0;    // index into rig.cameras
+  std::string file;  // relative to the session directory: sets/000001/cam1.png
+  std::string path;  // as opened
   std::string bayer_pattern;
   BoardDetection detection;  // found == false until detected or read
   bool readable = true;
@@ -46,13 +46,13 @@ void detect_session_frames(std::vector<SessionFrame>* frames, const RigConfig& r
 // FormatError naming the file and line for a row naming an image not in the session, an image
 // named twice, a block with the wrong number of rows, or a global view numbered otherwise than
 // the board frame.
-void read_session_corners(std::vector<SessionFrame>* frames, const std::string& session_dir, const RigConfig& rig,
-                          const std::string& vnl_path);
+void read_session_corners(std::vector<SessionFrame>* frames, const std::string& session_dir,
+                          const RigConfig& rig, const std::string& vnl_path);
 
 // Empty when the corners of a view of a rig camera on `side` run as the board frame's ids
 // demand, otherwise why not (one line). gray is the view's 8-bit image; the corners are the whole
 // cols x rows grid, corners[j*cols + i].
-std::string board_frame_numbering_problem(const cv::Mat& gray, const std::vector<cv::Point2f>& corners, int cols,
-                                          int rows, Side side);
+std::string board_frame_numbering_problem(const cv::Mat& gray, const std::vector<cv::Point2f>& corners,
+                                          int cols, int rows, Side side);
 
 }  // namespace rigcal

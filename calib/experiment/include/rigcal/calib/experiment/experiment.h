@@ -63,7 +63,7 @@ struct ExperimentScenario {
   int cameras = 0;
   bool refraction_modelled = true;
   bool index_estimated = false;
-  std::vector<std::string> units;  // the non-master cameras, in ExperimentRow::unit_rms order
+  std::vector<std::string> units;   // the non-master cameras, in ExperimentRow::unit_rms order
   std::vector<ExperimentRow> rows;  // one per noise level
   double wall_s = 0;
 };

@@ -26,7 +26,7 @@ struct ResidualStats {
 
 // 1 sigma of each camera parameter; zero for what was held fixed.
 struct CameraSigma {
-  std::array<double, 10> intrinsics{};  // fx, fy, cx, cy, skew, k1, k2, p1, p2, k3
+  std::array<double, 10> intrinsics{};                     // fx, fy, cx, cy, skew, k1, k2, p1, p2, k3
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();  // of the angle-axis vector
   Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();
 };

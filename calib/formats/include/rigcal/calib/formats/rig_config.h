@@ -8,7 +8,7 @@
 
 namespace rigcal {
 
-enum class Side { kFront, kBack };        // front sees the print directly, back through the glass
+enum class Side { kFront, kBack };  // front sees the print directly, back through the glass
 enum class Backend { kAravis, kFake };
 enum class TriggerMode { kSoftware, kAction, kHardware };
 
@@ -30,13 +30,13 @@ struct CameraConfig {
   std::string device;  // aravis: serial or device id; fake: session directory or image folder to replay
   Backend backend = Backend::kAravis;
   Side side = Side::kFront;
-  int width = 0;       // image_size: [w, h]
+  int width = 0;  // image_size: [w, h]
   int height = 0;
   std::string pixel_format = "Mono8";  // GenICam PixelFormat name: Mono8, Mono12, Mono16, BayerRG8, ...
   double exposure_us = 10000;
   double gain_db = 0;
-  int packet_size = 0;       // GigE only; 0 = negotiate automatically
-  int packet_delay_ns = 0;   // GigE inter-packet delay (GevSCPD)
+  int packet_size = 0;      // GigE only; 0 = negotiate automatically
+  int packet_delay_ns = 0;  // GigE inter-packet delay (GevSCPD)
   FakeCameraOptions fake;
 };
 
@@ -56,9 +56,9 @@ struct BoardConfig {
 
 struct TriggerConfig {
   TriggerMode mode = TriggerMode::kSoftware;
-  std::string line = "Line1";       // hardware mode: the input line
-  int timeout_ms = 1000;            // a frame not arrived by then is missing
-  double max_spread_ms = 5;         // sets whose timestamps spread wider are rejected
+  std::string line = "Line1";                    // hardware mode: the input line
+  int timeout_ms = 1000;                         // a frame not arrived by then is missing
+  double max_spread_ms = 5;                      // sets whose timestamps spread wider are rejected
   std::uint32_t action_device_key = 0x12345678;  // action mode
   std::uint32_t action_group_key = 1;
   std::uint32_t action_group_mask = 1;
@@ -81,14 +81,14 @@ struct QualityConfig {
   double max_rms_px = 1.0;
   int min_global_sets = 3;
   int min_intrinsic_sets = 3;
-  double target_sigma_mm = 0;         // every non-master camera's position, its largest axis
-  double target_sigma_deg = 0;        // every non-master camera's orientation, its largest axis
-  double target_sigma_index = 0;      // the glass's refractive index n (when estimated)
-  double target_sigma_focal_px = 0;   // every camera's fx and fy (when estimated)
+  double target_sigma_mm = 0;            // every non-master camera's position, its largest axis
+  double target_sigma_deg = 0;           // every non-master camera's orientation, its largest axis
+  double target_sigma_index = 0;         // the glass's refractive index n (when estimated)
+  double target_sigma_focal_px = 0;      // every camera's fx and fy (when estimated)
   double target_sigma_principal_px = 0;  // every camera's cx and cy (when estimated)
   bool has_targets() const {
-    return target_sigma_mm > 0 || target_sigma_deg > 0 || target_sigma_index > 0 || target_sigma_focal_px > 0 ||
-           target_sigma_principal_px > 0;
+    return target_sigma_mm > 0 || target_sigma_deg > 0 || target_sigma_index > 0 ||
+           target_sigma_focal_px > 0 || target_sigma_principal_px > 0;
   }
 };
 
@@ -115,13 +115,13 @@ const char* to_string(CalibrationMethod method);
 
 struct CalibrationConfig {
   CalibrationMethod method = CalibrationMethod::kJoint;
-  bool fix_aspect_ratio = false;   // fy = fx in the intrinsics
+  bool fix_aspect_ratio = false;  // fy = fx in the intrinsics
   bool fix_k3 = false;
   bool fix_tangential = false;     // p1 = p2 = 0
   bool refine_intrinsics = false;  // two-stage only: also refine the intrinsics in the global solve
   RobustLossKind robust_loss = RobustLossKind::kNone;
   double loss_scale_px = 1.0;
-  double outlier_sigmas = 5.0;     // residuals beyond this many robust sigmas are outliers; 0: keep all
+  double outlier_sigmas = 5.0;  // residuals beyond this many robust sigmas are outliers; 0: keep all
 };
 
 struct RigConfig {

@@ -20,7 +20,7 @@ const char* to_string(SetKind kind);
 
 struct FrameRecord {
   std::string camera;
-  std::string file;          // relative to the set directory
+  std::string file;  // relative to the set directory
   std::string serial;
   std::uint64_t frame_id = 0;
   std::int64_t device_timestamp_ns = 0;
@@ -29,7 +29,7 @@ struct FrameRecord {
   double gain = 0;
   std::string status = "success";  // buffer status as Aravis reports it, lower case
   std::string pixel_format = "Mono8";
-  std::string bayer_pattern;       // RGGB/BGGR/GRBG/GBRG for raw Bayer frames, empty otherwise
+  std::string bayer_pattern;  // RGGB/BGGR/GRBG/GBRG for raw Bayer frames, empty otherwise
 };
 
 struct SetRecord {

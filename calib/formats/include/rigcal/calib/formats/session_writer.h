@@ -21,7 +21,8 @@ namespace rigcal {
 class SetNotDurable : public std::system_error {
  public:
   SetNotDurable(int id, const std::system_error& cause)
-      : std::system_error(cause.code(), "set " + std::to_string(id) + " is stored but not durable: " + cause.what()),
+      : std::system_error(cause.code(),
+                          "set " + std::to_string(id) + " is stored but not durable: " + cause.what()),
         id_(id) {}
   int id() const { return id_; }
 

@@ -60,8 +60,8 @@ bool project_camera_point(const T* intr, const Eigen::Matrix<T, 3, 1>& Xc, Eigen
 // project_camera_point<double> and, when J is given, d pixel / d Xc (eqs 1-5 differentiated by
 // hand: the closed-form Jacobian of the global solve, closed_form_reprojection_cost.h, which calls it per
 // corner and evaluation, hence inline).
-inline bool project_camera_point_with_jacobian(const double* k, const Eigen::Vector3d& Xc, Eigen::Vector2d* px,
-                                               Eigen::Matrix<double, 2, 3>* J) {
+inline bool project_camera_point_with_jacobian(const double* k, const Eigen::Vector3d& Xc,
+                                               Eigen::Vector2d* px, Eigen::Matrix<double, 2, 3>* J) {
   if (!project_camera_point<double>(k, Xc, px)) return false;
   if (!J) return true;
   const double iz = 1 / Xc.z();
@@ -71,8 +71,8 @@ inline bool project_camera_point_with_jacobian(const double* k, const Eigen::Vec
   const double dradial = k[kK1] + r2 * (2 * k[kK2] + 3 * r2 * k[kK3]);  // d radial / d r2
   const double cross = 2 * x * y * dradial + 2 * k[kP1] * x + 2 * k[kP2] * y;
   Eigen::Matrix2d dd;  // d(x_d, y_d) / d(x, y), eqs (3)-(5)
-  dd << radial + 2 * x * x * dradial + 2 * k[kP1] * y + 6 * k[kP2] * x, cross,
-      cross, radial + 2 * y * y * dradial + 6 * k[kP1] * y + 2 * k[kP2] * x;
+  dd << radial + 2 * x * x * dradial + 2 * k[kP1] * y + 6 * k[kP2] * x, cross, cross,
+      radial + 2 * y * y * dradial + 6 * k[kP1] * y + 2 * k[kP2] * x;
   Eigen::Matrix<double, 2, 3> dn;  // d(x, y) / dXc
   dn << iz, 0, -x * iz, 0, iz, -y * iz;
   Eigen::Matrix2d Kp;  // eq. (2)
@@ -84,13 +84,12 @@ inline bool project_camera_point_with_jacobian(const double* k, const Eigen::Vec
 // d pixel / d intrinsics (2 x 10, the block's layout) of a point in front of the camera: eq. (2)
 // is linear in fx, fy, cx, cy, skew, and eqs (3)-(5) are linear in the distortion coefficients.
 inline Eigen::Matrix<double, 2, kNumIntrinsics> projection_intrinsics_jacobian(const double* k,
-                                                                              const Eigen::Vector3d& Xc) {
+                                                                               const Eigen::Vector3d& Xc) {
   const double x = Xc.x() / Xc.z(), y = Xc.y() / Xc.z();
   const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
   const Eigen::Vector2d d = distort_normalized<double>(k, Eigen::Vector2d(x, y));
   Eigen::Matrix<double, 2, 5> dd;  // d(x_d, y_d) / d(k1, k2, p1, p2, k3)
-  dd << x * r2, x * r4, 2 * x * y, r2 + 2 * x * x, x * r6,
-      y * r2, y * r4, r2 + 2 * y * y, 2 * x * y, y * r6;
+  dd << x * r2, x * r4, 2 * x * y, r2 + 2 * x * x, x * r6, y * r2, y * r4, r2 + 2 * y * y, 2 * x * y, y * r6;
   Eigen::Matrix<double, 2, kNumIntrinsics> J = Eigen::Matrix<double, 2, kNumIntrinsics>::Zero();
   J(0, kFx) = d.x();
   J(0, kSkew) = d.y();
@@ -102,7 +101,6 @@ inline Eigen::Matrix<double, 2, kNumIntrinsics> projection_intrinsics_jacobian(c
   J.rightCols<5>() = Kp * dd;
   return J;
 }
-
 
 // Inverse of normalized_to_pixel by Newton's method on the distortion; converges to ~1e-14 for
 // any lens whose distortion is monotonic over the image. Returns false if it does not converge.

@@ -24,8 +24,8 @@
 #include <Eigen/Core>
 #include <cmath>
 
-#include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/geometry/camera_model.h"
 
 namespace rigcal {
 
@@ -72,8 +72,8 @@ bool refractive_interface_point(const Eigen::Matrix<T, 3, 1>& C, const Eigen::Ma
   const T dy = C(1) - P(1);
   const T rho2 = dx * dx + dy * dy;
   double s0 = 0;
-  if (!solve_interface_fraction(scalar_value(rho2), scalar_value(h_air), scalar_value(h_glass), scalar_value(n),
-                                &s0)) {
+  if (!solve_interface_fraction(scalar_value(rho2), scalar_value(h_air), scalar_value(h_glass),
+                                scalar_value(n), &s0)) {
     return false;
   }
   T s(s0);
@@ -168,8 +168,9 @@ struct PaperTraceOptions {
   double tolerance_mm = 1e-13;
   int max_iterations = 400;
 };
-bool paper_interface_point(const Eigen::Vector3d& C, const Eigen::Vector3d& P, double n, double d, Eigen::Vector3d* Q,
-                           int* iterations = nullptr, const PaperTraceOptions& options = {});
+bool paper_interface_point(const Eigen::Vector3d& C, const Eigen::Vector3d& P, double n, double d,
+                           Eigen::Vector3d* Q, int* iterations = nullptr,
+                           const PaperTraceOptions& options = {});
 
 // project_board_point with the paper's iteration in place of the exact solution.
 bool project_board_point_paper(const double* intrinsics, const double* camera_from_board, Side side, double n,

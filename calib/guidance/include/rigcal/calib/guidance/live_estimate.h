@@ -21,10 +21,10 @@
 #include <utility>
 #include <vector>
 
-#include "rigcal/calib/sim/board_pose_sampler.h"
-#include "rigcal/calib/geometry/pose.h"
-#include "rigcal/calib/solve/rig_calibration.h"
 #include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/geometry/pose.h"
+#include "rigcal/calib/sim/board_pose_sampler.h"
+#include "rigcal/calib/solve/rig_calibration.h"
 
 namespace rigcal {
 
@@ -52,34 +52,34 @@ const char* to_string(LiveState state);  // "waiting", "solved", "failed"
 
 struct LiveUncertainty {
   LiveState state = LiveState::kWaiting;
-  std::string message;   // waiting/failed: why, naming the camera ("cam3 has 2 usable views; it needs 3")
-  int global_sets = 0;   // sets the figures are computed from
+  std::string message;  // waiting/failed: why, naming the camera ("cam3 has 2 usable views; it needs 3")
+  int global_sets = 0;  // sets the figures are computed from
   int intrinsic_sets = 0;
   double rms_px = 0;
-  double solve_ms = 0;   // wall time of the update (solve + covariance)
+  double solve_ms = 0;  // wall time of the update (solve + covariance)
   bool index_estimated = false;
   double index = 0, index_sigma = 0;
   bool thickness_estimated = false;
   double thickness_mm = 0, thickness_sigma_mm = 0;
   std::vector<LiveCameraSigma> cameras;  // parallel to the rig's cameras
-  bool has_targets = false;  // the rig file sets at least one quality.target_sigma_*
-  bool enough = false;       // has_targets and every target met
-  std::string limiting;      // the parameter furthest above its target, e.g.
-                             // "cam3 position 0.031 mm (target 0.020 mm)"; empty when enough
+  bool has_targets = false;              // the rig file sets at least one quality.target_sigma_*
+  bool enough = false;                   // has_targets and every target met
+  std::string limiting;                  // the parameter furthest above its target, e.g.
+                                         // "cam3 position 0.031 mm (target 0.020 mm)"; empty when enough
 };
 
 // A board pose to show next, with what it is predicted to give.
 struct PoseSuggestion {
   bool valid = false;
   bool intrinsic = false;
-  int camera = -1;           // intrinsic suggestions: the camera
-  Pose board_pose;  // global: master_from_board; intrinsic: camera_from_board of that camera
-  LiveUncertainty predicted; // the uncertainty predicted after adding this pose
+  int camera = -1;            // intrinsic suggestions: the camera
+  Pose board_pose;            // global: master_from_board; intrinsic: camera_from_board of that camera
+  LiveUncertainty predicted;  // the uncertainty predicted after adding this pose
   // Per camera (parallel to the rig's cameras): the outline of the board's checker area (its 4
   // outer corners of the inner-corner grid, in order) in full-resolution pixels, through the glass
   // for a back camera; empty for a camera that would not see it.
   std::vector<std::vector<Eigen::Vector2d>> outline;
-  double score = 0;          // the candidate's score (lower is better; docs/guidance.md, "Scoring")
+  double score = 0;  // the candidate's score (lower is better; docs/guidance.md, "Scoring")
 };
 
 // The candidates' ranges: wider than the simulator's defaults (tilt up to 40 deg, shifts up to
@@ -91,9 +91,9 @@ BoardPoseSamplerOptions suggestion_sampler_options();
 class LiveEstimator {
  public:
   explicit LiveEstimator(const RigConfig& rig);
-  void add(LiveSet set);                     // replaces a set with the same (set, intrinsic)
-  void remove(int set);                      // a deleted set
-  LiveUncertainty update();                  // re-solve from the last solution; never throws
+  void add(LiveSet set);     // replaces a set with the same (set, intrinsic)
+  void remove(int set);      // a deleted set
+  LiveUncertainty update();  // re-solve from the last solution; never throws
   const LiveUncertainty& last() const;
   // Candidates from the simulator's pose sampler about the current solution; the best by the
   // predicted covariance (information added to the current normal equations). !valid before a
@@ -123,7 +123,7 @@ class LiveEstimator {
   RigSolveOptions options_;
   BoardPoseSamplerOptions sampler_;  // the candidates' ranges: suggestion_sampler_options()
   std::map<std::pair<int, bool>, LiveSet> sets_;
-  RigProblem problem_;                  // of the last solution
+  RigProblem problem_;  // of the last solution
   std::optional<RigSolution> solution_;
   LiveUncertainty last_;
 };

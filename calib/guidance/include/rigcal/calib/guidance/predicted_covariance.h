@@ -31,8 +31,9 @@ struct PlannedSet {
 // dH of the set at `state` (layout of covariance.information). Corners that do not project at the
 // state are left out. The views use the solve's conventions: refraction for a back camera with
 // glass (options.model_refraction), intrinsics rows only with options.refine_intrinsics.
-Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptions& options, const RigState& state,
-                                  const RigCovariance& covariance, const PlannedSet& set);
+Eigen::MatrixXd added_information(const RigProblem& problem, const RigSolveOptions& options,
+                                  const RigState& state, const RigCovariance& covariance,
+                                  const PlannedSet& set);
 
 // The covariance after adding dH (same layout, names and noise as `current`); invalid when
 // `current` carries no normal equations.

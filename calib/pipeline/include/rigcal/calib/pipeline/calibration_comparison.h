@@ -12,10 +12,10 @@ namespace rigcal {
 struct CameraError {
   std::string name;
   Side side = Side::kFront;
-  double rotation_deg = 0;    // angle of R_truth^T R_estimate
-  double translation_mm = 0;  // |t_estimate - t_truth|
+  double rotation_deg = 0;          // angle of R_truth^T R_estimate
+  double translation_mm = 0;        // |t_estimate - t_truth|
   double translation_sigma_mm = 0;  // the estimate's 1 sigma along the error (0: none reported)
-  double focal_rel = 0;       // |f - f_truth| / f_truth, mean of fx and fy
+  double focal_rel = 0;             // |f - f_truth| / f_truth, mean of fx and fy
 };
 
 struct CalibrationComparison {

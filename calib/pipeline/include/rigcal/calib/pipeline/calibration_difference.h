@@ -22,11 +22,11 @@ struct CameraDifference {
   Eigen::Vector3d rotation_sigma_deg = Eigen::Vector3d::Zero();
   Eigen::Vector3d t_mm = Eigen::Vector3d::Zero();
   Eigen::Vector3d t_sigma_mm = Eigen::Vector3d::Zero();
-  double angle_deg = 0;        // the angle of R_a R_b^T
-  double distance_mm = 0;      // |t_a - t_b|
+  double angle_deg = 0;           // the angle of R_a R_b^T
+  double distance_mm = 0;         // |t_a - t_b|
   double centre_distance_mm = 0;  // between the camera centres -R^T t, in the master frame
-  double chi2 = 0;             // sum over the 6 components of (difference / its 1 sigma)^2
-  int dof = 0;                 // components with a 1 sigma > 0 (0 for the master)
+  double chi2 = 0;                // sum over the 6 components of (difference / its 1 sigma)^2
+  int dof = 0;                    // components with a 1 sigma > 0 (0 for the master)
 };
 
 struct CalibrationDifference {

@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "rigcal/calib/pipeline/calibration_difference.h"
 #include "rigcal/calib/formats/calibration_file.h"
-#include "rigcal/calib/solve/cross_validation.h"
+#include "rigcal/calib/pipeline/calibration_difference.h"
 #include "rigcal/calib/pipeline/report.h"
+#include "rigcal/calib/solve/cross_validation.h"
 
 namespace rigcal {
 
@@ -31,15 +31,16 @@ struct PipelineOptions {
   std::string rig_path;         // empty: the rig in session.yaml
   std::string intrinsics_path;  // empty: estimate them; else fixed at this calibration.yaml's
   bool two_stage = false;       // the two-stage method whatever the rig file's calibration.method
-  std::string corners_path;     // a corners.vnl to take the detections from; empty: detect (session_detections.h)
-  std::string out_dir;          // empty: SESSION/calibration
-  bool force = false;           // overwrite an earlier result in out_dir
+  std::string
+      corners_path;     // a corners.vnl to take the detections from; empty: detect (session_detections.h)
+  std::string out_dir;  // empty: SESSION/calibration
+  bool force = false;   // overwrite an earlier result in out_dir
   // K > 0: also fit K times, each without one of K folds of the sets, and compare with the full
   // fit (cross_validation.h); needs a 1 sigma without Zhang's intrinsics term (joint, or
   // --intrinsics).
   int validate_folds = 0;
-  std::string compare_path;     // a calibration.yaml of the same rig to set the result beside
-  int threads = 0;              // 0: all cores
+  std::string compare_path;  // a calibration.yaml of the same rig to set the result beside
+  int threads = 0;           // 0: all cores
   bool write_report = true;
   bool write_exports = true;
   // Serialised under a lock, possibly from worker threads; must not block for long.
@@ -54,11 +55,11 @@ struct PipelineResult {
   // Every corner of the global sets with its residual at the initial estimate and the solution
   // (camera = index into calibration.cameras), outliers marked: what the report plots.
   std::vector<ResidualSample> residuals;
-  std::optional<CrossValidation> validation;  // with validate_folds
+  std::optional<CrossValidation> validation;        // with validate_folds
   std::optional<CalibrationDifference> comparison;  // with compare_path: this result - that file
-  std::vector<std::string> warnings;  // skipped images, sets without a detection, ...
+  std::vector<std::string> warnings;                // skipped images, sets without a detection, ...
   bool quality_ok = true;
-  std::string quality_reason;         // why the quality gate failed
+  std::string quality_reason;  // why the quality gate failed
 };
 
 // Bad input (exit code 2 in rigcal-run): the message names the file, set, camera or key.

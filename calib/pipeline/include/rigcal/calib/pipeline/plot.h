@@ -21,23 +21,26 @@ struct PlotFrame {
 };
 
 // Canvas of width x height with labelled axes over the given data range.
-PlotFrame make_plot(int width, int height, double x0, double x1, double y0, double y1, const std::string& title,
-                    const std::string& x_label, const std::string& y_label, bool y_down = false);
+PlotFrame make_plot(int width, int height, double x0, double x1, double y0, double y1,
+                    const std::string& title, const std::string& x_label, const std::string& y_label,
+                    bool y_down = false);
 
 // Residual scatter (du, dv) in pixels, symmetric range, with the RMS circle.
-cv::Mat plot_residual_scatter(const std::vector<Eigen::Vector2d>& residuals, const std::string& title, double limit_px);
+cv::Mat plot_residual_scatter(const std::vector<Eigen::Vector2d>& residuals, const std::string& title,
+                              double limit_px);
 
 // Histogram of values over [0, max_value] with `bins` bins.
-cv::Mat plot_histogram(const std::vector<double>& values, int bins, double max_value, const std::string& title,
-                       const std::string& x_label);
+cv::Mat plot_histogram(const std::vector<double>& values, int bins, double max_value,
+                       const std::string& title, const std::string& x_label);
 
 // Residual vectors drawn at their image positions, magnified by `scale`.
-cv::Mat plot_residual_vectors(const std::vector<Eigen::Vector2d>& pixels, const std::vector<Eigen::Vector2d>& residuals,
-                              int image_width, int image_height, double scale, const std::string& title);
+cv::Mat plot_residual_vectors(const std::vector<Eigen::Vector2d>& pixels,
+                              const std::vector<Eigen::Vector2d>& residuals, int image_width,
+                              int image_height, double scale, const std::string& title);
 
 // Heat map of how many corners fell in each of cells_x x cells_y cells of the image.
-cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height, int cells_x,
-                      int cells_y, const std::string& title);
+cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height,
+                      int cells_x, int cells_y, const std::string& title);
 
 // One series of a ratio plot: a value per label (NaN: none for that label).
 struct RatioSeries {
@@ -47,7 +50,7 @@ struct RatioSeries {
 
 // Ratios per label (e.g. per camera) as dots, one colour per series (at most 3), with the band
 // [band_lo, band_hi] shaded (where the ratio lies when all is well) and a line at 1.
-cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<RatioSeries>& series, double band_lo,
-                    double band_hi, const std::string& title, const std::string& y_label);
+cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<RatioSeries>& series,
+                    double band_lo, double band_hi, const std::string& title, const std::string& y_label);
 
 }  // namespace rigcal

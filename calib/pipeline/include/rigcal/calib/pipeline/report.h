@@ -9,8 +9,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "rigcal/calib/pipeline/calibration_difference.h"
 #include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/pipeline/calibration_difference.h"
 #include "rigcal/calib/solve/cross_validation.h"
 
 namespace rigcal {

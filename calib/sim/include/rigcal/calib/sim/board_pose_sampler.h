@@ -33,14 +33,15 @@ struct BoardPoseSamplerOptions {
   double margin_px = 10;           // the whole print stays this far inside every image
   double max_view_angle_deg = 65;  // between a camera's view of the board centre and the normal
   double max_intrinsic_tilt_deg = 35;
-  int max_attempts = 400;          // per set
+  int max_attempts = 400;  // per set
 };
 
 // Image of a point on the print (board coordinates, z = 0), through the glass when the camera is
 // beyond it; false when it does not project into the camera. Exact refraction in the plane of
 // incidence, solved by bisection (independent of the renderer's inverse path).
-bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& camera_from_board, double thickness_mm,
-                         double refractive_index, const Eigen::Vector2d& board_xy, Eigen::Vector2d* px);
+bool project_print_point(const CameraIntrinsics& intrinsics, const Pose& camera_from_board,
+                         double thickness_mm, double refractive_index, const Eigen::Vector2d& board_xy,
+                         Eigen::Vector2d* px);
 
 // Whether the camera sees the whole print with margin_px to spare; when `required_side` is given
 // the camera must also be on that side of the glass. On false, *why says what failed.

@@ -40,8 +40,8 @@ struct BoardAppearance {
   // parallel slab the calibration models; a few hundredths of a degree: a model error to test
   // validation with (docs/simulator.md).
   double wedge_deg = 0;
-  double black_dn = 30;       // radiance of the print's black, white and of the background, in
-  double white_dn = 215;      // 8-bit digital numbers before vignetting and noise
+  double black_dn = 30;   // radiance of the print's black, white and of the background, in
+  double white_dn = 215;  // 8-bit digital numbers before vignetting and noise
   double background_dn = 90;
   double glass_transmittance = 0.92;  // seen through the glass (two Fresnel losses of ~4 %)
 };

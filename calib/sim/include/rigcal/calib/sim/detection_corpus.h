@@ -26,7 +26,7 @@ struct CorpusCase {
   std::string name;    // unique: "<class>/<index>"
   std::string format;  // "png8", "bmp8" or "png12": how file_bytes is encoded
   std::string file_bytes;
-  int cols = 0;        // inner corners
+  int cols = 0;  // inner corners
   int rows = 0;
   Side side = Side::kFront;
   cv::Size size;
@@ -35,7 +35,7 @@ struct CorpusCase {
 };
 
 struct CorpusOptions {
-  int per_class = 4;        // views per class: turns 0/90/180/270, front and back alternating
+  int per_class = 4;  // views per class: turns 0/90/180/270, front and back alternating
   std::uint64_t seed = 1;
   std::vector<std::string> classes;  // empty: every class
 };

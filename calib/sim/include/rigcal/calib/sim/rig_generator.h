@@ -23,9 +23,9 @@
 #include <vector>
 
 #include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/pose.h"
-#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 
@@ -61,10 +61,10 @@ struct RigGeneratorOptions {
   double max_roll_deg = 10;
   double reference_width_px = 2592;  // the paper's camera
   double reference_focal_px = 2604;
-  double focal_spread = 0.02;        // relative, uniform +-
-  double principal_spread = 0.01;    // of the image size, uniform +-
-  double margin_squares = 1.0;       // white margin, in squares
-  double rest_headroom = 0.05;       // of the board's larger side, round the print at rest
+  double focal_spread = 0.02;      // relative, uniform +-
+  double principal_spread = 0.01;  // of the image size, uniform +-
+  double margin_squares = 1.0;     // white margin, in squares
+  double rest_headroom = 0.05;     // of the board's larger side, round the print at rest
 };
 
 // Intrinsics of one camera drawn for its image size (see the header comment).
@@ -76,7 +76,8 @@ SimRig generate_sim_rig(const RigConfig& rig, std::uint64_t seed, const RigGener
 
 // The cameras of `truth` (matched by name to the rig's, which must all be there with the rig's
 // image size), its glass (thickness and index values), and a rest pose for the board: the first
-// set's board pose when the file has sets, else where the optical axes meet. Throws std::invalid_argument naming the camera on a mismatch.
+// set's board pose when the file has sets, else where the optical axes meet. Throws std::invalid_argument
+// naming the camera on a mismatch.
 SimRig sim_rig_from_truth(const RigConfig& rig, const CalibrationResult& truth,
                           const RigGeneratorOptions& options = {});
 

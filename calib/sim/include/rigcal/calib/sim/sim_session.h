@@ -7,9 +7,9 @@
 #include <string>
 
 #include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/sim/rig_generator.h"
-#include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
 
@@ -46,7 +46,8 @@ struct PlannedSet {
 // Every set's board pose, in the order render_session renders them (global sets, then each
 // camera's intrinsic sets), from the seed alone: the poses do not depend on the image effects.
 // Throws std::invalid_argument naming the camera when a set cannot be placed.
-std::vector<PlannedSet> plan_session(const SimRig& sim, int global_sets, int intrinsic_sets, std::uint64_t seed);
+std::vector<PlannedSet> plan_session(const SimRig& sim, int global_sets, int intrinsic_sets,
+                                     std::uint64_t seed);
 
 // Throws std::invalid_argument for input that cannot be rendered (a camera that never sees the
 // board, a camera inside the glass) and FormatError for a bad rig or truth file.

@@ -54,8 +54,9 @@ struct CrossValidation {
 // folds or `full` has no valid covariance; a fold's own error (e.g. too few views of a camera
 // without the fold's sets), its message prefixed with the fold and its sets. `progress` is called
 // after every fold with (done, folds).
-CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions& options, const RigSolution& full,
-                               int folds, const std::function<void(int, int)>& progress = {});
+CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions& options,
+                               const RigSolution& full, int folds,
+                               const std::function<void(int, int)>& progress = {});
 
 // The board pose of every set of `problem` fitted to its corners with everything else (cameras,
 // intrinsics, glass) held at `rig`'s; `start` gives the sets' ids and starting poses. Sets of

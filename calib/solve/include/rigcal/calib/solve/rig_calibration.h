@@ -31,10 +31,10 @@
 #include <vector>
 
 #include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/lens_model.h"
 #include "rigcal/calib/geometry/pose.h"
-#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 
@@ -48,9 +48,7 @@ struct RigBoard {
   int cols = 0;  // inner corners along x; corner id = j*cols + i sits at (i s, j s, 0)
   int rows = 0;
   double square_mm = 0;
-  Eigen::Vector3d corner(int id) const {
-    return {(id % cols) * square_mm, (id / cols) * square_mm, 0.0};
-  }
+  Eigen::Vector3d corner(int id) const { return {(id % cols) * square_mm, (id / cols) * square_mm, 0.0}; }
   int num_corners() const { return cols * rows; }
 };
 
@@ -99,7 +97,7 @@ struct RigState {
 };
 
 struct SolveProgress {
-  int round = 0;      // 0: first solve; 1, 2, ...: re-solves after removing outliers
+  int round = 0;  // 0: first solve; 1, 2, ...: re-solves after removing outliers
   int iteration = 0;
   double cost = 0;    // 1/2 sum of squared residuals (px^2)
   double rms_px = 0;  // sqrt(2 cost / number of corners)
@@ -111,7 +109,7 @@ struct RigSolveOptions {
   // (the joint problem). Which of the 10 are free is `lens`.
   bool refine_intrinsics = false;
   LensModel lens;
-  bool model_refraction = true;    // false: every camera projects directly (a plain pinhole tool)
+  bool model_refraction = true;  // false: every camera projects directly (a plain pinhole tool)
   RobustLossKind loss = RobustLossKind::kNone;  // rig_config.h: the rig file names the same choice
   double loss_scale_px = 1.0;
   // After a solve, a corner whose residual norm exceeds outlier_sigmas * sigma (sigma from the
@@ -172,15 +170,15 @@ struct ObservationResiduals {
 // intrinsics known exactly, which on a real rig is the smaller part: with Zhang's intrinsics from
 // 15 views the camera poses' errors were 11-19x that 1 sigma (docs/method.md, "Uncertainty").
 struct RigCovariance {
-  bool valid = false;            // false: singular (the geometry does not determine the parameters)
-  double noise_px = 0;           // the pixel sigma the matrix is scaled to
+  bool valid = false;                // false: singular (the geometry does not determine the parameters)
+  double noise_px = 0;               // the pixel sigma the matrix is scaled to
   bool includes_intrinsics = false;  // the fixed intrinsics' own uncertainty is included
   std::vector<std::string> names;
-  Eigen::MatrixXd matrix;        // full covariance at noise_px
-  std::vector<int> camera_offset;     // per camera: first row of its pose block, -1 for the master
-  int index_offset = -1;              // row of n, -1 when fixed
-  int thickness_offset = -1;          // row of d, -1 when fixed
-  std::vector<int> intrinsics_offset; // per camera: first row of its intrinsics, -1 when fixed
+  Eigen::MatrixXd matrix;              // full covariance at noise_px
+  std::vector<int> camera_offset;      // per camera: first row of its pose block, -1 for the master
+  int index_offset = -1;               // row of n, -1 when fixed
+  int thickness_offset = -1;           // row of d, -1 when fixed
+  std::vector<int> intrinsics_offset;  // per camera: first row of its intrinsics, -1 when fixed
   // The normal equations behind `matrix`, for predictions (predicted_covariance.h): the reduced
   // information H = J^T J (board poses eliminated) at 1 px of noise, in the solve's tangent space
   // (the lens model's free directions for the intrinsics), and the map T from that space to the
@@ -197,18 +195,18 @@ struct RigCovariance {
 };
 
 struct RigSolution {
-  RigState initial;   // the initialisation
-  RigState state;     // the solution
+  RigState initial;  // the initialisation
+  RigState state;    // the solution
   bool converged = false;
   int iterations = 0;
-  double solve_ms = 0;        // wall time of the bundle adjustment (all rounds)
+  double solve_ms = 0;  // wall time of the bundle adjustment (all rounds)
   double initial_rms_px = 0;
   double final_rms_px = 0;
 
   // eqs (15)-(16) over residual norms, outliers excluded from the statistics and counted.
   ResidualStats overall;
-  std::vector<ResidualStats> per_camera;  // parallel to RigProblem::cameras
-  std::vector<ResidualStats> per_set;     // parallel to state.set_ids
+  std::vector<ResidualStats> per_camera;        // parallel to RigProblem::cameras
+  std::vector<ResidualStats> per_set;           // parallel to state.set_ids
   std::vector<ObservationResiduals> residuals;  // parallel to RigProblem::observations
   std::vector<RigOutlier> outliers;
   // With refine_intrinsics and intrinsic observations: their residuals at the solution (`before`
@@ -230,13 +228,13 @@ struct RigSolution {
 
 // Why the input cannot be calibrated.
 enum class RigErrorKind {
-  kInvalidInput,    // bad master index, empty rig, ids out of range, mismatched sizes
-  kBadCorner,       // a NaN or out-of-image corner (names set, camera, id)
-  kTooFewViews,     // a camera with fewer than 3 views (names the cameras)
-  kDisconnected,    // cameras never seen together with the master's component (names them)
-  kParallelViews,   // all board orientations parallel while n, d or intrinsics are estimated
+  kInvalidInput,          // bad master index, empty rig, ids out of range, mismatched sizes
+  kBadCorner,             // a NaN or out-of-image corner (names set, camera, id)
+  kTooFewViews,           // a camera with fewer than 3 views (names the cameras)
+  kDisconnected,          // cameras never seen together with the master's component (names them)
+  kParallelViews,         // all board orientations parallel while n, d or intrinsics are estimated
   kInitialisationFailed,  // PnP failed for every view of a camera
-  kSolveFailed,     // Ceres reported failure
+  kSolveFailed,           // Ceres reported failure
 };
 
 const char* to_string(RigErrorKind kind);

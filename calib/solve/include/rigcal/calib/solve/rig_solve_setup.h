@@ -5,9 +5,9 @@
 // estimated; the lens model, robust loss and outlier rejection of the solve; the lens model of the
 // intrinsics' start (intrinsics_initialization.h).
 
+#include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/solve/intrinsics_initialization.h"
 #include "rigcal/calib/solve/rig_calibration.h"
-#include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
 

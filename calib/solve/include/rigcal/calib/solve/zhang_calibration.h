@@ -42,12 +42,13 @@ struct ZhangOptions {
 struct ZhangResult {
   CameraIntrinsics intrinsics;
   std::array<double, kNumIntrinsics> sigma{};  // 1 sigma, same layout; 0 for fixed parameters
-  Eigen::MatrixXd covariance;  // 10x10, same layout, at residual_sigma_px; fy's row is fx's with a fixed aspect
+  Eigen::MatrixXd
+      covariance;  // 10x10, same layout, at residual_sigma_px; fy's row is fx's with a fixed aspect
   std::vector<Pose> camera_from_board;            // per view
   std::vector<std::array<double, 6>> pose_sigma;  // per view, [angle-axis (rad), t (mm)]
-  double rms_px = 0;                // sqrt(mean squared reprojection distance), as OpenCV
-  std::vector<double> view_rms_px;  // per view
-  double residual_sigma_px = 0;     // per-coordinate noise estimate, sqrt(SSR / (2N - p))
+  double rms_px = 0;                              // sqrt(mean squared reprojection distance), as OpenCV
+  std::vector<double> view_rms_px;                // per view
+  double residual_sigma_px = 0;                   // per-coordinate noise estimate, sqrt(SSR / (2N - p))
   int iterations = 0;
 };
 
@@ -58,8 +59,8 @@ Eigen::Matrix3d estimate_homography(const std::vector<Eigen::Vector3d>& board,
 
 // Zhang's closed form: K from >= 3 homographies (>= 2 with fix_skew). Throws
 // CalibrationInputError when the constraints do not determine K (parallel views).
-Eigen::Matrix3d zhang_closed_form(const std::vector<Eigen::Matrix3d>& homographies, bool fix_skew,
-                                  int width, int height, const std::string& camera = "camera");
+Eigen::Matrix3d zhang_closed_form(const std::vector<Eigen::Matrix3d>& homographies, bool fix_skew, int width,
+                                  int height, const std::string& camera = "camera");
 
 // Board pose from a homography and K (Zhang section 3.1), rotation projected onto SO(3).
 Pose pose_from_homography(const Eigen::Matrix3d& H, const Eigen::Matrix3d& K);

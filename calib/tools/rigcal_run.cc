@@ -175,7 +175,11 @@ int main(int argc, char** argv) {
   app.add_option("--out", options.out_dir, "Output directory (default SESSION/calibration)");
   app.add_flag("--force", options.force, "Overwrite an earlier result in the output directory");
   app.add_flag("--json", json, "Print the summary as JSON");
-  app.add_option("--threads", options.threads, "Worker threads (default: all cores)");
+  app.add_option("--threads", options.threads, "Worker threads for detection (default: all cores)");
+  app.add_option("--solver-threads", options.solver_threads,
+                 "Threads of the rig solve (default 1: the result is bit-reproducible; with more the last "
+                 "digits can differ between runs)")
+      ->check(CLI::Range(1, 1024));
   app.add_option(
          "--validate", options.validate_folds,
          "Validate on data the fit never saw: fit K more times, each without one of K folds of the sets, "

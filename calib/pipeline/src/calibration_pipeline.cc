@@ -354,11 +354,11 @@ IntrinsicsEstimate calibrate_intrinsics(IntrinsicsSource source, const PipelineO
 // The solve's options from the rig file; the intrinsics are refined in the joint problem, and in
 // the two-stage one when calibration.refine_intrinsics asks for it.
 RigSolveOptions solve_options(const RigConfig& rig, IntrinsicsSource source,
-                              const IntrinsicsEstimate& intrinsics, int threads, Progress& progress) {
+                              const IntrinsicsEstimate& intrinsics, int solver_threads, Progress& progress) {
   RigSolveOptions solve =
       rig_solve_options(rig, source == IntrinsicsSource::kJoint ||
                                  (rig.calibration.refine_intrinsics && source != IntrinsicsSource::kFile));
-  solve.num_threads = threads;
+  solve.num_threads = solver_threads;
   solve.intrinsics_covariance = intrinsics.covariance;
   solve.progress = [&progress, max_iterations = solve.max_iterations](const SolveProgress& p) {
     std::ostringstream msg;
@@ -549,7 +549,7 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   const IntrinsicsEstimate intrinsics =
       calibrate_intrinsics(source, options, rig, board, frames, arena, &problem, progress, &out.warnings);
 
-  const RigSolveOptions solve_opts = solve_options(rig, source, intrinsics, threads, progress);
+  const RigSolveOptions solve_opts = solve_options(rig, source, intrinsics, options.solver_threads, progress);
   const RigSolution solution = solve(problem, solve_opts, progress, &out.warnings);
   if (options.validate_folds > 0) {
     out.validation = validate(problem, solve_opts, solution, options.validate_folds, progress);

@@ -99,8 +99,7 @@ std::string without_corners_file(const std::string& path) {
 }
 
 // A two-camera glass rig (front and back) rendered once for the suite, and its calibration by
-// rigcal-run with rigcal's own detector, on one thread (the multi-threaded solve is not bitwise
-// reproducible).
+// rigcal-run with rigcal's own detector.
 class RunCorners : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -129,7 +128,7 @@ class RunCorners : public ::testing::Test {
   static std::string rigcal_run(const std::string& corners, const std::string& out, bool two_stage = false) {
     return std::string(RIGCAL_RUN_EXE) + " " + *session_ + (corners.empty() ? "" : " --corners " + corners) +
            " --out " + (*dir_ / out).string() + (two_stage ? " --two-stage" : "") +
-           " --threads 1 --no-report --no-exports";
+           " --no-report --no-exports";
   }
   static std::string calibration(const std::string& out) {
     return (*dir_ / out / "calibration.yaml").string();
@@ -154,6 +153,17 @@ TEST_F(RunCorners, OwnDetectionsRoundTripToTheIdenticalCalibration) {
   EXPECT_EQ(load_calibration(calibration("own")).inputs.corners_file,
             fs::absolute(vnl).lexically_normal().string());
   EXPECT_EQ(load_calibration(calibration("detected")).inputs.corners_file, "");
+}
+
+// The default solve runs on one thread, so repeated runs give the same bytes however many threads
+// detect (the session's frames reach the problem in whatever order the workers finish).
+TEST_F(RunCorners, RepeatedRunsGiveTheSameBytes) {
+  for (const char* threads : {"1", "3"}) {
+    const std::string out = std::string("again-") + threads;
+    const ToolRun r = run(rigcal_run("", out) + " --threads " + threads);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_EQ(read_file(calibration(out)), read_file(calibration("detected"))) << "--threads " << threads;
+  }
 }
 
 // The grid orderings findChessboardCornersSB may return, mapped to the board frame's ids by the

@@ -40,7 +40,11 @@ struct PipelineOptions {
   // --intrinsics).
   int validate_folds = 0;
   std::string compare_path;  // a calibration.yaml of the same rig to set the result beside
-  int threads = 0;           // 0: all cores
+  int threads = 0;           // detection and the per-camera work; 0: all cores
+  // Ceres threads of the rig solve. One keeps calibration.yaml bit-reproducible: with more, Ceres
+  // sums the Schur complement and the gradient per thread in whatever order the threads finish,
+  // which can change the last digits between two runs on the same data.
+  int solver_threads = 1;
   bool write_report = true;
   bool write_exports = true;
   // Serialised under a lock, possibly from worker threads; must not block for long.

@@ -3,8 +3,11 @@
 # sockets, emulators), "slow", "sanitizer-slow" (fast in a release build, minutes under the
 # sanitizers; scripts/test's `-LE slow` leaves out both there); plus the module (calib, acquire,
 # app, package) so the sanitizer build can pick the calib and acquire suites.
+# SANITIZER_SKIP names test cases (Suite.Case, gtest patterns) left out of the sanitizer builds
+# only: Monte-Carlo repetitions and full-size renders whose code paths other cases of the same
+# suite run once, which the sanitizers check just as well at a fraction of the time.
 function(rigcal_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS;SANITIZER_SKIP" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
   target_compile_definitions(${name} PRIVATE
@@ -16,6 +19,10 @@ function(rigcal_add_test name)
     set(ARG_TIMEOUT 300)
   endif()
   set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_SANITIZER_SKIP AND (RIGCAL_SANITIZE OR RIGCAL_TSAN))
+    list(JOIN ARG_SANITIZER_SKIP ":" skipped)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "GTEST_FILTER=-${skipped}")
+  endif()
   # The sanitizer pass runs the calib and acquire suites without the slow ones: sanitizer_tests
   # builds just those, not every test executable.
   if(("calib" IN_LIST ARG_LABELS OR "acquire" IN_LIST ARG_LABELS) AND NOT "slow" IN_LIST ARG_LABELS

@@ -4,14 +4,19 @@ rigcal_add_test(calib_exports_test SOURCES pipeline/exports_test.cc LIBS rigcal:
 rigcal_add_test(calib_zhang_calibration_test SOURCES solve/zhang_calibration_test.cc LIBS rigcal_calib_solve opencv_imgproc opencv_imgcodecs LABELS "calib;unit")
 rigcal_add_test(calib_refractive_projection_test SOURCES geometry/refractive_projection_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_calibration_pipeline_test SOURCES pipeline/calibration_pipeline_test.cc LIBS rigcal::calib LABELS "calib;integration")
-rigcal_add_test(calib_rendered_rig_regression_test SOURCES pipeline/rendered_rig_regression_test.cc LIBS rigcal::calib LABELS "calib;integration")
+# The pipeline twice on a rendered rig, for its figures: calib_calibration_pipeline_test and
+# calib_rigcal_run_corners_test run the same pipeline under the sanitizers; hence sanitizer-slow.
+rigcal_add_test(calib_rendered_rig_regression_test SOURCES pipeline/rendered_rig_regression_test.cc LIBS rigcal::calib
+  LABELS "calib;integration;sanitizer-slow")
 rigcal_add_test(calib_rig_config_test SOURCES formats/rig_config_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_session_test SOURCES formats/session_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_calibration_file_test SOURCES formats/calibration_file_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_sha256_test SOURCES formats/sha256_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_string_join_test SOURCES formats/string_join_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_atomic_file_test SOURCES formats/atomic_file_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
-rigcal_add_test(calib_rig_calibration_test SOURCES solve/rig_calibration_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
+rigcal_add_test(calib_rig_calibration_test SOURCES solve/rig_calibration_test.cc LIBS rigcal_calib_solve LABELS "calib;unit"
+  SANITIZER_SKIP RigCalibration.NoisyErrorsAreConsistentWithReportedSigma
+                 JointProblem.NoisyErrorsAreConsistentWithTheJointCovariance)
 rigcal_add_test(calib_cross_validation_test SOURCES solve/cross_validation_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_calibration_difference_test SOURCES pipeline/calibration_difference_test.cc LIBS rigcal::calib LABELS "calib;unit")
 rigcal_add_test(calib_rendered_validation_test SOURCES pipeline/rendered_validation_test.cc LIBS rigcal::calib rigcal_calib_sim LABELS "calib;slow")
@@ -44,7 +49,8 @@ rigcal_add_test(calib_linear_array_calibration_test SOURCES solve/linear_array_c
 rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_mrcal_interop_test rigcal-detect)
-rigcal_add_test(calib_board_locator_test SOURCES detect/board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit")
+rigcal_add_test(calib_board_locator_test SOURCES detect/board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit"
+  SANITIZER_SKIP BoardLocator.GridWithinAboutAPixelOfTheTruthAtEverySquareSize)
 # About 100 s under the sanitizers on two idle cores, 300 s and more on a loaded machine: 600 s.
 rigcal_add_test(calib_board_detector_hard_corpus_test SOURCES detect/board_detector_hard_corpus_test.cc
   LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit" TIMEOUT 600)

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <random>
 #include <set>
 #include <thread>
@@ -21,6 +22,7 @@
 #include "rigcal/calib/formats/session.h"
 #include "support/daemon_process.h"
 #include "support/drawn_board.h"
+#include "support/fake_rig_file.h"
 #include "support/gv_emulator.h"
 #include "support/test_rig.h"
 
@@ -48,9 +50,6 @@ std::vector<std::string> entries(const fs::path& dir) {
 class DaemonTest : public ::testing::Test {
  protected:
   DaemonTest() : scratch_("daemon") {}
-  ~DaemonTest() override {
-    if (pid_ > 0) test::terminate(pid_);
-  }
 
   // cameras: name -> whether its recording shows the board.
   void write_rig(const std::vector<std::pair<std::string, bool>>& cameras) {
@@ -71,21 +70,19 @@ class DaemonTest : public ::testing::Test {
     rig_.board.cols = kCols;
     rig_.board.rows = kRows;
     rig_.trigger.timeout_ms = 2000;
-    rig_.storage.root = (scratch_.path() / "sessions").string();
-    rig_.daemon.socket = (scratch_.path() / "acq.sock").string();
-    save_rig_config(config(), rig_);
+    file_ = test::FakeRigFile(scratch_.path(), rig_);
+    file_.save();
   }
 
-  std::string config() const { return (scratch_.path() / "rig.yaml").string(); }
-  std::string session() const { return (scratch_.path() / "session").string(); }
-  std::string socket() const { return rig_.daemon.socket; }
+  std::string config() const { return file_.config(); }
+  std::string session() const { return file_.session(); }
+  std::string socket() const { return file_.socket(); }
 
-  void start_daemon(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> args = {RIGCAL_ACQUIRE_BIN, "--config", config(), "--session", session()};
-    args.insert(args.end(), extra.begin(), extra.end());
-    pid_ = test::spawn(args, (scratch_.path() / "daemon.log").string());
-    ASSERT_TRUE(test::wait_for_socket(socket(), pid_, 30000))
-        << test::slurp((scratch_.path() / "daemon.log").string());
+  void start_daemon() {
+    daemon_.reset();
+    daemon_.emplace(test::DaemonLaunch{RIGCAL_ACQUIRE_BIN, config(), socket(),
+                                       (scratch_.path() / "daemon.log").string(), session()});
+    ASSERT_TRUE(daemon_->up()) << daemon_->failure();
   }
 
   test::RunResult ctl(std::vector<std::string> words) {
@@ -111,8 +108,9 @@ class DaemonTest : public ::testing::Test {
 
   test::ScratchDir scratch_;
   std::vector<std::string> names_;
-  RigConfig rig_;
-  pid_t pid_ = -1;
+  test::FakeRigFile file_{scratch_.path(), RigConfig{}};
+  RigConfig& rig_ = file_.rig;
+  std::optional<test::DaemonProcess> daemon_;
 };
 
 TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
@@ -176,7 +174,7 @@ TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
 
   // SIGHUP reloads too.
   ASSERT_EQ(ctl({"set_feature", "cam2", "gain_db", "6"}).code, 0);
-  ::kill(pid_, SIGHUP);
+  daemon_->signal(SIGHUP);
   bool reverted = false;
   for (int k = 0; k < 100 && !reverted; ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -185,8 +183,7 @@ TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
   }
   EXPECT_TRUE(reverted);
 
-  EXPECT_EQ(test::terminate(pid_), 0);
-  pid_ = -1;
+  EXPECT_EQ(daemon_->terminate(), 0);
   EXPECT_FALSE(fs::exists(socket()));
   r = ctl({"status"});
   EXPECT_EQ(r.code, 2);
@@ -306,7 +303,7 @@ TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
   rig_ = load_rig_config(config());
   rig_.daemon.socket = (scratch_.path() / "acq.sock").string();
   rig_.trigger.timeout_ms = 2000;
-  save_rig_config(config(), rig_);
+  file_.save();
   names_ = {"cam1", "cam2"};
 
   // What the renderer drew: the squares' size in pixels from the truth (focal length x square /
@@ -338,8 +335,7 @@ TEST_F(DaemonTest, BoardOfTwelvePixelSquaresIsCapturedAndCalibrates) {
       EXPECT_EQ(f["quality"]["found"], true) << "recorded set " << id << ": " << f.dump();
     }
   }
-  EXPECT_EQ(test::terminate(pid_), 0);
-  pid_ = -1;
+  EXPECT_EQ(daemon_->terminate(), 0);
   expect_sets_whole();
 
   const fs::path out = scratch_.path() / "calibration";
@@ -473,7 +469,7 @@ TEST_F(DaemonTest, SurvivesTenThousandMalformedRequests) {
   }
 
   // Another client is still served, nothing changed on disk, and capturing still works.
-  ASSERT_TRUE(test::alive(pid_));
+  ASSERT_TRUE(daemon_->running());
   ProtocolClient other;
   ASSERT_TRUE(other.connect(socket()));
   auto status = other.request({{"id", "after"}, {"cmd", "status"}});
@@ -506,10 +502,7 @@ TEST_F(DaemonTest, SigkillDuringCapturesLeavesOnlyCompleteSetsAndNumberingContin
     });
     while (ok < 2) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 150));
-    ::kill(pid_, SIGKILL);
-    int st = 0;
-    ::waitpid(pid_, &st, 0);
-    pid_ = -1;
+    daemon_->kill();
     stop = true;
     capturer.join();
     expect_sets_whole();
@@ -530,23 +523,19 @@ TEST_F(DaemonTest, SigtermFinishesTheSetInFlight) {
   write_rig({{"cam1", true}, {"cam2", true}});
   // Slow frames, so that the signal arrives while the set is being taken.
   for (auto& c : rig_.cameras) c.fake.latency_ms = 400;
-  save_rig_config(config(), rig_);
+  file_.save();
   start_daemon();
   ProtocolClient c;
   ASSERT_TRUE(c.connect(socket()));
   ASSERT_TRUE(c.send_raw(R"({"id":"last","cmd":"capture_global"})"
                          "\n"));
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  ::kill(pid_, SIGTERM);
+  daemon_->signal(SIGTERM);
   auto reply = c.read_reply(10000);
   ASSERT_TRUE(reply);
   EXPECT_EQ(reply->value("ok", false), true) << reply->dump();
   EXPECT_EQ((*reply)["id"], "last");
-  int st = 0;
-  ASSERT_EQ(::waitpid(pid_, &st, 0), pid_);
-  pid_ = -1;
-  EXPECT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 0);
+  EXPECT_EQ(daemon_->wait_for(std::chrono::seconds(30)), 0) << "exit status (-1: killed after 30 s)";
   EXPECT_EQ(list_set_ids(session()), std::vector<int>{1});
   expect_sets_whole();
 }
@@ -554,7 +543,7 @@ TEST_F(DaemonTest, SigtermFinishesTheSetInFlight) {
 TEST_F(DaemonTest, StartupNamesAMissingCamera) {
   write_rig({{"cam1", true}, {"cam2", true}});
   rig_.cameras[1].device = (scratch_.path() / "nowhere").string();
-  save_rig_config(config(), rig_);
+  file_.save();
   const test::RunResult r = test::run_program({RIGCAL_ACQUIRE_BIN, "--config", config()}, scratch_.str());
   EXPECT_EQ(r.code, 1);
   EXPECT_NE((r.out + r.err).find("camera cam2"), std::string::npos) << r.out << r.err;
@@ -577,14 +566,14 @@ TEST_F(DaemonTest, SecondDaemonOnTheSameSessionIsRefusedByItsLock) {
   write_rig({{"cam1", true}});
   start_daemon();
   const std::string other_socket = (scratch_.path() / "other.sock").string();
-  const pid_t second = test::spawn(
+  test::ChildProcess second(
       {RIGCAL_ACQUIRE_BIN, "--config", config(), "--session", session(), "--socket", other_socket},
       (scratch_.path() / "second.log").string());
-  const int code = test::terminate_after(second, 20000);
-  const std::string log = test::slurp((scratch_.path() / "second.log").string());
+  const int code = second.wait_for(std::chrono::seconds(20));
+  const std::string log = second.log();
   EXPECT_EQ(code, 1) << log;
   EXPECT_NE(log.find("session " + session() + " is in use by another rigcal-acquire (pid " +
-                     std::to_string(pid_) + ")"),
+                     std::to_string(daemon_->pid()) + ")"),
             std::string::npos)
       << log;
   EXPECT_FALSE(fs::exists(other_socket));
@@ -594,7 +583,7 @@ TEST_F(DaemonTest, SecondDaemonOnTheSameSessionIsRefusedByItsLock) {
 TEST_F(DaemonTest, FailedStartLeavesNoSessionBehind) {
   write_rig({{"cam1", true}});
   rig_.daemon.socket = (scratch_.path() / "no-such-dir" / "acq.sock").string();
-  save_rig_config(config(), rig_);
+  file_.save();
   const test::RunResult r = test::run_program({RIGCAL_ACQUIRE_BIN, "--config", config()}, scratch_.str());
   EXPECT_EQ(r.code, 1) << r.out << r.err;
   EXPECT_NE((r.out + r.err).find("control socket"), std::string::npos) << r.out << r.err;
@@ -633,20 +622,18 @@ TEST_F(DaemonTest, EmulatorLostMidSessionIsRefusedByNameThenComesBack) {
   rig_.board.square_mm = 25;
   rig_.trigger.timeout_ms = 1500;
   rig_.trigger.max_spread_ms = 200;
-  rig_.storage.root = (scratch_.path() / "sessions").string();
-  rig_.daemon.socket = (scratch_.path() / "acq.sock").string();
-  save_rig_config(config(), rig_);
+  file_.save();
   start_daemon();
 
   test::RunResult r = ctl({"capture_global"});
-  ASSERT_EQ(r.code, 0) << r.err << test::slurp((scratch_.path() / "daemon.log").string());
+  ASSERT_EQ(r.code, 0) << r.err << daemon_->log();
 
   emulators[1]->stop();
   r = ctl({"capture_global"});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("gv2"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("gv1"), std::string::npos) << r.err;
-  ASSERT_TRUE(test::alive(pid_));
+  ASSERT_TRUE(daemon_->running());
   EXPECT_EQ(ctl({"capture_intrinsic", "gv1"}).code, 0);  // the rest of the rig still works
   EXPECT_EQ(list_set_ids(session()), (std::vector<int>{1, 2}));
 
@@ -659,10 +646,9 @@ TEST_F(DaemonTest, EmulatorLostMidSessionIsRefusedByNameThenComesBack) {
     back = r.code == 0;
     if (!back) std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
-  EXPECT_TRUE(back) << r.err << test::slurp((scratch_.path() / "daemon.log").string());
+  EXPECT_TRUE(back) << r.err << daemon_->log();
   EXPECT_EQ(list_set_ids(session()), (std::vector<int>{1, 2, 3}));
-  EXPECT_EQ(test::terminate(pid_), 0);
-  pid_ = -1;
+  EXPECT_EQ(daemon_->terminate(), 0);
 }
 
 }  // namespace

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "rigcal/acquire/control_protocol.h"
-#include "support/daemon_process.h"
+#include "support/protocol_client.h"
 #include "support/test_rig.h"
 
 namespace rigcal {

@@ -62,7 +62,7 @@ struct Replay {
 Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, const std::vector<Pose>& stills,
                      const fs::path& dir) {
   Replay r;
-  r.frames.resize(sim.rig.cameras.size());
+  r.frames.resize(sim.file.rig.cameras.size());
   Pose at = from;
   std::uint64_t seed = 500;
   cv::RNG noise(7);
@@ -88,7 +88,7 @@ Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, cons
   // First no board at all: what the cameras show before the replay starts.
   for (int k = 0; k < 3; ++k) {
     for (std::size_t c = 0; c < r.frames.size(); ++c) {
-      const CameraConfig& cam = sim.rig.cameras[c];
+      const CameraConfig& cam = sim.file.rig.cameras[c];
       r.frames[c].push_back(cv::Mat(cam.height, cam.width, CV_8UC1, cv::Scalar(90 + k)));
     }
     r.segment.push_back(0);
@@ -101,7 +101,7 @@ Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, cons
     at = stills[s];
   }
   for (std::size_t c = 0; c < r.frames.size(); ++c) {
-    const fs::path folder = dir / sim.rig.cameras[c].name;
+    const fs::path folder = dir / sim.file.rig.cameras[c].name;
     fs::create_directories(folder);
     for (std::size_t k = 0; k < r.frames[c].size(); ++k) {
       char name[32];
@@ -136,8 +136,8 @@ TEST_P(DaemonAutoCapture, OncePerStillPeriodNeverMovingNeverANearDuplicate) {
   // poses[0]: where the replay starts; 1..3: P1..P3; 4..6: the sets taken by hand.
   const fs::path replay_dir = sim.dir.path() / "replay";
   const Replay replay = render_replay(sim, poses[0], {poses[1], poses[2], poses[1], poses[3]}, replay_dir);
-  for (CameraConfig& c : sim.rig.cameras) c.device = (replay_dir / c.name).string();
-  save_rig_config(sim.config(), sim.rig);
+  for (CameraConfig& c : sim.file.rig.cameras) c.device = (replay_dir / c.name).string();
+  sim.file.save();
   sim.options.auto_capture_detect_hz = 10;
   sim.start();
 
@@ -205,9 +205,9 @@ TEST_P(DaemonAutoCapture, OncePerStillPeriodNeverMovingNeverANearDuplicate) {
     EXPECT_NE(e["message"].get<std::string>().find("auto-captured global set " + std::to_string(id)),
               std::string::npos);
     std::set<int> seen;
-    for (std::size_t c = 0; c < sim.rig.cameras.size(); ++c) {
-      const fs::path png =
-          fs::path(sim.options.session_dir) / "sets" / set_dir_name(id) / (sim.rig.cameras[c].name + ".png");
+    for (std::size_t c = 0; c < sim.file.rig.cameras.size(); ++c) {
+      const fs::path png = fs::path(sim.options.session_dir) / "sets" / set_dir_name(id) /
+                           (sim.file.rig.cameras[c].name + ".png");
       const int k = frame_index(replay.frames[c], cv::imread(png.string(), cv::IMREAD_UNCHANGED));
       ASSERT_GE(k, 0) << png;
       seen.insert(replay.segment[static_cast<std::size_t>(k)]);
@@ -259,7 +259,7 @@ TEST(DaemonAutoCaptureIntrinsic, TakesTheOneCamerasStillBoardOnceAndNotItsDuplic
 
   SimRng rng(4);
   const std::vector<Pose> poses = sample_intrinsic_board_poses(sim.scene.truth(), 1, 2, rng);
-  const cv::Mat blank(sim.rig.cameras[0].height, sim.rig.cameras[0].width, CV_8UC1, cv::Scalar(90));
+  const cv::Mat blank(sim.file.rig.cameras[0].height, sim.file.rig.cameras[0].width, CV_8UC1, cv::Scalar(90));
   auto hold = [&](const cv::Mat& cam2_view, int ms) {
     sim.fakes[0]->show(blank);  // cam1 sees nothing: it does not matter
     sim.fakes[1]->show(cam2_view);

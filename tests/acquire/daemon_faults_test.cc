@@ -13,8 +13,9 @@
 #include <thread>
 #include <vector>
 
-#include "support/daemon_process.h"
+#include "support/child_process.h"
 #include "support/in_process_daemon.h"
+#include "support/protocol_client.h"
 #include "support/stuck_reconnect.h"
 
 namespace rigcal {
@@ -30,13 +31,10 @@ double ms_since(Clock::time_point t0) {
 
 // Waits until status reports camera `index` connected or not.
 bool wait_connected(ProtocolClient& client, std::size_t index, bool connected, int timeout_ms) {
-  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (Clock::now() < deadline) {
-    auto reply = client.request({{"cmd", "status"}});
-    if (reply && (*reply)["cameras"][index]["connected"] == connected) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return false;
+  return client
+      .wait_for_status([&](const json& status) { return status["cameras"][index]["connected"] == connected; },
+                       timeout_ms)
+      .has_value();
 }
 
 TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCamerasReconnectIsStuck) {

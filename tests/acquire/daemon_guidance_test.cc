@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "rigcal/calib/sim/board_pose_sampler.h"
+#include "support/protocol_client.h"
 #include "support/simulated_operator.h"
 
 namespace rigcal {
@@ -157,14 +158,11 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
   sim.start();
   ProtocolClient again;
   ASSERT_TRUE(again.connect(sim.socket()));
-  std::optional<json> restored;
-  for (int k = 0; k < 600 && !restored; ++k) {
-    auto st = again.request({{"cmd", "status"}});
-    ASSERT_TRUE(st && st->value("ok", false));
-    if ((*st)["guidance"]["update"].get<std::uint64_t>() > 0) restored = (*st)["guidance"];
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_TRUE(restored.has_value()) << "no update from the session's sets";
+  const std::optional<json> st = again.wait_for_status(
+      [](const json& s) { return s.value("ok", false) && s["guidance"]["update"].get<std::uint64_t>() > 0; },
+      60000);
+  ASSERT_TRUE(st.has_value()) << "no update from the session's sets";
+  const std::optional<json> restored = (*st)["guidance"];
   EXPECT_EQ((*restored)["state"], "solved");
   EXPECT_EQ((*restored)["global_sets"], 4);
   EXPECT_NEAR((*restored)["cameras"][1]["position_mm"].get<double>(),

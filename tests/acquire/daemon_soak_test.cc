@@ -19,9 +19,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "rigcal/calib/formats/session.h"
-#include "support/daemon_process.h"
 #include "support/heap_bytes.h"
 #include "support/in_process_daemon.h"
+#include "support/protocol_client.h"
 
 namespace rigcal {
 namespace {
@@ -168,11 +168,7 @@ TEST(DaemonSoak, SetsThroughDropsLateFramesAndReconnectsStayWholeAndContiguous) 
       FakeCamera* lost = d.fakes[static_cast<std::size_t>(reconnects) % cams.size()];
       ++reconnects;
       lost->set_plugged(false);
-      for (int k = 0; k < 500; ++k) {
-        auto s = c.request({{"cmd", "status"}});
-        if (s && !(*s)["rig_complete"].get<bool>()) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-      }
+      c.wait_for_status([](const json& s) { return !s["rig_complete"].get<bool>(); }, 2500, 5);
       lost->set_plugged(true);
     }
     if (rng() % 100 == 0)

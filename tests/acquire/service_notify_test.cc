@@ -26,9 +26,9 @@
 
 #include "rigcal/acquire/fake_camera.h"
 #include "rigcal/acquire/service_notify.h"
-#include "support/daemon_process.h"
-#include "support/test_rig.h"
-#include "support/third_party_threads.h"
+#include "support/child_process.h"
+#include "support/daemon_thread.h"
+#include "support/fake_rig_file.h"
 
 namespace rigcal {
 namespace {
@@ -167,35 +167,28 @@ struct Service {
   Stall control_stall;
   Stall camera_stall;
   std::optional<ServiceEnvironment> env;  // read by every sd_notify(): kept until the watchdog is gone
-  std::unique_ptr<AcquisitionDaemon> daemon;
-  std::thread loop;
   std::unique_ptr<ServiceWatchdog> watchdog;
+  test::DaemonThread daemon;
 
   explicit Service(std::chrono::microseconds watchdog_interval = kWatchdog) {
-    const std::vector<std::string> names{"cam1", "cam2"};
-    test::write_recordings(dir.path() / "rec", names, 3, 64, 48);
-    RigConfig rig = test::fake_rig(dir.path() / "rec", names, 64, 48);
-    rig.storage.root = (dir.path() / "sessions").string();
-    rig.daemon.socket = (dir.path() / "acq.sock").string();
-    save_rig_config((dir.path() / "rig.yaml").string(), rig);
+    const test::FakeRigFile file = test::noise_rig_file(dir.path(), {"cam1", "cam2"});
     std::vector<std::unique_ptr<Camera>> cameras;
-    for (const CameraConfig& c : rig.cameras)
+    for (const CameraConfig& c : file.rig.cameras)
       cameras.push_back(std::make_unique<HangingCamera>(c, camera_stall));
     DaemonOptions options;
-    options.config_path = (dir.path() / "rig.yaml").string();
-    options.session_dir = (dir.path() / "session").string();
+    options.config_path = file.config();
+    options.session_dir = file.session();
     options.before_request = [this] { control_stall.hold(); };
-    daemon = std::make_unique<AcquisitionDaemon>(options, std::move(cameras));
-    env.emplace(notify.path(), watchdog_interval);
-    watchdog = std::make_unique<ServiceWatchdog>(*daemon);
-    loop = std::thread([this] { daemon->run(); });
+    daemon.start(options, std::move(cameras), [&](AcquisitionDaemon& d) {
+      env.emplace(notify.path(), watchdog_interval);
+      watchdog = std::make_unique<ServiceWatchdog>(d);
+    });
   }
   ~Service() {
     control_stall.release();
     camera_stall.release();
     watchdog.reset();
-    daemon->request_stop();
-    loop.join();
+    daemon.stop();
   }
 };
 
@@ -279,28 +272,20 @@ TEST(RigcalAcquireServiceTest, TellsSystemdReadyPingsAndStopping) {
 #endif
   test::ScratchDir dir("notify-bin");
   NotifySocket notify((dir.path() / "notify").string());
-  const std::vector<std::string> names{"cam1", "cam2"};
-  test::write_recordings(dir.path() / "rec", names, 3, 64, 48);
-  RigConfig rig = test::fake_rig(dir.path() / "rec", names, 64, 48);
-  rig.storage.root = (dir.path() / "sessions").string();
-  rig.daemon.socket = (dir.path() / "acq.sock").string();
-  save_rig_config((dir.path() / "rig.yaml").string(), rig);
-  pid_t pid = -1;
+  const test::FakeRigFile file = test::noise_rig_file(dir.path(), {"cam1", "cam2"});
+  std::optional<test::ChildProcess> daemon;
   {
     const ServiceEnvironment env(notify.path(), kWatchdog);  // inherited by the child
-    pid = test::spawn({RIGCAL_ACQUIRE_BIN, "--config", (dir.path() / "rig.yaml").string()},
-                      (dir.path() / "acquire.log").string());
+    daemon.emplace(std::vector<std::string>{RIGCAL_ACQUIRE_BIN, "--config", file.config()},
+                   (dir.path() / "acquire.log").string());
   }
-  ASSERT_GT(pid, 0);
-  EXPECT_TRUE(notify.wait_for("READY=1", 60000ms)) << test::slurp((dir.path() / "acquire.log").string());
-  EXPECT_EQ(probe_control_socket(rig.daemon.socket, 5000ms), "");
+  ASSERT_TRUE(daemon->started());
+  EXPECT_TRUE(notify.wait_for("READY=1", 60000ms)) << daemon->log();
+  EXPECT_EQ(probe_control_socket(file.socket(), 5000ms), "");
   EXPECT_TRUE(notify.wait_for("WATCHDOG=1", 5000ms));
-  ::kill(pid, SIGTERM);
+  daemon->signal(SIGTERM);
   EXPECT_TRUE(notify.wait_for("STOPPING=1", 30000ms));
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
-      << test::slurp((dir.path() / "acquire.log").string());
+  EXPECT_EQ(daemon->wait_for(30000ms), 0) << daemon->log();
 }
 
 TEST(ProbeControlSocketTest, NamesWhyThereIsNoAnswer) {

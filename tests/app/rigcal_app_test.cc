@@ -5,12 +5,7 @@
 // The Doctor tab shows the report of the control protocol's doctor request; the Guidance tab the
 // daemon's live uncertainty, and the suggested pose as an outline on the tiles.
 
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -28,9 +23,9 @@
 #include "rigcal/app/daemon_state.h"
 #include "rigcal/app/guidance.h"
 #include "rigcal/calib/formats/session.h"
+#include "support/child_process.h"
+#include "support/daemon_process.h"
 #include "support/scratch_dir.h"
-
-extern char** environ;
 
 namespace fs = std::filesystem;
 
@@ -62,66 +57,23 @@ void write_file(const fs::path& path, const std::string& text) {
   ASSERT_TRUE(out.good()) << path;
 }
 
-// A child process with stdout and stderr in a file; killed (by its pid) if still running at the end.
-class Child {
- public:
-  Child(const std::vector<std::string>& args, const fs::path& log,
-        const std::vector<std::string>& extra_env = {}) {
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    std::vector<std::string> env_strings;
-    for (char** e = environ; *e; ++e) env_strings.emplace_back(*e);
-    for (const std::string& e : extra_env) env_strings.push_back(e);
-    std::vector<char*> envp;
-    for (std::string& e : env_strings) envp.push_back(e.data());
-    envp.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawnattr_t attr;
-    posix_spawnattr_init(&attr);
-    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);  // own group: xvfb-run's Xvfb goes with it
-    posix_spawnattr_setpgroup(&attr, 0);
-    if (posix_spawnp(&pid_, argv[0], &fa, &attr, argv.data(), envp.data()) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-    posix_spawnattr_destroy(&attr);
-  }
-  ~Child() {
-    if (pid_ > 0 && !exited_) {
-      ::kill(-pid_, SIGTERM);
-      wait_for(std::chrono::seconds(10));
-      if (!exited_) {
-        ::kill(-pid_, SIGKILL);
-        wait_for(std::chrono::seconds(5));
-      }
-    }
-  }
-  bool started() const { return pid_ > 0; }
-  bool running() {
-    if (pid_ <= 0 || exited_) return false;
-    int st = 0;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-      exited_ = true;
-      status_ = st;
-    }
-    return !exited_;
-  }
-  // Exit status, or -1 if it did not end in time (a safety net, not a speed requirement).
-  int wait_for(std::chrono::seconds limit) {
-    const auto end = std::chrono::steady_clock::now() + limit;
-    while (running() && std::chrono::steady_clock::now() < end)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (!exited_) return -1;
-    return WIFEXITED(status_) ? WEXITSTATUS(status_) : 128 + WTERMSIG(status_);
-  }
+using rigcal::test::ChildProcess;
 
- private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = 0;
-};
+// The GUI under xvfb-run in a process group of its own (Xvfb goes with it), with software OpenGL.
+const rigcal::test::ChildOptions kGui{{"LIBGL_ALWAYS_SOFTWARE=1"}, true};
+
+// rigcal-acquire on the rig file that rig_yaml wrote into `dir`.
+rigcal::test::DaemonLaunch daemon_on(const fs::path& rig, const fs::path& dir) {
+  return {kDaemon, rig.string(), (dir / "acquire.sock").string(), (dir / "daemon.log").string()};
+}
+
+// The GUI's own client, started and connected to the daemon (up already), within 10 s.
+bool connect(rigcal::app::ControlClient& client) {
+  client.start();
+  for (int i = 0; i < 200 && !client.connected(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return client.connected();
+}
 
 std::string read_text(const fs::path& path) {
   std::ifstream in(path);
@@ -185,33 +137,30 @@ TEST(RigcalApp, CapturesThroughTheGuiAndShowsEveryTileWithItsOverlay) {
   // shows the same board pose.
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
-    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
-               "--sets", "3", "--intrinsic-sets", "0", "--seed", "7", "--threads", "2"},
-              dir / "sim.log");
-    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
+    ChildProcess sim(
+        {kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
+         "--sets", "3", "--intrinsic-sets", "0", "--seed", "7", "--threads", "2"},
+        (dir / "sim.log").string());
+    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text((dir / "sim.log").string());
   }
   ASSERT_EQ(rigcal::list_set_ids((dir / "replay").string()).size(), 3u);
 
   const fs::path rig = dir / "rig.yaml";
   write_file(rig, rig_yaml("    device: " + (dir / "replay").string() + "\n    backend: fake\n", dir));
-  Child daemon({kDaemon, "--config", rig.string()}, dir / "daemon.log");
-  ASSERT_TRUE(daemon.started());
-
-  rigcal::app::ControlClient client((dir / "acquire.sock").string());
-  client.start();
-  for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(client.connected()) << "the daemon never answered on its socket:\n"
-                                  << read_text(dir / "daemon.log");
+  rigcal::test::DaemonProcess daemon(daemon_on(rig, dir));
+  ASSERT_TRUE(daemon.up()) << daemon.failure();
+  rigcal::app::ControlClient client(daemon.socket());
+  ASSERT_TRUE(connect(client)) << "the GUI's client never connected to " << daemon.socket() << ":\n"
+                               << daemon.log();
   const rigcal::app::Reply before = ask(client, {{"cmd", "list_sets"}});
   ASSERT_TRUE(before.ok) << before.error;
   ASSERT_TRUE(before.body["sets"].empty()) << "a fresh session has no sets";
 
   const fs::path shot = dir / "shot.png";
-  Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
-             shot.string(), "--frames", "30", "--capture-after", "20", "--timeout", "90", "--max-fps", "30"},
-            dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ChildProcess app(
+      {"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
+       shot.string(), "--frames", "30", "--capture-after", "20", "--timeout", "90", "--max-fps", "30"},
+      (dir / "app.log").string(), kGui);
   ASSERT_TRUE(app.started());
   const int app_status = app.wait_for(std::chrono::seconds(150));
   const std::string app_log = read_text(dir / "app.log");
@@ -282,24 +231,21 @@ TEST(RigcalApp, DoctorTabShowsTheDaemonsReport) {
   }
   const fs::path rig = dir / "rig.yaml";
   write_file(rig, rig_yaml("    device: " + (dir / "frames").string() + "\n    backend: fake\n", dir));
-  Child daemon({kDaemon, "--config", rig.string()}, dir / "daemon.log");
-  ASSERT_TRUE(daemon.started());
-  rigcal::app::ControlClient client((dir / "acquire.sock").string());
-  client.start();
-  for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(client.connected()) << read_text(dir / "daemon.log");
+  rigcal::test::DaemonProcess daemon(daemon_on(rig, dir));
+  ASSERT_TRUE(daemon.up()) << daemon.failure();
+  rigcal::app::ControlClient client(daemon.socket());
+  ASSERT_TRUE(connect(client)) << "the GUI's client never connected to " << daemon.socket() << ":\n"
+                               << daemon.log();
   const rigcal::app::Reply direct = ask(client, {{"cmd", "doctor"}});
   ASSERT_TRUE(direct.ok) << direct.error;
   const rigcal::app::DoctorResult expected = rigcal::app::parse_doctor(direct.body);
   ASSERT_FALSE(expected.checks.empty());
 
   const fs::path shot = dir / "doctor.png";
-  Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
-             shot.string(), "--frames", "10", "--tab", "doctor", "--doctor-after", "2", "--timeout", "90",
-             "--max-fps", "30"},
-            dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ChildProcess app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(),
+                    "--screenshot", shot.string(), "--frames", "10", "--tab", "doctor", "--doctor-after", "2",
+                    "--timeout", "90", "--max-fps", "30"},
+                   (dir / "app.log").string(), kGui);
   ASSERT_TRUE(app.started());
   const int app_status = app.wait_for(std::chrono::seconds(150));
   const std::string app_log = read_text(dir / "app.log");
@@ -337,23 +283,21 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   constexpr int kSets = 5;
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
-    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
-               "--sets", std::to_string(kSets), "--intrinsic-sets", "0", "--seed", "11", "--threads", "2"},
-              dir / "sim.log");
-    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
+    ChildProcess sim(
+        {kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
+         "--sets", std::to_string(kSets), "--intrinsic-sets", "0", "--seed", "11", "--threads", "2"},
+        (dir / "sim.log").string());
+    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text((dir / "sim.log").string());
   }
   // Targets no handful of sets reaches: the panel must say what holds the session back.
   const fs::path rig = dir / "rig.yaml";
   write_file(rig, rig_yaml("    device: " + (dir / "replay").string() + "\n    backend: fake\n", dir) +
                       "quality:\n  target_sigma_mm: 0.0001\n  target_sigma_deg: 0.00001\n");
-  Child daemon({kDaemon, "--config", rig.string()}, dir / "daemon.log");
-  ASSERT_TRUE(daemon.started());
-  rigcal::app::ControlClient client((dir / "acquire.sock").string());
-  client.start();
-  for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(client.connected()) << read_text(dir / "daemon.log");
+  rigcal::test::DaemonProcess daemon(daemon_on(rig, dir));
+  ASSERT_TRUE(daemon.up()) << daemon.failure();
+  rigcal::app::ControlClient client(daemon.socket());
+  ASSERT_TRUE(connect(client)) << "the GUI's client never connected to " << daemon.socket() << ":\n"
+                               << daemon.log();
   for (int k = 0; k < kSets; ++k) {
     const rigcal::app::Reply r = ask(client, {{"cmd", "capture_global"}});
     ASSERT_TRUE(r.ok) << r.error;
@@ -386,18 +330,18 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
 
   // Previews at half the width: the outline must be scaled from full resolution.
   const fs::path shot = dir / "guidance.png";
-  Child app({"xvfb-run",    "-a",
-             "-s",          "-screen 0 1600x1000x24",
-             kApp,          "--config",
-             rig.string(),  "--screenshot",
-             shot.string(), "--frames",
-             "20",          "--tab",
-             "guidance",    "--preview-width",
-             "320",         "--auto-capture-after",
-             "5",           "--timeout",
-             "90",          "--max-fps",
-             "30"},
-            dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ChildProcess app({"xvfb-run",    "-a",
+                    "-s",          "-screen 0 1600x1000x24",
+                    kApp,          "--config",
+                    rig.string(),  "--screenshot",
+                    shot.string(), "--frames",
+                    "20",          "--tab",
+                    "guidance",    "--preview-width",
+                    "320",         "--auto-capture-after",
+                    "5",           "--timeout",
+                    "90",          "--max-fps",
+                    "30"},
+                   (dir / "app.log").string(), kGui);
   ASSERT_TRUE(app.started());
   const int app_status = app.wait_for(std::chrono::seconds(150));
   const std::string app_log = read_text(dir / "app.log");
@@ -446,28 +390,28 @@ TEST(RigcalApp, GuidanceTabShowsTheLiveSigmaAndTheSuggestedOutlineOnTheTiles) {
   }
   ASSERT_NE(intrinsic, nullptr) << "no intrinsic suggestion with an outline: " << raw.dump();
   const fs::path ishot = dir / "intrinsic.png";
-  Child iapp({"xvfb-run",
-              "-a",
-              "-s",
-              "-screen 0 1600x1000x24",
-              kApp,
-              "--config",
-              rig.string(),
-              "--screenshot",
-              ishot.string(),
-              "--frames",
-              "20",
-              "--tab",
-              "guidance",
-              "--preview-width",
-              "320",
-              "--intrinsic",
-              intrinsic->camera,
-              "--timeout",
-              "90",
-              "--max-fps",
-              "30"},
-             dir / "iapp.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ChildProcess iapp({"xvfb-run",
+                     "-a",
+                     "-s",
+                     "-screen 0 1600x1000x24",
+                     kApp,
+                     "--config",
+                     rig.string(),
+                     "--screenshot",
+                     ishot.string(),
+                     "--frames",
+                     "20",
+                     "--tab",
+                     "guidance",
+                     "--preview-width",
+                     "320",
+                     "--intrinsic",
+                     intrinsic->camera,
+                     "--timeout",
+                     "90",
+                     "--max-fps",
+                     "30"},
+                    (dir / "iapp.log").string(), kGui);
   ASSERT_TRUE(iapp.started());
   ASSERT_EQ(iapp.wait_for(std::chrono::seconds(150)), 0) << read_text(dir / "iapp.log");
   EXPECT_NE(read_text(dir / "iapp.log").find("next pose on: " + intrinsic->camera + "\n"), std::string::npos)
@@ -500,27 +444,25 @@ TEST(RigcalApp, AnnouncesTheAutoCaptureItTurnedOn) {
   const fs::path dir = scratch.path();
   write_file(dir / "sim_rig.yaml", rig_yaml("    device: unused\n    backend: fake\n", dir));
   {
-    Child sim({kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
-               "--sets", "1", "--intrinsic-sets", "0", "--seed", "5", "--threads", "2"},
-              dir / "sim.log");
-    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text(dir / "sim.log");
+    ChildProcess sim(
+        {kSim, "render", "--rig", (dir / "sim_rig.yaml").string(), "--out", (dir / "replay").string(),
+         "--sets", "1", "--intrinsic-sets", "0", "--seed", "5", "--threads", "2"},
+        (dir / "sim.log").string());
+    ASSERT_EQ(sim.wait_for(std::chrono::seconds(120)), 0) << read_text((dir / "sim.log").string());
   }
   const fs::path rig = dir / "rig.yaml";
   write_file(rig, rig_yaml("    device: " + (dir / "replay").string() + "\n    backend: fake\n", dir));
-  Child daemon({kDaemon, "--config", rig.string()}, dir / "daemon.log");
-  ASSERT_TRUE(daemon.started());
-  rigcal::app::ControlClient client((dir / "acquire.sock").string());
-  client.start();
-  for (int i = 0; i < 200 && !client.connected() && daemon.running(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(client.connected()) << read_text(dir / "daemon.log");
+  rigcal::test::DaemonProcess daemon(daemon_on(rig, dir));
+  ASSERT_TRUE(daemon.up()) << daemon.failure();
+  rigcal::app::ControlClient client(daemon.socket());
+  ASSERT_TRUE(connect(client)) << "the GUI's client never connected to " << daemon.socket() << ":\n"
+                               << daemon.log();
 
   const fs::path shot = dir / "auto.png";
-  Child app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(), "--screenshot",
-             shot.string(), "--frames", "10", "--auto-capture-after", "2", "--wait-auto-captures", "1",
-             "--timeout", "90", "--max-fps", "30"},
-            dir / "app.log", {"LIBGL_ALWAYS_SOFTWARE=1"});
+  ChildProcess app({"xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", kApp, "--config", rig.string(),
+                    "--screenshot", shot.string(), "--frames", "10", "--auto-capture-after", "2",
+                    "--wait-auto-captures", "1", "--timeout", "90", "--max-fps", "30"},
+                   (dir / "app.log").string(), kGui);
   ASSERT_TRUE(app.started());
   const int app_status = app.wait_for(std::chrono::seconds(150));
   const std::string app_log = read_text(dir / "app.log");

@@ -10,23 +10,21 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
-#include <memory>
+#include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "rigcal/acquire/acquisition_daemon.h"
-#include "rigcal/acquire/fake_camera.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/board_renderer.h"
 #include "rigcal/calib/sim/rig_generator.h"
-#include "support/daemon_process.h"
-#include "support/test_rig.h"
-#include "support/third_party_threads.h"
+#include "support/daemon_thread.h"
+#include "support/fake_rig_file.h"
+#include "support/protocol_client.h"
+#include "support/scratch_dir.h"
 
 namespace rigcal::test {
 
@@ -108,7 +106,7 @@ class SimulatedScene {
   SensorOptions sensor_;
 };
 
-// The rig file of the fake cameras in `dir` (each replays one blank frame until shown a scene).
+// The rig of the fake cameras in `dir` (each replays one blank frame until shown a scene).
 inline RigConfig fake_backend_rig(RigConfig rig, const std::filesystem::path& dir) {
   for (CameraConfig& c : rig.cameras) {
     const std::filesystem::path rec = dir / "rec" / c.name;
@@ -118,8 +116,6 @@ inline RigConfig fake_backend_rig(RigConfig rig, const std::filesystem::path& di
     c.device = rec.string();
     c.fake = FakeCameraOptions{};
   }
-  rig.storage.root = (dir / "sessions").string();
-  rig.daemon.socket = (dir / "acq.sock").string();
   rig.trigger.timeout_ms = 5000;
   rig.trigger.max_spread_ms = 1000;
   return rig;
@@ -152,41 +148,24 @@ inline std::optional<nlohmann::json> next_guidance(ProtocolClient& events, std::
 // may be repeated (a restart on the same session).
 struct SimulatedRigDaemon {
   ScratchDir dir{"simrig"};
-  RigConfig rig;
+  FakeRigFile file;
   SimulatedScene scene;
   DaemonOptions options;
   std::vector<FakeCamera*> fakes;
-  std::unique_ptr<AcquisitionDaemon> daemon;
-  std::thread loop;
+  DaemonThread daemon;
 
   SimulatedRigDaemon(const RigConfig& rig_template, std::uint64_t seed, double noise_dn = 1.0)
-      : rig(fake_backend_rig(rig_template, dir.path())), scene(rig, seed, noise_dn) {
-    save_rig_config(config(), rig);
+      : file(dir.path(), fake_backend_rig(rig_template, dir.path())), scene(file.rig, seed, noise_dn) {
+    file.save();
     options.config_path = config();
-    options.session_dir = (dir.path() / "session").string();
+    options.session_dir = file.session();
     options.detect_hz = 0.5;  // nobody watches the previews
   }
-  ~SimulatedRigDaemon() { stop(); }
-  std::string config() const { return (dir.path() / "rig.yaml").string(); }
-  std::string socket() const { return rig.daemon.socket; }
+  std::string config() const { return file.config(); }
+  std::string socket() const { return file.socket(); }
 
-  void start() {
-    std::vector<std::unique_ptr<Camera>> cams;
-    fakes.clear();
-    for (const CameraConfig& c : rig.cameras) {
-      auto cam = std::make_unique<FakeCamera>(c);
-      fakes.push_back(cam.get());
-      cams.push_back(std::move(cam));
-    }
-    daemon = std::make_unique<AcquisitionDaemon>(options, std::move(cams));
-    loop = std::thread([this] { daemon->run(); });
-  }
-  void stop() {
-    if (!daemon) return;
-    daemon->request_stop();
-    loop.join();
-    daemon.reset();
-  }
+  void start() { daemon.start(options, fake_cameras(file.rig, &fakes)); }
+  void stop() { daemon.stop(); }
   // Every camera shows the board at master_from_board (noise from seed).
   void show(const Pose& master_from_board, std::uint64_t seed) {
     for (std::size_t c = 0; c < fakes.size(); ++c)

@@ -16,6 +16,7 @@
 
 #include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
+#include "support/protocol_client.h"
 #include "support/simulated_operator.h"
 
 namespace rigcal {
@@ -27,7 +28,9 @@ namespace fs = std::filesystem;
 
 constexpr int kPeriodMs = 100;
 constexpr int kMovingFrames = 6;
-constexpr int kStillFrames = 25;
+// Held still three times still_s (0.5 s): room for the detections at 10 Hz and the capture after
+// them under the sanitizers, and for a second capture of the same period, were there one.
+constexpr int kStillFrames = 15;
 
 Pose interpolate(const Pose& a, const Pose& b, double s) {
   Pose p;
@@ -59,8 +62,7 @@ struct Replay {
 };
 
 // No board, then moving from `from` to each pose of `stills` in turn, held still there.
-Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, const std::vector<Pose>& stills,
-                     const fs::path& dir) {
+Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, const std::vector<Pose>& stills) {
   Replay r;
   r.frames.resize(sim.file.rig.cameras.size());
   Pose at = from;
@@ -100,8 +102,13 @@ Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, cons
     for (int k = 1; k < kStillFrames; ++k) add(stills[s], static_cast<int>(s + 1), false, &last);
     at = stills[s];
   }
+  return r;
+}
+
+// The replay's folders, one per camera, that the fake cameras play.
+void write_replay(const Replay& r, const RigConfig& rig, const fs::path& dir) {
   for (std::size_t c = 0; c < r.frames.size(); ++c) {
-    const fs::path folder = dir / sim.file.rig.cameras[c].name;
+    const fs::path folder = dir / rig.cameras[c].name;
     fs::create_directories(folder);
     for (std::size_t k = 0; k < r.frames[c].size(); ++k) {
       char name[32];
@@ -109,7 +116,6 @@ Replay render_replay(const test::SimulatedRigDaemon& sim, const Pose& from, cons
       cv::imwrite((folder / name).string(), r.frames[c][k], {cv::IMWRITE_PNG_COMPRESSION, 1});
     }
   }
-  return r;
 }
 
 // The replay frame a stored image is, or -1.
@@ -135,7 +141,10 @@ TEST_P(DaemonAutoCapture, OncePerStillPeriodNeverMovingNeverANearDuplicate) {
   ASSERT_EQ(poses.size(), 7u);
   // poses[0]: where the replay starts; 1..3: P1..P3; 4..6: the sets taken by hand.
   const fs::path replay_dir = sim.dir.path() / "replay";
-  const Replay replay = render_replay(sim, poses[0], {poses[1], poses[2], poses[1], poses[3]}, replay_dir);
+  // The same truth rig and poses in every case (seed 5, the same sampler seed): rendered once, the
+  // renders being most of this test's time under the sanitizers.
+  static const Replay replay = render_replay(sim, poses[0], {poses[1], poses[2], poses[1], poses[3]});
+  write_replay(replay, sim.file.rig, replay_dir);
   for (CameraConfig& c : sim.file.rig.cameras) c.device = (replay_dir / c.name).string();
   sim.file.save();
   sim.options.auto_capture_detect_hz = 10;
@@ -158,12 +167,14 @@ TEST_P(DaemonAutoCapture, OncePerStillPeriodNeverMovingNeverANearDuplicate) {
       auto reply = control.request({{"cmd", "capture_global"}}, 60000);
       ASSERT_TRUE(reply && reply->value("ok", false)) << (reply ? reply->dump() : "no reply");
     }
-    bool solved = false;
-    for (int k = 0; k < 600 && !solved; ++k) {
-      auto st = control.request({{"cmd", "status"}});
-      solved = st && (*st)["guidance"]["state"] == "solved" && (*st)["guidance"]["global_sets"] == prior_sets;
-      if (!solved) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    const bool solved =
+        control
+            .wait_for_status(
+                [&](const json& st) {
+                  return st["guidance"]["state"] == "solved" && st["guidance"]["global_sets"] == prior_sets;
+                },
+                30000, 50)
+            .has_value();
     ASSERT_TRUE(solved);
     for (FakeCamera* f : sim.fakes) f->show(cv::Mat());
     auto on = control.request({{"cmd", "auto_capture"}, {"enabled", true}, {"kind", "global"}});
@@ -183,16 +194,10 @@ TEST_P(DaemonAutoCapture, OncePerStillPeriodNeverMovingNeverANearDuplicate) {
     ASSERT_TRUE(st);
     const json& a = (*st)["auto_capture"];
     if (a["state"] == "duplicate") duplicate_messages.push_back(a["message"].get<std::string>());
-    while (auto line = events.read_line(1)) {
-      const json e = json::parse(*line, nullptr, false);
-      if (e.is_object() && e.value("event", "") == "auto_capture") announced.push_back(e);
-    }
+    for (json& e : events.events_until_quiet("auto_capture", 1)) announced.push_back(std::move(e));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  while (auto line = events.read_line(500)) {
-    const json e = json::parse(*line, nullptr, false);
-    if (e.is_object() && e.value("event", "") == "auto_capture") announced.push_back(e);
-  }
+  for (json& e : events.events_until_quiet("auto_capture", 500)) announced.push_back(std::move(e));
   ASSERT_TRUE(control.request({{"cmd", "auto_capture"}, {"enabled", false}}));
 
   // Three announcements, each of a set whose frames are still frames of periods 1, 2 and 4.
@@ -260,21 +265,32 @@ TEST(DaemonAutoCaptureIntrinsic, TakesTheOneCamerasStillBoardOnceAndNotItsDuplic
   SimRng rng(4);
   const std::vector<Pose> poses = sample_intrinsic_board_poses(sim.scene.truth(), 1, 2, rng);
   const cv::Mat blank(sim.file.rig.cameras[0].height, sim.file.rig.cameras[0].width, CV_8UC1, cv::Scalar(90));
-  auto hold = [&](const cv::Mat& cam2_view, int ms) {
+  auto show = [&](const cv::Mat& cam2_view) {
     sim.fakes[0]->show(blank);  // cam1 sees nothing: it does not matter
     sim.fakes[1]->show(cam2_view);
+  };
+  // The auto-captures of a view held still: the first, then any other within three still periods
+  // (a second one would need the board still that long again).
+  auto captures_of = [&](const cv::Mat& cam2_view) {
+    show(cam2_view);
     std::vector<json> got;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    if (auto first = events.read_event("auto_capture", 20000)) got.push_back(*first);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(1200);
     while (std::chrono::steady_clock::now() < until) {
-      auto line = events.read_line(50);
-      if (!line) continue;
-      const json e = json::parse(*line, nullptr, false);
-      if (e.is_object() && e.value("event", "") == "auto_capture") got.push_back(e);
+      if (auto more = events.read_event("auto_capture", 50)) got.push_back(*more);
     }
     return got;
   };
+  // The auto-captures while a view is held until auto-capture's state is `state` (none expected).
+  auto captures_until = [&](const cv::Mat& cam2_view, const std::string& state) {
+    show(cam2_view);
+    const auto st = control.wait_for_status(
+        [&](const json& s) { return s["auto_capture"]["state"] == state; }, 20000, 50);
+    EXPECT_TRUE(st) << "auto-capture never reached state " << state;
+    return events.events_until_quiet("auto_capture", 50);
+  };
   const cv::Mat first = sim.scene.render(1, poses[0], 1);
-  std::vector<json> got = hold(first, 3000);
+  std::vector<json> got = captures_of(first);
   ASSERT_EQ(got.size(), 1u) << json(got).dump();
   EXPECT_EQ(got[0]["kind"], "intrinsic");
   EXPECT_EQ(got[0]["camera"], "cam2");
@@ -286,15 +302,15 @@ TEST(DaemonAutoCaptureIntrinsic, TakesTheOneCamerasStillBoardOnceAndNotItsDuplic
   EXPECT_EQ((*sets)["sets"][0]["kind"], "intrinsic");
   EXPECT_EQ((*sets)["sets"][0]["camera"], "cam2");
 
-  EXPECT_TRUE(hold(blank, 800).empty());
-  EXPECT_TRUE(hold(sim.scene.render(1, poses[0], 2), 2500).empty()) << "the same pose again";
+  EXPECT_TRUE(captures_until(blank, "no_board").empty());
+  EXPECT_TRUE(captures_until(sim.scene.render(1, poses[0], 2), "duplicate").empty()) << "the same pose again";
   auto st = control.request({{"cmd", "status"}});
   ASSERT_TRUE(st);
   EXPECT_EQ((*st)["auto_capture"]["state"], "duplicate") << (*st)["auto_capture"];
   EXPECT_NE((*st)["auto_capture"]["message"].get<std::string>().find("near-duplicate of set 1"),
             std::string::npos);
 
-  got = hold(sim.scene.render(1, poses[1], 3), 3000);
+  got = captures_of(sim.scene.render(1, poses[1], 3));
   ASSERT_EQ(got.size(), 1u) << json(got).dump();
   EXPECT_EQ(got[0]["set"], 2);
 }

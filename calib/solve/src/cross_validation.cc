@@ -118,9 +118,9 @@ RigState fit_board_poses(const RigProblem& problem, const RigSolveOptions& optio
   return out;
 }
 
-CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions& options,
-                               const RigSolution& full, int folds,
-                               const std::function<void(int, int)>& progress) {
+namespace {
+
+void check_validation_input(const RigSolution& full, int folds) {
   const std::vector<int>& set_ids = full.state.set_ids;
   if (folds < 2 || static_cast<int>(set_ids.size()) < folds) {
     throw RigCalibrationError(
@@ -134,26 +134,141 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
         "validation compares the fold fits with the full fit's 1 sigma, and the full fit's "
         "covariance is not valid (the geometry does not determine every parameter)");
   }
-  const int num_cameras = static_cast<int>(problem.cameras.size());
-  // Interleaved folds: set position p goes to fold p % K, so every fold spans the session.
-  auto fold_of_set = [&](int set) { return full.state.set_position(set) % folds; };
-  // Each camera's intrinsic sets too, when they inform the estimate: the jackknife's spread covers
-  // only the data that is split, so unsplit intrinsic sets would leave their share of the 1 sigma
-  // out of it.
-  const bool split_intrinsic = options.refine_intrinsics;
-  std::vector<int> intrinsic_fold(problem.intrinsic_observations.size(), -1);
-  if (split_intrinsic) {
-    for (int k = 0; k < num_cameras; ++k) {
-      std::vector<std::pair<int, std::size_t>> mine;
-      for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
-        if (problem.intrinsic_observations[o].camera == k)
-          mine.emplace_back(problem.intrinsic_observations[o].set, o);
-      }
-      std::sort(mine.begin(), mine.end());
-      for (std::size_t r = 0; r < mine.size(); ++r)
-        intrinsic_fold[mine[r].second] = static_cast<int>(r) % folds;
+}
+
+// Interleaved folds: set position p goes to fold p % K, so every fold spans the session.
+int fold_of_set(const RigSolution& full, int set, int folds) { return full.state.set_position(set) % folds; }
+
+// The fold of each intrinsic observation, -1 for none (in every fold's training data). Each camera's
+// intrinsic sets are split too when they inform the estimate: the jackknife's spread covers only the
+// data that is split, so unsplit intrinsic sets would leave their share of the 1 sigma out of it.
+std::vector<int> intrinsic_folds(const RigProblem& problem, const RigSolveOptions& options, int folds) {
+  std::vector<int> fold(problem.intrinsic_observations.size(), -1);
+  if (!options.refine_intrinsics) return fold;
+  for (int k = 0; k < static_cast<int>(problem.cameras.size()); ++k) {
+    std::vector<std::pair<int, std::size_t>> mine;
+    for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+      if (problem.intrinsic_observations[o].camera == k)
+        mine.emplace_back(problem.intrinsic_observations[o].set, o);
+    }
+    std::sort(mine.begin(), mine.end());
+    for (std::size_t r = 0; r < mine.size(); ++r) fold[mine[r].second] = static_cast<int>(r) % folds;
+  }
+  return fold;
+}
+
+// One fold: the data it trains on (the full fit's start less the held-out sets) and the data held out.
+struct FoldSplit {
+  RigProblem train, test;
+  RigState start;
+};
+
+FoldSplit split_fold(const RigProblem& problem, const RigSolution& full,
+                     const std::vector<int>& intrinsic_fold, int f, int folds) {
+  FoldSplit split{problem, problem, full.state};
+  split.train.observations.clear();
+  split.train.intrinsic_observations.clear();
+  split.test.observations.clear();
+  split.test.intrinsic_observations.clear();
+  RigState& start = split.start;
+  start.set_ids.clear();
+  start.master_from_board.clear();
+  start.intrinsic_camera_from_board.clear();
+  const std::vector<int>& set_ids = full.state.set_ids;
+  for (std::size_t s = 0; s < set_ids.size(); ++s) {
+    if (fold_of_set(full, set_ids[s], folds) == f) continue;
+    start.set_ids.push_back(set_ids[s]);
+    start.master_from_board.push_back(full.state.master_from_board[s]);
+  }
+  for (std::size_t o = 0; o < problem.observations.size(); ++o) {
+    const RigObservation& obs = problem.observations[o];
+    if (full.state.set_position(obs.set) < 0) continue;
+    const std::vector<bool>* outlier = o < full.residuals.size() ? &full.residuals[o].outlier : nullptr;
+    (fold_of_set(full, obs.set, folds) == f ? split.test : split.train)
+        .observations.push_back(without_outliers(obs, outlier));
+  }
+  for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
+    if (intrinsic_fold[o] == f) continue;
+    const std::vector<bool>* outlier =
+        o < full.intrinsic_residuals.size() ? &full.intrinsic_residuals[o].outlier : nullptr;
+    split.train.intrinsic_observations.push_back(
+        without_outliers(problem.intrinsic_observations[o], outlier));
+    if (o < full.state.intrinsic_camera_from_board.size()) {
+      start.intrinsic_camera_from_board.push_back(full.state.intrinsic_camera_from_board[o]);
     }
   }
+  return split;
+}
+
+// The fold's calibration; its failure names the fold and the sets it leaves out.
+RigSolution fit_fold(const FoldSplit& split, const RigSolveOptions& fold_options, int f, int folds,
+                     const std::vector<int>& held_out) {
+  try {
+    return calibrate_rig(split.train, fold_options, split.start);
+  } catch (const RigCalibrationError& e) {
+    throw RigCalibrationError(e.kind(),
+                              "validation fold " + std::to_string(f + 1) + " of " + std::to_string(folds) +
+                                  " (without sets " + join(held_out) + "): " + e.what(),
+                              e.cameras());
+  }
+}
+
+// The held-out sets' residual norms at the fold's rig, per camera and all together: their board
+// poses (the only parameters fitted) start where the full fit put them.
+void add_held_out_residuals(const FoldSplit& split, const RigState& fold_rig,
+                            const std::vector<int>& held_out, const RigSolution& full,
+                            const RigSolveOptions& options, std::vector<std::vector<double>>* per_camera,
+                            std::vector<double>* all) {
+  RigState rig = fold_rig;
+  rig.set_ids = held_out;
+  rig.master_from_board.clear();
+  for (int set : rig.set_ids)
+    rig.master_from_board.push_back(full.state.master_from_board[full.state.set_position(set)]);
+  rig = fit_board_poses(split.test, options, rig);
+  for (const ObservationResiduals& r : rig_residuals(split.test, rig, options.model_refraction)) {
+    for (std::size_t c = 0; c < r.after.size(); ++c) {
+      if (!r.projected[c]) continue;
+      (*per_camera)[r.camera].push_back(r.after[c].norm());
+      all->push_back(r.after[c].norm());
+    }
+  }
+}
+
+// The spread of the fold fits' pose of a camera against the full fit's 1 sigma of it.
+void compare_spread_with_sigma(const Pose& full_pose, const Eigen::Matrix<double, 6, 6>& sigma, int folds,
+                               CameraValidation* v) {
+  // Jackknife: a fold holds (K-1)/K of the data, so its estimate scatters by K/(K-1) of the full
+  // fit's covariance, and two folds share (K-2)/K of it; sum_f (p_f - mean)(..)^T then averages
+  // K/(K-1) Sigma, and V = (K-1)/K of it averages Sigma (docs/method.md, "Validation").
+  const Eigen::Matrix<double, 6, 1> ref = pose_vector(full_pose);
+  Eigen::Matrix<double, 6, 1> mean = Eigen::Matrix<double, 6, 1>::Zero();
+  std::vector<Eigen::Matrix<double, 6, 1>> p;
+  for (const Pose& pose : v->fold_poses) {
+    p.push_back(pose_vector(pose) - ref);
+    mean += p.back();
+  }
+  mean /= folds;
+  Eigen::Matrix<double, 6, 6> V = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const auto& x : p) V += (x - mean) * (x - mean).transpose();
+  V *= static_cast<double>(folds - 1) / folds;
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(sigma);
+  v->spread_ratio = std::sqrt(std::max(0.0, (ldlt.solve(V)).trace() / 6));
+  const Eigen::Matrix<double, 6, 1> spread = V.diagonal().cwiseMax(0).cwiseSqrt();
+  const Eigen::Matrix<double, 6, 1> sd = sigma.diagonal().cwiseMax(0).cwiseSqrt();
+  v->rotation_spread_deg = spread.head<3>() * 180 / M_PI;
+  v->rotation_sigma_deg = sd.head<3>() * 180 / M_PI;
+  v->t_spread_mm = spread.tail<3>();
+  v->t_sigma_mm = sd.tail<3>();
+}
+
+}  // namespace
+
+CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions& options,
+                               const RigSolution& full, int folds,
+                               const std::function<void(int, int)>& progress) {
+  check_validation_input(full, folds);
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  const std::vector<int> intrinsic_fold = intrinsic_folds(problem, options, folds);
 
   RigSolveOptions fold_options = options;
   fold_options.compute_covariance = false;
@@ -164,69 +279,19 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
   out.folds = folds;
   out.spread_dof = 6 * (folds - 1);
   out.held_out_sets.resize(folds);
-  for (int set : set_ids) out.held_out_sets[fold_of_set(set)].push_back(set);
+  for (int set : full.state.set_ids) out.held_out_sets[fold_of_set(full, set, folds)].push_back(set);
   out.cameras.resize(num_cameras);
   std::vector<std::vector<double>> held_out_norms(num_cameras);
   std::vector<double> all_held_out;
 
   for (int f = 0; f < folds; ++f) {
-    RigProblem train = problem, test = problem;
-    train.observations.clear();
-    train.intrinsic_observations.clear();
-    test.observations.clear();
-    test.intrinsic_observations.clear();
-    RigState start = full.state;
-    start.set_ids.clear();
-    start.master_from_board.clear();
-    start.intrinsic_camera_from_board.clear();
-    for (std::size_t s = 0; s < set_ids.size(); ++s) {
-      if (fold_of_set(set_ids[s]) == f) continue;
-      start.set_ids.push_back(set_ids[s]);
-      start.master_from_board.push_back(full.state.master_from_board[s]);
-    }
-    for (std::size_t o = 0; o < problem.observations.size(); ++o) {
-      const RigObservation& obs = problem.observations[o];
-      if (full.state.set_position(obs.set) < 0) continue;
-      const std::vector<bool>* outlier = o < full.residuals.size() ? &full.residuals[o].outlier : nullptr;
-      (fold_of_set(obs.set) == f ? test : train).observations.push_back(without_outliers(obs, outlier));
-    }
-    for (std::size_t o = 0; o < problem.intrinsic_observations.size(); ++o) {
-      if (intrinsic_fold[o] == f) continue;
-      const std::vector<bool>* outlier =
-          o < full.intrinsic_residuals.size() ? &full.intrinsic_residuals[o].outlier : nullptr;
-      train.intrinsic_observations.push_back(without_outliers(problem.intrinsic_observations[o], outlier));
-      if (o < full.state.intrinsic_camera_from_board.size()) {
-        start.intrinsic_camera_from_board.push_back(full.state.intrinsic_camera_from_board[o]);
-      }
-    }
-
-    RigSolution fit;
-    try {
-      fit = calibrate_rig(train, fold_options, start);
-    } catch (const RigCalibrationError& e) {
-      throw RigCalibrationError(e.kind(),
-                                "validation fold " + std::to_string(f + 1) + " of " + std::to_string(folds) +
-                                    " (without sets " + join(out.held_out_sets[f]) + "): " + e.what(),
-                                e.cameras());
-    }
+    const FoldSplit split = split_fold(problem, full, intrinsic_fold, f, folds);
+    const RigSolution fit = fit_fold(split, fold_options, f, folds, out.held_out_sets[f]);
     out.iterations += fit.iterations;
     for (int k = 0; k < num_cameras; ++k)
       out.cameras[k].fold_poses.push_back(fit.state.camera_from_master[k]);
-
-    // The held-out sets at the fold's rig: their board poses start where the full fit put them.
-    RigState rig = fit.state;
-    rig.set_ids = out.held_out_sets[f];
-    rig.master_from_board.clear();
-    for (int set : rig.set_ids)
-      rig.master_from_board.push_back(full.state.master_from_board[full.state.set_position(set)]);
-    rig = fit_board_poses(test, options, rig);
-    for (const ObservationResiduals& r : rig_residuals(test, rig, options.model_refraction)) {
-      for (std::size_t c = 0; c < r.after.size(); ++c) {
-        if (!r.projected[c]) continue;
-        held_out_norms[r.camera].push_back(r.after[c].norm());
-        all_held_out.push_back(r.after[c].norm());
-      }
-    }
+    add_held_out_residuals(split, fit.state, out.held_out_sets[f], full, options, &held_out_norms,
+                           &all_held_out);
     if (progress) progress(f + 1, folds);
   }
 
@@ -238,28 +303,7 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
     v.held_out = stats_of(held_out_norms[k]);
     const Eigen::Matrix<double, 6, 6> sigma = full.covariance.camera_pose(k);
     if (k == problem.master || sigma.isZero()) continue;
-    // Jackknife: a fold holds (K-1)/K of the data, so its estimate scatters by K/(K-1) of the full
-    // fit's covariance, and two folds share (K-2)/K of it; sum_f (p_f - mean)(..)^T then averages
-    // K/(K-1) Sigma, and V = (K-1)/K of it averages Sigma (docs/method.md, "Validation").
-    const Eigen::Matrix<double, 6, 1> ref = pose_vector(full.state.camera_from_master[k]);
-    Eigen::Matrix<double, 6, 1> mean = Eigen::Matrix<double, 6, 1>::Zero();
-    std::vector<Eigen::Matrix<double, 6, 1>> p;
-    for (const Pose& pose : v.fold_poses) {
-      p.push_back(pose_vector(pose) - ref);
-      mean += p.back();
-    }
-    mean /= folds;
-    Eigen::Matrix<double, 6, 6> V = Eigen::Matrix<double, 6, 6>::Zero();
-    for (const auto& x : p) V += (x - mean) * (x - mean).transpose();
-    V *= static_cast<double>(folds - 1) / folds;
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(sigma);
-    v.spread_ratio = std::sqrt(std::max(0.0, (ldlt.solve(V)).trace() / 6));
-    const Eigen::Matrix<double, 6, 1> spread = V.diagonal().cwiseMax(0).cwiseSqrt();
-    const Eigen::Matrix<double, 6, 1> sd = sigma.diagonal().cwiseMax(0).cwiseSqrt();
-    v.rotation_spread_deg = spread.head<3>() * 180 / M_PI;
-    v.rotation_sigma_deg = sd.head<3>() * 180 / M_PI;
-    v.t_spread_mm = spread.tail<3>();
-    v.t_sigma_mm = sd.tail<3>();
+    compare_spread_with_sigma(full.state.camera_from_master[k], sigma, folds, &v);
   }
   return out;
 }

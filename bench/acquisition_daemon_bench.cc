@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,7 +22,9 @@
 #include "rigcal/calib/formats/rig_config.h"
 #include "support/daemon_process.h"
 #include "support/drawn_board.h"
+#include "support/fake_rig_file.h"
 #include "support/in_process_daemon.h"
+#include "support/protocol_client.h"
 
 namespace {
 
@@ -69,11 +72,8 @@ Stats status_latency(int n_cameras, int requests, bool retried) {
   if (retried) {
     d.fakes[1]->set_unreachable_delay(std::chrono::milliseconds(1500));
     d.fakes[1]->set_plugged(false);
-    for (int k = 0; k < 500; ++k) {
-      auto s = control.request({{"cmd", "status"}});
-      if (s && !(*s)["cameras"][1]["connected"].get<bool>()) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    control.wait_for_status([](const json& s) { return !s["cameras"][1]["connected"].get<bool>(); }, 5000,
+                            10);
   }
   std::vector<double> ms;
   for (int k = 0; k < requests; ++k) {
@@ -93,51 +93,39 @@ std::int64_t realtime_ns() {
   return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"rigcal-acquire figures: trigger-to-committed through rigcal-ctl, preview latency, memory"};
-  int n_cameras = 4, ctl_sets = 50, total_sets = 200, width = 2592, height = 2048;
+struct BenchOptions {
+  int cameras = 4, ctl_sets = 50, total_sets = 200, width = 2592, height = 2048;
   bool keep = false, status_only = false;
   int status_requests = 200;
-  app.add_option("--cameras", n_cameras)->check(CLI::Range(1, 16));
-  app.add_option("--ctl-sets", ctl_sets, "sets timed through rigcal-ctl")->check(CLI::Range(1, 10000));
-  app.add_option("--sets", total_sets, "sets in the session when memory is read")
-      ->check(CLI::Range(1, 100000));
-  app.add_option("--width", width);
-  app.add_option("--height", height);
-  app.add_flag("--keep", keep, "keep the scratch directory");
-  app.add_option("--status-requests", status_requests, "status requests timed per case")
-      ->check(CLI::Range(10, 100000));
-  app.add_flag("--status-only", status_only, "only the status latency with a camera retried");
-  CLI11_PARSE(app, argc, argv);
+};
 
-  const Stats calm = status_latency(n_cameras, status_requests, false);
-  const Stats retried = status_latency(n_cameras, status_requests, true);
+void print_status_latency(const BenchOptions& o) {
+  const Stats calm = status_latency(o.cameras, o.status_requests, false);
+  const Stats retried = status_latency(o.cameras, o.status_requests, true);
   std::printf(
       "status, %d fake cameras previewed at 10 fps, %zu requests 10 ms apart: all connected median %.2f ms, "
       "p99 %.2f ms, worst %.2f ms; cam2 unreachable and retried every 2 s (1.5 s an attempt) median "
       "%.2f ms, p99 %.2f ms, worst %.2f ms\n",
-      n_cameras, retried.n, calm.median, calm.p99, calm.worst, retried.median, retried.p99, retried.worst);
-  if (status_only) return 0;
+      o.cameras, retried.n, calm.median, calm.p99, calm.worst, retried.median, retried.p99, retried.worst);
+}
 
-  const fs::path dir = fs::temp_directory_path() / ("rigcal-daemon-bench-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+// Fake cameras replaying two drawn 9x6 boards each, at the bench's resolution.
+rigcal::test::FakeRigFile write_bench_rig(const fs::path& dir, const BenchOptions& o) {
   rigcal::RigConfig rig;
   rig.name = "bench";
-  const int sq = width / 16;
-  for (int k = 0; k < n_cameras; ++k) {
+  const int sq = o.width / 16;
+  for (int k = 0; k < o.cameras; ++k) {
     rigcal::CameraConfig c;
     c.name = "cam" + std::to_string(k + 1);
     c.backend = rigcal::Backend::kFake;
     c.device = (dir / "rec" / c.name).string();
-    c.width = width;
-    c.height = height;
+    c.width = o.width;
+    c.height = o.height;
     fs::create_directories(c.device);
     cv::imwrite(c.device + "/frame-00.png",
-                rigcal::test::drawn_board(width, height, 9, 6, 3 * sq, 3 * sq, sq));
+                rigcal::test::drawn_board(o.width, o.height, 9, 6, 3 * sq, 3 * sq, sq));
     cv::imwrite(c.device + "/frame-01.png",
-                rigcal::test::drawn_board(width, height, 9, 6, 3 * sq + sq / 2, 3 * sq + sq / 3, sq));
+                rigcal::test::drawn_board(o.width, o.height, 9, 6, 3 * sq + sq / 2, 3 * sq + sq / 3, sq));
     rig.cameras.push_back(c);
   }
   rig.master = rig.cameras.front().name;
@@ -146,86 +134,72 @@ int main(int argc, char** argv) {
   rig.board.square_mm = 25;
   rig.trigger.timeout_ms = 5000;
   rig.trigger.max_spread_ms = 100;
-  rig.storage.root = (dir / "sessions").string();
-  rig.daemon.socket = (dir / "acq.sock").string();
-  const std::string config = (dir / "rig.yaml").string();
-  rigcal::save_rig_config(config, rig);
-  const std::string session = (dir / "session").string();
+  rigcal::test::FakeRigFile file(dir, rig);
+  file.save();
+  return file;
+}
 
-  const pid_t pid = rigcal::test::spawn({RIGCAL_ACQUIRE_BIN, "--config", config, "--session", session},
-                                        (dir / "daemon.log").string());
-  if (!rigcal::test::wait_for_socket(rig.daemon.socket, pid, 60000)) {
-    std::fprintf(stderr, "daemon did not start:\n%s\n",
-                 rigcal::test::slurp((dir / "daemon.log").string()).c_str());
-    return 1;
-  }
-  const long rss_start = status_kb(pid, "VmRSS");
-
-  // 1. Trigger-to-committed through rigcal-ctl: the whole command, process start included.
-  std::vector<double> ctl_ms, daemon_ms;
-  for (int k = 0; k < ctl_sets; ++k) {
+// Trigger-to-committed through rigcal-ctl: the whole command, process start included; nothing if
+// a capture failed.
+std::optional<std::vector<double>> time_ctl_captures(const rigcal::test::FakeRigFile& file, int sets) {
+  std::vector<double> ms;
+  for (int k = 0; k < sets; ++k) {
     const auto t0 = Clock::now();
-    const auto r =
-        rigcal::test::run_program({RIGCAL_CTL_BIN, "--config", config, "capture_global"}, dir.string());
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    const auto r = rigcal::test::run_program({RIGCAL_CTL_BIN, "--config", file.config(), "capture_global"},
+                                             file.dir.string());
     if (r.code != 0) {
       std::fprintf(stderr, "capture %d failed: %s\n", k, r.err.c_str());
-      rigcal::test::terminate(pid);
-      return 1;
+      return std::nullopt;
     }
-    ctl_ms.push_back(ms);
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   }
-  // The same request on an open connection: the daemon's share without rigcal-ctl's start-up.
-  rigcal::test::ProtocolClient client;
-  client.connect(rig.daemon.socket);
-  for (int k = 0; k < 20; ++k) {
+  return ms;
+}
+
+// capture_global requests numbered from first_id on an open connection, timed; nothing if one failed.
+std::optional<std::vector<double>> time_captures(rigcal::test::ProtocolClient& client, int first_id,
+                                                 int sets) {
+  std::vector<double> ms;
+  for (int k = 0; k < sets; ++k) {
     const auto t0 = Clock::now();
-    auto reply = client.request({{"id", k}, {"cmd", "capture_global"}}, 60000);
+    auto reply = client.request({{"id", first_id + k}, {"cmd", "capture_global"}}, 60000);
     if (!reply || !reply->value("ok", false)) {
       std::fprintf(stderr, "capture failed: %s\n", reply ? reply->dump().c_str() : "no reply");
-      rigcal::test::terminate(pid);
-      return 1;
+      return std::nullopt;
     }
-    daemon_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   }
+  return ms;
+}
 
-  // 2. Preview latency: frame arrival at the host (timestamp_ns) to the event decoded here.
-  std::vector<double> preview_ms;
-  {
-    rigcal::test::ProtocolClient viewer;
-    viewer.connect(rig.daemon.socket);
-    viewer.request({{"id", 1}, {"cmd", "preview"}, {"max_fps", 10}, {"max_width", 648}});
-    const auto until = Clock::now() + std::chrono::seconds(10);
-    while (Clock::now() < until && preview_ms.size() < 200) {
-      auto line = viewer.read_line(1000);
-      if (!line) continue;
-      const json e = json::parse(*line, nullptr, false);
-      if (!e.is_object() || e.value("event", "") != "preview") continue;
-      const std::int64_t now = realtime_ns();
-      preview_ms.push_back(static_cast<double>(now - e["timestamp_ns"].get<std::int64_t>()) / 1e6);
-    }
+// Preview latency: frame arrival at the host (timestamp_ns) to the event decoded here.
+std::vector<double> preview_latency(const std::string& socket) {
+  std::vector<double> ms;
+  rigcal::test::ProtocolClient viewer;
+  viewer.connect(socket);
+  viewer.request({{"id", 1}, {"cmd", "preview"}, {"max_fps", 10}, {"max_width", 648}});
+  const auto until = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < until && ms.size() < 200) {
+    auto e = viewer.read_event("preview", 1000);
+    if (!e) continue;
+    ms.push_back(static_cast<double>(realtime_ns() - (*e)["timestamp_ns"].get<std::int64_t>()) / 1e6);
   }
+  return ms;
+}
 
-  // 3. Memory after total_sets sets in the session.
-  int committed = ctl_sets + 20;
-  while (committed < total_sets) {
-    auto reply = client.request({{"id", committed}, {"cmd", "capture_global"}}, 60000);
-    if (!reply || !reply->value("ok", false)) {
-      std::fprintf(stderr, "capture failed: %s\n", reply ? reply->dump().c_str() : "no reply");
-      rigcal::test::terminate(pid);
-      return 1;
-    }
-    ++committed;
-  }
-  auto status = client.request({{"id", "s"}, {"cmd", "status"}});
-  const long rss_end = status_kb(pid, "VmRSS");
-  const long hwm = status_kb(pid, "VmHWM");
-  const int exit_code = rigcal::test::terminate(pid);
+struct DaemonFigures {
+  std::vector<double> ctl_ms, daemon_ms, preview_ms;
+  long rss_start_kb = 0, rss_end_kb = 0, hwm_kb = 0;
+  int committed = 0;
+  std::string sets_in_session;
+  int exit_code = 0;
+};
 
-  const Stats c = stats(ctl_ms), d = stats(daemon_ms), p = stats(preview_ms);
+void print_daemon_figures(const BenchOptions& o, int png_compression, const DaemonFigures& f) {
+  const Stats c = stats(f.ctl_ms), d = stats(f.daemon_ms), p = stats(f.preview_ms);
   std::printf(
       "rigcal-acquire, %d fake cameras at %dx%d Mono8 (drawn 9x6 board, PNG level %d, board check on)\n",
-      n_cameras, width, height, rig.storage.png_compression);
+      o.cameras, o.width, o.height, png_compression);
   std::printf(
       "trigger-to-committed through rigcal-ctl (%zu sets): median %.1f ms, p95 %.1f ms, worst %.1f ms\n", c.n,
       c.median, c.p95, c.worst);
@@ -237,9 +211,71 @@ int main(int argc, char** argv) {
       p.n, p.median, p.p95, p.worst);
   std::printf(
       "daemon memory: RSS %.1f MiB at start, %.1f MiB after %d sets (peak %.1f MiB); sets in session: %s\n",
-      rss_start / 1024.0, rss_end / 1024.0, committed, hwm / 1024.0,
-      status ? (*status)["sets"].dump().c_str() : "?");
-  std::printf("daemon exit after SIGTERM: %d\n", exit_code);
-  if (!keep) fs::remove_all(dir);
+      f.rss_start_kb / 1024.0, f.rss_end_kb / 1024.0, f.committed, f.hwm_kb / 1024.0,
+      f.sets_in_session.c_str());
+  std::printf("daemon exit after SIGTERM: %d\n", f.exit_code);
+}
+
+// The real rigcal-acquire over the bench rig: captures through rigcal-ctl, on an open connection,
+// previews, then memory once the session holds total_sets sets. Nothing if a step failed.
+std::optional<DaemonFigures> measure_daemon(const rigcal::test::FakeRigFile& file, const BenchOptions& o) {
+  rigcal::test::DaemonProcess daemon(rigcal::test::DaemonLaunch{
+      RIGCAL_ACQUIRE_BIN, file.config(), file.socket(), (file.dir / "daemon.log").string(), file.session()});
+  if (!daemon.up()) {
+    std::fprintf(stderr, "%s\n", daemon.failure().c_str());
+    return std::nullopt;
+  }
+  DaemonFigures f;
+  f.rss_start_kb = status_kb(daemon.pid(), "VmRSS");
+  auto ctl_ms = time_ctl_captures(file, o.ctl_sets);
+  if (!ctl_ms) return std::nullopt;
+  f.ctl_ms = std::move(*ctl_ms);
+  // The same request on an open connection: the daemon's share without rigcal-ctl's start-up.
+  rigcal::test::ProtocolClient client;
+  client.connect(file.socket());
+  auto daemon_ms = time_captures(client, 0, 20);
+  if (!daemon_ms) return std::nullopt;
+  f.daemon_ms = std::move(*daemon_ms);
+  f.preview_ms = preview_latency(file.socket());
+  f.committed = o.ctl_sets + 20;
+  if (f.committed < o.total_sets) {
+    if (!time_captures(client, f.committed, o.total_sets - f.committed)) return std::nullopt;
+    f.committed = o.total_sets;
+  }
+  auto status = client.request({{"id", "s"}, {"cmd", "status"}});
+  f.sets_in_session = status ? (*status)["sets"].dump() : "?";
+  f.rss_end_kb = status_kb(daemon.pid(), "VmRSS");
+  f.hwm_kb = status_kb(daemon.pid(), "VmHWM");
+  f.exit_code = daemon.terminate();
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rigcal-acquire figures: trigger-to-committed through rigcal-ctl, preview latency, memory"};
+  BenchOptions o;
+  app.add_option("--cameras", o.cameras)->check(CLI::Range(1, 16));
+  app.add_option("--ctl-sets", o.ctl_sets, "sets timed through rigcal-ctl")->check(CLI::Range(1, 10000));
+  app.add_option("--sets", o.total_sets, "sets in the session when memory is read")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--width", o.width);
+  app.add_option("--height", o.height);
+  app.add_flag("--keep", o.keep, "keep the scratch directory");
+  app.add_option("--status-requests", o.status_requests, "status requests timed per case")
+      ->check(CLI::Range(10, 100000));
+  app.add_flag("--status-only", o.status_only, "only the status latency with a camera retried");
+  CLI11_PARSE(app, argc, argv);
+
+  print_status_latency(o);
+  if (o.status_only) return 0;
+
+  const fs::path dir = fs::temp_directory_path() / ("rigcal-daemon-bench-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const rigcal::test::FakeRigFile file = write_bench_rig(dir, o);
+  const std::optional<DaemonFigures> figures = measure_daemon(file, o);
+  if (!figures) return 1;
+  print_daemon_figures(o, file.rig.storage.png_compression, *figures);
+  if (!o.keep) fs::remove_all(dir);
   return 0;
 }

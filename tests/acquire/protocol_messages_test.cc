@@ -10,6 +10,9 @@
 #include <string>
 
 #include "rigcal/acquire/control_protocol.h"
+#include "rigcal/acquire/doctor.h"
+#include "rigcal/acquire/live_guidance.h"
+#include "rigcal/acquire/set_index.h"
 
 namespace rigcal::protocol {
 namespace {
@@ -136,6 +139,86 @@ TEST(ProtocolMessages, MembersOfTheWrongShapeAreRefusedWithTheirPlace) {
   EXPECT_EQ(error_of<SetsEvent>(json{{"kind", "both"}}),
             "sets event.kind: expected \"global\" or \"intrinsic\", got \"both\"");
   EXPECT_EQ(error_of<GuidanceEvent>(json{{"event", "guidance"}}), "guidance event.guidance: missing");
+}
+
+// The daemon's G before any set: what status carries at start (docs/protocol.md, "The live
+// guidance G"), members and number types as published.
+TEST(ProtocolMessages, TheStartingGuidanceIsTheDocumentedShape) {
+  RigConfig rig;
+  rig.name = "bench2";
+  rig.master = "cam1";
+  for (const char* name : {"cam1", "cam2"}) {
+    CameraConfig c;
+    c.name = name;
+    c.device = std::string("/recordings/") + name;
+    c.backend = Backend::kFake;
+    rig.cameras.push_back(c);
+  }
+  rig.quality.target_sigma_mm = 0.02;
+  rig.quality.target_sigma_index = 1e-4;
+  const LiveGuidance live(rig, [](const json&) {});
+  EXPECT_EQ(to_line(live.guidance()),
+            R"({"cameras":[{"focal_px":0.0,"master":true,"met":false,"name":"cam1",)"
+            R"("orientation_deg":0.0,"position_mm":0.0,"principal_px":0.0},{"focal_px":0.0,)"
+            R"("master":false,"met":false,"name":"cam2","orientation_deg":0.0,"position_mm":0.0,)"
+            R"("principal_px":0.0}],"enough":false,"global_sets":0,"has_targets":true,"history":[],)"
+            R"("index":null,"intrinsic_sets":0,"intrinsic_suggestions":[],"limiting":"",)"
+            R"("message":"no set yet","rms_px":0.0,"solve_ms":0.0,"state":"waiting","suggestion":null,)"
+            R"("targets":{"focal_px":null,"index":0.0001,"orientation_deg":null,"position_mm":0.02,)"
+            R"("principal_px":null},"thickness_mm":null,"update":0})"
+            "\n");
+}
+
+// rigcal-doctor --json and the doctor reply: one object per check with the printed line.
+TEST(ProtocolMessages, TheDoctorReportIsTheDocumentedShape) {
+  DoctorReport report;
+  report.checks.push_back({CheckLevel::kOk, "gige", "eth1", "mtu", "MTU 9000: jumbo frames", ""});
+  report.checks.push_back({CheckLevel::kWarning, "camera", "cam2", "timing",
+                           "exposure 9.0 ms + 4.1 ms transfer", "give the cameras similar exposures"});
+  EXPECT_EQ(to_line(ok_reply(11, report_to_json(report))),
+            R"({"checks":[{"area":"gige","check":"mtu","fix":"","level":"ok",)"
+            R"("line":"ok      gige   eth1  mtu: MTU 9000: jumbo frames",)"
+            R"("message":"MTU 9000: jumbo frames","subject":"eth1"},{"area":"camera","check":"timing",)"
+            R"("fix":"give the cameras similar exposures","level":"warning",)"
+            R"("line":"warning camera cam2  timing: exposure 9.0 ms + 4.1 ms transfer  -> )"
+            R"(give the cameras similar exposures",)"
+            R"("message":"exposure 9.0 ms + 4.1 ms transfer","subject":"cam2"}],"errors":0,)"
+            R"("exit_code":1,"id":11,"ok":true,"warnings":1})"
+            "\n");
+}
+
+// A list_sets page and the capture reply's set: the index's entries as published.
+TEST(ProtocolMessages, TheSetEntriesAreTheDocumentedShape) {
+  SetIndex index;
+  SetRecord global;
+  global.id = 1;
+  global.kind = SetKind::kGlobal;
+  global.spread_ms = 0.3;
+  global.created = "2026-12-14T03:35:00Z";
+  global.frames.push_back({});
+  global.frames.back().camera = "cam1";
+  global.frames.back().file = "cam1.png";
+  global.frames.back().status = "success";
+  index.put(global, json::parse(R"({"cam1":{"found":true,"reason":"","corners":182,"expected":182,
+                                    "sharpness_px":3.2,"tilt_deg":12.5}})"));
+  SetRecord intrinsic;
+  intrinsic.id = 2;
+  intrinsic.kind = SetKind::kIntrinsic;
+  intrinsic.camera = "cam2";
+  intrinsic.created = "2026-12-14T03:36:00Z";
+  intrinsic.frames.push_back({});
+  intrinsic.frames.back().camera = "cam2";
+  intrinsic.frames.back().file = "cam2.png";
+  intrinsic.frames.back().status = "success";
+  index.put(intrinsic);
+  EXPECT_EQ(to_line(index.page(0, 1000)),
+            R"([{"camera":"","created":"2026-12-14T03:35:00Z","frames":[{"camera":"cam1","file":"cam1.png",)"
+            R"("quality":{"corners":182,"expected":182,"found":true,"reason":"","sharpness_px":3.2,)"
+            R"("tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global","spread_ms":0.3},)"
+            R"({"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
+            R"("file":"cam2.png","quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
+            R"("spread_ms":0.0}])"
+            "\n");
 }
 
 }  // namespace

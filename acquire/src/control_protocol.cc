@@ -151,7 +151,8 @@ bool integral_in_range(const json& value, long long lo, long long hi, long long&
   return out >= lo && out <= hi;
 }
 
-Request build_request(const json& object, const CommandSpec& spec, const std::vector<std::string>& names) {
+// Every member but id and cmd must be one the command takes.
+void refuse_unknown_members(const json& object, const CommandSpec& spec) {
   for (auto it = object.begin(); it != object.end(); ++it) {
     if (it.key() == "id" || it.key() == "cmd") continue;
     const bool allowed =
@@ -162,7 +163,122 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
                          (list.empty() ? " (it takes none)" : " (it takes " + list + ")"));
     }
   }
+}
 
+void read_list_sets(const json& object, Request& req) {
+  long long v = 0;
+  if (auto o = object.find("offset"); o != object.end()) {
+    if (!integral_in_range(*o, 0, 999999, v)) {
+      throw RequestError("offset must be an integer in [0, 999999], got " + quote_value(*o));
+    }
+    req.offset = static_cast<int>(v);
+  }
+  if (auto l = object.find("limit"); l != object.end()) {
+    if (!integral_in_range(*l, 1, kMaxListSetsLimit, v)) {
+      throw RequestError("limit must be an integer in [1, " + std::to_string(kMaxListSetsLimit) + "], got " +
+                         quote_value(*l));
+    }
+    req.limit = static_cast<int>(v);
+  }
+}
+
+void read_set_feature(const json& object, const std::vector<std::string>& names, Request& req) {
+  req.camera = require_camera(object, "camera", names);
+  auto f = object.find("feature");
+  if (f == object.end()) throw RequestError("missing \"feature\": exposure_us or gain_db");
+  if (!f->is_string() || (*f != "exposure_us" && *f != "gain_db")) {
+    throw RequestError("feature must be exposure_us or gain_db, got " + quote_value(*f));
+  }
+  req.feature = *f == "exposure_us" ? Feature::kExposureUs : Feature::kGainDb;
+  auto v = object.find("value");
+  if (v == object.end()) throw RequestError("missing \"value\": the new " + f->get<std::string>());
+  req.value = require_number(*v, "value");
+  const double lo = req.feature == Feature::kExposureUs ? kMinExposureUs : kMinGainDb;
+  const double hi = req.feature == Feature::kExposureUs ? kMaxExposureUs : kMaxGainDb;
+  if (req.value < lo || req.value > hi) {
+    std::ostringstream os;
+    os.precision(12);
+    os << to_string(req.feature) << " " << req.value << " is out of range [" << lo << ", " << hi << "]";
+    throw RequestError(os.str());
+  }
+}
+
+void read_delete_set(const json& object, Request& req) {
+  auto s = object.find("set");
+  if (s == object.end()) throw RequestError("missing \"set\": the id of the set to delete");
+  long long id = 0;
+  if (!integral_in_range(*s, 1, 999999, id)) {
+    throw RequestError("set must be a positive integer set id, got " + quote_value(*s));
+  }
+  req.set_id = static_cast<int>(id);
+}
+
+// Known names, each once, in the order given.
+std::vector<std::string> read_preview_cameras(const json& list, const std::vector<std::string>& names) {
+  if (!list.is_array())
+    throw RequestError("cameras must be a list of camera names, got " + quote_value(list));
+  std::vector<std::string> cameras;
+  std::set<std::string> seen;
+  for (const auto& name : list) {
+    if (!name.is_string()) throw RequestError("cameras must hold names, got " + quote_value(name));
+    const std::string n = name.get<std::string>();
+    if (std::find(names.begin(), names.end(), n) == names.end()) {
+      throw RequestError("unknown camera " + quote_value(name) + "; cameras are " + names_or_none(names));
+    }
+    if (seen.insert(n).second) cameras.push_back(n);
+  }
+  return cameras;
+}
+
+void read_preview(const json& object, const std::vector<std::string>& names, Request& req) {
+  req.stop = optional_bool(object, "stop", false);
+  if (auto c = object.find("cameras"); c != object.end()) req.cameras = read_preview_cameras(*c, names);
+  if (auto f = object.find("max_fps"); f != object.end()) {
+    req.max_fps = require_number(*f, "max_fps");
+    if (!(req.max_fps > 0) || req.max_fps > kMaxPreviewFps) {
+      std::ostringstream os;
+      os << "max_fps must be in (0, " << kMaxPreviewFps << "], got " << quote_value(*f);
+      throw RequestError(os.str());
+    }
+  }
+  if (auto w = object.find("max_width"); w != object.end()) {
+    long long width = 0;
+    if (!integral_in_range(*w, kMinPreviewWidth, kMaxPreviewWidth, width)) {
+      throw RequestError("max_width must be an integer in [" + std::to_string(kMinPreviewWidth) + ", " +
+                         std::to_string(kMaxPreviewWidth) + "], got " + quote_value(*w));
+    }
+    req.max_width = static_cast<int>(width);
+  }
+}
+
+void read_auto_capture(const json& object, const std::vector<std::string>& names, Request& req) {
+  auto e = object.find("enabled");
+  if (e == object.end() || !e->is_boolean()) {
+    throw RequestError("auto_capture needs \"enabled\": true or false" +
+                       (e == object.end() ? std::string() : ", got " + quote_value(*e)));
+  }
+  req.enabled = e->get<bool>();
+  std::string kind = "global";
+  if (auto k = object.find("kind"); k != object.end()) {
+    if (!k->is_string() || (*k != "global" && *k != "intrinsic")) {
+      throw RequestError("kind must be global or intrinsic, got " + quote_value(*k));
+    }
+    kind = k->get<std::string>();
+  }
+  req.intrinsic = kind == "intrinsic";
+  const bool has_camera = object.contains("camera") && !object["camera"].is_null();
+  if (req.intrinsic) {
+    if (!has_camera)
+      throw RequestError("auto_capture of intrinsic sets needs \"camera\"; cameras are " +
+                         names_or_none(names));
+    req.camera = require_camera(object, "camera", names);
+  } else if (has_camera) {
+    throw RequestError("auto_capture of global sets takes no camera (kind intrinsic takes one)");
+  }
+}
+
+Request build_request(const json& object, const CommandSpec& spec, const std::vector<std::string>& names) {
+  refuse_unknown_members(object, spec);
   Request req;
   req.cmd = spec.cmd;
   switch (spec.cmd) {
@@ -171,44 +287,12 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
     case Command::kReload:
     case Command::kDoctor:
       break;
-    case Command::kListSets: {
-      long long v = 0;
-      if (auto o = object.find("offset"); o != object.end()) {
-        if (!integral_in_range(*o, 0, 999999, v)) {
-          throw RequestError("offset must be an integer in [0, 999999], got " + quote_value(*o));
-        }
-        req.offset = static_cast<int>(v);
-      }
-      if (auto l = object.find("limit"); l != object.end()) {
-        if (!integral_in_range(*l, 1, kMaxListSetsLimit, v)) {
-          throw RequestError("limit must be an integer in [1, " + std::to_string(kMaxListSetsLimit) +
-                             "], got " + quote_value(*l));
-        }
-        req.limit = static_cast<int>(v);
-      }
+    case Command::kListSets:
+      read_list_sets(object, req);
       break;
-    }
-    case Command::kSetFeature: {
-      req.camera = require_camera(object, "camera", names);
-      auto f = object.find("feature");
-      if (f == object.end()) throw RequestError("missing \"feature\": exposure_us or gain_db");
-      if (!f->is_string() || (*f != "exposure_us" && *f != "gain_db")) {
-        throw RequestError("feature must be exposure_us or gain_db, got " + quote_value(*f));
-      }
-      req.feature = *f == "exposure_us" ? Feature::kExposureUs : Feature::kGainDb;
-      auto v = object.find("value");
-      if (v == object.end()) throw RequestError("missing \"value\": the new " + f->get<std::string>());
-      req.value = require_number(*v, "value");
-      const double lo = req.feature == Feature::kExposureUs ? kMinExposureUs : kMinGainDb;
-      const double hi = req.feature == Feature::kExposureUs ? kMaxExposureUs : kMaxGainDb;
-      if (req.value < lo || req.value > hi) {
-        std::ostringstream os;
-        os.precision(12);
-        os << to_string(req.feature) << " " << req.value << " is out of range [" << lo << ", " << hi << "]";
-        throw RequestError(os.str());
-      }
+    case Command::kSetFeature:
+      read_set_feature(object, names, req);
       break;
-    }
     case Command::kCaptureGlobal:
       req.check_board = optional_bool(object, "check_board", true);
       break;
@@ -216,79 +300,18 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
       req.camera = require_camera(object, "camera", names);
       req.check_board = optional_bool(object, "check_board", true);
       break;
-    case Command::kDeleteSet: {
-      auto s = object.find("set");
-      if (s == object.end()) throw RequestError("missing \"set\": the id of the set to delete");
-      long long id = 0;
-      if (!integral_in_range(*s, 1, 999999, id)) {
-        throw RequestError("set must be a positive integer set id, got " + quote_value(*s));
-      }
-      req.set_id = static_cast<int>(id);
+    case Command::kDeleteSet:
+      read_delete_set(object, req);
       break;
-    }
-    case Command::kPreview: {
-      req.stop = optional_bool(object, "stop", false);
-      if (auto c = object.find("cameras"); c != object.end()) {
-        if (!c->is_array())
-          throw RequestError("cameras must be a list of camera names, got " + quote_value(*c));
-        std::set<std::string> seen;
-        for (const auto& name : *c) {
-          if (!name.is_string()) throw RequestError("cameras must hold names, got " + quote_value(name));
-          const std::string n = name.get<std::string>();
-          if (std::find(names.begin(), names.end(), n) == names.end()) {
-            throw RequestError("unknown camera " + quote_value(name) + "; cameras are " +
-                               names_or_none(names));
-          }
-          if (seen.insert(n).second) req.cameras.push_back(n);
-        }
-      }
-      if (auto f = object.find("max_fps"); f != object.end()) {
-        req.max_fps = require_number(*f, "max_fps");
-        if (!(req.max_fps > 0) || req.max_fps > kMaxPreviewFps) {
-          std::ostringstream os;
-          os << "max_fps must be in (0, " << kMaxPreviewFps << "], got " << quote_value(*f);
-          throw RequestError(os.str());
-        }
-      }
-      if (auto w = object.find("max_width"); w != object.end()) {
-        long long width = 0;
-        if (!integral_in_range(*w, kMinPreviewWidth, kMaxPreviewWidth, width)) {
-          throw RequestError("max_width must be an integer in [" + std::to_string(kMinPreviewWidth) + ", " +
-                             std::to_string(kMaxPreviewWidth) + "], got " + quote_value(*w));
-        }
-        req.max_width = static_cast<int>(width);
-      }
+    case Command::kPreview:
+      read_preview(object, names, req);
       break;
-    }
     case Command::kWatch:
       req.stop = optional_bool(object, "stop", false);
       break;
-    case Command::kAutoCapture: {
-      auto e = object.find("enabled");
-      if (e == object.end() || !e->is_boolean()) {
-        throw RequestError("auto_capture needs \"enabled\": true or false" +
-                           (e == object.end() ? std::string() : ", got " + quote_value(*e)));
-      }
-      req.enabled = e->get<bool>();
-      std::string kind = "global";
-      if (auto k = object.find("kind"); k != object.end()) {
-        if (!k->is_string() || (*k != "global" && *k != "intrinsic")) {
-          throw RequestError("kind must be global or intrinsic, got " + quote_value(*k));
-        }
-        kind = k->get<std::string>();
-      }
-      req.intrinsic = kind == "intrinsic";
-      const bool has_camera = object.contains("camera") && !object["camera"].is_null();
-      if (req.intrinsic) {
-        if (!has_camera)
-          throw RequestError("auto_capture of intrinsic sets needs \"camera\"; cameras are " +
-                             names_or_none(names));
-        req.camera = require_camera(object, "camera", names);
-      } else if (has_camera) {
-        throw RequestError("auto_capture of global sets takes no camera (kind intrinsic takes one)");
-      }
+    case Command::kAutoCapture:
+      read_auto_capture(object, names, req);
       break;
-    }
   }
   return req;
 }

@@ -24,6 +24,178 @@ const UsbDevice* usb_with_serial(const std::vector<UsbDevice>& devices, const st
   return nullptr;
 }
 
+void append(std::vector<Check>& to, std::vector<Check> checks) {
+  for (auto& c : checks) to.push_back(std::move(c));
+}
+
+// The rig's Aravis cameras with what probing each found, and the settings judged for it.
+struct ProbedCameras {
+  std::vector<const CameraConfig*> configs;
+  std::vector<CameraProbe> probes;      // parallel to configs
+  std::vector<CameraConfig> effective;  // parallel: without a rig file, the camera's own settings
+};
+
+Check usb_enumeration_check(const UsbProbe& usb) {
+  if (!usb.ok) {
+    return {CheckLevel::kWarning,
+            "usb",
+            "libusb",
+            "enumeration",
+            "cannot list USB devices: " + usb.error,
+            "check that /dev/bus/usb is mounted (usbfs)"};
+  }
+  return {CheckLevel::kOk,
+          "usb",
+          "libusb",
+          "enumeration",
+          std::to_string(usb.devices_on_bus) + " USB devices, " + std::to_string(usb.devices.size()) +
+              " of them Basler (vendor 2676)",
+          ""};
+}
+
+// The cameras to probe; a fake camera gets its "nothing to check" line instead.
+std::vector<const CameraConfig*> aravis_cameras(const RigConfig& rig, std::vector<Check>& checks) {
+  std::vector<const CameraConfig*> cameras;
+  for (const auto& c : rig.cameras) {
+    if (c.backend == Backend::kAravis) {
+      cameras.push_back(&c);
+    } else {
+      checks.push_back({CheckLevel::kOk, "camera", c.name, "backend",
+                        "backend fake (replays " + c.device + "): nothing to check", ""});
+    }
+  }
+  return cameras;
+}
+
+Check no_camera_check() {
+  return {CheckLevel::kError,
+          "camera",
+          "(none)",
+          "found",
+          "no camera: Aravis lists no device and libusb no Basler USB device",
+          "check cables and power; USB3 cameras need the udev rule and the group rigcal, GigE "
+          "cameras an address in the subnet of the interface they are cabled to"};
+}
+
+ProbedCameras probe_cameras(std::vector<const CameraConfig*> configs, const RigConfig& rig,
+                            const std::vector<DiscoveredDevice>& devices, const DoctorOptions& options,
+                            const CameraProber& prober, bool adopt_current) {
+  ProbedCameras out;
+  out.configs = std::move(configs);
+  for (const CameraConfig* c : out.configs) {
+    const DiscoveredDevice* dev = find_device(devices, c->device);
+    CameraProbe p;
+    if (prober) {
+      p = prober(*c, dev);
+    } else if (options.probe_cameras) {
+      p = probe_camera(*c, rig.trigger, devices, adopt_current);
+    } else {
+      p.camera = c->name;
+      if (dev) p.device = *dev;
+      p.frame_bytes = stored_frame_bytes(*c);
+    }
+    CameraConfig judged = *c;
+    if (adopt_current && !p.pixel_format.empty()) {
+      judged.pixel_format = p.pixel_format;
+      judged.width = p.width;
+      judged.height = p.height;
+    }
+    out.probes.push_back(std::move(p));
+    out.effective.push_back(judged);
+  }
+  return out;
+}
+
+// A frame's bytes: from the settings judged, else what the probe measured.
+std::uint64_t frame_bytes(const ProbedCameras& cameras, std::size_t i) {
+  const std::uint64_t bytes = stored_frame_bytes(cameras.effective[i]);
+  return bytes != 0 ? bytes : cameras.probes[i].frame_bytes;
+}
+
+// usbfs: what the USB cameras need.
+Check usbfs_check(const ProbedCameras& cameras, const UsbProbe& usb, const DoctorOptions& options) {
+  std::vector<UsbStreamNeed> needs;
+  for (std::size_t i = 0; i < cameras.configs.size(); ++i) {
+    const CameraProbe& p = cameras.probes[i];
+    const bool is_usb = (p.device && p.device->is_usb()) ||
+                        (!p.device && usb_with_serial(usb.devices, cameras.configs[i]->device));
+    if (is_usb) needs.push_back({cameras.configs[i]->name, frame_bytes(cameras, i), options.n_buffers});
+  }
+  return check_usbfs_memory(read_usbfs_memory_mb(options.sys_root), needs);
+}
+
+// GigE: the interfaces that reach a camera, then each camera.
+std::vector<Check> gige_checks(const ProbedCameras& cameras, const std::vector<DiscoveredDevice>& devices,
+                               const std::vector<NetInterface>& interfaces, const DoctorOptions& options) {
+  const NetSysctls sysctls = read_net_sysctls(options.proc_root);
+  std::vector<GigeCamera> all_gige;
+  for (const auto& d : devices) {
+    if (d.is_gige()) all_gige.push_back({d.id, d.serial, d.address, 0});
+  }
+  std::vector<GigeCamera> rig_gige;
+  for (std::size_t i = 0; i < cameras.configs.size(); ++i) {
+    const CameraProbe& p = cameras.probes[i];
+    if (!p.device || !p.device->is_gige()) continue;
+    rig_gige.push_back(
+        {cameras.configs[i]->name, p.device->serial, p.device->address, frame_bytes(cameras, i)});
+  }
+  std::map<std::string, std::vector<GigeCamera>> by_interface;
+  for (const auto& g : rig_gige) {
+    const auto a = parse_ipv4(g.address);
+    if (const NetInterface* i = a ? interface_for(interfaces, a->value) : nullptr)
+      by_interface[i->name].push_back(g);
+  }
+  std::vector<Check> checks;
+  for (const auto& i : interfaces) {
+    if (auto it = by_interface.find(i.name); it != by_interface.end())
+      append(checks, check_gige_interface(i, interfaces, sysctls, it->second));
+  }
+  for (const auto& g : rig_gige) append(checks, check_gige_camera(g, interfaces, all_gige));
+  return checks;
+}
+
+// Per rig camera, then their timing together.
+std::vector<Check> camera_checks(const ProbedCameras& cameras, const RigConfig& rig, const UsbProbe& usb,
+                                 const std::vector<DiscoveredDevice>& devices,
+                                 const std::vector<NetInterface>& interfaces) {
+  std::vector<Check> checks;
+  std::vector<CameraTiming> timings;
+  for (std::size_t i = 0; i < cameras.configs.size(); ++i) {
+    const CameraProbe& p = cameras.probes[i];
+    append(checks, check_rig_camera(cameras.effective[i], rig.trigger, p, usb.devices, devices));
+    if (!p.device || !p.opened) continue;
+    CameraTiming t;
+    t.camera = cameras.configs[i]->name;
+    t.exposure_us = p.exposure_us > 0 ? p.exposure_us : cameras.configs[i]->exposure_us;
+    t.frame_bytes = p.frame_bytes;
+    t.link_bytes_per_s = link_bytes_per_s(p, interfaces, usb.devices);
+    if (p.frame_ok) t.measured_ms = p.frame_ms;
+    timings.push_back(t);
+  }
+  append(checks, check_timing(timings, rig.trigger));
+  return checks;
+}
+
+std::vector<Check> host_checks(const RigConfig& rig, const std::vector<CameraConfig>& effective,
+                               const UserFacts& user, const DoctorOptions& options) {
+  ServiceUser service = probe_service_user(options.service_user.empty() ? user.name : options.service_user);
+  if (!service.exists && !user.name.empty()) service = probe_service_user(user.name);
+  return {
+      check_storage(probe_storage(rig.storage.root), effective),
+      check_socket_dir(probe_dir(std::filesystem::path(rig.daemon.socket).parent_path().string()), service),
+      check_rigcal_group(group_exists(kRigcalGroup), user)};
+}
+
+// One block per area, in the order of the docs' table; within an area, the order checked.
+void sort_by_area(std::vector<Check>& checks) {
+  const auto rank = [](const Check& c) {
+    static const std::vector<std::string> order = {"usb", "gige", "camera", "host"};
+    return std::find(order.begin(), order.end(), c.area) - order.begin();
+  };
+  std::stable_sort(checks.begin(), checks.end(),
+                   [&](const Check& a, const Check& b) { return rank(a) < rank(b); });
+}
+
 }  // namespace
 
 RigConfig rig_of_devices(const std::vector<DiscoveredDevice>& devices) {
@@ -43,11 +215,6 @@ RigConfig rig_of_devices(const std::vector<DiscoveredDevice>& devices) {
 
 DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptions& options,
                         const CameraProber& prober) {
-  DoctorReport report;
-  auto add = [&](std::vector<Check> checks) {
-    for (auto& c : checks) report.checks.push_back(std::move(c));
-  };
-
   const UsbProbe usb = probe_usb(options.sys_root, options.dev_root);
   // Discovery waits about a second for GigE answers: only when there is an Aravis camera to find.
   const bool need_aravis =
@@ -55,141 +222,27 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
                             [](const CameraConfig& c) { return c.backend == Backend::kAravis; });
   const std::vector<DiscoveredDevice> devices =
       need_aravis ? discover_devices() : std::vector<DiscoveredDevice>{};
-  RigConfig rig = given ? *given : rig_of_devices(devices);
+  const RigConfig rig = given ? *given : rig_of_devices(devices);
   const bool adopt_current = !given;
 
-  if (!usb.ok) {
-    report.checks.push_back({CheckLevel::kWarning, "usb", "libusb", "enumeration",
-                             "cannot list USB devices: " + usb.error,
-                             "check that /dev/bus/usb is mounted (usbfs)"});
-  } else {
-    report.checks.push_back({CheckLevel::kOk, "usb", "libusb", "enumeration",
-                             std::to_string(usb.devices_on_bus) + " USB devices, " +
-                                 std::to_string(usb.devices.size()) + " of them Basler (vendor 2676)",
-                             ""});
-  }
+  DoctorReport report;
+  std::vector<Check>& checks = report.checks;
+  checks.push_back(usb_enumeration_check(usb));
+  std::vector<const CameraConfig*> configs = aravis_cameras(rig, checks);
+  if (!given && devices.empty() && usb.devices.empty()) checks.push_back(no_camera_check());
 
-  std::vector<const CameraConfig*> cameras;
-  for (const auto& c : rig.cameras) {
-    if (c.backend == Backend::kAravis) {
-      cameras.push_back(&c);
-    } else {
-      report.checks.push_back({CheckLevel::kOk, "camera", c.name, "backend",
-                               "backend fake (replays " + c.device + "): nothing to check", ""});
-    }
-  }
-  if (!given && devices.empty() && usb.devices.empty()) {
-    report.checks.push_back(
-        {CheckLevel::kError, "camera", "(none)", "found",
-         "no camera: Aravis lists no device and libusb no Basler USB device",
-         "check cables and power; USB3 cameras need the udev rule and the group rigcal, GigE "
-         "cameras an address in the subnet of the interface they are cabled to"});
-  }
-
-  // USB devices.
   const UserFacts user = probe_current_user();
   const bool rule = udev_rule_installed(options.etc_root);
-  for (const auto& d : usb.devices) add(check_usb_device(d, user, rule));
+  for (const auto& d : usb.devices) append(checks, check_usb_device(d, user, rule));
 
-  // Per camera: probe it.
-  std::vector<CameraProbe> probes;
-  for (const CameraConfig* c : cameras) {
-    const DiscoveredDevice* dev = find_device(devices, c->device);
-    CameraProbe p;
-    if (prober) {
-      p = prober(*c, dev);
-    } else if (options.probe_cameras) {
-      p = probe_camera(*c, rig.trigger, devices, adopt_current);
-    } else {
-      p.camera = c->name;
-      if (dev) p.device = *dev;
-      p.frame_bytes = stored_frame_bytes(*c);
-    }
-    probes.push_back(std::move(p));
-  }
-
-  // Without a rig file the camera's own settings are the ones judged.
-  std::vector<CameraConfig> effective;
-  for (std::size_t i = 0; i < cameras.size(); ++i) {
-    CameraConfig c = *cameras[i];
-    if (adopt_current && !probes[i].pixel_format.empty()) {
-      c.pixel_format = probes[i].pixel_format;
-      c.width = probes[i].width;
-      c.height = probes[i].height;
-    }
-    effective.push_back(c);
-  }
-
-  // usbfs: what the USB cameras need.
-  std::vector<UsbStreamNeed> needs;
-  for (std::size_t i = 0; i < cameras.size(); ++i) {
-    const CameraProbe& p = probes[i];
-    const bool is_usb =
-        (p.device && p.device->is_usb()) || (!p.device && usb_with_serial(usb.devices, cameras[i]->device));
-    if (!is_usb) continue;
-    std::uint64_t bytes = stored_frame_bytes(effective[i]);
-    if (bytes == 0) bytes = p.frame_bytes;
-    needs.push_back({cameras[i]->name, bytes, options.n_buffers});
-  }
-  report.checks.push_back(check_usbfs_memory(read_usbfs_memory_mb(options.sys_root), needs));
-
-  // GigE: interfaces that reach a camera, then each camera.
+  const ProbedCameras cameras =
+      probe_cameras(std::move(configs), rig, devices, options, prober, adopt_current);
+  checks.push_back(usbfs_check(cameras, usb, options));
   const std::vector<NetInterface> interfaces = probe_interfaces(options.sys_root, options.proc_root);
-  const NetSysctls sysctls = read_net_sysctls(options.proc_root);
-  std::vector<GigeCamera> all_gige;
-  for (const auto& d : devices) {
-    if (d.is_gige()) all_gige.push_back({d.id, d.serial, d.address, 0});
-  }
-  std::vector<GigeCamera> rig_gige;
-  for (std::size_t i = 0; i < cameras.size(); ++i) {
-    const CameraProbe& p = probes[i];
-    if (!p.device || !p.device->is_gige()) continue;
-    std::uint64_t bytes = stored_frame_bytes(effective[i]);
-    if (bytes == 0) bytes = p.frame_bytes;
-    rig_gige.push_back({cameras[i]->name, p.device->serial, p.device->address, bytes});
-  }
-  std::map<std::string, std::vector<GigeCamera>> by_interface;
-  for (const auto& g : rig_gige) {
-    const auto a = parse_ipv4(g.address);
-    if (const NetInterface* i = a ? interface_for(interfaces, a->value) : nullptr)
-      by_interface[i->name].push_back(g);
-  }
-  for (const auto& i : interfaces) {
-    if (auto it = by_interface.find(i.name); it != by_interface.end())
-      add(check_gige_interface(i, interfaces, sysctls, it->second));
-  }
-  for (const auto& g : rig_gige) add(check_gige_camera(g, interfaces, all_gige));
-
-  // Per rig camera, then their timing together.
-  std::vector<CameraTiming> timings;
-  for (std::size_t i = 0; i < cameras.size(); ++i) {
-    add(check_rig_camera(effective[i], rig.trigger, probes[i], usb.devices, devices));
-    const CameraProbe& p = probes[i];
-    if (!p.device || !p.opened) continue;
-    CameraTiming t;
-    t.camera = cameras[i]->name;
-    t.exposure_us = p.exposure_us > 0 ? p.exposure_us : cameras[i]->exposure_us;
-    t.frame_bytes = p.frame_bytes;
-    t.link_bytes_per_s = link_bytes_per_s(p, interfaces, usb.devices);
-    if (p.frame_ok) t.measured_ms = p.frame_ms;
-    timings.push_back(t);
-  }
-  add(check_timing(timings, rig.trigger));
-
-  // Host.
-  report.checks.push_back(check_storage(probe_storage(rig.storage.root), effective));
-  ServiceUser service = probe_service_user(options.service_user.empty() ? user.name : options.service_user);
-  if (!service.exists && !user.name.empty()) service = probe_service_user(user.name);
-  report.checks.push_back(
-      check_socket_dir(probe_dir(std::filesystem::path(rig.daemon.socket).parent_path().string()), service));
-  report.checks.push_back(check_rigcal_group(group_exists(kRigcalGroup), user));
-  // One block per area, in the order of the docs' table; within an area, the order checked.
-  const auto rank = [](const Check& c) {
-    static const std::vector<std::string> order = {"usb", "gige", "camera", "host"};
-    return std::find(order.begin(), order.end(), c.area) - order.begin();
-  };
-  std::stable_sort(report.checks.begin(), report.checks.end(),
-                   [&](const Check& a, const Check& b) { return rank(a) < rank(b); });
+  append(checks, gige_checks(cameras, devices, interfaces, options));
+  append(checks, camera_checks(cameras, rig, usb, devices, interfaces));
+  append(checks, host_checks(rig, cameras.effective, user, options));
+  sort_by_area(checks);
   return report;
 }
 

@@ -122,7 +122,8 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   guidance_options.global_candidates = options_.guidance_global_candidates;
   guidance_options.intrinsic_candidates = options_.guidance_intrinsic_candidates;
   guidance_ = std::make_unique<LiveGuidance>(
-      rig_, [this](const json& g) { broadcast_event(protocol::GuidanceEvent{g}); }, guidance_options);
+      rig_, [this](const protocol::Guidance& g) { broadcast_event(protocol::GuidanceEvent{g}); },
+      guidance_options);
   auto_ = std::make_unique<AutoCapture>(rig_.auto_capture, names_, rig_.board.cols * rig_.board.rows);
   if (rig_.auto_capture.enabled) auto_->set_mode({true, false, -1});
 

@@ -515,30 +515,76 @@ void flatten(const json& v, const std::string& prefix, std::ostringstream& os) {
   }
 }
 
-// A figure with 3 significant digits, "-" for null.
-std::string figure(const json& v) {
-  if (!v.is_number()) return "-";
+// A figure with 3 significant digits, "-" for none.
+std::string figure(std::optional<double> v) {
+  if (!v) return "-";
   std::ostringstream os;
   os.precision(3);
-  os << v.get<double>();
+  os << *v;
   return os.str();
 }
 
-// "0.031 (target 0.02)" or "0.031".
-std::string against(const json& value, const json& target) {
+// "0.031 / 0.02" (against its target) or "0.031".
+std::string against(std::optional<double> value, std::optional<double> target) {
   std::string out = figure(value);
-  if (target.is_number()) out += " / " + figure(target);
+  if (target) out += " / " + figure(target);
   return out;
 }
 
-std::string predicted_text(const json& p) {
-  if (!p.is_object()) return "";
-  std::string out = "position " + figure(p.value("position_mm", json())) + " mm, orientation " +
-                    figure(p.value("orientation_deg", json())) + " deg";
-  if (p.contains("index") && p["index"].is_number()) out += ", n " + figure(p["index"]);
-  out += ", focal " + figure(p.value("focal_px", json())) + " px, principal " +
-         figure(p.value("principal_px", json())) + " px" + (p.value("enough", false) ? " (enough)" : "");
+std::string predicted_text(const protocol::PredictedFigures& p) {
+  const protocol::SigmaFigures& f = p.sigma;
+  std::string out =
+      "position " + figure(f.position_mm) + " mm, orientation " + figure(f.orientation_deg) + " deg";
+  if (f.index) out += ", n " + figure(f.index);
+  out += ", focal " + figure(f.focal_px) + " px, principal " + figure(f.principal_px) + " px" +
+         (p.enough ? " (enough)" : "");
   return out;
+}
+
+void camera_table(const protocol::Guidance& g, std::ostringstream& os) {
+  const protocol::SigmaFigures& t = g.targets;
+  char line[256];
+  std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %s\n", "1 sigma", "position mm",
+                "orientation deg", "focal px", "principal px");
+  os << line;
+  for (const protocol::GuidanceCamera& c : g.cameras) {
+    const std::string name = c.name + (c.master ? " (master)" : "");
+    const std::string pos = c.master ? "-" : against(c.position_mm, t.position_mm);
+    const std::string ori = c.master ? "-" : against(c.orientation_deg, t.orientation_deg);
+    std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", name.c_str(), pos.c_str(),
+                  ori.c_str(), against(c.focal_px, t.focal_px).c_str(),
+                  against(c.principal_px, t.principal_px).c_str(), c.met ? "met" : "NOT MET");
+    os << line;
+  }
+}
+
+void guidance_text(const protocol::Guidance& g, std::ostringstream& os) {
+  const bool figures = g.state == "solved" || g.state == "solving";
+  os << "guidance: " << g.state << ", " << g.global_sets << " global and " << g.intrinsic_sets
+     << " intrinsic sets";
+  if (figures) os << ", rms " << figure(g.rms_px) << " px, update " << figure(g.solve_ms) << " ms";
+  os << "\n";
+  if (!g.message.empty()) os << "  " << g.message << "\n";
+  if (figures && !g.cameras.empty()) camera_table(g, os);
+  const auto parameter = [&](const char* label, const std::optional<protocol::GuidanceParameter>& p) {
+    if (!p) return;
+    os << "  " << label << " " << figure(p->value) << ", 1 sigma " << against(p->sigma, p->target)
+       << (p->met ? " met" : " NOT MET") << "\n";
+  };
+  parameter("n", g.index);
+  parameter("d mm", g.thickness_mm);
+  if (!g.has_targets) {
+    os << "  no targets in the rig file (quality.target_sigma_*)\n";
+  } else if (g.enough) {
+    os << "  ENOUGH: every target is met\n";
+  } else {
+    os << "  not enough yet; limiting: " << g.limiting << "\n";
+  }
+  if (g.suggestion) os << "  next global set, predicted: " << predicted_text(g.suggestion->predicted) << "\n";
+  for (const protocol::Suggestion& s : g.intrinsic_suggestions) {
+    os << "  next intrinsic set of " << s.camera.value_or("?")
+       << ", predicted: " << predicted_text(s.predicted) << "\n";
+  }
 }
 
 }  // namespace
@@ -546,59 +592,10 @@ std::string predicted_text(const json& p) {
 std::string guidance_to_text(const json& g, const json& a) {
   std::ostringstream os;
   if (g.is_object()) {
-    const std::string state = g.value("state", std::string("?"));
-    os << "guidance: " << state << ", " << g.value("global_sets", 0) << " global and "
-       << g.value("intrinsic_sets", 0) << " intrinsic sets";
-    if (state == "solved" || state == "solving") {
-      os << ", rms " << figure(g.value("rms_px", json())) << " px, update "
-         << figure(g.value("solve_ms", json())) << " ms";
-    }
-    os << "\n";
-    if (!g.value("message", std::string()).empty()) os << "  " << g["message"].get<std::string>() << "\n";
-    const json t = g.value("targets", json::object());
-    const bool figures = state == "solved" || state == "solving";
-    if (figures && g.contains("cameras") && g["cameras"].is_array() && !g["cameras"].empty()) {
-      char line[256];
-      std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %s\n", "1 sigma", "position mm",
-                    "orientation deg", "focal px", "principal px");
-      os << line;
-      for (const json& c : g["cameras"]) {
-        const bool master = c.value("master", false);
-        const std::string name = c.value("name", std::string("?")) + (master ? " (master)" : "");
-        const std::string pos =
-            master ? "-" : against(c.value("position_mm", json()), t.value("position_mm", json()));
-        const std::string ori =
-            master ? "-" : against(c.value("orientation_deg", json()), t.value("orientation_deg", json()));
-        std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", name.c_str(), pos.c_str(),
-                      ori.c_str(), against(c.value("focal_px", json()), t.value("focal_px", json())).c_str(),
-                      against(c.value("principal_px", json()), t.value("principal_px", json())).c_str(),
-                      c.value("met", true) ? "met" : "NOT MET");
-        os << line;
-      }
-    }
-    for (const char* key : {"index", "thickness_mm"}) {
-      const json v = g.value(key, json());
-      if (!v.is_object()) continue;
-      os << "  " << (std::string(key) == "index" ? "n" : "d mm") << " " << figure(v.value("value", json()))
-         << ", 1 sigma " << against(v.value("sigma", json()), v.value("target", json()))
-         << (v.value("met", true) ? " met" : " NOT MET") << "\n";
-    }
-    if (!g.value("has_targets", false)) {
-      os << "  no targets in the rig file (quality.target_sigma_*)\n";
-    } else if (g.value("enough", false)) {
-      os << "  ENOUGH: every target is met\n";
-    } else {
-      os << "  not enough yet; limiting: " << g.value("limiting", std::string("?")) << "\n";
-    }
-    if (g.contains("suggestion") && g["suggestion"].is_object()) {
-      os << "  next global set, predicted: " << predicted_text(g["suggestion"].value("predicted", json()))
-         << "\n";
-    }
-    if (g.contains("intrinsic_suggestions") && g["intrinsic_suggestions"].is_array()) {
-      for (const json& s : g["intrinsic_suggestions"]) {
-        os << "  next intrinsic set of " << (s["camera"].is_string() ? s["camera"].get<std::string>() : "?")
-           << ", predicted: " << predicted_text(s.value("predicted", json())) << "\n";
-      }
+    try {
+      guidance_text(protocol::read_guidance(g, "guidance"), os);
+    } catch (const std::invalid_argument& e) {
+      os << "guidance: " << e.what() << "\n";
     }
   }
   if (a.is_object()) {

@@ -11,16 +11,20 @@
 
 namespace rigcal {
 
-using nlohmann::json;
-
 namespace {
 
-json target_json(double target) { return target > 0 ? json(target) : json(nullptr); }
+// A target of the rig file: none where 0.
+std::optional<double> target_of(double target) {
+  return target > 0 ? std::optional<double>(target) : std::nullopt;
+}
 
-json pose_json(const Pose& p) {
-  json r = json::array();
-  for (int i = 0; i < 3; ++i) r.push_back({p.R(i, 0), p.R(i, 1), p.R(i, 2)});
-  return {{"R", r}, {"t_mm", {p.t.x(), p.t.y(), p.t.z()}}};
+protocol::BoardPose board_pose(const Pose& p) {
+  protocol::BoardPose m;
+  for (int i = 0; i < 3; ++i) {
+    m.R[static_cast<std::size_t>(i)] = {p.R(i, 0), p.R(i, 1), p.R(i, 2)};
+  }
+  m.t_mm = {p.t.x(), p.t.y(), p.t.z()};
+  return m;
 }
 
 // The worst camera's figures (the master's pose sigmas are 0 by definition).
@@ -53,12 +57,11 @@ RigObservation observation(int set, int camera, const std::vector<cv::Point2f>& 
 
 }  // namespace
 
-LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const json&)> publish,
+LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const protocol::Guidance&)> publish,
                            LiveGuidanceOptions options)
     : rig_(rig), publish_(std::move(publish)), options_(options), estimator_(rig) {
-  g_ = figures_json(estimator_.last());
-  g_["message"] = "no set yet";
-  g_["update"] = 0;
+  g_ = figures(estimator_.last());
+  g_.message = "no set yet";
 }
 
 LiveGuidance::~LiveGuidance() { stop(); }
@@ -93,7 +96,7 @@ void LiveGuidance::remove(int set) {
   cv_.notify_all();
 }
 
-json LiveGuidance::guidance() const {
+protocol::Guidance LiveGuidance::guidance() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return g_;
 }
@@ -103,89 +106,59 @@ bool LiveGuidance::ops_pending() const {
   return !ops_.empty() || stopping_;
 }
 
-json LiveGuidance::figures_json(const LiveUncertainty& u) const {
+protocol::Guidance LiveGuidance::figures(const LiveUncertainty& u) const {
   const QualityConfig& q = rig_.quality;
-  json index = nullptr;
+  protocol::Guidance g;
+  g.state = to_string(u.state);
+  g.message = u.message;
+  g.global_sets = u.global_sets;
+  g.intrinsic_sets = u.intrinsic_sets;
+  g.rms_px = u.rms_px;
+  g.solve_ms = u.solve_ms;
   if (u.index_estimated) {
-    index = {{"value", u.index},
-             {"sigma", u.index_sigma},
-             {"target", target_json(q.target_sigma_index)},
-             {"met", q.target_sigma_index <= 0 || u.index_sigma <= q.target_sigma_index}};
+    g.index = protocol::GuidanceParameter{u.index, u.index_sigma, target_of(q.target_sigma_index),
+                                          q.target_sigma_index <= 0 || u.index_sigma <= q.target_sigma_index};
   }
-  json thickness = nullptr;
   if (u.thickness_estimated) {
-    thickness = {
-        {"value", u.thickness_mm}, {"sigma", u.thickness_sigma_mm}, {"target", nullptr}, {"met", true}};
+    g.thickness_mm = protocol::GuidanceParameter{u.thickness_mm, u.thickness_sigma_mm, std::nullopt, true};
   }
-  json cameras = json::array();
+  g.targets = {target_of(q.target_sigma_mm), target_of(q.target_sigma_deg), target_of(q.target_sigma_index),
+               target_of(q.target_sigma_focal_px), target_of(q.target_sigma_principal_px)};
   for (const LiveCameraSigma& c : u.cameras) {
-    cameras.push_back({{"name", c.name},
-                       {"master", c.master},
-                       {"position_mm", c.position_mm},
-                       {"orientation_deg", c.orientation_deg},
-                       {"focal_px", c.focal_px},
-                       {"principal_px", c.principal_px},
-                       {"met", c.met}});
+    g.cameras.push_back(
+        {c.name, c.master, c.position_mm, c.orientation_deg, c.focal_px, c.principal_px, c.met});
   }
-  return {{"state", to_string(u.state)},
-          {"message", u.message},
-          {"global_sets", u.global_sets},
-          {"intrinsic_sets", u.intrinsic_sets},
-          {"rms_px", u.rms_px},
-          {"solve_ms", u.solve_ms},
-          {"index", index},
-          {"thickness_mm", thickness},
-          {"targets",
-           {{"position_mm", target_json(q.target_sigma_mm)},
-            {"orientation_deg", target_json(q.target_sigma_deg)},
-            {"index", target_json(q.target_sigma_index)},
-            {"focal_px", target_json(q.target_sigma_focal_px)},
-            {"principal_px", target_json(q.target_sigma_principal_px)}}},
-          {"cameras", cameras},
-          {"has_targets", rig_.quality.has_targets()},
-          {"enough", u.enough},
-          {"limiting", u.limiting},
-          {"history", json::array()},
-          {"suggestion", nullptr},
-          {"intrinsic_suggestions", json::array()}};
+  g.has_targets = rig_.quality.has_targets();
+  g.enough = u.enough;
+  g.limiting = u.limiting;
+  return g;
 }
 
-json LiveGuidance::suggestion_json(const PoseSuggestion& s) const {
+protocol::Suggestion LiveGuidance::suggestion(const PoseSuggestion& s) const {
   const LiveUncertainty& p = s.predicted;
-  double position = 0, orientation = 0, focal = 0, principal = 0;
+  protocol::Suggestion m;
+  m.kind = s.intrinsic ? "intrinsic" : "global";
+  if (s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(rig_.cameras.size())) {
+    m.camera = rig_.cameras[static_cast<std::size_t>(s.camera)].name;
+  }
+  Worst w;
   if (s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(p.cameras.size())) {
     const LiveCameraSigma& c = p.cameras[static_cast<std::size_t>(s.camera)];
-    position = c.position_mm;
-    orientation = c.orientation_deg;
-    focal = c.focal_px;
-    principal = c.principal_px;
+    w = {c.position_mm, c.orientation_deg, c.focal_px, c.principal_px};
   } else {
-    const Worst w = worst_of(p);
-    position = w.position_mm;
-    orientation = w.orientation_deg;
-    focal = w.focal_px;
-    principal = w.principal_px;
+    w = worst_of(p);
   }
-  json outline = json::object();
+  m.predicted.sigma = {w.position_mm, w.orientation_deg,
+                       p.index_estimated ? std::optional<double>(p.index_sigma) : std::nullopt, w.focal_px,
+                       w.principal_px};
+  m.predicted.enough = p.enough;
   for (std::size_t c = 0; c < s.outline.size() && c < rig_.cameras.size(); ++c) {
     if (s.outline[c].empty()) continue;
-    json pts = json::array();
-    for (const Eigen::Vector2d& x : s.outline[c]) pts.push_back({x.x(), x.y()});
-    outline[rig_.cameras[c].name] = pts;
+    std::vector<std::array<double, 2>>& corners = m.outline[rig_.cameras[c].name];
+    for (const Eigen::Vector2d& x : s.outline[c]) corners.push_back({x.x(), x.y()});
   }
-  const bool has_camera = s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(rig_.cameras.size());
-  return {
-      {"kind", s.intrinsic ? "intrinsic" : "global"},
-      {"camera", has_camera ? json(rig_.cameras[static_cast<std::size_t>(s.camera)].name) : json(nullptr)},
-      {"predicted",
-       {{"position_mm", position},
-        {"orientation_deg", orientation},
-        {"index", p.index_estimated ? json(p.index_sigma) : json(nullptr)},
-        {"focal_px", focal},
-        {"principal_px", principal},
-        {"enough", p.enough}}},
-      {"outline", outline},
-      {"pose", pose_json(s.board_pose)}};
+  m.pose = board_pose(s.board_pose);
+  return m;
 }
 
 void LiveGuidance::load_existing(const std::string& session_dir, const std::vector<int>& existing) {
@@ -207,7 +180,7 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
       "detecting the board in the " + std::to_string(wanted.size()) + " sets already in the session";
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    g_["message"] = what;
+    g_.message = what;
   }
   // One thread: the background must leave the cores to the captures' board checks. A stop
   // abandons it (a large session takes minutes).
@@ -219,7 +192,7 @@ void LiveGuidance::load_existing(const std::string& session_dir, const std::vect
         std::lock_guard<std::mutex> lock(mutex_);
         if (stopping_) throw Stopped{};
         if (done % 8 == 0)
-          g_["message"] = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
+          g_.message = what + " (" + std::to_string(done) + " of " + std::to_string(total) + " frames)";
       });
     });
   } catch (const Stopped&) {
@@ -279,7 +252,7 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
       cv_.wait(lock, [&] { return stopping_ || !ops_.empty(); });
       if (stopping_) return;
       ops.swap(ops_);
-      if (g_["state"] != "waiting") g_["state"] = "solving";
+      if (g_.state != "waiting") g_.state = "solving";
     }
     LiveUncertainty u;
     {
@@ -294,21 +267,19 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
       u = estimator_.update();
     }
     const std::uint64_t n = updates_ + 1;
-    json g = figures_json(u);
-    g["update"] = n;
+    protocol::Guidance g = figures(u);
+    g.update = n;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (u.state == LiveState::kSolved) {
         const Worst w = worst_of(u);
-        history_.push_back({{"global_sets", u.global_sets},
-                            {"intrinsic_sets", u.intrinsic_sets},
-                            {"position_mm", w.position_mm},
-                            {"orientation_deg", w.orientation_deg},
-                            {"index", u.index_estimated ? json(u.index_sigma) : json(nullptr)},
-                            {"focal_px", w.focal_px},
-                            {"principal_px", w.principal_px}});
+        history_.push_back({u.global_sets,
+                            u.intrinsic_sets,
+                            {w.position_mm, w.orientation_deg,
+                             u.index_estimated ? std::optional<double>(u.index_sigma) : std::nullopt,
+                             w.focal_px, w.principal_px}});
       }
-      g["history"] = history_;
+      g.history = history_;
       g_ = g;
     }
     updates_ = n;
@@ -325,12 +296,12 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!ops_.empty() || stopping_) continue;
-      g_["suggestion"] = global.valid ? suggestion_json(global) : json(nullptr);
+      g_.suggestion = global.valid ? std::optional<protocol::Suggestion>(suggestion(global)) : std::nullopt;
       g = g_;
     }
     publish_(g);
     if (!options_.intrinsic_suggestions) continue;
-    json intrinsic = json::array();
+    std::vector<protocol::Suggestion> intrinsic;
     for (std::size_t c = 0; c < u.cameras.size() && !cut; ++c) {
       if (u.cameras[c].focal_px <= 0) continue;  // intrinsics fixed: nothing to suggest
       const int camera = static_cast<int>(c);
@@ -339,13 +310,13 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
             return estimator_.suggest_intrinsic(camera, count, chunk_seed);
           },
           options_.intrinsic_candidates, seed + 7919 * (c + 1), &cut);
-      if (s.valid && !cut) intrinsic.push_back(suggestion_json(s));
+      if (s.valid && !cut) intrinsic.push_back(suggestion(s));
     }
     if (cut || intrinsic.empty()) continue;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!ops_.empty() || stopping_) continue;
-      g_["intrinsic_suggestions"] = intrinsic;
+      g_.intrinsic_suggestions = intrinsic;
       g = g_;
     }
     publish_(g);

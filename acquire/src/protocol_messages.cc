@@ -1,5 +1,7 @@
 #include "rigcal/acquire/protocol_messages.h"
 
+#include <cmath>
+
 #include "rigcal/acquire/protocol_fields.h"
 
 namespace rigcal::protocol {
@@ -39,7 +41,230 @@ const json& required(const json& j, const char* key, const std::string& where) {
   return *v;
 }
 
+json optional_number_json(const std::optional<double>& x) { return x ? json(*x) : json(nullptr); }
+
+// j[key] when present and not null.
+const json* present(const json& j, const char* key) {
+  const json* v = find(j, key);
+  return v && !v->is_null() ? v : nullptr;
+}
+
+// n finite numbers: [a, b, ...].
+template <std::size_t N>
+std::array<double, N> read_numbers(const json& v, const std::string& where) {
+  if (!v.is_array() || v.size() != N)
+    fail(where, "expected " + std::to_string(N) + " numbers, got " + v.dump());
+  std::array<double, N> out{};
+  for (std::size_t k = 0; k < N; ++k) {
+    if (!v[k].is_number()) fail(indexed(where, k), std::string("expected a number, got ") + v[k].type_name());
+    out[k] = v[k].get<double>();
+    if (!std::isfinite(out[k])) fail(indexed(where, k), "not finite");
+  }
+  return out;
+}
+
+void write_figures(json& j, const SigmaFigures& m) {
+  j["position_mm"] = optional_number_json(m.position_mm);
+  j["orientation_deg"] = optional_number_json(m.orientation_deg);
+  j["index"] = optional_number_json(m.index);
+  j["focal_px"] = optional_number_json(m.focal_px);
+  j["principal_px"] = optional_number_json(m.principal_px);
+}
+
+SigmaFigures read_figures(const json& j, const std::string& where) {
+  require_object(j, where);
+  return {optional_sigma(j, "position_mm", where), optional_sigma(j, "orientation_deg", where),
+          optional_sigma(j, "index", where), optional_sigma(j, "focal_px", where),
+          optional_sigma(j, "principal_px", where)};
+}
+
+std::optional<GuidanceParameter> read_parameter(const json& g, const char* key, const std::string& where) {
+  const json* v = present(g, key);
+  if (!v) return std::nullopt;
+  const std::string w = member(where, key);
+  require_object(*v, w);
+  GuidanceParameter p;
+  required(*v, "value", w);
+  p.value = number(*v, "value", w);
+  p.sigma = sigma(*v, "sigma", w, true);
+  p.target = optional_sigma(*v, "target", w);
+  p.met = boolean(*v, "met", w, !p.target || p.sigma <= *p.target);
+  return p;
+}
+
+GuidanceCamera read_guidance_camera(const json& c, const std::string& where) {
+  require_object(c, where);
+  GuidanceCamera m;
+  m.name = text(c, "name", where);
+  if (m.name.empty()) fail(member(where, "name"), "missing");
+  m.master = boolean(c, "master", where);
+  m.position_mm = sigma(c, "position_mm", where, true);
+  m.orientation_deg = sigma(c, "orientation_deg", where, true);
+  m.focal_px = sigma(c, "focal_px", where, true);
+  m.principal_px = sigma(c, "principal_px", where, true);
+  m.met = boolean(c, "met", where, true);
+  return m;
+}
+
+GuidancePoint read_guidance_point(const json& p, const std::string& where) {
+  GuidancePoint m;
+  m.sigma = read_figures(p, where);
+  m.global_sets = count(p, "global_sets", where);
+  m.intrinsic_sets = count(p, "intrinsic_sets", where);
+  return m;
+}
+
+std::map<std::string, std::vector<std::array<double, 2>>> read_outline(const json& o,
+                                                                       const std::string& where) {
+  require_object(o, where);
+  std::map<std::string, std::vector<std::array<double, 2>>> out;
+  for (const auto& [camera, points] : o.items()) {
+    const std::string w = where + "." + camera;
+    if (!points.is_array() || points.size() != 4) fail(w, "expected 4 [x, y] points, got " + points.dump());
+    std::vector<std::array<double, 2>>& corners = out[camera];
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const json& p = points[k];
+      if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) {
+        fail(indexed(w, k), "expected [x, y], got " + p.dump());
+      }
+      const std::array<double, 2> x{p[0].get<double>(), p[1].get<double>()};
+      if (!std::isfinite(x[0]) || !std::isfinite(x[1])) fail(indexed(w, k), "not finite");
+      corners.push_back(x);
+    }
+  }
+  return out;
+}
+
+BoardPose read_board_pose(const json& p, const std::string& where) {
+  require_object(p, where);
+  BoardPose m;
+  const std::string r = member(where, "R");
+  const json& rows = required(p, "R", where);
+  if (!rows.is_array() || rows.size() != 3) fail(r, "expected 3 rows, got " + rows.dump());
+  for (std::size_t i = 0; i < 3; ++i) m.R[i] = read_numbers<3>(rows[i], indexed(r, i));
+  m.t_mm = read_numbers<3>(required(p, "t_mm", where), member(where, "t_mm"));
+  return m;
+}
+
+std::string read_guidance_state(const json& g, const std::string& where) {
+  required(g, "state", where);
+  const std::string state = text(g, "state", where);
+  if (state != "waiting" && state != "solving" && state != "solved" && state != "failed") {
+    fail(member(where, "state"), "expected waiting, solving, solved or failed, got \"" + state + "\"");
+  }
+  return state;
+}
+
 }  // namespace
+
+// ---- the live guidance G -------------------------------------------------------------------
+
+void to_json(json& j, const GuidanceParameter& m) {
+  j = json{
+      {"value", m.value}, {"sigma", m.sigma}, {"target", optional_number_json(m.target)}, {"met", m.met}};
+}
+
+void to_json(json& j, const SigmaFigures& m) {
+  j = json::object();
+  write_figures(j, m);
+}
+
+void to_json(json& j, const GuidanceCamera& m) {
+  j = json{{"name", m.name},
+           {"master", m.master},
+           {"position_mm", m.position_mm},
+           {"orientation_deg", m.orientation_deg},
+           {"focal_px", m.focal_px},
+           {"principal_px", m.principal_px},
+           {"met", m.met}};
+}
+
+void to_json(json& j, const GuidancePoint& m) {
+  j = json{{"global_sets", m.global_sets}, {"intrinsic_sets", m.intrinsic_sets}};
+  write_figures(j, m.sigma);
+}
+
+void to_json(json& j, const PredictedFigures& m) {
+  j = json{{"enough", m.enough}};
+  write_figures(j, m.sigma);
+}
+
+void to_json(json& j, const BoardPose& m) { j = json{{"R", m.R}, {"t_mm", m.t_mm}}; }
+
+void to_json(json& j, const Suggestion& m) {
+  j = json{{"kind", m.kind},
+           {"camera", optional_text(m.camera)},
+           {"predicted", m.predicted},
+           {"outline", m.outline},
+           {"pose", m.pose ? json(*m.pose) : json(nullptr)}};
+}
+
+Suggestion read_suggestion(const json& s, const std::string& where) {
+  require_object(s, where);
+  Suggestion m;
+  m.kind = read_kind(s, where);
+  m.camera = read_optional_text(s, "camera", where);
+  if (m.kind == "intrinsic" && !m.camera)
+    fail(member(where, "camera"), "an intrinsic suggestion names its camera");
+  if (const json* p = present(s, "predicted")) {
+    const std::string w = member(where, "predicted");
+    m.predicted.sigma = read_figures(*p, w);
+    m.predicted.enough = boolean(*p, "enough", w);
+  }
+  if (const json* o = present(s, "outline")) m.outline = read_outline(*o, member(where, "outline"));
+  if (const json* p = present(s, "pose")) m.pose = read_board_pose(*p, member(where, "pose"));
+  return m;
+}
+
+void to_json(json& j, const Guidance& m) {
+  j = json{{"state", m.state},
+           {"message", m.message},
+           {"update", m.update},
+           {"global_sets", m.global_sets},
+           {"intrinsic_sets", m.intrinsic_sets},
+           {"rms_px", m.rms_px},
+           {"solve_ms", m.solve_ms},
+           {"index", m.index ? json(*m.index) : json(nullptr)},
+           {"thickness_mm", m.thickness_mm ? json(*m.thickness_mm) : json(nullptr)},
+           {"targets", m.targets},
+           {"cameras", m.cameras},
+           {"has_targets", m.has_targets},
+           {"enough", m.enough},
+           {"limiting", m.limiting},
+           {"history", m.history},
+           {"suggestion", m.suggestion ? json(*m.suggestion) : json(nullptr)},
+           {"intrinsic_suggestions", m.intrinsic_suggestions}};
+}
+
+Guidance read_guidance(const json& g, const std::string& where) {
+  require_object(g, where);
+  Guidance m;
+  m.state = read_guidance_state(g, where);
+  m.message = text(g, "message", where);
+  m.update = counter(g, "update", where);
+  m.global_sets = count(g, "global_sets", where);
+  m.intrinsic_sets = count(g, "intrinsic_sets", where);
+  m.rms_px = sigma(g, "rms_px", where);
+  m.solve_ms = sigma(g, "solve_ms", where);
+  m.index = read_parameter(g, "index", where);
+  m.thickness_mm = read_parameter(g, "thickness_mm", where);
+  if (const json* t = present(g, "targets")) m.targets = read_figures(*t, member(where, "targets"));
+  for_each_element(g, "cameras", where, [&](const json& c, const std::string& w) {
+    m.cameras.push_back(read_guidance_camera(c, w));
+  });
+  m.has_targets = boolean(g, "has_targets", where);
+  m.enough = boolean(g, "enough", where);
+  m.limiting = text(g, "limiting", where);
+  for_each_element(g, "history", where, [&](const json& p, const std::string& w) {
+    m.history.push_back(read_guidance_point(p, w));
+  });
+  if (const json* s = present(g, "suggestion"))
+    m.suggestion = read_suggestion(*s, member(where, "suggestion"));
+  for_each_element(g, "intrinsic_suggestions", where, [&](const json& s, const std::string& w) {
+    m.intrinsic_suggestions.push_back(read_suggestion(s, w));
+  });
+  return m;
+}
 
 // ---- status ---------------------------------------------------------------------------------
 
@@ -162,7 +387,7 @@ Status read_status(const json& j, const std::string& where) {
   for_each_element(j, "cameras", where, [&](const json& c, const std::string& w) {
     m.cameras.push_back(read_camera_status(c, w));
   });
-  if (const json* g = find(j, "guidance")) m.guidance = *g;
+  if (const json* g = present(j, "guidance")) m.guidance = read_guidance(*g, member(where, "guidance"));
   if (const json* a = find(j, "auto_capture"); a && !a->is_null()) {
     m.auto_capture = read_auto_capture_state(*a, member(where, "auto_capture"));
   }
@@ -311,7 +536,7 @@ void to_json(json& j, const GuidanceEvent& m) { j = json{{"event", "guidance"}, 
 
 GuidanceEvent read_guidance_event(const json& j, const std::string& where) {
   require_object(j, where);
-  return {required(j, "guidance", where)};
+  return {read_guidance(required(j, "guidance", where), member(where, "guidance"))};
 }
 
 void to_json(json& j, const PreviewDetection& m) {
@@ -387,6 +612,7 @@ void from_json(const json& j, SetsEvent& m) { m = read_sets_event(j, "sets event
 void from_json(const json& j, CameraEvent& m) { m = read_camera_event(j, "camera event"); }
 void from_json(const json& j, AutoCaptureEvent& m) { m = read_auto_capture_event(j, "auto_capture event"); }
 void from_json(const json& j, GuidanceEvent& m) { m = read_guidance_event(j, "guidance event"); }
+void from_json(const json& j, Guidance& m) { m = read_guidance(j, "guidance"); }
 void from_json(const json& j, PreviewDetection& m) { m = read_preview_detection(j, "detection"); }
 void from_json(const json& j, PreviewEvent& m) { m = read_preview_event(j, "preview event"); }
 

@@ -83,7 +83,8 @@ TEST(ProtocolMessages, EveryStructReadsBackWhatItWrote) {
   s.rig_complete = true;
   s.board = {14, 13, 10.5};
   s.cameras.push_back({"cam1", "front", true, 4.9, 8000, 1.5, {1, 2, 3, 4, 5, 6, 7, 8}, ""});
-  s.guidance = json{{"state", "solved"}, {"update", 3}};
+  s.guidance.state = "solved";
+  s.guidance.update = 3;
   s.auto_capture = {
       true, "intrinsic", std::string("cam1"), 1, 1.5, 20, 5, "still", "board still for 0.4 s of 1.0 s"};
   const json written = s;
@@ -108,7 +109,7 @@ TEST(ProtocolMessages, EveryStructReadsBackWhatItWrote) {
   EXPECT_EQ(json(json(a).get<AutoCaptureEvent>()), json(a));
   const SetsEvent e{"deleted", 5, "intrinsic", "cam2", 9, 6};
   EXPECT_EQ(json(json(e).get<SetsEvent>()), json(e));
-  const GuidanceEvent g{json{{"state", "waiting"}}};
+  const GuidanceEvent g{Guidance{}};
   EXPECT_EQ(json(json(g).get<GuidanceEvent>()), json(g));
 }
 
@@ -156,7 +157,7 @@ TEST(ProtocolMessages, TheStartingGuidanceIsTheDocumentedShape) {
   }
   rig.quality.target_sigma_mm = 0.02;
   rig.quality.target_sigma_index = 1e-4;
-  const LiveGuidance live(rig, [](const json&) {});
+  const LiveGuidance live(rig, [](const Guidance&) {});
   EXPECT_EQ(to_line(live.guidance()),
             R"({"cameras":[{"focal_px":0.0,"master":true,"met":false,"name":"cam1",)"
             R"("orientation_deg":0.0,"position_mm":0.0,"principal_px":0.0},{"focal_px":0.0,)"
@@ -219,6 +220,75 @@ TEST(ProtocolMessages, TheSetEntriesAreTheDocumentedShape) {
             R"("file":"cam2.png","quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
             R"("spread_ms":0.0}])"
             "\n");
+}
+
+// G with every part the daemon fills after a solve (docs/protocol.md's example, its placeholders
+// given values): the struct writes the documented members with the daemon's number types.
+TEST(ProtocolMessages, TheSolvedGuidanceIsTheDocumentedLine) {
+  Guidance g;
+  g.state = "solved";
+  g.update = 8;
+  g.global_sets = 12;
+  g.intrinsic_sets = 30;
+  g.rms_px = 0.11;
+  g.solve_ms = 420.5;
+  g.index = GuidanceParameter{1.5163, 2.1e-5, 1e-4, true};
+  g.targets = {0.02, 0.005, 1e-4, std::nullopt, std::nullopt};
+  g.cameras.push_back({"cam1", true, 0, 0, 0.21, 0.3, true});
+  g.has_targets = true;
+  g.limiting = "cam3 position 0.031 mm (target 0.020 mm)";
+  g.history.push_back({3, 0, {0.41, 0.05, 3e-4, 2.1, 3.0}});
+  Suggestion s;
+  s.predicted = {{0.025, 0.004, 1.9e-5, 0.2, 0.3}, false};
+  s.outline["cam1"] = {{{100, 200}}, {{900, 210}}, {{880, 700}}, {{110, 690}}};
+  s.pose = BoardPose{{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}}, {{0, 0, 350}}};
+  g.suggestion = s;
+  Suggestion i;
+  i.kind = "intrinsic";
+  i.camera = "cam2";
+  i.predicted = {{0.5, 0.1, std::nullopt, 0.15, 0.2}, false};
+  i.pose = BoardPose{};
+  g.intrinsic_suggestions.push_back(i);
+  const std::string line = to_line(GuidanceEvent{g});
+  EXPECT_EQ(
+      line,
+      R"({"event":"guidance","guidance":{"cameras":[{"focal_px":0.21,"master":true,"met":true,)"
+      R"("name":"cam1","orientation_deg":0.0,"position_mm":0.0,"principal_px":0.3}],"enough":false,)"
+      R"("global_sets":12,"has_targets":true,"history":[{"focal_px":2.1,"global_sets":3,"index":0.0003,)"
+      R"("intrinsic_sets":0,"orientation_deg":0.05,"position_mm":0.41,"principal_px":3.0}],)"
+      R"("index":{"met":true,"sigma":2.1e-05,"target":0.0001,"value":1.5163},"intrinsic_sets":30,)"
+      R"("intrinsic_suggestions":[{"camera":"cam2","kind":"intrinsic","outline":{},)"
+      R"("pose":{"R":[[0.0,0.0,0.0],[0.0,0.0,0.0],[0.0,0.0,0.0]],"t_mm":[0.0,0.0,0.0]},)"
+      R"("predicted":{"enough":false,"focal_px":0.15,"index":null,"orientation_deg":0.1,)"
+      R"J("position_mm":0.5,"principal_px":0.2}}],"limiting":"cam3 position 0.031 mm (target 0.020 mm)",)J"
+      R"("message":"","rms_px":0.11,"solve_ms":420.5,"state":"solved","suggestion":{"camera":null,)"
+      R"("kind":"global","outline":{"cam1":[[100.0,200.0],[900.0,210.0],[880.0,700.0],[110.0,690.0]]},)"
+      R"("pose":{"R":[[1.0,0.0,0.0],[0.0,1.0,0.0],[0.0,0.0,1.0]],"t_mm":[0.0,0.0,350.0]},)"
+      R"("predicted":{"enough":false,"focal_px":0.2,"index":1.9e-05,"orientation_deg":0.004,)"
+      R"("position_mm":0.025,"principal_px":0.3}},"targets":{"focal_px":null,"index":0.0001,)"
+      R"("orientation_deg":0.005,"position_mm":0.02,"principal_px":null},"thickness_mm":null,)"
+      R"("update":8}})"
+      "\n");
+  const json written = json::parse(line);
+  EXPECT_EQ(json(written.get<GuidanceEvent>()), written) << "reads back what it wrote";
+}
+
+TEST(ProtocolMessages, AGuidanceOfTheWrongShapeIsRefusedWithItsPlace) {
+  json g = Guidance{};
+  g["state"] = "thinking";
+  EXPECT_EQ(error_of<Guidance>(g),
+            "guidance.state: expected waiting, solving, solved or failed, got \"thinking\"");
+  g["state"] = "solved";
+  Suggestion s;
+  s.pose = BoardPose{};
+  g["suggestion"] = s;
+  g["suggestion"]["pose"]["R"][1] = {1, 2};
+  EXPECT_EQ(error_of<Guidance>(g), "guidance.suggestion.pose.R[1]: expected 3 numbers, got [1,2]");
+  g["suggestion"]["kind"] = "intrinsic";
+  EXPECT_EQ(error_of<Guidance>(g), "guidance.suggestion.camera: an intrinsic suggestion names its camera");
+  json status = Status{};
+  status["guidance"] = {{"state", "solved"}, {"history", {{{"position_mm", -1}}}}};
+  EXPECT_EQ(error_of<Status>(status), "status.guidance.history[0].position_mm: negative (-1.000000)");
 }
 
 }  // namespace

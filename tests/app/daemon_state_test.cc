@@ -44,7 +44,7 @@ protocol::Status two_camera_status() {
   b.counters = {655, 3, 2, 4, 12, 0, 1, 1};
   b.last_error =
       "lost at 2026-12-14T03:41:07Z: connection lost waiting for the frame; reconnecting every 2.0 s";
-  s.guidance = json{{"state", "waiting"}};
+  s.guidance.state = "waiting";
   return s;
 }
 

@@ -1,9 +1,5 @@
 #include "rigcal/app/guidance.h"
 
-#include <cmath>
-#include <stdexcept>
-
-#include "rigcal/acquire/protocol_fields.h"
 #include "rigcal/acquire/protocol_messages.h"
 
 namespace rigcal::app {
@@ -11,82 +7,35 @@ namespace {
 
 using nlohmann::json;
 
-using protocol::boolean;
-using protocol::count;
-using protocol::fail;
-using protocol::find;
-using protocol::for_each_element;
-using protocol::indexed;
-using protocol::member;
-using protocol::number;
-using protocol::optional_sigma;
-using protocol::require_object;
-using protocol::sigma;
-using protocol::text;
-
-SigmaFigures parse_figures(const json& j, const std::string& where) {
-  require_object(j, where);
-  return {optional_sigma(j, "position_mm", where), optional_sigma(j, "orientation_deg", where),
-          optional_sigma(j, "index", where), optional_sigma(j, "focal_px", where),
-          optional_sigma(j, "principal_px", where)};
+SigmaFigures figures_of(const protocol::SigmaFigures& m) {
+  return {m.position_mm, m.orientation_deg, m.index, m.focal_px, m.principal_px};
 }
 
-std::optional<EstimatedParameter> parse_parameter(const json& g, const char* key, const std::string& where) {
-  const json* v = find(g, key);
-  if (!v || v->is_null()) return std::nullopt;
-  const std::string w = member(where, key);
-  require_object(*v, w);
-  EstimatedParameter p;
-  if (!find(*v, "value")) fail(member(w, "value"), "missing");
-  p.value = number(*v, "value", w);
-  p.sigma = sigma(*v, "sigma", w, true);
-  p.target = optional_sigma(*v, "target", w);
-  p.met = boolean(*v, "met", w, within(p.sigma, p.target));
-  return p;
+std::optional<EstimatedParameter> parameter_of(const std::optional<protocol::GuidanceParameter>& m) {
+  if (!m) return std::nullopt;
+  return EstimatedParameter{m->value, m->sigma, m->target, m->met};
 }
 
 AutoCaptureKind kind_of(const std::string& kind) {
   return kind == "intrinsic" ? AutoCaptureKind::kIntrinsic : AutoCaptureKind::kGlobal;
 }
 
-// A suggestion's kind: "global" (also when missing) or "intrinsic".
-AutoCaptureKind parse_kind(const json& j, const std::string& where) {
-  const std::string kind = text(j, "kind", where);
-  if (kind.empty() || kind == "global") return AutoCaptureKind::kGlobal;
-  if (kind == "intrinsic") return AutoCaptureKind::kIntrinsic;
-  fail(member(where, "kind"), "expected \"global\" or \"intrinsic\", got \"" + kind + "\"");
+GuidanceState state_of(const std::string& state) {
+  if (state == "solving") return GuidanceState::kSolving;
+  if (state == "solved") return GuidanceState::kSolved;
+  if (state == "failed") return GuidanceState::kFailed;
+  return GuidanceState::kWaiting;  // the reader refuses any other
 }
 
-PoseSuggestionView parse_suggestion(const json& s, const std::string& where) {
-  require_object(s, where);
+PoseSuggestionView view_of(const protocol::Suggestion& m) {
   PoseSuggestionView v;
-  v.intrinsic = parse_kind(s, where) == AutoCaptureKind::kIntrinsic;
-  v.camera = text(s, "camera", where);
-  if (v.intrinsic && v.camera.empty())
-    fail(member(where, "camera"), "an intrinsic suggestion names its camera");
-  if (const json* p = find(s, "predicted"); p && !p->is_null()) {
-    const std::string w = member(where, "predicted");
-    v.predicted = parse_figures(*p, w);
-    v.predicted_enough = boolean(*p, "enough", w);
-  }
-  if (const json* o = find(s, "outline"); o && !o->is_null()) {
-    const std::string w = member(where, "outline");
-    require_object(*o, w);
-    for (const auto& [camera, points] : o->items()) {
-      const std::string wc = w + "." + camera;
-      if (!points.is_array() || points.size() != 4)
-        fail(wc, "expected 4 [x, y] points, got " + points.dump());
-      std::vector<cv::Point2d>& out = v.outline[camera];
-      for (std::size_t k = 0; k < points.size(); ++k) {
-        const json& p = points[k];
-        if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) {
-          fail(indexed(wc, k), "expected [x, y], got " + p.dump());
-        }
-        const cv::Point2d q(p[0].get<double>(), p[1].get<double>());
-        if (!std::isfinite(q.x) || !std::isfinite(q.y)) fail(indexed(wc, k), "not finite");
-        out.push_back(q);
-      }
-    }
+  v.intrinsic = kind_of(m.kind) == AutoCaptureKind::kIntrinsic;
+  v.camera = m.camera.value_or("");
+  v.predicted = figures_of(m.predicted.sigma);
+  v.predicted_enough = m.predicted.enough;
+  for (const auto& [camera, corners] : m.outline) {
+    std::vector<cv::Point2d>& out = v.outline[camera];
+    for (const std::array<double, 2>& x : corners) out.emplace_back(x[0], x[1]);
   }
   return v;
 }
@@ -108,61 +57,31 @@ const char* to_string(GuidanceState state) {
 }
 
 Guidance parse_guidance(const json& g) {
-  const std::string where = "guidance";
-  require_object(g, where);
+  const protocol::Guidance m = protocol::read_guidance(g, "guidance");
   Guidance out;
-  if (!find(g, "state")) fail(member(where, "state"), "missing");
-  const std::string state = text(g, "state", where);
-  if (state == "waiting") {
-    out.state = GuidanceState::kWaiting;
-  } else if (state == "solving") {
-    out.state = GuidanceState::kSolving;
-  } else if (state == "solved") {
-    out.state = GuidanceState::kSolved;
-  } else if (state == "failed") {
-    out.state = GuidanceState::kFailed;
-  } else {
-    fail(member(where, "state"), "expected waiting, solving, solved or failed, got \"" + state + "\"");
+  out.state = state_of(m.state);
+  out.message = m.message;
+  out.update = static_cast<int>(m.update);
+  out.global_sets = m.global_sets;
+  out.intrinsic_sets = m.intrinsic_sets;
+  out.rms_px = m.rms_px;
+  out.solve_ms = m.solve_ms;
+  out.index = parameter_of(m.index);
+  out.thickness_mm = parameter_of(m.thickness_mm);
+  out.targets = figures_of(m.targets);
+  for (const protocol::GuidanceCamera& c : m.cameras) {
+    out.cameras.push_back(
+        {c.name, c.master, c.position_mm, c.orientation_deg, c.focal_px, c.principal_px, c.met});
   }
-  out.message = text(g, "message", where);
-  out.update = count(g, "update", where);
-  out.global_sets = count(g, "global_sets", where);
-  out.intrinsic_sets = count(g, "intrinsic_sets", where);
-  out.rms_px = sigma(g, "rms_px", where);
-  out.solve_ms = sigma(g, "solve_ms", where);
-  out.index = parse_parameter(g, "index", where);
-  out.thickness_mm = parse_parameter(g, "thickness_mm", where);
-  if (const json* t = find(g, "targets"); t && !t->is_null())
-    out.targets = parse_figures(*t, member(where, "targets"));
-  for_each_element(g, "cameras", where, [&](const json& c, const std::string& w) {
-    require_object(c, w);
-    GuidanceCamera cam;
-    cam.name = text(c, "name", w);
-    if (cam.name.empty()) fail(member(w, "name"), "missing");
-    cam.master = boolean(c, "master", w);
-    cam.position_mm = sigma(c, "position_mm", w, true);
-    cam.orientation_deg = sigma(c, "orientation_deg", w, true);
-    cam.focal_px = sigma(c, "focal_px", w, true);
-    cam.principal_px = sigma(c, "principal_px", w, true);
-    cam.met = boolean(c, "met", w, true);
-    out.cameras.push_back(std::move(cam));
-  });
-  out.has_targets = boolean(g, "has_targets", where);
-  out.enough = boolean(g, "enough", where);
-  out.limiting = text(g, "limiting", where);
-  for_each_element(g, "history", where, [&](const json& p, const std::string& w) {
-    GuidancePoint point;
-    point.sigma = parse_figures(p, w);
-    point.global_sets = count(p, "global_sets", w);
-    point.intrinsic_sets = count(p, "intrinsic_sets", w);
-    out.history.push_back(point);
-  });
-  if (const json* s = find(g, "suggestion"); s && !s->is_null()) {
-    out.suggestion = parse_suggestion(*s, member(where, "suggestion"));
+  out.has_targets = m.has_targets;
+  out.enough = m.enough;
+  out.limiting = m.limiting;
+  for (const protocol::GuidancePoint& p : m.history) {
+    out.history.push_back({p.global_sets, p.intrinsic_sets, figures_of(p.sigma)});
   }
-  for_each_element(g, "intrinsic_suggestions", where, [&](const json& s, const std::string& w) {
-    out.intrinsic_suggestions.push_back(parse_suggestion(s, w));
-  });
+  if (m.suggestion) out.suggestion = view_of(*m.suggestion);
+  for (const protocol::Suggestion& s : m.intrinsic_suggestions)
+    out.intrinsic_suggestions.push_back(view_of(s));
   return out;
 }
 

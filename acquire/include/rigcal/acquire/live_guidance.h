@@ -22,9 +22,8 @@
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "rigcal/acquire/auto_capture.h"
+#include "rigcal/acquire/protocol_messages.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/guidance/live_estimate.h"
 
@@ -40,7 +39,7 @@ struct LiveGuidanceOptions {
 class LiveGuidance {
  public:
   // publish: called on the worker thread with every new G (the daemon broadcasts it).
-  LiveGuidance(const RigConfig& rig, std::function<void(const nlohmann::json&)> publish,
+  LiveGuidance(const RigConfig& rig, std::function<void(const protocol::Guidance&)> publish,
                LiveGuidanceOptions options = {});
   ~LiveGuidance();
   LiveGuidance(const LiveGuidance&) = delete;
@@ -53,7 +52,7 @@ class LiveGuidance {
   void add(LiveSet set);  // a committed set (views may be empty: nothing found; it is skipped)
   void remove(int set);   // a deleted set
 
-  nlohmann::json guidance() const;  // G as it stands (for status)
+  protocol::Guidance guidance() const;  // G as it stands (for status)
   std::uint64_t updates() const { return updates_; }
 
   // The near-duplicate question of auto-capture (auto_capture.h) about a still board: global sets
@@ -75,11 +74,11 @@ class LiveGuidance {
   bool ops_pending() const;
   PoseSuggestion best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest,
                                  int candidates, std::uint64_t seed, bool* cut) const;
-  nlohmann::json figures_json(const LiveUncertainty& u) const;
-  nlohmann::json suggestion_json(const PoseSuggestion& s) const;
+  protocol::Guidance figures(const LiveUncertainty& u) const;
+  protocol::Suggestion suggestion(const PoseSuggestion& s) const;
 
   RigConfig rig_;
-  std::function<void(const nlohmann::json&)> publish_;
+  std::function<void(const protocol::Guidance&)> publish_;
   LiveGuidanceOptions options_;
 
   mutable std::mutex estimator_mutex_;  // the estimator: held by the worker during updates
@@ -92,8 +91,8 @@ class LiveGuidance {
   // The corners of every set the estimator has, for the image-space near-duplicate rule.
   std::map<std::pair<int, bool>, LiveSet> sets_;
   std::set<int> deleted_;  // so that the sets detected at start do not bring back one deleted meanwhile
-  nlohmann::json g_;
-  nlohmann::json history_ = nlohmann::json::array();
+  protocol::Guidance g_;
+  std::vector<protocol::GuidancePoint> history_;
   std::atomic<std::uint64_t> updates_{0};
   std::thread thread_;
 };

@@ -10,18 +10,97 @@
 // and an older one lack some; a member of the wrong type is an error. The read_* functions do
 // the same with the member's place given (a message inside another).
 //
-// The live guidance G (status.guidance, the guidance event) is carried as JSON here: its reader
-// is the GUI's parse_guidance (app/core/include/rigcal/app/guidance.h), its writer the daemon's
-// LiveGuidance.
+// The live guidance G (status.guidance, the guidance event) is written by the daemon's
+// LiveGuidance and read by the GUI (app/core/include/rigcal/app/guidance.h) through Guidance.
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace rigcal::protocol {
+
+// ---- the live guidance G -------------------------------------------------------------------
+
+// A glass parameter (n, d) with its 1 sigma: "index", "thickness_mm" (null when fixed).
+struct GuidanceParameter {
+  double value = 0;
+  double sigma = 0;
+  std::optional<double> target;  // null: no target
+  bool met = true;
+};
+
+// One 1 sigma per kind of parameter: the rig file's targets (null: none), a point of the history
+// or a suggestion's prediction (the worst camera; null: not estimated).
+struct SigmaFigures {
+  std::optional<double> position_mm;
+  std::optional<double> orientation_deg;
+  std::optional<double> index;
+  std::optional<double> focal_px;
+  std::optional<double> principal_px;
+};
+
+struct GuidanceCamera {
+  std::string name;
+  bool master = false;
+  double position_mm = 0;
+  double orientation_deg = 0;
+  double focal_px = 0;
+  double principal_px = 0;
+  bool met = true;
+};
+
+// One solved update of "history".
+struct GuidancePoint {
+  int global_sets = 0;
+  int intrinsic_sets = 0;
+  SigmaFigures sigma;  // the members of the point itself on the wire
+};
+
+// A suggestion's "predicted": the figures after adding it, and whether they would be enough.
+struct PredictedFigures {
+  SigmaFigures sigma;  // the members of "predicted" itself on the wire
+  bool enough = false;
+};
+
+// X = R X_board + t (mm).
+struct BoardPose {
+  std::array<std::array<double, 3>, 3> R{};
+  std::array<double, 3> t_mm{};
+};
+
+struct Suggestion {
+  std::string kind = "global";        // "global" / "intrinsic"
+  std::optional<std::string> camera;  // intrinsic: the camera (null on the wire otherwise)
+  PredictedFigures predicted;
+  // Per camera that would see the board: the 4 outer corners of its checker area, full-resolution px.
+  std::map<std::string, std::vector<std::array<double, 2>>> outline;
+  std::optional<BoardPose> pose;
+};
+
+// G.
+struct Guidance {
+  std::string state = "waiting";  // waiting, solving, solved, failed
+  std::string message;
+  std::uint64_t update = 0;  // 0 before the first
+  int global_sets = 0;
+  int intrinsic_sets = 0;
+  double rms_px = 0;
+  double solve_ms = 0;
+  std::optional<GuidanceParameter> index;
+  std::optional<GuidanceParameter> thickness_mm;
+  SigmaFigures targets;
+  std::vector<GuidanceCamera> cameras;
+  bool has_targets = false;
+  bool enough = false;
+  std::string limiting;
+  std::vector<GuidancePoint> history;
+  std::optional<Suggestion> suggestion;
+  std::vector<Suggestion> intrinsic_suggestions;
+};
 
 // ---- status ---------------------------------------------------------------------------------
 
@@ -77,7 +156,7 @@ struct Status {
   bool rig_complete = false;
   Board board;
   std::vector<CameraStatus> cameras;
-  nlohmann::json guidance;  // G
+  Guidance guidance;  // G
   AutoCaptureState auto_capture;
 };
 
@@ -152,7 +231,7 @@ struct AutoCaptureEvent {
 };
 
 struct GuidanceEvent {
-  nlohmann::json guidance;  // G
+  Guidance guidance;  // G
 };
 
 struct PreviewDetection {
@@ -178,6 +257,18 @@ struct PreviewEvent {
 };
 
 // ---- to_json / from_json --------------------------------------------------------------------
+
+void to_json(nlohmann::json& j, const GuidanceParameter& m);
+void to_json(nlohmann::json& j, const SigmaFigures& m);
+void to_json(nlohmann::json& j, const GuidanceCamera& m);
+void to_json(nlohmann::json& j, const GuidancePoint& m);
+void to_json(nlohmann::json& j, const PredictedFigures& m);
+void to_json(nlohmann::json& j, const BoardPose& m);
+void to_json(nlohmann::json& j, const Suggestion& m);
+void to_json(nlohmann::json& j, const Guidance& m);
+void from_json(const nlohmann::json& j, Guidance& m);
+Suggestion read_suggestion(const nlohmann::json& j, const std::string& where);
+Guidance read_guidance(const nlohmann::json& j, const std::string& where);
 
 void to_json(nlohmann::json& j, const Counters& m);
 void from_json(const nlohmann::json& j, Counters& m);

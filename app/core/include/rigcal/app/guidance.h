@@ -100,8 +100,9 @@ struct AutoCaptureEvent {
   std::string message;
 };
 
-// Each throws std::invalid_argument naming the member (e.g. "guidance.cameras[2].focal_px: expected
-// a number, got string") when the JSON is not of the protocol's shape: a wrong type, a negative
+// The panels' view of G and A, read through the protocol's readers (protocol_messages.h): each
+// throws std::invalid_argument naming the member (e.g. "guidance.cameras[2].focal_px: expected a
+// number, got string") when the JSON is not of the protocol's shape: a wrong type, a negative
 // sigma, an unknown state, an outline that is not 4 points. Missing optional members take their
 // defaults; null marks what is not estimated or has no target.
 Guidance parse_guidance(const nlohmann::json& g);

@@ -87,18 +87,17 @@ json AcquisitionDaemon::reload() {
   } catch (const std::exception& e) {
     return json{{"error", std::string("rig file not reloaded, nothing changed: ") + e.what()}};
   }
-  json applied = json::array();
-  json not_applied = json::array();
-  json errors = json::array();
+  protocol::ReloadResult result;
   bool same_cameras = fresh.cameras.size() == rig_.cameras.size();
   for (std::size_t i = 0; same_cameras && i < fresh.cameras.size(); ++i) {
     same_cameras = fresh.cameras[i].name == rig_.cameras[i].name &&
                    fresh.cameras[i].device == rig_.cameras[i].device &&
                    fresh.cameras[i].backend == rig_.cameras[i].backend;
   }
-  if (!same_cameras) not_applied.push_back("cameras added, removed or changed need a restart");
-  if (fresh.trigger.mode != rig_.trigger.mode) not_applied.push_back("trigger.mode needs a restart");
-  if (fresh.daemon.socket != rig_.daemon.socket) not_applied.push_back("daemon.socket needs a restart");
+  if (!same_cameras) result.not_applied.push_back("cameras added, removed or changed need a restart");
+  if (fresh.trigger.mode != rig_.trigger.mode) result.not_applied.push_back("trigger.mode needs a restart");
+  if (fresh.daemon.socket != rig_.daemon.socket)
+    result.not_applied.push_back("daemon.socket needs a restart");
   for (const CameraConfig& c : fresh.cameras) {
     const int index = rig_.camera_index(c.name);
     if (index < 0) continue;
@@ -108,7 +107,8 @@ json AcquisitionDaemon::reload() {
       cameras_[i].exposure_us = c.exposure_us;
       cameras_[i].gain_db = c.gain_db;
       if (!cameras_[i].connected) {
-        errors.push_back("camera " + c.name + " is disconnected; it gets these values when it reconnects");
+        result.errors.push_back("camera " + c.name +
+                                " is disconnected; it gets these values when it reconnects");
         continue;
       }
     }
@@ -120,17 +120,17 @@ json AcquisitionDaemon::reload() {
       --captures_waiting_;
       apply_feature(i, Feature::kExposureUs, c.exposure_us, &exposure);
       apply_feature(i, Feature::kGainDb, c.gain_db, &gain);
-      applied.push_back({{"camera", c.name}, {"exposure_us", exposure}, {"gain_db", gain}});
+      result.applied.push_back({c.name, exposure, gain});
       std::lock_guard<std::mutex> lock(state_mutex_);
       cameras_[i].exposure_us = exposure;
       cameras_[i].gain_db = gain;
     } catch (const std::exception& e) {
-      errors.push_back("camera " + c.name + ": " + e.what());
+      result.errors.push_back("camera " + c.name + ": " + e.what());
     }
   }
   spdlog::info("reloaded exposure/gain from {}: {} cameras applied, {} errors", options_.config_path,
-               applied.size(), errors.size());
-  return json{{"applied", applied}, {"not_applied", not_applied}, {"errors", errors}};
+               result.applied.size(), result.errors.size());
+  return json(result);
 }
 
 Sighting AcquisitionDaemon::detect(const Frame& frame, bool global) const {

@@ -64,7 +64,7 @@ json AcquisitionDaemon::doctor(const Request& req) {
     if (set.complete) p.frame_ms = static_cast<double>(set.received_time_ns - set.trigger_time_ns) / 1e6;
     return p;
   };
-  return ok_reply(req.id, report_to_json(run_doctor(rig, options, prober)));
+  return ok_reply(req.id, doctor_reply(run_doctor(rig, options, prober)));
 }
 
 }  // namespace rigcal

@@ -246,22 +246,18 @@ DoctorReport run_doctor(const std::optional<RigConfig>& given, const DoctorOptio
   return report;
 }
 
-nlohmann::json report_to_json(const DoctorReport& report) {
-  nlohmann::json checks = nlohmann::json::array();
+protocol::DoctorReply doctor_reply(const DoctorReport& report) {
+  protocol::DoctorReply m;
   for (const auto& c : report.checks) {
-    checks.push_back({{"level", to_string(c.level)},
-                      {"area", c.area},
-                      {"subject", c.subject},
-                      {"check", c.name},
-                      {"message", c.message},
-                      {"fix", c.fix},
-                      {"line", format_check(c)}});
+    m.checks.push_back({to_string(c.level), c.area, c.subject, c.name, c.message, c.fix, format_check(c)});
   }
-  return {{"checks", checks},
-          {"errors", report.count(CheckLevel::kError)},
-          {"warnings", report.count(CheckLevel::kWarning)},
-          {"exit_code", report.exit_code()}};
+  m.errors = report.count(CheckLevel::kError);
+  m.warnings = report.count(CheckLevel::kWarning);
+  m.exit_code = report.exit_code();
+  return m;
 }
+
+nlohmann::json report_to_json(const DoctorReport& report) { return doctor_reply(report); }
 
 void log_startup_doctor(const std::string& config_path, const std::string& socket_path,
                         const std::string& session_dir) {

@@ -448,8 +448,99 @@ FrameQuality read_frame_quality(const json& j, const std::string& where) {
   m.reason = text(j, "reason", where);
   m.corners = counter(j, "corners", where);
   m.expected = count(j, "expected", where);
-  m.sharpness_px = number(j, "sharpness_px", where);
-  m.tilt_deg = number(j, "tilt_deg", where);
+  // null: the detector measured none (NaN, which JSON writes as null).
+  m.sharpness_px = optional_number(j, "sharpness_px", where, 0.0).value_or(std::nan(""));
+  m.tilt_deg = optional_number(j, "tilt_deg", where, 0.0).value_or(std::nan(""));
+  return m;
+}
+
+void to_json(json& j, const SetFrame& m) {
+  j = json{{"camera", m.camera},
+           {"file", m.file},
+           {"status", m.status},
+           {"quality", m.quality ? json(*m.quality) : json(nullptr)}};
+}
+
+void to_json(json& j, const SetInfo& m) {
+  j = json{{"id", m.id},           {"kind", m.kind},           {"camera", m.camera},
+           {"created", m.created}, {"spread_ms", m.spread_ms}, {"frames", m.frames}};
+}
+
+SetInfo read_set_info(const json& j, const std::string& where) {
+  require_object(j, where);
+  SetInfo m;
+  required(j, "id", where);
+  m.id = count(j, "id", where);
+  m.kind = read_kind(j, where);
+  m.camera = text(j, "camera", where);
+  m.created = text(j, "created", where);
+  m.spread_ms = number(j, "spread_ms", where);
+  for_each_element(j, "frames", where, [&](const json& f, const std::string& w) {
+    require_object(f, w);
+    SetFrame frame;
+    frame.camera = text(f, "camera", w);
+    frame.file = text(f, "file", w);
+    frame.status = text(f, "status", w);
+    if (const json* q = present(f, "quality")) frame.quality = read_frame_quality(*q, member(w, "quality"));
+    m.frames.push_back(std::move(frame));
+  });
+  return m;
+}
+
+void to_json(json& j, const ListSetsPage& m) {
+  j = json{{"next_set_id", m.next_set_id}, {"total", m.total}, {"offset", m.offset}, {"sets", m.sets}};
+}
+
+ListSetsPage read_list_sets_page(const json& j, const std::string& where) {
+  require_object(j, where);
+  ListSetsPage m;
+  m.next_set_id = count(j, "next_set_id", where);
+  m.total = counter(j, "total", where);
+  m.offset = count(j, "offset", where);
+  required(j, "sets", where);
+  for_each_element(j, "sets", where,
+                   [&](const json& s, const std::string& w) { m.sets.push_back(read_set_info(s, w)); });
+  return m;
+}
+
+void to_json(json& j, const CaptureResult& m) {
+  j = json{{"set", m.set}, {"durable", m.durable}};
+  if (m.warning) j["warning"] = *m.warning;
+}
+
+CaptureResult read_capture_result(const json& j, const std::string& where) {
+  require_object(j, where);
+  CaptureResult m;
+  m.set = read_set_info(required(j, "set", where), member(where, "set"));
+  m.durable = boolean(j, "durable", where, true);
+  const std::string warning = text(j, "warning", where);
+  if (!warning.empty()) m.warning = warning;
+  return m;
+}
+
+void to_json(json& j, const ReloadedCamera& m) {
+  j = json{{"camera", m.camera}, {"exposure_us", m.exposure_us}, {"gain_db", m.gain_db}};
+}
+
+void to_json(json& j, const ReloadResult& m) {
+  j = json{{"applied", m.applied}, {"not_applied", m.not_applied}, {"errors", m.errors}};
+}
+
+ReloadResult read_reload_result(const json& j, const std::string& where) {
+  require_object(j, where);
+  ReloadResult m;
+  for_each_element(j, "applied", where, [&](const json& c, const std::string& w) {
+    require_object(c, w);
+    m.applied.push_back({text(c, "camera", w), number(c, "exposure_us", w), number(c, "gain_db", w)});
+  });
+  const auto strings = [&](const char* key, std::vector<std::string>& out) {
+    for_each_element(j, key, where, [&](const json& s, const std::string& w) {
+      if (!s.is_string()) fail(w, std::string("expected a string, got ") + s.type_name());
+      out.push_back(s.get<std::string>());
+    });
+  };
+  strings("not_applied", m.not_applied);
+  strings("errors", m.errors);
   return m;
 }
 
@@ -482,6 +573,29 @@ PreviewSubscription read_preview_subscription(const json& j, const std::string& 
   });
   m.max_fps = number(j, "max_fps", where);
   m.max_width = count(j, "max_width", where);
+  return m;
+}
+
+DoctorReply read_doctor_reply(const json& j, const std::string& where) {
+  require_object(j, where);
+  DoctorReply m;
+  required(j, "checks", where);
+  for_each_element(j, "checks", where, [&](const json& c, const std::string& w) {
+    require_object(c, w);
+    DoctorCheck check;
+    check.level = text(c, "level", w);
+    if (check.level.empty()) fail(member(w, "level"), "missing");
+    check.area = text(c, "area", w);
+    check.subject = text(c, "subject", w);
+    check.check = text(c, "check", w);
+    check.message = text(c, "message", w);
+    check.fix = text(c, "fix", w);
+    check.line = text(c, "line", w);
+    m.checks.push_back(std::move(check));
+  });
+  m.errors = count(j, "errors", where);
+  m.warnings = count(j, "warnings", where);
+  m.exit_code = count(j, "exit_code", where);
   return m;
 }
 
@@ -613,6 +727,11 @@ void from_json(const json& j, CameraEvent& m) { m = read_camera_event(j, "camera
 void from_json(const json& j, AutoCaptureEvent& m) { m = read_auto_capture_event(j, "auto_capture event"); }
 void from_json(const json& j, GuidanceEvent& m) { m = read_guidance_event(j, "guidance event"); }
 void from_json(const json& j, Guidance& m) { m = read_guidance(j, "guidance"); }
+void from_json(const json& j, DoctorReply& m) { m = read_doctor_reply(j, "doctor reply"); }
+void from_json(const json& j, SetInfo& m) { m = read_set_info(j, "set"); }
+void from_json(const json& j, ListSetsPage& m) { m = read_list_sets_page(j, "list_sets reply"); }
+void from_json(const json& j, CaptureResult& m) { m = read_capture_result(j, "capture reply"); }
+void from_json(const json& j, ReloadResult& m) { m = read_reload_result(j, "reload reply"); }
 void from_json(const json& j, PreviewDetection& m) { m = read_preview_detection(j, "detection"); }
 void from_json(const json& j, PreviewEvent& m) { m = read_preview_event(j, "preview event"); }
 

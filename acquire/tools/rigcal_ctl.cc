@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/control_protocol.h"
+#include "rigcal/acquire/protocol_messages.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/version.h"
 
@@ -171,10 +172,17 @@ int main(int argc, char** argv) {
   const bool ok = reply->value("ok", false);
   if (raw_json) {
     std::cout << reply->dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-  } else if (ok && request["cmd"] == "doctor" && reply->contains("checks") && (*reply)["checks"].is_array()) {
+  } else if (ok && request["cmd"] == "doctor") {
     // The report as rigcal-doctor prints it: one line per check.
-    for (const auto& c : (*reply)["checks"]) std::cout << c.value("line", std::string()) << "\n";
-    std::cout << reply->value("errors", 0) << " errors, " << reply->value("warnings", 0) << " warnings\n";
+    rigcal::protocol::DoctorReply report;
+    try {
+      report = rigcal::protocol::read_doctor_reply(*reply, "doctor reply");
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "rigcal-ctl: " << e.what() << "\n";
+      return 1;
+    }
+    for (const auto& c : report.checks) std::cout << c.line << "\n";
+    std::cout << report.errors << " errors, " << report.warnings << " warnings\n";
   } else {
     (ok ? std::cout : std::cerr) << rigcal::reply_to_text(*reply);
   }

@@ -273,7 +273,47 @@ TEST(ProtocolMessages, TheSolvedGuidanceIsTheDocumentedLine) {
   EXPECT_EQ(json(written.get<GuidanceEvent>()), written) << "reads back what it wrote";
 }
 
-TEST(ProtocolMessages, AGuidanceOfTheWrongShapeIsRefusedWithItsPlace) {
+// The typed set entries, reload and doctor replies write what the daemon's writers write.
+TEST(ProtocolMessages, TheSetReloadAndDoctorRepliesAreTheDocumentedLines) {
+  SetInfo global{1, "global", "", "2026-12-14T03:35:00Z", 0.3, {}};
+  global.frames.push_back({"cam1", "cam1.png", "success", FrameQuality{true, "", 182, 182, 3.2, 12.5}});
+  SetInfo intrinsic{2, "intrinsic", "cam2", "2026-12-14T03:36:00Z", 0, {}};
+  intrinsic.frames.push_back({"cam2", "cam2.png", "success", std::nullopt});
+  const ListSetsPage page{9, 2, 0, {global, intrinsic}};
+  EXPECT_EQ(
+      to_line(ok_reply(6, page)),
+      R"({"id":6,"next_set_id":9,"offset":0,"ok":true,"sets":[{"camera":"","created":"2026-12-14T03:35:00Z",)"
+      R"("frames":[{"camera":"cam1","file":"cam1.png","quality":{"corners":182,"expected":182,"found":true,)"
+      R"("reason":"","sharpness_px":3.2,"tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global",)"
+      R"("spread_ms":0.3},{"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
+      R"("file":"cam2.png","quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
+      R"("spread_ms":0.0}],"total":2})"
+      "\n");
+  EXPECT_EQ(json(json(page).get<ListSetsPage>()), json(page));
+
+  CaptureResult capture{global, false, std::string("cannot fsync sets/: EIO")};
+  EXPECT_EQ(json(capture)["warning"], "cannot fsync sets/: EIO");
+  EXPECT_EQ(json(json(capture).get<CaptureResult>()), json(capture));
+  capture.durable = true;
+  capture.warning.reset();
+  EXPECT_FALSE(json(capture).contains("warning")) << "absent, not null, when durable";
+
+  const ReloadResult reload{{{"cam1", 8000, 0}}, {"cameras added, removed or changed need a restart"}, {}};
+  EXPECT_EQ(to_line(ok_reply(8, reload)),
+            R"({"applied":[{"camera":"cam1","exposure_us":8000.0,"gain_db":0.0}],"errors":[],"id":8,)"
+            R"("not_applied":["cameras added, removed or changed need a restart"],"ok":true})"
+            "\n");
+  EXPECT_EQ(json(json(reload).get<ReloadResult>()), json(reload));
+
+  DoctorReport report;
+  report.checks.push_back(
+      {CheckLevel::kError, "camera", "cam3", "found", "the daemon has lost it: EIO", "-"});
+  const json doctor = report_to_json(report);
+  EXPECT_EQ(json(doctor_reply(report)), doctor);
+  EXPECT_EQ(json(doctor.get<DoctorReply>()), doctor);
+}
+
+TEST(ProtocolMessages, RepliesOfTheWrongShapeAreRefusedWithTheirPlace) {
   json g = Guidance{};
   g["state"] = "thinking";
   EXPECT_EQ(error_of<Guidance>(g),
@@ -289,6 +329,18 @@ TEST(ProtocolMessages, AGuidanceOfTheWrongShapeIsRefusedWithItsPlace) {
   json status = Status{};
   status["guidance"] = {{"state", "solved"}, {"history", {{{"position_mm", -1}}}}};
   EXPECT_EQ(error_of<Status>(status), "status.guidance.history[0].position_mm: negative (-1.000000)");
+
+  EXPECT_EQ(error_of<ListSetsPage>(json{{"sets", {{{"kind", "global"}}}}}),
+            "list_sets reply.sets[0].id: missing");
+  EXPECT_EQ(
+      error_of<ListSetsPage>(json{{"sets", {{{"id", 1}, {"frames", {{{"quality", {{"found", 1}}}}}}}}}}),
+      "list_sets reply.sets[0].frames[0].quality.found: expected true or false, got number");
+  EXPECT_EQ(error_of<CaptureResult>(json{{"durable", true}}), "capture reply.set: missing");
+  EXPECT_EQ(error_of<ReloadResult>(json{{"errors", {3}}}),
+            "reload reply.errors[0]: expected a string, got number");
+  EXPECT_EQ(error_of<DoctorReply>(json{{"checks", {{{"area", "usb"}}}}}),
+            "doctor reply.checks[0].level: missing");
+  EXPECT_EQ(error_of<DoctorReply>(json{{"errors", 0}}), "doctor reply.checks: missing");
 }
 
 }  // namespace

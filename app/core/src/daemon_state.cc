@@ -1,24 +1,9 @@
 #include "rigcal/app/daemon_state.h"
 
-#include <stdexcept>
-
 #include "rigcal/acquire/protocol_messages.h"
 
 namespace rigcal::app {
-namespace {
-
 using nlohmann::json;
-
-template <typename F>
-auto guarded(const char* what, F&& f) {
-  try {
-    return f();
-  } catch (const json::exception& e) {
-    throw std::invalid_argument(std::string(what) + ": " + e.what());
-  }
-}
-
-}  // namespace
 
 DaemonStatus parse_status(const json& r) {
   const protocol::Status m = protocol::read_status(r, "status");
@@ -53,56 +38,44 @@ DaemonStatus parse_status(const json& r) {
   return s;
 }
 
-SetSummary parse_set(const json& j) {
-  return guarded("set", [&] {
-    SetSummary s;
-    s.id = j.at("id").get<int>();
-    s.kind = j.value("kind", std::string("global"));
-    s.camera = j.value("camera", std::string());
-    s.created = j.value("created", std::string());
-    s.spread_ms = j.value("spread_ms", 0.0);
-    if (j.contains("frames") && j["frames"].is_array()) {
-      for (const json& f : j["frames"]) {
-        FrameQuality q;
-        q.camera = f.value("camera", std::string());
-        q.file = f.value("file", std::string());
-        q.status = f.value("status", std::string());
-        const auto qi = f.find("quality");
-        if (qi != f.end() && qi->is_object()) {
-          q.has_quality = true;
-          q.found = qi->value("found", false);
-          q.reason = qi->value("reason", std::string());
-          q.corners = qi->value("corners", 0);
-          q.expected = qi->value("expected", 0);
-        }
-        s.frames.push_back(std::move(q));
-      }
+namespace {
+
+SetSummary summary_of(const protocol::SetInfo& m) {
+  SetSummary s;
+  s.id = m.id;
+  s.kind = m.kind;
+  s.camera = m.camera;
+  s.created = m.created;
+  s.spread_ms = m.spread_ms;
+  for (const protocol::SetFrame& f : m.frames) {
+    FrameQuality q;
+    q.camera = f.camera;
+    q.file = f.file;
+    q.status = f.status;
+    if (f.quality) {
+      q.has_quality = true;
+      q.found = f.quality->found;
+      q.reason = f.quality->reason;
+      q.corners = static_cast<int>(f.quality->corners);
+      q.expected = f.quality->expected;
     }
-    return s;
-  });
+    s.frames.push_back(std::move(q));
+  }
+  return s;
 }
+
+}  // namespace
+
+SetSummary parse_set(const json& j) { return summary_of(protocol::read_set_info(j, "set")); }
 
 std::vector<SetSummary> parse_list_sets(const json& reply) {
   std::vector<SetSummary> sets;
-  guarded("list_sets reply", [&] {
-    for (const json& j : reply.at("sets")) sets.push_back(parse_set(j));
-    return 0;
-  });
+  for (const protocol::SetInfo& s : protocol::read_list_sets_page(reply, "list_sets reply").sets) {
+    sets.push_back(summary_of(s));
+  }
   return sets;
 }
 
-DoctorResult parse_doctor(const json& r) {
-  return guarded("doctor reply", [&] {
-    DoctorResult d;
-    for (const json& c : r.at("checks")) {
-      d.checks.push_back({c.at("level").get<std::string>(), c.value("area", std::string()),
-                          c.value("subject", std::string()), c.value("check", std::string()),
-                          c.value("message", std::string()), c.value("fix", std::string())});
-    }
-    d.errors = r.value("errors", 0);
-    d.warnings = r.value("warnings", 0);
-    return d;
-  });
-}
+DoctorResult parse_doctor(const json& r) { return protocol::read_doctor_reply(r, "doctor reply"); }
 
 }  // namespace rigcal::app

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/doctor_checks.h"
+#include "rigcal/acquire/protocol_messages.h"
 #include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {
@@ -38,6 +39,8 @@ RigConfig rig_of_devices(const std::vector<DiscoveredDevice>& devices);
 DoctorReport run_doctor(const std::optional<RigConfig>& rig, const DoctorOptions& options,
                         const CameraProber& prober = {});
 
+// The report as the doctor reply carries it and rigcal-doctor --json prints it.
+protocol::DoctorReply doctor_reply(const DoctorReport& report);
 nlohmann::json report_to_json(const DoctorReport& report);
 
 // rigcal-acquire at start: the checks of the rig file at config_path that need no open camera,

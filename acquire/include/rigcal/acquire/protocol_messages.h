@@ -189,6 +189,52 @@ struct FrameQuality {
   double tilt_deg = 0;
 };
 
+// A frame of a set: in list_sets and the capture reply.
+struct SetFrame {
+  std::string camera;
+  std::string file;
+  std::string status;
+  std::optional<FrameQuality> quality;  // null: not known (sets of an older daemon)
+};
+
+// A set as list_sets and the capture reply show it.
+struct SetInfo {
+  int id = 0;
+  std::string kind = "global";  // "global" / "intrinsic"
+  std::string camera;           // intrinsic sets; "" otherwise
+  std::string created;
+  double spread_ms = 0;
+  std::vector<SetFrame> frames;
+};
+
+// A page of list_sets.
+struct ListSetsPage {
+  int next_set_id = 0;
+  std::uint64_t total = 0;
+  int offset = 0;
+  std::vector<SetInfo> sets;
+};
+
+// The capture_global / capture_intrinsic reply.
+struct CaptureResult {
+  SetInfo set;
+  bool durable = true;
+  std::optional<std::string> warning;  // absent unless not durable
+};
+
+// The reload reply.
+struct ReloadedCamera {
+  std::string camera;
+  double exposure_us = 0;  // what the camera reports after the change
+  double gain_db = 0;
+};
+
+struct ReloadResult {
+  std::vector<ReloadedCamera> applied;
+  std::vector<std::string> not_applied;  // what needs a restart
+  std::vector<std::string> errors;
+};
+
 struct SetFeatureResult {
   std::string camera;
   std::string feature;  // exposure_us / gain_db
@@ -204,6 +250,24 @@ struct PreviewSubscription {
   std::vector<std::string> cameras;
   double max_fps = 0;
   int max_width = 0;
+};
+
+// The doctor reply, and what rigcal-doctor --json prints: rigcal-doctor's report.
+struct DoctorCheck {
+  std::string level;  // ok, warning, error
+  std::string area;   // usb, gige, camera, host
+  std::string subject;
+  std::string check;
+  std::string message;
+  std::string fix;
+  std::string line;  // as rigcal-doctor prints it
+};
+
+struct DoctorReply {
+  std::vector<DoctorCheck> checks;
+  int errors = 0;
+  int warnings = 0;
+  int exit_code = 0;  // rigcal-doctor's: 0 all ok, 1 warnings, 2 errors
 };
 
 // ---- events ---------------------------------------------------------------------------------
@@ -258,6 +322,18 @@ struct PreviewEvent {
 
 // ---- to_json / from_json --------------------------------------------------------------------
 
+// Inline: rigcal-doctor writes its report without the rest of this library.
+inline void to_json(nlohmann::json& j, const DoctorCheck& m) {
+  j = nlohmann::json{{"level", m.level},     {"area", m.area}, {"subject", m.subject}, {"check", m.check},
+                     {"message", m.message}, {"fix", m.fix},   {"line", m.line}};
+}
+inline void to_json(nlohmann::json& j, const DoctorReply& m) {
+  j = nlohmann::json{
+      {"checks", m.checks}, {"errors", m.errors}, {"warnings", m.warnings}, {"exit_code", m.exit_code}};
+}
+void from_json(const nlohmann::json& j, DoctorReply& m);
+DoctorReply read_doctor_reply(const nlohmann::json& j, const std::string& where);
+
 void to_json(nlohmann::json& j, const GuidanceParameter& m);
 void to_json(nlohmann::json& j, const SigmaFigures& m);
 void to_json(nlohmann::json& j, const GuidanceCamera& m);
@@ -301,6 +377,24 @@ Cameras read_cameras(const nlohmann::json& j, const std::string& where);
 void to_json(nlohmann::json& j, const FrameQuality& m);
 void from_json(const nlohmann::json& j, FrameQuality& m);
 FrameQuality read_frame_quality(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const SetFrame& m);
+void to_json(nlohmann::json& j, const SetInfo& m);
+void from_json(const nlohmann::json& j, SetInfo& m);
+SetInfo read_set_info(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const ListSetsPage& m);
+void from_json(const nlohmann::json& j, ListSetsPage& m);
+ListSetsPage read_list_sets_page(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const CaptureResult& m);
+void from_json(const nlohmann::json& j, CaptureResult& m);
+CaptureResult read_capture_result(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const ReloadedCamera& m);
+void to_json(nlohmann::json& j, const ReloadResult& m);
+void from_json(const nlohmann::json& j, ReloadResult& m);
+ReloadResult read_reload_result(const nlohmann::json& j, const std::string& where);
 
 void to_json(nlohmann::json& j, const SetFeatureResult& m);
 void from_json(const nlohmann::json& j, SetFeatureResult& m);

@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rigcal/acquire/protocol_messages.h"
+
 namespace rigcal::app {
 
 struct CameraState {
@@ -60,23 +62,11 @@ struct SetSummary {
   std::vector<FrameQuality> frames;
 };
 
-// One line of the doctor reply (rigcal-doctor's report, made by the daemon).
-struct DoctorCheck {
-  std::string level;  // ok, warning, error
-  std::string area;   // usb, gige, camera, host
-  std::string subject;
-  std::string check;
-  std::string message;
-  std::string fix;
-};
+// The doctor reply (rigcal-doctor's report, made by the daemon) as the protocol has it.
+using DoctorCheck = protocol::DoctorCheck;
+using DoctorResult = protocol::DoctorReply;
 
-struct DoctorResult {
-  std::vector<DoctorCheck> checks;
-  int errors = 0;
-  int warnings = 0;
-};
-
-// Throw std::invalid_argument (nlohmann's type errors are turned into it) naming the member.
+// Throw std::invalid_argument naming the member (e.g. "list_sets reply.sets[3].id: missing").
 DaemonStatus parse_status(const nlohmann::json& reply);
 SetSummary parse_set(const nlohmann::json& set);
 std::vector<SetSummary> parse_list_sets(const nlohmann::json& reply);

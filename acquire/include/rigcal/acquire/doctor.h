@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rigcal/acquire/doctor_checks.h"
-#include "rigcal/acquire/protocol_messages.h"
+#include "rigcal/acquire/doctor_reply.h"
 #include "rigcal/calib/formats/rig_config.h"
 
 namespace rigcal {

@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "rigcal/acquire/doctor_reply.h"
+
 namespace rigcal::protocol {
 
 // ---- the live guidance G -------------------------------------------------------------------
@@ -252,24 +254,6 @@ struct PreviewSubscription {
   int max_width = 0;
 };
 
-// The doctor reply, and what rigcal-doctor --json prints: rigcal-doctor's report.
-struct DoctorCheck {
-  std::string level;  // ok, warning, error
-  std::string area;   // usb, gige, camera, host
-  std::string subject;
-  std::string check;
-  std::string message;
-  std::string fix;
-  std::string line;  // as rigcal-doctor prints it
-};
-
-struct DoctorReply {
-  std::vector<DoctorCheck> checks;
-  int errors = 0;
-  int warnings = 0;
-  int exit_code = 0;  // rigcal-doctor's: 0 all ok, 1 warnings, 2 errors
-};
-
 // ---- events ---------------------------------------------------------------------------------
 
 struct SetsEvent {
@@ -322,15 +306,7 @@ struct PreviewEvent {
 
 // ---- to_json / from_json --------------------------------------------------------------------
 
-// Inline: rigcal-doctor writes its report without the rest of this library.
-inline void to_json(nlohmann::json& j, const DoctorCheck& m) {
-  j = nlohmann::json{{"level", m.level},     {"area", m.area}, {"subject", m.subject}, {"check", m.check},
-                     {"message", m.message}, {"fix", m.fix},   {"line", m.line}};
-}
-inline void to_json(nlohmann::json& j, const DoctorReply& m) {
-  j = nlohmann::json{
-      {"checks", m.checks}, {"errors", m.errors}, {"warnings", m.warnings}, {"exit_code", m.exit_code}};
-}
+// The doctor reply (doctor_reply.h).
 void from_json(const nlohmann::json& j, DoctorReply& m);
 DoctorReply read_doctor_reply(const nlohmann::json& j, const std::string& where);
 

@@ -10,18 +10,99 @@
 // and an older one lack some; a member of the wrong type is an error. The read_* functions do
 // the same with the member's place given (a message inside another).
 //
-// The live guidance G (status.guidance, the guidance event) is carried as JSON here: its reader
-// is the GUI's parse_guidance (app/core/include/rigcal/app/guidance.h), its writer the daemon's
-// LiveGuidance.
+// The live guidance G (status.guidance, the guidance event) is written by the daemon's
+// LiveGuidance and read by the GUI (app/core/include/rigcal/app/guidance.h) through Guidance.
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "rigcal/acquire/doctor_reply.h"
+
 namespace rigcal::protocol {
+
+// ---- the live guidance G -------------------------------------------------------------------
+
+// A glass parameter (n, d) with its 1 sigma: "index", "thickness_mm" (null when fixed).
+struct GuidanceParameter {
+  double value = 0;
+  double sigma = 0;
+  std::optional<double> target;  // null: no target
+  bool met = true;
+};
+
+// One 1 sigma per kind of parameter: the rig file's targets (null: none), a point of the history
+// or a suggestion's prediction (the worst camera; null: not estimated).
+struct SigmaFigures {
+  std::optional<double> position_mm;
+  std::optional<double> orientation_deg;
+  std::optional<double> index;
+  std::optional<double> focal_px;
+  std::optional<double> principal_px;
+};
+
+struct GuidanceCamera {
+  std::string name;
+  bool master = false;
+  double position_mm = 0;
+  double orientation_deg = 0;
+  double focal_px = 0;
+  double principal_px = 0;
+  bool met = true;
+};
+
+// One solved update of "history".
+struct GuidancePoint {
+  int global_sets = 0;
+  int intrinsic_sets = 0;
+  SigmaFigures sigma;  // the members of the point itself on the wire
+};
+
+// A suggestion's "predicted": the figures after adding it, and whether they would be enough.
+struct PredictedFigures {
+  SigmaFigures sigma;  // the members of "predicted" itself on the wire
+  bool enough = false;
+};
+
+// X = R X_board + t (mm).
+struct BoardPose {
+  std::array<std::array<double, 3>, 3> R{};
+  std::array<double, 3> t_mm{};
+};
+
+struct Suggestion {
+  std::string kind = "global";        // "global" / "intrinsic"
+  std::optional<std::string> camera;  // intrinsic: the camera (null on the wire otherwise)
+  PredictedFigures predicted;
+  // Per camera that would see the board: the 4 outer corners of its checker area, full-resolution px.
+  std::map<std::string, std::vector<std::array<double, 2>>> outline;
+  std::optional<BoardPose> pose;
+};
+
+// G.
+struct Guidance {
+  std::string state = "waiting";  // waiting, solving, solved, failed
+  std::string message;
+  std::uint64_t update = 0;  // 0 before the first
+  int global_sets = 0;
+  int intrinsic_sets = 0;
+  double rms_px = 0;
+  double solve_ms = 0;
+  std::optional<GuidanceParameter> index;
+  std::optional<GuidanceParameter> thickness_mm;
+  SigmaFigures targets;
+  std::vector<GuidanceCamera> cameras;
+  bool has_targets = false;
+  bool enough = false;
+  std::string limiting;
+  std::vector<GuidancePoint> history;
+  std::optional<Suggestion> suggestion;
+  std::vector<Suggestion> intrinsic_suggestions;
+};
 
 // ---- status ---------------------------------------------------------------------------------
 
@@ -77,7 +158,7 @@ struct Status {
   bool rig_complete = false;
   Board board;
   std::vector<CameraStatus> cameras;
-  nlohmann::json guidance;  // G
+  Guidance guidance;  // G
   AutoCaptureState auto_capture;
 };
 
@@ -108,6 +189,52 @@ struct FrameQuality {
   int expected = 0;
   double sharpness_px = 0;
   double tilt_deg = 0;
+};
+
+// A frame of a set: in list_sets and the capture reply.
+struct SetFrame {
+  std::string camera;
+  std::string file;
+  std::string status;
+  std::optional<FrameQuality> quality;  // null: not known (sets of an older daemon)
+};
+
+// A set as list_sets and the capture reply show it.
+struct SetInfo {
+  int id = 0;
+  std::string kind = "global";  // "global" / "intrinsic"
+  std::string camera;           // intrinsic sets; "" otherwise
+  std::string created;
+  double spread_ms = 0;
+  std::vector<SetFrame> frames;
+};
+
+// A page of list_sets.
+struct ListSetsPage {
+  int next_set_id = 0;
+  std::uint64_t total = 0;
+  int offset = 0;
+  std::vector<SetInfo> sets;
+};
+
+// The capture_global / capture_intrinsic reply.
+struct CaptureResult {
+  SetInfo set;
+  bool durable = true;
+  std::optional<std::string> warning;  // absent unless not durable
+};
+
+// The reload reply.
+struct ReloadedCamera {
+  std::string camera;
+  double exposure_us = 0;  // what the camera reports after the change
+  double gain_db = 0;
+};
+
+struct ReloadResult {
+  std::vector<ReloadedCamera> applied;
+  std::vector<std::string> not_applied;  // what needs a restart
+  std::vector<std::string> errors;
 };
 
 struct SetFeatureResult {
@@ -152,7 +279,7 @@ struct AutoCaptureEvent {
 };
 
 struct GuidanceEvent {
-  nlohmann::json guidance;  // G
+  Guidance guidance;  // G
 };
 
 struct PreviewDetection {
@@ -178,6 +305,22 @@ struct PreviewEvent {
 };
 
 // ---- to_json / from_json --------------------------------------------------------------------
+
+// The doctor reply (doctor_reply.h).
+void from_json(const nlohmann::json& j, DoctorReply& m);
+DoctorReply read_doctor_reply(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const GuidanceParameter& m);
+void to_json(nlohmann::json& j, const SigmaFigures& m);
+void to_json(nlohmann::json& j, const GuidanceCamera& m);
+void to_json(nlohmann::json& j, const GuidancePoint& m);
+void to_json(nlohmann::json& j, const PredictedFigures& m);
+void to_json(nlohmann::json& j, const BoardPose& m);
+void to_json(nlohmann::json& j, const Suggestion& m);
+void to_json(nlohmann::json& j, const Guidance& m);
+void from_json(const nlohmann::json& j, Guidance& m);
+Suggestion read_suggestion(const nlohmann::json& j, const std::string& where);
+Guidance read_guidance(const nlohmann::json& j, const std::string& where);
 
 void to_json(nlohmann::json& j, const Counters& m);
 void from_json(const nlohmann::json& j, Counters& m);
@@ -210,6 +353,24 @@ Cameras read_cameras(const nlohmann::json& j, const std::string& where);
 void to_json(nlohmann::json& j, const FrameQuality& m);
 void from_json(const nlohmann::json& j, FrameQuality& m);
 FrameQuality read_frame_quality(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const SetFrame& m);
+void to_json(nlohmann::json& j, const SetInfo& m);
+void from_json(const nlohmann::json& j, SetInfo& m);
+SetInfo read_set_info(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const ListSetsPage& m);
+void from_json(const nlohmann::json& j, ListSetsPage& m);
+ListSetsPage read_list_sets_page(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const CaptureResult& m);
+void from_json(const nlohmann::json& j, CaptureResult& m);
+CaptureResult read_capture_result(const nlohmann::json& j, const std::string& where);
+
+void to_json(nlohmann::json& j, const ReloadedCamera& m);
+void to_json(nlohmann::json& j, const ReloadResult& m);
+void from_json(const nlohmann::json& j, ReloadResult& m);
+ReloadResult read_reload_result(const nlohmann::json& j, const std::string& where);
 
 void to_json(nlohmann::json& j, const SetFeatureResult& m);
 void from_json(const nlohmann::json& j, SetFeatureResult& m);

@@ -255,7 +255,7 @@ AcquisitionDaemon::CommittedSet AcquisitionDaemon::write_set(const CapturedSet& 
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     sets_.put(done.record, frame_quality);
-    done.entry = sets_.entry(done.id);
+    done.entry = *sets_.entry(done.id);
     done.sets = sets_.size();
   }
   record_quality(done.id, frame_quality);
@@ -319,11 +319,10 @@ json AcquisitionDaemon::capture(const Request& req) {
       set.spread_ms, ms(t_captured - t_start), ms(t_checked - t_captured), ms(Clock::now() - t_checked));
   broadcast_event(protocol::SetsEvent{"added", done.id, to_string(done.record.kind), done.record.camera,
                                       store_->next_set_id(), done.sets});
-  // The set as list_sets shows it.
-  json reply = {{"set", std::move(done.entry)}, {"durable", done.not_durable.empty()}};
+  protocol::CaptureResult reply{std::move(done.entry), done.not_durable.empty(), std::nullopt};
   if (!done.not_durable.empty())
-    reply["warning"] = done.not_durable + " (it may be lost if the host loses power now)";
-  return ok_reply(req.id, std::move(reply));
+    reply.warning = done.not_durable + " (it may be lost if the host loses power now)";
+  return ok_reply(req.id, reply);
 }
 
 void AcquisitionDaemon::capture_worker() {

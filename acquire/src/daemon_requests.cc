@@ -192,16 +192,15 @@ protocol::Cameras AcquisitionDaemon::cameras_reply() {
   return m;
 }
 
-json AcquisitionDaemon::list_sets_reply(int offset, int limit) {
+protocol::ListSetsPage AcquisitionDaemon::list_sets_reply(int offset, int limit) {
   std::lock_guard<std::mutex> lock(state_mutex_);
-  return json{{"next_set_id", store_->next_set_id()},
-              {"total", sets_.size()},
-              {"offset", offset},
-              {"sets", sets_.page(static_cast<std::size_t>(offset), static_cast<std::size_t>(limit))}};
+  return protocol::ListSetsPage{
+      store_->next_set_id(), sets_.size(), offset,
+      sets_.page(static_cast<std::size_t>(offset), static_cast<std::size_t>(limit))};
 }
 
 json AcquisitionDaemon::delete_set(const Request& req) {
-  json set;
+  protocol::SetInfo set;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     if (!sets_.contains(req.set_id)) {
@@ -211,7 +210,7 @@ json AcquisitionDaemon::delete_set(const Request& req) {
       return error_reply(req.id, "no set " + std::to_string(req.set_id) + " in this session (" + range +
                                      "; deleted sets are in trash/)");
     }
-    set = sets_.entry(req.set_id);
+    set = *sets_.entry(req.set_id);
   }
   try {
     store_->delete_set(req.set_id);
@@ -226,8 +225,8 @@ json AcquisitionDaemon::delete_set(const Request& req) {
   }
   guidance_->remove(req.set_id);
   spdlog::info("set {} moved to trash/", req.set_id);
-  broadcast_event(protocol::SetsEvent{"deleted", req.set_id, set["kind"].get<std::string>(),
-                                      set["camera"].get<std::string>(), store_->next_set_id(), count});
+  broadcast_event(
+      protocol::SetsEvent{"deleted", req.set_id, set.kind, set.camera, store_->next_set_id(), count});
   return ok_reply(req.id, protocol::DeleteSetResult{req.set_id, "trash/" + set_dir_name(req.set_id)});
 }
 

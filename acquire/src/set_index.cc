@@ -118,31 +118,35 @@ bool SetIndex::contains(int id) const { return find(id) != sets_.end(); }
 int SetIndex::first_id() const { return sets_.front().id; }
 int SetIndex::last_id() const { return sets_.back().id; }
 
-json SetIndex::to_json(const SetEntry& set) const {
-  json frames = json::array();
+protocol::SetInfo SetIndex::info(const SetEntry& set) const {
+  protocol::SetInfo out;
+  out.id = set.id;
+  out.kind = to_string(set.kind);
+  out.camera = text(set.camera);
+  out.created = set.created;
+  out.spread_ms = set.spread_ms;
+  out.frames.reserve(set.frames.size());
   for (const FrameEntry& f : set.frames) {
-    json quality = nullptr;
+    protocol::SetFrame frame{text(f.camera), text(f.file), text(f.status), std::nullopt};
     if (f.quality_known) {
-      quality = {{"found", f.found},       {"reason", text(f.reason)},       {"corners", f.corners},
-                 {"expected", f.expected}, {"sharpness_px", f.sharpness_px}, {"tilt_deg", f.tilt_deg}};
+      frame.quality =
+          protocol::FrameQuality{f.found,    text(f.reason), static_cast<std::uint64_t>(f.corners),
+                                 f.expected, f.sharpness_px, f.tilt_deg};
     }
-    frames.push_back({{"camera", text(f.camera)},
-                      {"file", text(f.file)},
-                      {"status", text(f.status)},
-                      {"quality", quality}});
+    out.frames.push_back(std::move(frame));
   }
-  return json{{"id", set.id},           {"kind", to_string(set.kind)}, {"camera", text(set.camera)},
-              {"created", set.created}, {"spread_ms", set.spread_ms},  {"frames", std::move(frames)}};
+  return out;
 }
 
-json SetIndex::entry(int id) const {
+std::optional<protocol::SetInfo> SetIndex::entry(int id) const {
   const auto it = find(id);
-  return it == sets_.end() ? json(nullptr) : to_json(*it);
+  if (it == sets_.end()) return std::nullopt;
+  return info(*it);
 }
 
-json SetIndex::page(std::size_t offset, std::size_t limit) const {
-  json out = json::array();
-  for (std::size_t k = offset; k < sets_.size() && k - offset < limit; ++k) out.push_back(to_json(sets_[k]));
+std::vector<protocol::SetInfo> SetIndex::page(std::size_t offset, std::size_t limit) const {
+  std::vector<protocol::SetInfo> out;
+  for (std::size_t k = offset; k < sets_.size() && k - offset < limit; ++k) out.push_back(info(sets_[k]));
   return out;
 }
 

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <string>
 
 #include "support/heap_bytes.h"
@@ -37,6 +38,15 @@ json quality(bool found, const std::string& reason, int corners, double sharpnes
 }
 
 // The protocol's set object (docs/protocol.md, list_sets), written out from its parts.
+// What list_sets would send of set `id` (null when the index does not have it), and of a page.
+json entry(const SetIndex& index, int id) {
+  const std::optional<protocol::SetInfo> set = index.entry(id);
+  return set ? json(*set) : json(nullptr);
+}
+json page(const SetIndex& index, std::size_t offset, std::size_t limit) {
+  return json(index.page(offset, limit));
+}
+
 json expected_entry(const SetRecord& s, const json& q) {
   json frames = json::array();
   for (const FrameRecord& f : s.frames) {
@@ -58,10 +68,10 @@ TEST(SetIndex, EntriesAreTheProtocolsSetObjects) {
   const SetRecord intrinsic = record(2, 1, SetKind::kIntrinsic);
   index.put(intrinsic);
   // What reaches the client is the JSON text: compare that.
-  EXPECT_EQ(index.entry(1).dump(), expected_entry(global, q).dump());
-  EXPECT_EQ(index.entry(2).dump(), expected_entry(intrinsic, nullptr).dump());
-  EXPECT_TRUE(index.entry(3).is_null());
-  EXPECT_EQ(index.page(0, 10).dump(),
+  EXPECT_EQ(entry(index, 1).dump(), expected_entry(global, q).dump());
+  EXPECT_EQ(entry(index, 2).dump(), expected_entry(intrinsic, nullptr).dump());
+  EXPECT_TRUE(entry(index, 3).is_null());
+  EXPECT_EQ(page(index, 0, 10).dump(),
             json::array({expected_entry(global, q), expected_entry(intrinsic, nullptr)}).dump());
 }
 
@@ -71,18 +81,18 @@ TEST(SetIndex, QualityRecordedLaterOverridesAndUnreadableQualityIsNull) {
   index.put(s);
   const json first = {{"cam0", quality(false, "blurred", 0, 4.5, 10)}};
   index.set_quality(7, first);
-  EXPECT_EQ(index.entry(7).dump(), expected_entry(s, first).dump());
+  EXPECT_EQ(entry(index, 7).dump(), expected_entry(s, first).dump());
   // The last line of quality.jsonl for an id wins; a NaN the detector gave was written as null.
   json last = {{"cam0", quality(true, "", 54, 1.5, 20)}, {"cam2", quality(true, "", 54, 0, 0)}};
   last["cam2"]["sharpness_px"] = nullptr;
   index.set_quality(7, last);
-  EXPECT_EQ(index.entry(7).dump(), expected_entry(s, last).dump());
+  EXPECT_EQ(entry(index, 7).dump(), expected_entry(s, last).dump());
   // Not of the protocol's form (a hand-edited or foreign file): unknown, not made up.
   index.set_quality(7, {{"cam0", {{"found", "yes"}}}, {"cam1", 3}, {"cam2", quality(true, "", 54, 0, 0)}});
-  const json entry = index.entry(7);
-  EXPECT_TRUE(entry["frames"][0]["quality"].is_null());
-  EXPECT_TRUE(entry["frames"][1]["quality"].is_null());
-  EXPECT_EQ(entry["frames"][2]["quality"], quality(true, "", 54, 0, 0));
+  const json seven = entry(index, 7);
+  EXPECT_TRUE(seven["frames"][0]["quality"].is_null());
+  EXPECT_TRUE(seven["frames"][1]["quality"].is_null());
+  EXPECT_EQ(seven["frames"][2]["quality"], quality(true, "", 54, 0, 0));
   // Quality of a set that is not there (deleted, in trash/) is ignored.
   index.set_quality(8, last);
   EXPECT_FALSE(index.contains(8));
@@ -96,19 +106,19 @@ TEST(SetIndex, PagesInAscendingIdsWhateverTheOrderOfPuts) {
   ASSERT_EQ(index.size(), 6u);
   EXPECT_EQ(index.first_id(), 1);
   EXPECT_EQ(index.last_id(), 9);
-  const json page = index.page(2, 3);
-  ASSERT_EQ(page.size(), 3u);
-  EXPECT_EQ(page[0]["id"], 3);
-  EXPECT_EQ(page[0]["frames"].size(), 1u);
-  EXPECT_EQ(page[1]["id"], 4);
-  EXPECT_EQ(page[2]["id"], 5);
+  const json first = page(index, 2, 3);
+  ASSERT_EQ(first.size(), 3u);
+  EXPECT_EQ(first[0]["id"], 3);
+  EXPECT_EQ(first[0]["frames"].size(), 1u);
+  EXPECT_EQ(first[1]["id"], 4);
+  EXPECT_EQ(first[2]["id"], 5);
   EXPECT_EQ(index.page(5, 1000).size(), 1u);
   EXPECT_TRUE(index.page(6, 1000).empty());
   EXPECT_TRUE(index.page(100, 1).empty());
   EXPECT_TRUE(index.erase(4));
   EXPECT_FALSE(index.erase(4));
   EXPECT_FALSE(index.contains(4));
-  EXPECT_EQ(index.page(2, 3)[1]["id"], 5);
+  EXPECT_EQ(page(index, 2, 3)[1]["id"], 5);
   EXPECT_EQ(index.page(0, 1000).size(), 5u);
 }
 
@@ -132,7 +142,7 @@ TEST(SetIndex, ASetOfFourCamerasCostsAFewHundredBytes) {
     // SetRecords and quality objects as JSON trees took ~4.5 kB a set; the index ~350 bytes
     // (plus the vector's spare capacity, up to half of it again).
     EXPECT_LT(per_set, 800.0);
-    EXPECT_EQ(index.page(kSets - 1, 10)[0]["frames"][3]["quality"]["tilt_deg"], 0.003 * kSets);
+    EXPECT_EQ(page(index, kSets - 1, 10)[0]["frames"][3]["quality"]["tilt_deg"], 0.003 * kSets);
   }
 }
 

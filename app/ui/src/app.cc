@@ -12,6 +12,7 @@
 #include "coverage_panel.h"
 #include "doctor_panel.h"
 #include "guidance_panel.h"
+#include "rigcal/acquire/protocol_messages.h"
 #include "rigcal/calib/formats/session.h"
 #include "sets_panel.h"
 #include "status_bar.h"
@@ -94,13 +95,13 @@ void App::capture() {
       ++capture_.answered;
       if (reply.ok) {
         ++capture_.succeeded;
-        std::string text = "set captured";
-        const auto set = reply.body.find("set");
-        if (set != reply.body.end() && set->is_object()) {
-          text = "set " + std::to_string(set->value("id", 0)) + " (" + set->value("kind", std::string()) +
-                 ") captured, spread " + std::to_string(set->value("spread_ms", 0.0)).substr(0, 4) + " ms";
+        try {
+          const protocol::SetInfo set = protocol::read_capture_result(reply.body, "capture reply").set;
+          capture_.message = "set " + std::to_string(set.id) + " (" + set.kind + ") captured, spread " +
+                             std::to_string(set.spread_ms).substr(0, 4) + " ms";
+        } catch (const std::exception& e) {
+          capture_.message = std::string("set captured (") + e.what() + ")";
         }
-        capture_.message = text;
         capture_.message_error = false;
         sets_dirty_ = true;
       } else {

@@ -147,7 +147,7 @@ class AcquisitionDaemon {
   nlohmann::json handle(ClientId client, const Request& req);  // quick commands
   protocol::Status status_reply();
   protocol::Cameras cameras_reply();
-  nlohmann::json list_sets_reply(int offset, int limit);
+  protocol::ListSetsPage list_sets_reply(int offset, int limit);
   nlohmann::json set_feature(const Request& req);
   nlohmann::json delete_set(const Request& req);
   nlohmann::json doctor(const Request& req);  // daemon_doctor.cc
@@ -162,7 +162,7 @@ class AcquisitionDaemon {
   struct CommittedSet {
     int id = 0;
     SetRecord record;
-    nlohmann::json entry;     // the set as list_sets shows it
+    protocol::SetInfo entry;  // the set as list_sets shows it
     std::size_t sets = 0;     // visible sets after it
     std::string not_durable;  // why the set may not survive a power cut (empty: it will)
   };

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -17,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rigcal/acquire/protocol_messages.h"
 #include "rigcal/calib/formats/session.h"
 
 namespace rigcal {
@@ -37,11 +39,10 @@ class SetIndex {
   int first_id() const;  // of a non-empty index
   int last_id() const;
 
-  // The protocol's set object ({"id","kind","camera","created","spread_ms","frames":[{"camera",
-  // "file","status","quality"}]}); null for an id not in the index.
-  nlohmann::json entry(int id) const;
+  // The protocol's set object; none for an id not in the index.
+  std::optional<protocol::SetInfo> entry(int id) const;
   // Sets offset .. offset+limit-1 in ascending id order (fewer at the end, none past it).
-  nlohmann::json page(std::size_t offset, std::size_t limit) const;
+  std::vector<protocol::SetInfo> page(std::size_t offset, std::size_t limit) const;
 
  private:
   using Text = std::uint32_t;  // index into texts_
@@ -63,7 +64,7 @@ class SetIndex {
   Text intern(std::string_view text);
   const std::string& text(Text t) const { return texts_[t]; }
   void apply_quality(SetEntry& set, const nlohmann::json& quality);
-  nlohmann::json to_json(const SetEntry& set) const;
+  protocol::SetInfo info(const SetEntry& set) const;
   std::vector<SetEntry>::iterator find(int id);
   std::vector<SetEntry>::const_iterator find(int id) const;
 

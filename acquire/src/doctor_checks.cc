@@ -435,131 +435,138 @@ const DiscoveredDevice* find_device(const std::vector<DiscoveredDevice>& devices
   return nullptr;
 }
 
+namespace {
+
+// The rig's camera is not among the devices Aravis lists: why, from what the USB bus and Aravis see.
+Check camera_not_found_check(const CameraConfig& cam, const std::vector<UsbDevice>& usb_devices,
+                             const std::vector<DiscoveredDevice>& devices) {
+  std::string why;
+  std::string fix;
+  if (const UsbDevice* usb = usb_device_with_serial(usb_devices, cam.device)) {
+    if (!usb->can_open) {
+      why = "a Basler USB device with serial " + cam.device + " is on port " + usb->port_path +
+            " but this user cannot open it (see the usb permission line)";
+      fix = "fix the USB permission (udev rule " + std::string(kUdevRuleName) + ", group rigcal)";
+    } else {
+      why = "a Basler USB device with serial " + cam.device + " is on port " + usb->port_path + " at " +
+            to_string(usb->speed) + ", but Aravis does not list it";
+      fix = usb->speed == UsbSpeed::kHigh || usb->speed == UsbSpeed::kFull
+                ? "plug it into a USB3 port"
+                : "replug it; check dmesg for USB errors";
+    }
+  } else {
+    std::vector<std::string> seen_devices;
+    for (const auto& d : devices)
+      seen_devices.push_back(d.id + " (serial " + d.serial + ", " + d.address + ")");
+    const std::string seen = join(seen_devices);
+    why = "no device with serial, id or address \"" + cam.device + "\"; Aravis sees " +
+          (seen.empty() ? std::string("no device") : seen);
+    fix =
+        "check the cable and power, the serial in the rig file (arv-tool-0.8 lists devices), and for GigE "
+        "the camera's IP configuration";
+  }
+  return make(CheckLevel::kError, "camera", cam.name, "found", why, fix);
+}
+
+Check pixel_format_check(const CameraConfig& cam, const CameraProbe& probe) {
+  const PixelFormatInfo info = pixel_format_info(cam.pixel_format);
+  if (!info.supported()) {
+    return make(CheckLevel::kError, "camera", cam.name, "pixel_format",
+                cam.pixel_format + " cannot be stored by rigcal", "use an unpacked Mono or Bayer format");
+  }
+  if (!probe.pixel_formats.empty() && !contains(probe.pixel_formats, cam.pixel_format)) {
+    return make(CheckLevel::kError, "camera", cam.name, "pixel_format",
+                cam.pixel_format + " is not offered; the camera has " + list_or_none(probe.pixel_formats),
+                "set pixel_format in the rig file to one of them");
+  }
+  return make(CheckLevel::kOk, "camera", cam.name, "pixel_format", cam.pixel_format);
+}
+
+Check image_size_check(const CameraConfig& cam, const CameraProbe& probe) {
+  const std::string size = std::to_string(cam.width) + "x" + std::to_string(cam.height);
+  const std::string max = std::to_string(probe.max_width) + "x" + std::to_string(probe.max_height);
+  if (probe.max_width > 0 && (cam.width > probe.max_width || cam.height > probe.max_height)) {
+    return make(CheckLevel::kError, "camera", cam.name, "image_size",
+                "image_size " + size + " exceeds the camera's " + max,
+                "set image_size to at most " + max + " in the rig file");
+  }
+  return make(CheckLevel::kOk, "camera", cam.name, "image_size",
+              size + (probe.max_width > 0 ? " (camera max " + max + ")" : " (accepted by the camera)"));
+}
+
+// The TriggerSource the rig's trigger mode sets.
+std::string trigger_source(const TriggerConfig& trigger) {
+  switch (trigger.mode) {
+    case TriggerMode::kSoftware:
+      return "Software";
+    case TriggerMode::kAction:
+      return "Action1";
+    case TriggerMode::kHardware:
+      return trigger.line;
+  }
+  return "";
+}
+
+Check trigger_check(const CameraConfig& cam, const TriggerConfig& trigger, const CameraProbe& probe) {
+  const std::string source = trigger_source(trigger);
+  if (!probe.trigger_sources.empty() && !contains(probe.trigger_sources, source)) {
+    return make(CheckLevel::kError, "camera", cam.name, "trigger",
+                std::string("trigger mode ") + to_string(trigger.mode) + " needs TriggerSource=" + source +
+                    "; the camera offers " + list_or_none(probe.trigger_sources),
+                "choose another trigger.mode/trigger.line in the rig file");
+  }
+  if (!probe.configure_error.empty()) {
+    return make(CheckLevel::kError, "camera", cam.name, "trigger",
+                "configuring the rig file's settings failed: " + probe.configure_error,
+                "fix that setting in the rig file");
+  }
+  std::string msg =
+      std::string("trigger mode ") + to_string(trigger.mode) + " (TriggerSource=" + source + ") set";
+  if (probe.packet_size > 0)
+    msg += "; negotiated packet size " + std::to_string(probe.packet_size) + " bytes";
+  return make(CheckLevel::kOk, "camera", cam.name, "trigger", msg);
+}
+
+Check test_frame_check(const CameraConfig& cam, const TriggerConfig& trigger, const CameraProbe& probe) {
+  const std::string limit = "trigger.timeout_ms " + std::to_string(trigger.timeout_ms);
+  if (probe.frame_ok) {
+    return make(CheckLevel::kOk, "camera", cam.name, "test_frame",
+                "one frame in " + ms_text(probe.frame_ms) + " (" + limit + ")");
+  }
+  return make(CheckLevel::kError, "camera", cam.name, "test_frame",
+              "no complete frame within " + limit + ": " + probe.frame_status,
+              probe.device->is_gige()
+                  ? "see the gige lines (MTU, receive buffer, rp_filter) and the camera's packet delay; a "
+                    "firewall must let UDP from the camera in"
+                  : "see the usb lines (speed, usbfs memory)");
+}
+
+}  // namespace
+
 std::vector<Check> check_rig_camera(const CameraConfig& cam, const TriggerConfig& trigger,
                                     const CameraProbe& probe, const std::vector<UsbDevice>& usb_devices,
                                     const std::vector<DiscoveredDevice>& devices) {
-  std::vector<Check> out;
-  const std::string& subject = cam.name;
-  if (!probe.device) {
-    std::string why;
-    std::string fix;
-    if (const UsbDevice* usb = usb_device_with_serial(usb_devices, cam.device)) {
-      if (!usb->can_open) {
-        why = "a Basler USB device with serial " + cam.device + " is on port " + usb->port_path +
-              " but this user cannot open it (see the usb permission line)";
-        fix = "fix the USB permission (udev rule " + std::string(kUdevRuleName) + ", group rigcal)";
-      } else {
-        why = "a Basler USB device with serial " + cam.device + " is on port " + usb->port_path + " at " +
-              to_string(usb->speed) + ", but Aravis does not list it";
-        fix = usb->speed == UsbSpeed::kHigh || usb->speed == UsbSpeed::kFull
-                  ? "plug it into a USB3 port"
-                  : "replug it; check dmesg for USB errors";
-      }
-    } else {
-      std::vector<std::string> seen_devices;
-      for (const auto& d : devices)
-        seen_devices.push_back(d.id + " (serial " + d.serial + ", " + d.address + ")");
-      const std::string seen = join(seen_devices);
-      why = "no device with serial, id or address \"" + cam.device + "\"; Aravis sees " +
-            (seen.empty() ? std::string("no device") : seen);
-      fix =
-          "check the cable and power, the serial in the rig file (arv-tool-0.8 lists devices), and for GigE "
-          "the "
-          "camera's IP configuration";
-    }
-    out.push_back(make(CheckLevel::kError, "camera", subject, "found", why, fix));
-    return out;
-  }
+  if (!probe.device) return {camera_not_found_check(cam, usb_devices, devices)};
   const DiscoveredDevice& dev = *probe.device;
   const std::string where = dev.protocol + " " + dev.address;
   if (!probe.opened && probe.open_error.empty()) {
-    out.push_back(make(CheckLevel::kOk, "camera", subject, "found",
-                       dev.id + " serial " + dev.serial + " (" + where + "); not opened"));
-    return out;
+    return {make(CheckLevel::kOk, "camera", cam.name, "found",
+                 dev.id + " serial " + dev.serial + " (" + where + "); not opened")};
   }
   if (!probe.opened) {
-    out.push_back(
-        make(CheckLevel::kError, "camera", subject, "found",
-             "found " + dev.id + " (" + where + ") but cannot open it: " + probe.open_error,
-             "another process may own it (stop rigcal-acquire, or ask it: rigcal-app's Doctor panel); "
-             "for USB check the permission line"));
-    return out;
+    return {make(CheckLevel::kError, "camera", cam.name, "found",
+                 "found " + dev.id + " (" + where + ") but cannot open it: " + probe.open_error,
+                 "another process may own it (stop rigcal-acquire, or ask it: rigcal-app's Doctor panel); "
+                 "for USB check the permission line")};
   }
+  std::vector<Check> out;
   out.push_back(make(
-      CheckLevel::kOk, "camera", subject, "found",
+      CheckLevel::kOk, "camera", cam.name, "found",
       dev.id + " serial " + dev.serial + " (" + (dev.model.empty() ? "" : dev.model + ", ") + where + ")"));
-
-  const PixelFormatInfo info = pixel_format_info(cam.pixel_format);
-  if (!info.supported()) {
-    out.push_back(make(CheckLevel::kError, "camera", subject, "pixel_format",
-                       cam.pixel_format + " cannot be stored by rigcal",
-                       "use an unpacked Mono or Bayer format"));
-  } else if (!probe.pixel_formats.empty() && !contains(probe.pixel_formats, cam.pixel_format)) {
-    out.push_back(
-        make(CheckLevel::kError, "camera", subject, "pixel_format",
-             cam.pixel_format + " is not offered; the camera has " + list_or_none(probe.pixel_formats),
-             "set pixel_format in the rig file to one of them"));
-  } else {
-    out.push_back(make(CheckLevel::kOk, "camera", subject, "pixel_format", cam.pixel_format));
-  }
-
-  if (cam.width > 0 && cam.height > 0) {
-    const std::string size = std::to_string(cam.width) + "x" + std::to_string(cam.height);
-    const std::string max = std::to_string(probe.max_width) + "x" + std::to_string(probe.max_height);
-    if (probe.max_width > 0 && (cam.width > probe.max_width || cam.height > probe.max_height)) {
-      out.push_back(make(CheckLevel::kError, "camera", subject, "image_size",
-                         "image_size " + size + " exceeds the camera's " + max,
-                         "set image_size to at most " + max + " in the rig file"));
-    } else {
-      out.push_back(
-          make(CheckLevel::kOk, "camera", subject, "image_size",
-               size + (probe.max_width > 0 ? " (camera max " + max + ")" : " (accepted by the camera)")));
-    }
-  }
-
-  std::string source;
-  switch (trigger.mode) {
-    case TriggerMode::kSoftware:
-      source = "Software";
-      break;
-    case TriggerMode::kAction:
-      source = "Action1";
-      break;
-    case TriggerMode::kHardware:
-      source = trigger.line;
-      break;
-  }
-  if (!probe.trigger_sources.empty() && !contains(probe.trigger_sources, source)) {
-    out.push_back(make(CheckLevel::kError, "camera", subject, "trigger",
-                       std::string("trigger mode ") + to_string(trigger.mode) + " needs TriggerSource=" +
-                           source + "; the camera offers " + list_or_none(probe.trigger_sources),
-                       "choose another trigger.mode/trigger.line in the rig file"));
-  } else if (!probe.configure_error.empty()) {
-    out.push_back(make(CheckLevel::kError, "camera", subject, "trigger",
-                       "configuring the rig file's settings failed: " + probe.configure_error,
-                       "fix that setting in the rig file"));
-  } else {
-    std::string msg =
-        std::string("trigger mode ") + to_string(trigger.mode) + " (TriggerSource=" + source + ") set";
-    if (probe.packet_size > 0)
-      msg += "; negotiated packet size " + std::to_string(probe.packet_size) + " bytes";
-    out.push_back(make(CheckLevel::kOk, "camera", subject, "trigger", msg));
-  }
-
-  if (probe.frame_tried) {
-    const std::string limit = "trigger.timeout_ms " + std::to_string(trigger.timeout_ms);
-    if (probe.frame_ok) {
-      out.push_back(make(CheckLevel::kOk, "camera", subject, "test_frame",
-                         "one frame in " + ms_text(probe.frame_ms) + " (" + limit + ")"));
-    } else {
-      out.push_back(make(CheckLevel::kError, "camera", subject, "test_frame",
-                         "no complete frame within " + limit + ": " + probe.frame_status,
-                         dev.is_gige()
-                             ? "see the gige lines (MTU, receive buffer, rp_filter) and the camera's packet "
-                               "delay; a firewall must let UDP from the camera in"
-                             : "see the usb lines (speed, usbfs memory)"));
-    }
-  }
+  out.push_back(pixel_format_check(cam, probe));
+  if (cam.width > 0 && cam.height > 0) out.push_back(image_size_check(cam, probe));
+  out.push_back(trigger_check(cam, trigger, probe));
+  if (probe.frame_tried) out.push_back(test_frame_check(cam, trigger, probe));
   return out;
 }
 

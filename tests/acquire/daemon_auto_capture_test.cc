@@ -28,9 +28,11 @@ namespace fs = std::filesystem;
 
 constexpr int kPeriodMs = 100;
 constexpr int kMovingFrames = 6;
-// Held still three times still_s (0.5 s): room for the detections at 10 Hz and the capture after
-// them under the sanitizers, and for a second capture of the same period, were there one.
-constexpr int kStillFrames = 15;
+// Held still five times still_s (0.5 s): room for the detections at 10 Hz and the capture after
+// them (board check and write took 0.8 s under ThreadSanitizer on a loaded machine, which 15
+// frames did not leave before the replay ended), and for a second capture of the same period,
+// were there one.
+constexpr int kStillFrames = 25;
 
 Pose interpolate(const Pose& a, const Pose& b, double s) {
   Pose p;

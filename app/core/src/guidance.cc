@@ -7,15 +7,6 @@ namespace {
 
 using nlohmann::json;
 
-SigmaFigures figures_of(const protocol::SigmaFigures& m) {
-  return {m.position_mm, m.orientation_deg, m.index, m.focal_px, m.principal_px};
-}
-
-std::optional<EstimatedParameter> parameter_of(const std::optional<protocol::GuidanceParameter>& m) {
-  if (!m) return std::nullopt;
-  return EstimatedParameter{m->value, m->sigma, m->target, m->met};
-}
-
 AutoCaptureKind kind_of(const std::string& kind) {
   return kind == "intrinsic" ? AutoCaptureKind::kIntrinsic : AutoCaptureKind::kGlobal;
 }
@@ -31,7 +22,7 @@ PoseSuggestionView view_of(const protocol::Suggestion& m) {
   PoseSuggestionView v;
   v.intrinsic = kind_of(m.kind) == AutoCaptureKind::kIntrinsic;
   v.camera = m.camera.value_or("");
-  v.predicted = figures_of(m.predicted.sigma);
+  v.predicted = m.predicted.sigma;
   v.predicted_enough = m.predicted.enough;
   for (const auto& [camera, corners] : m.outline) {
     std::vector<cv::Point2d>& out = v.outline[camera];
@@ -66,19 +57,14 @@ Guidance parse_guidance(const json& g) {
   out.intrinsic_sets = m.intrinsic_sets;
   out.rms_px = m.rms_px;
   out.solve_ms = m.solve_ms;
-  out.index = parameter_of(m.index);
-  out.thickness_mm = parameter_of(m.thickness_mm);
-  out.targets = figures_of(m.targets);
-  for (const protocol::GuidanceCamera& c : m.cameras) {
-    out.cameras.push_back(
-        {c.name, c.master, c.position_mm, c.orientation_deg, c.focal_px, c.principal_px, c.met});
-  }
+  out.index = m.index;
+  out.thickness_mm = m.thickness_mm;
+  out.targets = m.targets;
+  out.cameras = m.cameras;
   out.has_targets = m.has_targets;
   out.enough = m.enough;
   out.limiting = m.limiting;
-  for (const protocol::GuidancePoint& p : m.history) {
-    out.history.push_back({p.global_sets, p.intrinsic_sets, figures_of(p.sigma)});
-  }
+  out.history = m.history;
   if (m.suggestion) out.suggestion = view_of(*m.suggestion);
   for (const protocol::Suggestion& s : m.intrinsic_suggestions)
     out.intrinsic_suggestions.push_back(view_of(s));

@@ -11,44 +11,20 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "rigcal/acquire/protocol_messages.h"
+
 namespace rigcal::app {
 
 enum class GuidanceState { kWaiting, kSolving, kSolved, kFailed };
 const char* to_string(GuidanceState state);
 
-// A glass parameter (n, d) with its 1 sigma; absent when the parameter is fixed.
-struct EstimatedParameter {
-  double value = 0;
-  double sigma = 0;
-  std::optional<double> target;
-  bool met = true;
-};
-
-// One 1 sigma per kind of parameter: the rig file's targets (absent: no target), a point of the
-// history or a suggestion's prediction (the worst camera; absent: not estimated).
-struct SigmaFigures {
-  std::optional<double> position_mm;
-  std::optional<double> orientation_deg;
-  std::optional<double> index;
-  std::optional<double> focal_px;
-  std::optional<double> principal_px;
-};
-
-struct GuidanceCamera {
-  std::string name;
-  bool master = false;
-  double position_mm = 0;
-  double orientation_deg = 0;
-  double focal_px = 0;
-  double principal_px = 0;
-  bool met = true;
-};
-
-struct GuidancePoint {
-  int global_sets = 0;
-  int intrinsic_sets = 0;
-  SigmaFigures sigma;
-};
+// The figures the panels show as they are on the wire: a glass parameter (n, d) with its 1 sigma
+// (absent when fixed), the 1 sigma per kind of parameter (absent: no target / not estimated), a
+// camera's figures and a point of the history.
+using EstimatedParameter = protocol::GuidanceParameter;
+using SigmaFigures = protocol::SigmaFigures;
+using GuidanceCamera = protocol::GuidanceCamera;
+using GuidancePoint = protocol::GuidancePoint;
 
 struct PoseSuggestionView {
   bool intrinsic = false;

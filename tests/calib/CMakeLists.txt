@@ -19,6 +19,11 @@ rigcal_add_test(calib_rig_calibration_test SOURCES solve/rig_calibration_test.cc
                  JointProblem.NoisyErrorsAreConsistentWithTheJointCovariance)
 rigcal_add_test(calib_cross_validation_test SOURCES solve/cross_validation_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_calibration_difference_test SOURCES pipeline/calibration_difference_test.cc LIBS rigcal::calib LABELS "calib;unit")
+# rigcal-run on the rendered 20-camera linear array, global sets only (100 full-size frames).
+rigcal_add_test(calib_rendered_linear_array_test SOURCES pipeline/rendered_linear_array_test.cc LIBS rigcal::calib rigcal_calib_sim
+  LABELS "calib;slow")
+target_compile_definitions(calib_rendered_linear_array_test PRIVATE RIGCAL_RUN_EXE="$<TARGET_FILE:rigcal-run>")
+add_dependencies(calib_rendered_linear_array_test rigcal-run)
 rigcal_add_test(calib_rendered_validation_test SOURCES pipeline/rendered_validation_test.cc LIBS rigcal::calib rigcal_calib_sim LABELS "calib;slow")
 rigcal_add_test(calib_closed_form_reprojection_cost_test SOURCES solve/closed_form_reprojection_cost_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_corner_numbering_test SOURCES detect/corner_numbering_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")

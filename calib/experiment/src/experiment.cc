@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "rigcal/calib/formats/string_join.h"
+#include "rigcal/calib/geometry/angles.h"
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
@@ -24,7 +25,6 @@
 namespace rigcal {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 constexpr int kWidth = 2592;
 constexpr int kHeight = 2048;
 constexpr int kCols = 14;

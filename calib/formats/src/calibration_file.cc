@@ -86,7 +86,7 @@ std::string camera_name(const Value& v) {
   return s;
 }
 
-CameraCalibration parse_camera(const Value& v, std::optional<Value>* name) {
+CameraCalibration parse_camera_calibration(const Value& v, std::optional<Value>* name) {
   const Map m = v.map(
       {"name", "side", "image_size", "K", "dist", "R", "t_mm", "sigma", "residuals", "intrinsic_rms_px"});
   CameraCalibration c;
@@ -338,7 +338,7 @@ CalibrationResult parse_calibration(const std::string& yaml_text, const std::str
   std::map<std::string, int> lines;
   for (const Value& item : items) {
     std::optional<Value> name;
-    r.cameras.push_back(parse_camera(item, &name));
+    r.cameras.push_back(parse_camera_calibration(item, &name));
     const auto [it, inserted] = lines.emplace(r.cameras.back().name, name->line());
     if (!inserted) name->fail("must be unique (first used on line " + std::to_string(it->second) + ")");
   }

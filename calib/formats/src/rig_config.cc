@@ -45,12 +45,6 @@ std::string name_value(const Value& v) {
   return s;
 }
 
-std::string nonempty_string(const Value& v) {
-  const std::string s = v.string();
-  if (s.empty()) v.fail("must not be empty");
-  return s;
-}
-
 // GenICam PixelFormat names the acquisition and detection code handle.
 const std::set<std::string>& known_pixel_formats() {
   static const std::set<std::string> formats = [] {
@@ -87,13 +81,13 @@ FakeCameraOptions parse_fake(const Value& v) {
   return f;
 }
 
-CameraConfig parse_camera(const Value& v, std::optional<Value>* name) {
+CameraConfig parse_camera_config(const Value& v, std::optional<Value>* name) {
   const Map m = v.map({"name", "device", "backend", "side", "image_size", "pixel_format", "exposure_us",
                        "gain_db", "packet_size", "packet_delay_ns", "fake"});
   CameraConfig c;
   name->emplace(m.required("name"));
   c.name = name_value(**name);
-  c.device = nonempty_string(m.required("device"));
+  c.device = m.required("device").nonempty_string();
   if (auto x = m.optional("backend")) {
     c.backend = parse_enum<Backend>(*x, {{"aravis", Backend::kAravis}, {"fake", Backend::kFake}});
   }
@@ -148,7 +142,7 @@ TriggerConfig parse_trigger(const Value& v) {
                                           {"action", TriggerMode::kAction},
                                           {"hardware", TriggerMode::kHardware}});
   }
-  if (auto x = m.optional("line")) t.line = nonempty_string(*x);
+  if (auto x = m.optional("line")) t.line = x->nonempty_string();
   if (auto x = m.optional("timeout_ms")) t.timeout_ms = x->integer_at_least(1);
   if (auto x = m.optional("max_spread_ms")) t.max_spread_ms = x->number_above(0);
   if (auto x = m.optional("action_device_key")) t.action_device_key = x->uint32();
@@ -160,7 +154,7 @@ TriggerConfig parse_trigger(const Value& v) {
 StorageConfig parse_storage(const Value& v) {
   const Map m = v.map({"root", "format", "png_compression"});
   StorageConfig s;
-  if (auto x = m.optional("root")) s.root = nonempty_string(*x);
+  if (auto x = m.optional("root")) s.root = x->nonempty_string();
   if (auto x = m.optional("format")) s.format = parse_enum<std::string>(*x, {{"png", "png"}});
   if (auto x = m.optional("png_compression")) s.png_compression = x->integer_in(0, 9);
   return s;
@@ -279,7 +273,7 @@ RigConfig rig_config_from_value(const Value& doc) {
   std::map<std::string, int> name_lines;
   for (const Value& item : items) {
     std::optional<Value> name;
-    rig.cameras.push_back(parse_camera(item, &name));
+    rig.cameras.push_back(parse_camera_config(item, &name));
     const auto [it, inserted] = name_lines.emplace(rig.cameras.back().name, name->line());
     if (!inserted)
       name->fail("must be unique in the rig (first used on line " + std::to_string(it->second) + ")");
@@ -295,7 +289,7 @@ RigConfig rig_config_from_value(const Value& doc) {
   if (auto x = top.optional("storage")) rig.storage = parse_storage(*x);
   if (auto x = top.optional("daemon")) {
     const Map m = x->map({"socket"});
-    if (auto s = m.optional("socket")) rig.daemon.socket = nonempty_string(*s);
+    if (auto s = m.optional("socket")) rig.daemon.socket = s->nonempty_string();
   }
   if (auto x = top.optional("quality")) rig.quality = parse_quality(*x);
   if (auto x = top.optional("auto_capture")) rig.auto_capture = parse_auto_capture(*x);

@@ -65,12 +65,6 @@ std::string camera_name_value(const Value& v) {
   return s;
 }
 
-std::string nonempty_string(const Value& v) {
-  const std::string s = v.string();
-  if (s.empty()) v.fail("must not be empty");
-  return s;
-}
-
 std::string read_or_throw(const std::string& path, const char* what) {
   try {
     return read_file(path);
@@ -91,7 +85,7 @@ FrameRecord parse_frame(const Value& v, std::optional<Value>* camera) {
   camera->emplace(m.required("camera"));
   f.camera = camera_name_value(**camera);
   const Value file = m.required("file");
-  f.file = nonempty_string(file);
+  f.file = file.nonempty_string();
   const fs::path p(f.file);
   if (p.is_absolute() || std::any_of(p.begin(), p.end(), [](const fs::path& part) { return part == ".."; })) {
     file.fail("must be a path inside the set directory");
@@ -102,8 +96,8 @@ FrameRecord parse_frame(const Value& v, std::optional<Value>* camera) {
   if (auto x = m.optional("system_timestamp_ns")) f.system_timestamp_ns = x->int64();
   if (auto x = m.optional("exposure_us")) f.exposure_us = x->number_at_least(0);
   if (auto x = m.optional("gain")) f.gain = x->number();
-  if (auto x = m.optional("status")) f.status = nonempty_string(*x);
-  if (auto x = m.optional("pixel_format")) f.pixel_format = nonempty_string(*x);
+  if (auto x = m.optional("status")) f.status = x->nonempty_string();
+  if (auto x = m.optional("pixel_format")) f.pixel_format = x->nonempty_string();
   if (auto x = m.optional("bayer_pattern")) {
     f.bayer_pattern = x->string();
     const std::string& b = f.bayer_pattern;
@@ -186,7 +180,7 @@ SessionInfo parse_session_info(const std::string& yaml_text, const std::string& 
   const Map top = doc.map({"created", "rigcal_version", "host", "rig"});
   SessionInfo info;
   info.created = iso8601_value(top.required("created"));
-  info.rigcal_version = nonempty_string(top.required("rigcal_version"));
+  info.rigcal_version = top.required("rigcal_version").nonempty_string();
   info.host = top.required("host").string();
   info.rig = rig_config_from_value(top.required("rig"));
   return info;

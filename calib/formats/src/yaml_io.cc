@@ -220,6 +220,12 @@ std::string Value::string() const {
   return node_.Scalar();
 }
 
+std::string Value::nonempty_string() const {
+  const std::string s = string();
+  if (s.empty()) fail("must not be empty");
+  return s;
+}
+
 std::vector<Value> Value::sequence() const {
   if (!node_.IsSequence()) fail("must be a sequence");
   std::vector<Value> items;

@@ -44,6 +44,7 @@ class Value {
   std::uint32_t uint32() const;
   bool boolean() const;
   std::string string() const;
+  std::string nonempty_string() const;
   std::vector<Value> sequence() const;
   std::vector<Value> sequence_of_size(std::size_t n, const std::string& shape) const;
   // A mapping whose keys must all be in allowed (unknown or repeated keys throw).

@@ -8,13 +8,11 @@
 #include <vector>
 
 #include "rigcal/calib/formats/string_join.h"
+#include "rigcal/calib/geometry/angles.h"
 
 namespace rigcal {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 // Points along the outline of the print (checker plus margin): its edges bend under distortion
 // and refraction, so corners alone do not tell whether it fits the image.

@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
+#include "rigcal/calib/geometry/angles.h"
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
@@ -14,8 +15,6 @@
 
 namespace rigcal {
 namespace {
-
-constexpr double kPi = 3.141592653589793;
 
 // Where the board goes in the frame.
 enum class Placement { kInside, kLeft, kRight, kTop, kBottom };

@@ -6,14 +6,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "rigcal/calib/geometry/angles.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/sim_random.h"
 
 namespace rigcal {
 
 namespace {
-
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // Board-to-camera pose of a camera at centre C (board frame) looking at `target`, its image y
 // axis along the board's +y as far as the view allows, then rolled about the optical axis.

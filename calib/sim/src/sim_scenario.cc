@@ -4,16 +4,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "rigcal/calib/geometry/angles.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/sim_random.h"
 
 namespace rigcal {
 
-namespace {
-
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
-
-}  // namespace
+namespace {}  // namespace
 
 const std::vector<std::string>& sim_scenario_names() {
   static const std::vector<std::string> names{"linear-array"};

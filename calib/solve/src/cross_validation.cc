@@ -30,23 +30,6 @@ RigObservation without_outliers(const RigObservation& obs, const std::vector<boo
   return out;
 }
 
-ResidualStats stats_of(const std::vector<double>& norms) {
-  ResidualStats s;
-  s.count = static_cast<int>(norms.size());
-  if (norms.empty()) return s;
-  double sum = 0, sum2 = 0;
-  for (double x : norms) {
-    sum += x;
-    sum2 += x * x;
-  }
-  s.mean_px = sum / s.count;
-  s.rms_px = std::sqrt(sum2 / s.count);
-  double var = 0;
-  for (double x : norms) var += (x - s.mean_px) * (x - s.mean_px);
-  s.std_px = std::sqrt(var / s.count);
-  return s;
-}
-
 Eigen::Matrix<double, 6, 1> pose_vector(const Pose& p) {
   const std::array<double, 6> v = pose_to_params(p);
   return Eigen::Map<const Eigen::Matrix<double, 6, 1>>(v.data());
@@ -296,11 +279,11 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
   }
 
   out.in_sample = full.overall;
-  out.held_out = stats_of(all_held_out);
+  out.held_out = residual_stats(all_held_out);
   for (int k = 0; k < num_cameras; ++k) {
     CameraValidation& v = out.cameras[k];
     v.in_sample = k < static_cast<int>(full.per_camera.size()) ? full.per_camera[k] : ResidualStats{};
-    v.held_out = stats_of(held_out_norms[k]);
+    v.held_out = residual_stats(held_out_norms[k]);
     const Eigen::Matrix<double, 6, 6> sigma = full.covariance.camera_pose(k);
     if (k == problem.master || sigma.isZero()) continue;
     compare_spread_with_sigma(full.state.camera_from_master[k], sigma, folds, &v);

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "rigcal/calib/formats/string_join.h"
+#include "rigcal/calib/solve/rig_initialization.h"
 
 namespace rigcal {
 
@@ -35,12 +36,6 @@ void add_views(const RigProblem& problem, const std::vector<RigObservation>& obs
     }
     views->push_back(std::move(v));
   }
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
 }  // namespace

@@ -303,24 +303,6 @@ class ProgressCallback : public ceres::IterationCallback {
   int corners_;
 };
 
-ResidualStats stats_of(const std::vector<double>& norms, int outliers) {
-  ResidualStats s;
-  s.count = static_cast<int>(norms.size());
-  s.outliers = outliers;
-  if (norms.empty()) return s;
-  double sum = 0, sum2 = 0;
-  for (double x : norms) {
-    sum += x;
-    sum2 += x * x;
-  }
-  s.mean_px = sum / s.count;  // eq. (15)
-  s.rms_px = std::sqrt(sum2 / s.count);
-  double var = 0;
-  for (double x : norms) var += (x - s.mean_px) * (x - s.mean_px);
-  s.std_px = std::sqrt(var / s.count);  // eq. (16)
-  return s;
-}
-
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0;
   const std::size_t mid = v.size() / 2;
@@ -979,11 +961,11 @@ int summarise_global_residuals(const RigProblem& problem,
   }
   std::sort(sol->outliers.begin(), sol->outliers.end(),
             [](const RigOutlier& a, const RigOutlier& b) { return a.residual_px > b.residual_px; });
-  sol->overall = stats_of(all_norms, all_out);
+  sol->overall = residual_stats(all_norms, all_out);
   sol->final_rms_px = sol->overall.rms_px;
-  for (int k = 0; k < num_cameras; ++k) sol->per_camera.push_back(stats_of(cam_norms[k], cam_out[k]));
+  for (int k = 0; k < num_cameras; ++k) sol->per_camera.push_back(residual_stats(cam_norms[k], cam_out[k]));
   for (std::size_t s = 0; s < set_norms.size(); ++s)
-    sol->per_set.push_back(stats_of(set_norms[s], set_out[s]));
+    sol->per_set.push_back(residual_stats(set_norms[s], set_out[s]));
   return static_cast<int>(all_norms.size());
 }
 
@@ -1010,7 +992,7 @@ int summarise_intrinsic_residuals(const RigProblem& problem,
   }
   int count = 0;
   for (int k = 0; k < num_cameras; ++k) {
-    sol->per_camera_intrinsic.push_back(stats_of(intr_norms[k], intr_out[k]));
+    sol->per_camera_intrinsic.push_back(residual_stats(intr_norms[k], intr_out[k]));
     count += static_cast<int>(intr_norms[k].size());
   }
   return count;
@@ -1291,6 +1273,24 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   }
   compute_covariance(problem, options, glass, num_residual_corners, cost, &ba, &sol);
   return sol;
+}
+
+ResidualStats residual_stats(const std::vector<double>& norms, int outliers) {
+  ResidualStats s;
+  s.count = static_cast<int>(norms.size());
+  s.outliers = outliers;
+  if (norms.empty()) return s;
+  double sum = 0, sum2 = 0;
+  for (double x : norms) {
+    sum += x;
+    sum2 += x * x;
+  }
+  s.mean_px = sum / s.count;  // eq. (15)
+  s.rms_px = std::sqrt(sum2 / s.count);
+  double var = 0;
+  for (double x : norms) var += (x - s.mean_px) * (x - s.mean_px);
+  s.std_px = std::sqrt(var / s.count);  // eq. (16)
+  return s;
 }
 
 }  // namespace rigcal

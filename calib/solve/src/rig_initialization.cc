@@ -28,14 +28,6 @@ Eigen::Matrix3d chordal_mean(const std::vector<Eigen::Matrix3d>& rotations) {
   return project_to_rotation(sum);
 }
 
-double median(std::vector<double> v) {
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  double m = v[mid];
-  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
-  return m;
-}
-
 // A robustly averaged relative pose, from the per-set estimates of one camera pair.
 Pose robust_pose_mean(const std::vector<Pose>& poses) {
   std::vector<Eigen::Matrix3d> rotations;
@@ -63,6 +55,14 @@ Eigen::Matrix3d robust_rotation_mean(const std::vector<Eigen::Matrix3d>& rotatio
     if (std::abs(dist[k] - m) <= 3 * mad + 1e-12) kept.push_back(rotations[k]);
   }
   return chordal_mean(kept);
+}
+
+double median(std::vector<double> v) {
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  return m;
 }
 
 Eigen::Vector3d component_median(std::vector<Eigen::Vector3d> vectors) {

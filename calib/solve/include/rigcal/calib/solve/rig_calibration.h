@@ -279,4 +279,7 @@ std::vector<ObservationResiduals> rig_residuals(const RigProblem& problem, const
 // The same for the intrinsic observations (direct projection with their own board poses).
 std::vector<ObservationResiduals> rig_intrinsic_residuals(const RigProblem& problem, const RigState& state);
 
+// Eqs (15)-(16) over residual norms (outliers already left out of them, and counted).
+ResidualStats residual_stats(const std::vector<double>& norms, int outliers = 0);
+
 }  // namespace rigcal

@@ -33,6 +33,8 @@ struct ViewPose {
 // Robust mean of rotations: chordal L2 mean (projected arithmetic mean of the matrices) of those
 // within 3 MAD of the angular distance to a first chordal mean.
 Eigen::Matrix3d robust_rotation_mean(const std::vector<Eigen::Matrix3d>& rotations);
+// The median: the middle value, the mean of the middle two for an even count. Not for none.
+double median(std::vector<double> values);
 // Component-wise median.
 Eigen::Vector3d component_median(std::vector<Eigen::Vector3d> vectors);
 

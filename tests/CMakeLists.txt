@@ -6,22 +6,38 @@
 # SANITIZER_SKIP names test cases (Suite.Case, gtest patterns) left out of the sanitizer builds
 # only: Monte-Carlo repetitions and full-size renders whose code paths other cases of the same
 # suite run once, which the sanitizers check just as well at a fraction of the time.
+# COST: the test's seconds on two cores. ctest starts the costliest tests first, from the times of
+# earlier runs in the build directory; a clean clone (CI) has none and would start the long ones
+# late, in the order they are declared. COST seeds it for the long ones.
+# SANITIZER_ENV: VAR=value settings of the sanitizer builds only, for tests that read their size from
+# the environment (RIGCAL_SOAK_SETS, RIGCAL_CORPUS_VIEWS_PER_CLASS).
 function(rigcal_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS;SANITIZER_SKIP" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;COST" "SOURCES;LIBS;LABELS;SANITIZER_SKIP;SANITIZER_ENV" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
   target_compile_definitions(${name} PRIVATE
     RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RIGCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   rigcal_target_defaults(${name})
+  # A test is one file (with at most a support file beside it): nothing to gain from a unity build.
+  set_target_properties(${name} PROPERTIES UNITY_BUILD OFF)
   add_test(NAME ${name} COMMAND ${name})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
   set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
-  if(ARG_SANITIZER_SKIP AND (RIGCAL_SANITIZE OR RIGCAL_TSAN))
-    list(JOIN ARG_SANITIZER_SKIP ":" skipped)
-    set_tests_properties(${name} PROPERTIES ENVIRONMENT "GTEST_FILTER=-${skipped}")
+  if(ARG_COST)
+    set_tests_properties(${name} PROPERTIES COST ${ARG_COST})
+  endif()
+  if(RIGCAL_SANITIZE OR RIGCAL_TSAN)
+    set(env ${ARG_SANITIZER_ENV})
+    if(ARG_SANITIZER_SKIP)
+      list(JOIN ARG_SANITIZER_SKIP ":" skipped)
+      list(APPEND env "GTEST_FILTER=-${skipped}")
+    endif()
+    if(env)
+      set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}")
+    endif()
   endif()
   # The sanitizer pass runs the calib and acquire suites without the slow ones: sanitizer_tests
   # builds just those, not every test executable.

@@ -5,7 +5,7 @@ rigcal_add_test(session_store_test SOURCES session_store_test.cc LIBS rigcal::ac
 rigcal_add_test(set_index_test SOURCES set_index_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
 rigcal_add_test(auto_capture_test SOURCES auto_capture_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
 rigcal_add_test(action_command_test SOURCES action_command_test.cc LIBS rigcal::acquire LABELS "acquire;integration")
-rigcal_add_test(aravis_camera_test SOURCES aravis_camera_test.cc LIBS rigcal::acquire PkgConfig::ARAVIS LABELS "acquire;integration;slow")
+rigcal_add_test(aravis_camera_test COST 35 SOURCES aravis_camera_test.cc LIBS rigcal::acquire PkgConfig::ARAVIS LABELS "acquire;integration;slow")
 rigcal_add_test(control_protocol_test SOURCES control_protocol_test.cc LIBS rigcal_acquire_control LABELS "acquire;unit")
 rigcal_add_test(protocol_messages_test SOURCES protocol_messages_test.cc LIBS rigcal_acquire_control rigcal_acquire_daemon rigcal_acquire_doctor LABELS "acquire;unit")
 rigcal_add_test(control_server_test SOURCES control_server_test.cc LIBS rigcal_acquire_control rigcal::acquire LABELS "acquire;unit")
@@ -13,7 +13,7 @@ rigcal_add_test(control_server_test SOURCES control_server_test.cc LIBS rigcal_a
 # adds nothing (the property is what reaches the disk), hence "slow": not in the sanitizer pass.
 rigcal_add_test(session_crash_test SOURCES session_crash_test.cc LIBS rigcal::acquire LABELS "acquire;integration;slow")
 # Runs the real rigcal-acquire and rigcal-ctl binaries.
-rigcal_add_test(acquisition_daemon_test SOURCES acquisition_daemon_test.cc
+rigcal_add_test(acquisition_daemon_test COST 50 SOURCES acquisition_daemon_test.cc
   LIBS rigcal_acquire_control rigcal_calib_formats PkgConfig::ARAVIS opencv_imgcodecs opencv_imgproc
   LABELS "acquire;integration;slow" TIMEOUT 900)
 target_compile_definitions(acquisition_daemon_test PRIVATE
@@ -41,14 +41,14 @@ add_dependencies(service_notify_test rigcal-acquire)
 # The live guidance and the simulated operator, in-process over fake cameras showing the simulator's frames.
 rigcal_add_test(daemon_guidance_test SOURCES daemon_guidance_test.cc
   LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 600)
-rigcal_add_test(daemon_auto_capture_test SOURCES daemon_auto_capture_test.cc
+rigcal_add_test(daemon_auto_capture_test COST 30 SOURCES daemon_auto_capture_test.cc
   LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 600)
 # The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
 rigcal_add_test(daemon_soak_test SOURCES daemon_soak_test.cc
   LIBS rigcal_acquire_daemon opencv_imgcodecs opencv_imgproc LABELS "acquire;integration")
 add_test(NAME daemon_soak_long_test COMMAND daemon_soak_test)
 set_tests_properties(daemon_soak_long_test PROPERTIES
-  LABELS "acquire;integration;slow" TIMEOUT 900 ENVIRONMENT RIGCAL_SOAK_SETS=2000)
+  LABELS "acquire;integration;slow" TIMEOUT 900 COST 120 ENVIRONMENT RIGCAL_SOAK_SETS=2000)
 
 # The threaded acquisition code under ThreadSanitizer (scripts/test builds only these, with
 # RIGCAL_TSAN): capture, the control server and protocol, the session store, the daemon in-process.

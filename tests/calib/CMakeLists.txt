@@ -3,7 +3,7 @@ rigcal_add_test(calib_camera_model_test SOURCES geometry/camera_model_test.cc LI
 rigcal_add_test(calib_exports_test SOURCES pipeline/exports_test.cc LIBS rigcal::calib LABELS "calib;unit")
 rigcal_add_test(calib_zhang_calibration_test SOURCES solve/zhang_calibration_test.cc LIBS rigcal_calib_solve opencv_imgproc opencv_imgcodecs LABELS "calib;unit")
 rigcal_add_test(calib_refractive_projection_test SOURCES geometry/refractive_projection_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
-rigcal_add_test(calib_calibration_pipeline_test SOURCES pipeline/calibration_pipeline_test.cc LIBS rigcal::calib LABELS "calib;integration")
+rigcal_add_test(calib_calibration_pipeline_test COST 40 SOURCES pipeline/calibration_pipeline_test.cc LIBS rigcal::calib LABELS "calib;integration")
 # The pipeline twice on a rendered rig, for its figures: calib_calibration_pipeline_test and
 # calib_rigcal_run_corners_test run the same pipeline under the sanitizers; hence sanitizer-slow.
 rigcal_add_test(calib_rendered_rig_regression_test SOURCES pipeline/rendered_rig_regression_test.cc LIBS rigcal::calib
@@ -14,13 +14,13 @@ rigcal_add_test(calib_calibration_file_test SOURCES formats/calibration_file_tes
 rigcal_add_test(calib_sha256_test SOURCES formats/sha256_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_string_join_test SOURCES formats/string_join_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_atomic_file_test SOURCES formats/atomic_file_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
-rigcal_add_test(calib_rig_calibration_test SOURCES solve/rig_calibration_test.cc LIBS rigcal_calib_solve LABELS "calib;unit"
+rigcal_add_test(calib_rig_calibration_test COST 45 SOURCES solve/rig_calibration_test.cc LIBS rigcal_calib_solve LABELS "calib;unit"
   SANITIZER_SKIP RigCalibration.NoisyErrorsAreConsistentWithReportedSigma
                  JointProblem.NoisyErrorsAreConsistentWithTheJointCovariance)
 rigcal_add_test(calib_cross_validation_test SOURCES solve/cross_validation_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_calibration_difference_test SOURCES pipeline/calibration_difference_test.cc LIBS rigcal::calib LABELS "calib;unit")
 # rigcal-run on the rendered 20-camera linear array, global sets only (100 full-size frames).
-rigcal_add_test(calib_rendered_linear_array_test SOURCES pipeline/rendered_linear_array_test.cc LIBS rigcal::calib rigcal_calib_sim
+rigcal_add_test(calib_rendered_linear_array_test COST 25 SOURCES pipeline/rendered_linear_array_test.cc LIBS rigcal::calib rigcal_calib_sim
   LABELS "calib;slow")
 target_compile_definitions(calib_rendered_linear_array_test PRIVATE RIGCAL_RUN_EXE="$<TARGET_FILE:rigcal-run>")
 add_dependencies(calib_rendered_linear_array_test rigcal-run)
@@ -30,7 +30,7 @@ rigcal_add_test(calib_corner_numbering_test SOURCES detect/corner_numbering_test
 rigcal_add_test(calib_board_detector_test SOURCES detect/board_detector_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_experiment_test SOURCES experiment/experiment_test.cc LIBS rigcal_calib_experiment LABELS "calib;unit")
 rigcal_add_test(calib_experiment_efficiency_test SOURCES experiment/experiment_efficiency_test.cc LIBS rigcal_calib_experiment LABELS "calib;slow")
-rigcal_add_test(calib_joint_efficiency_test SOURCES solve/joint_efficiency_test.cc LIBS rigcal_calib_solve LABELS "calib;slow" TIMEOUT 1800)
+rigcal_add_test(calib_joint_efficiency_test COST 60 SOURCES solve/joint_efficiency_test.cc LIBS rigcal_calib_solve LABELS "calib;slow" TIMEOUT 1800)
 rigcal_add_test(calib_board_renderer_test SOURCES sim/board_renderer_test.cc LIBS rigcal_calib_sim rigcal_calib_detect TBB::tbb LABELS "calib;unit")
 rigcal_add_test(calib_corners_vnl_test SOURCES detect/corners_vnl_test.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_session_detections_test SOURCES detect/session_detections_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;integration")
@@ -43,7 +43,7 @@ rigcal_add_test(calib_corner_cache_test SOURCES detect/corner_cache_test.cc ${PR
 rigcal_add_test(calib_rigcal_detect_test SOURCES detect/rigcal_detect_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_rigcal_detect_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_rigcal_detect_test rigcal-detect)
-rigcal_add_test(calib_board_detector_accuracy_test SOURCES detect/board_detector_accuracy_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;slow" TIMEOUT 900)
+rigcal_add_test(calib_board_detector_accuracy_test COST 290 SOURCES detect/board_detector_accuracy_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;slow" TIMEOUT 900)
 rigcal_add_test(calib_rig_initialization_test SOURCES solve/rig_initialization_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_rig_generator_test SOURCES sim/rig_generator_test.cc LIBS rigcal_calib_sim LABELS "calib;unit")
 # Renders every shipped rig for 20 seeds: seconds in a release build, over three minutes under the
@@ -54,11 +54,14 @@ rigcal_add_test(calib_linear_array_calibration_test SOURCES solve/linear_array_c
 rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_mrcal_interop_test rigcal-detect)
-rigcal_add_test(calib_board_locator_test SOURCES detect/board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit"
+rigcal_add_test(calib_board_locator_test COST 30 SOURCES detect/board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit"
   SANITIZER_SKIP BoardLocator.GridWithinAboutAPixelOfTheTruthAtEverySquareSize)
-# About 100 s under the sanitizers on two idle cores, 300 s and more on a loaded machine: 600 s.
-rigcal_add_test(calib_board_detector_hard_corpus_test SOURCES detect/board_detector_hard_corpus_test.cc
-  LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit" TIMEOUT 600)
+# Under the sanitizers two views of each class (turns 0 and 90, front and back) instead of four:
+# every class's code paths with half the renders and detections (each class's rays, the rest of
+# its cost, are set up either way).
+rigcal_add_test(calib_board_detector_hard_corpus_test COST 120 SOURCES detect/board_detector_hard_corpus_test.cc
+  LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit" TIMEOUT 600
+  SANITIZER_ENV RIGCAL_CORPUS_VIEWS_PER_CLASS=2)
 rigcal_add_test(calib_live_estimate_test SOURCES guidance/live_estimate_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")
 rigcal_add_test(calib_predicted_covariance_test SOURCES guidance/predicted_covariance_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")
 # 10 seeds x ~30 live updates: 15 s in a release build, 5 min under the sanitizers, hence slow; the

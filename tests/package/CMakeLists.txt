@@ -7,4 +7,4 @@ endif()
 add_test(NAME debian_package_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/debian_package_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
     ${PROJECT_VERSION} ${rigcal_tools})
-set_tests_properties(debian_package_test PROPERTIES LABELS "package;integration;slow" TIMEOUT 600)
+set_tests_properties(debian_package_test PROPERTIES LABELS "package;integration;slow" TIMEOUT 600 COST 75)

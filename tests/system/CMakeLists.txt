@@ -1,5 +1,5 @@
 # End-to-end tests through the real executables of every module.
-rigcal_add_test(system_fake_rig_replay_test SOURCES fake_rig_replay_test.cc LIBS rigcal::calib
+rigcal_add_test(system_fake_rig_replay_test COST 125 SOURCES fake_rig_replay_test.cc LIBS rigcal::calib
   LABELS "system;integration" TIMEOUT 1200)
 target_compile_definitions(system_fake_rig_replay_test PRIVATE
   RIGCAL_SIM_EXE="$<TARGET_FILE:rigcal-sim>" RIGCAL_RUN_EXE="$<TARGET_FILE:rigcal-run>"

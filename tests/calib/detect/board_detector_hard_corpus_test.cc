@@ -3,9 +3,12 @@
 // boards cut by each image edge included, as decoded from the files rigs write (8-bit PNG,
 // paletted BMP, Mono12 PNG). The comparison with OpenCV's SB on the same images is in
 // board_detector_accuracy_test.cc (slow); the timings are in board_detector_bench.
+// RIGCAL_CORPUS_VIEWS_PER_CLASS (the sanitizer builds set 2) renders fewer views of each class.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <map>
 
 #include "rigcal/calib/detect/board_detector.h"
@@ -15,8 +18,17 @@
 namespace rigcal {
 namespace {
 
+int views_per_class() {
+  const char* env = std::getenv("RIGCAL_CORPUS_VIEWS_PER_CLASS");
+  return env ? std::max(1, std::atoi(env)) : CorpusOptions{}.per_class;
+}
+
 const std::vector<CorpusCase>& corpus() {
-  static const std::vector<CorpusCase> c = render_detection_corpus(CorpusOptions{});
+  static const std::vector<CorpusCase> c = [] {
+    CorpusOptions o;
+    o.per_class = views_per_class();
+    return render_detection_corpus(o);
+  }();
   return c;
 }
 
@@ -35,7 +47,7 @@ std::vector<cv::Point2f> truth_as_numbered(const CorpusCase& c, const BoardDetec
 }
 
 TEST(BoardDetectorHardCorpus, EveryViewFoundWithEveryIdOnItsTrueCorner) {
-  ASSERT_EQ(corpus().size(), 4 * detection_corpus_classes().size());
+  ASSERT_EQ(corpus().size(), static_cast<std::size_t>(views_per_class()) * detection_corpus_classes().size());
   std::map<std::string, std::pair<double, int>> error_by_class;
   for (const CorpusCase& c : corpus()) {
     DetectorOptions o;
@@ -100,8 +112,8 @@ TEST(BoardDetectorHardCorpus, BoardsCutByEachImageEdgeAreFoundAndSayWhatWasNotCh
         << c.name << ": " << d.note;
     undecided += !d.note.empty();
   }
-  EXPECT_EQ(edge_views, 16);
-  EXPECT_GE(undecided, 4);
+  EXPECT_EQ(edge_views, 4 * views_per_class());  // four edge classes
+  EXPECT_GE(undecided, views_per_class());
 }
 
 // A larger print cut by the image edge: with the rig file's board smaller than the print, a view
@@ -118,7 +130,7 @@ TEST(BoardDetectorHardCorpus, SubGridOfALargerBoardAtTheEdgeIsRefused) {
     EXPECT_FALSE(d.found) << c.name;
     ++checked;
   }
-  EXPECT_EQ(checked, 8);
+  EXPECT_EQ(checked, 2 * views_per_class());
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "rigcal/calib/formats/camera_centre.h"
 #include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/pipeline/camera_matching.h"
 
@@ -35,7 +36,7 @@ CalibrationDifference calibration_difference(const CalibrationResult& a, const C
     d.t_sigma_mm = (ca.sigma.t_mm.array().square() + cb->sigma.t_mm.array().square()).sqrt();
     d.angle_deg = rotation_distance_deg(ca.R, cb->R);
     d.distance_mm = d.t_mm.norm();
-    d.centre_distance_mm = (ca.R.transpose() * ca.t_mm - cb->R.transpose() * cb->t_mm).norm();
+    d.centre_distance_mm = (camera_centre_mm(*cb) - camera_centre_mm(ca)).norm();
     add_chi2(d.rotation_deg, d.rotation_sigma_deg, &d.chi2, &d.dof);
     add_chi2(d.t_mm, d.t_sigma_mm, &d.chi2, &d.dof);
     out.chi2 += d.chi2;

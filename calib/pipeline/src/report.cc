@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/formats/camera_centre.h"
 #include "rigcal/calib/formats/fixed_decimals.h"
 #include "rigcal/calib/formats/string_join.h"
 #include "rigcal/calib/geometry/pose.h"
@@ -368,7 +369,7 @@ cv::Mat plot_rig_view(const CalibrationResult& calibration, int board_cols, int 
   const int vertical = from_above ? 2 : 1;
   std::vector<Eigen::Vector3d> centres, axes;
   for (const CameraCalibration& c : calibration.cameras) {
-    centres.push_back(-c.R.transpose() * c.t_mm);
+    centres.push_back(camera_centre_mm(c));
     axes.push_back(c.R.transpose() * Eigen::Vector3d(0, 0, 1));
   }
   std::vector<std::array<Eigen::Vector3d, 4>> boards;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/formats/camera_centre.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/calib/pipeline/calibration_comparison.h"
 #include "rigcal/calib/sim/sim_scenario.h"
@@ -32,9 +33,6 @@ namespace rigcal {
 namespace {
 
 namespace fs = std::filesystem;
-
-// X_master of the camera centre: X_camera = R X_master + t is zero there.
-Eigen::Vector3d centre(const CameraCalibration& cam) { return -cam.R.transpose() * cam.t_mm; }
 
 // The largest distance of the points from their total-least-squares line.
 double distance_from_own_line(const std::vector<Eigen::Vector3d>& points) {
@@ -93,8 +91,8 @@ TEST(RenderedLinearArray, GlobalSetsOnlyCalibrateEveryCameraOnAStraightRail) {
   std::vector<Eigen::Vector3d> centres, true_centres;
   for (std::size_t k = 0; k < estimate.cameras.size(); ++k) {
     ASSERT_EQ(estimate.cameras[k].name, truth.cameras[k].name);
-    centres.push_back(centre(estimate.cameras[k]));
-    true_centres.push_back(centre(truth.cameras[k]));
+    centres.push_back(camera_centre_mm(estimate.cameras[k]));
+    true_centres.push_back(camera_centre_mm(truth.cameras[k]));
   }
   const double truth_straightness = distance_from_own_line(true_centres);
   const double straightness = distance_from_own_line(centres);

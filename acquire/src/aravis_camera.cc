@@ -360,10 +360,11 @@ void AravisCamera::start() {
   ArvStream* stream = arv_camera_create_stream(cam, nullptr, nullptr, &err);
   if (!stream) fail("cannot create stream", err);
   if (ARV_IS_GV_STREAM(stream)) {
-    // A frame still incomplete after the trigger timeout is missing anyway; until then Aravis
-    // keeps waiting for its packets (and resends) instead of failing it after 100 ms.
+    // Aravis fails a frame after 100 ms without packets by default, too soon for 5 MP frames on a
+    // busy host. Waiting half the trigger timeout for resends still closes a frame whose packets
+    // were lost before the deadline, so the set says "incomplete", not "no frame".
     const guint retention_us =
-        static_cast<guint>(std::max(100, trigger_ ? trigger_->timeout_ms : 1000)) * 1000u;
+        static_cast<guint>(std::max(100, (trigger_ ? trigger_->timeout_ms : 1000) / 2)) * 1000u;
     g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, "packet-resend",
                  ARV_GV_STREAM_PACKET_RESEND_ALWAYS, "frame-retention", retention_us, nullptr);
   }

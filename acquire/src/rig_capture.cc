@@ -214,7 +214,11 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
         accept_frame(track, *f);
       }
       f->camera = cam.name();
-      if (f->status != FrameStatus::kSuccess)
+      if (f->status == FrameStatus::kTimeout || f->status == FrameStatus::kMissingPackets)
+        add_problem(out, cam.name(), RejectCause::kBadStatus,
+                    "frame " + std::to_string(f->frame_id) + " arrived incomplete (" + to_string(f->status) +
+                        ": packets lost on the way and not resent)");
+      else if (f->status != FrameStatus::kSuccess)
         add_problem(out, cam.name(), RejectCause::kBadStatus,
                     "frame " + std::to_string(f->frame_id) + " arrived with status " + to_string(f->status));
       out.frames.push_back(std::move(*f));

@@ -40,6 +40,38 @@ class AravisEmulators : public ::testing::Test {
     rig_.trigger.max_spread_ms = 1000;  // loopback, one CPU core per 5 MB stream: not a sync test
   }
 
+  // A set that must complete. The emulator has no packet resend (Aravis 0.8.26), so on a loaded
+  // host a packet it sent can be lost for good and its frame with it; a real camera resends it.
+  // So a camera whose emulator did send a frame for the trigger may be triggered again (twice at
+  // most); a camera whose emulator sent nothing fails the set at once.
+  struct EmulatedSet {
+    CapturedSet set;
+    std::vector<int> fill;  // per camera: the emulator's frame index this trigger sent
+    int retriggers = 0;     // triggers whose sent frame was lost
+  };
+  EmulatedSet capture_complete(RigCapture& capture) {
+    EmulatedSet out;
+    for (int attempt = 1;; ++attempt) {
+      out.fill.clear();
+      for (const auto& e : emulators_) out.fill.push_back(e->frames_filled());
+      out.set = capture.capture();
+      if (out.set.complete) return out;
+      bool lost_in_transit = attempt < 3;
+      for (const CameraProblem& p : out.set.problems) {
+        const int c = rig_.camera_index(p.camera);
+        const int sent = c < 0 ? 0 : emulators_[std::size_t(c)]->frames_filled() - out.fill[std::size_t(c)];
+        out.set.reason += " [emulator of " + (p.camera.empty() ? "the rig" : p.camera) + " sent " +
+                          std::to_string(sent) + " frames]";
+        lost_in_transit = lost_in_transit && sent > 0 &&
+                          (p.cause == RejectCause::kMissing || p.cause == RejectCause::kBadStatus);
+      }
+      if (!lost_in_transit) return out;
+      ++out.retriggers;
+      std::fprintf(stderr, "attempt %d lost a frame the emulator sent (%s); triggering again\n", attempt,
+                   out.set.reason.c_str());
+    }
+  }
+
   std::vector<std::unique_ptr<test::LoopbackAddress>> addresses_;
   std::vector<std::unique_ptr<test::GvEmulator>> emulators_;
   std::vector<std::string> serials_;
@@ -72,10 +104,14 @@ TEST_F(AravisEmulators, SoftwareTriggeredSetsAreStoredByteIdentical) {
   capture.open();
   SessionStore store((dir.path() / "s").string(), rig_);
   constexpr int kSets = 4;
+  std::vector<std::vector<int>> fills;
+  int retriggers = 0;
   for (int k = 0; k < kSets; ++k) {
-    const CapturedSet set = capture.capture();
-    ASSERT_TRUE(set.complete) << "set " << k << ": " << set.reason;
-    EXPECT_EQ(store.commit(set), k + 1);
+    const EmulatedSet sent = capture_complete(capture);
+    ASSERT_TRUE(sent.set.complete) << "set " << k << ": " << sent.set.reason;
+    EXPECT_EQ(store.commit(sent.set), k + 1);
+    fills.push_back(sent.fill);
+    retriggers += sent.retriggers;
   }
   for (int k = 0; k < kSets; ++k) {
     const std::string set_dir = (dir.path() / "s" / "sets" / set_dir_name(k + 1)).string();
@@ -86,17 +122,19 @@ TEST_F(AravisEmulators, SoftwareTriggeredSetsAreStoredByteIdentical) {
       EXPECT_EQ(rec.frames[c].serial, serials_[c]);
       EXPECT_EQ(rec.frames[c].status, "success");
       const cv::Mat stored = cv::imread(set_dir + "/" + rec.frames[c].file, cv::IMREAD_UNCHANGED);
-      EXPECT_TRUE(test::same_pixels(stored, emulators_[c]->frame(k))) << "set " << k + 1 << " camera " << c;
+      EXPECT_TRUE(test::same_pixels(stored, emulators_[c]->frame(fills[k][c])))
+          << "set " << k + 1 << " camera " << c;
     }
-    // One id per trigger, including across the emulator's 16-bit wrap (it starts at 65000).
+    // One id per frame sent, including across the emulator's 16-bit wrap (it starts at 65000).
     if (k > 0) {
       const SetRecord prev = load_set_record((dir.path() / "s" / "sets" / set_dir_name(k)).string());
-      EXPECT_EQ(rec.frames[0].frame_id, prev.frames[0].frame_id + 1);
+      EXPECT_EQ(rec.frames[0].frame_id,
+                prev.frames[0].frame_id + std::uint64_t(fills[k][0] - fills[k - 1][0]));
     }
   }
-  for (const CameraStatus& s : capture.status()) {
-    EXPECT_EQ(s.counters.completed, std::uint64_t(kSets)) << s.name;
-    EXPECT_EQ(s.counters.failed, 0u) << s.name;
+  for (const CameraStatus& s : capture.status()) {  // every trigger sent a frame to every camera
+    EXPECT_GE(s.counters.completed, std::uint64_t(kSets)) << s.name;
+    EXPECT_LE(s.counters.completed + s.counters.failed, std::uint64_t(kSets + retriggers)) << s.name;
   }
 }
 
@@ -105,7 +143,7 @@ TEST_F(AravisEmulators, EmulatorStoppedMidCaptureIsReportedAndNoPartialSetStored
   RigCapture capture(rig_);
   capture.open();
   SessionStore store((dir.path() / "s").string(), rig_);
-  const CapturedSet first = capture.capture();
+  const CapturedSet first = capture_complete(capture).set;
   ASSERT_TRUE(first.complete) << first.reason;
   store.commit(first);
 
@@ -122,7 +160,8 @@ TEST_F(AravisEmulators, ReconnectWhoseConfigurationFailsStaysDisconnectedUntilIt
   test::ScratchDir dir("aravis-refuse");
   RigCapture capture(rig_);
   capture.open();
-  ASSERT_TRUE(capture.capture().complete);
+  const CapturedSet first = capture_complete(capture).set;
+  ASSERT_TRUE(first.complete) << first.reason;
 
   // Camera b comes back (power cycle) as a camera that refuses TriggerSource=Software, once.
   std::string xml = emulators_[1]->genicam_xml();
@@ -151,8 +190,53 @@ TEST_F(AravisEmulators, ReconnectWhoseConfigurationFailsStaysDisconnectedUntilIt
   ASSERT_TRUE(emulators_[1]->running());
   ASSERT_TRUE(capture.reconnect(1)) << capture.status()[1].last_error;
   EXPECT_TRUE(capture.camera(1).connected());
-  const CapturedSet back = capture.capture();
+  const CapturedSet back = capture_complete(capture).set;
   EXPECT_TRUE(back.complete) << back.reason;
+}
+
+// A frame that loses packets on the way (the emulator drops them; Aravis asks for them again and
+// nothing comes): the set is refused, nothing is stored, and the next trigger's frame is stored,
+// not the broken one.
+TEST_F(AravisEmulators, FrameThatLostPacketsIsRefusedAsIncompleteAndTheNextTriggerIsStored) {
+  rig_.trigger.timeout_ms = 4000;
+  test::ScratchDir dir("aravis-loss");
+  RigCapture capture(rig_);
+  capture.open();
+  SessionStore store((dir.path() / "s").string(), rig_);
+  const CapturedSet first = capture_complete(capture).set;
+  ASSERT_TRUE(first.complete) << first.reason;
+  EXPECT_EQ(store.commit(first), 1);
+
+  emulators_[2]->set_lost_packet_ratio(0.01);  // ~39 of the frame's 3 900 packets
+  const int sent_before = emulators_[2]->frames_filled();
+  const CapturedSet lossy = capture.capture();
+  emulators_[2]->set_lost_packet_ratio(0);
+  EXPECT_EQ(emulators_[2]->frames_filled(), sent_before + 1) << "the emulator sent the frame";
+  EXPECT_FALSE(lossy.complete);
+  ASSERT_EQ(lossy.problems.size(), 1u) << lossy.reason;
+  EXPECT_EQ(lossy.problems[0].camera, "c");
+  // Aravis closes the frame half the timeout after its last packet, before the deadline, and the
+  // set says it is incomplete. When the leader or the first data packet is among the lost ones
+  // (2 % here), Aravis 0.8.26 can neither date the frame nor close it before the next one: then
+  // the set finds no frame.
+  const RejectCause cause = lossy.problems[0].cause;
+  EXPECT_TRUE(cause == RejectCause::kBadStatus || cause == RejectCause::kMissing) << lossy.reason;
+  if (cause == RejectCause::kBadStatus) {
+    EXPECT_NE(lossy.reason.find("incomplete"), std::string::npos) << lossy.reason;
+  }
+  EXPECT_THROW(store.commit(lossy), std::invalid_argument);
+
+  const EmulatedSet next = capture_complete(capture);
+  ASSERT_TRUE(next.set.complete) << next.set.reason;
+  EXPECT_EQ(next.fill[2], sent_before + 1) << "a frame after the broken one";
+  const int id = store.commit(next.set);
+  EXPECT_EQ(list_set_ids((dir.path() / "s").string()), (std::vector<int>{1, 2}));
+  const std::string set_dir = (dir.path() / "s" / "sets" / set_dir_name(id)).string();
+  const SetRecord rec = load_set_record(set_dir);
+  const cv::Mat stored = cv::imread(set_dir + "/" + rec.frames[2].file, cv::IMREAD_UNCHANGED);
+  EXPECT_TRUE(test::same_pixels(stored, emulators_[2]->frame(next.fill[2])));
+  EXPECT_GT(capture.status()[2].counters.missing_packets, 0u);
+  EXPECT_EQ(capture.status()[2].counters.failed, 1u);
 }
 
 TEST_F(AravisEmulators, HardwareTriggerThatNeverArrivesTimesOutPerCamera) {

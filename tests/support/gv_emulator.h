@@ -94,6 +94,8 @@ class GvEmulator {
     camera_ = nullptr;
   }
   int frames_filled() const { return filled_; }
+  // Each GVSP packet is dropped with this probability before it is sent (the emulator never resends).
+  void set_lost_packet_ratio(double ratio) { g_object_set(camera_, "gvsp-lost-ratio", ratio, nullptr); }
   // The GenICam description the emulator serves (a test edits it to make a camera that refuses
   // part of its configuration, and passes it back as genicam_file).
   std::string genicam_xml() const {

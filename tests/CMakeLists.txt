@@ -11,8 +11,14 @@
 # late, in the order they are declared. COST seeds it for the long ones.
 # SANITIZER_ENV: VAR=value settings of the sanitizer builds only, for tests that read their size from
 # the environment (RIGCAL_SOAK_SETS, RIGCAL_CORPUS_VIEWS_PER_CLASS).
+# In the sanitizer builds a test's own file compiles at -O0: the sanitizers check it as well, the
+# code under test keeps the build's -O1, and the file compiles in 60 % of the time (the gtest,
+# Eigen and OpenCV headers are most of the sanitizer build). SANITIZER_OPTIMIZED keeps -O1 for a
+# test whose own file does the heavy work (renders, Monte-Carlo rigs from tests/support): at -O0
+# those run up to 5 times longer than they save in compiling.
 function(rigcal_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT;COST" "SOURCES;LIBS;LABELS;SANITIZER_SKIP;SANITIZER_ENV" ${ARGN})
+  cmake_parse_arguments(ARG "SANITIZER_OPTIMIZED" "TIMEOUT;COST" "SOURCES;LIBS;LABELS;SANITIZER_SKIP;SANITIZER_ENV"
+                        ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
   target_compile_definitions(${name} PRIVATE
@@ -30,6 +36,9 @@ function(rigcal_add_test name)
     set_tests_properties(${name} PROPERTIES COST ${ARG_COST})
   endif()
   if(RIGCAL_SANITIZE OR RIGCAL_TSAN)
+    if(NOT ARG_SANITIZER_OPTIMIZED)
+      target_compile_options(${name} PRIVATE -O0)
+    endif()
     set(env ${ARG_SANITIZER_ENV})
     if(ARG_SANITIZER_SKIP)
       list(JOIN ARG_SANITIZER_SKIP ":" skipped)

@@ -14,10 +14,10 @@ rigcal_add_test(calib_calibration_file_test SOURCES formats/calibration_file_tes
 rigcal_add_test(calib_sha256_test SOURCES formats/sha256_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_string_join_test SOURCES formats/string_join_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_atomic_file_test SOURCES formats/atomic_file_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
-rigcal_add_test(calib_rig_calibration_test COST 45 SOURCES solve/rig_calibration_test.cc LIBS rigcal_calib_solve LABELS "calib;unit"
+rigcal_add_test(calib_rig_calibration_test SANITIZER_OPTIMIZED COST 45 SOURCES solve/rig_calibration_test.cc LIBS rigcal_calib_solve LABELS "calib;unit"
   SANITIZER_SKIP RigCalibration.NoisyErrorsAreConsistentWithReportedSigma
                  JointProblem.NoisyErrorsAreConsistentWithTheJointCovariance)
-rigcal_add_test(calib_cross_validation_test SOURCES solve/cross_validation_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
+rigcal_add_test(calib_cross_validation_test SANITIZER_OPTIMIZED SOURCES solve/cross_validation_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_calibration_difference_test SOURCES pipeline/calibration_difference_test.cc LIBS rigcal::calib LABELS "calib;unit")
 # rigcal-run on the rendered 20-camera linear array, global sets only (100 full-size frames).
 rigcal_add_test(calib_rendered_linear_array_test COST 25 SOURCES pipeline/rendered_linear_array_test.cc LIBS rigcal::calib rigcal_calib_sim
@@ -26,12 +26,12 @@ target_compile_definitions(calib_rendered_linear_array_test PRIVATE RIGCAL_RUN_E
 add_dependencies(calib_rendered_linear_array_test rigcal-run)
 rigcal_add_test(calib_rendered_validation_test SOURCES pipeline/rendered_validation_test.cc LIBS rigcal::calib rigcal_calib_sim LABELS "calib;slow")
 rigcal_add_test(calib_closed_form_reprojection_cost_test SOURCES solve/closed_form_reprojection_cost_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
-rigcal_add_test(calib_corner_numbering_test SOURCES detect/corner_numbering_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
-rigcal_add_test(calib_board_detector_test SOURCES detect/board_detector_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
+rigcal_add_test(calib_corner_numbering_test SANITIZER_OPTIMIZED SOURCES detect/corner_numbering_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
+rigcal_add_test(calib_board_detector_test SANITIZER_OPTIMIZED SOURCES detect/board_detector_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_experiment_test SOURCES experiment/experiment_test.cc LIBS rigcal_calib_experiment LABELS "calib;unit")
 rigcal_add_test(calib_experiment_efficiency_test SOURCES experiment/experiment_efficiency_test.cc LIBS rigcal_calib_experiment LABELS "calib;slow")
 rigcal_add_test(calib_joint_efficiency_test COST 60 SOURCES solve/joint_efficiency_test.cc LIBS rigcal_calib_solve LABELS "calib;slow" TIMEOUT 1800)
-rigcal_add_test(calib_board_renderer_test SOURCES sim/board_renderer_test.cc LIBS rigcal_calib_sim rigcal_calib_detect TBB::tbb LABELS "calib;unit")
+rigcal_add_test(calib_board_renderer_test SANITIZER_OPTIMIZED SOURCES sim/board_renderer_test.cc LIBS rigcal_calib_sim rigcal_calib_detect TBB::tbb LABELS "calib;unit")
 rigcal_add_test(calib_corners_vnl_test SOURCES detect/corners_vnl_test.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_session_detections_test SOURCES detect/session_detections_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;integration")
 # rigcal-run --corners with rigcal-detect's, OpenCV's and mrgingham's corners.
@@ -59,7 +59,7 @@ rigcal_add_test(calib_board_locator_test COST 30 SOURCES detect/board_locator_te
 # Under the sanitizers two views of each class (turns 0 and 90, front and back) instead of four:
 # every class's code paths with half the renders and detections (each class's rays, the rest of
 # its cost, are set up either way).
-rigcal_add_test(calib_board_detector_hard_corpus_test COST 120 SOURCES detect/board_detector_hard_corpus_test.cc
+rigcal_add_test(calib_board_detector_hard_corpus_test SANITIZER_OPTIMIZED COST 120 SOURCES detect/board_detector_hard_corpus_test.cc
   LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit" TIMEOUT 600
   SANITIZER_ENV RIGCAL_CORPUS_VIEWS_PER_CLASS=2)
 rigcal_add_test(calib_live_estimate_test SOURCES guidance/live_estimate_test.cc LIBS rigcal_calib_guidance LABELS "calib;unit")

@@ -11,7 +11,8 @@
 # late, in the order they are declared. COST seeds it for the long ones.
 # SANITIZER_ENV: VAR=value settings of the sanitizer builds only, for tests that read their size from
 # the environment (RIGCAL_SOAK_SETS, RIGCAL_CORPUS_VIEWS_PER_CLASS).
-# In the sanitizer builds a test's own file compiles at -O0: the sanitizers check it as well, the
+# In the ASan+UBSan build a test's own file compiles at -O0 (not under TSan, whose threaded tests
+# then run twice as long): the sanitizers check it as well, the
 # code under test keeps the build's -O1, and the file compiles in 60 % of the time (the gtest,
 # Eigen and OpenCV headers are most of the sanitizer build). SANITIZER_OPTIMIZED keeps -O1 for a
 # test whose own file does the heavy work (renders, Monte-Carlo rigs from tests/support): at -O0
@@ -36,7 +37,7 @@ function(rigcal_add_test name)
     set_tests_properties(${name} PROPERTIES COST ${ARG_COST})
   endif()
   if(RIGCAL_SANITIZE OR RIGCAL_TSAN)
-    if(NOT ARG_SANITIZER_OPTIMIZED)
+    if(RIGCAL_SANITIZE AND NOT ARG_SANITIZER_OPTIMIZED)
       target_compile_options(${name} PRIVATE -O0)
     endif()
     set(env ${ARG_SANITIZER_ENV})

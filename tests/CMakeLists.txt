@@ -12,11 +12,11 @@
 # SANITIZER_ENV: VAR=value settings of the sanitizer builds only, for tests that read their size from
 # the environment (RIGCAL_SOAK_SETS, RIGCAL_CORPUS_VIEWS_PER_CLASS).
 # In the ASan+UBSan build a test's own file compiles at -O0 (not under TSan, whose threaded tests
-# then run twice as long): the sanitizers check it as well, the
-# code under test keeps the build's -O1, and the file compiles in 60 % of the time (the gtest,
-# Eigen and OpenCV headers are most of the sanitizer build). SANITIZER_OPTIMIZED keeps -O1 for a
-# test whose own file does the heavy work (renders, Monte-Carlo rigs from tests/support): at -O0
-# those run up to 5 times longer than they save in compiling.
+# then run twice as long): the sanitizers check it as well, the code under test keeps the build's
+# -O1, and the file compiles in 60 % of the time (the gtest, Eigen and OpenCV headers are most of
+# the sanitizer build). SANITIZER_OPTIMIZED keeps -O1 for a test whose own file does the heavy
+# work (renders, Monte-Carlo rigs from tests/support): at -O0 those run up to 5 times longer than
+# they save in compiling.
 function(rigcal_add_test name)
   cmake_parse_arguments(ARG "SANITIZER_OPTIMIZED" "TIMEOUT;COST" "SOURCES;LIBS;LABELS;SANITIZER_SKIP;SANITIZER_ENV"
                         ${ARGN})

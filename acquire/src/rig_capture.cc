@@ -214,13 +214,14 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
         accept_frame(track, *f);
       }
       f->camera = cam.name();
-      if (f->status == FrameStatus::kTimeout || f->status == FrameStatus::kMissingPackets)
+      if (f->status != FrameStatus::kSuccess) {
+        const std::string status = to_string(f->status);
+        const bool lost = f->status == FrameStatus::kTimeout || f->status == FrameStatus::kMissingPackets;
         add_problem(out, cam.name(), RejectCause::kBadStatus,
-                    "frame " + std::to_string(f->frame_id) + " arrived incomplete (" + to_string(f->status) +
-                        ": packets lost on the way and not resent)");
-      else if (f->status != FrameStatus::kSuccess)
-        add_problem(out, cam.name(), RejectCause::kBadStatus,
-                    "frame " + std::to_string(f->frame_id) + " arrived with status " + to_string(f->status));
+                    "frame " + std::to_string(f->frame_id) +
+                        (lost ? " arrived incomplete (" + status + ": packets lost on the way and not resent)"
+                              : " arrived with status " + status));
+      }
       out.frames.push_back(std::move(*f));
       break;
     }

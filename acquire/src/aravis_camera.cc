@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <unordered_map>
 
 #include <spdlog/spdlog.h>
 
@@ -154,9 +155,11 @@ void AravisCamera::stop_locked() {
     arv_stream_get_statistics(stream, &completed, &failures, &underruns);
     std::lock_guard<std::mutex> q(queue_mutex_);
     base_underruns_ += underruns;
-    if (ARV_IS_GV_STREAM(stream))
+    if (ARV_IS_GV_STREAM(stream)) {
       base_missing_ += arv_stream_get_info_uint64_by_name(stream, "n_missing_packets");
-    stream_underruns_ = stream_missing_ = 0;
+      base_received_ += arv_stream_get_info_uint64_by_name(stream, "n_received_packets");
+    }
+    stream_underruns_ = stream_missing_ = stream_received_ = 0;
     g_object_unref(stream);
     stream_ = nullptr;
   }
@@ -399,16 +402,22 @@ void AravisCamera::reader() {
   ArvStream* stream = reinterpret_cast<ArvStream*>(stream_);
   const PixelFormatInfo format = pixel_format_info(pixel_format_);
   const std::size_t max_queue = static_cast<std::size_t>(2 * n_buffers_);
+  // Aravis dates a frame, and gives it its id, from the frame's leader packet. When the leader is
+  // lost the buffer keeps its previous frame's date and id (none, if never used), and the frame
+  // would be taken for an earlier trigger's: "no frame" instead of "incomplete".
+  std::unordered_map<const ArvBuffer*, std::int64_t> last_date;
   while (!stop_reader_) {
     ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream, 100000);
     {
       guint64 completed = 0, failures = 0, underruns = 0;
       arv_stream_get_statistics(stream, &completed, &failures, &underruns);
-      const guint64 missing =
-          ARV_IS_GV_STREAM(stream) ? arv_stream_get_info_uint64_by_name(stream, "n_missing_packets") : 0;
+      const bool gv = ARV_IS_GV_STREAM(stream);
+      const guint64 missing = gv ? arv_stream_get_info_uint64_by_name(stream, "n_missing_packets") : 0;
+      const guint64 received = gv ? arv_stream_get_info_uint64_by_name(stream, "n_received_packets") : 0;
       std::lock_guard<std::mutex> q(queue_mutex_);
       stream_underruns_ = underruns;
       stream_missing_ = missing;
+      stream_received_ = received;
     }
     if (!buffer) continue;
     Frame f;
@@ -421,6 +430,15 @@ void AravisCamera::reader() {
     f.device_timestamp_ns = static_cast<std::int64_t>(arv_buffer_get_timestamp(buffer));
     f.system_timestamp_ns = static_cast<std::int64_t>(arv_buffer_get_system_timestamp(buffer));
     const std::uint64_t raw_id = arv_buffer_get_frame_id(buffer);
+    std::int64_t& previous_date = last_date[buffer];
+    const bool undated = f.status != FrameStatus::kSuccess &&
+                         (f.system_timestamp_ns == 0 || f.system_timestamp_ns == previous_date);
+    previous_date = f.system_timestamp_ns;
+    if (undated) {
+      // Dated when Aravis gave up on it, with no camera time.
+      f.system_timestamp_ns = host_time_ns();
+      f.device_timestamp_ns = 0;
+    }
     if (f.status == FrameStatus::kSuccess) {
       f.width = arv_buffer_get_image_width(buffer);
       f.height = arv_buffer_get_image_height(buffer);
@@ -438,19 +456,24 @@ void AravisCamera::reader() {
     arv_stream_push_buffer(stream, buffer);
 
     std::lock_guard<std::mutex> q(queue_mutex_);
-    // GigE Vision 1.x block ids are 16-bit, skip 0 and wrap: unwrap into a 64-bit counter.
-    if (!have_id_) {
-      unwrapped_id_ = raw_id;
-      have_id_ = true;
-    } else if (raw_id >= last_raw_id_) {
-      unwrapped_id_ += raw_id - last_raw_id_;
-    } else if (last_raw_id_ <= 0xffff) {
-      unwrapped_id_ += raw_id + 0xffff - last_raw_id_;
+    if (undated) {
+      // Its id is lost with the leader: provisionally the next one, leaving the unwrapping be.
+      f.frame_id = unwrapped_id_ + 1;
     } else {
-      unwrapped_id_ = raw_id;
+      // GigE Vision 1.x block ids are 16-bit, skip 0 and wrap: unwrap into a 64-bit counter.
+      if (!have_id_) {
+        unwrapped_id_ = raw_id;
+        have_id_ = true;
+      } else if (raw_id >= last_raw_id_) {
+        unwrapped_id_ += raw_id - last_raw_id_;
+      } else if (last_raw_id_ <= 0xffff) {
+        unwrapped_id_ += raw_id + 0xffff - last_raw_id_;
+      } else {
+        unwrapped_id_ = raw_id;
+      }
+      last_raw_id_ = raw_id;
+      f.frame_id = unwrapped_id_;
     }
-    last_raw_id_ = raw_id;
-    f.frame_id = unwrapped_id_;
     if (f.status == FrameStatus::kSuccess)
       ++counters_.completed;
     else
@@ -487,6 +510,7 @@ CameraCounters AravisCamera::counters() const {
   CameraCounters c = counters_;
   c.underruns = base_underruns_ + stream_underruns_;
   c.missing_packets = base_missing_ + stream_missing_;
+  c.received_packets = base_received_ + stream_received_;
   return c;
 }
 

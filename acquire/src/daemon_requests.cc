@@ -157,10 +157,10 @@ protocol::Status AcquisitionDaemon::status_reply() {
     c.fps = std::round(10.0 * static_cast<double>(recent) * kNsPerS / kFpsWindowNs) / 10;
     c.exposure_us = s.exposure_us;
     c.gain_db = s.gain_db;
-    c.counters = {counters.completed,       counters.failed,
-                  counters.underruns,       s.missing,
-                  counters.missing_packets, counters.overflows,
-                  counters.disconnects,     i < statuses.size() ? statuses[i].resyncs : 0};
+    c.counters = {
+        counters.completed, counters.failed,          counters.underruns,
+        s.missing,          counters.missing_packets, counters.received_packets,
+        counters.overflows, counters.disconnects,     i < statuses.size() ? statuses[i].resyncs : 0};
     c.last_error = s.connected ? "" : s.last_error;
   }
   {

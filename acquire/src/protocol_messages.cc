@@ -274,6 +274,7 @@ void to_json(json& j, const Counters& m) {
            {"underruns", m.underruns},
            {"missing", m.missing},
            {"missing_packets", m.missing_packets},
+           {"received_packets", m.received_packets},
            {"overflows", m.overflows},
            {"disconnects", m.disconnects},
            {"resyncs", m.resyncs}};
@@ -287,6 +288,7 @@ Counters read_counters(const json& j, const std::string& where) {
   m.underruns = counter(j, "underruns", where);
   m.missing = counter(j, "missing", where);
   m.missing_packets = counter(j, "missing_packets", where);
+  m.received_packets = counter(j, "received_packets", where);
   m.overflows = counter(j, "overflows", where);
   m.disconnects = counter(j, "disconnects", where);
   m.resyncs = counter(j, "resyncs", where);

@@ -40,6 +40,14 @@ std::string short_number(double v) {
   return os.str();
 }
 
+// For a GigE camera whose frame is missing: whether any stream packet came after the trigger.
+std::string packets_since(const Camera& cam, std::uint64_t received_before) {
+  if (cam.gige_address().empty()) return {};
+  const std::uint64_t n = cam.counters().received_packets - received_before;
+  if (n == 0) return " (no stream packet arrived from the camera)";
+  return " (" + std::to_string(n) + " stream packets arrived, none of them completing a frame)";
+}
+
 }  // namespace
 
 RigCapture::RigCapture(RigConfig rig) : rig_(std::move(rig)) {
@@ -183,6 +191,11 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
     }
   }
 
+  // GigE packets received until the trigger: a missing frame then says whether the camera sent
+  // nothing or its frame was lost on the way.
+  std::vector<std::uint64_t> packets_before(cameras_.size());
+  for (std::size_t i : targets) packets_before[i] = cameras_[i]->counters().received_packets;
+
   out.trigger_time_ns = host_time_ns();
   fire(targets, purpose, out);
   if (!out.problems.empty()) return out;
@@ -201,7 +214,8 @@ CapturedSet RigCapture::capture(const std::string& only_camera, TriggerPurpose p
           add_problem(out, cam.name(), RejectCause::kDisconnected, "connection lost waiting for the frame");
         else
           add_problem(out, cam.name(), RejectCause::kMissing,
-                      "no frame within " + std::to_string(rig_.trigger.timeout_ms) + " ms of the trigger");
+                      "no frame within " + std::to_string(rig_.trigger.timeout_ms) + " ms of the trigger" +
+                          packets_since(cam, packets_before[i]));
         miss_frame(track);
         break;
       }

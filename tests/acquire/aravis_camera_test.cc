@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sstream>
 
 #include "rigcal/acquire/rig_capture.h"
 #include "rigcal/acquire/session_store.h"
@@ -17,6 +18,22 @@ namespace rigcal {
 namespace {
 
 constexpr int kW = 2592, kH = 2048, kCameras = 3;
+
+// Which way Aravis receives the stream here, for reading a failure: its AF_PACKET ring (32 MB,
+// needs CAP_NET_RAW) or plain UDP sockets, whose buffer the kernel caps at rmem_max.
+std::string stream_path() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  std::uint64_t effective = 0;
+  while (std::getline(status, line))
+    if (line.rfind("CapEff:", 0) == 0) effective = std::stoull(line.substr(7), nullptr, 16);
+  constexpr int kCapNetRaw = 13;
+  if (effective >> kCapNetRaw & 1) return "AF_PACKET ring";
+  std::ifstream rmem("/proc/sys/net/core/rmem_max");
+  std::string bytes = "?";
+  rmem >> bytes;
+  return "UDP sockets, net.core.rmem_max " + bytes;
+}
 
 class AravisEmulators : public ::testing::Test {
  protected:
@@ -40,10 +57,29 @@ class AravisEmulators : public ::testing::Test {
     rig_.trigger.max_spread_ms = 1000;  // loopback, one CPU core per 5 MB stream: not a sync test
   }
 
+  // What a failed set needs for its reading: per camera, what its emulator sent for the trigger
+  // and what its stream received since the capture opened.
+  std::string annotate(RigCapture& capture, const CapturedSet& set, const std::vector<int>& fill) {
+    std::ostringstream os;
+    const std::vector<CameraStatus> status = capture.status();
+    for (const CameraProblem& p : set.problems) {
+      const int c = rig_.camera_index(p.camera);
+      if (c < 0) continue;
+      const CameraCounters& n = status[std::size_t(c)].counters;
+      os << " [emulator of " << p.camera << " sent "
+         << emulators_[std::size_t(c)]->frames_filled() - fill[std::size_t(c)]
+         << " frames; its stream: " << n.received_packets << " packets received, " << n.missing_packets
+         << " missing, " << n.completed << " frames completed, " << n.failed << " failed]";
+    }
+    os << " [" << set.stale_frames << " stale frames; stream path: " << stream_path() << "]";
+    return os.str();
+  }
+
   // A set that must complete. The emulator has no packet resend (Aravis 0.8.26), so on a loaded
   // host a packet it sent can be lost for good and its frame with it; a real camera resends it.
-  // So a camera whose emulator did send a frame for the trigger may be triggered again (twice at
-  // most); a camera whose emulator sent nothing fails the set at once.
+  // So a camera whose emulator did send a frame for the trigger may be triggered again (three
+  // times at most: a loaded host can lose frames for seconds); a camera whose emulator sent
+  // nothing fails the set at once.
   struct EmulatedSet {
     CapturedSet set;
     std::vector<int> fill;  // per camera: the emulator's frame index this trigger sent
@@ -56,15 +92,14 @@ class AravisEmulators : public ::testing::Test {
       for (const auto& e : emulators_) out.fill.push_back(e->frames_filled());
       out.set = capture.capture();
       if (out.set.complete) return out;
-      bool lost_in_transit = attempt < 3;
+      bool lost_in_transit = attempt < 4;
       for (const CameraProblem& p : out.set.problems) {
         const int c = rig_.camera_index(p.camera);
         const int sent = c < 0 ? 0 : emulators_[std::size_t(c)]->frames_filled() - out.fill[std::size_t(c)];
-        out.set.reason += " [emulator of " + (p.camera.empty() ? "the rig" : p.camera) + " sent " +
-                          std::to_string(sent) + " frames]";
         lost_in_transit = lost_in_transit && sent > 0 &&
                           (p.cause == RejectCause::kMissing || p.cause == RejectCause::kBadStatus);
       }
+      out.set.reason += annotate(capture, out.set, out.fill);
       if (!lost_in_transit) return out;
       ++out.retriggers;
       std::fprintf(stderr, "attempt %d lost a frame the emulator sent (%s); triggering again\n", attempt,
@@ -216,13 +251,16 @@ TEST_F(AravisEmulators, FrameThatLostPacketsIsRefusedAsIncompleteAndTheNextTrigg
   ASSERT_EQ(lossy.problems.size(), 1u) << lossy.reason;
   EXPECT_EQ(lossy.problems[0].camera, "c");
   // Aravis closes the frame half the timeout after its last packet, before the deadline, and the
-  // set says it is incomplete. When the leader or the first data packet is among the lost ones
-  // (2 % here), Aravis 0.8.26 can neither date the frame nor close it before the next one: then
-  // the set finds no frame.
+  // set says it is incomplete, also when the leader was lost (the reader dates the frame then).
+  // When only the leader came before a lost packet (1 % here), Aravis 0.8.26 keeps the frame open
+  // until the next one: then the set finds no frame, and says that packets did arrive.
   const RejectCause cause = lossy.problems[0].cause;
   EXPECT_TRUE(cause == RejectCause::kBadStatus || cause == RejectCause::kMissing) << lossy.reason;
   if (cause == RejectCause::kBadStatus) {
     EXPECT_NE(lossy.reason.find("incomplete"), std::string::npos) << lossy.reason;
+  } else {
+    EXPECT_NE(lossy.reason.find("stream packets arrived, none of them completing a frame"), std::string::npos)
+        << lossy.reason;
   }
   EXPECT_THROW(store.commit(lossy), std::invalid_argument);
 
@@ -239,6 +277,41 @@ TEST_F(AravisEmulators, FrameThatLostPacketsIsRefusedAsIncompleteAndTheNextTrigg
   EXPECT_EQ(capture.status()[2].counters.failed, 1u);
 }
 
+// A camera that answers on its control channel but whose stream never arrives (every packet
+// dropped on the way): the set names it and says that no packet came, and the next trigger, once
+// the stream flows again, is stored.
+TEST_F(AravisEmulators, CameraThatAnswersButSendsNothingIsNamedAndNoPacketIsReported) {
+  rig_.trigger.timeout_ms = 3000;
+  test::ScratchDir dir("aravis-silent");
+  RigCapture capture(rig_);
+  capture.open();
+  SessionStore store((dir.path() / "s").string(), rig_);
+
+  emulators_[0]->set_lost_packet_ratio(1);
+  const int sent_before = emulators_[0]->frames_filled();
+  const CapturedSet silent = capture.capture();
+  emulators_[0]->set_lost_packet_ratio(0);
+  EXPECT_EQ(emulators_[0]->frames_filled(), sent_before + 1) << "the emulator answered the trigger";
+  EXPECT_TRUE(capture.camera(0).connected());
+  ASSERT_EQ(silent.problems.size(), 1u) << silent.reason;
+  EXPECT_EQ(silent.problems[0].camera, "a");
+  EXPECT_EQ(silent.problems[0].cause, RejectCause::kMissing);
+  EXPECT_NE(
+      silent.reason.find("no frame within 3000 ms of the trigger (no stream packet arrived from the camera)"),
+      std::string::npos)
+      << silent.reason;
+  EXPECT_THROW(store.commit(silent), std::invalid_argument);
+
+  const EmulatedSet next = capture_complete(capture);
+  ASSERT_TRUE(next.set.complete) << next.set.reason;
+  const int id = store.commit(next.set);
+  const std::string set_dir = (dir.path() / "s" / "sets" / set_dir_name(id)).string();
+  const cv::Mat stored =
+      cv::imread(set_dir + "/" + load_set_record(set_dir).frames[0].file, cv::IMREAD_UNCHANGED);
+  EXPECT_TRUE(test::same_pixels(stored, emulators_[0]->frame(next.fill[0])));
+  EXPECT_GT(capture.status()[0].counters.received_packets, 0u);
+}
+
 TEST_F(AravisEmulators, HardwareTriggerThatNeverArrivesTimesOutPerCamera) {
   rig_.trigger.mode = TriggerMode::kHardware;
   rig_.trigger.line = "Line0";
@@ -253,7 +326,10 @@ TEST_F(AravisEmulators, HardwareTriggerThatNeverArrivesTimesOutPerCamera) {
     EXPECT_EQ(set.problems[c].camera, rig_.cameras[c].name);
     EXPECT_EQ(set.problems[c].cause, RejectCause::kMissing);
   }
-  EXPECT_NE(set.reason.find("no frame within 500 ms"), std::string::npos) << set.reason;
+  EXPECT_NE(
+      set.reason.find("no frame within 500 ms of the trigger (no stream packet arrived from the camera)"),
+      std::string::npos)
+      << set.reason;
 }
 
 }  // namespace

@@ -41,7 +41,7 @@ protocol::Status two_camera_status() {
   b.side = "back";
   b.exposure_us = 9000;
   b.gain_db = 2;
-  b.counters = {655, 3, 2, 4, 12, 0, 1, 1};
+  b.counters = {655, 3, 2, 4, 12, 2554781, 0, 1, 1};
   b.last_error =
       "lost at 2026-12-14T03:41:07Z: connection lost waiting for the frame; reconnecting every 2.0 s";
   s.guidance.state = "waiting";

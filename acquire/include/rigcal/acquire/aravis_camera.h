@@ -88,8 +88,9 @@ class AravisCamera : public Camera {
   std::uint64_t unwrapped_id_ = 0;
   bool have_id_ = false;
   CameraCounters counters_;
-  std::uint64_t base_underruns_ = 0, base_missing_ = 0;      // from streams already destroyed
-  std::uint64_t stream_underruns_ = 0, stream_missing_ = 0;  // the current stream's, per the reader
+  // From streams already destroyed, and the current stream's as the reader last read them.
+  std::uint64_t base_underruns_ = 0, base_missing_ = 0, base_received_ = 0;
+  std::uint64_t stream_underruns_ = 0, stream_missing_ = 0, stream_received_ = 0;
   std::string last_error_;
 };
 

@@ -49,11 +49,12 @@ struct Frame {
 
 // Monotonic per camera; read from any thread.
 struct CameraCounters {
-  std::uint64_t completed = 0;        // frames delivered with status success
-  std::uint64_t failed = 0;           // frames delivered with any other status
-  std::uint64_t underruns = 0;        // frames lost because no stream buffer was free
-  std::uint64_t missing_packets = 0;  // GigE packets never received
-  std::uint64_t overflows = 0;        // frames dropped because nobody popped the queue in time
+  std::uint64_t completed = 0;         // frames delivered with status success
+  std::uint64_t failed = 0;            // frames delivered with any other status
+  std::uint64_t underruns = 0;         // frames lost because no stream buffer was free
+  std::uint64_t missing_packets = 0;   // GigE packets never received
+  std::uint64_t received_packets = 0;  // GigE packets received (0 for other transports)
+  std::uint64_t overflows = 0;         // frames dropped because nobody popped the queue in time
   std::uint64_t disconnects = 0;
 };
 

@@ -112,6 +112,7 @@ struct Counters {
   std::uint64_t underruns = 0;
   std::uint64_t missing = 0;
   std::uint64_t missing_packets = 0;
+  std::uint64_t received_packets = 0;
   std::uint64_t overflows = 0;
   std::uint64_t disconnects = 0;
   std::uint64_t resyncs = 0;

@@ -52,6 +52,10 @@ class AravisEmulators : public ::testing::Test {
     for (int i = 0; i < kCameras; ++i) {
       rig_.cameras[i].backend = Backend::kAravis;
       rig_.cameras[i].device = serials_[i];
+      // Jumbo frames, as a rig of 5 MP GigE cameras is set up: 650 packets a frame, not 3 800
+      // at the 1400 bytes Aravis falls back to for an emulator (it cannot fire test packets). Each
+      // packet the emulator blasts through loopback is one more a loaded host can drop.
+      rig_.cameras[i].packet_size = 8192;
     }
     rig_.trigger.timeout_ms = 10000;    // a loaded 2-core CI host moves 3 x 5 MB through loopback slowly
     rig_.trigger.max_spread_ms = 1000;  // loopback, one CPU core per 5 MB stream: not a sync test
@@ -114,6 +118,15 @@ class AravisEmulators : public ::testing::Test {
 };
 
 TEST_F(AravisEmulators, OpensBySerialAndProbesAceGigENames) {
+  CameraConfig negotiated = rig_.cameras[0];
+  negotiated.packet_size = 0;
+  AravisCamera automatic(negotiated);
+  automatic.open();
+  automatic.configure(rig_.trigger);
+  const int packet = std::stoi(automatic.get_feature("GevSCPSPacketSize"));
+  EXPECT_GT(packet, 0);
+  EXPECT_LE(packet, 1500) << "the emulator fires no test packets: a size that fits the standard MTU";
+  automatic.close();
   AravisCamera cam(rig_.cameras[1]);
   cam.open();
   EXPECT_EQ(cam.serial(), serials_[1]);
@@ -122,6 +135,7 @@ TEST_F(AravisEmulators, OpensBySerialAndProbesAceGigENames) {
   EXPECT_EQ(cam.gain_feature(), "GainRaw");
   cam.configure(rig_.trigger);
   EXPECT_EQ(cam.get_feature("TriggerSource"), "Software");
+  EXPECT_EQ(cam.get_feature("GevSCPSPacketSize"), "8192");
   EXPECT_EQ(cam.get_feature("Width"), std::to_string(kW));
   cam.set_feature("GainRaw", "3");
   EXPECT_EQ(cam.get_feature("GainRaw"), "3");

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -39,6 +40,12 @@ class AravisEmulators : public ::testing::Test {
  protected:
   void SetUp() override {
     if (!test::can_run_emulators()) GTEST_SKIP() << "needs root to add loopback addresses 127.0.0.11-13";
+    // Aravis's own stream warnings to stderr, for a failing run's log (unless ARV_DEBUG asks for
+    // more): a packet ring that could not be set up leaves a stream dead with no other trace. Its
+    // device warnings are noise here.
+    static const bool aravis_warnings =
+        std::getenv("ARV_DEBUG") != nullptr || arv_debug_enable("stream:1,stream-thread:1");
+    ASSERT_TRUE(aravis_warnings);
     for (int i = 0; i < kCameras; ++i) {
       const std::string address = "127.0.0." + std::to_string(11 + i);
       addresses_.push_back(std::make_unique<test::LoopbackAddress>(address));

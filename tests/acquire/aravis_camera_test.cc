@@ -68,6 +68,12 @@ class AravisEmulators : public ::testing::Test {
     rig_.trigger.max_spread_ms = 1000;  // loopback, one CPU core per 5 MB stream: not a sync test
   }
 
+  // Frames the emulator of camera `name` sent since it had sent `fill` (0 for no such camera).
+  int sent_since(const std::string& name, const std::vector<int>& fill) const {
+    const int c = rig_.camera_index(name);
+    return c < 0 ? 0 : emulators_[std::size_t(c)]->frames_filled() - fill[std::size_t(c)];
+  }
+
   // What a failed set needs for its reading: per camera, what its emulator sent for the trigger
   // and what its stream received since the capture opened.
   std::string annotate(RigCapture& capture, const CapturedSet& set, const std::vector<int>& fill) {
@@ -77,8 +83,7 @@ class AravisEmulators : public ::testing::Test {
       const int c = rig_.camera_index(p.camera);
       if (c < 0) continue;
       const CameraCounters& n = status[std::size_t(c)].counters;
-      os << " [emulator of " << p.camera << " sent "
-         << emulators_[std::size_t(c)]->frames_filled() - fill[std::size_t(c)]
+      os << " [emulator of " << p.camera << " sent " << sent_since(p.camera, fill)
          << " frames; its stream: " << n.received_packets << " packets received, " << n.missing_packets
          << " missing, " << n.completed << " frames completed, " << n.failed << " failed]";
     }
@@ -104,12 +109,9 @@ class AravisEmulators : public ::testing::Test {
       out.set = capture.capture();
       if (out.set.complete) return out;
       bool lost_in_transit = attempt < 4;
-      for (const CameraProblem& p : out.set.problems) {
-        const int c = rig_.camera_index(p.camera);
-        const int sent = c < 0 ? 0 : emulators_[std::size_t(c)]->frames_filled() - out.fill[std::size_t(c)];
-        lost_in_transit = lost_in_transit && sent > 0 &&
+      for (const CameraProblem& p : out.set.problems)
+        lost_in_transit = lost_in_transit && sent_since(p.camera, out.fill) > 0 &&
                           (p.cause == RejectCause::kMissing || p.cause == RejectCause::kBadStatus);
-      }
       out.set.reason += annotate(capture, out.set, out.fill);
       if (!lost_in_transit) return out;
       ++out.retriggers;

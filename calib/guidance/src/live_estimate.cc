@@ -160,6 +160,8 @@ const char* to_string(LiveState state) {
       return "solved";
     case LiveState::kFailed:
       return "failed";
+    case LiveState::kRejected:
+      return "rejected";
   }
   return "failed";
 }

@@ -47,12 +47,18 @@ struct LiveCameraSigma {
   bool met = true;             // every target that applies to this camera is met
 };
 
-enum class LiveState { kWaiting, kSolved, kFailed };
-const char* to_string(LiveState state);  // "waiting", "solved", "failed"
+// kRejected: a solution exists but fails the quality gate (quality_gate.h, the same as
+// rigcal-run's): its figures are not to be trusted, and `message` with `suspect_sets` says why.
+enum class LiveState { kWaiting, kSolved, kFailed, kRejected };
+const char* to_string(LiveState state);  // "waiting", "solved", "failed", "rejected"
 
 struct LiveUncertainty {
   LiveState state = LiveState::kWaiting;
-  std::string message;  // waiting/failed: why, naming the camera ("cam3 has 2 usable views; it needs 3")
+  std::string message;  // waiting/failed/rejected: why, naming the camera ("cam3 has 2 usable views; it needs 3")
+  // rejected: the sets to look at (and delete or retake), ascending, and the cameras concerned;
+  // solved: the views the solve took out as inconsistent (the solution stands without them).
+  std::vector<int> suspect_sets;
+  std::vector<std::string> suspect_cameras;
   int global_sets = 0;  // sets the figures are computed from
   int intrinsic_sets = 0;
   double rms_px = 0;

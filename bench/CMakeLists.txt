@@ -7,6 +7,12 @@ foreach(bench refractive_projection_bench rig_calibration_bench)
   rigcal_target_defaults(${bench})
 endforeach()
 
+# The smallest camera move the solve finds, at the paper rig's noise (prints a table).
+add_executable(camera_move_bench camera_move_bench.cc)
+target_include_directories(camera_move_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(camera_move_bench PRIVATE rigcal_calib_solve)
+rigcal_target_defaults(camera_move_bench)
+
 add_executable(board_renderer_bench board_renderer_bench.cc)
 target_link_libraries(board_renderer_bench PRIVATE rigcal_calib_sim benchmark::benchmark)
 rigcal_target_defaults(board_renderer_bench)

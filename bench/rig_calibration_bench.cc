@@ -6,6 +6,8 @@
 //     every camera's intrinsics free, n estimated;
 //   - the joint problem at scale: 20 front cameras x 100 global sets of a 28 x 17 board, opaque,
 //     every camera's intrinsics free; its peak resident memory is reported as max_rss_mb.
+// `screen` 0/1: without and with the view screen (view-level robust solve, inconsistent views,
+// camera moves: RigSolveOptions::screen_views), its cost.
 // The joint solves start as rigcal-run starts them (initialize_intrinsics, Zhang on each camera's
 // direct views, not timed: BM_IntrinsicsStart times it), then initialize_rig and the solve.
 #include <benchmark/benchmark.h>
@@ -66,6 +68,7 @@ void BM_JointPaperRig(benchmark::State& state) {
   rigcal::RigSolveOptions options;
   options.refine_intrinsics = true;
   options.compute_covariance = state.range(0) != 0;
+  options.screen_views = state.range(1) != 0;
   options.num_threads = 1;
   int iterations = 0;
   for (auto _ : state) {
@@ -77,7 +80,10 @@ void BM_JointPaperRig(benchmark::State& state) {
   state.counters["corners"] =
       static_cast<double>(4 * 20 * 182 + rig.problem.intrinsic_observations.size() * 182);
 }
-BENCHMARK(BM_JointPaperRig)->Arg(0)->Arg(1)->ArgName("covariance")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_JointPaperRig)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"covariance", "screen"})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_JointTwentyCamerasHundredSets(benchmark::State& state) {
   rigcal::testing::SyntheticRigOptions o;
@@ -103,6 +109,7 @@ void BM_JointTwentyCamerasHundredSets(benchmark::State& state) {
   rigcal::RigSolveOptions options;
   options.refine_intrinsics = true;
   options.compute_covariance = state.range(0) != 0;
+  options.screen_views = state.range(1) != 0;
   options.num_threads = 1;
   int iterations = 0;
   for (auto _ : state) {
@@ -119,9 +126,9 @@ void BM_JointTwentyCamerasHundredSets(benchmark::State& state) {
   state.counters["max_rss_mb"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 BENCHMARK(BM_JointTwentyCamerasHundredSets)
-    ->Arg(0)
-    ->Arg(1)
-    ->ArgName("covariance")
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->ArgNames({"covariance", "screen"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 

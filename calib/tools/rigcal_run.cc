@@ -25,7 +25,23 @@ nlohmann::json to_json(const rigcal::PipelineResult& r) {
   j["exports"] = r.export_paths;
   j["quality_ok"] = r.quality_ok;
   j["quality_reason"] = r.quality_reason;
+  j["quality_sets"] = r.quality_sets;
   j["warnings"] = r.warnings;
+  j["rejected_views"] = nlohmann::json::array();
+  for (const rigcal::RejectedViewRecord& v : c.rejected_views) {
+    j["rejected_views"].push_back({{"set", v.set},
+                                   {"camera", v.camera},
+                                   {"kind", v.intrinsic ? "intrinsic" : "global"},
+                                   {"rms_px", v.rms_px},
+                                   {"reason", v.reason}});
+  }
+  j["camera_moves"] = nlohmann::json::array();
+  for (const rigcal::CameraMoveRecord& m : c.camera_moves) {
+    j["camera_moves"].push_back({{"camera", m.camera},
+                                 {"between", {m.last_set_before, m.first_set_after}},
+                                 {"translation_mm", m.translation_mm},
+                                 {"rotation_deg", m.rotation_deg}});
+  }
   j["refractive_index"] = {{"value", c.refractive_index.value},
                            {"sigma", c.refractive_index.sigma},
                            {"estimated", c.refractive_index.estimated}};
@@ -134,6 +150,13 @@ void print_summary(const rigcal::PipelineResult& r, const std::string& compare_p
               c.residuals.outliers);
   std::printf("residuals:   RMS %.4f px, mean %.4f px, std %.4f px\n", c.residuals.rms_px,
               c.residuals.mean_px, c.residuals.std_px);
+  for (const rigcal::RejectedViewRecord& v : c.rejected_views) {
+    std::printf("view taken out: %s\n", v.reason.c_str());
+  }
+  for (const rigcal::CameraMoveRecord& m : c.camera_moves) {
+    std::printf("camera moved: %s between sets %d and %d: %.3f mm, %.3f deg\n", m.camera.c_str(),
+                m.last_set_before, m.first_set_after, m.translation_mm, m.rotation_deg);
+  }
   if (c.refractive_index.estimated) {
     std::printf("glass:       n = %.5f +- %.5f (1 sigma), d = %.3f mm\n", c.refractive_index.value,
                 c.refractive_index.sigma, c.thickness_mm.value);
@@ -172,6 +195,10 @@ int main(int argc, char** argv) {
       "--two-stage", options.two_stage,
       "Zhang per camera on its intrinsic sets, then the global solve with those intrinsics fixed "
       "(the paper's method), instead of the joint solve over all views (rig file: calibration.method)");
+  app.add_option(
+      "--sets", options.sets,
+      "Calibrate from these global sets only, e.g. 11-20 or 1-9,12 (after a camera moved: the sets "
+      "of one of its positions); intrinsic sets are all used");
   app.add_option("--out", options.out_dir, "Output directory (default SESSION/calibration)");
   app.add_flag("--force", options.force, "Overwrite an earlier result in the output directory");
   app.add_flag("--json", json, "Print the summary as JSON");

@@ -55,6 +55,29 @@ void add_render_command(CLI::App& app, rigcal::SimSessionOptions& opt) {
                    "Glass wedge in deg: the far face tilted about the board's y axis, a model error the "
                    "calibration does not know of (default 0: parallel faces)")
       ->capture_default_str();
+  render->add_option(
+      "--move-camera", opt.move_camera,
+      "A camera knocked mid-session: it moves before global set --move-after (docs/simulator.md)");
+  render->add_option("--move-after", opt.move_after_sets, "Global sets rendered before the move")
+      ->check(CLI::NonNegativeNumber);
+  render
+      ->add_option_function<std::vector<double>>(
+          "--move-mm",
+          [&opt](const std::vector<double>& v) {
+            opt.move_centre_mm = {v[0], v[1], v[2]};
+          },
+          "The moved camera's centre displacement X,Y,Z in mm (master frame)")
+      ->delimiter(',')
+      ->expected(3);
+  render
+      ->add_option_function<std::vector<double>>(
+          "--move-deg",
+          [&opt](const std::vector<double>& v) {
+            opt.move_rotation_deg = {v[0], v[1], v[2]};
+          },
+          "The moved camera's turn X,Y,Z in deg (angle-axis, master frame)")
+      ->delimiter(',')
+      ->expected(3);
   render
       ->add_option("--scenario", opt.scenario,
                    "A scenario instead of the generated rig: linear-array (the rig file's cameras on a rail, "

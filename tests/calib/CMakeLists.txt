@@ -3,10 +3,18 @@ rigcal_add_test(calib_camera_model_test SOURCES geometry/camera_model_test.cc LI
 rigcal_add_test(calib_exports_test SOURCES pipeline/exports_test.cc LIBS rigcal::calib LABELS "calib;unit")
 rigcal_add_test(calib_zhang_calibration_test SOURCES solve/zhang_calibration_test.cc LIBS rigcal_calib_solve opencv_imgproc opencv_imgcodecs LABELS "calib;unit")
 rigcal_add_test(calib_refractive_projection_test SOURCES geometry/refractive_projection_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
-rigcal_add_test(calib_calibration_pipeline_test COST 40 SOURCES pipeline/calibration_pipeline_test.cc LIBS rigcal::calib LABELS "calib;integration")
+# The late-frame Bouguet session runs the view screen that calib_view_consistency_test runs under
+# the sanitizers; there it would detect 56 more images at -O1.
+rigcal_add_test(calib_calibration_pipeline_test COST 40 SOURCES pipeline/calibration_pipeline_test.cc LIBS rigcal::calib LABELS "calib;integration"
+  SANITIZER_SKIP BouguetSession.AFrameOfTheNextPairIsNamedAndTakenOut)
 # The pipeline twice on a rendered rig, for its figures: calib_calibration_pipeline_test and
 # calib_rigcal_run_corners_test run the same pipeline under the sanitizers; hence sanitizer-slow.
 rigcal_add_test(calib_rendered_rig_regression_test SOURCES pipeline/rendered_rig_regression_test.cc LIBS rigcal::calib
+  LABELS "calib;integration;sanitizer-slow")
+# Bad sets in rendered sessions through the pipeline (three renders, seven pipeline runs); the
+# screen's code paths run under the sanitizers in calib_view_consistency_test and
+# calib_camera_move_detection_test.
+rigcal_add_test(calib_rendered_bad_sets_test COST 60 SOURCES pipeline/rendered_bad_sets_test.cc LIBS rigcal::calib rigcal_calib_sim
   LABELS "calib;integration;sanitizer-slow")
 rigcal_add_test(calib_rig_config_test SOURCES formats/rig_config_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
 rigcal_add_test(calib_session_test SOURCES formats/session_test.cc LIBS rigcal_calib_formats LABELS "calib;unit")
@@ -18,6 +26,8 @@ rigcal_add_test(calib_rig_calibration_test SANITIZER_OPTIMIZED COST 45 SOURCES s
   SANITIZER_SKIP RigCalibration.NoisyErrorsAreConsistentWithReportedSigma
                  JointProblem.NoisyErrorsAreConsistentWithTheJointCovariance)
 rigcal_add_test(calib_cross_validation_test SANITIZER_OPTIMIZED SOURCES solve/cross_validation_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
+rigcal_add_test(calib_view_consistency_test SANITIZER_OPTIMIZED SOURCES solve/view_consistency_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
+rigcal_add_test(calib_camera_move_detection_test SANITIZER_OPTIMIZED SOURCES solve/camera_move_detection_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_calibration_difference_test SOURCES pipeline/calibration_difference_test.cc LIBS rigcal::calib LABELS "calib;unit")
 # rigcal-run on the rendered 20-camera linear array, global sets only (100 full-size frames).
 rigcal_add_test(calib_rendered_linear_array_test COST 25 SOURCES pipeline/rendered_linear_array_test.cc LIBS rigcal::calib rigcal_calib_sim

@@ -54,11 +54,17 @@ struct SyntheticRigOptions {
   // to max_intrinsic_tilt_deg per axis.
   int intrinsic_sets = 0;
   double max_intrinsic_tilt_deg = 30;
+  // A camera knocked mid-session: from set move_after_sets on, camera move_camera's centre is
+  // displaced by move_centre_mm (master frame). -1: none.
+  int move_camera = -1;
+  int move_after_sets = 0;
+  Eigen::Vector3d move_centre_mm = Eigen::Vector3d::Zero();
 };
 
 struct SyntheticRig {
   RigProblem problem;
   RigState truth;
+  RigState truth_after_move;  // the truth of the sets after the move (the same without one)
 };
 
 inline Pose look_at(const Eigen::Vector3d& target, const CameraPlacement& c) {
@@ -108,6 +114,12 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
   for (std::size_t k = 0; k < o.cameras.size(); ++k) rig.truth.intrinsics.push_back(o.intrinsics);
   rig.truth.index = o.index;
   rig.truth.thickness_mm = o.thickness_mm;
+  std::vector<Pose> moved_world_to_camera = world_to_camera;
+  if (o.move_camera >= 0) {
+    Pose& w = moved_world_to_camera[static_cast<std::size_t>(o.move_camera)];
+    const Eigen::Vector3d centre_world = w.inverse().t + master_from_world.R.transpose() * o.move_centre_mm;
+    w.t = -(w.R * centre_world);
+  }
 
   std::mt19937 rng(o.seed);
   std::uniform_real_distribution<double> tilt(-o.max_board_tilt_deg, o.max_board_tilt_deg),
@@ -127,7 +139,8 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
     rig.truth.set_ids.push_back(s);
     rig.truth.master_from_board.push_back(master_from_world * board_to_world);
     for (std::size_t k = 0; k < o.cameras.size(); ++k) {
-      const auto pose = pose_to_params(world_to_camera[k] * board_to_world);
+      const Pose& camera = s >= o.move_after_sets ? moved_world_to_camera[k] : world_to_camera[k];
+      const auto pose = pose_to_params(camera * board_to_world);
       RigObservation obs;
       obs.set = s;
       obs.camera = static_cast<int>(k);
@@ -146,6 +159,9 @@ inline SyntheticRig make_synthetic_rig(const SyntheticRigOptions& o) {
       if (!obs.ids.empty()) p.observations.push_back(std::move(obs));
     }
   }
+  rig.truth_after_move = rig.truth;
+  for (std::size_t k = 0; k < o.cameras.size(); ++k)
+    rig.truth_after_move.camera_from_master[k] = moved_world_to_camera[k] * master_from_world.inverse();
   std::uniform_real_distribution<double> itilt(-o.max_intrinsic_tilt_deg, o.max_intrinsic_tilt_deg),
       unit(-1, 1);
   for (std::size_t k = 0; k < o.cameras.size(); ++k) {

@@ -151,6 +151,35 @@ Correlation parse_correlation(const Value& v) {
   return c;
 }
 
+RejectedViewRecord parse_rejected_view(const Value& v) {
+  const Map m = v.map({"set", "camera", "kind", "rms_px", "reason"});
+  RejectedViewRecord r;
+  r.set = m.required("set").integer_in(0, 999999);
+  r.camera = m.required("camera").string();
+  if (auto x = m.optional("kind")) {
+    const std::string kind = x->string();
+    if (kind != "global" && kind != "intrinsic") x->fail("must be global or intrinsic");
+    r.intrinsic = kind == "intrinsic";
+  }
+  r.rms_px = m.required("rms_px").number_at_least(0);
+  if (auto x = m.optional("reason")) r.reason = x->string();
+  return r;
+}
+
+CameraMoveRecord parse_camera_move(const Value& v) {
+  const Map m = v.map({"camera", "between", "translation_mm", "rotation_deg"});
+  CameraMoveRecord r;
+  r.camera = m.required("camera").string();
+  const Value between = m.required("between");
+  const std::vector<Value> sets = between.sequence();
+  if (sets.size() != 2) between.fail("must be two set ids [last before, first after]");
+  r.last_set_before = sets[0].integer_in(0, 999999);
+  r.first_set_after = sets[1].integer_in(0, 999999);
+  r.translation_mm = m.required("translation_mm").number_at_least(0);
+  r.rotation_deg = m.required("rotation_deg").number_at_least(0);
+  return r;
+}
+
 CalibrationInputs parse_inputs(const Value& v) {
   const Map m = v.map(
       {"session", "set_ids", "session_yaml_sha256", "rigcal_version", "intrinsics_file", "corners_file"});
@@ -301,6 +330,40 @@ std::string calibration_to_yaml(const CalibrationResult& result) {
   }
   out << YAML::EndSeq;
 
+  emit_key(out, "rejected_views");
+  out << YAML::BeginSeq;
+  for (const RejectedViewRecord& v : result.rejected_views) {
+    out << YAML::BeginMap;
+    emit_key(out, "set");
+    out << v.set;
+    emit_key(out, "camera");
+    emit_string(out, v.camera);
+    emit_key(out, "kind");
+    emit_string(out, v.intrinsic ? "intrinsic" : "global");
+    emit_key(out, "rms_px");
+    emit_double(out, v.rms_px);
+    emit_key(out, "reason");
+    emit_string(out, v.reason);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+
+  emit_key(out, "camera_moves");
+  out << YAML::BeginSeq;
+  for (const CameraMoveRecord& m : result.camera_moves) {
+    out << YAML::BeginMap;
+    emit_key(out, "camera");
+    emit_string(out, m.camera);
+    emit_key(out, "between");
+    out << YAML::Flow << YAML::BeginSeq << m.last_set_before << m.first_set_after << YAML::EndSeq;
+    emit_key(out, "translation_mm");
+    emit_double(out, m.translation_mm);
+    emit_key(out, "rotation_deg");
+    emit_double(out, m.rotation_deg);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+
   emit_key(out, "inputs");
   out << YAML::BeginMap;
   emit_key(out, "session");
@@ -324,7 +387,8 @@ std::string calibration_to_yaml(const CalibrationResult& result) {
 
 CalibrationResult parse_calibration(const std::string& yaml_text, const std::string& source_name) {
   const Value doc = yaml_io::parse_document(yaml_text, source_name);
-  const Map top = doc.map({"master", "glass", "cameras", "residuals", "sets", "correlations", "inputs"});
+  const Map top = doc.map({"master", "glass", "cameras", "residuals", "sets", "correlations",
+                           "rejected_views", "camera_moves", "inputs"});
   CalibrationResult r;
   const Value master = top.required("master");
   r.master = camera_name(master);
@@ -350,6 +414,12 @@ CalibrationResult parse_calibration(const std::string& yaml_text, const std::str
   }
   if (auto x = top.optional("correlations")) {
     for (const Value& item : x->sequence()) r.correlations.push_back(parse_correlation(item));
+  }
+  if (auto x = top.optional("rejected_views")) {
+    for (const Value& item : x->sequence()) r.rejected_views.push_back(parse_rejected_view(item));
+  }
+  if (auto x = top.optional("camera_moves")) {
+    for (const Value& item : x->sequence()) r.camera_moves.push_back(parse_camera_move(item));
   }
   if (auto x = top.optional("inputs")) r.inputs = parse_inputs(*x);
   return r;

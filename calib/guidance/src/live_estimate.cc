@@ -11,6 +11,7 @@
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "rigcal/calib/sim/rig_generator.h"
 #include "rigcal/calib/solve/intrinsics_initialization.h"
+#include "rigcal/calib/solve/quality_gate.h"
 #include "rigcal/calib/solve/rig_initialization.h"
 #include "rigcal/calib/solve/rig_solve_setup.h"
 
@@ -312,7 +313,8 @@ LiveUncertainty LiveEstimator::update() {
           problem.cameras[k].intrinsics = solution_->state.intrinsics[k];
         }
         solution = calibrate_rig(problem, options_, warm_start(problem));
-        solved = solution.covariance.valid;
+        // A warm start that fails the gate may be the last solution's fault: start afresh.
+        solved = solution.covariance.valid && check_rig_quality(problem, solution, rig_.quality).ok;
       } catch (const std::exception&) {
         solved = false;  // e.g. a new set that PnP could not place: start afresh below
       }
@@ -336,6 +338,23 @@ LiveUncertainty LiveEstimator::update() {
     out.message = e.what();
     return finish(out);
   }
+  // rigcal-run's gate: a solution that fails it shows no figures, only why and where to look, and
+  // is not kept (neither warm start nor the base of a suggestion).
+  const QualityVerdict verdict = check_rig_quality(problem, solution, rig_.quality);
+  if (!verdict.ok) {
+    out.state = LiveState::kRejected;
+    out.message = verdict.reason;
+    out.suspect_sets = verdict.sets;
+    out.suspect_cameras = verdict.cameras;
+    out.global_sets = static_cast<int>(solution.state.set_ids.size());
+    out.rms_px = solution.final_rms_px;
+    for (LiveCameraSigma& c : out.cameras) c.met = false;
+    out.enough = false;
+    out.limiting.clear();
+    problem_ = RigProblem{};
+    solution_.reset();
+    return finish(out);
+  }
   LiveUncertainty u = uncertainty_of(rig_, problem, solution.state, solution.covariance);
   u.global_sets = static_cast<int>(solution.state.set_ids.size());
   u.intrinsic_sets = out.intrinsic_sets;
@@ -343,6 +362,17 @@ LiveUncertainty LiveEstimator::update() {
   if (!solution.covariance.valid) {
     u.message = "the geometry does not determine every parameter yet: add sets with more tilt";
   }
+  // The views the solve took out: the figures stand without them, and the operator should know
+  // which sets to look at (and retake or delete).
+  for (const RejectedView& v : solution.rejected_views) {
+    if (std::find(u.suspect_sets.begin(), u.suspect_sets.end(), v.set) == u.suspect_sets.end())
+      u.suspect_sets.push_back(v.set);
+    const std::string& name = problem.cameras[v.camera].name;
+    if (std::find(u.suspect_cameras.begin(), u.suspect_cameras.end(), name) == u.suspect_cameras.end())
+      u.suspect_cameras.push_back(name);
+    u.message += (u.message.empty() ? "" : "; ") + std::string("view taken out: ") + v.reason;
+  }
+  std::sort(u.suspect_sets.begin(), u.suspect_sets.end());
   problem_ = std::move(problem);
   solution_ = std::move(solution);
   return finish(u);

@@ -20,6 +20,7 @@
 #include "rigcal/calib/pipeline/exports.h"
 #include "rigcal/calib/pipeline/report.h"
 #include "rigcal/calib/solve/intrinsics_initialization.h"
+#include "rigcal/calib/solve/quality_gate.h"
 #include "rigcal/calib/solve/rig_calibration.h"
 #include "rigcal/calib/solve/rig_solve_setup.h"
 #include "rigcal/calib/solve/zhang_calibration.h"
@@ -191,11 +192,18 @@ RigObservation whole_board_observation(const SessionFrame& frame, const RigBoard
 
 // The global problem: every global set's detections. The intrinsics step fills in each camera's
 // intrinsics (fixed, or the joint problem's start).
+bool selected(const std::vector<std::pair<int, int>>& ranges, int set) {
+  if (ranges.empty()) return true;
+  return std::any_of(ranges.begin(), ranges.end(),
+                     [&](const auto& r) { return set >= r.first && set <= r.second; });
+}
+
 RigProblem build_global_problem(const RigConfig& rig, const RigBoard& board,
-                                const std::vector<SessionFrame>& frames) {
+                                const std::vector<SessionFrame>& frames,
+                                const std::vector<std::pair<int, int>>& sets) {
   RigProblem problem = rig_problem_frame(rig);
   for (const SessionFrame& frame : frames) {
-    if (frame.kind != SetKind::kGlobal || !frame.detection.found) continue;
+    if (frame.kind != SetKind::kGlobal || !frame.detection.found || !selected(sets, frame.set_id)) continue;
     problem.observations.push_back(whole_board_observation(frame, board, nullptr));
   }
   sort_observations(&problem);
@@ -439,6 +447,13 @@ CalibrationResult calibration_result(const PipelineOptions& options, const Pipel
     cal.sets.push_back(r);
   }
   cal.correlations = solution.correlations;
+  for (const RejectedView& v : solution.rejected_views) {
+    cal.rejected_views.push_back({v.set, rig.cameras[v.camera].name, v.intrinsic, v.rms_px, v.reason});
+  }
+  for (const CameraMove& m : solution.camera_moves) {
+    cal.camera_moves.push_back(
+        {rig.cameras[m.camera].name, m.last_set_before, m.first_set_after, m.translation_mm, m.rotation_deg});
+  }
   cal.inputs.session = fs::absolute(in.session).lexically_normal().string();
   cal.inputs.set_ids = solution.state.set_ids;
   cal.inputs.session_yaml_sha256 = sha256_hex(in.session_yaml_text);
@@ -450,27 +465,6 @@ CalibrationResult calibration_result(const PipelineOptions& options, const Pipel
     cal.inputs.corners_file = fs::absolute(options.corners_path).lexically_normal().string();
   }
   return cal;
-}
-
-// Why the result fails the rig file's quality.* gate; empty when it passes.
-std::string quality_problem(const CalibrationResult& result, const RigConfig& rig) {
-  std::ostringstream why;
-  if (static_cast<int>(result.sets.size()) < rig.quality.min_global_sets) {
-    why << result.sets.size() << " global sets solved, the rig file's quality.min_global_sets is "
-        << rig.quality.min_global_sets;
-  } else if (result.residuals.rms_px > rig.quality.max_rms_px) {
-    why << "overall RMS " << result.residuals.rms_px << " px exceeds quality.max_rms_px "
-        << rig.quality.max_rms_px;
-  } else {
-    for (const CameraCalibration& c : result.cameras) {
-      if (c.residuals.rms_px > rig.quality.max_rms_px) {
-        why << "camera " << c.name << " RMS " << c.residuals.rms_px << " px exceeds quality.max_rms_px "
-            << rig.quality.max_rms_px;
-        break;
-      }
-    }
-  }
-  return why.str();
 }
 
 // Every corner of the global problem with its residual before and after the solve
@@ -538,7 +532,12 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   arena.execute([&] { frames = detect(options, rig, in.out_dir, progress, &out.warnings); });
   check_detections(frames, rig, board, &out.warnings);
 
-  RigProblem problem = build_global_problem(rig, board, frames);
+  const std::vector<std::pair<int, int>> sets = parse_set_selection(options.sets);
+  RigProblem problem = build_global_problem(rig, board, frames, sets);
+  if (!sets.empty() && problem.observations.empty()) {
+    throw PipelineError("--sets " + options.sets +
+                        ": no global set of the session with a detection is selected");
+  }
   const IntrinsicsSource source = intrinsics_source(options, rig);
   if (options.validate_folds > 0 && source == IntrinsicsSource::kZhang) {
     throw PipelineError(
@@ -557,13 +556,48 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
 
   out.calibration = calibration_result(options, in, source, intrinsics, solve_opts, solution);
   if (in.other) out.comparison = calibration_difference(out.calibration, *in.other);
-  out.quality_reason = quality_problem(out.calibration, rig);
-  out.quality_ok = out.quality_reason.empty();
+  const QualityVerdict verdict = check_rig_quality(problem, solution, rig.quality);
+  out.quality_ok = verdict.ok;
+  out.quality_reason = verdict.reason;
+  out.quality_sets = verdict.sets;
   out.residuals = residual_samples(problem, solution);
 
   write_outputs(options, in, board, intrinsics,
                 solve_opts.refine_intrinsics || solution.covariance.includes_intrinsics, progress, &out);
   return out;
+}
+
+std::vector<std::pair<int, int>> parse_set_selection(const std::string& text) {
+  std::vector<std::pair<int, int>> ranges;
+  if (text.empty()) return ranges;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto bad = [&](const std::string& why) {
+      return PipelineError("--sets " + text + ": '" + item + "' " + why +
+                           " (set ids or ranges, e.g. 11-20,25)");
+    };
+    const std::size_t dash = item.find('-', 1);
+    std::pair<int, int> r;
+    try {
+      std::size_t used = 0;
+      const std::string first = dash == std::string::npos ? item : item.substr(0, dash);
+      r.first = std::stoi(first, &used);
+      if (used != first.size()) throw bad("is not a set id");
+      r.second = r.first;
+      if (dash != std::string::npos) {
+        const std::string last = item.substr(dash + 1);
+        r.second = std::stoi(last, &used);
+        if (used != last.size()) throw bad("is not a range of set ids");
+      }
+    } catch (const std::logic_error&) {
+      throw bad("is not a set id or a range");
+    }
+    if (r.first < 0 || r.second < r.first) throw bad("is an empty or negative range");
+    ranges.push_back(r);
+  }
+  if (ranges.empty()) throw PipelineError("--sets " + text + ": no set ids");
+  return ranges;
 }
 
 }  // namespace rigcal

@@ -354,6 +354,37 @@ void write_outliers(std::ostream& html, const CalibrationResult& cal,
   }
 }
 
+// What the solve did not trust: the views it took out whole and the cameras that moved, each with
+// its figures and likely cause, right under the verdict, since either changes what the rest means.
+void write_rejections(std::ostream& html, const CalibrationResult& cal) {
+  if (cal.rejected_views.empty() && cal.camera_moves.empty()) return;
+  if (!cal.camera_moves.empty()) {
+    html
+        << "<h2>Cameras that moved</h2>\n<p>Each camera's pose relative to the master, measured set by set, "
+           "steps between two sets: the solution is neither position. Calibrate the sets of one position "
+           "(<code>rigcal-run --sets</code>).</p>\n<table><tr><th class=l>camera</th><th>last set before</th>"
+           "<th>first set after</th><th>move mm</th><th>turn deg</th></tr>\n";
+    for (const CameraMoveRecord& m : cal.camera_moves) {
+      html << "<tr><td class=l>" << html_escape(m.camera) << "</td><td>" << m.last_set_before << "</td><td>"
+           << m.first_set_after << "</td><td>" << fixed_decimals(m.translation_mm, 3) << "</td><td>"
+           << fixed_decimals(m.rotation_deg, 4) << "</td></tr>\n";
+    }
+    html << "</table>\n";
+  }
+  if (!cal.rejected_views.empty()) {
+    html << "<h2>Views taken out</h2>\n<p>Views whose corners contradict the rest of the session, taken out "
+            "whole before corner outliers were looked for (docs/method.md, \"Inconsistent views\").</p>\n"
+            "<table><tr><th>set</th><th class=l>kind</th><th class=l>camera</th><th>RMS px</th>"
+            "<th class=l>why</th></tr>\n";
+    for (const RejectedViewRecord& v : cal.rejected_views) {
+      html << "<tr><td>" << v.set << "</td><td class=l>" << (v.intrinsic ? "intrinsic" : "global")
+           << "</td><td class=l>" << html_escape(v.camera) << "</td><td>" << fixed_decimals(v.rms_px, 3)
+           << "</td><td class=l>" << html_escape(v.reason) << "</td></tr>\n";
+    }
+    html << "</table>\n";
+  }
+}
+
 void write_warnings(std::ostream& html, const std::vector<std::string>& warnings) {
   if (warnings.empty()) return;
   html << "<h2>Warnings</h2>\n<ul>\n";
@@ -428,6 +459,7 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     std::ostringstream html;
     write_head(html);
     write_summary(html, cal, input.quality_verdict);
+    write_rejections(html, cal);
     write_glass(html, cal);
     write_residuals(html, cal);
     write_cameras(html, cal, input.sigma_includes_intrinsics);

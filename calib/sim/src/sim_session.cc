@@ -139,6 +139,24 @@ std::vector<std::unique_ptr<PixelRays>> camera_rays(const SimRig& sim) {
   return rays;
 }
 
+// SimSessionOptions::move_camera's index, -1 without a move; throws naming an unknown camera.
+int moved_camera_index(const SimSessionOptions& options, const SimRig& sim) {
+  if (options.move_camera.empty()) return -1;
+  for (std::size_t c = 0; c < sim.cameras.size(); ++c) {
+    if (sim.cameras[c].name == options.move_camera) return static_cast<int>(c);
+  }
+  throw std::invalid_argument("--move-camera " + options.move_camera + ": no such camera in the rig");
+}
+
+// The moved camera's pose: its centre C' = C + dC and its orientation R' = R exp(-[w]), so that
+// its axes turn by w in the master frame, X_cam = R' (X_master - C').
+Pose moved_camera_pose(const SimSessionOptions& options, const SimRig& sim) {
+  const Pose& p = sim.cameras[static_cast<std::size_t>(moved_camera_index(options, sim))].camera_from_master;
+  const Eigen::Vector3d centre = p.inverse().t + options.move_centre_mm;
+  const Eigen::Matrix3d R = p.R * angle_axis_to_rotation(-options.move_rotation_deg * M_PI / 180);
+  return {R, -(R * centre)};
+}
+
 // Renders every planned set's frames and commits them to the session, in plan order; the set ids
 // and board poses, for the truth.
 void write_sets(const SimSessionOptions& options, const RigConfig& rig, const SimScenario& scenario,
@@ -151,6 +169,8 @@ void write_sets(const SimSessionOptions& options, const RigConfig& rig, const Si
   info.host = "rigcal-sim";
   SessionWriter writer(options.out_dir, info);
   const int ncam = static_cast<int>(scenario.rig.cameras.size());
+  const int moved_camera = moved_camera_index(options, scenario.rig);
+  const Pose moved_pose = moved_camera >= 0 ? moved_camera_pose(options, scenario.rig) : Pose{};
   for (std::size_t k = 0; k < scenario.sets.size(); ++k) {
     const PlannedSet& planned = scenario.sets[k];
     const std::uint64_t set_seed = mix_seed(options.seed, 0x10000 + k);
@@ -164,9 +184,11 @@ void write_sets(const SimSessionOptions& options, const RigConfig& rig, const Si
         SimRng r(mix_seed(frame_seed, 9));
         frame_sensor.reflections = r.uniform() < 0.5 ? 1 + static_cast<int>(r.uniform() * 3) : 0;
       }
-      images.push_back(render_board(*rays[c],
-                                    scenario.rig.cameras[c].camera_from_master * planned.master_from_board,
-                                    board, frame_sensor, frame_seed));
+      const bool moved = c == moved_camera && planned.kind == SetKind::kGlobal &&
+                         static_cast<int>(k) >= options.move_after_sets;
+      const Pose& camera_from_master = moved ? moved_pose : scenario.rig.cameras[c].camera_from_master;
+      images.push_back(render_board(*rays[c], camera_from_master * planned.master_from_board, board,
+                                    frame_sensor, frame_seed));
     }
     ids->push_back(writer.commit_set(
         make_record(rig, planned, scenario.seen[k], static_cast<int>(k), options.bayer), images));
@@ -195,6 +217,7 @@ CalibrationResult render_session(const SimSessionOptions& options) {
   check_session_options(options);
   RigConfig rig = load_rig_config(options.rig_path);
   SimScenario scenario = simulated_rig(options, rig);
+  moved_camera_index(options, scenario.rig);
   const BoardAppearance board = board_look(options, scenario.rig);
   const SensorOptions sensor = sensor_options(options);
 
@@ -218,6 +241,17 @@ CalibrationResult render_session(const SimSessionOptions& options) {
   save_calibration(
       options.truth_out.empty() ? (fs::path(options.out_dir) / "truth.yaml").string() : options.truth_out,
       truth);
+  const int moved = moved_camera_index(options, scenario.rig);
+  if (moved >= 0) {
+    CalibrationResult after = truth;
+    const Pose p = moved_camera_pose(options, scenario.rig);
+    after.cameras[static_cast<std::size_t>(moved)].R = p.R;
+    after.cameras[static_cast<std::size_t>(moved)].t_mm = p.t;
+    save_calibration(options.moved_truth_out.empty()
+                         ? (fs::path(options.out_dir) / "truth-after-move.yaml").string()
+                         : options.moved_truth_out,
+                     after);
+  }
   return truth;
 }
 

@@ -15,8 +15,10 @@
 
 #include "rigcal/calib/formats/string_join.h"
 #include "rigcal/calib/geometry/refractive_projection.h"
+#include "rigcal/calib/solve/camera_move_detection.h"
 #include "rigcal/calib/solve/closed_form_reprojection_cost.h"
 #include "rigcal/calib/solve/rig_initialization.h"
+#include "rigcal/calib/solve/view_consistency.h"
 
 namespace rigcal {
 
@@ -56,10 +58,8 @@ Eigen::Matrix<double, 6, 6> RigCovariance::camera_pose(int camera) const {
 
 namespace {
 
-// The camera sees the print through glass in this solve.
 bool through_glass(const RigProblem& problem, const RigSolveOptions& options, int camera) {
-  return options.model_refraction && problem.cameras[camera].side == Side::kBack &&
-         problem.glass.thickness_mm > 0;
+  return sees_through_glass(problem, camera, options.model_refraction);
 }
 
 CameraFromBoard<double> view_transform(const RigState& state, int camera, int set_position) {
@@ -80,6 +80,13 @@ class Params {
         num_intrinsics_(s.intrinsics.size()),
         buffer_(6 * (num_board_ + num_intrinsic_board_ + num_cameras_) + kNumIntrinsics * num_intrinsics_ +
                 2) {
+    read(s);
+  }
+  Params(const Params&) = delete;
+  Params& operator=(const Params&) = delete;
+
+  // Every block from a state of the same rig.
+  void read(const RigState& s) {
     for (std::size_t k = 0; k < num_board_; ++k) set_pose(board(k), s.master_from_board[k]);
     for (std::size_t k = 0; k < num_intrinsic_board_; ++k) {
       const Pose& p = s.intrinsic_camera_from_board[k];
@@ -91,8 +98,6 @@ class Params {
     *n() = s.index;
     *d() = s.thickness_mm;
   }
-  Params(const Params&) = delete;
-  Params& operator=(const Params&) = delete;
 
   double* board(std::size_t k) { return buffer_.data() + 6 * k; }
   double* intrinsic_board(std::size_t k) { return board(num_board_ + k); }
@@ -693,6 +698,10 @@ void record_start_residuals(const RigProblem& problem, const RigSolveOptions& op
 struct ExcludedCorners {
   std::vector<std::vector<bool>> global;
   std::vector<std::vector<bool>> intrinsic;
+  // Views taken out whole (view_consistency.h), per observation: every corner of theirs is set
+  // aside above too, but they are not corner outliers.
+  std::vector<bool> global_view;
+  std::vector<bool> intrinsic_view;
 };
 
 ExcludedCorners no_corners_excluded(const RigProblem& problem) {
@@ -701,6 +710,8 @@ ExcludedCorners no_corners_excluded(const RigProblem& problem) {
   for (const RigObservation& obs : problem.intrinsic_observations) {
     excluded.intrinsic.emplace_back(obs.ids.size(), false);
   }
+  excluded.global_view.assign(problem.observations.size(), false);
+  excluded.intrinsic_view.assign(problem.intrinsic_observations.size(), false);
   return excluded;
 }
 
@@ -725,23 +736,37 @@ struct BundleAdjustment {
   std::unique_ptr<ceres::Problem> problem;
   std::shared_ptr<ceres::ParameterBlockOrdering> ordering;
   int num_corners = 0;  // residual corners of the current round
+  // > 0: the view-level robust pass (screen_views), each view one block under a Cauchy loss of
+  // this scale (px) on its RMS; the losses of the current round.
+  double view_loss_px = 0;
+  std::vector<std::unique_ptr<ceres::LossFunction>> view_losses;
 };
 
 // One view's corners as residual blocks of the closed-form error term (closed_form_reprojection_cost.h):
 // one block per view, or one per corner with a robust loss, which must see each corner's residual
-// alone.
-void add_view(const RigBoard& board, const RigObservation& obs, const std::vector<bool>& excluded,
+// alone. In the view-level robust pass one block per view again, under a Cauchy loss on its sum of
+// squares s = N rms^2 with a = sqrt(N) c: rho = N c^2 log(1 + rms^2 / c^2), quadratic for a view
+// whose RMS is within c, flat for one far beyond it, whatever its number of corners N. False when
+// every corner of the view is set aside (it adds nothing).
+bool add_view(const RigBoard& board, const RigObservation& obs, const std::vector<bool>& excluded,
               const std::vector<double*>& blocks, bool cam_block, bool glass, Side side,
               BundleAdjustment* ba) {
+  const bool per_view = ba->view_loss_px > 0;
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> pixels;
   auto add = [&]() {
     if (points.empty()) return;
+    ceres::LossFunction* loss = ba->loss.get();
+    if (per_view) {
+      ba->view_losses.push_back(std::make_unique<ceres::CauchyLoss>(
+          std::sqrt(static_cast<double>(points.size())) * ba->view_loss_px));
+      loss = ba->view_losses.back().get();
+    }
     ba->num_corners += static_cast<int>(points.size());
     ba->problem->AddResidualBlock(
         new ClosedFormReprojectionCost(true, cam_block, glass, std::move(points), std::move(pixels), side,
                                        ba->params.intrinsics_value(obs.camera)),
-        ba->loss.get(), blocks);
+        loss, blocks);
     points.clear();
     pixels.clear();
   };
@@ -749,9 +774,10 @@ void add_view(const RigBoard& board, const RigObservation& obs, const std::vecto
     if (excluded[k]) continue;
     points.push_back(board.corner(obs.ids[k]));
     pixels.push_back(obs.pixels[k]);
-    if (ba->loss) add();
+    if (ba->loss && !per_view) add();
   }
   add();
+  return std::find(excluded.begin(), excluded.end(), false) != excluded.end();
 }
 
 // The global views. The board poses form the first elimination group (the Schur complement
@@ -765,9 +791,11 @@ void add_global_views(const RigProblem& problem, const RigSolveOptions& options,
     if (sp < 0) continue;
     const bool glass = through_glass(problem, options, obs.camera);
     const bool cam_block = obs.camera != problem.master;
-    add_view(problem.board, obs, excluded.global[o],
-             observation_blocks(params, obs.camera, sp, cam_block, glass), cam_block, glass,
-             problem.cameras[obs.camera].side, ba);
+    if (!add_view(problem.board, obs, excluded.global[o],
+                  observation_blocks(params, obs.camera, sp, cam_block, glass), cam_block, glass,
+                  problem.cameras[obs.camera].side, ba)) {
+      continue;
+    }
     ba->ordering->AddElementToGroup(params.board(sp), 0);
     ba->ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
     if (cam_block) ba->ordering->AddElementToGroup(params.camera(obs.camera), 1);
@@ -790,8 +818,10 @@ void add_intrinsic_views(const RigProblem& problem, const RigState& start, const
     const Pose& A = start.intrinsic_camera_from_board[o];
     if (!A.t.allFinite()) continue;
     const std::vector<double*> blocks{params.intrinsics(obs.camera), params.intrinsic_board(o)};
-    add_view(problem.board, obs, excluded.intrinsic[o], blocks, false, false,
-             A.inverse().t.z() < 0 ? Side::kFront : Side::kBack, ba);
+    if (!add_view(problem.board, obs, excluded.intrinsic[o], blocks, false, false,
+                  A.inverse().t.z() < 0 ? Side::kFront : Side::kBack, ba)) {
+      continue;
+    }
     ba->ordering->AddElementToGroup(params.intrinsic_board(o), 0);
     ba->ordering->AddElementToGroup(params.intrinsics(obs.camera), 1);
   }
@@ -828,6 +858,7 @@ void build_problem(const RigProblem& problem, const RigSolveOptions& options, co
   ba->problem = std::make_unique<ceres::Problem>(popts);
   ba->ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   ba->num_corners = 0;
+  ba->view_losses.clear();
   add_global_views(problem, options, start, excluded, ba);
   if (intrinsic_views) add_intrinsic_views(problem, start, excluded, ba);
   constrain_blocks(options, static_cast<int>(problem.cameras.size()), glass, ba);
@@ -927,12 +958,120 @@ bool reject_outliers(const RoundResiduals& residuals, const std::vector<double>&
   return found;
 }
 
+// Rayleigh: the median of 2-D residual norms is sqrt(2 ln 2) sigma, whatever the outliers do.
+double robust_sigma(const std::vector<double>& norms) {
+  return median_of(norms) / std::sqrt(2 * std::log(2.0));
+}
+
+// The largest RMS of a view at a state: a pass at a scale beyond it would be a plain least squares.
+double largest_view_rms(const RigProblem& problem, const RigSolveOptions& options, bool intrinsic_views,
+                        const RigState& state) {
+  const RoundResiduals r = round_residuals(problem, options, intrinsic_views, state);
+  double largest = 0;
+  for (const auto* views : {&r.global, &r.intrinsic}) {
+    for (const ObservationResiduals& v : *views) {
+      double sum = 0;
+      int n = 0;
+      for (std::size_t k = 0; k < v.after.size(); ++k) {
+        if (!v.projected[k]) continue;
+        sum += v.after[k].squaredNorm();
+        ++n;
+      }
+      if (n > 0) largest = std::max(largest, std::sqrt(sum / n));
+    }
+  }
+  return largest;
+}
+
+// RigSolveOptions::screen_views, after the first round's plain least squares. View-level robust
+// passes (add_view) from that solution while some view's RMS lies beyond c (none in a clean
+// session: then that solution is the robust one), the first with c = 3 sigma of its residuals,
+// each next one with 3 sigma of the last pass's while that halves c (at most three); then the views that contradict the rest are taken out whole (view_consistency.h) and the
+// cameras' poses searched for a step (camera_move_detection.h). A camera that moved keeps its
+// views: they disagree because of the move, which is named instead. True when a view was taken out
+// or a camera moved: the rounds then start again from the robust solution (in ba->params); false
+// leaves ba->params at the robust solution too, and the caller puts back the first round's.
+bool screen_views_after_first_round(const RigProblem& problem, const RigSolveOptions& options,
+                                    const RigState& start, bool intrinsic_views, const GlassUnknowns& glass,
+                                    BundleAdjustment* ba, ExcludedCorners* excluded, RigSolution* sol) {
+  const int num_cameras = static_cast<int>(problem.cameras.size());
+  const double min_px = options.view_consistency.min_px;
+  RigState state = sol->state;
+  double sigma =
+      robust_sigma(inlier_norms(round_residuals(problem, options, intrinsic_views, state), *excluded));
+  double scale = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    const double c = std::max(3 * sigma, min_px);
+    // No view beyond c: the robust pass would be the least squares already solved.
+    if (largest_view_rms(problem, options, intrinsic_views, state) < c) break;
+    if (scale > 0 && c > 0.5 * scale) break;
+    scale = c;
+    ba->view_loss_px = c;
+    build_problem(problem, options, start, intrinsic_views, glass, *excluded, ba);
+    solve_round(options, num_cameras, 0, ba, sol);
+    ba->params.write(&state);
+    sigma = robust_sigma(inlier_norms(round_residuals(problem, options, intrinsic_views, state), *excluded));
+  }
+  ba->view_loss_px = 0;
+
+  const bool refraction = options.model_refraction;
+  ViewScreen screen = screen_views(problem, state, refraction, intrinsic_views, {}, options.view_consistency);
+  // The per-set poses' covariance scales with sigma; a floor keeps noise-free data from dividing
+  // the solver's last digits by zero.
+  const double noise_px = std::max(sigma, 0.01);
+  sol->camera_moves =
+      detect_camera_moves(problem, state, refraction, noise_px, screen.global_rejected, options.camera_moves);
+  // A moved camera pulls the robust solution (intrinsics, n, the other poses) towards a compromise
+  // of its two poses, which biases every per-set measurement a little: at most twice, re-solve
+  // without the moved cameras' views after their move (the rig as it was before) and measure again.
+  for (int pass = 0; pass < 2 && !sol->camera_moves.empty(); ++pass) {
+    ExcludedCorners before_moves = *excluded;
+    for (std::size_t o = 0; o < problem.observations.size(); ++o) {
+      const RigObservation& obs = problem.observations[o];
+      for (const CameraMove& m : sol->camera_moves) {
+        if (obs.camera != m.camera || obs.set < m.first_set_after) continue;
+        std::fill(before_moves.global[o].begin(), before_moves.global[o].end(), true);
+      }
+    }
+    ba->view_loss_px = scale;
+    build_problem(problem, options, start, intrinsic_views, glass, before_moves, ba);
+    solve_round(options, num_cameras, 0, ba, sol);
+    ba->params.write(&state);
+    ba->view_loss_px = 0;
+    const std::size_t found = sol->camera_moves.size();
+    sol->camera_moves = detect_camera_moves(problem, state, refraction, noise_px, screen.global_rejected,
+                                            options.camera_moves);
+    if (sol->camera_moves.size() <= found) break;
+  }
+  if (!sol->camera_moves.empty()) {
+    std::vector<int> spared;
+    for (const CameraMove& m : sol->camera_moves) spared.push_back(m.camera);
+    screen = screen_views(problem, state, refraction, intrinsic_views, spared, options.view_consistency);
+  }
+  for (std::size_t o = 0; o < screen.global_rejected.size(); ++o) {
+    if (!screen.global_rejected[o]) continue;
+    excluded->global_view[o] = true;
+    std::fill(excluded->global[o].begin(), excluded->global[o].end(), true);
+  }
+  for (std::size_t o = 0; o < screen.intrinsic_rejected.size(); ++o) {
+    if (!screen.intrinsic_rejected[o]) continue;
+    excluded->intrinsic_view[o] = true;
+    std::fill(excluded->intrinsic[o].begin(), excluded->intrinsic[o].end(), true);
+  }
+  sol->rejected_views = std::move(screen.rejected);
+  for (const RejectedView& v : sol->rejected_views) sol->warnings.push_back("view taken out: " + v.reason);
+  for (const CameraMove& m : sol->camera_moves) sol->warnings.push_back(describe_camera_move(problem, m));
+  sol->warnings.insert(sol->warnings.end(), screen.warnings.begin(), screen.warnings.end());
+  return !sol->rejected_views.empty() || !sol->camera_moves.empty();
+}
+
 // The global views' residuals at the solution into the solution, with their statistics (eqs
 // 15-16) per camera, per set and overall, outliers apart and listed, largest first. Returns the
 // number of corners the statistics count.
 int summarise_global_residuals(const RigProblem& problem,
                                const std::vector<ObservationResiduals>& final_residuals,
-                               const std::vector<std::vector<bool>>& excluded, RigSolution* sol) {
+                               const std::vector<std::vector<bool>>& excluded,
+                               const std::vector<bool>& rejected_view, RigSolution* sol) {
   const int num_cameras = static_cast<int>(problem.cameras.size());
   std::vector<std::vector<double>> cam_norms(num_cameras), set_norms(sol->state.set_ids.size());
   std::vector<int> cam_out(num_cameras, 0), set_out(sol->state.set_ids.size(), 0);
@@ -945,7 +1084,7 @@ int summarise_global_residuals(const RigProblem& problem,
     const int sp = sol->state.set_position(r.set);
     for (std::size_t k = 0; k < r.after.size(); ++k) {
       r.outlier[k] = excluded[o][k];
-      if (!r.projected[k]) continue;
+      if (!r.projected[k] || rejected_view[o]) continue;
       const double norm = r.after[k].norm();
       if (excluded[o][k]) {
         sol->outliers.push_back({r.set, r.camera, r.ids[k], norm});
@@ -972,7 +1111,8 @@ int summarise_global_residuals(const RigProblem& problem,
 // The same for the intrinsic views, per camera (their outliers are flagged, not listed).
 int summarise_intrinsic_residuals(const RigProblem& problem,
                                   const std::vector<ObservationResiduals>& final_residuals,
-                                  const std::vector<std::vector<bool>>& excluded, RigSolution* sol) {
+                                  const std::vector<std::vector<bool>>& excluded,
+                                  const std::vector<bool>& rejected_view, RigSolution* sol) {
   const int num_cameras = static_cast<int>(problem.cameras.size());
   std::vector<std::vector<double>> intr_norms(num_cameras);
   std::vector<int> intr_out(num_cameras, 0);
@@ -982,7 +1122,7 @@ int summarise_intrinsic_residuals(const RigProblem& problem,
     r.projected = final_residuals[o].projected;
     for (std::size_t k = 0; k < r.after.size(); ++k) {
       r.outlier[k] = excluded[o][k];
-      if (!r.projected[k]) continue;
+      if (!r.projected[k] || rejected_view[o]) continue;
       if (excluded[o][k]) {
         ++intr_out[r.camera];
       } else {
@@ -1249,6 +1389,7 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   RoundResiduals residuals;
   double cost = 0;
   const auto t0 = std::chrono::steady_clock::now();
+  bool screen = options.screen_views && options.max_iterations > 0;
   for (int round = 0;; ++round) {
     build_problem(problem, options, start, intrinsic_views, glass, excluded, &ba);
     if (options.max_iterations > 0) {
@@ -1257,6 +1398,19 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
       sol.converged = true;
     }
     ba.params.write(&sol.state);
+    if (screen) {
+      // Once, after the first solve. A clean session goes on from that solve, unchanged; one with
+      // views taken out (or a camera that moved) starts the rounds again from the robust solution.
+      screen = false;
+      const bool converged = sol.converged;
+      if (screen_views_after_first_round(problem, options, start, intrinsic_views, glass, &ba, &excluded,
+                                         &sol)) {
+        round = -1;
+        continue;
+      }
+      ba.params.read(sol.state);
+      sol.converged = converged;
+    }
     residuals = round_residuals(problem, options, intrinsic_views, sol.state);
     const std::vector<double> norms = inlier_norms(residuals, excluded);
     cost = 0;
@@ -1266,10 +1420,11 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   }
   sol.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
-  int num_residual_corners = summarise_global_residuals(problem, residuals.global, excluded.global, &sol);
+  int num_residual_corners =
+      summarise_global_residuals(problem, residuals.global, excluded.global, excluded.global_view, &sol);
   if (intrinsic_views) {
-    num_residual_corners +=
-        summarise_intrinsic_residuals(problem, residuals.intrinsic, excluded.intrinsic, &sol);
+    num_residual_corners += summarise_intrinsic_residuals(problem, residuals.intrinsic, excluded.intrinsic,
+                                                          excluded.intrinsic_view, &sol);
   }
   compute_covariance(problem, options, glass, num_residual_corners, cost, &ba, &sol);
   return sol;

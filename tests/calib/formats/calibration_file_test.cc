@@ -63,6 +63,9 @@ CalibrationResult random_result(std::uint64_t seed) {
     r.sets.push_back(s);
   }
   r.correlations = {{"cam2.tx", "cam2.ry", -0.97 + u(rng) * 1e-3}, {"n", "d", 0.5 + u(rng) * 0.1}};
+  r.rejected_views = {{5, "cam3", false, 31 + pos(rng), "set 5 cam3: a frame of another trigger?"},
+                      {17, "cam2", true, pos(rng), "intrinsic set 17 cam2: \"blur\": a wrong detection?"}};
+  r.camera_moves = {{"cam2", 10, 11, pos(rng), pos(rng) * 1e-2}};
   r.inputs.session = "/data/sessions/20261214-032408";
   r.inputs.set_ids = {1, 2, 5, 17};
   r.inputs.session_yaml_sha256 = sha256_hex("session.yaml text");
@@ -139,6 +142,22 @@ void expect_equal(const CalibrationResult& x, const CalibrationResult& y) {
     EXPECT_EQ(x.correlations[i].a, y.correlations[i].a);
     EXPECT_EQ(x.correlations[i].b, y.correlations[i].b);
     expect_same_bits(x.correlations[i].value, y.correlations[i].value, "correlation");
+  }
+  ASSERT_EQ(x.rejected_views.size(), y.rejected_views.size());
+  for (std::size_t i = 0; i < x.rejected_views.size(); ++i) {
+    EXPECT_EQ(x.rejected_views[i].set, y.rejected_views[i].set);
+    EXPECT_EQ(x.rejected_views[i].camera, y.rejected_views[i].camera);
+    EXPECT_EQ(x.rejected_views[i].intrinsic, y.rejected_views[i].intrinsic);
+    expect_same_bits(x.rejected_views[i].rms_px, y.rejected_views[i].rms_px, "rejected view rms_px");
+    EXPECT_EQ(x.rejected_views[i].reason, y.rejected_views[i].reason);
+  }
+  ASSERT_EQ(x.camera_moves.size(), y.camera_moves.size());
+  for (std::size_t i = 0; i < x.camera_moves.size(); ++i) {
+    EXPECT_EQ(x.camera_moves[i].camera, y.camera_moves[i].camera);
+    EXPECT_EQ(x.camera_moves[i].last_set_before, y.camera_moves[i].last_set_before);
+    EXPECT_EQ(x.camera_moves[i].first_set_after, y.camera_moves[i].first_set_after);
+    expect_same_bits(x.camera_moves[i].translation_mm, y.camera_moves[i].translation_mm, "move mm");
+    expect_same_bits(x.camera_moves[i].rotation_deg, y.camera_moves[i].rotation_deg, "move deg");
   }
   EXPECT_EQ(x.inputs.session, y.inputs.session);
   EXPECT_EQ(x.inputs.set_ids, y.inputs.set_ids);
@@ -224,6 +243,10 @@ sets:
     board_t_mm: [0, 0, 400]
 correlations:
   - {a: n, b: d, value: 0.5}
+rejected_views:
+  - {set: 4, camera: cam2, kind: global, rms_px: 31.5, reason: "a frame of another trigger?"}
+camera_moves:
+  - {camera: cam2, between: [7, 8], translation_mm: 0.3, rotation_deg: 0.01}
 inputs:
   session: s
   set_ids: [1]
@@ -263,6 +286,17 @@ TEST(CalibrationFile, SmallHandWrittenFileReadsWithDefaults) {
   EXPECT_EQ(r.cameras[0].sigma.intrinsics[0], 0);
   EXPECT_EQ(r.sets.at(0).board_t_mm.z(), 400);
   EXPECT_EQ(r.refractive_index.value, 1.5);
+  ASSERT_EQ(r.rejected_views.size(), 1u);
+  EXPECT_EQ(r.rejected_views[0].camera, "cam2");
+  EXPECT_FALSE(r.rejected_views[0].intrinsic);
+  ASSERT_EQ(r.camera_moves.size(), 1u);
+  EXPECT_EQ(r.camera_moves[0].first_set_after, 8);
+  // A file from before the view screen (neither key) still loads, with nothing rejected.
+  std::string old = kSmall;
+  old.erase(old.find("rejected_views:"), old.find("inputs:") - old.find("rejected_views:"));
+  const CalibrationResult before = parse_calibration(old, "old.yaml");
+  EXPECT_TRUE(before.rejected_views.empty());
+  EXPECT_TRUE(before.camera_moves.empty());
 }
 
 TEST(CalibrationFileErrors, EachClassNamesLineAndKey) {
@@ -296,6 +330,11 @@ TEST(CalibrationFileErrors, EachClassNamesLineAndKey) {
                "must be >= 0, got -3");
   expect_error("value: 0.5}", "value: 1.5}", "correlations[0].value",
                "must be in [-1, 1] (or .nan), got 1.5");
+  expect_error("kind: global", "kind: local", "rejected_views[0].kind", "must be global or intrinsic");
+  expect_error("rms_px: 31.5", "rms_px: -1", "rejected_views[0].rms_px", "must be >= 0, got -1");
+  expect_error("between: [7, 8]", "between: [7]", "camera_moves[0].between", "must be two set ids");
+  expect_error("translation_mm: 0.3", "translation_mm: far", "camera_moves[0].translation_mm",
+               "must be a number, got far");
   expect_error("  session_yaml_sha256: \"\"", "  session_yaml_sha256: abc", "inputs.session_yaml_sha256",
                "must be 64 lower-case hex digits");
   expect_error("  set_ids: [1]", "  set_ids: [1, b]", "inputs.set_ids[1]", "must be an integer, got b");

@@ -281,5 +281,63 @@ TEST(LiveEstimate, BadCornersFailNamingTheCamera) {
   EXPECT_EQ(s.live.update().state, LiveState::kSolved);
 }
 
+// One camera's frame of another moment in a global set (a late trigger): the live solve takes that
+// view out, names its set at the rig, and its figures stand without it.
+TEST(LiveEstimate, AMismatchedGlobalSetIsNamedAtTheRig) {
+  Solved s = solved_paper_rig(8);
+  ASSERT_EQ(s.live.update().state, LiveState::kSolved);
+  SimRng rng(81);
+  const std::vector<Pose> poses = sample_global_board_poses(s.truth, 2, rng);
+  LiveSet mixed = test::simulated_global_set(s.truth, 600, poses[0], kNoisePx, rng);
+  const LiveSet other = test::simulated_global_set(s.truth, 601, poses[1], kNoisePx, rng);
+  for (RigObservation& v : mixed.views) {
+    if (v.camera != 2) continue;
+    for (const RigObservation& w : other.views) {
+      if (w.camera == 2) v = RigObservation{600, 2, w.ids, w.pixels};
+    }
+  }
+  s.live.add(mixed);
+  const LiveUncertainty u = s.live.update();
+  ASSERT_EQ(u.state, LiveState::kSolved) << u.message;
+  EXPECT_EQ(u.suspect_sets, std::vector<int>{600});
+  EXPECT_EQ(u.suspect_cameras, std::vector<std::string>{"cam3"});
+  EXPECT_NE(u.message.find("set 600 cam3"), std::string::npos) << u.message;
+  EXPECT_LT(u.rms_px, 2 * kNoisePx);
+}
+
+// Sets whose cameras saw different board poses (a desynchronised trigger, or a replay served out of
+// order) have no consistent solution: the live estimate says rejected, names sets, and shows no
+// figure as met.
+TEST(LiveEstimate, ADivergedSolveIsRejectedNamingSetsAndShowsNoFigure) {
+  RigConfig rig = paper_rig();
+  rig.quality.target_sigma_mm = 10;  // a target every figure of a solution would meet
+  const SimRig truth = generate_sim_rig(rig, 9);
+  SimRng rng(91);
+  const std::vector<Pose> poses = sample_global_board_poses(truth, 16, rng);
+  LiveEstimator live(rig);
+  for (int k = 0; k < 8; ++k) {
+    LiveSet set = test::simulated_global_set(truth, k + 1, poses[static_cast<std::size_t>(k)], kNoisePx, rng);
+    const LiveSet other =
+        test::simulated_global_set(truth, k + 1, poses[static_cast<std::size_t>(15 - k)], kNoisePx, rng);
+    for (RigObservation& v : set.views) {
+      if (v.camera % 2 == 0) continue;
+      for (const RigObservation& w : other.views) {
+        if (w.camera == v.camera) v = w;
+      }
+    }
+    live.add(set);
+  }
+  const LiveUncertainty u = live.update();
+  ASSERT_EQ(u.state, LiveState::kRejected) << to_string(u.state) << ": " << u.message;
+  EXPECT_FALSE(u.message.empty());
+  EXPECT_FALSE(u.suspect_sets.empty());
+  EXPECT_FALSE(u.enough);
+  for (const LiveCameraSigma& c : u.cameras) {
+    EXPECT_FALSE(c.met) << c.name;
+    EXPECT_EQ(c.position_mm, 0) << c.name;
+  }
+  EXPECT_FALSE(live.suggest_global(4, 1).valid);
+}
+
 }  // namespace
 }  // namespace rigcal

@@ -60,7 +60,7 @@ SetRecord frame_set(SetKind kind, const std::vector<std::string>& cameras) {
 // Bouguet's stereo pairs (Debian opencv-doc) as a two-camera opaque-board session: every pair a
 // global set, every image (or the first `intrinsic_sets` of each camera) also an intrinsic set of
 // its camera.
-bool write_bouguet_session(const fs::path& dir, std::size_t intrinsic_sets = 14) {
+bool write_bouguet_session(const fs::path& dir, std::size_t intrinsic_sets = 14, int late_left = 0) {
   std::vector<std::pair<cv::Mat, cv::Mat>> pairs;
   for (int k = 1; k <= 14; ++k) {
     char l[64], r[64];
@@ -76,8 +76,12 @@ bool write_bouguet_session(const fs::path& dir, std::size_t intrinsic_sets = 14)
   info.rigcal_version = rigcal_version();
   info.host = "test";
   SessionWriter writer(dir.string(), info);
-  for (const auto& [left, right] : pairs)
-    writer.commit_set(frame_set(SetKind::kGlobal, {"left", "right"}), {left, right});
+  // late_left k > 0: the left frame of pair k is that of pair k + 1 (a late trigger).
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const bool late = late_left > 0 && static_cast<std::size_t>(late_left) == k + 1 && k + 1 < pairs.size();
+    writer.commit_set(frame_set(SetKind::kGlobal, {"left", "right"}),
+                      {late ? pairs[k + 1].first : pairs[k].first, pairs[k].second});
+  }
   for (std::size_t k = 0; k < pairs.size() && k < intrinsic_sets; ++k) {
     writer.commit_set(frame_set(SetKind::kIntrinsic, {"left"}), {pairs[k].first});
     writer.commit_set(frame_set(SetKind::kIntrinsic, {"right"}), {pairs[k].second});
@@ -150,6 +154,9 @@ TEST_F(BouguetSession, CalibratesToTheOpenCvReference) {
   EXPECT_LT(right.t_mm(0), -95.0);  // the right camera sits along -x of the left one's frame
   EXPECT_LT(r.calibration.residuals.rms_px, 0.5);
   EXPECT_TRUE(r.quality_ok) << r.quality_reason;
+  // Real images: no false alarm.
+  EXPECT_TRUE(r.calibration.rejected_views.empty()) << r.calibration.rejected_views[0].reason;
+  EXPECT_TRUE(r.calibration.camera_moves.empty());
   EXPECT_FALSE(r.calibration.refractive_index.estimated);
   // What was written reads back as what was returned.
   const CalibrationResult back = load_calibration(r.calibration_path);
@@ -158,6 +165,32 @@ TEST_F(BouguetSession, CalibratesToTheOpenCvReference) {
   EXPECT_TRUE(fs::exists(r.report_path));
   EXPECT_TRUE(fs::exists(fs::path(options.out_dir) / "exports" / "opencv" / "stereo_left_right.yaml"));
   EXPECT_EQ(back.inputs.session_yaml_sha256, sha256_hex(read_file((session() / "session.yaml").string())));
+}
+
+// Real images, one frame from the wrong moment: the left image of pair 5 is that of pair 6. The
+// view is named, with the cause, in the result, calibration.yaml and the report, and the rest
+// calibrates as the clean session does.
+TEST_F(BouguetSession, AFrameOfTheNextPairIsNamedAndTakenOut) {
+  const fs::path late = dir_->path() / "late-session";
+  ASSERT_TRUE(write_bouguet_session(late, 14, 5));
+  PipelineOptions options;
+  options.session_dir = late.string();
+  options.out_dir = (dir_->path() / "out-late").string();
+  options.write_exports = false;
+  const PipelineResult r = run_calibration_pipeline(options);
+  ASSERT_EQ(r.calibration.rejected_views.size(), 1u);
+  const RejectedViewRecord& v = r.calibration.rejected_views[0];
+  EXPECT_EQ(v.set, 5);
+  EXPECT_FALSE(v.intrinsic);
+  EXPECT_NE(v.reason.find("another trigger"), std::string::npos) << v.reason;
+  EXPECT_NE(v.reason.find("only one other camera saw the set"), std::string::npos) << v.reason;
+  EXPECT_TRUE(r.quality_ok) << r.quality_reason;
+  EXPECT_LT(r.calibration.residuals.rms_px, 0.5);
+  EXPECT_NEAR(camera(r.calibration, "right").t_mm.norm(), 100.0, 1.5);
+  const CalibrationResult back = load_calibration(r.calibration_path);
+  ASSERT_EQ(back.rejected_views.size(), 1u);
+  EXPECT_EQ(back.rejected_views[0].reason, v.reason);
+  EXPECT_NE(read_file(r.report_path).find("Views taken out"), std::string::npos);
 }
 
 // Intrinsics calibrated from the sets bring their uncertainty into the poses' 1 sigma; the same

@@ -80,6 +80,9 @@ TEST(RenderedLinearArray, GlobalSetsOnlyCalibrateEveryCameraOnAStraightRail) {
   ASSERT_EQ(run.code, 0) << run.out << run.err;
   const CalibrationResult estimate = load_calibration((dir / "out" / "calibration.yaml").string());
   ASSERT_EQ(estimate.cameras.size(), truth.cameras.size());
+  // A clean session: no view taken out, no camera moved (the false-alarm check of the screen).
+  EXPECT_TRUE(estimate.rejected_views.empty()) << estimate.rejected_views[0].reason;
+  EXPECT_TRUE(estimate.camera_moves.empty());
 
   const CameraCalibration& cam = estimate.cameras[few];
   const CameraCalibration& cam_truth = truth.cameras[few];

@@ -68,6 +68,10 @@ TEST(RenderedRigRegression, JointIsNoWorseThanTwoStageOnTheFarSide) {
     o.write_report = false;
     o.write_exports = false;
     const PipelineResult r = run_calibration_pipeline(o);
+    // A clean session: no view taken out, no camera moved (the false-alarm check of the screen).
+    EXPECT_TRUE(r.calibration.rejected_views.empty())
+        << name << ": " << r.calibration.rejected_views[0].reason;
+    EXPECT_TRUE(r.calibration.camera_moves.empty()) << name;
     const FarSide f = far_side(r.calibration, truth);
     std::printf("%-26s far side: translation %.4f mm, rotation %.5f deg (RMS over cam3, cam4)\n",
                 name.c_str(), f.translation_mm, f.rotation_deg);

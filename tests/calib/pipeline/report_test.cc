@@ -155,6 +155,23 @@ TEST_F(Report, StatesTheSessionTheMasterAndTheVerdict) {
   EXPECT_NE(html.find("Quality gate: <b class=\"bad\">failed: overall RMS 2 px"), std::string::npos);
 }
 
+TEST_F(Report, NamesTheViewsTakenOutAndTheCamerasThatMovedUnderTheVerdict) {
+  ReportInput in = known_input();
+  EXPECT_EQ(write(in).find("Views taken out"), std::string::npos);  // nothing to say: no section
+  in.calibration.rejected_views = {{5, "back&\"cam\"", false, 31.25, "set 5: a frame of <another> trigger?"}};
+  in.calibration.camera_moves = {{"front1", 10, 11, 0.3, 0.04}};
+  const std::string html = write(in);
+  EXPECT_LT(html.find("Quality gate"), html.find("Cameras that moved"));
+  EXPECT_LT(html.find("Cameras that moved"), html.find("Views taken out"));
+  const auto moves = rows(section(html, "Cameras that moved"));
+  ASSERT_EQ(moves.size(), 2u);
+  EXPECT_EQ(moves[1], (std::vector<std::string>{"front1", "10", "11", "0.300", "0.0400"}));
+  const auto views = rows(section(html, "Views taken out"));
+  ASSERT_EQ(views.size(), 2u);
+  EXPECT_EQ(views[1], (std::vector<std::string>{"5", "global", "back&amp;&quot;cam&quot;", "31.250",
+                                                "set 5: a frame of &lt;another&gt; trigger?"}));
+}
+
 TEST_F(Report, GlassTableHoldsTheIndexAndThicknessWithTheirSigma) {
   const auto r = rows(section(write(known_input()), "Glass"));
   ASSERT_EQ(r.size(), 3u);  // header, n, d

@@ -61,6 +61,26 @@ struct Correlation {
   double value = 0;
 };
 
+// A view (one camera in one set) that the solve took out whole as inconsistent with the rest, before
+// the corner outliers were looked for (docs/method.md, "Inconsistent views").
+struct RejectedViewRecord {
+  int set = 0;
+  std::string camera;
+  bool intrinsic = false;  // `kind: intrinsic` (else global)
+  double rms_px = 0;       // its corners' RMS at the robust solution
+  std::string reason;      // figures and the likely cause
+};
+
+// A camera whose pose relative to the master stepped between two global sets (docs/method.md,
+// "A camera that moved").
+struct CameraMoveRecord {
+  std::string camera;
+  int last_set_before = 0;
+  int first_set_after = 0;
+  double translation_mm = 0;  // of its centre
+  double rotation_deg = 0;
+};
+
 struct CalibrationInputs {
   std::string session;
   std::vector<int> set_ids;
@@ -83,6 +103,8 @@ struct CalibrationResult {
   ResidualStats residuals;
   std::vector<SetResult> sets;
   std::vector<Correlation> correlations;  // the largest, |value| descending
+  std::vector<RejectedViewRecord> rejected_views;
+  std::vector<CameraMoveRecord> camera_moves;
   CalibrationInputs inputs;
 };
 

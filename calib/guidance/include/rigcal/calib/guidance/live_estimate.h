@@ -54,7 +54,8 @@ const char* to_string(LiveState state);  // "waiting", "solved", "failed", "reje
 
 struct LiveUncertainty {
   LiveState state = LiveState::kWaiting;
-  std::string message;  // waiting/failed/rejected: why, naming the camera ("cam3 has 2 usable views; it needs 3")
+  std::string
+      message;  // waiting/failed/rejected: why, naming the camera ("cam3 has 2 usable views; it needs 3")
   // rejected: the sets to look at (and delete or retake), ascending, and the cameras concerned;
   // solved: the views the solve took out as inconsistent (the solution stands without them).
   std::vector<int> suspect_sets;

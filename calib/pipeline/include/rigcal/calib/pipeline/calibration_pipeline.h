@@ -10,6 +10,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rigcal/calib/formats/calibration_file.h"
@@ -34,7 +35,11 @@ struct PipelineOptions {
   std::string
       corners_path;     // a corners.vnl to take the detections from; empty: detect (session_detections.h)
   std::string out_dir;  // empty: SESSION/calibration
-  bool force = false;   // overwrite an earlier result in out_dir
+  // The global sets to calibrate from, e.g. "11-20" or "1-9,12" (rigcal-run --sets): after a camera
+  // moved, the sets of one of its positions. Empty: all. Intrinsic sets are always all used: a
+  // camera that moves on its mount keeps its lens.
+  std::string sets;
+  bool force = false;  // overwrite an earlier result in out_dir
   // K > 0: also fit K times, each without one of K folds of the sets, and compare with the full
   // fit (cross_validation.h); needs a 1 sigma without Zhang's intrinsics term (joint, or
   // --intrinsics).
@@ -63,7 +68,8 @@ struct PipelineResult {
   std::optional<CalibrationDifference> comparison;  // with compare_path: this result - that file
   std::vector<std::string> warnings;                // skipped images, sets without a detection, ...
   bool quality_ok = true;
-  std::string quality_reason;  // why the quality gate failed
+  std::string quality_reason;     // why the quality gate failed (quality_gate.h)
+  std::vector<int> quality_sets;  // the sets it names, to look at or delete
 };
 
 // Bad input (exit code 2 in rigcal-run): the message names the file, set, camera or key.
@@ -73,5 +79,8 @@ class PipelineError : public std::runtime_error {
 };
 
 PipelineResult run_calibration_pipeline(const PipelineOptions& options);
+
+// "11-20,25" as inclusive ranges; throws PipelineError naming --sets for anything else.
+std::vector<std::pair<int, int>> parse_set_selection(const std::string& text);
 
 }  // namespace rigcal

@@ -3,6 +3,7 @@
 // directory in the layout the daemon writes (session.h, via SessionWriter) and the ground truth
 // in the calibration.yaml shape (calibration_file.h).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 
@@ -31,6 +32,15 @@ struct SimSessionOptions {
   // Glass wedge (board_renderer.h, BoardAppearance::wedge_deg): the far face tilted by this angle,
   // a model error the calibration does not know of. 0: parallel faces.
   double wedge_deg = 0;
+  // A camera knocked mid-session: from global set index after_sets on (0-based, in render order),
+  // `camera`'s centre is displaced by centre_mm (master frame) and it turns by rotation_deg (an
+  // angle-axis vector in degrees, master frame, about its centre). Its truth after the move goes to
+  // moved_truth_out (default <out_dir>/truth-after-move.yaml). Intrinsic sets are not affected.
+  std::string move_camera;
+  int move_after_sets = 0;
+  Eigen::Vector3d move_centre_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d move_rotation_deg = Eigen::Vector3d::Zero();
+  std::string moved_truth_out;
   // A scenario of sim_scenario.h instead of the generator ("" : the generator): its rig and its
   // sets (global_sets board positions; it has no intrinsic sets).
   std::string scenario;

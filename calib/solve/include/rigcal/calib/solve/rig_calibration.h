@@ -35,66 +35,11 @@
 #include "rigcal/calib/geometry/camera_model.h"
 #include "rigcal/calib/geometry/lens_model.h"
 #include "rigcal/calib/geometry/pose.h"
+#include "rigcal/calib/solve/camera_move_detection.h"
+#include "rigcal/calib/solve/rig_problem.h"
+#include "rigcal/calib/solve/view_consistency.h"
 
 namespace rigcal {
-
-struct RigCamera {
-  std::string name;
-  Side side = Side::kFront;
-  CameraIntrinsics intrinsics;  // width/height bound the valid corner positions
-};
-
-struct RigBoard {
-  int cols = 0;  // inner corners along x; corner id = j*cols + i sits at (i s, j s, 0)
-  int rows = 0;
-  double square_mm = 0;
-  Eigen::Vector3d corner(int id) const { return {(id % cols) * square_mm, (id / cols) * square_mm, 0.0}; }
-  int num_corners() const { return cols * rows; }
-};
-
-struct RigGlass {
-  double thickness_mm = 0;  // d; 0: an opaque board (every camera projects directly)
-  double index = 1.5;       // n: starting value when estimated, the value used otherwise
-  bool estimate_index = true;
-  bool estimate_thickness = false;
-};
-
-// The corners one camera saw in one global set. ids are board-frame corner ids (the rig-wide
-// numbering of board_detector.h, so front and back cameras agree); pixels[k] belongs to ids[k].
-struct RigObservation {
-  int set = 0;     // global set id (any integers; they need not be contiguous)
-  int camera = 0;  // index into RigProblem::cameras
-  std::vector<int> ids;
-  std::vector<Eigen::Vector2d> pixels;
-};
-
-struct RigProblem {
-  std::vector<RigCamera> cameras;
-  int master = 0;
-  RigBoard board;
-  RigGlass glass;
-  std::vector<RigObservation> observations;
-  // Direct views of the print by one camera in its intrinsic sets (the print facing it, so even a
-  // back camera sees it unrefracted); `set` is the intrinsic set's id. Each has a board pose of
-  // its own relative to its camera. They inform only the intrinsics, so the solve uses them only
-  // when it estimates the intrinsics (RigSolveOptions::refine_intrinsics).
-  std::vector<RigObservation> intrinsic_observations;
-};
-
-// A state of every unknown: what the initialisation produces and the solver refines.
-struct RigState {
-  std::vector<Pose> camera_from_master;  // per camera; the master's is the identity
-  std::vector<int> set_ids;              // ascending
-  std::vector<Pose> master_from_board;   // per set, parallel to set_ids
-  double index = 1.5;
-  double thickness_mm = 0;
-  std::vector<CameraIntrinsics> intrinsics;  // per camera
-  // Board -> camera per intrinsic observation, parallel to RigProblem::intrinsic_observations;
-  // a non-finite t marks a view without a pose (its PnP failed), which the solve leaves out.
-  std::vector<Pose> intrinsic_camera_from_board;
-
-  int set_position(int set_id) const;  // index into set_ids, -1 when absent
-};
 
 struct SolveProgress {
   int round = 0;  // 0: first solve; 1, 2, ...: re-solves after removing outliers
@@ -136,6 +81,15 @@ struct RigSolveOptions {
   double index_sigma_warn_per_px = 0.01;
   // All board orientations within this angle of one another count as parallel views.
   double min_view_spread_deg = 2.0;
+  // After the first solve, before any corner is set aside: a view-level robust solve from it, then
+  // the views inconsistent with the rest are taken out whole (view_consistency.h) and every
+  // camera's pose relative to the master is searched for a step in set order
+  // (camera_move_detection.h). When a view was taken out (or a camera moved) the rounds start again
+  // from the robust solution; a clean session goes on from its first solve, unchanged. Off, and
+  // with max_iterations 0 (a prediction at a given state), nothing is screened.
+  bool screen_views = true;
+  ViewConsistencyOptions view_consistency;
+  CameraMoveOptions camera_moves;
   // Called after every iteration; return false to stop the solve early.
   std::function<bool(const SolveProgress&)> progress;
 };
@@ -209,6 +163,10 @@ struct RigSolution {
   std::vector<ResidualStats> per_set;           // parallel to state.set_ids
   std::vector<ObservationResiduals> residuals;  // parallel to RigProblem::observations
   std::vector<RigOutlier> outliers;
+  // Views taken out whole before the corner rounds (their corners are neither in the statistics
+  // nor in `outliers`; their residuals are flagged as outliers), and the cameras that moved.
+  std::vector<RejectedView> rejected_views;
+  std::vector<CameraMove> camera_moves;
   // With refine_intrinsics and intrinsic observations: their residuals at the solution (`before`
   // at the start), parallel to RigProblem::intrinsic_observations, and their statistics per camera
   // (outliers among them are flagged here, not listed in `outliers`).

@@ -986,11 +986,12 @@ double largest_view_rms(const RigProblem& problem, const RigSolveOptions& option
 // RigSolveOptions::screen_views, after the first round's plain least squares. View-level robust
 // passes (add_view) from that solution while some view's RMS lies beyond c (none in a clean
 // session: then that solution is the robust one), the first with c = 3 sigma of its residuals,
-// each next one with 3 sigma of the last pass's while that halves c (at most three); then the views that contradict the rest are taken out whole (view_consistency.h) and the
-// cameras' poses searched for a step (camera_move_detection.h). A camera that moved keeps its
-// views: they disagree because of the move, which is named instead. True when a view was taken out
-// or a camera moved: the rounds then start again from the robust solution (in ba->params); false
-// leaves ba->params at the robust solution too, and the caller puts back the first round's.
+// each next one with 3 sigma of the last pass's while that halves c (at most three); then the views that
+// contradict the rest are taken out whole (view_consistency.h) and the cameras' poses searched for a step
+// (camera_move_detection.h). A camera that moved keeps its views: they disagree because of the move, which is
+// named instead. True when a view was taken out or a camera moved: the rounds then start again from the
+// robust solution (in ba->params); false leaves ba->params at the robust solution too, and the caller puts
+// back the first round's.
 bool screen_views_after_first_round(const RigProblem& problem, const RigSolveOptions& options,
                                     const RigState& start, bool intrinsic_views, const GlassUnknowns& glass,
                                     BundleAdjustment* ba, ExcludedCorners* excluded, RigSolution* sol) {

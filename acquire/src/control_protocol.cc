@@ -560,11 +560,23 @@ void camera_table(const protocol::Guidance& g, std::ostringstream& os) {
 
 void guidance_text(const protocol::Guidance& g, std::ostringstream& os) {
   const bool figures = g.state == "solved" || g.state == "solving";
+  const bool rejected = g.state == "rejected";
   os << "guidance: " << g.state << ", " << g.global_sets << " global and " << g.intrinsic_sets
      << " intrinsic sets";
-  if (figures) os << ", rms " << figure(g.rms_px) << " px, update " << figure(g.solve_ms) << " ms";
+  if (figures || rejected)
+    os << ", rms " << figure(g.rms_px) << " px, update " << figure(g.solve_ms) << " ms";
   os << "\n";
+  if (rejected) {
+    // The rejected solution's sigma describe nothing: the reason and the sets to look at only.
+    os << "  " << protocol::rejection_text(g) << "\n";
+    return;
+  }
   if (!g.message.empty()) os << "  " << g.message << "\n";
+  if (!g.suspect_sets.empty()) {
+    os << "  taken out as inconsistent: set" << (g.suspect_sets.size() > 1 ? "s" : "");
+    for (std::size_t k = 0; k < g.suspect_sets.size(); ++k) os << (k ? ", " : " ") << g.suspect_sets[k];
+    os << "\n";
+  }
   if (figures && !g.cameras.empty()) camera_table(g, os);
   const auto parameter = [&](const char* label, const std::optional<protocol::GuidanceParameter>& p) {
     if (!p) return;

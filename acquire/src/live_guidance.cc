@@ -6,41 +6,13 @@
 #include <algorithm>
 #include <set>
 
+#include "rigcal/acquire/guidance_message.h"
 #include "rigcal/calib/detect/session_detections.h"
 #include "rigcal/calib/formats/fixed_decimals.h"
 
 namespace rigcal {
 
 namespace {
-
-// A target of the rig file: none where 0.
-std::optional<double> target_of(double target) {
-  return target > 0 ? std::optional<double>(target) : std::nullopt;
-}
-
-protocol::BoardPose board_pose(const Pose& p) {
-  protocol::BoardPose m;
-  for (int i = 0; i < 3; ++i) {
-    m.R[static_cast<std::size_t>(i)] = {p.R(i, 0), p.R(i, 1), p.R(i, 2)};
-  }
-  m.t_mm = {p.t.x(), p.t.y(), p.t.z()};
-  return m;
-}
-
-// The worst camera's figures (the master's pose sigmas are 0 by definition).
-struct Worst {
-  double position_mm = 0, orientation_deg = 0, focal_px = 0, principal_px = 0;
-};
-Worst worst_of(const LiveUncertainty& u) {
-  Worst w;
-  for (const LiveCameraSigma& c : u.cameras) {
-    w.position_mm = std::max(w.position_mm, c.position_mm);
-    w.orientation_deg = std::max(w.orientation_deg, c.orientation_deg);
-    w.focal_px = std::max(w.focal_px, c.focal_px);
-    w.principal_px = std::max(w.principal_px, c.principal_px);
-  }
-  return w;
-}
 
 RigObservation observation(int set, int camera, const std::vector<cv::Point2f>& corners) {
   RigObservation v;
@@ -60,7 +32,7 @@ RigObservation observation(int set, int camera, const std::vector<cv::Point2f>& 
 LiveGuidance::LiveGuidance(const RigConfig& rig, std::function<void(const protocol::Guidance&)> publish,
                            LiveGuidanceOptions options)
     : rig_(rig), publish_(std::move(publish)), options_(options), estimator_(rig) {
-  g_ = figures(estimator_.last());
+  g_ = guidance_message(estimator_.last(), rig_);
   g_.message = "no set yet";
 }
 
@@ -104,61 +76,6 @@ protocol::Guidance LiveGuidance::guidance() const {
 bool LiveGuidance::ops_pending() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return !ops_.empty() || stopping_;
-}
-
-protocol::Guidance LiveGuidance::figures(const LiveUncertainty& u) const {
-  const QualityConfig& q = rig_.quality;
-  protocol::Guidance g;
-  g.state = to_string(u.state);
-  g.message = u.message;
-  g.global_sets = u.global_sets;
-  g.intrinsic_sets = u.intrinsic_sets;
-  g.rms_px = u.rms_px;
-  g.solve_ms = u.solve_ms;
-  if (u.index_estimated) {
-    g.index = protocol::GuidanceParameter{u.index, u.index_sigma, target_of(q.target_sigma_index),
-                                          q.target_sigma_index <= 0 || u.index_sigma <= q.target_sigma_index};
-  }
-  if (u.thickness_estimated) {
-    g.thickness_mm = protocol::GuidanceParameter{u.thickness_mm, u.thickness_sigma_mm, std::nullopt, true};
-  }
-  g.targets = {target_of(q.target_sigma_mm), target_of(q.target_sigma_deg), target_of(q.target_sigma_index),
-               target_of(q.target_sigma_focal_px), target_of(q.target_sigma_principal_px)};
-  for (const LiveCameraSigma& c : u.cameras) {
-    g.cameras.push_back(
-        {c.name, c.master, c.position_mm, c.orientation_deg, c.focal_px, c.principal_px, c.met});
-  }
-  g.has_targets = rig_.quality.has_targets();
-  g.enough = u.enough;
-  g.limiting = u.limiting;
-  return g;
-}
-
-protocol::Suggestion LiveGuidance::suggestion(const PoseSuggestion& s) const {
-  const LiveUncertainty& p = s.predicted;
-  protocol::Suggestion m;
-  m.kind = s.intrinsic ? "intrinsic" : "global";
-  if (s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(rig_.cameras.size())) {
-    m.camera = rig_.cameras[static_cast<std::size_t>(s.camera)].name;
-  }
-  Worst w;
-  if (s.intrinsic && s.camera >= 0 && s.camera < static_cast<int>(p.cameras.size())) {
-    const LiveCameraSigma& c = p.cameras[static_cast<std::size_t>(s.camera)];
-    w = {c.position_mm, c.orientation_deg, c.focal_px, c.principal_px};
-  } else {
-    w = worst_of(p);
-  }
-  m.predicted.sigma = {w.position_mm, w.orientation_deg,
-                       p.index_estimated ? std::optional<double>(p.index_sigma) : std::nullopt, w.focal_px,
-                       w.principal_px};
-  m.predicted.enough = p.enough;
-  for (std::size_t c = 0; c < s.outline.size() && c < rig_.cameras.size(); ++c) {
-    if (s.outline[c].empty()) continue;
-    std::vector<std::array<double, 2>>& corners = m.outline[rig_.cameras[c].name];
-    for (const Eigen::Vector2d& x : s.outline[c]) corners.push_back({x.x(), x.y()});
-  }
-  m.pose = board_pose(s.board_pose);
-  return m;
 }
 
 void LiveGuidance::load_existing(const std::string& session_dir, const std::vector<int>& existing) {
@@ -252,7 +169,9 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
       cv_.wait(lock, [&] { return stopping_ || !ops_.empty(); });
       if (stopping_) return;
       ops.swap(ops_);
-      if (g_.state != "waiting") g_.state = "solving";
+      // A rejection stands until an update says otherwise: "solving" would present the rejected
+      // figures as the previous update's.
+      if (g_.state != "waiting" && g_.state != "rejected") g_.state = "solving";
     }
     LiveUncertainty u;
     {
@@ -267,23 +186,19 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
       u = estimator_.update();
     }
     const std::uint64_t n = updates_ + 1;
-    protocol::Guidance g = figures(u);
+    protocol::Guidance g = guidance_message(u, rig_);
     g.update = n;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (u.state == LiveState::kSolved) {
-        const Worst w = worst_of(u);
-        history_.push_back({u.global_sets,
-                            u.intrinsic_sets,
-                            {w.position_mm, w.orientation_deg,
-                             u.index_estimated ? std::optional<double>(u.index_sigma) : std::nullopt,
-                             w.focal_px, w.principal_px}});
-      }
+      if (u.state == LiveState::kSolved)
+        history_.push_back({u.global_sets, u.intrinsic_sets, worst_figures(u)});
       g.history = history_;
       g_ = g;
     }
     updates_ = n;
+    if (u.state == LiveState::kRejected) spdlog::warn("live guidance: {}", protocol::rejection_text(g));
     publish_(g);
+    // A rejected solution suggests nothing: its covariance is not the rig's.
     if (u.state != LiveState::kSolved || ops_pending()) continue;
 
     // The figures are out; now the next poses, cut short by new sets.
@@ -296,7 +211,8 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!ops_.empty() || stopping_) continue;
-      g_.suggestion = global.valid ? std::optional<protocol::Suggestion>(suggestion(global)) : std::nullopt;
+      g_.suggestion =
+          global.valid ? std::optional<protocol::Suggestion>(suggestion_message(global, rig_)) : std::nullopt;
       g = g_;
     }
     publish_(g);
@@ -310,7 +226,7 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
             return estimator_.suggest_intrinsic(camera, count, chunk_seed);
           },
           options_.intrinsic_candidates, seed + 7919 * (c + 1), &cut);
-      if (s.valid && !cut) intrinsic.push_back(suggestion(s));
+      if (s.valid && !cut) intrinsic.push_back(suggestion_message(s, rig_));
     }
     if (cut || intrinsic.empty()) continue;
     {

@@ -149,8 +149,10 @@ BoardPose read_board_pose(const json& p, const std::string& where) {
 std::string read_guidance_state(const json& g, const std::string& where) {
   required(g, "state", where);
   const std::string state = text(g, "state", where);
-  if (state != "waiting" && state != "solving" && state != "solved" && state != "failed") {
-    fail(member(where, "state"), "expected waiting, solving, solved or failed, got \"" + state + "\"");
+  if (state != "waiting" && state != "solving" && state != "solved" && state != "failed" &&
+      state != "rejected") {
+    fail(member(where, "state"),
+         "expected waiting, solving, solved, failed or rejected, got \"" + state + "\"");
   }
   return state;
 }
@@ -219,6 +221,8 @@ Suggestion read_suggestion(const json& s, const std::string& where) {
 void to_json(json& j, const Guidance& m) {
   j = json{{"state", m.state},
            {"message", m.message},
+           {"suspect_sets", m.suspect_sets},
+           {"suspect_cameras", m.suspect_cameras},
            {"update", m.update},
            {"global_sets", m.global_sets},
            {"intrinsic_sets", m.intrinsic_sets},
@@ -241,6 +245,15 @@ Guidance read_guidance(const json& g, const std::string& where) {
   Guidance m;
   m.state = read_guidance_state(g, where);
   m.message = text(g, "message", where);
+  for_each_element(g, "suspect_sets", where, [&](const json& s, const std::string& w) {
+    if (!s.is_number_integer() || s.get<long long>() <= 0 || s.get<long long>() > 999999)
+      fail(w, "expected a set id (a positive integer), got " + s.dump());
+    m.suspect_sets.push_back(s.get<int>());
+  });
+  for_each_element(g, "suspect_cameras", where, [&](const json& c, const std::string& w) {
+    if (!c.is_string() || c.get<std::string>().empty()) fail(w, "expected a camera name, got " + c.dump());
+    m.suspect_cameras.push_back(c.get<std::string>());
+  });
   m.update = counter(g, "update", where);
   m.global_sets = count(g, "global_sets", where);
   m.intrinsic_sets = count(g, "intrinsic_sets", where);
@@ -264,6 +277,26 @@ Guidance read_guidance(const json& g, const std::string& where) {
     m.intrinsic_suggestions.push_back(read_suggestion(s, w));
   });
   return m;
+}
+
+std::string rejection_text(const Guidance& g) {
+  if (g.state != "rejected") return "";
+  std::string out = "rejected: " +
+                    (g.message.empty() ? std::string("the live solution fails the quality gate") : g.message);
+  const auto list = [](const auto& items, auto name) {
+    std::string s;
+    for (std::size_t k = 0; k < items.size(); ++k) s += (k == 0 ? "" : ", ") + name(items[k]);
+    return s;
+  };
+  if (!g.suspect_sets.empty()) {
+    out += std::string("; look at set") + (g.suspect_sets.size() > 1 ? "s " : " ") +
+           list(g.suspect_sets, [](int id) { return std::to_string(id); });
+  }
+  if (!g.suspect_cameras.empty()) {
+    out += std::string(g.suspect_sets.empty() ? "; look at " : " of ") +
+           list(g.suspect_cameras, [](const std::string& c) { return c; });
+  }
+  return out;
 }
 
 // ---- status ---------------------------------------------------------------------------------

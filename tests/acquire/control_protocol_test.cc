@@ -10,6 +10,7 @@
 #include <string>
 
 #include "rigcal/acquire/base64.h"
+#include "rigcal/acquire/protocol_messages.h"
 
 namespace rigcal {
 namespace {
@@ -337,6 +338,44 @@ TEST(ControlProtocol, StatusPrintsTheGuidanceAsATable) {
   EXPECT_NE(text.find("auto-capture: on for global sets, moving: board moving (cam2)"), std::string::npos)
       << text;
   EXPECT_EQ(text.find("guidance.cameras"), std::string::npos) << "not flattened";
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// A rejected G: rigcal-ctl status says why and which sets to look at, and prints none of the
+// rejected solution's sigma (4400 mm would read as a figure).
+TEST(ControlProtocol, StatusPrintsARejectedGuidanceAsItsReasonAndSets) {
+  protocol::Guidance g;
+  g.state = "rejected";
+  g.message = "overall RMS 71.2 px exceeds quality.max_rms_px 1";
+  g.global_sets = 11;
+  g.rms_px = 71.2;
+  g.suspect_sets = {5, 11};
+  g.index = protocol::GuidanceParameter{1.7, 0.3, 1e-4, false};
+  g.cameras.push_back({"cam1", true, 0, 0, 0.5, 0.5, false});
+  g.cameras.push_back({"cam3", false, 4400, 3.2, 0.5, 0.5, false});
+  g.has_targets = true;
+  const std::string text = reply_to_text(json{{"id", 1}, {"ok", true}, {"guidance", g}});
+  EXPECT_NE(text.find("guidance: rejected, 11 global and 0 intrinsic sets, rms 71.2 px"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("  rejected: overall RMS 71.2 px exceeds quality.max_rms_px 1; look at sets 5, 11\n"),
+            std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("4.4e+03"), std::string::npos) << "no sigma of the rejected solution: " << text;
+  EXPECT_EQ(text.find(" met"), std::string::npos) << text;
+  EXPECT_EQ(text.find("cam3"), std::string::npos) << text;
+
+  g.state = "solved";
+  g.message.clear();
+  g.suspect_sets = {7};
+  g.cameras[1].position_mm = 0.03;
+  const std::string solved = reply_to_text(json{{"id", 1}, {"ok", true}, {"guidance", g}});
+  EXPECT_NE(solved.find("  taken out as inconsistent: set 7\n"), std::string::npos) << solved;
+  EXPECT_NE(solved.find("cam3"), std::string::npos) << solved;
 }
 
 }  // namespace

@@ -165,6 +165,7 @@ TEST(ProtocolMessages, TheStartingGuidanceIsTheDocumentedShape) {
             R"("principal_px":0.0}],"enough":false,"global_sets":0,"has_targets":true,"history":[],)"
             R"("index":null,"intrinsic_sets":0,"intrinsic_suggestions":[],"limiting":"",)"
             R"("message":"no set yet","rms_px":0.0,"solve_ms":0.0,"state":"waiting","suggestion":null,)"
+            R"("suspect_cameras":[],"suspect_sets":[],)"
             R"("targets":{"focal_px":null,"index":0.0001,"orientation_deg":null,"position_mm":0.02,)"
             R"("principal_px":null},"thickness_mm":null,"update":0})"
             "\n");
@@ -265,12 +266,61 @@ TEST(ProtocolMessages, TheSolvedGuidanceIsTheDocumentedLine) {
       R"("kind":"global","outline":{"cam1":[[100.0,200.0],[900.0,210.0],[880.0,700.0],[110.0,690.0]]},)"
       R"("pose":{"R":[[1.0,0.0,0.0],[0.0,1.0,0.0],[0.0,0.0,1.0]],"t_mm":[0.0,0.0,350.0]},)"
       R"("predicted":{"enough":false,"focal_px":0.2,"index":1.9e-05,"orientation_deg":0.004,)"
-      R"("position_mm":0.025,"principal_px":0.3}},"targets":{"focal_px":null,"index":0.0001,)"
+      R"("position_mm":0.025,"principal_px":0.3}},"suspect_cameras":[],"suspect_sets":[],)"
+      R"("targets":{"focal_px":null,"index":0.0001,)"
       R"("orientation_deg":0.005,"position_mm":0.02,"principal_px":null},"thickness_mm":null,)"
       R"("update":8}})"
       "\n");
   const json written = json::parse(line);
   EXPECT_EQ(json(written.get<GuidanceEvent>()), written) << "reads back what it wrote";
+}
+
+// A rejected G (the live quality gate failed): its reason and the sets and cameras to look at
+// cross the wire and come back; what the operator reads is one line naming them.
+TEST(ProtocolMessages, TheRejectedGuidanceCarriesItsReasonAndSuspects) {
+  Guidance g;
+  g.state = "rejected";
+  g.message = "cam3 moved between sets 10 and 11: 0.30 mm, 0.04 deg";
+  g.update = 12;
+  g.global_sets = 11;
+  g.rms_px = 71.2;
+  g.suspect_sets = {10, 11};
+  g.suspect_cameras = {"cam3"};
+  g.cameras.push_back({"cam3", false, 4400, 3.1, 900, 800, false});
+  const std::string line = to_line(GuidanceEvent{g});
+  const json written = json::parse(line);
+  EXPECT_EQ(written["guidance"]["state"], "rejected");
+  EXPECT_EQ(written["guidance"]["suspect_sets"], json({10, 11}));
+  EXPECT_EQ(written["guidance"]["suspect_cameras"], json({"cam3"}));
+  const Guidance back = read_guidance_event(written, "guidance event").guidance;
+  EXPECT_EQ(back.state, "rejected");
+  EXPECT_EQ(back.message, g.message);
+  EXPECT_EQ(back.suspect_sets, g.suspect_sets);
+  EXPECT_EQ(back.suspect_cameras, g.suspect_cameras);
+  EXPECT_EQ(json(back), written["guidance"]) << "reads back what it wrote";
+  EXPECT_EQ(rejection_text(back),
+            "rejected: cam3 moved between sets 10 and 11: 0.30 mm, 0.04 deg; look at sets 10, 11 of cam3");
+
+  g.suspect_cameras.clear();
+  g.suspect_sets = {5};
+  EXPECT_EQ(rejection_text(g),
+            "rejected: cam3 moved between sets 10 and 11: 0.30 mm, 0.04 deg; look at set 5");
+  g.state = "solved";
+  EXPECT_EQ(rejection_text(g), "") << "only a rejected G is one";
+
+  json bad = written["guidance"];
+  bad["suspect_sets"] = {10, "11"};
+  EXPECT_EQ(error_of<Guidance>(bad),
+            "guidance.suspect_sets[1]: expected a set id (a positive integer), got \"11\"");
+  bad["suspect_sets"] = {0};
+  EXPECT_EQ(error_of<Guidance>(bad),
+            "guidance.suspect_sets[0]: expected a set id (a positive integer), got 0");
+  bad["suspect_sets"] = json::array();
+  bad["suspect_cameras"] = {""};
+  EXPECT_EQ(error_of<Guidance>(bad), "guidance.suspect_cameras[0]: expected a camera name, got \"\"");
+  bad.erase("suspect_cameras");
+  bad.erase("suspect_sets");
+  EXPECT_TRUE(read_guidance(bad, "guidance").suspect_sets.empty()) << "an older daemon's G still reads";
 }
 
 // The typed set entries, reload and doctor replies write what the daemon's writers write.
@@ -317,7 +367,7 @@ TEST(ProtocolMessages, RepliesOfTheWrongShapeAreRefusedWithTheirPlace) {
   json g = Guidance{};
   g["state"] = "thinking";
   EXPECT_EQ(error_of<Guidance>(g),
-            "guidance.state: expected waiting, solving, solved or failed, got \"thinking\"");
+            "guidance.state: expected waiting, solving, solved, failed or rejected, got \"thinking\"");
   g["state"] = "solved";
   Suggestion s;
   s.pose = BoardPose{};

@@ -74,8 +74,6 @@ class LiveGuidance {
   bool ops_pending() const;
   PoseSuggestion best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest,
                                  int candidates, std::uint64_t seed, bool* cut) const;
-  protocol::Guidance figures(const LiveUncertainty& u) const;
-  protocol::Suggestion suggestion(const PoseSuggestion& s) const;
 
   RigConfig rig_;
   std::function<void(const protocol::Guidance&)> publish_;

@@ -85,8 +85,12 @@ struct Suggestion {
 
 // G.
 struct Guidance {
-  std::string state = "waiting";  // waiting, solving, solved, failed
+  std::string state = "waiting";  // waiting, solving, solved, failed, rejected
   std::string message;
+  // rejected: the sets to look at (ascending) and the cameras concerned; solved: the views the
+  // solve took out as inconsistent.
+  std::vector<int> suspect_sets;
+  std::vector<std::string> suspect_cameras;
   std::uint64_t update = 0;  // 0 before the first
   int global_sets = 0;
   int intrinsic_sets = 0;
@@ -322,6 +326,9 @@ void to_json(nlohmann::json& j, const Guidance& m);
 void from_json(const nlohmann::json& j, Guidance& m);
 Suggestion read_suggestion(const nlohmann::json& j, const std::string& where);
 Guidance read_guidance(const nlohmann::json& j, const std::string& where);
+// A rejected G in one line for the operator: "rejected: <message>; look at sets 5, 11" (also
+// naming the cameras when the sets do not say it all); empty unless state is "rejected".
+std::string rejection_text(const Guidance& g);
 
 void to_json(nlohmann::json& j, const Counters& m);
 void from_json(const nlohmann::json& j, Counters& m);

@@ -328,3 +328,40 @@ TEST(AutoCapture, RefusesBadValuesNamingTheMember) {
 }
 
 }  // namespace
+
+namespace {
+
+// A rejected G (docs/protocol.md): the GUI reads the reason and the sets to look at, shows no
+// figure of the rejected solution (even with solved updates in the history) and marks the sets.
+TEST(Guidance, ARejectedEstimateIsReadWithItsSuspectsAndNoFigures) {
+  json rejected = example_guidance();
+  rejected["state"] = "rejected";
+  rejected["message"] = "overall RMS 71.2 px exceeds quality.max_rms_px 1";
+  rejected["suspect_sets"] = {5, 11};
+  rejected["suspect_cameras"] = {"cam3"};
+  rejected["suggestion"] = nullptr;
+  rejected["intrinsic_suggestions"] = json::array();
+  const rigcal::app::Guidance g = rigcal::app::parse_guidance(rejected);
+  EXPECT_EQ(g.state, GuidanceState::kRejected);
+  EXPECT_STREQ(rigcal::app::to_string(g.state), "rejected");
+  EXPECT_EQ(g.message, "overall RMS 71.2 px exceeds quality.max_rms_px 1");
+  EXPECT_EQ(g.suspect_sets, (std::vector<int>{5, 11}));
+  EXPECT_EQ(g.suspect_cameras, std::vector<std::string>{"cam3"});
+  EXPECT_EQ(g.rejection,
+            "rejected: overall RMS 71.2 px exceeds quality.max_rms_px 1; look at sets 5, 11 of cam3");
+  EXPECT_FALSE(g.history.empty());
+  EXPECT_FALSE(rigcal::app::has_figures(g)) << "a rejected solution's sigma are no figures";
+  EXPECT_TRUE(rigcal::app::is_suspect(g, 5));
+  EXPECT_TRUE(rigcal::app::is_suspect(g, 11));
+  EXPECT_FALSE(rigcal::app::is_suspect(g, 6));
+
+  const rigcal::app::Guidance solved = rigcal::app::parse_guidance(example_guidance());
+  EXPECT_TRUE(solved.suspect_sets.empty()) << "an older daemon's G has none";
+  EXPECT_EQ(solved.rejection, "");
+  EXPECT_FALSE(rigcal::app::is_suspect(solved, 5));
+
+  rejected["suspect_sets"] = {"5"};
+  EXPECT_THROW(rigcal::app::parse_guidance(rejected), std::invalid_argument);
+}
+
+}  // namespace

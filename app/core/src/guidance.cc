@@ -1,5 +1,7 @@
 #include "rigcal/app/guidance.h"
 
+#include <algorithm>
+
 #include "rigcal/acquire/protocol_messages.h"
 
 namespace rigcal::app {
@@ -15,6 +17,7 @@ GuidanceState state_of(const std::string& state) {
   if (state == "solving") return GuidanceState::kSolving;
   if (state == "solved") return GuidanceState::kSolved;
   if (state == "failed") return GuidanceState::kFailed;
+  if (state == "rejected") return GuidanceState::kRejected;
   return GuidanceState::kWaiting;  // the reader refuses any other
 }
 
@@ -43,6 +46,8 @@ const char* to_string(GuidanceState state) {
       return "solved";
     case GuidanceState::kFailed:
       return "failed";
+    case GuidanceState::kRejected:
+      return "rejected";
   }
   return "?";
 }
@@ -52,6 +57,9 @@ Guidance parse_guidance(const json& g) {
   Guidance out;
   out.state = state_of(m.state);
   out.message = m.message;
+  out.suspect_sets = m.suspect_sets;
+  out.suspect_cameras = m.suspect_cameras;
+  out.rejection = protocol::rejection_text(m);
   out.update = static_cast<int>(m.update);
   out.global_sets = m.global_sets;
   out.intrinsic_sets = m.intrinsic_sets;
@@ -110,6 +118,10 @@ Guidance newer_guidance(const Guidance& current, Guidance incoming) {
       incoming.intrinsic_suggestions = current.intrinsic_suggestions;
   }
   return incoming;
+}
+
+bool is_suspect(const Guidance& g, int set_id) {
+  return std::find(g.suspect_sets.begin(), g.suspect_sets.end(), set_id) != g.suspect_sets.end();
 }
 
 const PoseSuggestionView* shown_suggestion(const Guidance& g, bool intrinsic_mode,

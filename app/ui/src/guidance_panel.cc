@@ -171,6 +171,14 @@ void draw_verdict(const Guidance& g, bool solved) {
     case GuidanceState::kFailed:
       ImGui::TextColored(kFailedColour, "live solve failed: %s", g.message.c_str());
       break;
+    case GuidanceState::kRejected:
+      // The solution failed the quality gate: its figures are not shown, the reason is.
+      ImGui::PushStyleColor(ImGuiCol_Text, kFailedColour);
+      ImGui::TextWrapped("%s", g.rejection.c_str());
+      ImGui::PopStyleColor();
+      if (!g.suspect_sets.empty())
+        ImGui::TextDisabled("the sets named are marked in the set list, where they can be deleted");
+      break;
     case GuidanceState::kSolving:
       ImGui::TextColored(kWaitingColour, "solving... (the figures below are of the previous update)");
       break;
@@ -178,11 +186,20 @@ void draw_verdict(const Guidance& g, bool solved) {
       break;
   }
   ImGui::Text("%s from %d global + %d intrinsic sets",
-              g.state == GuidanceState::kSolved ? "live estimate" : "last estimate", g.global_sets,
-              g.intrinsic_sets);
+              g.state == GuidanceState::kSolved     ? "live estimate"
+              : g.state == GuidanceState::kRejected ? "rejected estimate"
+                                                    : "last estimate",
+              g.global_sets, g.intrinsic_sets);
   ImGui::SameLine();
   ImGui::TextDisabled("rms %.3g px, update %.0f ms", g.rms_px, g.solve_ms);
 
+  if (g.state == GuidanceState::kRejected) return;
+  if (!g.suspect_sets.empty()) {
+    std::string ids;
+    for (int id : g.suspect_sets) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+    ImGui::TextColored(kWaitingColour, "taken out as inconsistent: set%s %s",
+                       g.suspect_sets.size() > 1 ? "s" : "", ids.c_str());
+  }
   if (!g.has_targets) {
     ImGui::TextDisabled("no targets in the rig file (quality.target_sigma_*)");
   } else if (!solved) {
@@ -304,9 +321,11 @@ void draw_guidance_panel(App& app) {
   const Guidance& g = view.guidance;
   const bool solved = has_figures(g);
   draw_verdict(g, solved);
-  draw_sigma_table(g, solved);
-  parameter_line("n", "", g.index, solved);
-  parameter_line("d", "mm", g.thickness_mm, solved);
+  if (g.state != GuidanceState::kRejected) {
+    draw_sigma_table(g, solved);
+    parameter_line("n", "", g.index, solved);
+    parameter_line("d", "mm", g.thickness_mm, solved);
+  }
   draw_trends(g);
   ImGui::Separator();
   draw_suggestions(app, g);

@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include <string>
+#include <vector>
 
 #include "app.h"
 
@@ -10,6 +11,37 @@ namespace rigcal::app {
 namespace {
 
 constexpr float kThumbW = 96.0f;
+const ImVec4 kSuspectColour(1.0f, 0.35f, 0.35f, 1.0f);
+
+std::string id_list(const std::vector<int>& ids) {
+  std::string out;
+  for (int id : ids) out += (out.empty() ? "" : ", ") + std::to_string(id);
+  return out;
+}
+
+// The sets a rejected live estimate names, to delete through the daemon's delete_set at once.
+void draw_suspects(App& app) {
+  const Guidance& g = app.guidance().guidance;
+  if (!app.guidance().received || g.state != GuidanceState::kRejected || g.suspect_sets.empty()) return;
+  const std::string ids = id_list(g.suspect_sets);
+  ImGui::TextColored(kSuspectColour, "the live estimate is rejected; it names set%s %s",
+                     g.suspect_sets.size() > 1 ? "s" : "", ids.c_str());
+  ImGui::SameLine();
+  if (ImGui::SmallButton("delete them")) ImGui::OpenPopup("Delete the suspect sets?");
+  if (ImGui::BeginPopupModal("Delete the suspect sets?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+    ImGui::TextWrapped("%s", g.rejection.c_str());
+    ImGui::Text("Delete set%s %s? They move to the session's trash/ and are no longer used.",
+                g.suspect_sets.size() > 1 ? "s" : "", ids.c_str());
+    if (ImGui::Button("Delete", ImVec2(120, 0))) {
+      for (int id : g.suspect_sets) app.request_delete(id);
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel", ImVec2(120, 0)) || ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape)))
+      ImGui::CloseCurrentPopup();
+    ImGui::EndPopup();
+  }
+}
 
 const FrameAnalysis* find_frame(const SetAnalysis* a, const std::string& camera) {
   if (!a) return nullptr;
@@ -30,6 +62,7 @@ void draw_sets_panel(App& app) {
     ImGui::TextDisabled("analysing %d...", app.analyses_pending());
   }
   if (!app.delete_message().empty()) ImGui::TextDisabled("%s", app.delete_message().c_str());
+  draw_suspects(app);
 
   ImGui::BeginChild("sets_list", ImVec2(0, 0), false);
   for (auto it = sets.rbegin(); it != sets.rend(); ++it) {
@@ -44,6 +77,15 @@ void draw_sets_panel(App& app) {
     ImGui::SameLine();
     ImGui::Text("%s%s%s  %s  spread %.2f ms", s.kind.c_str(), s.camera.empty() ? "" : " ", s.camera.c_str(),
                 s.created.c_str(), s.spread_ms);
+    if (app.guidance().received && is_suspect(app.guidance().guidance, s.id)) {
+      ImGui::SameLine();
+      const bool rejected = app.guidance().guidance.state == GuidanceState::kRejected;
+      ImGui::TextColored(kSuspectColour, "%s", rejected ? "SUSPECT" : "taken out");
+      if (ImGui::IsItemHovered()) {
+        ImGui::SetTooltip("%s", rejected ? app.guidance().guidance.rejection.c_str()
+                                         : "the live solve took this set's views out as inconsistent");
+      }
+    }
     ImGui::SameLine(ImGui::GetContentRegionAvail().x - 50.0f + ImGui::GetCursorPosX() -
                     ImGui::GetStyle().ItemSpacing.x);
     if (ImGui::SmallButton("delete")) {

@@ -15,7 +15,7 @@
 
 namespace rigcal::app {
 
-enum class GuidanceState { kWaiting, kSolving, kSolved, kFailed };
+enum class GuidanceState { kWaiting, kSolving, kSolved, kFailed, kRejected };
 const char* to_string(GuidanceState state);
 
 // The figures the panels show as they are on the wire: a glass parameter (n, d) with its 1 sigma
@@ -38,7 +38,12 @@ struct PoseSuggestionView {
 struct Guidance {
   GuidanceState state = GuidanceState::kWaiting;
   std::string message;
-  int update = 0;  // the daemon's update these figures come from (0 before the first)
+  // kRejected: the sets to look at (the set list marks them) and the cameras concerned;
+  // kSolved: the views the solve took out as inconsistent.
+  std::vector<int> suspect_sets;
+  std::vector<std::string> suspect_cameras;
+  std::string rejection;  // kRejected: "rejected: <why>; look at sets 5, 11", as rigcal-ctl says it
+  int update = 0;         // the daemon's update these figures come from (0 before the first)
   int global_sets = 0;
   int intrinsic_sets = 0;
   double rms_px = 0;
@@ -85,8 +90,14 @@ Guidance parse_guidance(const nlohmann::json& g);
 AutoCaptureStatus parse_auto_capture(const nlohmann::json& a);
 AutoCaptureEvent parse_auto_capture_event(const nlohmann::json& event);
 
-// Every figure is a solution's (before the first one the daemon sends zeros).
-inline bool has_figures(const Guidance& g) { return !g.history.empty(); }
+// Every figure is a solution's (before the first one the daemon sends zeros). A rejected
+// solution's are not: they are never shown.
+inline bool has_figures(const Guidance& g) {
+  return !g.history.empty() && g.state != GuidanceState::kRejected;
+}
+
+// Is this set one the guidance names as suspect (rejected: to look at; solved: taken out)?
+bool is_suspect(const Guidance& g, int set_id);
 
 // What to show when `incoming` arrives while `current` is shown. Status replies and events can
 // cross: an older update's G is dropped, and within one update (published first without, then

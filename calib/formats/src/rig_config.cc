@@ -163,7 +163,7 @@ StorageConfig parse_storage(const Value& v) {
 QualityConfig parse_quality(const Value& v) {
   const Map m =
       v.map({"max_rms_px", "min_global_sets", "min_intrinsic_sets", "target_sigma_mm", "target_sigma_deg",
-             "target_sigma_index", "target_sigma_focal_px", "target_sigma_principal_px"});
+             "target_sigma_index", "target_sigma_focal_px", "target_sigma_principal_px", "max_motion_px"});
   QualityConfig q;
   if (auto x = m.optional("max_rms_px")) q.max_rms_px = x->number_above(0);
   if (auto x = m.optional("min_global_sets")) q.min_global_sets = x->integer_at_least(1);
@@ -173,6 +173,7 @@ QualityConfig parse_quality(const Value& v) {
   if (auto x = m.optional("target_sigma_index")) q.target_sigma_index = x->number_above(0);
   if (auto x = m.optional("target_sigma_focal_px")) q.target_sigma_focal_px = x->number_above(0);
   if (auto x = m.optional("target_sigma_principal_px")) q.target_sigma_principal_px = x->number_above(0);
+  if (auto x = m.optional("max_motion_px")) q.max_motion_px = x->number_at_least(0);
   return q;
 }
 
@@ -422,6 +423,8 @@ void emit_quality(YAML::Emitter& out, const QualityConfig& quality) {
   out << quality.min_global_sets;
   emit_key(out, "min_intrinsic_sets");
   out << quality.min_intrinsic_sets;
+  emit_key(out, "max_motion_px");
+  emit_double(out, quality.max_motion_px);
   // Targets are written only when set, so a rig file without them reads back without them.
   const std::pair<const char*, double> targets[] = {
       {"target_sigma_mm", quality.target_sigma_mm},

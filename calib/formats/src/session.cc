@@ -80,7 +80,7 @@ bool is_set_dir_name(const std::string& name) {
 
 FrameRecord parse_frame(const Value& v, std::optional<Value>* camera) {
   const Map m = v.map({"camera", "file", "serial", "frame_id", "device_timestamp_ns", "system_timestamp_ns",
-                       "exposure_us", "gain", "status", "pixel_format", "bayer_pattern"});
+                       "exposure_us", "gain", "status", "pixel_format", "bayer_pattern", "motion_px"});
   FrameRecord f;
   camera->emplace(m.required("camera"));
   f.camera = camera_name_value(**camera);
@@ -98,6 +98,7 @@ FrameRecord parse_frame(const Value& v, std::optional<Value>* camera) {
   if (auto x = m.optional("gain")) f.gain = x->number();
   if (auto x = m.optional("status")) f.status = x->nonempty_string();
   if (auto x = m.optional("pixel_format")) f.pixel_format = x->nonempty_string();
+  if (auto x = m.optional("motion_px")) f.motion_px = x->number_at_least(0);
   if (auto x = m.optional("bayer_pattern")) {
     f.bayer_pattern = x->string();
     const std::string& b = f.bayer_pattern;
@@ -233,6 +234,10 @@ std::string set_record_to_yaml(const SetRecord& set) {
     emit_string(out, f.pixel_format);
     emit_key(out, "bayer_pattern");
     emit_string(out, f.bayer_pattern);
+    if (f.motion_px) {
+      emit_key(out, "motion_px");
+      emit_double(out, *f.motion_px);
+    }
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;

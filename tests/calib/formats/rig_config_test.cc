@@ -76,6 +76,7 @@ RigConfig unusual_rig() {
   rig.quality.target_sigma_index = 1e-4;
   rig.quality.target_sigma_focal_px = 0.25;
   rig.quality.target_sigma_principal_px = 0.4;
+  rig.quality.max_motion_px = 0.25;
   rig.auto_capture.enabled = true;
   rig.auto_capture.still_s = 0.75;
   rig.auto_capture.still_px = 0.5;
@@ -141,6 +142,7 @@ void expect_equal(const RigConfig& x, const RigConfig& y) {
   EXPECT_EQ(x.storage.png_compression, y.storage.png_compression);
   EXPECT_EQ(x.daemon.socket, y.daemon.socket);
   expect_same(x.quality.max_rms_px, y.quality.max_rms_px, "max_rms_px");
+  expect_same(x.quality.max_motion_px, y.quality.max_motion_px, "max_motion_px");
   EXPECT_EQ(x.quality.min_global_sets, y.quality.min_global_sets);
   EXPECT_EQ(x.quality.min_intrinsic_sets, y.quality.min_intrinsic_sets);
   expect_same(x.quality.target_sigma_mm, y.quality.target_sigma_mm, "target_sigma_mm");
@@ -275,6 +277,7 @@ TEST(RigConfig, OptionalKeysTakeTheDocumentedDefaults) {
   EXPECT_EQ(rig.storage.root, StorageConfig().root);  // parse leaves relative paths as written
   EXPECT_EQ(rig.daemon.socket, DaemonConfig().socket);
   EXPECT_EQ(rig.quality.min_global_sets, QualityConfig().min_global_sets);
+  EXPECT_EQ(rig.quality.max_motion_px, 0.5);
   EXPECT_EQ(rig.calibration.fix_aspect_ratio, CalibrationConfig().fix_aspect_ratio);
   EXPECT_EQ(rig.calibration.robust_loss, CalibrationConfig().robust_loss);
   EXPECT_EQ(rig.calibration.outlier_sigmas, CalibrationConfig().outlier_sigmas);
@@ -409,6 +412,8 @@ TEST(RigConfigErrors, OutOfRangeValues) {
   expect_value_error("image_size: [2592, 2048]", "image_size: [2592, 2048, 3]", "cameras[0].image_size",
                      "must be [width, height], got [2592, 2048, 3]");
   expect_value_error("max_spread_ms: 5", "max_spread_ms: 0", "trigger.max_spread_ms", "must be > 0, got 0");
+  expect_value_error("max_spread_ms: 5", "max_spread_ms: 5\nquality:\n  max_motion_px: -0.5",
+                     "quality.max_motion_px", "must be >= 0, got -0.5");
   expect_value_error("max_spread_ms: 5", "max_spread_ms: -2", "trigger.max_spread_ms", "must be > 0, got -2");
   expect_value_error("max_spread_ms: 5", "timeout_ms: 0", "trigger.timeout_ms", "must be >= 1, got 0");
   expect_value_error("max_spread_ms: 5", "action_group_key: -1", "trigger.action_group_key", "got -1");

@@ -64,6 +64,7 @@ SetRecord global_set() {
   s.created = "2026-12-14T03:24:08Z";
   s.spread_ms = 1.0 / 7.0;
   s.frames = {frame("a", 0), frame("b", 1)};
+  s.frames[0].motion_px = 0.1 + 0.2;  // b's not known
   return s;
 }
 
@@ -89,6 +90,7 @@ void expect_equal(const SetRecord& x, const SetRecord& y) {
     EXPECT_EQ(a.status, b.status);
     EXPECT_EQ(a.pixel_format, b.pixel_format);
     EXPECT_EQ(a.bayer_pattern, b.bayer_pattern);
+    EXPECT_EQ(a.motion_px, b.motion_px);
   }
 }
 
@@ -190,6 +192,7 @@ TEST(SetRecord, OptionalFrameKeysTakeDefaults) {
   EXPECT_EQ(s.frames[0].pixel_format, defaults.pixel_format);
   EXPECT_EQ(s.frames[0].serial, "");
   EXPECT_EQ(s.frames[0].frame_id, 0u);
+  EXPECT_FALSE(s.frames[0].motion_px) << "a set of an older daemon has no motion";
 }
 
 TEST(SetRecordErrors, EachClassNamesLineAndKey) {
@@ -197,6 +200,7 @@ TEST(SetRecordErrors, EachClassNamesLineAndKey) {
   expect_set_error("id: 42", "id: forty", "id", "must be an integer, got forty");
   expect_set_error("id: 42", "id: 1000000", "id", "must be in [0, 999999], got 1000000");
   expect_set_error("spread_ms:", "spreadms:", "spreadms", "is not a known key");
+  expect_set_error("motion_px: 0.3", "motion_px: -1", "frames[0].motion_px", "must be >= 0, got -1");
   expect_set_error("spread_ms: 0.", "spread_ms: fast0.", "spread_ms", "must be a number, got fast0.1");
   expect_set_error("spread_ms: 0.", "spread_ms: -0.", "spread_ms", "must be >= 0, got -0.1");
   expect_set_error("created: 2026-12-14T03:24:08Z", "created: yesterday", "created",

@@ -86,6 +86,9 @@ struct QualityConfig {
   double target_sigma_index = 0;         // the glass's refractive index n (when estimated)
   double target_sigma_focal_px = 0;      // every camera's fx and fy (when estimated)
   double target_sigma_principal_px = 0;  // every camera's cx and cy (when estimated)
+  // A set taken by hand is refused when a camera's corners moved more than this between its last
+  // two preview detections (docs/formats.md, the error budget); 0: no check.
+  double max_motion_px = 0.5;
   bool has_targets() const {
     return target_sigma_mm > 0 || target_sigma_deg > 0 || target_sigma_index > 0 ||
            target_sigma_focal_px > 0 || target_sigma_principal_px > 0;

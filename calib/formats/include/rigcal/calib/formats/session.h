@@ -8,6 +8,7 @@
 //   SESSION/trash/NNNNNN/         deleted sets (kept, never reused)
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,9 @@ struct FrameRecord {
   std::string status = "success";  // buffer status as Aravis reports it, lower case
   std::string pixel_format = "Mono8";
   std::string bayer_pattern;  // RGGB/BGGR/GRBG/GBRG for raw Bayer frames, empty otherwise
+  // How far the board's corners moved in this camera's preview just before the set was taken
+  // (the daemon's motion at capture); absent when not known (older sets, simulated sessions).
+  std::optional<double> motion_px;
 };
 
 struct SetRecord {

@@ -53,7 +53,7 @@ rigcal_declare_component(rigcal_acquire_control)
 # The live guidance (the live estimate after every set) and auto-capture ride along.
 add_library(rigcal_acquire_daemon STATIC src/acquisition_daemon.cc src/daemon_requests.cc src/daemon_capture.cc src/daemon_previews.cc
   src/daemon_auto_capture.cc src/daemon_set_index.cc src/daemon_signals.cc src/daemon_doctor.cc src/set_index.cc
-  src/auto_capture.cc src/guidance_message.cc src/live_guidance.cc)
+  src/daemon_motion.cc src/auto_capture.cc src/board_motion.cc src/guidance_message.cc src/live_guidance.cc)
 target_link_libraries(rigcal_acquire_daemon
   PUBLIC rigcal_acquire rigcal_acquire_control rigcal_calib_detect rigcal_calib_guidance rigcal_calib_formats opencv_core
     TBB::tbb

@@ -126,6 +126,11 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
       guidance_options);
   auto_ = std::make_unique<AutoCapture>(rig_.auto_capture, names_, rig_.board.cols * rig_.board.rows);
   if (rig_.auto_capture.enabled) auto_->set_mode({true, false, -1});
+  // Still, for a capture that waits, is also within quality.max_motion_px: the capture it
+  // releases must not be refused.
+  double still_px = rig_.auto_capture.still_px;
+  if (rig_.quality.max_motion_px > 0) still_px = std::min(still_px, rig_.quality.max_motion_px);
+  motion_ = std::make_unique<BoardMotion>(names_.size(), rig_.board.cols * rig_.board.rows, still_px);
 
   spdlog::info("rig {}: {} cameras open; session {} (next set {}); listening on {}", rig_.name,
                rig_.cameras.size(), store_->dir(), store_->next_set_id(), server_->path());

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -34,8 +36,8 @@ const std::vector<CommandSpec>& command_specs() {
       {Command::kStatus, "status", {}},
       {Command::kCameras, "cameras", {}},
       {Command::kSetFeature, "set_feature", {"camera", "feature", "value"}},
-      {Command::kCaptureGlobal, "capture_global", {"check_board"}},
-      {Command::kCaptureIntrinsic, "capture_intrinsic", {"camera", "check_board"}},
+      {Command::kCaptureGlobal, "capture_global", {"check_board", "force", "wait_still_s"}},
+      {Command::kCaptureIntrinsic, "capture_intrinsic", {"camera", "check_board", "force", "wait_still_s"}},
       {Command::kListSets, "list_sets", {"offset", "limit"}},
       {Command::kDeleteSet, "delete_set", {"set"}},
       {Command::kReload, "reload", {}},
@@ -149,6 +151,18 @@ bool integral_in_range(const json& value, long long lo, long long hi, long long&
     return false;
   }
   return out >= lo && out <= hi;
+}
+
+void read_capture(const json& object, Request& req) {
+  req.check_board = optional_bool(object, "check_board", true);
+  req.force = optional_bool(object, "force", false);
+  if (auto it = object.find("wait_still_s"); it != object.end()) {
+    req.wait_still_s = require_number(*it, "wait_still_s");
+    if (req.wait_still_s < 0 || req.wait_still_s > kMaxWaitStillS) {
+      throw RequestError("wait_still_s must be in [0, " + std::to_string(static_cast<int>(kMaxWaitStillS)) +
+                         "] seconds, got " + quote_value(*it));
+    }
+  }
 }
 
 // Every member but id and cmd must be one the command takes.
@@ -294,11 +308,11 @@ Request build_request(const json& object, const CommandSpec& spec, const std::ve
       read_set_feature(object, names, req);
       break;
     case Command::kCaptureGlobal:
-      req.check_board = optional_bool(object, "check_board", true);
+      read_capture(object, req);
       break;
     case Command::kCaptureIntrinsic:
       req.camera = require_camera(object, "camera", names);
-      req.check_board = optional_bool(object, "check_board", true);
+      read_capture(object, req);
       break;
     case Command::kDeleteSet:
       read_delete_set(object, req);
@@ -400,20 +414,52 @@ std::string to_line(const json& message) {
 json request_from_args(const std::vector<std::string>& args) {
   const std::string usage =
       "commands: status | cameras | list_sets [OFFSET [LIMIT]] | reload | doctor | capture_global "
-      "[--no-board-check] | "
-      "capture_intrinsic CAMERA [--no-board-check] | set_feature CAMERA exposure_us|gain_db VALUE | "
+      "[--no-board-check] [--force] [--wait-still SECONDS] | "
+      "capture_intrinsic CAMERA [--no-board-check] [--force] [--wait-still SECONDS] | set_feature CAMERA "
+      "exposure_us|gain_db VALUE | "
       "delete_set ID | auto-capture on|off [--intrinsic CAMERA]";
   if (args.empty()) throw std::invalid_argument("no command given; " + usage);
   const std::string& cmd = args[0];
   std::vector<std::string> rest(args.begin() + 1, args.end());
   bool check_board = true;
+  bool force = false;
   rest.erase(std::remove_if(rest.begin(), rest.end(),
                             [&](const std::string& a) {
-                              if (a != "--no-board-check") return false;
-                              check_board = false;
+                              if (a == "--no-board-check") {
+                                check_board = false;
+                              } else if (a == "--force") {
+                                force = true;
+                              } else {
+                                return false;
+                              }
                               return true;
                             }),
              rest.end());
+  std::optional<double> wait_still_s;
+  for (auto it = rest.begin(); it != rest.end();) {
+    if (*it != "--wait-still") {
+      ++it;
+      continue;
+    }
+    if (std::next(it) == rest.end()) throw std::invalid_argument("--wait-still needs SECONDS");
+    const std::string& v = *std::next(it);
+    std::size_t used = 0;
+    double seconds = -1;
+    try {
+      seconds = std::stod(v, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != v.size() || !(seconds > 0))
+      throw std::invalid_argument("--wait-still: SECONDS must be a positive number, got " + v);
+    wait_still_s = seconds;
+    it = rest.erase(it, std::next(it, 2));
+  }
+  const auto capture_options = [&](json& req) {
+    if (!check_board) req["check_board"] = false;
+    if (force) req["force"] = true;
+    if (wait_still_s) req["wait_still_s"] = *wait_still_s;
+  };
   auto expect = [&](std::size_t n, const std::string& form) {
     if (rest.size() != n) throw std::invalid_argument("usage: " + form);
   };
@@ -435,12 +481,12 @@ json request_from_args(const std::vector<std::string>& args) {
       req[k == 0 ? "offset" : "limit"] = v;
     }
   } else if (cmd == "capture_global") {
-    expect(0, "capture_global [--no-board-check]");
-    if (!check_board) req["check_board"] = false;
+    expect(0, "capture_global [--no-board-check] [--force] [--wait-still SECONDS]");
+    capture_options(req);
   } else if (cmd == "capture_intrinsic") {
-    expect(1, "capture_intrinsic CAMERA [--no-board-check]");
+    expect(1, "capture_intrinsic CAMERA [--no-board-check] [--force] [--wait-still SECONDS]");
     req["camera"] = rest[0];
-    if (!check_board) req["check_board"] = false;
+    capture_options(req);
   } else if (cmd == "set_feature") {
     expect(3, "set_feature CAMERA exposure_us|gain_db VALUE");
     req["camera"] = rest[0];

@@ -19,6 +19,7 @@ void AcquisitionDaemon::on_sighting(std::size_t index, std::int64_t time_ns, con
     corners.reserve(d.corners.size());
     for (const cv::Point2f& p : d.corners) corners.emplace_back(p.x, p.y);
   }
+  motion_->observe(index, time_ns, d.found, corners);
   std::optional<AutoCaptureFire> fire =
       auto_->observe(static_cast<int>(index), time_ns, d.found, corners,
                      [this, mode = auto_->status().mode](const std::vector<RigObservation>& views) {
@@ -29,6 +30,7 @@ void AcquisitionDaemon::on_sighting(std::size_t index, std::int64_t time_ns, con
   job.automatic = true;
   job.still_s = fire->still_s;
   job.request.cmd = fire->mode.intrinsic ? Command::kCaptureIntrinsic : Command::kCaptureGlobal;
+  job.request.force = true;  // auto-capture's own stillness rule took it
   if (fire->mode.intrinsic) job.request.camera = names_[static_cast<std::size_t>(fire->mode.camera)];
   std::string refusal;
   {

@@ -173,6 +173,9 @@ CapturedSet AcquisitionDaemon::trigger_and_collect(const Request& req) {
     --captures_waiting_;
     set = capture_->capture(global ? std::string() : req.camera);
   }
+  // The board is moved between sets (and a replay of recorded sets changes image here): its
+  // motion starts again from the frames after this trigger.
+  for (std::size_t c : set_cameras(req)) motion_->reset(c, set.trigger_time_ns);
   std::lock_guard<std::mutex> lock(state_mutex_);
   for (const Frame& f : set.frames) {
     const int i = rig_.camera_index(f.camera);
@@ -233,10 +236,11 @@ AcquisitionDaemon::BoardCheck AcquisitionDaemon::check_board(const CapturedSet& 
 // Commits the set to the session and to the sets' index. Throws CommitFailed when nothing was
 // stored; a set stored but not synced is committed with not_durable saying why.
 AcquisitionDaemon::CommittedSet AcquisitionDaemon::write_set(const CapturedSet& set,
-                                                             const json& frame_quality) {
+                                                             const json& frame_quality,
+                                                             const std::map<std::string, double>& motion_px) {
   CommittedSet done;
   try {
-    done.id = store_->commit(set);
+    done.id = store_->commit(set, motion_px);
   } catch (const SetNotDurable& e) {
     // Visible in sets/ and in list_sets: say so, never "nothing stored".
     done.id = e.id();
@@ -248,7 +252,7 @@ AcquisitionDaemon::CommittedSet AcquisitionDaemon::write_set(const CapturedSet& 
   try {
     done.record = load_set_record(store_->dir() + "/sets/" + set_dir_name(done.id));
   } catch (const std::exception&) {
-    done.record = to_set_record(set);
+    done.record = to_set_record(set, motion_px);
     if (done.record.created.empty()) done.record.created = now_iso8601();
   }
   done.record.id = done.id;
@@ -291,6 +295,25 @@ json AcquisitionDaemon::capture(const Request& req) {
   const bool global = req.cmd == Command::kCaptureGlobal;
   if (std::optional<std::string> refusal = refuse_disconnected(req)) return error_reply(req.id, *refusal);
 
+  const std::vector<std::size_t> cameras = set_cameras(req);
+  if (req.wait_still_s > 0) {
+    if (std::optional<std::string> refusal = wait_still(req, cameras)) return error_reply(req.id, *refusal);
+  }
+  // What the previews say of the board just before the trigger: recorded with the set, and above
+  // quality.max_motion_px a refusal unless forced.
+  const std::vector<CameraMotion> motion = motion_now(cameras);
+  if (!req.force) {
+    if (std::optional<std::string> refusal = refuse_moving(cameras, motion)) {
+      json reply = error_reply(req.id, *refusal);
+      reply["forceable"] = true;
+      return reply;
+    }
+  }
+  std::map<std::string, double> motion_px;
+  for (std::size_t k = 0; k < cameras.size(); ++k) {
+    if (motion[k].known) motion_px[names_[cameras[k]]] = std::round(motion[k].motion_px * 1000) / 1000;
+  }
+
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   const CapturedSet set = trigger_and_collect(req);
@@ -306,7 +329,7 @@ json AcquisitionDaemon::capture(const Request& req) {
   const auto t_checked = Clock::now();
   CommittedSet done;
   try {
-    done = write_set(set, check.frame_quality);
+    done = write_set(set, check.frame_quality, motion_px);
   } catch (const CommitFailed& e) {
     return error_reply(req.id, e.what());
   }

@@ -164,10 +164,7 @@ void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     last_detect = cameras_[index].last_detect_ns;
   }
-  const double detect_hz = auto_->status().mode.enabled
-                               ? std::max(options_.detect_hz, options_.auto_capture_detect_hz)
-                               : options_.detect_hz;
-  bool want_detect = now - last_detect >= static_cast<std::int64_t>(kNsPerS / detect_hz);
+  bool want_detect = now - last_detect >= static_cast<std::int64_t>(kNsPerS / detect_hz());
   if (want_detect) {
     std::lock_guard<std::mutex> lock(detect_mutex_);
     want_detect = !detect_slots_[index].busy && !detect_slots_[index].frame;
@@ -216,6 +213,13 @@ void AcquisitionDaemon::pump_camera(std::size_t index, std::int64_t now) {
     sighting = cameras_[index].sighting;
   }
   publish_preview(index, frame, sighting);
+}
+
+double AcquisitionDaemon::detect_hz() const {
+  // Auto-capture and a capture waiting for a still board judge the motion: at auto-capture's rate.
+  return auto_->status().mode.enabled || waiting_still_
+             ? std::max(options_.detect_hz, options_.auto_capture_detect_hz)
+             : options_.detect_hz;
 }
 
 void AcquisitionDaemon::reconnect_camera(std::size_t index) {

@@ -493,7 +493,8 @@ void to_json(json& j, const SetFrame& m) {
   j = json{{"camera", m.camera},
            {"file", m.file},
            {"status", m.status},
-           {"quality", m.quality ? json(*m.quality) : json(nullptr)}};
+           {"quality", m.quality ? json(*m.quality) : json(nullptr)},
+           {"motion_px", optional_number_json(m.motion_px)}};
 }
 
 void to_json(json& j, const SetInfo& m) {
@@ -517,6 +518,7 @@ SetInfo read_set_info(const json& j, const std::string& where) {
     frame.file = text(f, "file", w);
     frame.status = text(f, "status", w);
     if (const json* q = present(f, "quality")) frame.quality = read_frame_quality(*q, member(w, "quality"));
+    frame.motion_px = optional_sigma(f, "motion_px", w);
     m.frames.push_back(std::move(frame));
   });
   return m;

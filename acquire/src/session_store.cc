@@ -28,11 +28,14 @@ FrameRecord to_frame_record(const Frame& frame) {
   return r;
 }
 
-SetRecord to_set_record(const CapturedSet& set) {
+SetRecord to_set_record(const CapturedSet& set, const std::map<std::string, double>& motion_px) {
   SetRecord r;
   r.kind = set.kind;
   r.camera = set.camera;
-  for (const Frame& f : set.frames) r.frames.push_back(to_frame_record(f));
+  for (const Frame& f : set.frames) {
+    r.frames.push_back(to_frame_record(f));
+    if (auto it = motion_px.find(f.camera); it != motion_px.end()) r.frames.back().motion_px = it->second;
+  }
   r.spread_ms = set.spread_ms;
   return r;
 }
@@ -63,13 +66,13 @@ SessionInfo make_info(const RigConfig& rig) {
 SessionStore::SessionStore(const std::string& session_dir, const RigConfig& rig)
     : lock_(session_dir), writer_(session_dir, make_info(rig)) {}
 
-int SessionStore::commit(const CapturedSet& set) {
+int SessionStore::commit(const CapturedSet& set, const std::map<std::string, double>& motion_px) {
   if (!set.complete)
     throw std::invalid_argument("refusing to store an incomplete set: " +
                                 (set.reason.empty() ? std::string("no frames") : set.reason));
   std::vector<cv::Mat> images;
   for (const Frame& f : set.frames) images.push_back(f.image);
-  return writer_.commit_set(to_set_record(set), images);
+  return writer_.commit_set(to_set_record(set, motion_px), images);
 }
 
 std::vector<int> SessionStore::set_ids() const { return list_set_ids(writer_.dir()); }

@@ -1,6 +1,7 @@
 #include "rigcal/acquire/set_index.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace rigcal {
@@ -85,6 +86,7 @@ void SetIndex::put(const SetRecord& set, const json& quality) {
     e.camera = intern(f.camera);
     e.file = intern(f.file);
     e.status = intern(f.status);
+    if (f.motion_px) e.motion_px = static_cast<float>(*f.motion_px);
     entry.frames.push_back(e);
   }
   apply_quality(entry, quality);
@@ -127,7 +129,9 @@ protocol::SetInfo SetIndex::info(const SetEntry& set) const {
   out.spread_ms = set.spread_ms;
   out.frames.reserve(set.frames.size());
   for (const FrameEntry& f : set.frames) {
-    protocol::SetFrame frame{text(f.camera), text(f.file), text(f.status), std::nullopt};
+    protocol::SetFrame frame{text(f.camera), text(f.file), text(f.status), std::nullopt, std::nullopt};
+    // Rounded as set.yaml has it, not as the float kept here.
+    if (f.motion_px >= 0) frame.motion_px = std::round(static_cast<double>(f.motion_px) * 1000) / 1000;
     if (f.quality_known) {
       frame.quality =
           protocol::FrameQuality{f.found,    text(f.reason), static_cast<std::uint64_t>(f.corners),

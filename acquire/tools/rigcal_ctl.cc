@@ -86,6 +86,12 @@ int main(int argc, char** argv) {
   bool no_board_check = false;
   app.add_flag("--no-board-check", no_board_check,
                "capture_*: store the set even if a camera misses the board");
+  bool force = false;
+  app.add_flag("--force", force, "capture_*: store the set even if the board moves (quality.max_motion_px)");
+  double wait_still_s = 0;
+  app.add_option("--wait-still", wait_still_s,
+                 "capture_*: wait up to SECONDS for the board to be still, then capture")
+      ->check(CLI::PositiveNumber);
   std::string intrinsic_camera;
   app.add_option("--intrinsic", intrinsic_camera,
                  "auto-capture: of intrinsic sets of this camera (default: global sets)");
@@ -93,7 +99,8 @@ int main(int argc, char** argv) {
   app.add_option(
          "command", words,
          "COMMAND [ARGS]: status, cameras, list_sets [OFFSET [LIMIT]] (without OFFSET: every set, all "
-         "pages as one reply), reload, capture_global, capture_intrinsic CAMERA, "
+         "pages as one reply), reload, capture_global, capture_intrinsic CAMERA (both take --force and "
+         "--wait-still SECONDS), "
          "set_feature CAMERA FEATURE VALUE, delete_set ID, doctor, auto-capture on|off [--intrinsic CAMERA]. "
          "status prints the live guidance: per camera the 1 sigma of position, orientation, focal length and "
          "principal point against the rig file's targets (value / target), the sets used, enough or what "
@@ -108,6 +115,12 @@ int main(int argc, char** argv) {
   }
 
   if (no_board_check) words.push_back("--no-board-check");
+  if (force) words.push_back("--force");
+  if (wait_still_s > 0) {
+    words.push_back("--wait-still");
+    words.push_back(std::to_string(wait_still_s));
+    timeout_s += wait_still_s;  // the reply comes after the wait
+  }
   if (!intrinsic_camera.empty()) {
     words.push_back("--intrinsic");
     words.push_back(intrinsic_camera);

@@ -3,6 +3,7 @@
 rigcal_add_test(rig_capture_test SOURCES rig_capture_test.cc LIBS rigcal::acquire LABELS "acquire;unit")
 rigcal_add_test(session_store_test SOURCES session_store_test.cc LIBS rigcal::acquire LABELS "acquire;unit")
 rigcal_add_test(set_index_test SOURCES set_index_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
+rigcal_add_test(board_motion_test SOURCES board_motion_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
 rigcal_add_test(auto_capture_test SOURCES auto_capture_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
 rigcal_add_test(action_command_test SOURCES action_command_test.cc LIBS rigcal::acquire LABELS "acquire;integration")
 rigcal_add_test(aravis_camera_test COST 35 SOURCES aravis_camera_test.cc LIBS rigcal::acquire PkgConfig::ARAVIS LABELS "acquire;integration;slow")
@@ -42,6 +43,9 @@ add_dependencies(service_notify_test rigcal-acquire)
 # The live guidance and the simulated operator, in-process over fake cameras showing the simulator's frames.
 rigcal_add_test(daemon_guidance_test SOURCES daemon_guidance_test.cc
   LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 600)
+# Motion at capture: a replay of a sliding, then still board.
+rigcal_add_test(daemon_motion_test SOURCES daemon_motion_test.cc
+  LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 300)
 rigcal_add_test(daemon_auto_capture_test COST 30 SOURCES daemon_auto_capture_test.cc
   LIBS rigcal_acquire_daemon rigcal_calib_sim opencv_imgcodecs LABELS "acquire;integration" TIMEOUT 600)
 # The soak: 100 sets in the normal pass, 2000 in the slow one (the same binary).
@@ -54,6 +58,6 @@ set_tests_properties(daemon_soak_long_test PROPERTIES
 # The threaded acquisition code under ThreadSanitizer (scripts/test builds only these, with
 # RIGCAL_TSAN): capture, the control server and protocol, the session store, the daemon in-process.
 set(RIGCAL_THREAD_TESTS rig_capture_test control_server_test control_protocol_test session_store_test
-  auto_capture_test daemon_guidance_test daemon_auto_capture_test daemon_faults_test daemon_soak_test service_notify_test)
+  auto_capture_test board_motion_test daemon_guidance_test daemon_auto_capture_test daemon_motion_test daemon_faults_test daemon_soak_test service_notify_test)
 add_custom_target(acquire_thread_tests DEPENDS ${RIGCAL_THREAD_TESTS})
 set_property(TEST ${RIGCAL_THREAD_TESTS} APPEND PROPERTY LABELS threads)

@@ -53,6 +53,21 @@ TEST(ControlProtocol, DocumentedRequestsParse) {
   r = parse_ok(R"({"cmd":"capture_intrinsic","camera":"cam3","check_board":false})");
   EXPECT_EQ(r.camera, "cam3");
   EXPECT_FALSE(r.check_board);
+  EXPECT_FALSE(r.force);
+  EXPECT_EQ(r.wait_still_s, 0);
+
+  r = parse_ok(R"({"cmd":"capture_global","force":true,"wait_still_s":2.5})");
+  EXPECT_TRUE(r.force);
+  EXPECT_DOUBLE_EQ(r.wait_still_s, 2.5);
+  r = parse_ok(R"({"cmd":"capture_intrinsic","camera":"cam3","wait_still_s":1})");
+  EXPECT_DOUBLE_EQ(r.wait_still_s, 1);
+  EXPECT_NE(
+      parse_error(R"({"cmd":"capture_global","wait_still_s":-1})").find("wait_still_s must be in [0, 600]"),
+      std::string::npos);
+  EXPECT_NE(
+      parse_error(R"({"cmd":"capture_global","wait_still_s":"long"})").find("wait_still_s must be a number"),
+      std::string::npos);
+  EXPECT_NE(parse_error(R"({"cmd":"capture_global","force":1})").find("true or false"), std::string::npos);
 
   r = parse_ok(R"({"id":[1,2],"cmd":"delete_set","set":5})");
   EXPECT_EQ(r.set_id, 5);
@@ -218,19 +233,32 @@ TEST(ControlProtocol, CtlArgumentsBecomeRequests) {
   r = request_from_args({"capture_intrinsic", "cam2", "--no-board-check"});
   EXPECT_EQ(r["camera"], "cam2");
   EXPECT_EQ(r["check_board"], false);
+  EXPECT_FALSE(r.contains("force"));
+  r = request_from_args({"capture_global", "--force", "--wait-still", "2.5"});
+  EXPECT_EQ(r["force"], true);
+  EXPECT_DOUBLE_EQ(r["wait_still_s"].get<double>(), 2.5);
+  r = request_from_args({"capture_intrinsic", "--wait-still", "3", "cam2"});
+  EXPECT_EQ(r["camera"], "cam2");
+  EXPECT_DOUBLE_EQ(r["wait_still_s"].get<double>(), 3);
+  EXPECT_FALSE(r.contains("force"));
+  EXPECT_THROW(request_from_args({"capture_global", "--wait-still"}), std::invalid_argument);
+  EXPECT_THROW(request_from_args({"capture_global", "--wait-still", "soon"}), std::invalid_argument);
+  EXPECT_THROW(request_from_args({"capture_global", "--wait-still", "-1"}), std::invalid_argument);
   r = request_from_args({"set_feature", "cam1", "exposure_us", "8000"});
   EXPECT_EQ(r["feature"], "exposure_us");
   EXPECT_DOUBLE_EQ(r["value"].get<double>(), 8000);
   EXPECT_EQ(request_from_args({"delete_set", "5"})["set"], json(5));
   // What rigcal-ctl builds, the daemon's parser accepts.
-  for (const auto& args : std::vector<std::vector<std::string>>{{"status"},
-                                                                {"cameras"},
-                                                                {"list_sets"},
-                                                                {"reload"},
-                                                                {"capture_global"},
-                                                                {"capture_intrinsic", "cam1"},
-                                                                {"set_feature", "cam3", "gain_db", "2"},
-                                                                {"delete_set", "12"}}) {
+  for (const auto& args :
+       std::vector<std::vector<std::string>>{{"status"},
+                                             {"cameras"},
+                                             {"list_sets"},
+                                             {"reload"},
+                                             {"capture_global"},
+                                             {"capture_global", "--force", "--wait-still", "5"},
+                                             {"capture_intrinsic", "cam1"},
+                                             {"set_feature", "cam3", "gain_db", "2"},
+                                             {"delete_set", "12"}}) {
     EXPECT_TRUE(parse_request(to_line(request_from_args(args)), kCams).request.has_value()) << args[0];
   }
   EXPECT_THROW(request_from_args({}), std::invalid_argument);

@@ -200,6 +200,7 @@ TEST(ProtocolMessages, TheSetEntriesAreTheDocumentedShape) {
   global.frames.push_back({});
   global.frames.back().camera = "cam1";
   global.frames.back().file = "cam1.png";
+  global.frames.back().motion_px = 0.125;
   global.frames.back().status = "success";
   index.put(global, json::parse(R"({"cam1":{"found":true,"reason":"","corners":182,"expected":182,
                                     "sharpness_px":3.2,"tilt_deg":12.5}})"));
@@ -213,14 +214,15 @@ TEST(ProtocolMessages, TheSetEntriesAreTheDocumentedShape) {
   intrinsic.frames.back().file = "cam2.png";
   intrinsic.frames.back().status = "success";
   index.put(intrinsic);
-  EXPECT_EQ(to_line(index.page(0, 1000)),
-            R"([{"camera":"","created":"2026-12-14T03:35:00Z","frames":[{"camera":"cam1","file":"cam1.png",)"
-            R"("quality":{"corners":182,"expected":182,"found":true,"reason":"","sharpness_px":3.2,)"
-            R"("tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global","spread_ms":0.3},)"
-            R"({"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
-            R"("file":"cam2.png","quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
-            R"("spread_ms":0.0}])"
-            "\n");
+  EXPECT_EQ(
+      to_line(index.page(0, 1000)),
+      R"([{"camera":"","created":"2026-12-14T03:35:00Z","frames":[{"camera":"cam1","file":"cam1.png",)"
+      R"("motion_px":0.125,"quality":{"corners":182,"expected":182,"found":true,"reason":"","sharpness_px":3.2,)"
+      R"("tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global","spread_ms":0.3},)"
+      R"({"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
+      R"("file":"cam2.png","motion_px":null,"quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
+      R"("spread_ms":0.0}])"
+      "\n");
 }
 
 // G with every part the daemon fills after a solve (docs/protocol.md's example, its placeholders
@@ -326,17 +328,17 @@ TEST(ProtocolMessages, TheRejectedGuidanceCarriesItsReasonAndSuspects) {
 // The typed set entries, reload and doctor replies write what the daemon's writers write.
 TEST(ProtocolMessages, TheSetReloadAndDoctorRepliesAreTheDocumentedLines) {
   SetInfo global{1, "global", "", "2026-12-14T03:35:00Z", 0.3, {}};
-  global.frames.push_back({"cam1", "cam1.png", "success", FrameQuality{true, "", 182, 182, 3.2, 12.5}});
+  global.frames.push_back({"cam1", "cam1.png", "success", FrameQuality{true, "", 182, 182, 3.2, 12.5}, 0.25});
   SetInfo intrinsic{2, "intrinsic", "cam2", "2026-12-14T03:36:00Z", 0, {}};
-  intrinsic.frames.push_back({"cam2", "cam2.png", "success", std::nullopt});
+  intrinsic.frames.push_back({"cam2", "cam2.png", "success", std::nullopt, std::nullopt});
   const ListSetsPage page{9, 2, 0, {global, intrinsic}};
   EXPECT_EQ(
       to_line(ok_reply(6, page)),
       R"({"id":6,"next_set_id":9,"offset":0,"ok":true,"sets":[{"camera":"","created":"2026-12-14T03:35:00Z",)"
-      R"("frames":[{"camera":"cam1","file":"cam1.png","quality":{"corners":182,"expected":182,"found":true,)"
+      R"("frames":[{"camera":"cam1","file":"cam1.png","motion_px":0.25,"quality":{"corners":182,"expected":182,"found":true,)"
       R"("reason":"","sharpness_px":3.2,"tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global",)"
       R"("spread_ms":0.3},{"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
-      R"("file":"cam2.png","quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
+      R"("file":"cam2.png","motion_px":null,"quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
       R"("spread_ms":0.0}],"total":2})"
       "\n");
   EXPECT_EQ(json(json(page).get<ListSetsPage>()), json(page));

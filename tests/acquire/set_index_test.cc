@@ -26,6 +26,7 @@ SetRecord record(int id, int cameras, SetKind kind = SetKind::kGlobal) {
     f.camera = "cam" + std::to_string(c);
     f.file = f.camera + ".png";
     f.status = c == 1 ? "missing_packets" : "success";
+    if (c == 0) f.motion_px = 0.125 * id;  // the others' motion not known
     s.frames.push_back(f);
   }
   if (kind == SetKind::kIntrinsic) s.camera = s.frames.front().camera;
@@ -53,6 +54,7 @@ json expected_entry(const SetRecord& s, const json& q) {
     frames.push_back({{"camera", f.camera},
                       {"file", f.file},
                       {"status", f.status},
+                      {"motion_px", f.motion_px ? json(*f.motion_px) : json(nullptr)},
                       {"quality", q.is_object() && q.contains(f.camera) ? q[f.camera] : json(nullptr)}});
   }
   return {{"id", s.id},           {"kind", to_string(s.kind)}, {"camera", s.camera},

@@ -118,6 +118,9 @@ inline RigConfig fake_backend_rig(RigConfig rig, const std::filesystem::path& di
   }
   rig.trigger.timeout_ms = 5000;
   rig.trigger.max_spread_ms = 1000;
+  // The simulated operator's board jumps from pose to pose (show()): a preview detection of the
+  // new pose just before the capture would be motion no hand makes. Tests of motion set it.
+  rig.quality.max_motion_px = 0;
   return rig;
 }
 

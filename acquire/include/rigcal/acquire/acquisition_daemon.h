@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "rigcal/acquire/auto_capture.h"
+#include "rigcal/acquire/board_motion.h"
 #include "rigcal/acquire/control_protocol.h"
 #include "rigcal/acquire/control_server.h"
 #include "rigcal/acquire/loop_progress.h"
@@ -175,7 +176,16 @@ class AcquisitionDaemon {
   CapturedSet trigger_and_collect(const Request& req);
   std::string incomplete_set_error(const CapturedSet& set);
   BoardCheck check_board(const CapturedSet& set, bool global);
-  CommittedSet write_set(const CapturedSet& set, const nlohmann::json& frame_quality);
+  CommittedSet write_set(const CapturedSet& set, const nlohmann::json& frame_quality,
+                         const std::map<std::string, double>& motion_px);
+  // Motion at capture (board_motion.h): the set's cameras, what their previews say now, the wait
+  // for a still board (why it ended without one), the refusal of a moving board.
+  std::vector<std::size_t> set_cameras(const Request& req) const;
+  std::vector<CameraMotion> motion_now(const std::vector<std::size_t>& cameras) const;
+  std::optional<std::string> wait_still(const Request& req, const std::vector<std::size_t>& cameras);
+  std::optional<std::string> refuse_moving(const std::vector<std::size_t>& cameras,
+                                           const std::vector<CameraMotion>& motion) const;
+  double detect_hz() const;
   void feed_guidance(int id, const Request& req, const CapturedSet& set,
                      const std::vector<Sighting>& sightings);
   void pump();
@@ -217,6 +227,8 @@ class AcquisitionDaemon {
   // The live guidance (its own worker thread) and auto-capture (fed by the preview detector).
   std::unique_ptr<LiveGuidance> guidance_;
   std::unique_ptr<AutoCapture> auto_;
+  std::unique_ptr<BoardMotion> motion_;     // fed by the preview detector, for every camera
+  std::atomic<bool> waiting_still_{false};  // a capture waits for a still board: detect faster
 
   std::mutex subs_mutex_;
   std::map<ClientId, Subscription> subs_;

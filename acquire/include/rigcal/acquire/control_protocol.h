@@ -45,6 +45,9 @@ inline constexpr int kMaxPreviewWidth = 4096;
 // list_sets pages: a page of 1000 sets of a few cameras is well under a MiB, far from the 16 MiB
 // a client may have queued.
 inline constexpr int kMaxListSetsLimit = 1000;
+// capture_*'s wait for a still board: long enough to put the board down and let go, short enough
+// that a forgotten request does not hold the capture worker.
+inline constexpr double kMaxWaitStillS = 600;
 
 // One validated request; only the members of its command are meaningful.
 struct Request {
@@ -54,6 +57,8 @@ struct Request {
   Feature feature = Feature::kExposureUs;
   double value = 0;                  // set_feature
   bool check_board = true;           // capture_*
+  bool force = false;                // capture_*: store it even if the board moves
+  double wait_still_s = 0;           // capture_*: wait up to this long for a still board first
   int set_id = 0;                    // delete_set
   int offset = 0;                    // list_sets: sets skipped (in id order)
   int limit = kMaxListSetsLimit;     // list_sets: at most this many

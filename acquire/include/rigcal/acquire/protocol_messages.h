@@ -202,6 +202,7 @@ struct SetFrame {
   std::string file;
   std::string status;
   std::optional<FrameQuality> quality;  // null: not known (sets of an older daemon)
+  std::optional<double> motion_px;      // the board's motion just before the set; null: not known
 };
 
 // A set as list_sets and the capture reply show it.

@@ -5,6 +5,7 @@
 // the rig's (fast) compression level, 16-bit for >8-bit formats, Bayer raw with its pattern in
 // set.yaml.
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,7 +18,8 @@ namespace rigcal {
 
 // The set.yaml record of one captured frame.
 FrameRecord to_frame_record(const Frame& frame);
-SetRecord to_set_record(const CapturedSet& set);
+// motion_px: per camera, how far its corners moved just before the set (board_motion.h), where known.
+SetRecord to_set_record(const CapturedSet& set, const std::map<std::string, double>& motion_px = {});
 
 // A new, not yet existing directory under root named by the UTC time: root/YYYYmmdd-HHMMSS[-N].
 std::string new_session_dir(const std::string& root);
@@ -34,7 +36,7 @@ class SessionStore {
   // Commits a complete set; returns its id. std::invalid_argument for a rejected set;
   // std::system_error (disk full, ...) leaves no partial set and does not consume the id;
   // SetNotDurable: the set is stored (visible, id consumed) but its directory sync failed.
-  int commit(const CapturedSet& set);
+  int commit(const CapturedSet& set, const std::map<std::string, double>& motion_px = {});
   // Fault injection for tests (SessionWriter::set_directory_sync).
   void set_directory_sync(std::function<void(const std::string&)> sync) {
     writer_.set_directory_sync(std::move(sync));

@@ -51,6 +51,7 @@ class SetIndex {
     std::int32_t corners = 0, expected = 0;
     double sharpness_px = 0, tilt_deg = 0;
     bool quality_known = false, found = false;
+    float motion_px = -1;  // negative: not known
   };
   struct SetEntry {
     int id = 0;

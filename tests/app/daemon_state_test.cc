@@ -143,6 +143,7 @@ TEST(DaemonState, ListSetsAndDoctorRepliesBecomeTheirStructs) {
            {{{"camera", "cam1"},
              {"file", "cam1.png"},
              {"status", "success"},
+             {"motion_px", 0.75},
              {"quality", protocol::FrameQuality{true, "", 182, 182, 3.2, 12.5}}},
             {{"camera", "cam2"}, {"file", "cam2.png"}, {"status", "success"}, {"quality", nullptr}}}}},
          {{"id", 2}, {"kind", "intrinsic"}, {"camera", "cam2"}, {"frames", json::array()}}}}});
@@ -155,6 +156,8 @@ TEST(DaemonState, ListSetsAndDoctorRepliesBecomeTheirStructs) {
   EXPECT_TRUE(sets[0].frames[0].found);
   EXPECT_EQ(sets[0].frames[0].corners, 182);
   EXPECT_FALSE(sets[0].frames[1].has_quality);
+  EXPECT_EQ(sets[0].frames[0].motion_px, 0.75);
+  EXPECT_FALSE(sets[0].frames[1].motion_px) << "absent: not known";
   EXPECT_EQ(sets[1].kind, "intrinsic");
   EXPECT_EQ(sets[1].camera, "cam2");
 
@@ -173,6 +176,9 @@ TEST(DaemonState, ListSetsAndDoctorRepliesBecomeTheirStructs) {
   EXPECT_EQ(doctor.warnings, 1);
 
   EXPECT_THROW(rigcal::app::parse_list_sets(json{{"sets", {{{"kind", "global"}}}}}), std::invalid_argument);
+  EXPECT_THROW(rigcal::app::parse_list_sets(
+                   json{{"sets", {{{"id", 1}, {"frames", {{{"camera", "cam1"}, {"motion_px", "fast"}}}}}}}}),
+               std::invalid_argument);
   EXPECT_THROW(rigcal::app::parse_doctor(json{{"checks", {{{"area", "usb"}}}}}), std::invalid_argument);
 }
 

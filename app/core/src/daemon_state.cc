@@ -52,6 +52,7 @@ SetSummary summary_of(const protocol::SetInfo& m) {
     q.camera = f.camera;
     q.file = f.file;
     q.status = f.status;
+    q.motion_px = f.motion_px;
     if (f.quality) {
       q.has_quality = true;
       q.found = f.quality->found;

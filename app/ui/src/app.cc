@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -76,7 +77,7 @@ void App::start() {
   client_->start();
 }
 
-void App::capture() {
+void App::capture(bool force) {
   if (capture_.in_flight) return;
   json command;
   if (capture_.mode == CaptureMode::kGlobal) {
@@ -85,7 +86,9 @@ void App::capture() {
     const int ci = std::clamp(capture_.intrinsic_camera, 0, static_cast<int>(rig_.cameras.size()) - 1);
     command = {{"cmd", "capture_intrinsic"}, {"camera", rig_.cameras[static_cast<std::size_t>(ci)].name}};
   }
+  if (force) command["force"] = true;
   capture_.in_flight = true;
+  capture_.forceable = false;
   ++capture_.requests;
   capture_.message = "capturing...";
   capture_.message_error = false;
@@ -99,6 +102,11 @@ void App::capture() {
           const protocol::SetInfo set = protocol::read_capture_result(reply.body, "capture reply").set;
           capture_.message = "set " + std::to_string(set.id) + " (" + set.kind + ") captured, spread " +
                              std::to_string(set.spread_ms).substr(0, 4) + " ms";
+          std::optional<double> motion;
+          for (const protocol::SetFrame& f : set.frames) {
+            if (f.motion_px) motion = std::max(motion.value_or(0), *f.motion_px);
+          }
+          if (motion) capture_.message += ", board motion " + std::to_string(*motion).substr(0, 4) + " px";
         } catch (const std::exception& e) {
           capture_.message = std::string("set captured (") + e.what() + ")";
         }
@@ -107,6 +115,7 @@ void App::capture() {
       } else {
         capture_.message = reply.error;
         capture_.message_error = true;
+        capture_.forceable = reply.body.value("forceable", false);
       }
       spdlog::info("capture: {}", capture_.message);
     });

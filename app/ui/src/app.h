@@ -59,6 +59,7 @@ struct CaptureState {
   int succeeded = 0;
   std::string message;
   bool message_error = false;
+  bool forceable = false;  // the last refusal was the board's motion: "capture anyway" is offered
 };
 
 // The Doctor tab: the last report the daemon made on request.
@@ -105,7 +106,9 @@ class App {
   void frame();
 
   // Actions (UI thread).
-  void capture();  // the capture path of the button, the space key and --capture-after
+  // The capture path of the button, the space key and --capture-after; force: also of a moving
+  // board (the daemon refused the last one for its motion and the operator insists).
+  void capture(bool force = false);
   void set_feature(const std::string& camera, const std::string& feature, double value);
   void request_delete(int set_id);
   void calibrate();

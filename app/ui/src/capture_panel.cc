@@ -44,6 +44,9 @@ void draw_capture_panel(App& app) {
     ImGui::TextColored(cs.message_error ? ImVec4(1, 0.35f, 0.35f, 1) : ImVec4(0.4f, 1, 0.4f, 1), "%s",
                        cs.message.c_str());
     ImGui::PopTextWrapPos();
+    // The daemon refused a moving board: storing it anyway is the operator's call, with its motion
+    // recorded in set.yaml.
+    if (cs.forceable && can && ImGui::Button("capture anyway (the board moved)")) app.capture(true);
   }
 
   // Auto-capture: the daemon captures by itself once the board is held still (docs/gui.md).

@@ -127,6 +127,16 @@ void draw_sets_panel(App& app) {
       } else {
         ImGui::TextColored(colour, "%s", q.camera.c_str());
       }
+      if (q.motion_px) {
+        const double limit = app.rig().quality.max_motion_px;
+        const bool moved = limit > 0 && *q.motion_px > limit;
+        ImGui::TextColored(moved ? kSuspectColour : ImGui::GetStyle().Colors[ImGuiCol_TextDisabled],
+                           "motion %.2f px", *q.motion_px);
+        if (ImGui::IsItemHovered()) {
+          ImGui::SetTooltip("corners moved %.2f px between the last two previews before the set%s",
+                            *q.motion_px, moved ? " (above quality.max_motion_px: taken with force)" : "");
+        }
+      }
       if (f && f->found) {
         ImGui::TextDisabled("tilt %.0f  edge %.1f", f->tilt_deg, f->sharpness);
       } else if (f) {

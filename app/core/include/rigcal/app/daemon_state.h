@@ -3,6 +3,7 @@
 // structs for the panels.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,7 @@ struct FrameQuality {
   std::string reason;
   int corners = 0;
   int expected = 0;
+  std::optional<double> motion_px;  // the board's motion in this camera just before the set
 };
 
 struct SetSummary {

@@ -121,6 +121,7 @@ AcquisitionDaemon::AcquisitionDaemon(DaemonOptions options, std::vector<std::uni
   LiveGuidanceOptions guidance_options;
   guidance_options.global_candidates = options_.guidance_global_candidates;
   guidance_options.intrinsic_candidates = options_.guidance_intrinsic_candidates;
+  guidance_options.review = options_.review_estimate;
   guidance_ = std::make_unique<LiveGuidance>(
       rig_, [this](const protocol::Guidance& g) { broadcast_event(protocol::GuidanceEvent{g}); },
       guidance_options);

@@ -185,6 +185,7 @@ void LiveGuidance::worker(std::string session_dir, std::vector<int> existing) {
       }
       u = estimator_.update();
     }
+    if (options_.review) options_.review(u);
     const std::uint64_t n = updates_ + 1;
     protocol::Guidance g = guidance_message(u, rig_);
     g.update = n;

@@ -8,6 +8,7 @@
 
 #include <cstdio>
 
+#include "rigcal/acquire/control_protocol.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "support/protocol_client.h"
 #include "support/simulated_operator.h"
@@ -168,6 +169,68 @@ TEST(DaemonGuidance, PublishesAfterEverySetAndSuggestsWhereTheTruthRigSeesTheBoa
   EXPECT_NEAR((*restored)["cameras"][1]["position_mm"].get<double>(),
               (*after_delete)["cameras"][1]["position_mm"].get<double>(),
               0.05 * (*after_delete)["cameras"][1]["position_mm"].get<double>());
+}
+
+// A rejected estimate (the quality gate's verdict, put in by the review hook on a real solve)
+// reaches the clients as such: its reason and sets in the event and in status, nothing met, no
+// suggestion searched, no history point; rigcal-ctl status says it in one line; deleting the set
+// named, as the GUI offers, brings the next update.
+TEST(DaemonGuidance, ARejectedEstimateIsPublishedWithItsSetsAndNothingMet) {
+  test::SimulatedRigDaemon sim(test::small_glass_rig(), 3);
+  sim.options.review_estimate = [](LiveUncertainty& u) {
+    if (u.state != LiveState::kSolved || u.global_sets < 4) return;
+    u.state = LiveState::kRejected;
+    u.message = "cam2 moved between sets 3 and 4: 0.30 mm, 0.04 deg";
+    u.suspect_sets = {4, 3};
+    u.suspect_cameras = {"cam2"};
+  };
+  sim.start();
+  ProtocolClient control, events;
+  ASSERT_TRUE(control.connect(sim.socket()));
+  ASSERT_TRUE(events.connect(sim.socket()));
+  ASSERT_TRUE(events.request({{"cmd", "watch"}}));
+  SimRng rng(11);
+  const std::vector<Pose> poses = sample_global_board_poses(sim.scene.truth(), 4, rng);
+  const std::vector<json> gs = capture_sets(sim, control, events, poses, 300);
+  ASSERT_EQ(gs.size(), 4u);
+  ASSERT_EQ(gs[2]["state"], "solved") << gs[2]["message"];
+  ASSERT_EQ(gs[2]["history"].size(), 1u);
+
+  const json& g = gs[3];
+  ASSERT_EQ(g["state"], "rejected") << g.dump();
+  EXPECT_EQ(g["message"], "cam2 moved between sets 3 and 4: 0.30 mm, 0.04 deg");
+  EXPECT_EQ(g["suspect_sets"], json({3, 4})) << "ascending";
+  EXPECT_EQ(g["suspect_cameras"], json({"cam2"}));
+  EXPECT_EQ(g["global_sets"], 4);
+  EXPECT_EQ(g["enough"], false);
+  EXPECT_EQ(g["limiting"], "");
+  for (const json& c : g["cameras"]) EXPECT_EQ(c["met"], false) << c;
+  EXPECT_TRUE(g["suggestion"].is_null());
+  EXPECT_EQ(g["history"].size(), 1u) << "a rejected update is no point of the trend";
+  // No second publication of this update with suggestions: none is searched.
+  for (const json& e : events.events_until_quiet("guidance", 1500)) {
+    EXPECT_TRUE(e["guidance"]["suggestion"].is_null()) << e.dump();
+    EXPECT_TRUE(e["guidance"]["intrinsic_suggestions"].empty()) << e.dump();
+  }
+  auto status = control.request({{"cmd", "status"}});
+  ASSERT_TRUE(status && status->value("ok", false));
+  EXPECT_EQ((*status)["guidance"]["state"], "rejected");
+  EXPECT_EQ((*status)["guidance"]["suspect_sets"], json({3, 4}));
+  const std::string text = reply_to_text(*status);
+  EXPECT_NE(
+      text.find(
+          "  rejected: cam2 moved between sets 3 and 4: 0.30 mm, 0.04 deg; look at sets 3, 4 of cam2\n"),
+      std::string::npos)
+      << text;
+
+  const std::uint64_t before = sim.daemon->guidance_updates();
+  auto deleted = control.request({{"cmd", "delete_set"}, {"set", 4}});
+  ASSERT_TRUE(deleted && deleted->value("ok", false)) << (deleted ? deleted->dump() : "no reply");
+  auto after = test::next_guidance(events, before, false, 60000);
+  ASSERT_TRUE(after);
+  EXPECT_EQ((*after)["state"], "solved") << "three sets left, the review passes them";
+  EXPECT_EQ((*after)["global_sets"], 3);
+  EXPECT_TRUE((*after)["suspect_sets"].empty());
 }
 
 TEST(DaemonGuidance, SimulatedOperatorMeetsTheTargetsSoonerWithTheSuggestions) {

@@ -41,6 +41,7 @@
 #include "rigcal/acquire/set_index.h"
 #include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/formats/rig_config.h"
+#include "rigcal/calib/guidance/live_estimate.h"
 
 namespace rigcal {
 
@@ -69,6 +70,7 @@ struct DaemonOptions {
   double reconnect_period_s = 2;           // between attempts to reach a lost camera
   double idle_timeout_s = 60;              // a client without a complete request this long is closed
   std::function<void()> before_request;    // test hook: runs on the control loop before each request
+  std::function<void(LiveUncertainty&)> review_estimate;  // test hook: LiveGuidanceOptions::review
 };
 
 // The board detector's view of one full-resolution frame.

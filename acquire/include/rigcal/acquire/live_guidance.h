@@ -34,6 +34,9 @@ struct LiveGuidanceOptions {
   int intrinsic_candidates = 32;  // per camera's intrinsic suggestion
   std::uint64_t seed = 1;         // of the candidates (varied per update)
   bool intrinsic_suggestions = true;
+  // Test hook: every update's estimate passes through it before it is published (the daemon's
+  // handling of a rejected estimate is tested without making the solve diverge).
+  std::function<void(LiveUncertainty&)> review;
 };
 
 class LiveGuidance {

@@ -194,7 +194,7 @@ TEST(DaemonMotion, AMovingBoardIsRefusedForcedWithItsMotionOrWaitedForUntilStill
   EXPECT_EQ((*sets)["sets"][0]["frames"][0]["motion_px"], (*forced)["set"]["frames"][0]["motion_px"]);
 
   // Waiting while it still moves: a clear time-out, nothing stored.
-  ASSERT_LT(host_time_ns(), moving_until - 1'000'000'000) << "the machine is too slow for the replay";
+  ASSERT_LT(host_time_ns(), moving_until - 500'000'000) << "the machine is too slow for the replay";
   auto timed_out = control.request({{"cmd", "capture_global"}, {"wait_still_s", 0.3}}, 60000);
   ASSERT_TRUE(timed_out);
   ASSERT_FALSE(timed_out->value("ok", true)) << timed_out->dump();

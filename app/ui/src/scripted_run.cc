@@ -84,9 +84,10 @@ void ScriptedRun::print_summary(const App& app, int frames_drawn) const {
     if (const PoseSuggestionView* s = app.suggestion()) {
       for (const auto& [camera, outline] : s->outline) on += " " + camera;
     }
-    const std::string verdict = !g.has_targets ? "no targets"
-                                : g.enough     ? "enough"
-                                               : "limiting " + g.limiting;
+    const std::string verdict = g.state == GuidanceState::kRejected ? g.rejection
+                                : !g.has_targets                    ? "no targets"
+                                : g.enough                          ? "enough"
+                                                                    : "limiting " + g.limiting;
     std::printf("rigcal-app: guidance: %s, %d global + %d intrinsic sets, %s, next pose on:%s\n",
                 to_string(g.state), g.global_sets, g.intrinsic_sets, verdict.c_str(),
                 on.empty() ? " none" : on.c_str());

@@ -25,7 +25,7 @@ using test::ProtocolClient;
 namespace fs = std::filesystem;
 
 constexpr int kPeriodMs = 100;
-constexpr int kMovingFrames = 40;
+constexpr int kMovingFrames = 50;
 constexpr int kStillFrames = 20;
 
 // The board at `from` slid by `shift_mm` along its own x axis, `s` of the way.
@@ -152,7 +152,7 @@ TEST(DaemonMotion, AMovingBoardIsRefusedForcedWithItsMotionOrWaitedForUntilStill
   for (FakeCamera* f : sim.fakes) f->replay_by_time(start, std::chrono::milliseconds(kPeriodMs));
   const auto at = [&](double s) { return start + static_cast<std::int64_t>(s * 1e9); };
   const std::int64_t moving_until = at(kMovingFrames * kPeriodMs / 1000.0);
-  while (host_time_ns() < at(1.0)) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  while (host_time_ns() < at(1.5)) std::this_thread::sleep_for(std::chrono::milliseconds(20));
 
   // Taken by hand while it moves: refused, naming the motion and the way out; nothing stored.
   auto refused = control.request({{"cmd", "capture_global"}}, 60000);

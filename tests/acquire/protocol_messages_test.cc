@@ -165,6 +165,7 @@ TEST(ProtocolMessages, TheStartingGuidanceIsTheDocumentedShape) {
             R"("principal_px":0.0}],"enough":false,"global_sets":0,"has_targets":true,"history":[],)"
             R"("index":null,"intrinsic_sets":0,"intrinsic_suggestions":[],"limiting":"",)"
             R"("message":"no set yet","rms_px":0.0,"solve_ms":0.0,"state":"waiting","suggestion":null,)"
+            R"("suspect_cameras":[],"suspect_sets":[],)"
             R"("targets":{"focal_px":null,"index":0.0001,"orientation_deg":null,"position_mm":0.02,)"
             R"("principal_px":null},"thickness_mm":null,"update":0})"
             "\n");
@@ -199,6 +200,7 @@ TEST(ProtocolMessages, TheSetEntriesAreTheDocumentedShape) {
   global.frames.push_back({});
   global.frames.back().camera = "cam1";
   global.frames.back().file = "cam1.png";
+  global.frames.back().motion_px = 0.125;
   global.frames.back().status = "success";
   index.put(global, json::parse(R"({"cam1":{"found":true,"reason":"","corners":182,"expected":182,
                                     "sharpness_px":3.2,"tilt_deg":12.5}})"));
@@ -212,14 +214,15 @@ TEST(ProtocolMessages, TheSetEntriesAreTheDocumentedShape) {
   intrinsic.frames.back().file = "cam2.png";
   intrinsic.frames.back().status = "success";
   index.put(intrinsic);
-  EXPECT_EQ(to_line(index.page(0, 1000)),
-            R"([{"camera":"","created":"2026-12-14T03:35:00Z","frames":[{"camera":"cam1","file":"cam1.png",)"
-            R"("quality":{"corners":182,"expected":182,"found":true,"reason":"","sharpness_px":3.2,)"
-            R"("tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global","spread_ms":0.3},)"
-            R"({"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
-            R"("file":"cam2.png","quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
-            R"("spread_ms":0.0}])"
-            "\n");
+  EXPECT_EQ(
+      to_line(index.page(0, 1000)),
+      R"([{"camera":"","created":"2026-12-14T03:35:00Z","frames":[{"camera":"cam1","file":"cam1.png",)"
+      R"("motion_px":0.125,"quality":{"corners":182,"expected":182,"found":true,"reason":"","sharpness_px":3.2,)"
+      R"("tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global","spread_ms":0.3},)"
+      R"({"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
+      R"("file":"cam2.png","motion_px":null,"quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
+      R"("spread_ms":0.0}])"
+      "\n");
 }
 
 // G with every part the daemon fills after a solve (docs/protocol.md's example, its placeholders
@@ -265,7 +268,8 @@ TEST(ProtocolMessages, TheSolvedGuidanceIsTheDocumentedLine) {
       R"("kind":"global","outline":{"cam1":[[100.0,200.0],[900.0,210.0],[880.0,700.0],[110.0,690.0]]},)"
       R"("pose":{"R":[[1.0,0.0,0.0],[0.0,1.0,0.0],[0.0,0.0,1.0]],"t_mm":[0.0,0.0,350.0]},)"
       R"("predicted":{"enough":false,"focal_px":0.2,"index":1.9e-05,"orientation_deg":0.004,)"
-      R"("position_mm":0.025,"principal_px":0.3}},"targets":{"focal_px":null,"index":0.0001,)"
+      R"("position_mm":0.025,"principal_px":0.3}},"suspect_cameras":[],"suspect_sets":[],)"
+      R"("targets":{"focal_px":null,"index":0.0001,)"
       R"("orientation_deg":0.005,"position_mm":0.02,"principal_px":null},"thickness_mm":null,)"
       R"("update":8}})"
       "\n");
@@ -273,20 +277,68 @@ TEST(ProtocolMessages, TheSolvedGuidanceIsTheDocumentedLine) {
   EXPECT_EQ(json(written.get<GuidanceEvent>()), written) << "reads back what it wrote";
 }
 
+// A rejected G (the live quality gate failed): its reason and the sets and cameras to look at
+// cross the wire and come back; what the operator reads is one line naming them.
+TEST(ProtocolMessages, TheRejectedGuidanceCarriesItsReasonAndSuspects) {
+  Guidance g;
+  g.state = "rejected";
+  g.message = "cam3 moved between sets 10 and 11: 0.30 mm, 0.04 deg";
+  g.update = 12;
+  g.global_sets = 11;
+  g.rms_px = 71.2;
+  g.suspect_sets = {10, 11};
+  g.suspect_cameras = {"cam3"};
+  g.cameras.push_back({"cam3", false, 4400, 3.1, 900, 800, false});
+  const std::string line = to_line(GuidanceEvent{g});
+  const json written = json::parse(line);
+  EXPECT_EQ(written["guidance"]["state"], "rejected");
+  EXPECT_EQ(written["guidance"]["suspect_sets"], json({10, 11}));
+  EXPECT_EQ(written["guidance"]["suspect_cameras"], json({"cam3"}));
+  const Guidance back = read_guidance_event(written, "guidance event").guidance;
+  EXPECT_EQ(back.state, "rejected");
+  EXPECT_EQ(back.message, g.message);
+  EXPECT_EQ(back.suspect_sets, g.suspect_sets);
+  EXPECT_EQ(back.suspect_cameras, g.suspect_cameras);
+  EXPECT_EQ(json(back), written["guidance"]) << "reads back what it wrote";
+  EXPECT_EQ(rejection_text(back),
+            "rejected: cam3 moved between sets 10 and 11: 0.30 mm, 0.04 deg; look at sets 10, 11 of cam3");
+
+  g.suspect_cameras.clear();
+  g.suspect_sets = {5};
+  EXPECT_EQ(rejection_text(g),
+            "rejected: cam3 moved between sets 10 and 11: 0.30 mm, 0.04 deg; look at set 5");
+  g.state = "solved";
+  EXPECT_EQ(rejection_text(g), "") << "only a rejected G is one";
+
+  json bad = written["guidance"];
+  bad["suspect_sets"] = {10, "11"};
+  EXPECT_EQ(error_of<Guidance>(bad),
+            "guidance.suspect_sets[1]: expected a set id (a positive integer), got \"11\"");
+  bad["suspect_sets"] = {0};
+  EXPECT_EQ(error_of<Guidance>(bad),
+            "guidance.suspect_sets[0]: expected a set id (a positive integer), got 0");
+  bad["suspect_sets"] = json::array();
+  bad["suspect_cameras"] = {""};
+  EXPECT_EQ(error_of<Guidance>(bad), "guidance.suspect_cameras[0]: expected a camera name, got \"\"");
+  bad.erase("suspect_cameras");
+  bad.erase("suspect_sets");
+  EXPECT_TRUE(read_guidance(bad, "guidance").suspect_sets.empty()) << "an older daemon's G still reads";
+}
+
 // The typed set entries, reload and doctor replies write what the daemon's writers write.
 TEST(ProtocolMessages, TheSetReloadAndDoctorRepliesAreTheDocumentedLines) {
   SetInfo global{1, "global", "", "2026-12-14T03:35:00Z", 0.3, {}};
-  global.frames.push_back({"cam1", "cam1.png", "success", FrameQuality{true, "", 182, 182, 3.2, 12.5}});
+  global.frames.push_back({"cam1", "cam1.png", "success", FrameQuality{true, "", 182, 182, 3.2, 12.5}, 0.25});
   SetInfo intrinsic{2, "intrinsic", "cam2", "2026-12-14T03:36:00Z", 0, {}};
-  intrinsic.frames.push_back({"cam2", "cam2.png", "success", std::nullopt});
+  intrinsic.frames.push_back({"cam2", "cam2.png", "success", std::nullopt, std::nullopt});
   const ListSetsPage page{9, 2, 0, {global, intrinsic}};
   EXPECT_EQ(
       to_line(ok_reply(6, page)),
       R"({"id":6,"next_set_id":9,"offset":0,"ok":true,"sets":[{"camera":"","created":"2026-12-14T03:35:00Z",)"
-      R"("frames":[{"camera":"cam1","file":"cam1.png","quality":{"corners":182,"expected":182,"found":true,)"
+      R"("frames":[{"camera":"cam1","file":"cam1.png","motion_px":0.25,"quality":{"corners":182,"expected":182,"found":true,)"
       R"("reason":"","sharpness_px":3.2,"tilt_deg":12.5},"status":"success"}],"id":1,"kind":"global",)"
       R"("spread_ms":0.3},{"camera":"cam2","created":"2026-12-14T03:36:00Z","frames":[{"camera":"cam2",)"
-      R"("file":"cam2.png","quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
+      R"("file":"cam2.png","motion_px":null,"quality":null,"status":"success"}],"id":2,"kind":"intrinsic",)"
       R"("spread_ms":0.0}],"total":2})"
       "\n");
   EXPECT_EQ(json(json(page).get<ListSetsPage>()), json(page));
@@ -317,7 +369,7 @@ TEST(ProtocolMessages, RepliesOfTheWrongShapeAreRefusedWithTheirPlace) {
   json g = Guidance{};
   g["state"] = "thinking";
   EXPECT_EQ(error_of<Guidance>(g),
-            "guidance.state: expected waiting, solving, solved or failed, got \"thinking\"");
+            "guidance.state: expected waiting, solving, solved, failed or rejected, got \"thinking\"");
   g["state"] = "solved";
   Suggestion s;
   s.pose = BoardPose{};

@@ -34,6 +34,9 @@ struct LiveGuidanceOptions {
   int intrinsic_candidates = 32;  // per camera's intrinsic suggestion
   std::uint64_t seed = 1;         // of the candidates (varied per update)
   bool intrinsic_suggestions = true;
+  // Test hook: every update's estimate passes through it before it is published (the daemon's
+  // handling of a rejected estimate is tested without making the solve diverge).
+  std::function<void(LiveUncertainty&)> review;
 };
 
 class LiveGuidance {
@@ -74,8 +77,6 @@ class LiveGuidance {
   bool ops_pending() const;
   PoseSuggestion best_suggestion(const std::function<PoseSuggestion(int, std::uint64_t)>& suggest,
                                  int candidates, std::uint64_t seed, bool* cut) const;
-  protocol::Guidance figures(const LiveUncertainty& u) const;
-  protocol::Suggestion suggestion(const PoseSuggestion& s) const;
 
   RigConfig rig_;
   std::function<void(const protocol::Guidance&)> publish_;

@@ -233,6 +233,43 @@ TEST(DaemonGuidance, ARejectedEstimateIsPublishedWithItsSetsAndNothingMet) {
   EXPECT_TRUE((*after)["suspect_sets"].empty());
 }
 
+// A deliberately mismatched global set, with no hook: cam2's frame of set 5 shows the board at
+// another pose than cam1's (what a camera knocked between two sets, or a wrong frame, gives).
+// The live quality gate must name it: rejected with set 5 to look at, or solved with set 5 taken
+// out as inconsistent; never a solution that trusts it.
+TEST(DaemonGuidance, AMismatchedSetIsNamedNeverTrusted) {
+  test::SimulatedRigDaemon sim(test::small_glass_rig(), 3);
+  sim.start();
+  ProtocolClient control, events;
+  ASSERT_TRUE(control.connect(sim.socket()));
+  ASSERT_TRUE(events.connect(sim.socket()));
+  ASSERT_TRUE(events.request({{"cmd", "watch"}}));
+  SimRng rng(11);
+  const std::vector<Pose> poses = sample_global_board_poses(sim.scene.truth(), 7, rng);
+  std::vector<json> gs = capture_sets(sim, control, events, {poses.begin(), poses.begin() + 4}, 400);
+  ASSERT_EQ(gs.size(), 4u);
+  ASSERT_EQ(gs.back()["state"], "solved") << gs.back()["message"];
+  // Set 5: cam1 sees poses[4], cam2 poses[6].
+  sim.fakes[0]->show(sim.scene.render(0, poses[4], 4001));
+  sim.fakes[1]->show(sim.scene.render(1, poses[6], 4002));
+  const std::uint64_t before = sim.daemon->guidance_updates();
+  auto reply = control.request({{"cmd", "capture_global"}}, 60000);
+  ASSERT_TRUE(reply && reply->value("ok", false)) << (reply ? reply->dump() : "no reply");
+  ASSERT_EQ((*reply)["set"]["id"], 5);
+  auto g = test::next_guidance(events, before, false, 60000);
+  ASSERT_TRUE(g);
+  const std::string state = (*g)["state"].get<std::string>();
+  ASSERT_TRUE(state == "rejected" || state == "solved") << g->dump();
+  bool named = false;
+  for (const json& id : (*g)["suspect_sets"]) named = named || id == 5;
+  EXPECT_TRUE(named) << "set 5 is the one to look at: " << g->dump();
+  if (state == "rejected") {
+    EXPECT_EQ((*g)["enough"], false);
+    for (const json& c : (*g)["cameras"]) EXPECT_EQ(c["met"], false) << c;
+    EXPECT_NE(reply_to_text({{"ok", true}, {"guidance", *g}}).find("look at set"), std::string::npos);
+  }
+}
+
 TEST(DaemonGuidance, SimulatedOperatorMeetsTheTargetsSoonerWithTheSuggestions) {
   int suggested = 0, random = 0;
   for (std::uint64_t seed : {1, 2}) {

@@ -95,7 +95,7 @@ TEST(SessionCrash, SigkillDuringCommitsLeavesOnlyWholeSets) {
     t0 = std::chrono::steady_clock::now();
     SetRecord probe;
     for (const std::string& c : kCameras)
-      probe.frames.push_back(FrameRecord{c, "", "", 0, 0, 0, 0, 0, "success", "Mono8", ""});
+      probe.frames.push_back(FrameRecord{c, "", "", 0, 0, 0, 0, 0, "success", "Mono8", "", std::nullopt});
     std::vector<cv::Mat> images;
     for (std::size_t c = 0; c < kCameras.size(); ++c) images.push_back(image_for(1, c));
     create.commit_set(probe, images);

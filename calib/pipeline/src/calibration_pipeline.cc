@@ -488,6 +488,31 @@ std::vector<ResidualSample> residual_samples(const RigProblem& problem, const Ri
   return out;
 }
 
+// How every solved global set was taken, from its set.yaml (a set that no longer reads is left out:
+// its frames were read, so this is only the report's table).
+std::vector<SetCapture> set_captures(const fs::path& session, const std::vector<int>& set_ids) {
+  std::vector<SetCapture> out;
+  for (int id : set_ids) {
+    SetRecord record;
+    try {
+      record = load_set_record((session / "sets" / set_dir_name(id)).string());
+    } catch (const std::exception&) {
+      continue;
+    }
+    SetCapture c;
+    c.set = id;
+    c.spread_ms = record.spread_ms;
+    for (const FrameRecord& f : record.frames) {
+      if (f.motion_px && (!c.motion_px || *f.motion_px > *c.motion_px)) {
+        c.motion_px = f.motion_px;
+        c.motion_camera = f.camera;
+      }
+    }
+    out.push_back(c);
+  }
+  return out;
+}
+
 // calibration.yaml, then the report and the exports beside it.
 void write_outputs(const PipelineOptions& options, const PipelineInputs& in, const RigBoard& board,
                    const IntrinsicsEstimate& intrinsics, bool sigma_includes_intrinsics, Progress& progress,
@@ -498,6 +523,7 @@ void write_outputs(const PipelineOptions& options, const PipelineInputs& in, con
   if (options.write_report) {
     ReportInput report;
     report.calibration = out->calibration;
+    report.captures = set_captures(in.session, out->calibration.inputs.set_ids);
     report.board_cols = board.cols;
     report.board_rows = board.rows;
     report.square_mm = board.square_mm;

@@ -385,6 +385,36 @@ void write_rejections(std::ostream& html, const CalibrationResult& cal) {
   }
 }
 
+// The trigger's spread and the board's motion per set, and what they do together: a board moving
+// at v = motion_px / dt (dt the preview detections' interval, 0.2 s at the fastest) moves by
+// v x spread between two cameras' exposures (docs/formats.md, "The trigger's spread").
+void write_capture(std::ostream& html, const std::vector<SetCapture>& captures) {
+  const bool any = std::any_of(captures.begin(), captures.end(), [](const SetCapture& c) {
+    return c.spread_ms > 0 || c.motion_px.has_value();
+  });
+  if (!any) return;
+  constexpr double kFastestDetectionS = 0.2;
+  html << "<h2>Capture</h2>\n<p>Per global set: the trigger's spread (the frames' arrival times at the host), "
+          "the board's largest corner motion in a camera's preview just before the set, and the shift "
+          "between two cameras' exposures they give together (motion / "
+       << kFastestDetectionS
+       << " s &times; spread, at most). A shift near the residual RMS is a board that moved during the "
+          "capture.</p>\n<table><tr><th>set</th><th>spread ms</th><th>motion px</th><th class=l>camera</th>"
+          "<th>shift px, at most</th></tr>\n";
+  for (const SetCapture& c : captures) {
+    html << "<tr><td>" << c.set << "</td><td>" << fixed_decimals(c.spread_ms, 2) << "</td>";
+    if (c.motion_px) {
+      html << "<td>" << fixed_decimals(*c.motion_px, 3) << "</td><td class=l>" << html_escape(c.motion_camera)
+           << "</td><td>" << fixed_decimals(*c.motion_px / kFastestDetectionS * c.spread_ms / 1000, 4)
+           << "</td>";
+    } else {
+      html << "<td>not known</td><td class=l></td><td></td>";
+    }
+    html << "</tr>\n";
+  }
+  html << "</table>\n";
+}
+
 void write_warnings(std::ostream& html, const std::vector<std::string>& warnings) {
   if (warnings.empty()) return;
   html << "<h2>Warnings</h2>\n<ul>\n";
@@ -468,6 +498,7 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     write_rig_views(html, input, tmp);
     for (size_t ci = 0; ci < cal.cameras.size(); ++ci) write_camera_plots(html, input, ci, tmp);
     write_sets(html, cal);
+    write_capture(html, input.captures);
     write_outliers(html, cal, input.samples);
     write_warnings(html, input.warnings);
     html << "</body></html>\n";

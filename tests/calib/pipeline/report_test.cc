@@ -172,6 +172,19 @@ TEST_F(Report, NamesTheViewsTakenOutAndTheCamerasThatMovedUnderTheVerdict) {
                                                 "set 5: a frame of &lt;another&gt; trigger?"}));
 }
 
+// The trigger's spread with the board's motion: the shift between two cameras' exposures they
+// give, v x spread with v = motion / 0.2 s; a simulated session (no spread, no motion) has none.
+TEST_F(Report, CaptureTableStatesTheSpreadTheMotionAndTheirShift) {
+  ReportInput in = known_input();
+  in.captures = {{3, 0, std::nullopt, ""}};
+  EXPECT_EQ(write(in).find("<h2>Capture"), std::string::npos);
+  in.captures = {{3, 1.5, 0.4, "front1"}, {4, 0.8, std::nullopt, ""}};
+  const auto r = rows(section(write(in), "Capture"));
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[1], (std::vector<std::string>{"3", "1.50", "0.400", "front1", "0.0030"}));
+  EXPECT_EQ(r[2], (std::vector<std::string>{"4", "0.80", "not known", "", ""}));
+}
+
 TEST_F(Report, GlassTableHoldsTheIndexAndThicknessWithTheirSigma) {
   const auto r = rows(section(write(known_input()), "Glass"));
   ASSERT_EQ(r.size(), 3u);  // header, n, d

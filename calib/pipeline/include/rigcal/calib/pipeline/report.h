@@ -26,8 +26,18 @@ struct ResidualSample {
   bool outlier = false;
 };
 
+// How one global set was taken (its set.yaml): the trigger's spread and the board's motion just
+// before, the largest over its cameras (not known for sets of an older daemon or the simulator).
+struct SetCapture {
+  int set = 0;
+  double spread_ms = 0;
+  std::optional<double> motion_px;
+  std::string motion_camera;  // the camera of motion_px
+};
+
 struct ReportInput {
   CalibrationResult calibration;
+  std::vector<SetCapture> captures;  // per global set solved
   std::vector<ResidualSample> samples;
   // Per camera: every corner position used for its intrinsics (coverage of the image).
   std::vector<std::vector<Eigen::Vector2d>> intrinsic_corners;

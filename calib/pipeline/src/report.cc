@@ -394,13 +394,14 @@ void write_capture(std::ostream& html, const std::vector<SetCapture>& captures) 
   });
   if (!any) return;
   constexpr double kFastestDetectionS = 0.2;
-  html << "<h2>Capture</h2>\n<p>Per global set: the trigger's spread (the frames' arrival times at the host), "
-          "the board's largest corner motion in a camera's preview just before the set, and the shift "
-          "between two cameras' exposures they give together (motion / "
-       << kFastestDetectionS
-       << " s &times; spread, at most). A shift near the residual RMS is a board that moved during the "
-          "capture.</p>\n<table><tr><th>set</th><th>spread ms</th><th>motion px</th><th class=l>camera</th>"
-          "<th>shift px, at most</th></tr>\n";
+  html
+      << "<h2>Capture</h2>\n<p>Per global set: the trigger's spread (the frames' arrival times at the host), "
+         "the board's largest corner motion in a camera's preview just before the set, and the shift "
+         "between two cameras' exposures they give together (motion / "
+      << kFastestDetectionS
+      << " s &times; spread, at most). A shift near the residual RMS is a board that moved during the "
+         "capture.</p>\n<table><tr><th>set</th><th>spread ms</th><th>motion px</th><th class=l>camera</th>"
+         "<th>shift px, at most</th></tr>\n";
   for (const SetCapture& c : captures) {
     html << "<tr><td>" << c.set << "</td><td>" << fixed_decimals(c.spread_ms, 2) << "</td>";
     if (c.motion_px) {

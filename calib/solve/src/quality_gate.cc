@@ -62,6 +62,8 @@ void first_failure(const RigProblem& problem, const RigSolution& solution, const
         << quality.min_global_sets;
   } else if (!solution.converged) {
     why << "the bundle adjustment did not converge (" << solution.iterations << " iterations)";
+    const std::string sets = worst_sets(solution, quality.max_rms_px, verdict);
+    if (!sets.empty()) why << "; the worst sets: " << sets;
   } else if (solution.index.estimated &&
              (solution.index.value < kMinPhysicalIndex || solution.index.value > kMaxPhysicalIndex)) {
     why << "the estimated refractive index n = " << solution.index.value << " lies outside "

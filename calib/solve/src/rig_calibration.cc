@@ -983,18 +983,43 @@ double largest_view_rms(const RigProblem& problem, const RigSolveOptions& option
   return largest;
 }
 
-// RigSolveOptions::screen_views, after the first round's plain least squares. View-level robust
-// passes (add_view) from that solution while some view's RMS lies beyond c (none in a clean
-// session: then that solution is the robust one), the first with c = 3 sigma of its residuals,
-// each next one with 3 sigma of the last pass's while that halves c (at most three); then the views that
+// The start (rig_initialization.h: every pose a robust mean of per-set PnP) has one global view far
+// worse than the rest: its RMS beyond kStartRatio times the median view's. On 12 clean synthetic
+// sessions of the paper rig (0.1 and 0.3 px) the worst start view was 1.3-2.0 times the median;
+// with one frame of another trigger 16-72 times.
+constexpr double kStartRatio = 5;
+
+bool start_has_a_wrong_view(const RigProblem& problem, const RigSolveOptions& options,
+                            const RigState& start) {
+  std::vector<double> rms;
+  for (const ObservationResiduals& v : rig_residuals(problem, start, options.model_refraction)) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < v.after.size(); ++k) {
+      if (!v.projected[k]) continue;
+      sum += v.after[k].squaredNorm();
+      ++n;
+    }
+    if (n > 0) rms.push_back(std::sqrt(sum / n));
+  }
+  if (rms.size() < 3) return false;
+  const double worst = *std::max_element(rms.begin(), rms.end());
+  return worst > kStartRatio * std::max(median_of(rms), options.view_consistency.min_px);
+}
+
+// RigSolveOptions::screen_views, from sol->state (the start, or the first round's plain least
+// squares; ba->params holds the same). View-level robust passes (add_view) from it while some
+// view's RMS lies beyond c (none in a clean session: then that state is the robust one), the first
+// with c = 3 sigma of its residuals, each next one with 3 sigma of the last pass's while that
+// halves c (at most three); then the views that
 // contradict the rest are taken out whole (view_consistency.h) and the cameras' poses searched for a step
 // (camera_move_detection.h). A camera that moved keeps its views: they disagree because of the move, which is
 // named instead. True when a view was taken out or a camera moved: the rounds then start again from the
 // robust solution (in ba->params); false leaves ba->params at the robust solution too, and the caller puts
 // back the first round's.
-bool screen_views_after_first_round(const RigProblem& problem, const RigSolveOptions& options,
-                                    const RigState& start, bool intrinsic_views, const GlassUnknowns& glass,
-                                    BundleAdjustment* ba, ExcludedCorners* excluded, RigSolution* sol) {
+bool screen_views_from(const RigProblem& problem, const RigSolveOptions& options, const RigState& start,
+                       bool intrinsic_views, const GlassUnknowns& glass, BundleAdjustment* ba,
+                       ExcludedCorners* excluded, RigSolution* sol) {
   const int num_cameras = static_cast<int>(problem.cameras.size());
   const double min_px = options.view_consistency.min_px;
   RigState state = sol->state;
@@ -1391,6 +1416,13 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
   double cost = 0;
   const auto t0 = std::chrono::steady_clock::now();
   bool screen = options.screen_views && options.max_iterations > 0;
+  // A start that already shows a wrong view is screened before any least squares: with few
+  // cameras a plain solve can spread one wrong view over every set (two cameras, five sets: 3 px
+  // everywhere) where nothing stands out any more.
+  if (screen && start_has_a_wrong_view(problem, options, start)) {
+    screen = false;
+    screen_views_from(problem, options, start, intrinsic_views, glass, &ba, &excluded, &sol);
+  }
   for (int round = 0;; ++round) {
     build_problem(problem, options, start, intrinsic_views, glass, excluded, &ba);
     if (options.max_iterations > 0) {
@@ -1400,12 +1432,12 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     }
     ba.params.write(&sol.state);
     if (screen) {
-      // Once, after the first solve. A clean session goes on from that solve, unchanged; one with
-      // views taken out (or a camera that moved) starts the rounds again from the robust solution.
+      // Otherwise once, after the first solve. A clean session goes on from that solve, unchanged;
+      // one with views taken out (or a camera that moved) starts the rounds again from the robust
+      // solution.
       screen = false;
       const bool converged = sol.converged;
-      if (screen_views_after_first_round(problem, options, start, intrinsic_views, glass, &ba, &excluded,
-                                         &sol)) {
+      if (screen_views_from(problem, options, start, intrinsic_views, glass, &ba, &excluded, &sol)) {
         round = -1;
         continue;
       }

@@ -4,6 +4,7 @@ rigcal_calib_component(detect
   SOURCES
     src/board_detector.cc
     src/board_locator.cc
+    src/board_size_count.cc
     src/corner_cache.cc
     src/corners_vnl.cc
     src/rig_detector_options.cc

@@ -64,6 +64,7 @@ rigcal_add_test(calib_linear_array_calibration_test SOURCES solve/linear_array_c
 rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_mrcal_interop_test rigcal-detect)
+rigcal_add_test(calib_board_size_count_test SOURCES detect/board_size_count_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_board_locator_test COST 30 SOURCES detect/board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit"
   SANITIZER_SKIP BoardLocator.GridWithinAboutAPixelOfTheTruthAtEverySquareSize)
 # Under the sanitizers two views of each class (turns 0 and 90, front and back) instead of four:

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "rigcal/calib/detect/board_detector.h"
+#include "rigcal/calib/detect/board_size_count.h"
 #include "rigcal/calib/detect/corner_cache.h"
 #include "rigcal/calib/detect/session_detections.h"
 #include "rigcal/calib/formats/atomic_file.h"
@@ -120,6 +121,46 @@ PipelineInputs load_inputs(const PipelineOptions& options) {
   return in;
 }
 
+// The board sizes the readable images of some frames show (board_size_count.h), most frequent
+// first: a count is a sub-grid at worst, so two images that agree are believed.
+std::vector<std::pair<int, cv::Size>> counted_sizes(const std::vector<SessionFrame>& frames) {
+  std::vector<std::pair<int, cv::Size>> counts;
+  for (const SessionFrame& f : frames) {
+    if (!f.readable) continue;
+    const LoadedImage image = load_image(f.path);
+    if (!image.error.empty() || image.image.empty()) continue;
+    const std::optional<cv::Size> seen = count_board_corners(to_gray8(image.image, f.bayer_pattern));
+    if (!seen) continue;
+    auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& c) { return c.second == *seen; });
+    if (it == counts.end()) {
+      counts.emplace_back(1, *seen);
+    } else {
+      ++it->first;
+    }
+  }
+  std::sort(counts.begin(), counts.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  return counts;
+}
+
+// When no camera of the first sets found the rig file's board: bad input, said at once, when two of
+// their images agree on the size of the board they show and it is another. Otherwise (a first set
+// that is merely blurred or empty) the session is detected on, and a camera without any board is
+// named at the end (check_detections).
+void check_first_sets(const std::vector<SessionFrame>& detected, const RigConfig& rig) {
+  if (std::any_of(detected.begin(), detected.end(), [](const SessionFrame& f) { return f.detection.found; }))
+    return;
+  const std::string wanted = std::to_string(rig.board.cols) + "x" + std::to_string(rig.board.rows);
+  const std::vector<std::pair<int, cv::Size>> counts = counted_sizes(detected);
+  const cv::Size rig_size(std::max(rig.board.cols, rig.board.rows), std::min(rig.board.cols, rig.board.rows));
+  const bool agreed = !counts.empty() && (counts[0].first >= 2 || detected.size() == 1);
+  if (agreed && counts[0].second != rig_size) {
+    throw PipelineError(detected.front().path + " and the other images of its set: the images show a " +
+                        std::to_string(counts[0].second.width) + "x" +
+                        std::to_string(counts[0].second.height) +
+                        " board (inner corners); the rig file's board.inner_corners says " + wanted);
+  }
+}
+
 // The detections of every frame, from the detector (through the corner cache beside the result)
 // or, with --corners, from a corners.vnl: the one step between reading the session and calibrating.
 std::vector<SessionFrame> detect(const PipelineOptions& options, const RigConfig& rig,
@@ -146,8 +187,42 @@ std::vector<SessionFrame> detect(const PipelineOptions& options, const RigConfig
     throw PipelineError(e.what());
   }
   const CornerCache cache((out_dir / "corner-cache").string());
-  progress("detect", 0, static_cast<int>(frames.size()));
-  detect_session_frames(&frames, rig, &cache, [&](int done, int total) { progress("detect", done, total); });
+  const int total = static_cast<int>(frames.size());
+  progress("detect", 0, total);
+  // The first global sets first (the first sets when there is none), one at a time: a rig file
+  // that names another board is said after their images, not after the whole session's.
+  std::vector<int> first_sets;
+  for (const bool global_only : {true, false}) {
+    for (const SessionFrame& f : frames) {
+      if (first_sets.size() == 2) break;
+      if ((f.kind == SetKind::kGlobal || !global_only) &&
+          std::find(first_sets.begin(), first_sets.end(), f.set_id) == first_sets.end())
+        first_sets.push_back(f.set_id);
+    }
+    if (!first_sets.empty()) break;
+  }
+  std::vector<SessionFrame> early, rest;
+  int done = 0;
+  for (std::size_t k = 0; k < first_sets.size(); ++k) {
+    std::vector<SessionFrame> set;
+    for (const SessionFrame& f : frames) {
+      if (f.set_id == first_sets[k]) set.push_back(f);
+    }
+    detect_session_frames(&set, rig, &cache, [&](int n, int) { progress("detect", done + n, total); });
+    done += static_cast<int>(set.size());
+    early.insert(early.end(), set.begin(), set.end());
+    check_first_sets(early, rig);
+    if (std::any_of(set.begin(), set.end(), [](const SessionFrame& f) { return f.detection.found; })) break;
+  }
+  auto is_early = [&](const SessionFrame& f) {
+    return std::any_of(early.begin(), early.end(), [&](const SessionFrame& e) { return e.path == f.path; });
+  };
+  for (const SessionFrame& f : frames) {
+    if (!is_early(f)) rest.push_back(f);
+  }
+  detect_session_frames(&rest, rig, &cache, [&](int n, int) { progress("detect", done + n, total); });
+  std::size_t a = 0, b = 0;
+  for (SessionFrame& f : frames) f = is_early(f) ? early[a++] : rest[b++];
   return frames;
 }
 

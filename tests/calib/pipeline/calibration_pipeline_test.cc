@@ -245,7 +245,11 @@ TEST_F(BouguetSession, WrongBoardSizeInTheRigFileIsNamed) {
   options.session_dir = session().string();
   options.rig_path = rig_path.string();
   options.out_dir = (dir_->path() / "out-wrong-board").string();
-  expect_pipeline_error(options, {"7x4", "board.inner_corners"});
+  // Named after the first set's two images, not the session's 42.
+  int detected = 0;
+  options.progress = [&](const PipelineProgress& p) { detected += p.stage == "detect" && p.done > 0; };
+  expect_pipeline_error(options, {"the images show a 9x6 board", "board.inner_corners says 7x4"});
+  EXPECT_LE(detected, 2);
   EXPECT_FALSE(fs::exists(fs::path(options.out_dir) / "calibration.yaml"));
 }
 

@@ -132,24 +132,32 @@ TEST_F(RenderedBadSets, ACameraThatMovedIsNamedAndEachHalfCalibratesToItsTruth) 
   EXPECT_EQ(all.quality_sets, (std::vector<int>{10, 11}));
   std::printf("moved: %s\n", all.quality_reason.c_str());
 
+  // Each half against its truth, beside the same half of the clean session (the same board poses
+  // and, but for cam3, the same images): the move costs it nothing. (The halves' 1 sigma is itself
+  // optimistic on these renders: the clean session's sets 11-20 miss cam4 by 2.9 of it.)
   const CalibrationResult before = load_calibration((moved / "truth.yaml").string());
   const CalibrationResult after = load_calibration((moved / "truth-after-move.yaml").string());
+  const CalibrationResult clean_truth = load_calibration((dir() / "clean/truth.yaml").string());
   for (const auto& [sets, truth] : {std::pair<std::string, const CalibrationResult*>{"1-10", &before},
                                     std::pair<std::string, const CalibrationResult*>{"11-20", &after}}) {
     const PipelineResult half = calibrate(moved, dir() / ("out-" + sets), sets);
+    const PipelineResult clean = calibrate(dir() / "clean", dir() / ("out-clean-" + sets), sets);
     EXPECT_TRUE(half.quality_ok) << sets << ": " << half.quality_reason;
     EXPECT_TRUE(half.calibration.camera_moves.empty()) << sets;
     EXPECT_EQ(half.calibration.sets.size(), 10u) << sets;
-    const CalibrationComparison cmp = compare_calibrations(half.calibration, *truth);
-    for (const CameraError& e : cmp.cameras) {
-      if (e.translation_sigma_mm == 0) continue;  // the master
-      std::printf("--sets %s %s: %.4f mm from its truth, 1 sigma %.4f mm\n", sets.c_str(), e.name.c_str(),
-                  e.translation_mm, e.translation_sigma_mm);
-      EXPECT_LT(e.translation_mm, 4 * e.translation_sigma_mm) << sets << " " << e.name;
+    const CalibrationComparison moved_cmp = compare_calibrations(half.calibration, *truth);
+    const CalibrationComparison clean_cmp = compare_calibrations(clean.calibration, clean_truth);
+    for (std::size_t k = 1; k < moved_cmp.cameras.size(); ++k) {
+      const CameraError& m = moved_cmp.cameras[k];
+      const CameraError& c = clean_cmp.cameras[k];
+      std::printf(
+          "--sets %s %s: %.4f mm from its truth (the clean session's same sets: %.4f), 1 sigma %.4f mm\n",
+          sets.c_str(), m.name.c_str(), m.translation_mm, c.translation_mm, m.translation_sigma_mm);
+      EXPECT_LT(m.translation_mm, c.translation_mm + m.translation_sigma_mm) << sets << " " << m.name;
     }
-    // cam3 lies by its own truth, not the other position's.
+    // cam3 lies by its own position, not the other one's.
     const CalibrationResult& other = truth == &before ? after : before;
-    const double own = cmp.cameras[2].translation_mm;
+    const double own = moved_cmp.cameras[2].translation_mm;
     const double across = compare_calibrations(half.calibration, other).cameras[2].translation_mm;
     std::printf("--sets %s cam3: %.4f mm from its own position, %.4f mm from the other\n", sets.c_str(), own,
                 across);

@@ -963,22 +963,25 @@ double robust_sigma(const std::vector<double>& norms) {
   return median_of(norms) / std::sqrt(2 * std::log(2.0));
 }
 
+// The RMS of a view's projecting corners; -1 when none projects.
+double view_rms(const ObservationResiduals& v) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < v.after.size(); ++k) {
+    if (!v.projected[k]) continue;
+    sum += v.after[k].squaredNorm();
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / n) : -1;
+}
+
 // The largest RMS of a view at a state: a pass at a scale beyond it would be a plain least squares.
 double largest_view_rms(const RigProblem& problem, const RigSolveOptions& options, bool intrinsic_views,
                         const RigState& state) {
   const RoundResiduals r = round_residuals(problem, options, intrinsic_views, state);
   double largest = 0;
   for (const auto* views : {&r.global, &r.intrinsic}) {
-    for (const ObservationResiduals& v : *views) {
-      double sum = 0;
-      int n = 0;
-      for (std::size_t k = 0; k < v.after.size(); ++k) {
-        if (!v.projected[k]) continue;
-        sum += v.after[k].squaredNorm();
-        ++n;
-      }
-      if (n > 0) largest = std::max(largest, std::sqrt(sum / n));
-    }
+    for (const ObservationResiduals& v : *views) largest = std::max(largest, view_rms(v));
   }
   return largest;
 }
@@ -993,14 +996,8 @@ bool start_has_a_wrong_view(const RigProblem& problem, const RigSolveOptions& op
                             const RigState& start) {
   std::vector<double> rms;
   for (const ObservationResiduals& v : rig_residuals(problem, start, options.model_refraction)) {
-    double sum = 0;
-    int n = 0;
-    for (std::size_t k = 0; k < v.after.size(); ++k) {
-      if (!v.projected[k]) continue;
-      sum += v.after[k].squaredNorm();
-      ++n;
-    }
-    if (n > 0) rms.push_back(std::sqrt(sum / n));
+    const double r = view_rms(v);
+    if (r >= 0) rms.push_back(r);
   }
   if (rms.size() < 3) return false;
   const double worst = *std::max_element(rms.begin(), rms.end());

@@ -138,6 +138,20 @@ class BouguetSession : public ::testing::Test {
 // corner its grid neighbours and findChessboardCornersSB agree on; with rigcal's corners the RMS
 // drops from 0.41 to 0.17 px and f (with cv::calibrateCamera as with rigcal) settles ~2.8 px lower,
 // hence 3 px rather than the 2 px one would take on clean corners.
+// rigcal-run --sets: ids and inclusive ranges; anything else is bad input naming the item.
+TEST(CalibrationPipeline, SetSelectionReadsIdsAndRangesAndNamesWhatItCannot) {
+  EXPECT_TRUE(parse_set_selection("").empty());
+  EXPECT_EQ(parse_set_selection("11-20,25"), (std::vector<std::pair<int, int>>{{11, 20}, {25, 25}}));
+  for (const std::string bad : {"abc", "3-", "5-3", "1,,2", "-4", "2x"}) {
+    try {
+      parse_set_selection(bad);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const PipelineError& e) {
+      EXPECT_NE(std::string(e.what()).find("--sets " + bad), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST_F(BouguetSession, CalibratesToTheOpenCvReference) {
   PipelineOptions options;
   options.session_dir = session().string();

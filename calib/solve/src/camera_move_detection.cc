@@ -151,6 +151,23 @@ Pose tangent_pose(const Vec6& x, const Pose& reference) {
   return {angle_axis_to_rotation(x.head<3>()) * reference.R, reference.t + x.tail<3>()};
 }
 
+// The views a set's measurement of `camera` is fitted from: its own and at most kBoardViews
+// others, the master's first, then those with the most corners. The board's pose is as well
+// determined by a few views as by twenty (its 6 parameters against hundreds of corners each), and a
+// 20-camera rig's 100 sets then cost 4 views a fit instead of 20.
+constexpr std::size_t kBoardViews = 3;
+
+void keep_board_views(const RigProblem& problem, int camera, std::vector<int>* views) {
+  auto rank = [&](int o) {
+    const RigObservation& obs = problem.observations[static_cast<std::size_t>(o)];
+    if (obs.camera == camera) return std::numeric_limits<std::size_t>::max();
+    if (obs.camera == problem.master) return std::numeric_limits<std::size_t>::max() - 1;
+    return obs.ids.size();
+  };
+  std::stable_sort(views->begin(), views->end(), [&](int a, int b) { return rank(a) > rank(b); });
+  if (views->size() > kBoardViews + 1) views->resize(kBoardViews + 1);
+}
+
 }  // namespace
 
 CameraMove find_camera_step(const std::vector<SetCameraPose>& sequence, const Pose& reference,
@@ -203,11 +220,12 @@ std::vector<SetCameraPose> set_camera_poses(const RigProblem& problem, const Rig
     views_of_set[static_cast<std::size_t>(sp)].push_back(static_cast<int>(o));
   }
   for (std::size_t sp = 0; sp < views_of_set.size(); ++sp) {
-    const std::vector<int>& views = views_of_set[sp];
-    const bool seen = std::any_of(views.begin(), views.end(), [&](int o) {
+    std::vector<int> views = views_of_set[sp];
+    const auto own = std::find_if(views.begin(), views.end(), [&](int o) {
       return problem.observations[static_cast<std::size_t>(o)].camera == camera;
     });
-    if (!seen || views.size() < 2) continue;
+    if (own == views.end() || views.size() < 2) continue;
+    keep_board_views(problem, camera, &views);
     const SetPoseFit fit = fit_set_pose(problem, state, model_refraction, views, camera);
     if (!fit.ok) continue;
     out.push_back(tangent_measurement(state.set_ids[sp], fit.camera_from_master,

@@ -3,8 +3,9 @@
 // step, in set order, of its pose relative to the master.
 //
 // Every global set that camera c and another camera saw is its own small measurement of c's pose
-// relative to the master: the set's views re-fitted alone (set_pose_fit.h) over the board's pose
-// and c's pose P_c, every other parameter at the solution, give x_s (6) with covariance C_s. In
+// relative to the master: the set's views (c's, the master's and those with the most corners, at
+// most four) re-fitted alone (set_pose_fit.h) over the board's pose and c's pose P_c, every other
+// parameter at the solution, give x_s (6) with covariance C_s. In
 // the tangent space of the solution's pose P_c^0,
 //   x_s = [log(R_s R_0^T), t_s - t_0],
 // so that a camera turned by 180 deg (a back camera) does not wrap. Without a move the x_s scatter

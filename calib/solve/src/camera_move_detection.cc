@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "rigcal/calib/solve/rig_initialization.h"
 #include "rigcal/calib/solve/set_pose_fit.h"
 
 namespace rigcal {
@@ -126,9 +127,7 @@ Split test_split(const std::vector<SetCameraPose>& seq, const std::vector<Mat6>&
   for (int pass = 0; pass < 5; ++pass) {
     std::vector<double> c(S);
     for (std::size_t s = 0; s < S; ++s) c[s] = chi2(seq[s], W[s], s < m ? split.left.mean : split.right.mean);
-    std::vector<double> sorted = c;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(S / 2), sorted.end());
-    v = std::max(1.0, sorted[S / 2] / kMedianChi2Of6);
+    v = std::max(1.0, median(c) / kMedianChi2Of6);
     std::vector<bool> next(S);
     for (std::size_t s = 0; s < S; ++s) next[s] = c[s] / v > options.threshold;
     const bool settled = pass > 0 && next == dropped;

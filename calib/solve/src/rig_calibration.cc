@@ -975,10 +975,8 @@ double view_rms(const ObservationResiduals& v) {
   return n > 0 ? std::sqrt(sum / n) : -1;
 }
 
-// The largest RMS of a view at a state: a pass at a scale beyond it would be a plain least squares.
-double largest_view_rms(const RigProblem& problem, const RigSolveOptions& options, bool intrinsic_views,
-                        const RigState& state) {
-  const RoundResiduals r = round_residuals(problem, options, intrinsic_views, state);
+// The largest RMS of a view: a pass at a scale beyond it would be a plain least squares.
+double largest_view_rms(const RoundResiduals& r) {
   double largest = 0;
   for (const auto* views : {&r.global, &r.intrinsic}) {
     for (const ObservationResiduals& v : *views) largest = std::max(largest, view_rms(v));
@@ -1020,20 +1018,21 @@ bool screen_views_from(const RigProblem& problem, const RigSolveOptions& options
   const int num_cameras = static_cast<int>(problem.cameras.size());
   const double min_px = options.view_consistency.min_px;
   RigState state = sol->state;
-  double sigma =
-      robust_sigma(inlier_norms(round_residuals(problem, options, intrinsic_views, state), *excluded));
+  RoundResiduals residuals = round_residuals(problem, options, intrinsic_views, state);
+  double sigma = robust_sigma(inlier_norms(residuals, *excluded));
   double scale = 0;
   for (int pass = 0; pass < 3; ++pass) {
     const double c = std::max(3 * sigma, min_px);
     // No view beyond c: the robust pass would be the least squares already solved.
-    if (largest_view_rms(problem, options, intrinsic_views, state) < c) break;
+    if (largest_view_rms(residuals) < c) break;
     if (scale > 0 && c > 0.5 * scale) break;
     scale = c;
     ba->view_loss_px = c;
     build_problem(problem, options, start, intrinsic_views, glass, *excluded, ba);
     solve_round(options, num_cameras, 0, ba, sol);
     ba->params.write(&state);
-    sigma = robust_sigma(inlier_norms(round_residuals(problem, options, intrinsic_views, state), *excluded));
+    residuals = round_residuals(problem, options, intrinsic_views, state);
+    sigma = robust_sigma(inlier_norms(residuals, *excluded));
   }
   ba->view_loss_px = 0;
 

@@ -6,17 +6,11 @@
 #include <tuple>
 
 #include "rigcal/calib/solve/rig_calibration.h"
+#include "rigcal/calib/solve/rig_initialization.h"
 #include "rigcal/calib/solve/set_pose_fit.h"
 
 namespace rigcal {
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  return v[mid];
-}
 
 struct ViewFigures {
   double rms = 0;
@@ -123,7 +117,7 @@ std::vector<int> inconsistent(const RigProblem& problem, const std::vector<Obser
     if (any) ++views[static_cast<std::size_t>(r.camera)];
   }
   std::vector<double> typical(static_cast<std::size_t>(num_cameras));
-  for (int c = 0; c < num_cameras; ++c) typical[c] = median(camera_norms[c]);
+  for (int c = 0; c < num_cameras; ++c) typical[c] = camera_norms[c].empty() ? 0 : median(camera_norms[c]);
 
   std::vector<std::vector<int>> flagged(static_cast<std::size_t>(num_cameras));
   for (std::size_t o = 0; o < residuals.size(); ++o) {

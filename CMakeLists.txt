@@ -15,6 +15,7 @@ option(RIGCAL_TSAN "Build with ThreadSanitizer (exclusive with RIGCAL_SANITIZE)"
 option(RIGCAL_BUILD_APP "Build the operator GUI rigcal-app" ON)
 option(RIGCAL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RIGCAL_BUILD_BENCH "Build the benchmarks" ON)
+option(RIGCAL_BUILD_PYTHON "Build the Python module rigcal (not in the sanitizer builds)" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)

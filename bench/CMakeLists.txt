@@ -56,3 +56,10 @@ target_include_directories(operator_guidance_bench PRIVATE ${PROJECT_SOURCE_DIR}
 target_link_libraries(operator_guidance_bench PRIVATE rigcal_acquire_daemon rigcal_calib_sim nlohmann_json::nlohmann_json
   opencv_imgcodecs CLI11::CLI11 spdlog::spdlog)
 rigcal_target_defaults(operator_guidance_bench)
+
+# Triangulation per observation, with and without covariance; the 3D acceptance test against the
+# solve on the paper rig.
+add_executable(triangulation_bench triangulation_bench.cc)
+target_include_directories(triangulation_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(triangulation_bench PRIVATE rigcal::calib benchmark::benchmark)
+rigcal_target_defaults(triangulation_bench)

@@ -16,6 +16,7 @@ endfunction()
 # In dependency order: each uses only those above it.
 add_subdirectory(formats)
 add_subdirectory(geometry)
+add_subdirectory(measure)
 add_subdirectory(solve)
 add_subdirectory(detect)
 add_subdirectory(sim)
@@ -43,4 +44,14 @@ add_executable(rigcal-run tools/rigcal_run.cc)
 target_link_libraries(rigcal-run PRIVATE rigcal_calib_pipeline rigcal_version CLI11::CLI11 nlohmann_json::nlohmann_json)
 rigcal_target_defaults(rigcal-run)
 rigcal_declare_component(rigcal-run)
-install(TARGETS rigcal-run rigcal-detect rigcal-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_executable(rigcal-triangulate tools/rigcal_triangulate.cc)
+target_link_libraries(rigcal-triangulate PRIVATE rigcal_calib_measure rigcal_version CLI11::CLI11)
+rigcal_target_defaults(rigcal-triangulate)
+rigcal_declare_component(rigcal-triangulate)
+
+# Python's interpreter is not built with the sanitizers, so it cannot load a module that is.
+if(RIGCAL_BUILD_PYTHON AND NOT RIGCAL_SANITIZE AND NOT RIGCAL_TSAN)
+  add_subdirectory(python)
+endif()
+
+install(TARGETS rigcal-run rigcal-detect rigcal-sim rigcal-triangulate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

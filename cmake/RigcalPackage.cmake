@@ -50,8 +50,14 @@ set(CPACK_DEBIAN_PACKAGE_MAINTAINER "rigcal maintainers <rigcal@example.invalid>
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-# adduser: the postinst creates the user and group rigcal.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS adduser)
+# adduser: the postinst creates the user and group rigcal. python3 and python3-numpy: the Python
+# module rigcal (calib/python) is for Debian's python3 and hands out numpy arrays; it links no
+# libpython, so dpkg-shlibdeps cannot find that dependency.
+if(TARGET rigcal_python)
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser, python3 (>= 3.11), python3 (<< 3.12), python3-numpy")
+else()
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS adduser)
+endif()
 # The maintainer scripts: user, group, sessions directory, udev, sysctl, systemd (cmake/debian/).
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
   ${PROJECT_SOURCE_DIR}/cmake/debian/postinst ${PROJECT_SOURCE_DIR}/cmake/debian/prerm

@@ -7,7 +7,8 @@ rigcal_calib_component(pipeline
     src/calibration_pipeline.cc
     src/camera_matching.cc
     src/exports.cc
+    src/measurement_from_solution.cc
     src/plot.cc
     src/report.cc
-  PUBLIC_DEPS rigcal_calib_detect rigcal_calib_solve rigcal_calib_formats opencv_imgproc opencv_imgcodecs
+  PUBLIC_DEPS rigcal_calib_detect rigcal_calib_solve rigcal_calib_measure rigcal_calib_formats opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS TBB::tbb)

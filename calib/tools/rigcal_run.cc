@@ -57,6 +57,27 @@ nlohmann::json to_json(const rigcal::PipelineResult& r) {
                             {"t_mm", {cam.t_mm(0), cam.t_mm(1), cam.t_mm(2)}},
                             {"t_sigma_mm", {cam.sigma.t_mm(0), cam.sigma.t_mm(1), cam.sigma.t_mm(2)}}});
   }
+  if (c.validation_3d) {
+    const auto figures = [](const rigcal::Validation3dFigures& f) {
+      const auto e = [](const rigcal::ErrorFigures& x) {
+        return nlohmann::json{{"rms", x.rms}, {"max", x.max}, {"predicted_rms", x.predicted_rms}};
+      };
+      return nlohmann::json{{"sets", f.sets},
+                            {"lengths", f.lengths},
+                            {"length_error_mm", e(f.length_error_mm)},
+                            {"shape_error_mm", e(f.shape_error_mm)}};
+    };
+    nlohmann::json jv;
+    jv["pairs"] = nlohmann::json::array();
+    for (const rigcal::Validation3dPair& p : c.validation_3d->pairs) {
+      nlohmann::json jp = figures(p.figures);
+      jp["cameras"] = {p.a, p.b};
+      jv["pairs"].push_back(jp);
+    }
+    jv["all"] = figures(c.validation_3d->all);
+    if (c.validation_3d->held_out) jv["held_out"] = figures(*c.validation_3d->held_out);
+    j["validation_3d"] = jv;
+  }
   if (r.validation) {
     const rigcal::CrossValidation& v = *r.validation;
     nlohmann::json jv;
@@ -170,6 +191,14 @@ void print_summary(const rigcal::PipelineResult& r, const std::string& compare_p
     std::printf("%-10s %-6s %9.4f %9.3f %9.3f %9.3f %7.4f %7.4f %7.4f\n", cam.name.c_str(),
                 rigcal::to_string(cam.side), cam.residuals.rms_px, cam.t_mm(0), cam.t_mm(1), cam.t_mm(2),
                 cam.sigma.t_mm(0), cam.sigma.t_mm(1), cam.sigma.t_mm(2));
+  }
+  if (c.validation_3d && c.validation_3d->all.lengths > 0) {
+    const rigcal::Validation3dFigures& a = c.validation_3d->all;
+    std::printf(
+        "3D test:     %zu camera pairs, %d lengths: length error RMS %.4f mm (max %.4f, predicted %.4f), "
+        "shape error RMS %.4f mm (predicted %.4f)\n",
+        c.validation_3d->pairs.size(), a.lengths, a.length_error_mm.rms, a.length_error_mm.max,
+        a.length_error_mm.predicted_rms, a.shape_error_mm.rms, a.shape_error_mm.predicted_rms);
   }
   if (r.validation) print_validation(r);
   if (r.comparison) print_comparison(r, compare_path);

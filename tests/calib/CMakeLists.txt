@@ -81,3 +81,19 @@ rigcal_add_test(calib_next_pose_test SOURCES guidance/next_pose_test.cc LIBS rig
 rigcal_add_test(calib_report_test SOURCES pipeline/report_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
 rigcal_add_test(calib_plot_test SOURCES pipeline/plot_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
 rigcal_add_test(calib_camera_matching_test SOURCES pipeline/camera_matching_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
+# The measurement component: triangulation against an independent ray tracer and its covariance
+# against Monte-Carlo scatter (the 40 calibrations are left to the release build: the same code
+# paths run under the sanitizers in the other cases).
+rigcal_add_test(calib_triangulation_test SANITIZER_OPTIMIZED SOURCES measure/triangulation_test.cc LIBS rigcal::calib LABELS "calib;unit"
+  SANITIZER_SKIP Triangulation.CalibrationScatterMatchesTheReportedSigma)
+rigcal_add_test(calib_validation_3d_test SANITIZER_OPTIMIZED SOURCES measure/validation_3d_test.cc LIBS rigcal::calib LABELS "calib;unit")
+rigcal_add_test(calib_rigcal_triangulate_test SOURCES measure/rigcal_triangulate_test.cc LIBS rigcal::calib LABELS "calib;integration")
+target_compile_definitions(calib_rigcal_triangulate_test PRIVATE RIGCAL_TRIANGULATE_EXE="$<TARGET_FILE:rigcal-triangulate>")
+add_dependencies(calib_rigcal_triangulate_test rigcal-triangulate)
+rigcal_add_test(calib_uncertainty_map_test SANITIZER_OPTIMIZED SOURCES measure/uncertainty_map_test.cc LIBS rigcal::calib LABELS "calib;unit")
+# The Python module from Debian's python3 (calib/python), against an independent pinhole projection.
+if(TARGET rigcal_python)
+  add_test(NAME calib_python_module_test COMMAND ${RIGCAL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/python/rigcal_module_test.py)
+  set_tests_properties(calib_python_module_test PROPERTIES LABELS "python;integration" TIMEOUT 120
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+endif()

@@ -1,6 +1,6 @@
 # The Debian package (scripts/package) built from this build directory and checked from outside:
 # contents, lintian, the extracted tools. Slow (lintian, a calibration): not in the sanitizer pass.
-set(rigcal_tools rigcal-run rigcal-detect rigcal-sim rigcal-acquire rigcal-ctl rigcal-doctor)
+set(rigcal_tools rigcal-run rigcal-detect rigcal-sim rigcal-triangulate rigcal-acquire rigcal-ctl rigcal-doctor)
 if(RIGCAL_BUILD_APP)
   list(APPEND rigcal_tools rigcal-app)
 endif()

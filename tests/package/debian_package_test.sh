@@ -2,8 +2,9 @@
 # The Debian package built from this build directory (scripts/package): its name and version, its
 # contents (every tool, the udev rule, the systemd unit, the sysctl file, docs), its maintainer
 # scripts, lintian with no error, and the extracted package itself: every tool's --version, the
-# unit through systemd-analyze verify, and the fake-rig demo's calibration step run with the
-# extracted rigcal-run on a session rendered by the extracted rigcal-sim.
+# Python module imported by Debian's python3, the unit through systemd-analyze verify, and the
+# fake-rig demo's calibration step run with the extracted rigcal-run on a session rendered by the
+# extracted rigcal-sim.
 #
 #   debian_package_test.sh SOURCE_DIR BUILD_DIR VERSION TOOL...
 set -euo pipefail
@@ -28,7 +29,7 @@ arch=$(dpkg --print-architecture)
 depends=$(dpkg-deb -f "$deb" Depends)
 echo "Depends: $depends"
 # dpkg-shlibdeps' libraries (libc6 is in every one) beside the postinst's adduser.
-for dep in adduser libc6 libaravis-0.8-0 libopencv-core406 libsystemd0; do
+for dep in adduser libc6 libaravis-0.8-0 libopencv-core406 libsystemd0 python3 python3-numpy; do
   grep -Eq "(^|, )$dep( |,|$)" <<< "$depends" || fail "Depends lacks $dep"
 done
 
@@ -76,6 +77,16 @@ for tool in "${tools[@]}"; do
   out=$("$bin/$tool" --version 2>&1) || fail "$tool --version: exit status $?"
   [ "$out" = "$tool $version" ] || fail "$tool --version printed '$out', not '$tool $version'"
 done
+
+step "the Python module from the extracted package"
+module=$(ls "$work/root/usr/lib/python3/dist-packages/"rigcal.cpython-*.so 2>/dev/null | head -n 1)
+if [ -z "$module" ]; then
+  fail "usr/lib/python3/dist-packages holds no rigcal module"
+else
+  PYTHONPATH=$work/root/usr/lib/python3/dist-packages /usr/bin/python3 -c \
+    'import rigcal; assert "triangulate" in dir(rigcal.Calibration)' || fail "python3 cannot import $(basename "$module")"
+  echo "imported $(basename "$module")"
+fi
 
 step "systemd-analyze verify"
 if command -v systemd-analyze > /dev/null; then

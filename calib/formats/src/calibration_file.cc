@@ -180,6 +180,108 @@ CameraMoveRecord parse_camera_move(const Value& v) {
   return r;
 }
 
+ErrorFigures parse_error_figures(const Value& v, bool predicted) {
+  const Map m = predicted ? v.map({"rms", "max", "predicted_rms"}) : v.map({"rms", "max"});
+  ErrorFigures e;
+  e.rms = statistic(m.required("rms"));
+  e.max = statistic(m.required("max"));
+  if (predicted) {
+    if (auto x = m.optional("predicted_rms")) e.predicted_rms = statistic(*x);
+  }
+  return e;
+}
+
+// The figures of one pair or of all: the keys of docs/formats.md's validation_3d.
+Validation3dFigures parse_validation_figures(const Map& m) {
+  Validation3dFigures f;
+  f.sets = m.required("sets").integer_at_least(0);
+  f.lengths = m.required("lengths").integer_at_least(0);
+  f.length_error_mm = parse_error_figures(m.required("length_error_mm"), true);
+  f.shape_error_mm = parse_error_figures(m.required("shape_error_mm"), true);
+  return f;
+}
+
+Validation3d parse_validation_3d(const Value& v, const std::map<std::string, int>& cameras) {
+  const Map m = v.map({"pairs", "all", "held_out"});
+  Validation3d out;
+  for (const Value& item : m.required("pairs").sequence()) {
+    const Map pm = item.map({"cameras", "sets", "lengths", "length_error_mm", "shape_error_mm"});
+    const Value names = pm.required("cameras");
+    const std::vector<Value> ab = names.sequence_of_size(2, "two camera names [a, b]");
+    Validation3dPair pair;
+    pair.a = ab[0].string();
+    pair.b = ab[1].string();
+    for (const Value& name : ab) {
+      if (!cameras.count(name.string())) name.fail("must be one of the cameras");
+    }
+    pair.figures = parse_validation_figures(pm);
+    out.pairs.push_back(pair);
+  }
+  out.all = parse_validation_figures(
+      m.required("all").map({"sets", "lengths", "length_error_mm", "shape_error_mm"}));
+  if (auto x = m.optional("held_out")) {
+    out.held_out = parse_validation_figures(x->map({"sets", "lengths", "length_error_mm", "shape_error_mm"}));
+  }
+  return out;
+}
+
+// A covariance must be square in its parameters, symmetric and positive on its diagonal, or a
+// measurement would carry a wrong uncertainty without a word.
+bool known_parameter(const std::string& name, const std::map<std::string, int>& cameras) {
+  if (name == "n" || name == "d") return true;
+  const std::size_t dot = name.rfind('.');
+  if (dot == std::string::npos || !cameras.count(name.substr(0, dot))) return false;
+  const std::string p = name.substr(dot + 1);
+  for (const char* pose : {"rx", "ry", "rz", "tx", "ty", "tz"}) {
+    if (p == pose) return true;
+  }
+  for (const char* intrinsic : kSigmaNames) {
+    if (p == intrinsic) return true;
+  }
+  return false;
+}
+
+ParameterCovariance parse_covariance(const Value& v, const std::map<std::string, int>& cameras) {
+  const Map m = v.map({"noise_px", "includes_intrinsics", "parameters", "matrix"});
+  ParameterCovariance c;
+  c.noise_px = m.required("noise_px").number_at_least(0);
+  c.includes_intrinsics = m.required("includes_intrinsics").boolean();
+  std::map<std::string, int> seen;
+  for (const Value& name : m.required("parameters").sequence()) {
+    c.parameters.push_back(name.nonempty_string());
+    if (!known_parameter(c.parameters.back(), cameras)) {
+      name.fail(
+          "must be n, d or <camera>.<rx|ry|rz|tx|ty|tz|fx|fy|cx|cy|skew|k1|k2|p1|p2|k3> of a listed camera");
+    }
+    if (!seen.emplace(c.parameters.back(), name.line()).second) name.fail("must name each parameter once");
+  }
+  const std::size_t n = c.parameters.size();
+  const Value matrix = m.required("matrix");
+  const std::vector<Value> rows = matrix.sequence();
+  if (rows.size() != n) {
+    matrix.fail_plain("must have one row per parameter (" + std::to_string(n) + "), has " +
+                      std::to_string(rows.size()));
+  }
+  c.matrix.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::vector<double> row = rows[r].numbers(n, "a row of " + std::to_string(n) + " numbers");
+    for (std::size_t k = 0; k < n; ++k) {
+      c.matrix(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) = row[k];
+    }
+  }
+  for (Eigen::Index r = 0; r < c.matrix.rows(); ++r) {
+    if (c.matrix(r, r) < 0)
+      rows[static_cast<std::size_t>(r)].fail_plain("has a negative variance on the diagonal");
+    for (Eigen::Index k = 0; k < r; ++k) {
+      const double scale = std::sqrt(c.matrix(r, r) * c.matrix(k, k));
+      if (std::abs(c.matrix(r, k) - c.matrix(k, r)) > 1e-9 * scale + 1e-300) {
+        rows[static_cast<std::size_t>(r)].fail_plain("is not symmetric with row " + std::to_string(k));
+      }
+    }
+  }
+  return c;
+}
+
 CalibrationInputs parse_inputs(const Value& v) {
   const Map m = v.map(
       {"session", "set_ids", "session_yaml_sha256", "rigcal_version", "intrinsics_file", "corners_file"});
@@ -223,6 +325,80 @@ void emit_estimate(YAML::Emitter& out, const Estimate& e) {
   emit_double(out, e.sigma);
   emit_key(out, "estimated");
   out << e.estimated;
+  out << YAML::EndMap;
+}
+
+void emit_error_figures(YAML::Emitter& out, const ErrorFigures& e) {
+  using namespace yaml_io;
+  out << YAML::Flow << YAML::BeginMap;
+  emit_key(out, "rms");
+  emit_double(out, e.rms);
+  emit_key(out, "max");
+  emit_double(out, e.max);
+  emit_key(out, "predicted_rms");
+  emit_double(out, e.predicted_rms);
+  out << YAML::EndMap;
+}
+
+void emit_validation_figures(YAML::Emitter& out, const Validation3dFigures& f) {
+  using namespace yaml_io;
+  emit_key(out, "sets");
+  out << f.sets;
+  emit_key(out, "lengths");
+  out << f.lengths;
+  emit_key(out, "length_error_mm");
+  emit_error_figures(out, f.length_error_mm);
+  emit_key(out, "shape_error_mm");
+  emit_error_figures(out, f.shape_error_mm);
+}
+
+void emit_validation_3d(YAML::Emitter& out, const Validation3d& v) {
+  using namespace yaml_io;
+  out << YAML::BeginMap;
+  emit_key(out, "pairs");
+  out << YAML::BeginSeq;
+  for (const Validation3dPair& p : v.pairs) {
+    out << YAML::BeginMap;
+    emit_key(out, "cameras");
+    out << YAML::Flow << YAML::BeginSeq;
+    emit_string(out, p.a);
+    emit_string(out, p.b);
+    out << YAML::EndSeq;
+    emit_validation_figures(out, p.figures);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+  emit_key(out, "all");
+  out << YAML::BeginMap;
+  emit_validation_figures(out, v.all);
+  out << YAML::EndMap;
+  if (v.held_out) {
+    emit_key(out, "held_out");
+    out << YAML::BeginMap;
+    emit_validation_figures(out, *v.held_out);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+}
+
+void emit_covariance(YAML::Emitter& out, const ParameterCovariance& c) {
+  using namespace yaml_io;
+  out << YAML::BeginMap;
+  emit_key(out, "noise_px");
+  emit_double(out, c.noise_px);
+  emit_key(out, "includes_intrinsics");
+  out << c.includes_intrinsics;
+  emit_key(out, "parameters");
+  out << YAML::Flow << YAML::BeginSeq;
+  for (const std::string& name : c.parameters) emit_string(out, name);
+  out << YAML::EndSeq;
+  emit_key(out, "matrix");
+  out << YAML::BeginSeq;
+  for (Eigen::Index r = 0; r < c.matrix.rows(); ++r) {
+    const Eigen::VectorXd row = c.matrix.row(r).transpose();
+    emit_doubles_flow(out, row.data(), static_cast<std::size_t>(row.size()));
+  }
+  out << YAML::EndSeq;
   out << YAML::EndMap;
 }
 
@@ -364,6 +540,11 @@ std::string calibration_to_yaml(const CalibrationResult& result) {
   }
   out << YAML::EndSeq;
 
+  if (result.validation_3d) {
+    emit_key(out, "validation_3d");
+    emit_validation_3d(out, *result.validation_3d);
+  }
+
   emit_key(out, "inputs");
   out << YAML::BeginMap;
   emit_key(out, "session");
@@ -381,6 +562,10 @@ std::string calibration_to_yaml(const CalibrationResult& result) {
   emit_key(out, "corners_file");
   emit_string(out, result.inputs.corners_file);
   out << YAML::EndMap;
+  if (result.covariance) {
+    emit_key(out, "covariance");
+    emit_covariance(out, *result.covariance);
+  }
   out << YAML::EndMap;
   return finish(out);
 }
@@ -388,7 +573,7 @@ std::string calibration_to_yaml(const CalibrationResult& result) {
 CalibrationResult parse_calibration(const std::string& yaml_text, const std::string& source_name) {
   const Value doc = yaml_io::parse_document(yaml_text, source_name);
   const Map top = doc.map({"master", "glass", "cameras", "residuals", "sets", "correlations",
-                           "rejected_views", "camera_moves", "inputs"});
+                           "rejected_views", "camera_moves", "validation_3d", "inputs", "covariance"});
   CalibrationResult r;
   const Value master = top.required("master");
   r.master = camera_name(master);
@@ -421,7 +606,9 @@ CalibrationResult parse_calibration(const std::string& yaml_text, const std::str
   if (auto x = top.optional("camera_moves")) {
     for (const Value& item : x->sequence()) r.camera_moves.push_back(parse_camera_move(item));
   }
+  if (auto x = top.optional("validation_3d")) r.validation_3d = parse_validation_3d(*x, lines);
   if (auto x = top.optional("inputs")) r.inputs = parse_inputs(*x);
+  if (auto x = top.optional("covariance")) r.covariance = parse_covariance(*x, lines);
   return r;
 }
 

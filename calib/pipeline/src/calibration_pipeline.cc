@@ -19,6 +19,7 @@
 #include "rigcal/calib/formats/sha256.h"
 #include "rigcal/calib/pipeline/camera_matching.h"
 #include "rigcal/calib/pipeline/exports.h"
+#include "rigcal/calib/pipeline/measurement_from_solution.h"
 #include "rigcal/calib/pipeline/report.h"
 #include "rigcal/calib/solve/intrinsics_initialization.h"
 #include "rigcal/calib/solve/quality_gate.h"
@@ -542,6 +543,35 @@ CalibrationResult calibration_result(const PipelineOptions& options, const Pipel
   return cal;
 }
 
+// The 3D acceptance test of the result (validation_3d.h) on the sets it was solved from.
+Validation3dResult acceptance_test(CalibrationResult& cal, const RigBoard& board, const RigProblem& problem,
+                                   const RigSolution& solution, Progress& progress,
+                                   std::vector<std::string>* warnings) {
+  progress("validate_3d", 0, 1);
+  const MeasurementRig rig = measurement_rig(cal, "the solution");
+  Validation3dResult result =
+      validate_3d(rig, BoardGrid{board.cols, board.rows, board.square_mm}, board_sets(problem, solution));
+  if (result.failed_points > 0) {
+    warnings->push_back("3D acceptance test: " + std::to_string(result.failed_points) +
+                        " corners would not triangulate and are left out");
+  }
+  cal.validation_3d = result.figures;
+  progress("validate_3d", 1, 1);
+  return result;
+}
+
+// With --validate: the same test on each fold's sets, measured with the rig fitted without them.
+void held_out_acceptance_test(CalibrationResult& cal, const RigBoard& board, const RigProblem& problem,
+                              const RigSolution& solution, const CrossValidation& validation,
+                              Validation3dResult* result) {
+  const HeldOutSets held_out = held_out_sets(cal, problem, solution, validation);
+  if (held_out.rigs.empty()) return;
+  const Validation3dResult v =
+      validate_3d(*held_out.rigs.front(), BoardGrid{board.cols, board.rows, board.square_mm}, held_out.sets);
+  cal.validation_3d->held_out = v.figures.all;
+  result->figures.held_out = v.figures.all;
+}
+
 // Every corner of the global problem with its residual before and after the solve
 // (solution.residuals is parallel to problem.observations).
 std::vector<ResidualSample> residual_samples(const RigProblem& problem, const RigSolution& solution) {
@@ -608,6 +638,8 @@ void write_outputs(const PipelineOptions& options, const PipelineInputs& in, con
     report.sigma_includes_intrinsics = sigma_includes_intrinsics;
     report.samples = out->residuals;
     report.validation = out->validation;
+    report.validation_3d = out->validation_3d;
+    add_uncertainty_maps(&report);
     report.comparison = out->comparison;
     report.comparison_path = options.compare_path;
     out->report_path = write_report(report, (in.out_dir / "report").string());
@@ -656,6 +688,17 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   }
 
   out.calibration = calibration_result(options, in, source, intrinsics, solve_opts, solution);
+  std::vector<std::string> names;
+  for (const CameraConfig& c : rig.cameras) names.push_back(c.name);
+  out.calibration.covariance =
+      measurement_covariance(solution, names, intrinsics.covariance, solve_opts.refine_intrinsics);
+  arena.execute([&] {
+    out.validation_3d = acceptance_test(out.calibration, board, problem, solution, progress, &out.warnings);
+    if (out.validation) {
+      held_out_acceptance_test(out.calibration, board, problem, solution, *out.validation,
+                               &*out.validation_3d);
+    }
+  });
   if (in.other) out.comparison = calibration_difference(out.calibration, *in.other);
   const QualityVerdict verdict = check_rig_quality(problem, solution, rig.quality);
   out.quality_ok = verdict.ok;
@@ -663,8 +706,10 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
   out.quality_sets = verdict.sets;
   out.residuals = residual_samples(problem, solution);
 
-  write_outputs(options, in, board, intrinsics,
-                solve_opts.refine_intrinsics || solution.covariance.includes_intrinsics, progress, &out);
+  arena.execute([&] {
+    write_outputs(options, in, board, intrinsics,
+                  solve_opts.refine_intrinsics || solution.covariance.includes_intrinsics, progress, &out);
+  });
   return out;
 }
 

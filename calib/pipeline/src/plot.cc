@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 namespace rigcal {
@@ -210,6 +211,77 @@ cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<Ra
     const cv::Point2d p = f.to_pixel(static_cast<double>(i), 0);
     text(f.canvas, labels[i],
          {int(p.x) - 4 * static_cast<int>(labels[i].size()), f.area.y + f.area.height + 34}, 0.42);
+  }
+  return f.canvas;
+}
+
+cv::Mat plot_heatmap(const Eigen::MatrixXd& values, double x0, double x1, double y0, double y1,
+                     const std::string& title, const std::string& x_label, const std::string& y_label,
+                     const std::string& unit, bool y_down) {
+  double peak = 0, low = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < values.size(); ++i) {
+    if (std::isfinite(values.data()[i])) {
+      peak = std::max(peak, values.data()[i]);
+      low = std::min(low, values.data()[i]);
+    }
+  }
+  const int w = 420;
+  const int h = std::max(200, int(std::lround(84 + (w - 84) * (y1 - y0) / std::max(x1 - x0, 1e-9))));
+  PlotFrame f = make_plot(w, std::min(h, 640), x0, x1, y0, y1, title, x_label, y_label, y_down);
+  const int rows = static_cast<int>(values.rows()), cols = static_cast<int>(values.cols());
+  cv::Mat gray(1, 1, CV_8U), colored;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const double v = values(r, c);
+      cv::Scalar fill(255, 255, 255);
+      if (std::isfinite(v)) {
+        gray.at<unsigned char>(0, 0) = static_cast<unsigned char>(peak > 0 ? std::lround(255 * v / peak) : 0);
+        cv::applyColorMap(gray, colored, cv::COLORMAP_VIRIDIS);
+        const cv::Vec3b col = colored.at<cv::Vec3b>(0, 0);
+        fill = cv::Scalar(col[0], col[1], col[2]);
+      }
+      const cv::Point2d a = f.to_pixel(x0 + (x1 - x0) * c / cols, y0 + (y1 - y0) * r / rows);
+      const cv::Point2d b = f.to_pixel(x0 + (x1 - x0) * (c + 1) / cols, y0 + (y1 - y0) * (r + 1) / rows);
+      cv::rectangle(f.canvas, cv::Point(int(a.x), int(a.y)), cv::Point(int(b.x), int(b.y)), fill, -1);
+    }
+  }
+  cv::rectangle(f.canvas, f.area, kInk, 1);
+  const std::string range = std::isfinite(low) ? tick_label(low) + " to " + tick_label(peak) + " " + unit
+                                               : std::string("nothing seen");
+  text(f.canvas, range, {f.area.x + 6, f.area.y + f.area.height - 8}, 0.42, kRed);
+  return f.canvas;
+}
+
+cv::Mat plot_lines(const std::vector<LineSeries>& series, const std::string& title,
+                   const std::string& x_label, const std::string& y_label) {
+  double x_max = 0, y_max = 0;
+  for (const LineSeries& l : series) {
+    for (double x : l.x) x_max = std::max(x_max, x);
+    for (double y : l.y) y_max = std::max(y_max, y);
+  }
+  PlotFrame f = make_plot(640, 360, 0, x_max > 0 ? 1.05 * x_max : 1, 0, y_max > 0 ? 1.15 * y_max : 1, title,
+                          x_label, y_label);
+  const cv::Scalar colours[] = {kBlue, kRed, cv::Scalar(40, 140, 40)};
+  for (std::size_t s = 0; s < series.size(); ++s) {
+    const cv::Scalar& c = colours[(s / 2) % 3];
+    const LineSeries& l = series[s];
+    for (std::size_t i = 0; i + 1 < l.x.size() && i + 1 < l.y.size(); ++i) {
+      const cv::Point2d a = f.to_pixel(l.x[i], l.y[i]), b = f.to_pixel(l.x[i + 1], l.y[i + 1]);
+      if (!l.dashed) {
+        cv::line(f.canvas, a, b, c, 2, cv::LINE_AA);
+        continue;
+      }
+      const int dashes = std::max(1, static_cast<int>(cv::norm(b - a) / 8));
+      for (int d = 0; d < dashes; d += 2) {
+        cv::line(f.canvas, a + (b - a) * (double(d) / dashes), a + (b - a) * (double(d + 1) / dashes), c, 2,
+                 cv::LINE_AA);
+      }
+    }
+    for (std::size_t i = 0; i < l.x.size() && i < l.y.size(); ++i) {
+      cv::circle(f.canvas, f.to_pixel(l.x[i], l.y[i]), 3, c, -1, cv::LINE_AA);
+    }
+    text(f.canvas, l.name + (l.dashed ? " (dashed)" : ""),
+         {f.area.x + 6, f.area.y + 16 + 16 * static_cast<int>(s)}, 0.42, c);
   }
   return f.canvas;
 }

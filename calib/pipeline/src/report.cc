@@ -138,6 +138,89 @@ void write_validation(std::ostream& html, const CrossValidation& v, const Calibr
   html << "<img src=\"validation.png\">\n";
 }
 
+std::string error_cells(const ErrorFigures& e) {
+  const bool far = e.predicted_rms > 0 && e.rms > 2 * e.predicted_rms;
+  return "<td" + std::string(far ? " class=bad" : "") + ">" + fixed_decimals(e.rms, 4) + "</td><td>" +
+         fixed_decimals(e.max, 4) + "</td><td>" + fixed_decimals(e.predicted_rms, 4) + "</td>";
+}
+
+// The 3D acceptance test (validation_3d.h, docs/measurement.md).
+void write_validation_3d(std::ostream& html, const Validation3dResult& v, const std::filesystem::path& dir) {
+  html << "<h2>3D acceptance test</h2>\n"
+       << "<p>Each pair of cameras that saw a global set triangulates the board's corners (a back camera "
+          "through the board's glass), and the result is compared with the board's nominal geometry. "
+          "<b>Length error</b>: measured minus nominal distance of every corner pair on a row, a column or "
+          "a diagonal, from one square to the whole board (VDI/VDE 2634-1). <b>Shape error</b>: the "
+          "corners' distances to the rigid best fit of the nominal board (the paper's position error). "
+          "<b>Predicted</b>: the RMS the rig's own uncertainty (pixel noise and the calibration's "
+          "covariance) predicts for the same figure; a measured RMS far above it (red: over 2&times;) "
+          "says the model misses something the 1&sigma; does not cover. The sets are those of the "
+          "calibration itself, so this is a consistency check; rigcal-run --validate adds held-out "
+          "figures.</p>\n";
+  html << "<table><tr><th class=l>cameras</th><th>sets</th><th>lengths</th><th>length RMS [mm]</th>"
+       << "<th>length max [mm]</th><th>predicted RMS [mm]</th><th>shape RMS [mm]</th><th>shape max [mm]</th>"
+       << "<th>predicted RMS [mm]</th></tr>\n";
+  const auto row = [&](const std::string& name, const Validation3dFigures& f, bool head) {
+    const char* cell = head ? "th" : "td";
+    html << "<tr><" << cell << " class=l>" << html_escape(name) << "</" << cell << "><td>" << f.sets
+         << "</td><td>" << f.lengths << "</td>" << error_cells(f.length_error_mm)
+         << error_cells(f.shape_error_mm) << "</tr>\n";
+  };
+  for (const Validation3dPair& p : v.figures.pairs) row(p.a + " + " + p.b, p.figures, false);
+  row("all pairs", v.figures.all, true);
+  if (v.figures.held_out) row("held-out sets", *v.figures.held_out, true);
+  html << "</table>\n";
+  std::vector<LineSeries> lines = {{"length error RMS, all pairs", v.all.nominal_mm, v.all.rms_mm, false},
+                                   {"predicted", v.all.nominal_mm, v.all.predicted_rms_mm, true}};
+  save_png(dir / "length_error.png",
+           plot_lines(lines, "Length error against nominal length", "nominal length [mm]", "RMS error [mm]"));
+  html << "<img src=\"length_error.png\">\n";
+}
+
+// Where the rig's uncertainty puts a measurement (uncertainty_map.h).
+void write_uncertainty_maps(std::ostream& html, const ReportInput& input, const std::filesystem::path& dir) {
+  if (input.pair_maps.empty() && input.projection_maps.empty()) return;
+  html
+      << "<h2>Uncertainty where you measure</h2>\n"
+      << "<p><b>Per pair of cameras</b>: the predicted 3D 1&sigma; (mm, the square root of the covariance's "
+         "trace) of a point the pair triangulates, from the pixel noise of the residuals and the "
+         "calibration's "
+         "own uncertainty, on three planes through the volume the board swept: the plane of the board's "
+         "central pose and two parallel to it, offset along its normal (in air: the board is gone when the "
+         "rig measures). White: a camera of the pair does not see it. <b>Per camera</b>: the 1&sigma; of the "
+         "projection (px, the larger axis) of points at the board's distance, from the calibration's "
+         "covariance of the camera's intrinsics and pose alone: large at the edges the views did not cover. "
+         "Both are relative to the master camera's frame.</p>\n";
+  for (const ReportInput::PairMaps& m : input.pair_maps) {
+    std::vector<cv::Mat> panels;
+    for (std::size_t p = 0; p < m.planes.size(); ++p) {
+      const PlaneMap& plane = m.planes[p];
+      char title[96];
+      std::snprintf(title, sizeof title, "%s + %s, plane %+.0f mm", m.a.c_str(), m.b.c_str(),
+                    m.offsets_mm[p]);
+      panels.push_back(plot_heatmap(plane.sigma_mm, plane.x0, plane.x1, plane.y0, plane.y1, title, "x [mm]",
+                                    "y [mm]", "mm", false));
+    }
+    if (panels.empty()) continue;
+    cv::Mat row;
+    cv::hconcat(panels, row);
+    const std::string file = plot_file(m.a + "_" + m.b, "_sigma3d");
+    save_png(dir / file, row);
+    html << "<img src=\"" << file << "\">\n";
+  }
+  for (std::size_t k = 0; k < input.projection_maps.size() && k < input.calibration.cameras.size(); ++k) {
+    const Eigen::MatrixXd& map = input.projection_maps[k];
+    if (map.size() == 0) continue;
+    const CameraCalibration& c = input.calibration.cameras[k];
+    char title[96];
+    std::snprintf(title, sizeof title, "%s projection 1 sigma at %.0f mm", c.name.c_str(),
+                  k < input.projection_distance_mm.size() ? input.projection_distance_mm[k] : 0.0);
+    const std::string file = plot_file(c.name, "_projection_sigma");
+    save_png(dir / file, plot_heatmap(map, 0, c.width, 0, c.height, title, "u [px]", "v [px]", "px", true));
+    html << "<img src=\"" << file << "\">\n";
+  }
+}
+
 // rigcal-run --compare (calibration_difference.h, docs/method.md "Comparing calibrations").
 void write_comparison(std::ostream& html, const CalibrationDifference& d, const std::string& path,
                       const std::filesystem::path& dir) {
@@ -494,6 +577,8 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     write_glass(html, cal);
     write_residuals(html, cal);
     write_cameras(html, cal, input.sigma_includes_intrinsics);
+    if (input.validation_3d) write_validation_3d(html, *input.validation_3d, tmp);
+    write_uncertainty_maps(html, input, tmp);
     if (input.validation) write_validation(html, *input.validation, cal, tmp);
     if (input.comparison) write_comparison(html, *input.comparison, input.comparison_path, tmp);
     write_rig_views(html, input, tmp);

@@ -197,11 +197,12 @@ RigSolution fit_fold(const FoldSplit& split, const RigSolveOptions& fold_options
 }
 
 // The held-out sets' residual norms at the fold's rig, per camera and all together: their board
-// poses (the only parameters fitted) start where the full fit put them.
-void add_held_out_residuals(const FoldSplit& split, const RigState& fold_rig,
-                            const std::vector<int>& held_out, const RigSolution& full,
-                            const RigSolveOptions& options, std::vector<std::vector<double>>* per_camera,
-                            std::vector<double>* all) {
+// poses (the only parameters fitted) start where the full fit put them. Returns the fold's rig with
+// those poses.
+RigState add_held_out_residuals(const FoldSplit& split, const RigState& fold_rig,
+                                const std::vector<int>& held_out, const RigSolution& full,
+                                const RigSolveOptions& options, std::vector<std::vector<double>>* per_camera,
+                                std::vector<double>* all) {
   RigState rig = fold_rig;
   rig.set_ids = held_out;
   rig.master_from_board.clear();
@@ -215,6 +216,7 @@ void add_held_out_residuals(const FoldSplit& split, const RigState& fold_rig,
       all->push_back(r.after[c].norm());
     }
   }
+  return rig;
 }
 
 // The spread of the fold fits' pose of a camera against the full fit's 1 sigma of it.
@@ -273,8 +275,8 @@ CrossValidation cross_validate(const RigProblem& problem, const RigSolveOptions&
     out.iterations += fit.iterations;
     for (int k = 0; k < num_cameras; ++k)
       out.cameras[k].fold_poses.push_back(fit.state.camera_from_master[k]);
-    add_held_out_residuals(split, fit.state, out.held_out_sets[f], full, options, &held_out_norms,
-                           &all_held_out);
+    out.fold_states.push_back(add_held_out_residuals(split, fit.state, out.held_out_sets[f], full, options,
+                                                     &held_out_norms, &all_held_out));
     if (progress) progress(f + 1, folds);
   }
 

@@ -1266,14 +1266,17 @@ void add_fixed_intrinsics_term(const RigSolveOptions& options, const CovarianceL
   const int dim = static_cast<int>(cov->names.size());
   const Eigen::MatrixXd S = -(T * H_inv * B);
   Eigen::MatrixXd term = Eigen::MatrixXd::Zero(dim, dim);
+  std::vector<Eigen::MatrixXd> cross(layout.extra_col.size());
   for (std::size_t k = 0; k < layout.extra_col.size(); ++k) {
     if (layout.extra_col[k] < 0) continue;
     const auto S_k = S.middleCols<kNumIntrinsics>(layout.extra_col[k]);
     term += S_k * options.intrinsics_covariance[k] * S_k.transpose();
+    cross[k] = S_k * options.intrinsics_covariance[k];
   }
   if (term.allFinite() && regular) {
     cov->matrix += term;
     cov->includes_intrinsics = true;
+    cov->fixed_intrinsics_cross = std::move(cross);
   } else {
     warnings->push_back(
         "the intrinsics' uncertainty could not be carried into the 1 sigma (singular system)");

@@ -66,6 +66,20 @@ CalibrationResult random_result(std::uint64_t seed) {
   r.rejected_views = {{5, "cam3", false, 31 + pos(rng), "set 5 cam3: a frame of another trigger?"},
                       {17, "cam2", true, pos(rng), "intrinsic set 17 cam2: \"blur\": a wrong detection?"}};
   r.camera_moves = {{"cam2", 10, 11, pos(rng), pos(rng) * 1e-2}};
+  if (seed % 2 == 1) {  // even seeds: a file without the measurement keys
+    ParameterCovariance c;
+    c.noise_px = pos(rng);
+    c.includes_intrinsics = seed % 4 == 1;
+    c.parameters = {"cam2.rx", "cam2.tz", "n", "cam1.fx", "cam3.k3"};
+    Eigen::MatrixXd A = Eigen::MatrixXd::Random(5, 5);
+    c.matrix = A * A.transpose() * 1e-6;
+    r.covariance = c;
+    Validation3d v;
+    v.pairs = {{"cam1", "cam3", {20, 74620, {pos(rng), pos(rng), pos(rng)}, {pos(rng), pos(rng), pos(rng)}}}};
+    v.all = v.pairs[0].figures;
+    if (seed % 4 == 1) v.held_out = Validation3dFigures{5, 1000, {pos(rng), pos(rng), pos(rng)}, {}};
+    r.validation_3d = v;
+  }
   r.inputs.session = "/data/sessions/20261214-032408";
   r.inputs.set_ids = {1, 2, 5, 17};
   r.inputs.session_yaml_sha256 = sha256_hex("session.yaml text");
@@ -159,6 +173,38 @@ void expect_equal(const CalibrationResult& x, const CalibrationResult& y) {
     expect_same_bits(x.camera_moves[i].translation_mm, y.camera_moves[i].translation_mm, "move mm");
     expect_same_bits(x.camera_moves[i].rotation_deg, y.camera_moves[i].rotation_deg, "move deg");
   }
+  ASSERT_EQ(x.covariance.has_value(), y.covariance.has_value());
+  if (x.covariance) {
+    expect_same_bits(x.covariance->noise_px, y.covariance->noise_px, "covariance noise_px");
+    EXPECT_EQ(x.covariance->includes_intrinsics, y.covariance->includes_intrinsics);
+    EXPECT_EQ(x.covariance->parameters, y.covariance->parameters);
+    ASSERT_EQ(x.covariance->matrix.rows(), y.covariance->matrix.rows());
+    for (Eigen::Index i = 0; i < x.covariance->matrix.size(); ++i) {
+      expect_same_bits(x.covariance->matrix.data()[i], y.covariance->matrix.data()[i], "covariance entry");
+    }
+  }
+  ASSERT_EQ(x.validation_3d.has_value(), y.validation_3d.has_value());
+  if (x.validation_3d) {
+    const auto same = [&](const Validation3dFigures& a, const Validation3dFigures& b) {
+      EXPECT_EQ(a.sets, b.sets);
+      EXPECT_EQ(a.lengths, b.lengths);
+      for (const auto& [e, f] :
+           {std::pair{a.length_error_mm, b.length_error_mm}, {a.shape_error_mm, b.shape_error_mm}}) {
+        expect_same_bits(e.rms, f.rms, "rms");
+        expect_same_bits(e.max, f.max, "max");
+        expect_same_bits(e.predicted_rms, f.predicted_rms, "predicted_rms");
+      }
+    };
+    ASSERT_EQ(x.validation_3d->pairs.size(), y.validation_3d->pairs.size());
+    for (std::size_t i = 0; i < x.validation_3d->pairs.size(); ++i) {
+      EXPECT_EQ(x.validation_3d->pairs[i].a, y.validation_3d->pairs[i].a);
+      EXPECT_EQ(x.validation_3d->pairs[i].b, y.validation_3d->pairs[i].b);
+      same(x.validation_3d->pairs[i].figures, y.validation_3d->pairs[i].figures);
+    }
+    same(x.validation_3d->all, y.validation_3d->all);
+    ASSERT_EQ(x.validation_3d->held_out.has_value(), y.validation_3d->held_out.has_value());
+    if (x.validation_3d->held_out) same(*x.validation_3d->held_out, *y.validation_3d->held_out);
+  }
   EXPECT_EQ(x.inputs.session, y.inputs.session);
   EXPECT_EQ(x.inputs.set_ids, y.inputs.set_ids);
   EXPECT_EQ(x.inputs.session_yaml_sha256, y.inputs.session_yaml_sha256);
@@ -247,11 +293,27 @@ rejected_views:
   - {set: 4, camera: cam2, kind: global, rms_px: 31.5, reason: "a frame of another trigger?"}
 camera_moves:
   - {camera: cam2, between: [7, 8], translation_mm: 0.3, rotation_deg: 0.01}
+validation_3d:
+  pairs:
+    - cameras: [cam1, cam2]
+      sets: 1
+      lengths: 3731
+      length_error_mm: {rms: 0.004, max: 0.02, predicted_rms: 0.0035}
+      shape_error_mm: {rms: 0.009, max: 0.03, predicted_rms: 0.008}
+  all: {sets: 1, lengths: 3731, length_error_mm: {rms: 0.004, max: 0.02}, shape_error_mm: {rms: 0.009, max: 0.03}}
 inputs:
   session: s
   set_ids: [1]
   session_yaml_sha256: ""
   rigcal_version: 0.1.0
+covariance:
+  noise_px: 0.1
+  includes_intrinsics: true
+  parameters: [cam2.tx, n, cam1.fx]
+  matrix:
+    - [1e-6, 2e-7, 0]
+    - [2e-7, 4e-8, 0]
+    - [0, 0, 0.25]
 )";
 
 void expect_error(const std::string& from, const std::string& to, const std::string& key,
@@ -291,6 +353,20 @@ TEST(CalibrationFile, SmallHandWrittenFileReadsWithDefaults) {
   EXPECT_FALSE(r.rejected_views[0].intrinsic);
   ASSERT_EQ(r.camera_moves.size(), 1u);
   EXPECT_EQ(r.camera_moves[0].first_set_after, 8);
+  ASSERT_TRUE(r.covariance.has_value());
+  EXPECT_EQ(r.covariance->parameters.at(2), "cam1.fx");
+  EXPECT_EQ(r.covariance->matrix(1, 0), 2e-7);
+  ASSERT_TRUE(r.validation_3d.has_value());
+  EXPECT_EQ(r.validation_3d->pairs.at(0).b, "cam2");
+  EXPECT_EQ(r.validation_3d->all.length_error_mm.predicted_rms, 0);  // optional, default
+  // A file from before the measurement keys still loads, with neither.
+  std::string unmeasured = kSmall;
+  unmeasured.erase(unmeasured.find("covariance:"));
+  unmeasured.erase(unmeasured.find("validation_3d:"),
+                   unmeasured.find("inputs:") - unmeasured.find("validation_3d:"));
+  const CalibrationResult older = parse_calibration(unmeasured, "older.yaml");
+  EXPECT_FALSE(older.covariance.has_value());
+  EXPECT_FALSE(older.validation_3d.has_value());
   // A file from before the view screen (neither key) still loads, with nothing rejected.
   std::string old = kSmall;
   old.erase(old.find("rejected_views:"), old.find("inputs:") - old.find("rejected_views:"));
@@ -338,6 +414,20 @@ TEST(CalibrationFileErrors, EachClassNamesLineAndKey) {
   expect_error("  session_yaml_sha256: \"\"", "  session_yaml_sha256: abc", "inputs.session_yaml_sha256",
                "must be 64 lower-case hex digits");
   expect_error("  set_ids: [1]", "  set_ids: [1, b]", "inputs.set_ids[1]", "must be an integer, got b");
+  expect_error("    - cameras: [cam1, cam2]", "    - cameras: [cam1, cam7]",
+               "validation_3d.pairs[0].cameras[1]", "must be one of the cameras, got cam7");
+  expect_error("      lengths: 3731", "      lengths: -1", "validation_3d.pairs[0].lengths", "must be >= 0");
+  expect_error("  parameters: [cam2.tx, n, cam1.fx]", "  parameters: [cam2.tx, n, cam9.fx]",
+               "covariance.parameters[2]", "of a listed camera, got cam9.fx");
+  expect_error("  parameters: [cam2.tx, n, cam1.fx]", "  parameters: [cam2.tx, n, n]",
+               "covariance.parameters[2]", "must name each parameter once");
+  expect_error("    - [0, 0, 0.25]", "    - [0, 0, -0.25]", "covariance.matrix[2]",
+               "has a negative variance on the diagonal");
+  expect_error("    - [2e-7, 4e-8, 0]", "    - [3e-7, 4e-8, 0]", "covariance.matrix[1]",
+               "is not symmetric with row 0");
+  expect_error("    - [0, 0, 0.25]", "    - [0, 0]", "covariance.matrix[2]", "must be a row of 3 numbers");
+  expect_error("  includes_intrinsics: true", "  includes_intrinsics: yes please",
+               "covariance.includes_intrinsics", "must be true or false");
   {  // missing keys
     std::string t = kSmall;
     t.replace(t.find("    t_mm: [100, 0, 0]\n"), 22, "");

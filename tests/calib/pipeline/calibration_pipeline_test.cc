@@ -4,12 +4,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/formats/session_writer.h"
 #include "rigcal/calib/formats/sha256.h"
+#include "rigcal/calib/measure/validation_3d.h"
 #include "rigcal/calib/pipeline/camera_matching.h"
 #include "support/scratch_dir.h"
 
@@ -179,6 +181,73 @@ TEST_F(BouguetSession, CalibratesToTheOpenCvReference) {
   EXPECT_TRUE(fs::exists(r.report_path));
   EXPECT_TRUE(fs::exists(fs::path(options.out_dir) / "exports" / "opencv" / "stereo_left_right.yaml"));
   EXPECT_EQ(back.inputs.session_yaml_sha256, sha256_hex(read_file((session() / "session.yaml").string())));
+  // The measurement keys: the covariance (joint: with the intrinsics) and the 3D acceptance test.
+  ASSERT_TRUE(back.covariance.has_value());
+  EXPECT_TRUE(back.covariance->includes_intrinsics);
+  ASSERT_TRUE(back.validation_3d.has_value());
+  ASSERT_EQ(back.validation_3d->pairs.size(), 1u);
+  EXPECT_EQ(back.validation_3d->pairs[0].a, "left");
+  EXPECT_EQ(back.validation_3d->pairs[0].b, "right");
+}
+
+// Real images measured: the board's corners triangulated by the stereo pair in every view, lengths
+// against the nominal 30 mm squares. The figures are printed per view for docs/measurement.md.
+TEST_F(BouguetSession, TheBoardMeasuresAsTheCovariancePredicts) {
+  PipelineOptions options;
+  options.session_dir = session().string();
+  options.out_dir = (dir_->path() / "measured").string();
+  options.write_exports = false;
+  options.validate_folds = 4;
+  const PipelineResult r = run_calibration_pipeline(options);
+  ASSERT_TRUE(r.calibration.validation_3d.has_value());
+  const Validation3dFigures& all = r.calibration.validation_3d->all;
+  // Held out: every set once, measured with the rig fitted without its fold; a little worse than
+  // in-sample, as the prediction for new views says.
+  ASSERT_TRUE(r.calibration.validation_3d->held_out.has_value());
+  const Validation3dFigures& held = *r.calibration.validation_3d->held_out;
+  EXPECT_EQ(held.sets, all.sets);
+  EXPECT_EQ(held.lengths, all.lengths);
+  EXPECT_GT(held.length_error_mm.rms, 0.9 * all.length_error_mm.rms);
+  EXPECT_LT(held.length_error_mm.rms, 2.0 * held.length_error_mm.predicted_rms);
+  EXPECT_TRUE(fs::exists(fs::path(options.out_dir) / "report" / "length_error.png"));
+  EXPECT_TRUE(fs::exists(fs::path(options.out_dir) / "report" / "left_right_sigma3d.png"));
+  EXPECT_TRUE(fs::exists(fs::path(options.out_dir) / "report" / "right_projection_sigma.png"));
+  EXPECT_EQ(all.sets, static_cast<int>(r.calibration.sets.size()));
+  // 9 x 6 corners: 6 C(9,2) + 9 C(6,2) + 2 sum_k (9-k)(6-k) = 216 + 135 + 200 pairs per full view,
+  // fewer where a corner outlier was left out.
+  EXPECT_LE(all.lengths, 551 * all.sets);
+  EXPECT_GT(all.lengths, 500 * all.sets);
+  EXPECT_GT(all.length_error_mm.rms, 0.0);
+  EXPECT_LT(all.length_error_mm.rms, 1.5 * all.length_error_mm.predicted_rms);
+  EXPECT_LT(all.shape_error_mm.rms, 1.5 * all.shape_error_mm.predicted_rms);
+  // Per view, from the corners the solve kept.
+  const MeasurementRig rig = measurement_rig(r.calibration, "bouguet");
+  std::map<int, BoardSet> views;
+  for (const SetResult& s : r.calibration.sets)
+    views[s.id] = BoardSet{s.id, Pose{s.board_R, s.board_t_mm}, {}};
+  for (const ResidualSample& x : r.residuals) {
+    if (x.outlier) continue;
+    BoardSet& b = views[x.set_id];
+    if (b.views.size() < 2) b.views.resize(2, CameraCorners{});
+    b.views[x.camera].camera = x.camera;
+    b.views[x.camera].ids.push_back(x.corner);
+    b.views[x.camera].pixels.push_back(x.pixel);
+  }
+  std::printf("view  length RMS mm  predicted  max mm   shape RMS mm  predicted\n");
+  for (const auto& [id, b] : views) {
+    const Validation3dFigures f = validate_3d(rig, BoardGrid{9, 6, 30}, {b}).figures.all;
+    std::printf("%4d  %12.4f  %9.4f  %6.4f  %12.4f  %9.4f\n", id, f.length_error_mm.rms,
+                f.length_error_mm.predicted_rms, f.length_error_mm.max, f.shape_error_mm.rms,
+                f.shape_error_mm.predicted_rms);
+    // Each view within what the covariance allows one view of 54 corners (one draw of its noise).
+    EXPECT_LT(f.length_error_mm.rms, 2.5 * f.length_error_mm.predicted_rms) << "view " << id;
+  }
+  std::printf("all   %12.4f  %9.4f  %6.4f  %12.4f  %9.4f\n", all.length_error_mm.rms,
+              all.length_error_mm.predicted_rms, all.length_error_mm.max, all.shape_error_mm.rms,
+              all.shape_error_mm.predicted_rms);
+  std::printf("held  %12.4f  %9.4f  %6.4f  %12.4f  %9.4f\n", held.length_error_mm.rms,
+              held.length_error_mm.predicted_rms, held.length_error_mm.max, held.shape_error_mm.rms,
+              held.shape_error_mm.predicted_rms);
 }
 
 // Real images, one frame from the wrong moment: the left image of pair 5 is that of pair 6. The

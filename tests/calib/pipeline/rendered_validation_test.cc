@@ -166,6 +166,9 @@ TEST_F(RenderedValidation, RefusesTwoStageValidationAndACompareFileOfAnotherRigB
 
   CalibrationResult other = flat_->calibration;
   other.cameras.pop_back();
+  // A calibration of a rig without cam3 names it nowhere: not in its covariance or 3D test either.
+  other.covariance.reset();
+  other.validation_3d.reset();
   save_calibration((*dir_ / "other.yaml").string(), other);
   run.two_stage = false;
   run.validate_folds = 0;

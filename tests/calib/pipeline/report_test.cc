@@ -352,6 +352,50 @@ TEST_F(Report, ValidationAndComparisonSectionsOnlyWhenGiven) {
   EXPECT_TRUE(fs::exists(dir_.path() / "report" / "comparison.png"));
 }
 
+// The 3D acceptance test: a row per pair with its figures, the all-pairs and held-out rows, the
+// length-error curve; a measured RMS over twice its prediction is marked; the maps when given.
+TEST_F(Report, AcceptanceTestAndUncertaintyMapsWhenGiven) {
+  ReportInput in = known_input();
+  std::string html = write(in);
+  EXPECT_EQ(html.find("3D acceptance test"), std::string::npos);
+  EXPECT_EQ(html.find("Uncertainty where you measure"), std::string::npos);
+  Validation3dResult v;
+  v.figures.pairs = {{"front1", kHostile, {20, 74620, {0.0042, 0.031, 0.004}, {0.0091, 0.052, 0.0085}}}};
+  v.figures.all = {20, 74620, {0.0042, 0.031, 0.004}, {0.0091, 0.052, 0.0030}};
+  v.figures.held_out = Validation3dFigures{20, 74620, {0.0051, 0.040, 0.0045}, {0.0101, 0.061, 0.0090}};
+  v.all = {{18, 30}, {0.002, 0.003}, {0.002, 0.0031}};
+  in.validation_3d = v;
+  ReportInput::PairMaps maps{"front1", kHostile, {}, {}};
+  for (double offset : {-5.0, 0.0, 5.0}) {
+    maps.planes.push_back({Pose{}, 0, 100, 0, 80, Eigen::MatrixXd::Constant(4, 4, 0.01 + offset * 1e-3)});
+    maps.offsets_mm.push_back(offset);
+  }
+  in.pair_maps = {maps};
+  in.projection_maps = {Eigen::MatrixXd::Constant(3, 4, 0.05), Eigen::MatrixXd()};
+  in.projection_distance_mm = {350, 380};
+  html = write(in);
+  const auto r = rows(section(html, "3D acceptance test"));
+  ASSERT_EQ(r.size(), 4u);  // header, the pair, all pairs, held-out
+  EXPECT_EQ(r[1][0], "front1 + &lt;b&gt;back&amp;&quot;cam&quot;&lt;/b&gt;");
+  EXPECT_EQ(r[1][1], "20");
+  EXPECT_EQ(r[1][2], "74620");
+  EXPECT_EQ(r[1][3], "0.0042");
+  EXPECT_EQ(r[1][5], "0.0040");
+  EXPECT_EQ(r[2][6], "0.0091");  // over twice its prediction 0.0030: marked
+  EXPECT_NE(section(html, "3D acceptance test").find("class=bad>0.0091"), std::string::npos);
+  EXPECT_EQ(r[3][3], "0.0051");
+  EXPECT_TRUE(fs::exists(dir_.path() / "report" / "length_error.png"));
+  EXPECT_NE(html.find("Uncertainty where you measure"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_.path() / "report" / "front1_projection_sigma.png"));
+  // The second camera's map is empty (no covariance): no image for it.
+  std::size_t maps_linked = 0;
+  for (const std::string& src : between(html, "<img src=\"", "\">")) {
+    maps_linked += src.find("_sigma3d.png") != std::string::npos ||
+                   src.find("_projection_sigma.png") != std::string::npos;
+  }
+  EXPECT_EQ(maps_linked, 2u);
+}
+
 // A second report replaces the first whole: no plot of the first is left.
 TEST_F(Report, ReplacesAnEarlierReportWhole) {
   ReportInput in = known_input();

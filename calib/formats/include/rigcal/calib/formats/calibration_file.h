@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,45 @@ struct CameraMoveRecord {
   double rotation_deg = 0;
 };
 
+// The joint covariance of the parameters a measurement depends on (docs/formats.md, "covariance"):
+// every non-master camera's pose relative to the master, n and d when estimated, every camera's
+// intrinsics, each named: "cam2.rx" ... "cam2.tz" (angle-axis rad and mm of camera_from_master),
+// "n", "d", "cam0.fx" ... "cam0.k3" (the intrinsic block's order, camera_model.h). A parameter
+// that is not listed was held fixed: zero variance.
+struct ParameterCovariance {
+  double noise_px = 0;               // the pixel sigma it is scaled to
+  bool includes_intrinsics = false;  // false: the intrinsics were taken as exact (rigcal-run --intrinsics)
+  std::vector<std::string> parameters;
+  Eigen::MatrixXd matrix;  // symmetric, parameters.size() square
+};
+
+// The 3D acceptance test (docs/measurement.md, "The 3D acceptance test"): the board's corners
+// triangulated by a pair of cameras, against the board's nominal geometry. Figures in mm.
+struct ErrorFigures {
+  double rms = 0;
+  double max = 0;
+  double predicted_rms = 0;  // what the calibration's covariance and the pixel noise predict
+};
+
+struct Validation3dFigures {
+  int sets = 0;                  // global sets the figures come from
+  int lengths = 0;               // corner pairs measured
+  ErrorFigures length_error_mm;  // measured length - nominal (VDI/VDE 2634-1)
+  ErrorFigures shape_error_mm;   // distance to the rigid best fit of the nominal board
+};
+
+struct Validation3dPair {
+  std::string a;
+  std::string b;
+  Validation3dFigures figures;
+};
+
+struct Validation3d {
+  std::vector<Validation3dPair> pairs;
+  Validation3dFigures all;                      // over every pair
+  std::optional<Validation3dFigures> held_out;  // rigcal-run --validate: sets left out of the fit
+};
+
 struct CalibrationInputs {
   std::string session;
   std::vector<int> set_ids;
@@ -105,6 +145,8 @@ struct CalibrationResult {
   std::vector<Correlation> correlations;  // the largest, |value| descending
   std::vector<RejectedViewRecord> rejected_views;
   std::vector<CameraMoveRecord> camera_moves;
+  std::optional<ParameterCovariance> covariance;  // absent in files written before it
+  std::optional<Validation3d> validation_3d;
   CalibrationInputs inputs;
 };
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/measure/validation_3d.h"
 #include "rigcal/calib/pipeline/calibration_difference.h"
 #include "rigcal/calib/pipeline/report.h"
 #include "rigcal/calib/solve/cross_validation.h"
@@ -64,7 +65,9 @@ struct PipelineResult {
   // Every corner of the global sets with its residual at the initial estimate and the solution
   // (camera = index into calibration.cameras), outliers marked: what the report plots.
   std::vector<ResidualSample> residuals;
-  std::optional<CrossValidation> validation;        // with validate_folds
+  std::optional<CrossValidation> validation;  // with validate_folds
+  // The 3D acceptance test with its curves (the figures are also calibration.validation_3d).
+  std::optional<Validation3dResult> validation_3d;
   std::optional<CalibrationDifference> comparison;  // with compare_path: this result - that file
   std::vector<std::string> warnings;                // skipped images, sets without a detection, ...
   bool quality_ok = true;

@@ -53,4 +53,23 @@ struct RatioSeries {
 cv::Mat plot_ratios(const std::vector<std::string>& labels, const std::vector<RatioSeries>& series,
                     double band_lo, double band_hi, const std::string& title, const std::string& y_label);
 
+// A heat map of values(row, col) over [x0, x1] x [y0, y1] (row 0 at y0), viridis from 0 to the
+// largest value, NaN cells white, the range printed with `unit`.
+cv::Mat plot_heatmap(const Eigen::MatrixXd& values, double x0, double x1, double y0, double y1,
+                     const std::string& title, const std::string& x_label, const std::string& y_label,
+                     const std::string& unit, bool y_down);
+
+// One line of a line plot: y over x, drawn solid or dashed.
+struct LineSeries {
+  std::string name;
+  std::vector<double> x;
+  std::vector<double> y;
+  bool dashed = false;
+};
+
+// Lines from y = 0 up, one colour per pair of series (a measured one and its prediction share
+// a colour, the prediction dashed), at most 3 colours.
+cv::Mat plot_lines(const std::vector<LineSeries>& series, const std::string& title,
+                   const std::string& x_label, const std::string& y_label);
+
 }  // namespace rigcal

@@ -10,6 +10,8 @@
 #include <opencv2/core.hpp>
 
 #include "rigcal/calib/formats/calibration_file.h"
+#include "rigcal/calib/measure/uncertainty_map.h"
+#include "rigcal/calib/measure/validation_3d.h"
 #include "rigcal/calib/pipeline/calibration_difference.h"
 #include "rigcal/calib/solve/cross_validation.h"
 
@@ -51,6 +53,18 @@ struct ReportInput {
   bool sigma_includes_intrinsics = true;
   // rigcal-run --validate: cameras parallel to calibration.cameras.
   std::optional<CrossValidation> validation;
+  // The 3D acceptance test's curves (its figures are calibration.validation_3d).
+  std::optional<Validation3dResult> validation_3d;
+  // Uncertainty where the user measures (uncertainty_map.h): per pair of cameras the 3D sigma on
+  // planes through the volume the board swept, per camera the projection's sigma over its image.
+  struct PairMaps {
+    std::string a, b;
+    std::vector<PlaneMap> planes;  // offset along the board's normal: -s, 0, +s
+    std::vector<double> offsets_mm;
+  };
+  std::vector<PairMaps> pair_maps;
+  std::vector<Eigen::MatrixXd> projection_maps;  // parallel to calibration.cameras; empty: none
+  std::vector<double> projection_distance_mm;
   // rigcal-run --compare: this calibration minus the file's.
   std::optional<CalibrationDifference> comparison;
   std::string comparison_path;

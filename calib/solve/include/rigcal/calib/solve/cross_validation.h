@@ -44,8 +44,11 @@ struct CrossValidation {
   // spread_ratio^2 follows chi2(dof) / dof to first order.
   int spread_dof = 0;
   std::vector<std::vector<int>> held_out_sets;  // per fold, the global set ids it left out
-  std::vector<CameraValidation> cameras;        // parallel to RigProblem::cameras
-  ResidualStats in_sample;                      // over every camera
+  // Per fold: its rig (cameras, intrinsics, glass) with the held-out sets' board poses fitted at
+  // it, set_ids = held_out_sets[f]: what the held-out 3D acceptance test measures with.
+  std::vector<RigState> fold_states;
+  std::vector<CameraValidation> cameras;  // parallel to RigProblem::cameras
+  ResidualStats in_sample;                // over every camera
   ResidualStats held_out;
   int iterations = 0;  // LM iterations of the K fold fits together
 };

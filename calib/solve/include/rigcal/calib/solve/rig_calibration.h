@@ -144,6 +144,10 @@ struct RigCovariance {
   int index_tangent = -1;
   int thickness_tangent = -1;
   std::vector<int> intrinsics_tangent;
+  // With fixed intrinsics whose uncertainty is included: per camera, the covariance of the layout
+  // above with its intrinsics, cov(theta, I_k) = S_k Sigma_I,k (dim x 10), what a measurement
+  // needs to carry both (docs/measurement.md); empty for a camera without that term.
+  std::vector<Eigen::MatrixXd> fixed_intrinsics_cross;
 
   Eigen::Matrix<double, 6, 6> camera_pose(int camera) const;  // zero for the master
 };

@@ -233,6 +233,18 @@ TEST(CalibrationFile, ExampleInDocsFormatsIsValid) {
   EXPECT_EQ(r.inputs.session_yaml_sha256, sha256_hex("example"));
 }
 
+// The validation_3d and covariance examples, added to the file example, read as documented.
+TEST(CalibrationFile, MeasurementExamplesInDocsFormatsAreValid) {
+  const std::string text = docs_example("## calibration.yaml") + docs_example("## calibration.yaml", 1) +
+                           docs_example("## calibration.yaml", 2);
+  const CalibrationResult r = parse_calibration(text, "docs/formats.md");
+  ASSERT_TRUE(r.validation_3d.has_value());
+  EXPECT_EQ(r.validation_3d->pairs.at(0).figures.lengths, 74620);
+  ASSERT_TRUE(r.covariance.has_value());
+  EXPECT_EQ(r.covariance->parameters.size(), 7u);
+  EXPECT_EQ(r.covariance->matrix(6, 6), 1e-8);
+}
+
 TEST(CalibrationFile, RoundTripIsBitExact) {
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));

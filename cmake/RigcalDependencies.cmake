@@ -20,6 +20,14 @@ macro(rigcal_find_pkgconfig target module debian)
 endmacro()
 
 find_package(Threads REQUIRED)
+# LLVM's lld links each program in about a fifth of GNU ld's time (a test executable: 0.4 s against
+# 2 s on two cores); CI links some 90 programs in the release build and 70 more under the sanitizers.
+include(CheckLinkerFlag)
+check_linker_flag(CXX -fuse-ld=lld RIGCAL_HAVE_LLD)
+if(NOT RIGCAL_HAVE_LLD)
+  message(FATAL_ERROR "ld.lld not found: install the Debian package 'lld' (or run scripts/install-deps)")
+endif()
+add_link_options(-fuse-ld=lld)
 rigcal_find_config(Eigen3 libeigen3-dev 3.4)
 rigcal_find_config(Ceres libceres-dev 2.1)
 rigcal_find_config(OpenCV libopencv-dev 4.6 COMPONENTS core imgproc imgcodecs calib3d features2d)

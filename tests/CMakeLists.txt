@@ -57,6 +57,14 @@ function(rigcal_add_test name)
   endif()
 endfunction()
 
+# The detector tests' rendered checkerboards (support/checkerboard_render.h), compiled once rather
+# than in each of the seven executables that draw them. In the ASan build the library keeps the
+# build's -O1 (test files compile at -O0 there): rendering is the heavy work SANITIZER_OPTIMIZED is for.
+add_library(rigcal_test_checkerboard STATIC support/checkerboard_render.cc)
+target_include_directories(rigcal_test_checkerboard PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(rigcal_test_checkerboard PUBLIC rigcal_calib_formats opencv_core PRIVATE opencv_imgproc)
+rigcal_target_defaults(rigcal_test_checkerboard)
+
 add_subdirectory(architecture)
 add_subdirectory(calib)
 add_subdirectory(acquire)

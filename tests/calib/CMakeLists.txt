@@ -36,8 +36,8 @@ target_compile_definitions(calib_rendered_linear_array_test PRIVATE RIGCAL_RUN_E
 add_dependencies(calib_rendered_linear_array_test rigcal-run)
 rigcal_add_test(calib_rendered_validation_test SOURCES pipeline/rendered_validation_test.cc LIBS rigcal::calib rigcal_calib_sim LABELS "calib;slow")
 rigcal_add_test(calib_closed_form_reprojection_cost_test SOURCES solve/closed_form_reprojection_cost_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
-rigcal_add_test(calib_corner_numbering_test SANITIZER_OPTIMIZED SOURCES detect/corner_numbering_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
-rigcal_add_test(calib_board_detector_test SANITIZER_OPTIMIZED SOURCES detect/board_detector_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
+rigcal_add_test(calib_corner_numbering_test SANITIZER_OPTIMIZED SOURCES detect/corner_numbering_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;unit")
+rigcal_add_test(calib_board_detector_test SANITIZER_OPTIMIZED SOURCES detect/board_detector_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_experiment_test SOURCES experiment/experiment_test.cc LIBS rigcal_calib_experiment LABELS "calib;unit")
 rigcal_add_test(calib_experiment_efficiency_test SOURCES experiment/experiment_efficiency_test.cc LIBS rigcal_calib_experiment LABELS "calib;slow")
 rigcal_add_test(calib_joint_efficiency_test COST 60 SOURCES solve/joint_efficiency_test.cc LIBS rigcal_calib_solve LABELS "calib;slow" TIMEOUT 1800)
@@ -49,11 +49,11 @@ rigcal_add_test(calib_rigcal_run_corners_test SOURCES pipeline/rigcal_run_corner
 target_compile_definitions(calib_rigcal_run_corners_test PRIVATE
   RIGCAL_RUN_EXE="$<TARGET_FILE:rigcal-run>" RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_rigcal_run_corners_test rigcal-run rigcal-detect)
-rigcal_add_test(calib_corner_cache_test SOURCES detect/corner_cache_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
-rigcal_add_test(calib_rigcal_detect_test SOURCES detect/rigcal_detect_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
+rigcal_add_test(calib_corner_cache_test SOURCES detect/corner_cache_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;unit")
+rigcal_add_test(calib_rigcal_detect_test SOURCES detect/rigcal_detect_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_rigcal_detect_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_rigcal_detect_test rigcal-detect)
-rigcal_add_test(calib_board_detector_accuracy_test COST 290 SOURCES detect/board_detector_accuracy_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;slow" TIMEOUT 900)
+rigcal_add_test(calib_board_detector_accuracy_test COST 290 SOURCES detect/board_detector_accuracy_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect rigcal_calib_sim LABELS "calib;slow" TIMEOUT 900)
 rigcal_add_test(calib_rig_initialization_test SOURCES solve/rig_initialization_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_rig_generator_test SOURCES sim/rig_generator_test.cc LIBS rigcal_calib_sim LABELS "calib;unit")
 # Renders every shipped rig for 20 seeds: seconds in a release build, over three minutes under the
@@ -61,10 +61,10 @@ rigcal_add_test(calib_rig_generator_test SOURCES sim/rig_generator_test.cc LIBS 
 rigcal_add_test(calib_session_render_test SOURCES sim/session_render_test.cc LIBS rigcal_calib_sim
   LABELS "calib;unit;sanitizer-slow")
 rigcal_add_test(calib_linear_array_calibration_test SOURCES solve/linear_array_calibration_test.cc LIBS rigcal_calib_solve rigcal_calib_sim LABELS "calib;unit")
-rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;integration")
+rigcal_add_test(calib_mrcal_interop_test SOURCES detect/mrcal_interop_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_mrcal_interop_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_mrcal_interop_test rigcal-detect)
-rigcal_add_test(calib_board_size_count_test SOURCES detect/board_size_count_test.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc LIBS rigcal_calib_detect LABELS "calib;unit")
+rigcal_add_test(calib_board_size_count_test SOURCES detect/board_size_count_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_board_locator_test COST 30 SOURCES detect/board_locator_test.cc LIBS rigcal_calib_detect rigcal_calib_sim LABELS "calib;unit"
   SANITIZER_SKIP BoardLocator.GridWithinAboutAPixelOfTheTruthAtEverySquareSize)
 # Under the sanitizers two views of each class (turns 0 and 90, front and back) instead of four:

@@ -86,7 +86,10 @@ rigcal_add_test(calib_camera_matching_test SOURCES pipeline/camera_matching_test
 # paths run under the sanitizers in the other cases).
 rigcal_add_test(calib_triangulation_test SANITIZER_OPTIMIZED SOURCES measure/triangulation_test.cc LIBS rigcal::calib LABELS "calib;unit"
   SANITIZER_SKIP Triangulation.CalibrationScatterMatchesTheReportedSigma)
-rigcal_add_test(calib_validation_3d_test SANITIZER_OPTIMIZED SOURCES measure/validation_3d_test.cc LIBS rigcal::calib LABELS "calib;unit")
+# Under the sanitizers the exact and in-sample cases run the acceptance test's code; the three
+# fresh calibrations and the one without glass repeat it for their figures (45 s under ASan).
+rigcal_add_test(calib_validation_3d_test SANITIZER_OPTIMIZED SOURCES measure/validation_3d_test.cc LIBS rigcal::calib LABELS "calib;unit"
+  SANITIZER_SKIP Validation3d.FreshDataMeasureAsTheCovariancePredicts Validation3d.IgnoringTheGlassFailsTheAcceptanceTest)
 rigcal_add_test(calib_rigcal_triangulate_test SOURCES measure/rigcal_triangulate_test.cc LIBS rigcal::calib LABELS "calib;integration")
 target_compile_definitions(calib_rigcal_triangulate_test PRIVATE RIGCAL_TRIANGULATE_EXE="$<TARGET_FILE:rigcal-triangulate>")
 add_dependencies(calib_rigcal_triangulate_test rigcal-triangulate)

@@ -33,10 +33,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const rigcal::MeasurementRig rig = rigcal::load_measurement_rig(calibration_path);
+    // Read once: the rig and, for --through-board-of-set, the set's board pose come from one file.
+    const rigcal::CalibrationResult cal = rigcal::load_calibration(calibration_path);
+    const rigcal::MeasurementRig rig = rigcal::measurement_rig(cal, calibration_path);
     std::optional<rigcal::GlassPlate> plate;
     if (board_set) {
-      const rigcal::CalibrationResult cal = rigcal::load_calibration(calibration_path);
       for (const rigcal::SetResult& s : cal.sets) {
         if (s.id == *board_set) {
           plate = rigcal::GlassPlate{rigcal::Pose{s.board_R, s.board_t_mm}.inverse(), rig.thickness_mm,

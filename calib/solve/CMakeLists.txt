@@ -12,5 +12,6 @@ rigcal_calib_component(solve
     src/rig_solve_setup.cc
     src/set_pose_fit.cc
     src/view_consistency.cc
+    src/view_error_field.cc
     src/zhang_calibration.cc
   PUBLIC_DEPS rigcal_calib_geometry rigcal_calib_formats Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)

@@ -242,9 +242,10 @@ bool known_parameter(const std::string& name, const std::map<std::string, int>& 
 }
 
 ParameterCovariance parse_covariance(const Value& v, const std::map<std::string, int>& cameras) {
-  const Map m = v.map({"noise_px", "includes_intrinsics", "parameters", "matrix"});
+  const Map m = v.map({"noise_px", "view_field_px", "includes_intrinsics", "parameters", "matrix"});
   ParameterCovariance c;
   c.noise_px = m.required("noise_px").number_at_least(0);
+  if (auto x = m.optional("view_field_px")) c.view_field_px = x->number_at_least(0);
   c.includes_intrinsics = m.required("includes_intrinsics").boolean();
   std::map<std::string, int> seen;
   for (const Value& name : m.required("parameters").sequence()) {
@@ -386,6 +387,8 @@ void emit_covariance(YAML::Emitter& out, const ParameterCovariance& c) {
   out << YAML::BeginMap;
   emit_key(out, "noise_px");
   emit_double(out, c.noise_px);
+  emit_key(out, "view_field_px");
+  emit_double(out, c.view_field_px);
   emit_key(out, "includes_intrinsics");
   out << c.includes_intrinsics;
   emit_key(out, "parameters");

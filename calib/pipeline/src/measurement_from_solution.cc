@@ -14,6 +14,7 @@ std::optional<ParameterCovariance> measurement_covariance(
   if (!cov.valid || cov.matrix.size() == 0) return std::nullopt;
   ParameterCovariance out;
   out.noise_px = cov.noise_px;
+  out.view_field_px = cov.view_field_px;
   out.parameters = cov.names;
   out.matrix = cov.matrix;
   out.includes_intrinsics = intrinsics_refined;

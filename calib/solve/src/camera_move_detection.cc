@@ -140,6 +140,24 @@ Split test_split(const std::vector<SetCameraPose>& seq, const std::vector<Mat6>&
     split.statistic = 0;
     return split;
   }
+  // A step the sets themselves take: at least own_side_fraction of each side's sets lie nearer their
+  // own side's mean than the other's. A pose-dependent bias that a few sets share (the board turned
+  // one way) gives a large T at a split that puts them together with sets of the other side's
+  // mean; a real move, large enough to pass the threshold, puts nine in ten sets on their own side
+  // (at T = 40 over ten sets a side the step is 2.8 of one set's sigma).
+  int own_left = 0, own_right = 0;
+  for (std::size_t s = 0; s < S; ++s) {
+    if (dropped[s]) continue;
+    const double to_left = chi2(seq[s], W[s], split.left.mean),
+                 to_right = chi2(seq[s], W[s], split.right.mean);
+    if (s < m && to_left <= to_right) ++own_left;
+    if (s >= m && to_right <= to_left) ++own_right;
+  }
+  if (own_left < options.own_side_fraction * split.left.count ||
+      own_right < options.own_side_fraction * split.right.count) {
+    split.statistic = 0;
+    return split;
+  }
   const Mat6 cov = split.left.information.inverse() + split.right.information.inverse();
   const Vec6 d = split.right.mean - split.left.mean;
   split.statistic = d.dot(cov.ldlt().solve(d)) / v;
@@ -207,7 +225,7 @@ CameraMove find_camera_step(const std::vector<SetCameraPose>& sequence, const Po
 }
 
 std::vector<SetCameraPose> set_camera_poses(const RigProblem& problem, const RigState& state,
-                                            bool model_refraction, int camera, double noise_px,
+                                            bool model_refraction, int camera, const PixelErrorModel& errors,
                                             const std::vector<bool>& skip_view) {
   std::vector<SetCameraPose> out;
   const Pose& reference = state.camera_from_master[camera];
@@ -227,14 +245,16 @@ std::vector<SetCameraPose> set_camera_poses(const RigProblem& problem, const Rig
     keep_board_views(problem, camera, &views);
     const SetPoseFit fit = fit_set_pose(problem, state, model_refraction, views, camera);
     if (!fit.ok) continue;
-    out.push_back(tangent_measurement(state.set_ids[sp], fit.camera_from_master,
-                                      noise_px * noise_px * fit.camera_covariance, reference));
+    const double sigma = errors.noise_px, tau = errors.view_field_px;
+    out.push_back(tangent_measurement(
+        state.set_ids[sp], fit.camera_from_master,
+        sigma * sigma * fit.camera_covariance + tau * tau * fit.camera_covariance_field, reference));
   }
   return out;
 }
 
 std::vector<CameraMove> detect_camera_moves(const RigProblem& problem, const RigState& state,
-                                            bool model_refraction, double noise_px,
+                                            bool model_refraction, const PixelErrorModel& errors,
                                             const std::vector<bool>& skip_view,
                                             const CameraMoveOptions& options) {
   std::vector<CameraMove> moves;
@@ -246,7 +266,7 @@ std::vector<CameraMove> detect_camera_moves(const RigProblem& problem, const Rig
     for (int c = 0; c < static_cast<int>(problem.cameras.size()); ++c) {
       if (c == problem.master || moved[static_cast<std::size_t>(c)]) continue;
       const std::vector<SetCameraPose> seq =
-          set_camera_poses(problem, state, model_refraction, c, noise_px, skip);
+          set_camera_poses(problem, state, model_refraction, c, errors, skip);
       CameraMove step = find_camera_step(seq, state.camera_from_master[c], options);
       if (step.statistic > top.statistic) {
         top = step;

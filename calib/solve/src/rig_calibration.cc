@@ -19,6 +19,7 @@
 #include "rigcal/calib/solve/closed_form_reprojection_cost.h"
 #include "rigcal/calib/solve/rig_initialization.h"
 #include "rigcal/calib/solve/view_consistency.h"
+#include "rigcal/calib/solve/view_error_field.h"
 
 namespace rigcal {
 
@@ -168,10 +169,29 @@ struct BlockRole {
 // B = B_g - C^T A^-1 B_b. Each pose's block couples only the few global blocks its residuals
 // touch, so the cost is linear in the number of poses. With a robust loss each residual block
 // (one corner) is weighted by sqrt(rho'), the weight of the final Gauss-Newton step.
+//
+// Also what the views' error fields (view_error_field.h) weigh, reduced the same way: a view's
+// field coefficients c_v enter the gradient through G_v = B_v^T J_v = [G_g G_b], which after the
+// elimination of its board pose b is G~_v = G_g - G_b A_b^-1 C_b, and M = sum_v G~_v^T G~_v, so
+// that the global parameters' covariance is sigma^2 H^-1 + tau^2 H^-1 M H^-1. The residual blocks
+// of one view share their parameter blocks; B_v needs the view's centre and RMS radius, so each
+// view keeps the sums of J over its x and y rows, plain and times the corner's x and y, from
+// which G_v follows once the view is complete.
 struct ReducedNormalEquations {
   Eigen::MatrixXd H;
   Eigen::MatrixXd B;
+  Eigen::MatrixXd M;
   bool ok = true;  // false: an eliminated pose is not determined by its residuals
+};
+
+// A view's sums for G_v over [its eliminated pose (6), every global column].
+struct ViewFieldSums {
+  int eliminated = -1;
+  int corners = 0;
+  Eigen::Vector2d sum_p = Eigen::Vector2d::Zero();
+  double sum_p2 = 0;
+  // Rows: sum over x rows of J, of p_x J, of p_y J; the same over y rows.
+  Eigen::MatrixXd J;
 };
 
 ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
@@ -188,6 +208,8 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
     Mat A = Mat::Zero(6, 6);
     std::vector<Coupling> global;
     std::vector<Coupling> extra;
+    Mat A_inv_C;               // A^-1 C over `columns`, once eliminated
+    std::vector<int> columns;  // the global columns C couples
   };
   auto add_coupling = [](std::vector<Coupling>* list, int col, const Mat& value) {
     for (Coupling& c : *list) {
@@ -202,6 +224,8 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
   ReducedNormalEquations out;
   out.H = Mat::Zero(num_global, num_global);
   out.B = Mat::Zero(num_global, num_extra);
+  out.M = Mat::Zero(num_global, num_global);
+  std::map<std::vector<double*>, ViewFieldSums> views;
 
   std::vector<ceres::ResidualBlockId> residual_blocks;
   problem.GetResidualBlocks(&residual_blocks);
@@ -245,6 +269,31 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
         J_x.emplace_back(role.extra, weight * jac[b]);
       }
     }
+    if (const auto* closed_form = dynamic_cast<const ClosedFormReprojectionCost*>(cost)) {
+      ViewFieldSums& v = views[blocks];
+      if (v.J.size() == 0) v.J = Mat::Zero(6, 6 + num_global);
+      v.eliminated = e;
+      const std::vector<Eigen::Vector2d>& pixels = closed_form->pixels();
+      for (std::size_t j = 0; j < pixels.size(); ++j) {
+        const Eigen::Vector2d& p = pixels[j];
+        ++v.corners;
+        v.sum_p += p;
+        v.sum_p2 += p.squaredNorm();
+        for (int axis = 0; axis < 2; ++axis) {
+          const Eigen::Index row = static_cast<Eigen::Index>(2 * j) + axis;
+          auto add = [&](Eigen::Index col, const Eigen::MatrixXd& J) {
+            for (Eigen::Index k = 0; k < J.cols(); ++k) {
+              const double d = J(row, k);
+              v.J(3 * axis, col + k) += d;
+              v.J(3 * axis + 1, col + k) += p.x() * d;
+              v.J(3 * axis + 2, col + k) += p.y() * d;
+            }
+          };
+          if (e >= 0) add(0, J_e);
+          for (const auto& [c, J] : J_g) add(6 + c, J);
+        }
+      }
+    }
     for (const auto& [ci, Ji] : J_g) {
       for (const auto& [cj, Jj] : J_g) out.H.block(ci, cj, Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
       for (const auto& [xj, Jj] : J_x) out.B.block(ci, xj, Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
@@ -256,7 +305,7 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
     for (const auto& [x, J] : J_x) add_coupling(&el.extra, x, J_e.transpose() * J);
   }
 
-  for (const Eliminated& el : elim) {
+  for (Eliminated& el : elim) {
     if (el.global.empty() && el.extra.empty()) continue;  // couples nothing (or has no residuals)
     const Eigen::LLT<Mat> A(el.A);
     if (A.info() != Eigen::Success) {
@@ -284,6 +333,28 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
     const Mat AiC = A.solve(C);
     out.H(gi, gi) -= C.transpose() * AiC;
     if (!xi.empty()) out.B(gi, xi) -= AiC.transpose() * Bb;
+    el.A_inv_C = AiC;
+    el.columns = gi;
+  }
+  for (const auto& [blocks, v] : views) {
+    if (v.corners < 2) continue;
+    const Eigen::Vector2d mean = v.sum_p / v.corners;
+    const double rho = std::sqrt(std::max(0.0, v.sum_p2 / v.corners - mean.squaredNorm()));
+    if (!(rho > 0)) continue;
+    // Rows: shift x, shift y, then x and y of (p - mean) / rho into x, then into y.
+    Mat G(6, 6 + num_global);
+    G.row(0) = v.J.row(0);
+    G.row(1) = v.J.row(3);
+    G.row(2) = (v.J.row(1) - mean.x() * v.J.row(0)) / rho;
+    G.row(3) = (v.J.row(2) - mean.y() * v.J.row(0)) / rho;
+    G.row(4) = (v.J.row(4) - mean.x() * v.J.row(3)) / rho;
+    G.row(5) = (v.J.row(5) - mean.y() * v.J.row(3)) / rho;
+    Mat reduced = G.rightCols(num_global);
+    if (v.eliminated >= 0) {
+      const Eliminated& el = elim[static_cast<std::size_t>(v.eliminated)];
+      if (!el.columns.empty()) reduced(Eigen::all, el.columns) -= G.leftCols(6) * el.A_inv_C;
+    }
+    out.M += reduced.transpose() * reduced;
   }
   return out;
 }
@@ -1040,9 +1111,12 @@ bool screen_views_from(const RigProblem& problem, const RigSolveOptions& options
   ViewScreen screen = screen_views(problem, state, refraction, intrinsic_views, {}, options.view_consistency);
   // The per-set poses' covariance scales with sigma; a floor keeps noise-free data from dividing
   // the solver's last digits by zero.
-  const double noise_px = std::max(sigma, 0.01);
+  PixelErrorModel errors;
+  errors.noise_px = std::max(sigma, 0.01);
+  errors.view_field_px =
+      estimate_view_field_px(problem, residuals.global, excluded->global, screen.global_rejected, sigma);
   sol->camera_moves =
-      detect_camera_moves(problem, state, refraction, noise_px, screen.global_rejected, options.camera_moves);
+      detect_camera_moves(problem, state, refraction, errors, screen.global_rejected, options.camera_moves);
   // A moved camera pulls the robust solution (intrinsics, n, the other poses) towards a compromise
   // of its two poses, which biases every per-set measurement a little: at most twice, re-solve
   // without the moved cameras' views after their move (the rig as it was before) and measure again.
@@ -1060,9 +1134,12 @@ bool screen_views_from(const RigProblem& problem, const RigSolveOptions& options
     solve_round(options, num_cameras, 0, ba, sol);
     ba->params.write(&state);
     ba->view_loss_px = 0;
+    residuals = round_residuals(problem, options, intrinsic_views, state);
+    errors.view_field_px =
+        estimate_view_field_px(problem, residuals.global, before_moves.global, screen.global_rejected, sigma);
     const std::size_t found = sol->camera_moves.size();
-    sol->camera_moves = detect_camera_moves(problem, state, refraction, noise_px, screen.global_rejected,
-                                            options.camera_moves);
+    sol->camera_moves =
+        detect_camera_moves(problem, state, refraction, errors, screen.global_rejected, options.camera_moves);
     if (sol->camera_moves.size() <= found) break;
   }
   if (!sol->camera_moves.empty()) {
@@ -1370,6 +1447,10 @@ void covariance_from_normal_equations(const RigSolveOptions& options, const Cova
     return;
   }
   cov.matrix = unit * (cov.noise_px * cov.noise_px);
+  if (cov.view_field_px > 0) {
+    const Eigen::MatrixXd field = T * H_inv * normal.M * H_inv * T.transpose();
+    if (field.allFinite()) cov.matrix += field * (cov.view_field_px * cov.view_field_px);
+  }
   if (layout.intrinsics_term)
     add_fixed_intrinsics_term(options, layout, T, H_inv, normal.B, regular, &cov, &sol->warnings);
   record_sigmas(options, unit.diagonal(), sol);
@@ -1377,8 +1458,10 @@ void covariance_from_normal_equations(const RigSolveOptions& options, const Cova
 }
 
 // The uncertainty of the estimate: every estimated parameter's sigma and the covariance of the
-// global parameters, at the pixel noise given or estimated from the residuals (sqrt(SSR / dof)).
+// global parameters, at the pixel noise given or estimated from the residuals (sqrt(SSR / dof)),
+// with the views' error fields estimated from the same residuals (view_error_field.h).
 void compute_covariance(const RigProblem& problem, const RigSolveOptions& options, const GlassUnknowns& glass,
+                        const RoundResiduals& residuals, const ExcludedCorners& excluded,
                         int num_residual_corners, double cost, BundleAdjustment* ba, RigSolution* sol) {
   sol->camera_sigma.assign(problem.cameras.size(), CameraSigma{});
   sol->index = {sol->state.index, 0, glass.index};
@@ -1387,6 +1470,10 @@ void compute_covariance(const RigProblem& problem, const RigSolveOptions& option
   const CovarianceLayout layout = lay_out_covariance(problem, options, glass, ba, &cov);
   const int dof = 2 * num_residual_corners - free_parameter_count(*ba->problem);
   cov.noise_px = options.noise_px > 0 ? options.noise_px : (dof > 0 ? std::sqrt(2 * cost / dof) : 0);
+  cov.view_field_px = options.view_error_fields
+                          ? estimate_view_field_px(problem, residuals.global, excluded.global,
+                                                   excluded.global_view, cov.noise_px)
+                          : 0;
   if (options.compute_covariance && !cov.names.empty()) {
     covariance_from_normal_equations(options, layout, *ba->problem, glass, sol);
   }
@@ -1458,7 +1545,7 @@ RigSolution calibrate_rig(const RigProblem& problem, const RigSolveOptions& opti
     num_residual_corners += summarise_intrinsic_residuals(problem, residuals.intrinsic, excluded.intrinsic,
                                                           excluded.intrinsic_view, &sol);
   }
-  compute_covariance(problem, options, glass, num_residual_corners, cost, &ba, &sol);
+  compute_covariance(problem, options, glass, residuals, excluded, num_residual_corners, cost, &ba, &sol);
   return sol;
 }
 

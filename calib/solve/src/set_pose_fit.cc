@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "rigcal/calib/solve/closed_form_reprojection_cost.h"
+#include "rigcal/calib/solve/view_error_field.h"
 
 namespace rigcal {
 namespace {
@@ -18,6 +19,7 @@ struct FitView {
   bool free_camera = false;
   bool glass = false;
   std::array<double, 6> camera{};  // the fixed pose of another camera
+  Eigen::MatrixXd field;           // B_v of view_error_field.h, rows x rows as the residuals
 };
 
 // The fit's normal equations at params = [board (6), free camera (6)], or its cost alone.
@@ -26,6 +28,7 @@ struct Normal {
   double cost = 0;  // 1/2 sum of squared residuals
   Eigen::MatrixXd H;
   Eigen::VectorXd g;
+  Eigen::MatrixXd M;  // sum_v J_v^T B_v B_v^T J_v: what the views' error fields weigh
 };
 
 Normal evaluate(std::vector<FitView>& views, const Eigen::VectorXd& params, double n, double d,
@@ -34,6 +37,7 @@ Normal evaluate(std::vector<FitView>& views, const Eigen::VectorXd& params, doub
   Normal out;
   out.H = Eigen::MatrixXd::Zero(size, size);
   out.g = Eigen::VectorXd::Zero(size);
+  out.M = Eigen::MatrixXd::Zero(size, size);
   using RowMat = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
   for (FitView& v : views) {
     std::vector<const double*> blocks{params.data()};
@@ -60,6 +64,8 @@ Normal evaluate(std::vector<FitView>& views, const Eigen::VectorXd& params, doub
     if (v.free_camera) J.rightCols(6) = J_camera;
     out.H += J.transpose() * J;
     out.g += J.transpose() * r;
+    const Eigen::MatrixXd G = v.field.transpose() * J;
+    out.M += G.transpose() * G;
   }
   return out;
 }
@@ -90,6 +96,7 @@ SetPoseFit fit_set_pose(const RigProblem& problem, const RigState& state, bool m
     if (points.empty()) continue;
     FitView v;
     v.rows = 2 * static_cast<int>(points.size());
+    v.field = view_field_basis(pixels);
     fit.corners += static_cast<int>(points.size());
     v.camera_block = obs.camera != problem.master;
     v.free_camera = v.camera_block && obs.camera == free_camera;
@@ -146,6 +153,9 @@ SetPoseFit fit_set_pose(const RigProblem& problem, const RigState& state, bool m
     const Eigen::LLT<Eigen::Matrix<double, 6, 6>> Sc(S);
     if (Sc.info() != Eigen::Success) return fit;
     fit.camera_covariance = Sc.solve(Eigen::Matrix<double, 6, 6>::Identity());
+    const Eigen::LDLT<Eigen::MatrixXd> Hf(H);
+    const Eigen::MatrixXd H_inv = Hf.solve(Eigen::MatrixXd::Identity(size, size));
+    fit.camera_covariance_field = (H_inv * at.M * H_inv).bottomRightCorner(6, 6);
     fit.camera_from_master = params_to_pose(params.data() + 6);
   }
   fit.master_from_board = params_to_pose(params.data());

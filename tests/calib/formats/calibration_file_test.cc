@@ -69,6 +69,7 @@ CalibrationResult random_result(std::uint64_t seed) {
   if (seed % 2 == 1) {  // even seeds: a file without the measurement keys
     ParameterCovariance c;
     c.noise_px = pos(rng);
+    c.view_field_px = pos(rng) * 1e-2;
     c.includes_intrinsics = seed % 4 == 1;
     c.parameters = {"cam2.rx", "cam2.tz", "n", "cam1.fx", "cam3.k3"};
     Eigen::MatrixXd A = Eigen::MatrixXd::Random(5, 5);
@@ -176,6 +177,7 @@ void expect_equal(const CalibrationResult& x, const CalibrationResult& y) {
   ASSERT_EQ(x.covariance.has_value(), y.covariance.has_value());
   if (x.covariance) {
     expect_same_bits(x.covariance->noise_px, y.covariance->noise_px, "covariance noise_px");
+    expect_same_bits(x.covariance->view_field_px, y.covariance->view_field_px, "covariance view_field_px");
     EXPECT_EQ(x.covariance->includes_intrinsics, y.covariance->includes_intrinsics);
     EXPECT_EQ(x.covariance->parameters, y.covariance->parameters);
     ASSERT_EQ(x.covariance->matrix.rows(), y.covariance->matrix.rows());
@@ -368,6 +370,7 @@ TEST(CalibrationFile, SmallHandWrittenFileReadsWithDefaults) {
   ASSERT_TRUE(r.covariance.has_value());
   EXPECT_EQ(r.covariance->parameters.at(2), "cam1.fx");
   EXPECT_EQ(r.covariance->matrix(1, 0), 2e-7);
+  EXPECT_EQ(r.covariance->view_field_px, 0);  // a file of before the key: no such term
   ASSERT_TRUE(r.validation_3d.has_value());
   EXPECT_EQ(r.validation_3d->pairs.at(0).b, "cam2");
   EXPECT_EQ(r.validation_3d->all.length_error_mm.predicted_rms, 0);  // optional, default

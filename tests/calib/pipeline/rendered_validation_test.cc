@@ -103,18 +103,27 @@ TEST_F(RenderedValidation, WithTheModelHeldOutMatchesInSampleAndSpreadMatchesSig
   EXPECT_TRUE(fs::exists(*dir_ / "flat" / "calibration" / "report" / "validation.png"));
 }
 
-TEST_F(RenderedValidation, AGlassWedgeTheModelLacksRaisesTheSpreadAboveSigma) {
+// A 0.1 deg glass wedge, which the model lacks, bends every view's corners by a smooth field: the
+// views' error fields (view_error_field.h) grow several times over the flat glass's, and the
+// covariance that carries them still covers the folds' spread (with the corners' noise alone it
+// fell short by 1.4-1.6x).
+TEST_F(RenderedValidation, AGlassWedgeTheModelLacksShowsAsViewFieldsThatTheSigmaCarries) {
   render("wedge", 3, 0.1, "");
   const PipelineResult r = calibrate("wedge", 10, "");
   ASSERT_TRUE(r.validation.has_value());
+  ASSERT_TRUE(r.calibration.covariance.has_value());
+  ASSERT_TRUE(flat_->calibration.covariance.has_value());
+  const double flat_tau = flat_->calibration.covariance->view_field_px;
+  const double wedge_tau = r.calibration.covariance->view_field_px;
+  std::printf("views' error field: %.4f px with the wedge, %.4f px with flat glass\n", wedge_tau, flat_tau);
+  EXPECT_GT(wedge_tau, 3 * flat_tau);
   const CrossValidation& v = *r.validation;
   ASSERT_EQ(v.cameras.size(), 3u);
-  double largest = 0;
   for (std::size_t k = 1; k < v.cameras.size(); ++k) {
-    EXPECT_GT(v.cameras[k].spread_ratio, 1.4) << k;
-    largest = std::max(largest, v.cameras[k].spread_ratio);
+    std::printf("cam%zu: fold spread / 1 sigma %.2f\n", k + 1, v.cameras[k].spread_ratio);
+    EXPECT_GE(v.cameras[k].spread_ratio, 0.7) << k;
+    EXPECT_LE(v.cameras[k].spread_ratio, 1.4) << k;
   }
-  EXPECT_GT(largest, 1.6);
 }
 
 TEST_F(RenderedValidation, CompareFindsAKnownMoveAndNothingElse) {

@@ -60,6 +60,21 @@ TEST(CameraMoveDetection, AStepIsLocatedAndMeasuredDespiteOneWildSet) {
   EXPECT_NEAR(m.translation_mm, 0.3, 0.03);
 }
 
+// Sets 4-6 share an offset (a pose the detector treats one way, captured in a row) and sets 1-3 do
+// not: a split after set 6 has a large T, but half of its first side sides with the rest. Without
+// the own-side rule that is a "move".
+TEST(CameraMoveDetection, AFewSetsSharingAnOffsetAreNoStep) {
+  std::mt19937 rng(14);
+  const double sigma = 0.01;
+  std::vector<SetCameraPose> seq = sequence(20, 21, 0, sigma, &rng);
+  for (int s = 3; s < 6; ++s) seq[static_cast<std::size_t>(s)].x(3) += 5.5 * sigma;
+  CameraMoveOptions without_rule;
+  without_rule.own_side_fraction = 0;
+  const CameraMove alarm = find_camera_step(seq, Pose{}, without_rule);
+  EXPECT_GT(alarm.statistic, without_rule.threshold);
+  EXPECT_LT(find_camera_step(seq, Pose{}, CameraMoveOptions{}).statistic, CameraMoveOptions{}.threshold);
+}
+
 TEST(CameraMoveDetection, TooFewSetsOnASideAreNotTested) {
   std::mt19937 rng(13);
   const CameraMove m = find_camera_step(sequence(20, 19, 1.0, 0.02, &rng), Pose{}, CameraMoveOptions{});

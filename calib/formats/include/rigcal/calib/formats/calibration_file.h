@@ -89,6 +89,7 @@ struct CameraMoveRecord {
 // that is not listed was held fixed: zero variance.
 struct ParameterCovariance {
   double noise_px = 0;               // the pixel sigma it is scaled to
+  double view_field_px = 0;          // and the views' error field it carries (0: none, older files)
   bool includes_intrinsics = false;  // false: the intrinsics were taken as exact (rigcal-run --intrinsics)
   std::vector<std::string> parameters;
   Eigen::MatrixXd matrix;  // symmetric, parameters.size() square

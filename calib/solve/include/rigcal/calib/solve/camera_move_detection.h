@@ -5,7 +5,9 @@
 // Every global set that camera c and another camera saw is its own small measurement of c's pose
 // relative to the master: the set's views (c's, the master's and those with the most corners, at
 // most four) re-fitted alone (set_pose_fit.h) over the board's pose and c's pose P_c, every other
-// parameter at the solution, give x_s (6) with covariance C_s. In
+// parameter at the solution, give x_s (6) with covariance C_s, of the corners' noise and of the
+// views' error fields (view_error_field.h): one view fixes c's pose so tightly that a field of a
+// few thousandths of a pixel, which independent noise cannot describe, is its largest error. In
 // the tangent space of the solution's pose P_c^0,
 //   x_s = [log(R_s R_0^T), t_s - t_0],
 // so that a camera turned by 180 deg (a back camera) does not wrap. Without a move the x_s scatter
@@ -15,16 +17,20 @@
 // is chi-square with 6 degrees of freedom when nothing moved. v >= 1 is the sets' own scatter
 // about their side's mean, median(chi2_s) / 5.348 (the median of chi-square 6), so that a
 // covariance that underrates the real scatter (model errors, a real lens) raises the bar instead of
-// the alarm rate. A set whose chi2_s / v exceeds the threshold on its own (a bad view, which
-// view_consistency.h names) is left out of both means. The move is the split of the largest T;
-// it is reported when T exceeds the threshold (40: 5e-7 per split for chi-square 6), with at least
-// min_sets sets on either side.
+// the alarm rate. A split counts only when two thirds of each side's sets lie nearer their own
+// side's mean than the other's: a bias that depends on the board's pose, shared by a few sets
+// captured one after the other, otherwise passes for a step (a rendered session, seed 19 of the
+// quarter-size paper rig: cam3 "moved" by 0.035 mm after set 4, where sets 1-2 sided with 5-20). A set whose
+// chi2_s / v exceeds the threshold on its own (a bad view, which view_consistency.h names) is left out of
+// both means. The move is the split of the largest T; it is reported when T exceeds the threshold (40: 5e-7
+// per split for chi-square 6), with at least min_sets sets on either side.
 
 #include <Eigen/Core>
 #include <string>
 #include <vector>
 
 #include "rigcal/calib/solve/rig_problem.h"
+#include "rigcal/calib/solve/view_error_field.h"
 
 namespace rigcal {
 
@@ -42,6 +48,9 @@ struct CameraMove {
 struct CameraMoveOptions {
   double threshold = 40;
   int min_sets = 3;
+  // The share of each side's sets that must lie nearer their own side's mean than the other's:
+  // a step the sets themselves take (test_split).
+  double own_side_fraction = 2.0 / 3;
 };
 
 // One set's measurement of a camera's pose, in the tangent space described above.
@@ -56,11 +65,11 @@ struct SetCameraPose {
 CameraMove find_camera_step(const std::vector<SetCameraPose>& sequence, const Pose& reference,
                             const CameraMoveOptions& options);
 
-// Every non-master camera's per-set measurements, at the solution `state` with pixel noise
-// `noise_px`; views that `skip_view` marks (parallel to problem.observations) are left out, except
+// Every non-master camera's per-set measurements, at the solution `state` with the pixel errors
+// `errors`; views that `skip_view` marks (parallel to problem.observations) are left out, except
 // the camera's own, which the step test's own outlier rule judges.
 std::vector<SetCameraPose> set_camera_poses(const RigProblem& problem, const RigState& state,
-                                            bool model_refraction, int camera, double noise_px,
+                                            bool model_refraction, int camera, const PixelErrorModel& errors,
                                             const std::vector<bool>& skip_view);
 
 // The cameras whose step passes the threshold, by camera. One at a time, the most significant
@@ -68,7 +77,7 @@ std::vector<SetCameraPose> set_camera_poses(const RigProblem& problem, const Rig
 // on, so once it is found its views leave their fits (and a moved master shows as every camera
 // moving at the same set).
 std::vector<CameraMove> detect_camera_moves(const RigProblem& problem, const RigState& state,
-                                            bool model_refraction, double noise_px,
+                                            bool model_refraction, const PixelErrorModel& errors,
                                             const std::vector<bool>& skip_view,
                                             const CameraMoveOptions& options);
 

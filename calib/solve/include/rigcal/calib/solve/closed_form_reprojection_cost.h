@@ -52,6 +52,9 @@ class ClosedFormReprojectionCost : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
+  // The measured corners, whose residuals are rows 2j (x) and 2j + 1 (y).
+  const std::vector<Eigen::Vector2d>& pixels() const { return pixels_; }
+
  private:
   bool intrinsics_block_;
   bool camera_block_;

@@ -72,6 +72,10 @@ struct RigSolveOptions {
   bool compute_covariance = true;
   // Pixel noise 1 sigma for the covariance; 0: estimated from the residuals (sqrt(SSR / (2N - p))).
   double noise_px = 0;
+  // The covariance also carries each view's smooth error field, estimated from the residuals
+  // (view_error_field.h); false: the corners' independent noise alone, as the synthetic experiments
+  // whose noise is exactly that.
+  bool view_error_fields = true;
   // Per camera, the covariance (10x10, the intrinsic block's layout) of the fixed intrinsics, e.g.
   // Zhang's; when given (and the intrinsics are not refined) the reported covariance carries it
   // into the global parameters. Empty: the intrinsics are taken as exact.
@@ -126,6 +130,7 @@ struct ObservationResiduals {
 struct RigCovariance {
   bool valid = false;                // false: singular (the geometry does not determine the parameters)
   double noise_px = 0;               // the pixel sigma the matrix is scaled to
+  double view_field_px = 0;          // the views' error field tau in it (view_error_field.h), 0: none
   bool includes_intrinsics = false;  // the fixed intrinsics' own uncertainty is included
   std::vector<std::string> names;
   Eigen::MatrixXd matrix;              // full covariance at noise_px
@@ -136,7 +141,8 @@ struct RigCovariance {
   // The normal equations behind `matrix`, for predictions (predicted_covariance.h): the reduced
   // information H = J^T J (board poses eliminated) at 1 px of noise, in the solve's tangent space
   // (the lens model's free directions for the intrinsics), and the map T from that space to the
-  // layout above, so that matrix = noise_px^2 T H^-1 T^T (plus the fixed intrinsics' term). The
+  // layout above, so that matrix = noise_px^2 T H^-1 T^T (plus the views' error fields' and the fixed
+  // intrinsics' terms). The
   // *_tangent members are the first tangent column of each block, -1 where the layout has none.
   Eigen::MatrixXd information;
   Eigen::MatrixXd tangent_to_layout;

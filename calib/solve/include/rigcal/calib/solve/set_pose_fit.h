@@ -9,7 +9,8 @@
 //   sum_v sum_k || x_vk - pi_v(P_v B X_k) ||^2   over B (and P_c of the free camera c),
 // from the state's B and P_c. Its Gauss-Newton information J^T J at the minimum, at 1 px of noise,
 // gives the free camera's 6x6 covariance with the board pose eliminated:
-//   Sigma_c = (H_cc - H_cb H_bb^-1 H_bc)^-1.
+//   Sigma_c = (H_cc - H_cb H_bb^-1 H_bc)^-1,
+// and the views' error fields (view_error_field.h) add tau^2 [H^-1 M H^-1]_cc to it.
 
 #include <Eigen/Core>
 #include <vector>
@@ -28,6 +29,8 @@ struct SetPoseFit {
   // Of the free camera's [rx, ry, rz, tx, ty, tz] (pose_to_params of camera_from_master), at 1 px
   // of pixel noise; zero without a free camera.
   Eigen::Matrix<double, 6, 6> camera_covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  // The same at 1 px of each view's error field coefficients (tau) and no corner noise.
+  Eigen::Matrix<double, 6, 6> camera_covariance_field = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
 // `views`: indices into problem.observations, all of one set present in `state`; `free_camera`:

@@ -18,6 +18,12 @@ using nlohmann::json;
 
 namespace {
 
+// A lost camera's last_error (docs/protocol.md, status): when, why, and that it is being retried.
+std::string lost_text(std::int64_t lost_at_ns, const std::string& reason, double reconnect_period_s) {
+  return "lost at " + iso_time(lost_at_ns) + ": " + (reason.empty() ? "no answer" : reason) +
+         "; reconnecting every " + seconds_text(reconnect_period_s);
+}
+
 // A full-resolution position on the preview, which has scale full pixels per preview pixel.
 std::array<double, 2> preview_point(const cv::Point2f& p, double scale) {
   // Pixel centres on both grids: x_full + 0.5 = (x_small + 0.5) * scale.
@@ -35,7 +41,10 @@ void AcquisitionDaemon::note_connection(std::size_t index, bool connected, const
     std::lock_guard<std::mutex> lock(state_mutex_);
     CameraState& s = cameras_[index];
     if (s.connected == connected) {
-      if (!connected && !reason.empty()) s.last_error = reason;
+      // A later reason for the same loss (the backend's after the capture's) replaces the reason,
+      // not the time and the retrying.
+      if (!connected && !reason.empty())
+        s.last_error = lost_text(s.lost_at_ns, reason, options_.reconnect_period_s);
       return;
     }
     s.connected = connected;
@@ -47,8 +56,7 @@ void AcquisitionDaemon::note_connection(std::size_t index, bool connected, const
     } else {
       s.lost_at_ns = now;
       s.last_reconnect_try_ns = now;
-      s.last_error = "lost at " + iso_time(now) + ": " + (reason.empty() ? "no answer" : reason) +
-                     "; reconnecting every " + seconds_text(options_.reconnect_period_s);
+      s.last_error = lost_text(now, reason, options_.reconnect_period_s);
       text = s.last_error;
       s.sighting.reset();
     }
@@ -247,8 +255,7 @@ void AcquisitionDaemon::reconnect_camera(std::size_t index) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     cameras_[index].last_reconnect_try_ns = host_time_ns();
     if (!back && !error.empty()) {
-      cameras_[index].last_error = "lost at " + iso_time(cameras_[index].lost_at_ns) + ": " + error +
-                                   "; reconnecting every " + seconds_text(options_.reconnect_period_s);
+      cameras_[index].last_error = lost_text(cameras_[index].lost_at_ns, error, options_.reconnect_period_s);
     }
   }
   if (back) note_connection(index, true, "");

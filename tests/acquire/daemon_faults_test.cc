@@ -37,6 +37,26 @@ bool wait_connected(ProtocolClient& client, std::size_t index, bool connected, i
       .has_value();
 }
 
+// A camera lost in the middle of a trigger is reported twice, by the capture and by the backend;
+// the second reason must keep what status promises of a lost camera's last_error: when it was
+// lost and that it is retried (docs/protocol.md). No reconnect attempt within the test rewrites it.
+TEST(DaemonFaults, ALostCamerasLastErrorSaysWhenAndThatItIsRetried) {
+  test::InProcessDaemon d(
+      {"cam0", "cam1"}, [](RigConfig& rig) { rig.cameras[1].fake.disconnect_after = 1; },
+      [](DaemonOptions& o) { o.reconnect_period_s = 600; });
+  ProtocolClient control;
+  ASSERT_TRUE(control.connect(d.socket()));
+  ASSERT_TRUE(wait_connected(control, 1, false, 10000));
+  auto reply = control.request({{"cmd", "status"}});
+  ASSERT_TRUE(reply && reply->value("ok", false));
+  const std::string error = (*reply)["cameras"][1]["last_error"].get<std::string>();
+  EXPECT_EQ(error.rfind("lost at ", 0), 0u) << error;
+  EXPECT_NE(error.find(": connection lost"), std::string::npos) << error;
+  EXPECT_EQ(error.substr(error.size() - std::string("; reconnecting every 600.0 s").size()),
+            "; reconnecting every 600.0 s")
+      << error;
+}
+
 TEST(DaemonFaults, StatusAnswersAndOtherCamerasPreviewWhileALostCamerasReconnectIsStuck) {
   test::InProcessDaemon d({"cam0", "cam1", "cam2"}, {}, [](DaemonOptions& o) { o.reconnect_period_s = 0.2; });
   ProtocolClient control;

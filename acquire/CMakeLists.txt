@@ -43,6 +43,7 @@ add_library(rigcal_acquire_control STATIC
   src/protocol_fields.cc
   src/protocol_messages.cc
   src/control_protocol.cc
+  src/status_text.cc
   src/control_server.cc)
 target_include_directories(rigcal_acquire_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json PRIVATE rigcal_calib_formats)

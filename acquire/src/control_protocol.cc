@@ -2,14 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <iterator>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
-#include "rigcal/acquire/protocol_messages.h"
+#include "rigcal/acquire/status_text.h"
 #include "rigcal/calib/formats/string_join.h"
 
 namespace rigcal {
@@ -561,123 +560,7 @@ void flatten(const json& v, const std::string& prefix, std::ostringstream& os) {
   }
 }
 
-// A figure with 3 significant digits, "-" for none.
-std::string figure(std::optional<double> v) {
-  if (!v) return "-";
-  std::ostringstream os;
-  os.precision(3);
-  os << *v;
-  return os.str();
-}
-
-// "0.031 / 0.02" (against its target) or "0.031".
-std::string against(std::optional<double> value, std::optional<double> target) {
-  std::string out = figure(value);
-  if (target) out += " / " + figure(target);
-  return out;
-}
-
-std::string predicted_text(const protocol::PredictedFigures& p) {
-  const protocol::SigmaFigures& f = p.sigma;
-  std::string out =
-      "position " + figure(f.position_mm) + " mm, orientation " + figure(f.orientation_deg) + " deg";
-  if (f.index) out += ", n " + figure(f.index);
-  out += ", focal " + figure(f.focal_px) + " px, principal " + figure(f.principal_px) + " px" +
-         (p.enough ? " (enough)" : "");
-  return out;
-}
-
-void camera_table(const protocol::Guidance& g, std::ostringstream& os) {
-  const protocol::SigmaFigures& t = g.targets;
-  char line[256];
-  std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %s\n", "1 sigma", "position mm",
-                "orientation deg", "focal px", "principal px");
-  os << line;
-  for (const protocol::GuidanceCamera& c : g.cameras) {
-    const std::string name = c.name + (c.master ? " (master)" : "");
-    const std::string pos = c.master ? "-" : against(c.position_mm, t.position_mm);
-    const std::string ori = c.master ? "-" : against(c.orientation_deg, t.orientation_deg);
-    std::snprintf(line, sizeof line, "  %-14s %-18s %-18s %-16s %-16s %s\n", name.c_str(), pos.c_str(),
-                  ori.c_str(), against(c.focal_px, t.focal_px).c_str(),
-                  against(c.principal_px, t.principal_px).c_str(), c.met ? "met" : "NOT MET");
-    os << line;
-  }
-}
-
-void guidance_text(const protocol::Guidance& g, std::ostringstream& os) {
-  const bool figures = g.state == "solved" || g.state == "solving";
-  const bool rejected = g.state == "rejected";
-  os << "guidance: " << g.state << ", " << g.global_sets << " global and " << g.intrinsic_sets
-     << " intrinsic sets";
-  if (figures || rejected)
-    os << ", rms " << figure(g.rms_px) << " px, update " << figure(g.solve_ms) << " ms";
-  os << "\n";
-  if (rejected) {
-    // The rejected solution's sigma describe nothing: the reason and the sets to look at only.
-    os << "  " << protocol::rejection_text(g) << "\n";
-    return;
-  }
-  if (!g.message.empty()) os << "  " << g.message << "\n";
-  if (!g.suspect_sets.empty()) {
-    os << "  taken out as inconsistent: set" << (g.suspect_sets.size() > 1 ? "s" : "");
-    for (std::size_t k = 0; k < g.suspect_sets.size(); ++k) os << (k ? ", " : " ") << g.suspect_sets[k];
-    os << "\n";
-  }
-  if (figures && !g.cameras.empty()) camera_table(g, os);
-  const auto parameter = [&](const char* label, const std::optional<protocol::GuidanceParameter>& p) {
-    if (!p) return;
-    os << "  " << label << " " << figure(p->value) << ", 1 sigma " << against(p->sigma, p->target)
-       << (p->met ? " met" : " NOT MET") << "\n";
-  };
-  parameter("n", g.index);
-  parameter("d mm", g.thickness_mm);
-  if (!g.has_targets) {
-    os << "  no targets in the rig file (quality.target_sigma_*)\n";
-  } else if (g.enough) {
-    os << "  ENOUGH: every target is met\n";
-  } else {
-    os << "  not enough yet; limiting: " << g.limiting << "\n";
-  }
-  if (g.suggestion) os << "  next global set, predicted: " << predicted_text(g.suggestion->predicted) << "\n";
-  for (const protocol::Suggestion& s : g.intrinsic_suggestions) {
-    os << "  next intrinsic set of " << s.camera.value_or("?")
-       << ", predicted: " << predicted_text(s.predicted) << "\n";
-  }
-}
-
 }  // namespace
-
-std::string guidance_to_text(const json& g, const json& a) {
-  std::ostringstream os;
-  if (g.is_object()) {
-    try {
-      guidance_text(protocol::read_guidance(g, "guidance"), os);
-    } catch (const std::invalid_argument& e) {
-      os << "guidance: " << e.what() << "\n";
-    }
-  }
-  if (a.is_object()) {
-    os << "auto-capture: ";
-    protocol::AutoCaptureState state;
-    try {
-      state = a.get<protocol::AutoCaptureState>();
-    } catch (const std::invalid_argument& e) {
-      os << e.what() << "\n";
-      return os.str();
-    }
-    if (!state.enabled) {
-      os << "off\n";
-    } else {
-      os << "on for "
-         << (state.kind == "intrinsic" && state.camera ? "intrinsic sets of " + *state.camera
-                                                       : std::string("global sets"))
-         << ", " << (state.state.empty() ? std::string("?") : state.state);
-      if (!state.message.empty()) os << ": " << state.message;
-      os << "\n";
-    }
-  }
-  return os.str();
-}
 
 std::string reply_to_text(const json& reply) {
   if (!reply.is_object()) return scalar_text(reply) + "\n";

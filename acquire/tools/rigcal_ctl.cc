@@ -19,6 +19,7 @@
 
 #include "rigcal/acquire/control_protocol.h"
 #include "rigcal/acquire/protocol_messages.h"
+#include "rigcal/acquire/status_text.h"
 #include "rigcal/calib/formats/rig_config.h"
 #include "rigcal/version.h"
 
@@ -102,9 +103,13 @@ int main(int argc, char** argv) {
          "pages as one reply), reload, capture_global, capture_intrinsic CAMERA (both take --force and "
          "--wait-still SECONDS), "
          "set_feature CAMERA FEATURE VALUE, delete_set ID, doctor, auto-capture on|off [--intrinsic CAMERA]. "
-         "status prints the live guidance: per camera the 1 sigma of position, orientation, focal length and "
-         "principal point against the rig file's targets (value / target), the sets used, enough or what "
-         "limits, and the next suggested pose's predicted sigma")
+         "status prints the daemon and its session in one line, the problems (a camera disconnected or "
+         "losing frames, a rejected live guidance), one row per camera (connected, fps, exposure, gain, "
+         "frames completed, missing and incomplete, last error), the sets, then the live guidance: per "
+         "camera the 1 sigma of position, orientation, focal length and principal point against the rig "
+         "file's targets (value / target), enough or what limits, and the next suggested pose's predicted "
+         "sigma. cameras prints one row per camera (side, backend, serial, image size, pixel format, "
+         "device)")
       ->required();
   app.allow_extras(false);
   app.prefix_command(false);
@@ -185,17 +190,24 @@ int main(int argc, char** argv) {
   const bool ok = reply->value("ok", false);
   if (raw_json) {
     std::cout << reply->dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-  } else if (ok && request["cmd"] == "doctor") {
-    // The report as rigcal-doctor prints it: one line per check.
-    rigcal::protocol::DoctorReply report;
+  } else if (ok &&
+             (request["cmd"] == "doctor" || request["cmd"] == "status" || request["cmd"] == "cameras")) {
     try {
-      report = rigcal::protocol::read_doctor_reply(*reply, "doctor reply");
+      if (request["cmd"] == "doctor") {
+        // The report as rigcal-doctor prints it: one line per check.
+        const rigcal::protocol::DoctorReply report =
+            rigcal::protocol::read_doctor_reply(*reply, "doctor reply");
+        for (const auto& c : report.checks) std::cout << c.line << "\n";
+        std::cout << report.errors << " errors, " << report.warnings << " warnings\n";
+      } else if (request["cmd"] == "status") {
+        std::cout << rigcal::status_to_text(rigcal::protocol::read_status(*reply, "status reply"));
+      } else {
+        std::cout << rigcal::cameras_to_text(rigcal::protocol::read_cameras(*reply, "cameras reply"));
+      }
     } catch (const std::invalid_argument& e) {
-      std::cerr << "rigcal-ctl: " << e.what() << "\n";
+      std::cerr << "rigcal-ctl: " << e.what() << " (--json prints the reply as it came)\n";
       return 1;
     }
-    for (const auto& c : report.checks) std::cout << c.line << "\n";
-    std::cout << report.errors << " errors, " << report.warnings << " warnings\n";
   } else {
     (ok ? std::cout : std::cerr) << rigcal::reply_to_text(*reply);
   }

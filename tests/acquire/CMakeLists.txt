@@ -8,6 +8,7 @@ rigcal_add_test(auto_capture_test SOURCES auto_capture_test.cc LIBS rigcal_acqui
 rigcal_add_test(action_command_test SOURCES action_command_test.cc LIBS rigcal::acquire LABELS "acquire;integration")
 rigcal_add_test(aravis_camera_test COST 35 SOURCES aravis_camera_test.cc LIBS rigcal::acquire PkgConfig::ARAVIS LABELS "acquire;integration;slow")
 rigcal_add_test(control_protocol_test SOURCES control_protocol_test.cc LIBS rigcal_acquire_control LABELS "acquire;unit")
+rigcal_add_test(status_text_test SOURCES status_text_test.cc LIBS rigcal_acquire_control LABELS "acquire;unit")
 rigcal_add_test(protocol_messages_test SOURCES protocol_messages_test.cc LIBS rigcal_acquire_control rigcal_acquire_daemon rigcal_acquire_doctor LABELS "acquire;unit")
 rigcal_add_test(guidance_message_test SOURCES guidance_message_test.cc LIBS rigcal_acquire_daemon LABELS "acquire;unit")
 rigcal_add_test(control_server_test SOURCES control_server_test.cc LIBS rigcal_acquire_control rigcal::acquire LABELS "acquire;unit")

@@ -1,5 +1,6 @@
 // rigcal-acquire and rigcal-ctl as processes: captures through rigcal-ctl over fake cameras
 // replaying drawn checkerboards and over Aravis's GigE emulators, refusals naming the camera,
+// status and cameras as rigcal-ctl prints them with a camera lost,
 // 10,000 hostile requests, SIGKILL during captures, SIGTERM finishing the set in flight.
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include <optional>
 #include <random>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "rigcal/acquire/base64.h"
@@ -119,8 +121,9 @@ TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
 
   test::RunResult r = ctl({"status"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("rig_complete: true"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("next_set_id: 1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("3 of 3 cameras connected"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\nproblems: none\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the next is set 1;"), std::string::npos) << r.out;
 
   r = ctl({"capture_global"});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -188,6 +191,69 @@ TEST_F(DaemonTest, CapturesListsAndDeletesThroughCtl) {
   r = ctl({"status"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("cannot reach rigcal-acquire"), std::string::npos) << r.err;
+}
+
+// rigcal-ctl status and cameras over a rig whose third camera is lost after a few frames (the fake
+// backend's disconnect_after; its reconnects then fail): the lost camera is the first problem and
+// the first row, with its error, above the healthy ones; one row per camera under the header.
+TEST_F(DaemonTest, CtlStatusListsTheFailingCameraFirst) {
+  file_ = test::noise_rig_file(scratch_.path(), {"cam1", "cam2", "cam3"});
+  rig_.cameras[2].fake.disconnect_after = 2;
+  file_.save();
+  start_daemon();
+  bool lost = false;
+  for (int k = 0; k < 200 && !lost; ++k) {
+    const test::RunResult r = ctl({"--json", "status"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    lost = !json::parse(r.out)["cameras"][2]["connected"].get<bool>();
+    if (!lost) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(lost) << "cam3 was never lost: " << daemon_->log();
+
+  const test::RunResult r = ctl({"status"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> lines;
+  std::istringstream in(r.out);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  ASSERT_GE(lines.size(), 9u) << r.out;
+  EXPECT_EQ(lines[0].rfind(
+                "rigcal-acquire: rig " + rig_.name + ", software trigger, 2 of 3 cameras connected, ", 0),
+            0u)
+      << r.out;
+  EXPECT_NE(lines[0].find("; session " + session()), std::string::npos) << r.out;
+  EXPECT_EQ(lines[1], "problems:") << r.out;
+  EXPECT_EQ(lines[2].rfind("  cam3 disconnected: lost at ", 0), 0u) << r.out;
+  EXPECT_NE(lines[2].find("(capture_global is refused until it is back)"), std::string::npos) << r.out;
+  const auto header = std::find(lines.begin(), lines.end(), "cameras:");
+  ASSERT_NE(header, lines.end()) << r.out;
+  ASSERT_GE(lines.end() - header, 5) << r.out;
+  EXPECT_EQ(*(header + 1),
+            "  camera  side   connected  fps  exposure us  gain dB  frames  missing  incomplete  last error")
+      << r.out;
+  std::istringstream cam3(*(header + 2));
+  std::string name, side, connected;
+  cam3 >> name >> side >> connected;
+  EXPECT_EQ(name + " " + connected, "cam3 no") << r.out;
+  EXPECT_NE(header[2].find("  lost at "), std::string::npos) << "cam3's error in its row: " << r.out;
+  EXPECT_EQ(header[3].rfind("  cam1    front  yes ", 0), 0u) << r.out;
+  EXPECT_EQ(header[4].rfind("  cam2    front  yes ", 0), 0u) << r.out;
+  EXPECT_EQ(header[5].rfind("sets: 0 in the session, the next is set 1;", 0), 0u)
+      << "one row per camera: " << r.out;
+  EXPECT_NE(r.out.find("\nguidance: "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("counters."), std::string::npos) << "not flattened: " << r.out;
+
+  const test::RunResult c = ctl({"cameras"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(c.out.rfind("2 of 3 cameras connected\nproblems:\n  cam3 disconnected", 0), 0u) << c.out;
+  const std::size_t rows = c.out.find("cameras:\n  camera ");
+  ASSERT_NE(rows, std::string::npos) << c.out;
+  EXPECT_EQ(c.out.find("\n  cam3 ", rows), c.out.find('\n', c.out.find('\n', rows) + 1))
+      << "cam3 first: " << c.out;
+
+  // Scripts keep the reply itself.
+  const test::RunResult j = ctl({"--json", "status"});
+  ASSERT_EQ(j.code, 0) << j.err;
+  EXPECT_EQ(json::parse(j.out)["cameras"][2]["connected"], false);
 }
 
 TEST_F(DaemonTest, CtlListSetsFetchesEveryPage) {

@@ -9,6 +9,8 @@
 #include <cstdio>
 
 #include "rigcal/acquire/control_protocol.h"
+#include "rigcal/acquire/protocol_messages.h"
+#include "rigcal/acquire/status_text.h"
 #include "rigcal/calib/sim/board_pose_sampler.h"
 #include "support/protocol_client.h"
 #include "support/simulated_operator.h"
@@ -216,11 +218,13 @@ TEST(DaemonGuidance, ARejectedEstimateIsPublishedWithItsSetsAndNothingMet) {
   ASSERT_TRUE(status && status->value("ok", false));
   EXPECT_EQ((*status)["guidance"]["state"], "rejected");
   EXPECT_EQ((*status)["guidance"]["suspect_sets"], json({3, 4}));
-  const std::string text = reply_to_text(*status);
+  const std::string text = status_to_text(protocol::read_status(*status, "status"));
   EXPECT_NE(
       text.find(
           "  rejected: cam2 moved between sets 3 and 4: 0.30 mm, 0.04 deg; look at sets 3, 4 of cam2\n"),
       std::string::npos)
+      << text;
+  EXPECT_NE(text.find("\nproblems:\n  guidance rejected: cam2 moved between sets 3 and 4"), std::string::npos)
       << text;
 
   const std::uint64_t before = sim.daemon->guidance_updates();

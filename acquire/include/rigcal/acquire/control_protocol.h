@@ -89,13 +89,9 @@ std::string to_line(const nlohmann::json& message);
 // "preview cam1 cam2" into a request object. Throws std::invalid_argument with a usage message.
 nlohmann::json request_from_args(const std::vector<std::string>& args);
 
-// rigcal-ctl: a reply as readable lines (the fallback for scripts is --json). A status reply's
-// guidance (G) and auto_capture (A) are printed by guidance_to_text, not flattened.
+// rigcal-ctl: a reply as readable lines, "member.member: value" (the fallback for scripts is
+// --json). Its guidance (G) and auto_capture (A) are printed by guidance_to_text
+// (status_text.h), not flattened; rigcal-ctl prints status and cameras with status_text.h.
 std::string reply_to_text(const nlohmann::json& reply);
-
-// rigcal-ctl status: the live guidance G and auto-capture A of docs/protocol.md as a short
-// table: per camera the 1 sigma of position, orientation, focal length and principal point
-// against the targets, the sets used, enough or what limits, the suggestion's predicted sigma.
-std::string guidance_to_text(const nlohmann::json& guidance, const nlohmann::json& auto_capture);
 
 }  // namespace rigcal

@@ -36,4 +36,4 @@ target_link_libraries(rigcal-app PRIVATE rigcal_app_core PkgConfig::IMGUI PkgCon
   rigcal_version CLI11::CLI11 spdlog::spdlog opencv_imgcodecs)
 rigcal_target_defaults(rigcal-app)
 rigcal_declare_component(rigcal-app)
-install(TARGETS rigcal-app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+rigcal_install_programs(rigcal-app)

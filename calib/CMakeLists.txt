@@ -54,4 +54,4 @@ if(RIGCAL_BUILD_PYTHON AND NOT RIGCAL_SANITIZE AND NOT RIGCAL_TSAN)
   add_subdirectory(python)
 endif()
 
-install(TARGETS rigcal-run rigcal-detect rigcal-sim rigcal-triangulate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+rigcal_install_programs(rigcal-run rigcal-detect rigcal-sim rigcal-triangulate)

@@ -14,7 +14,8 @@ install(FILES config/sysctl.d/60-rigcal-gige.conf DESTINATION lib/sysctl.d)
 
 set(RIGCAL_DOC_DIR ${CMAKE_INSTALL_DATAROOTDIR}/doc/rigcal)
 install(FILES README.md DESTINATION ${RIGCAL_DOC_DIR})
-install(DIRECTORY docs/ DESTINATION ${RIGCAL_DOC_DIR}/docs)
+# docs/man/ is the man pages' source (RigcalManPages.cmake), installed as the pages themselves.
+install(DIRECTORY docs/ DESTINATION ${RIGCAL_DOC_DIR}/docs PATTERN man EXCLUDE)
 install(FILES config/paper-rig.yaml config/opaque-stereo.yaml config/linear-array.yaml
   DESTINATION ${RIGCAL_DOC_DIR}/examples)
 
@@ -41,10 +42,10 @@ acquires the synchronized images from Basler GigE Vision and USB3 Vision
 cameras through Aravis.
 
 The package holds the calibration tools (rigcal-run, rigcal-detect,
-rigcal-sim), the acquisition daemon rigcal-acquire with its systemd unit, its
-client rigcal-ctl, the operator GUI rigcal-app, the set-up checker
-rigcal-doctor, the udev rule and the sysctl settings for the cameras. It
-creates the system user and group rigcal.")
+rigcal-sim, rigcal-triangulate), the acquisition daemon rigcal-acquire with its
+systemd unit, its client rigcal-ctl, the operator GUI rigcal-app, the set-up
+checker rigcal-doctor, each with its man page, the udev rule and the sysctl
+settings for the cameras. It creates the system user and group rigcal.")
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "rigcal maintainers <rigcal@example.invalid>")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)

@@ -124,6 +124,8 @@ void run_experiment_command(const ExperimentCommand& cmd) {
 int main(int argc, char** argv) {
   CLI::App app{"rigcal-sim: simulated sessions of the glass-board rig with ground truth"};
   app.set_version_flag("--version", std::string("rigcal-sim ") + rigcal::kVersion);
+  // Every subcommand's options at once: what its man page lists (docs/man/rigcal-sim.h2m).
+  app.set_help_all_flag("--help-all", "Print the options of every subcommand and exit");
   app.require_subcommand(1);
   rigcal::SimSessionOptions render_opt;
   add_render_command(app, render_opt);

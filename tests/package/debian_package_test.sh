@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The Debian package built from this build directory (scripts/package): its name and version, its
-# contents (every tool, the udev rule, the systemd unit, the sysctl file, docs), its maintainer
-# scripts, lintian with no error, and the extracted package itself: every tool's --version, the
-# Python module imported by Debian's python3, the unit through systemd-analyze verify, and the
-# fake-rig demo's calibration step run with the extracted rigcal-run on a session rendered by the
-# extracted rigcal-sim.
+# contents (every tool with its man page, the udev rule, the systemd unit, the sysctl file, docs),
+# its maintainer scripts, lintian with no error and no warning, and the extracted package itself:
+# every man page rendered by man without a warning, every tool's --version, the Python module
+# imported by Debian's python3, the unit through systemd-analyze verify, and the fake-rig demo's
+# calibration step run with the extracted rigcal-run on a session rendered by the extracted
+# rigcal-sim.
 #
 #   debian_package_test.sh SOURCE_DIR BUILD_DIR VERSION TOOL...
 set -euo pipefail
@@ -48,6 +49,11 @@ for tool in "${tools[@]}"; do expect_file "./usr/bin/$tool" -rwxr-xr-x; done
 shipped_tools=$(grep '^\./usr/bin/.' <<< "$paths" | sed 's|^\./usr/bin/||' | sort | tr '\n' ' ')
 wanted_tools=$(printf '%s\n' "${tools[@]}" | sort | tr '\n' ' ')
 [ "$shipped_tools" = "$wanted_tools" ] || fail "usr/bin holds [$shipped_tools], the build has [$wanted_tools]"
+# Every program its man page (Debian policy 12.1), compressed as lintian wants, and no page without
+# its program.
+for tool in "${tools[@]}"; do expect_file "./usr/share/man/man1/$tool.1.gz" -rw-r--r--; done
+man_pages=$(grep '^\./usr/share/man/.' <<< "$paths" | grep -v '/$' | sed 's|^\./usr/share/man/man1/||; s|\.1\.gz$||' | sort | tr '\n' ' ')
+[ "$man_pages" = "$wanted_tools" ] || fail "usr/share/man holds [$man_pages], usr/bin [$wanted_tools]"
 for f in ./usr/lib/udev/rules.d/70-rigcal-basler-usb.rules ./usr/lib/systemd/system/rigcal-acquire.service \
          ./usr/lib/sysctl.d/60-rigcal-gige.conf ./usr/lib/modprobe.d/rigcal-usbfs.conf \
          ./usr/share/doc/rigcal/copyright ./usr/share/doc/rigcal/changelog.gz ./usr/share/doc/rigcal/README.md \
@@ -64,15 +70,35 @@ done
 step "lintian"
 t0=$(seconds)
 status=0
-lintian --fail-on error --display-info "$deb" > "$work/lintian.txt" 2>&1 || status=$?
-echo "lintian: $(grep -c '^E:' "$work/lintian.txt" || true) errors, $(grep -c '^W:' "$work/lintian.txt" || true) warnings," \
-  "$(grep -c '^I:' "$work/lintian.txt" || true) notes in $(( ($(seconds) - t0) / 1000 )) s"
+lintian --fail-on error,warning --display-info "$deb" > "$work/lintian.txt" 2>&1 || status=$?
+errors=$(grep -c '^E:' "$work/lintian.txt" || true)
+warnings=$(grep -c '^W:' "$work/lintian.txt" || true)
+echo "lintian: $errors errors, $warnings warnings, $(grep -c '^I:' "$work/lintian.txt" || true) notes" \
+  "in $(( ($(seconds) - t0) / 1000 )) s"
 sed 's/^/  /' "$work/lintian.txt"
 [ "$status" -eq 0 ] || fail "lintian exit status $status"
+[ "$errors" -eq 0 ] || fail "lintian: $errors errors"
+[ "$warnings" -eq 0 ] || fail "lintian: $warnings warnings"
+# What man and groff say about a page is a fault of the page at any level lintian gives it.
+if grep -qE ': (groff-message|manpage-[a-z-]+) ' "$work/lintian.txt"; then fail "lintian finds fault with a man page"; fi
 
-step "dpkg-deb -x; --version of every tool"
+step "dpkg-deb -x; every man page rendered, --version of every tool"
 dpkg-deb -x "$deb" "$work/root"
 bin=$work/root/usr/bin
+for tool in "${tools[@]}"; do
+  # As lintian renders it (manpage-has-errors-from-man): any warning of man or groff fails.
+  page=$work/root/usr/share/man/man1/$tool.1.gz
+  text=$(LC_ALL=C.UTF-8 MANWIDTH=80 man --warnings -E UTF-8 -l "$page" 2> "$work/man.err") ||
+    fail "man -l $tool.1.gz: exit status $?"
+  [ ! -s "$work/man.err" ] || fail "man -l $tool.1.gz warns: $(cat "$work/man.err")"
+  # The NAME line and examples of docs/man/$tool.h2m, the options of the tool's own --help.
+  grep -Eq "^ *$tool +- " <<< "$text" || fail "$tool.1.gz has no NAME line '$tool - ...'"
+  for section in DESCRIPTION OPTIONS "EXIT STATUS" EXAMPLES "SEE ALSO"; do
+    grep -q "^$section" <<< "$text" || fail "$tool.1.gz has no $section section"
+  done
+  grep -q -- "--version" <<< "$text" || fail "$tool.1.gz lists no --version option"
+done
+echo "${#tools[@]} man pages render"
 for tool in "${tools[@]}"; do
   out=$("$bin/$tool" --version 2>&1) || fail "$tool --version: exit status $?"
   [ "$out" = "$tool $version" ] || fail "$tool --version printed '$out', not '$tool $version'"

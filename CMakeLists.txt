@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0 (LICENSE; the Debian package's copyright: cmake/debian/copyright)
 cmake_minimum_required(VERSION 3.25)
 project(rigcal VERSION 0.1.0 LANGUAGES C CXX)
 
@@ -22,6 +23,7 @@ include(GNUInstallDirs)
 include(RigcalDependencies)
 include(RigcalWarnings)
 include(RigcalIncludeBoundaries)
+include(RigcalManPages)
 
 # rigcal/version.h: the version of project() above, for every tool and file format.
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/rigcal/version.h @ONLY)

@@ -43,6 +43,7 @@ add_library(rigcal_acquire_control STATIC
   src/protocol_fields.cc
   src/protocol_messages.cc
   src/control_protocol.cc
+  src/status_text.cc
   src/control_server.cc)
 target_include_directories(rigcal_acquire_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rigcal_acquire_control PUBLIC nlohmann_json::nlohmann_json PRIVATE rigcal_calib_formats)
@@ -84,4 +85,4 @@ add_executable(rigcal-ctl tools/rigcal_ctl.cc)
 target_link_libraries(rigcal-ctl PRIVATE rigcal_acquire_control rigcal_calib_formats rigcal_version CLI11::CLI11)
 rigcal_target_defaults(rigcal-ctl)
 rigcal_declare_component(rigcal-ctl)
-install(TARGETS rigcal-acquire rigcal-ctl rigcal-doctor RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+rigcal_install_programs(rigcal-acquire rigcal-ctl rigcal-doctor)

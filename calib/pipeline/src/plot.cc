@@ -229,15 +229,18 @@ cv::Mat plot_heatmap(const Eigen::MatrixXd& values, double x0, double x1, double
   const int h = std::max(200, int(std::lround(84 + (w - 84) * (y1 - y0) / std::max(x1 - x0, 1e-9))));
   PlotFrame f = make_plot(w, std::min(h, 640), x0, x1, y0, y1, title, x_label, y_label, y_down);
   const int rows = static_cast<int>(values.rows()), cols = static_cast<int>(values.cols());
-  cv::Mat gray(1, 1, CV_8U), colored;
+  // The colour map once, as a table of its 256 levels: applyColorMap builds the map at each call,
+  // which per cell made the report's uncertainty maps take seconds.
+  cv::Mat levels(1, 256, CV_8U), colours;
+  for (int k = 0; k < 256; ++k) levels.at<unsigned char>(0, k) = static_cast<unsigned char>(k);
+  cv::applyColorMap(levels, colours, cv::COLORMAP_VIRIDIS);
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < cols; ++c) {
       const double v = values(r, c);
       cv::Scalar fill(255, 255, 255);
       if (std::isfinite(v)) {
-        gray.at<unsigned char>(0, 0) = static_cast<unsigned char>(peak > 0 ? std::lround(255 * v / peak) : 0);
-        cv::applyColorMap(gray, colored, cv::COLORMAP_VIRIDIS);
-        const cv::Vec3b col = colored.at<cv::Vec3b>(0, 0);
+        const cv::Vec3b col =
+            colours.at<cv::Vec3b>(0, peak > 0 ? static_cast<int>(std::lround(255 * v / peak)) : 0);
         fill = cv::Scalar(col[0], col[1], col[2]);
       }
       const cv::Point2d a = f.to_pixel(x0 + (x1 - x0) * c / cols, y0 + (y1 - y0) * r / rows);

@@ -555,8 +555,16 @@ cv::Mat plot_rig_view(const CalibrationResult& calibration, int board_cols, int 
     const cv::Point2d a = f.to_pixel(centres[i](0), centres[i](vertical));
     cv::arrowedLine(f.canvas, a, f.to_pixel(tip(0), tip(vertical)), color, 2, cv::LINE_AA, 0, 0.2);
     cv::circle(f.canvas, a, 4, color, -1, cv::LINE_AA);
-    cv::putText(f.canvas, calibration.cameras[i].name + (front ? " (front)" : " (back)"),
-                a + cv::Point2d(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, color, 1, cv::LINE_AA);
+    // Right of the camera and above it, unless that leaves the plot: a camera near the right edge
+    // has its name on its left.
+    const std::string label = calibration.cameras[i].name + (front ? " (front)" : " (back)");
+    int baseline = 0;
+    const cv::Size size = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &baseline);
+    cv::Point at(int(a.x) + 6, int(a.y) - 6);
+    if (at.x + size.width > f.area.x + f.area.width - 2) at.x = int(a.x) - 6 - size.width;
+    if (at.y - size.height < f.area.y + 2) at.y = int(a.y) + 6 + size.height;
+    at.x = std::max(at.x, f.area.x + 2);
+    cv::putText(f.canvas, label, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, color, 1, cv::LINE_AA);
   }
   return f.canvas;
 }

@@ -265,6 +265,32 @@ TEST_F(Report, OutliersTableHasARowPerOutlierGiven) {
   EXPECT_NE(none.find("<p>None.</p>"), std::string::npos);
 }
 
+// A camera at the plot's right edge has its name on its left, inside the plot ("cam4 (back)" was
+// cut at the edge of "Rig from the side"): nothing of a camera's colour right of the plot area.
+TEST(RigView, NamesStayInsideThePlot) {
+  CalibrationResult cal;
+  CameraCalibration master;
+  master.name = "cam1";
+  master.side = Side::kFront;
+  CameraCalibration right = master;
+  right.name = "cam4";
+  right.side = Side::kBack;
+  right.t_mm = Eigen::Vector3d(-400, 0, 0);  // its centre at x = +400 mm: the right edge
+  cal.cameras = {master, right};
+  for (const bool above : {true, false}) {
+    const cv::Mat img = plot_rig_view(cal, 9, 6, 20, above);
+    const int area_right = 64 + (img.cols - 84);  // make_plot's area
+    int coloured = 0;
+    for (int y = 0; y < img.rows; ++y) {
+      for (int x = area_right + 1; x < img.cols; ++x) {
+        const cv::Vec3b p = img.at<cv::Vec3b>(y, x);  // BGR: the back camera's green is (40, 140, 40)
+        coloured += p[1] > p[2] + 40 && p[1] > p[0] + 40;
+      }
+    }
+    EXPECT_EQ(coloured, 0) << (above ? "from above" : "from the side");
+  }
+}
+
 TEST_F(Report, WarningsAreListedEscapedAndOnlyWhenThereAreAny) {
   ReportInput in = known_input();
   const std::string warnings = section(write(in), "Warnings");

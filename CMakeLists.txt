@@ -22,6 +22,7 @@ include(GNUInstallDirs)
 include(RigcalDependencies)
 include(RigcalWarnings)
 include(RigcalIncludeBoundaries)
+include(RigcalEmbedText)
 
 # rigcal/version.h: the version of project() above, for every tool and file format.
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/rigcal/version.h @ONLY)

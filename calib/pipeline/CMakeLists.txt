@@ -10,5 +10,6 @@ rigcal_calib_component(pipeline
     src/measurement_from_solution.cc
     src/plot.cc
     src/report.cc
+    src/view_residuals.cc
   PUBLIC_DEPS rigcal_calib_detect rigcal_calib_solve rigcal_calib_measure rigcal_calib_formats opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS TBB::tbb)

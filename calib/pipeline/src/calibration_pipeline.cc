@@ -618,16 +618,27 @@ std::vector<SetCapture> set_captures(const fs::path& session, const std::vector<
   return out;
 }
 
+// The image of every global set's view the solve used, for the report to link.
+std::vector<ViewImage> view_images(const std::vector<SessionFrame>& frames) {
+  std::vector<ViewImage> out;
+  for (const SessionFrame& f : frames) {
+    if (f.kind == SetKind::kGlobal && f.detection.found)
+      out.push_back({f.set_id, f.camera, fs::absolute(f.path).string()});
+  }
+  return out;
+}
+
 // calibration.yaml, then the report and the exports beside it.
 void write_outputs(const PipelineOptions& options, const PipelineInputs& in, const RigBoard& board,
-                   const IntrinsicsEstimate& intrinsics, bool sigma_includes_intrinsics, Progress& progress,
-                   PipelineResult* out) {
+                   const IntrinsicsEstimate& intrinsics, bool sigma_includes_intrinsics,
+                   const std::vector<SessionFrame>& frames, Progress& progress, PipelineResult* out) {
   progress("report", 0, 1);
   save_calibration(in.calibration_path.string(), out->calibration);
   out->calibration_path = in.calibration_path.string();
   if (options.write_report) {
     ReportInput report;
     report.calibration = out->calibration;
+    report.images = view_images(frames);
     report.captures = set_captures(in.session, out->calibration.inputs.set_ids);
     report.board_cols = board.cols;
     report.board_rows = board.rows;
@@ -708,7 +719,8 @@ PipelineResult run_calibration_pipeline(const PipelineOptions& options) {
 
   arena.execute([&] {
     write_outputs(options, in, board, intrinsics,
-                  solve_opts.refine_intrinsics || solution.covariance.includes_intrinsics, progress, &out);
+                  solve_opts.refine_intrinsics || solution.covariance.includes_intrinsics, frames, progress,
+                  &out);
   });
   return out;
 }

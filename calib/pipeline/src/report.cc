@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "rigcal/calib/formats/string_join.h"
 #include "rigcal/calib/geometry/pose.h"
 #include "rigcal/calib/pipeline/plot.h"
+#include "view_residuals.h"
 
 namespace rigcal {
 
@@ -82,6 +84,17 @@ std::string percent_encoded(const std::string& s) {
 // The file of one of a camera's plots, a plain file name whatever the camera's name holds.
 std::string plot_file(const std::string& camera, const char* kind) {
   return percent_encoded(camera) + kind + ".png";
+}
+
+// The link from the report's directory to a file, relative (a session's report links its
+// session's images, and the two move together), each part percent-encoded.
+std::string file_href(const std::filesystem::path& file, const std::filesystem::path& report_dir) {
+  namespace fs = std::filesystem;
+  const fs::path relative =
+      fs::absolute(file).lexically_normal().lexically_relative(fs::absolute(report_dir).lexically_normal());
+  std::string href;
+  for (const fs::path& part : relative) href += (href.empty() ? "" : "/") + percent_encoded(part.string());
+  return href;
 }
 
 // rigcal-run --validate (cross_validation.h, docs/method.md "Validation").
@@ -415,8 +428,58 @@ void write_sets(std::ostream& html, const CalibrationResult& cal) {
   html << "</table>\n";
 }
 
+// The image of a view: its link from the report and its name (in the session when it is there).
+struct ImageLink {
+  std::string href;
+  std::string name;
+};
+using ImageLinks = std::map<std::pair<int, int>, ImageLink>;
+
+ImageLinks image_links(const std::vector<ViewImage>& images, const std::string& session,
+                       const std::filesystem::path& report_dir) {
+  namespace fs = std::filesystem;
+  ImageLinks out;
+  for (const ViewImage& v : images) {
+    const fs::path in_session =
+        fs::absolute(v.path).lexically_normal().lexically_relative(fs::absolute(session).lexically_normal());
+    const bool inside = !session.empty() && !in_session.empty() && *in_session.begin() != "..";
+    out[{v.set, v.camera}] = {file_href(v.path, report_dir), inside ? in_session.string() : v.path};
+  }
+  return out;
+}
+
+std::string image_cell(const ImageLinks& images, int set, int camera) {
+  const auto found = images.find({set, camera});
+  if (found == images.end()) return "<td class=l></td>";
+  return "<td class=l><a href=\"" + html_escape(found->second.href) + "\">" +
+         html_escape(found->second.name) + "</a></td>";
+}
+
+// The views by their RMS, worst first, as many as a page holds; the page's data holds them all.
+void write_views(std::ostream& html, const CalibrationResult& cal, const std::vector<ViewResiduals>& views,
+                 const ImageLinks& images) {
+  constexpr std::size_t kListed = 20;
+  html << "<h2>Views, worst first</h2>\n<p>Each camera's view of a global set, by the RMS of its corners "
+          "at the solution"
+       << (views.size() > kListed
+               ? " (the " + std::to_string(kListed) + " worst of " + std::to_string(views.size()) + ")"
+               : std::string())
+       << ", with its worst corner. A view far above the others is a blurred or moved capture, a "
+          "reflection on the glass or a wrong detection: open its image.</p>\n"
+       << "<table><tr><th>set</th><th class=l>camera</th><th>RMS px</th><th>corners</th><th>worst corner</th>"
+          "<th>its |residual| px</th><th>outliers removed</th><th class=l>image</th></tr>\n";
+  for (std::size_t k = 0; k < views.size() && k < kListed; ++k) {
+    const ViewResiduals& v = views[k];
+    html << "<tr><td>" << v.set << "</td><td class=l>" << html_escape(cal.cameras[v.camera].name)
+         << "</td><td>" << fixed_decimals(v.rms_px, 4) << "</td><td>" << v.count << "</td><td>"
+         << v.worst_corner << "</td><td>" << fixed_decimals(v.worst_px, 4) << "</td><td>" << v.outliers
+         << "</td>" << image_cell(images, v.set, v.camera) << "</tr>\n";
+  }
+  html << "</table>\n";
+}
+
 void write_outliers(std::ostream& html, const CalibrationResult& cal,
-                    const std::vector<ResidualSample>& samples) {
+                    const std::vector<ResidualSample>& samples, const ImageLinks& images) {
   html << "<h2>Outliers removed</h2>\n";
   int outliers = 0;
   std::ostringstream rows;
@@ -425,14 +488,14 @@ void write_outliers(std::ostream& html, const CalibrationResult& cal,
     ++outliers;
     rows << "<tr><td>" << s.set_id << "</td><td class=l>" << html_escape(cal.cameras[s.camera].name)
          << "</td><td>" << s.corner << "</td><td>" << fixed_decimals(s.pixel(0), 1) << ", "
-         << fixed_decimals(s.pixel(1), 1) << "</td><td>" << fixed_decimals(s.after.norm(), 3)
-         << "</td></tr>\n";
+         << fixed_decimals(s.pixel(1), 1) << "</td><td>" << fixed_decimals(s.after.norm(), 3) << "</td>"
+         << image_cell(images, s.set_id, s.camera) << "</tr>\n";
   }
   if (outliers == 0) {
     html << "<p>None.</p>\n";
   } else {
     html << "<table><tr><th>set</th><th class=l>camera</th><th>corner</th><th>pixel</th><th>|residual| "
-            "px</th></tr>\n"
+            "px</th><th class=l>image</th></tr>\n"
          << rows.str() << "</table>\n";
   }
 }
@@ -578,6 +641,7 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
   fs::create_directories(tmp);
   try {
     const CalibrationResult& cal = input.calibration;
+    const ImageLinks images = image_links(input.images, cal.inputs.session, final_dir);
     std::ostringstream html;
     write_head(html);
     write_summary(html, cal, input.quality_verdict);
@@ -592,8 +656,9 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     write_rig_views(html, input, tmp);
     for (size_t ci = 0; ci < cal.cameras.size(); ++ci) write_camera_plots(html, input, ci, tmp);
     write_sets(html, cal);
+    write_views(html, cal, views_worst_first(input.samples), images);
     write_capture(html, input.captures);
-    write_outliers(html, cal, input.samples);
+    write_outliers(html, cal, input.samples, images);
     write_warnings(html, input.warnings);
     html << "</body></html>\n";
     write_file_atomically((tmp / "index.html").string(), html.str());

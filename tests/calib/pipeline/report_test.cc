@@ -133,12 +133,39 @@ std::vector<std::vector<std::string>> rows(const std::string& text) {
   return out;
 }
 
+// Every percent-escape of `href` decoded, the way a browser resolves a link.
+std::string percent_decoded(const std::string& href) {
+  std::string out;
+  for (std::size_t k = 0; k < href.size(); ++k) {
+    if (href[k] == '%' && k + 2 < href.size()) {
+      out += static_cast<char>(std::stoi(href.substr(k + 1, 2), nullptr, 16));
+      k += 2;
+    } else {
+      out += href[k];
+    }
+  }
+  return out;
+}
+
 class Report : public ::testing::Test {
  protected:
   std::string write(const ReportInput& input) {
     const std::string index = write_report(input, (dir_.path() / "report").string());
     EXPECT_EQ(index, (dir_.path() / "report" / "index.html").string());
     return read_file(index);
+  }
+  // An image file for camera's view of set in a session beside the report, as the pipeline
+  // names it (absolute).
+  ViewImage image(int set, int camera) {
+    const fs::path path = dir_.path() / "session & co" / "sets" / ("00000" + std::to_string(set)) /
+                          ("cam" + std::to_string(camera + 1) + ".png");
+    fs::create_directories(path.parent_path());
+    write_file_atomically(path.string(), "png");
+    return {set, camera, path.string()};
+  }
+  // The file a link of the report leads to.
+  fs::path linked(const std::string& href) const {
+    return (dir_.path() / "report" / percent_decoded(href)).lexically_normal();
   }
   test::ScratchDir dir_{"report-test"};
 };
@@ -257,12 +284,62 @@ TEST_F(Report, OutliersTableHasARowPerOutlierGiven) {
   auto r = rows(section(write(in), "Outliers removed"));
   ASSERT_EQ(r.size(), 3u);  // header and the two outliers
   const std::string back = "&lt;b&gt;back&amp;&quot;cam&quot;&lt;/b&gt;";
-  EXPECT_EQ(r[1], (std::vector<std::string>{"3", back, "4", "146.0, 104.0", "5.000"}));
-  EXPECT_EQ(r[2], (std::vector<std::string>{"3", back, "11", "349.0, 251.0", "5.000"}));
+  EXPECT_EQ(r[1], (std::vector<std::string>{"3", back, "4", "146.0, 104.0", "5.000", ""}));
+  EXPECT_EQ(r[2], (std::vector<std::string>{"3", back, "11", "349.0, 251.0", "5.000", ""}));
+  // With the session's images, each row links its view's.
+  in.images = {image(3, 0), image(3, 1)};
+  r = rows(section(write(in), "Outliers removed"));
+  ASSERT_EQ(r.size(), 3u);
+  // The session is "/data/session & co": the image, elsewhere, is named by its whole path.
+  const std::string path = in.images[1].path;
+  const std::size_t amp = path.find('&');
+  ASSERT_NE(amp, std::string::npos);
+  EXPECT_NE(r[1][5].find(">" + path.substr(0, amp) + "&amp;" + path.substr(amp + 1) + "</a>"),
+            std::string::npos)
+      << r[1][5];
+  const std::vector<std::string> href = between(r[1][5], "<a href=\"", "\">");
+  ASSERT_EQ(href.size(), 1u) << r[1][5];
+  EXPECT_EQ(href[0], "../session%20%26%20co/sets/000003/cam2.png");
+  EXPECT_EQ(linked(href[0]), fs::path(in.images[1].path));
   for (ResidualSample& s : in.samples) s.outlier = false;
   const std::string none = section(write(in), "Outliers removed");
   EXPECT_TRUE(rows(none).empty());
   EXPECT_NE(none.find("<p>None.</p>"), std::string::npos);
+}
+
+// One view far worse than the rest, set 5 of front1: one corner off by 0.5 px among three of
+// 0.0539 px. It heads the list with its RMS, its worst corner and the link to its image.
+ReportInput with_a_bad_view(const ReportInput& known) {
+  ReportInput in = known;
+  for (int k = 0; k < 4; ++k) {
+    ResidualSample s;
+    s.set_id = 5;
+    s.camera = 0;
+    s.corner = k;
+    s.pixel = Eigen::Vector2d(100 + 10 * k, 50);
+    s.after = k == 2 ? Eigen::Vector2d(0.3, -0.4) : Eigen::Vector2d(0.05, 0.02);
+    in.samples.push_back(s);
+  }
+  return in;
+}
+
+TEST_F(Report, ViewsAreListedWorstFirstWithTheirImages) {
+  ReportInput in = with_a_bad_view(known_input());
+  in.images = {image(3, 0), image(3, 1), image(5, 0)};
+  const auto r = rows(section(write(in), "Views, worst first"));
+  ASSERT_EQ(r.size(), 4u);           // header, (5, front1), (3, front1), (3, back)
+  const std::string rms = "0.2543";  // sqrt((0.5^2 + 3 x 0.0029) / 4)
+  EXPECT_EQ((std::vector<std::string>(r[1].begin(), r[1].end() - 1)),
+            (std::vector<std::string>{"5", "front1", rms, "4", "2", "0.5000", "0"}));
+  EXPECT_EQ(linked(between(r[1][7], "<a href=\"", "\">")[0]), fs::path(in.images[2].path));
+  // In the session the calibration names, an image is named as the session names it.
+  in.calibration.inputs.session = (dir_.path() / "session & co").string();
+  EXPECT_NE(section(write(in), "Views, worst first").find("\">sets/000005/cam1.png</a>"), std::string::npos);
+  // The other two views hold corners of 0.0539 px; the back camera's two outliers are not in its RMS.
+  EXPECT_EQ(r[2][2], "0.0539");
+  EXPECT_EQ(r[3][2], "0.0539");
+  EXPECT_EQ(r[3][3], "18");
+  EXPECT_EQ(r[3][6], "2");
 }
 
 // A camera at the plot's right edge has its name on its left, inside the plot ("cam4 (back)" was

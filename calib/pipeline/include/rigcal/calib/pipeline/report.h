@@ -37,8 +37,16 @@ struct SetCapture {
   std::string motion_camera;  // the camera of motion_px
 };
 
+// The image file of one camera's view of a global set, which the report links.
+struct ViewImage {
+  int set = 0;
+  int camera = 0;  // index into CalibrationResult::cameras
+  std::string path;
+};
+
 struct ReportInput {
   CalibrationResult calibration;
+  std::vector<ViewImage> images;     // of the global sets' views; a view without one is not linked
   std::vector<SetCapture> captures;  // per global set solved
   std::vector<ResidualSample> samples;
   // Per camera: every corner position used for its intrinsics (coverage of the image).

@@ -5,7 +5,8 @@ rigcal_add_test(calib_zhang_calibration_test SOURCES solve/zhang_calibration_tes
 rigcal_add_test(calib_refractive_projection_test SOURCES geometry/refractive_projection_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 # The late-frame Bouguet session runs the view screen that calib_view_consistency_test runs under
 # the sanitizers; there it would detect 56 more images at -O1.
-rigcal_add_test(calib_calibration_pipeline_test COST 40 SOURCES pipeline/calibration_pipeline_test.cc LIBS rigcal::calib LABELS "calib;integration"
+rigcal_add_test(calib_calibration_pipeline_test COST 40 SOURCES pipeline/calibration_pipeline_test.cc LIBS rigcal::calib nlohmann_json::nlohmann_json
+  LABELS "calib;integration"
   SANITIZER_SKIP BouguetSession.AFrameOfTheNextPairIsNamedAndTakenOut)
 # The pipeline twice on a rendered rig, for its figures: calib_calibration_pipeline_test and
 # calib_rigcal_run_corners_test run the same pipeline under the sanitizers; hence sanitizer-slow.
@@ -78,7 +79,7 @@ rigcal_add_test(calib_predicted_covariance_test SOURCES guidance/predicted_covar
 # 10 seeds x ~30 live updates: 15 s in a release build, 5 min under the sanitizers, hence slow; the
 # suggestions themselves run under the sanitizers in calib_live_estimate_test.
 rigcal_add_test(calib_next_pose_test SOURCES guidance/next_pose_test.cc LIBS rigcal_calib_guidance LABELS "calib;slow" TIMEOUT 900)
-rigcal_add_test(calib_report_test SOURCES pipeline/report_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
+rigcal_add_test(calib_report_test SOURCES pipeline/report_test.cc LIBS rigcal_calib_pipeline nlohmann_json::nlohmann_json LABELS "calib;unit")
 rigcal_add_test(calib_plot_test SOURCES pipeline/plot_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
 rigcal_add_test(calib_camera_matching_test SOURCES pipeline/camera_matching_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
 # The measurement component: triangulation against an independent ray tracer and its covariance

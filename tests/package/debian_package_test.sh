@@ -4,7 +4,7 @@
 # scripts, lintian with no error, and the extracted package itself: every tool's --version, the
 # Python module imported by Debian's python3, the unit through systemd-analyze verify, and the
 # fake-rig demo's calibration step run with the extracted rigcal-run on a session rendered by the
-# extracted rigcal-sim.
+# extracted rigcal-sim, its report carrying its scripts.
 #
 #   debian_package_test.sh SOURCE_DIR BUILD_DIR VERSION TOOL...
 set -euo pipefail
@@ -120,6 +120,9 @@ status=0
 cat "$work/run.log"
 echo "rigcal-run: exit status $status after $(( ($(seconds) - t0) / 1000 )) s"
 [ "$status" -eq 0 ] || fail "rigcal-run exit status $status"
+# Chart.js is compiled in: the extracted rigcal-run writes it into the report, needing no file of
+# libjs-chart.js (a build dependency only).
+grep -q 'Chart.js v' "$work/calibration/report/index.html" || fail "the report does not carry Chart.js"
 # The one version, recorded by the extracted tools in the files they wrote.
 for f in "$work/session/session.yaml" "$work/calibration/calibration.yaml"; do
   grep -Eq "^ *rigcal_version: \"?$version\"?$" "$f" || fail "$f does not record rigcal_version $version"

@@ -137,16 +137,25 @@ cv::Mat plot_residual_vectors(const std::vector<Eigen::Vector2d>& pixels,
   return f.canvas;
 }
 
+Eigen::MatrixXd coverage_counts(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height,
+                                int cells_x, int cells_y) {
+  Eigen::MatrixXd counts = Eigen::MatrixXd::Zero(std::max(cells_y, 1), std::max(cells_x, 1));
+  for (const Eigen::Vector2d& p : pixels) {
+    const int cx = std::clamp(int(p(0) / image_width * counts.cols()), 0, int(counts.cols()) - 1);
+    const int cy = std::clamp(int(p(1) / image_height * counts.rows()), 0, int(counts.rows()) - 1);
+    counts(cy, cx) += 1;
+  }
+  return counts;
+}
+
 cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height,
                       int cells_x, int cells_y, const std::string& title) {
   cells_x = std::max(cells_x, 1);
   cells_y = std::max(cells_y, 1);
-  cv::Mat counts(cells_y, cells_x, CV_32F, cv::Scalar(0));
-  for (const Eigen::Vector2d& p : pixels) {
-    const int cx = std::clamp(int(p(0) / image_width * cells_x), 0, cells_x - 1);
-    const int cy = std::clamp(int(p(1) / image_height * cells_y), 0, cells_y - 1);
-    counts.at<float>(cy, cx) += 1;
-  }
+  const Eigen::MatrixXd cell_counts = coverage_counts(pixels, image_width, image_height, cells_x, cells_y);
+  cv::Mat counts(cells_y, cells_x, CV_32F);
+  for (int y = 0; y < cells_y; ++y)
+    for (int x = 0; x < cells_x; ++x) counts.at<float>(y, x) = static_cast<float>(cell_counts(y, x));
   double peak = 0;
   cv::minMaxLoc(counts, nullptr, &peak);
   int empty = 0;

@@ -8,10 +8,14 @@
 #include <filesystem>
 #include <iomanip>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <utility>
 
+#include "report_data.h"
+#include "report_scripts.h"
 #include "rigcal/calib/formats/atomic_file.h"
 #include "rigcal/calib/formats/camera_centre.h"
 #include "rigcal/calib/formats/fixed_decimals.h"
@@ -23,6 +27,8 @@
 namespace rigcal {
 
 namespace {
+
+using nlohmann::json;
 
 std::string html_escape(const std::string& s) {
   std::string out;
@@ -51,10 +57,6 @@ double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-}
-
-void save_png(const std::filesystem::path& path, const cv::Mat& image) {
-  if (!cv::imwrite(path.string(), image)) throw std::runtime_error("cannot write " + path.string());
 }
 
 // "x, y, z" with d decimals.
@@ -97,9 +99,46 @@ std::string file_href(const std::filesystem::path& file, const std::filesystem::
   return href;
 }
 
+// The report's plots: each a PNG beside the page, which is what shows where scripts are off, and
+// one or more specs in the page's data, from which report.js draws interactive plots over it.
+class PlotWriter {
+ public:
+  explicit PlotWriter(std::filesystem::path dir) : dir_(std::move(dir)) {}
+
+  // Saves each of `images` as its file, side by side in one container of the page, which the
+  // plots of `specs` replace, side by side, when scripts run.
+  void write(std::ostream& html, const std::vector<std::pair<std::string, cv::Mat>>& images,
+             const std::vector<json>& specs) {
+    int width = 0, height = 0;
+    std::string ids, imgs;
+    for (const auto& [file, image] : images) {
+      const std::filesystem::path path = dir_ / file;
+      if (!cv::imwrite(path.string(), image)) throw std::runtime_error("cannot write " + path.string());
+      width += image.cols;
+      height = std::max(height, image.rows);
+      imgs += "<img src=\"" + percent_encoded(file) + "\">";
+    }
+    for (const json& spec : specs) {
+      ids += (ids.empty() ? "" : " ") + std::to_string(specs_.size());
+      specs_.push_back(spec);
+    }
+    html << "<div class=\"plot\" data-plot=\"" << ids << "\" style=\"width:" << width
+         << "px;height:" << height << "px\">" << imgs << "</div>";
+  }
+  void write(std::ostream& html, const std::string& file, const cv::Mat& image, const json& spec) {
+    write(html, {{file, image}}, {spec});
+  }
+
+  const json& specs() const { return specs_; }
+
+ private:
+  std::filesystem::path dir_;
+  json specs_ = json::array();
+};
+
 // rigcal-run --validate (cross_validation.h, docs/method.md "Validation").
 void write_validation(std::ostream& html, const CrossValidation& v, const CalibrationResult& cal,
-                      const std::filesystem::path& dir) {
+                      PlotWriter& plots) {
   // Under the right model spread_ratio^2 ~ chi2(dof) / dof: the ratio's 1 sigma is about 1/sqrt(2 dof).
   const double sd = v.spread_dof > 0 ? 1 / std::sqrt(2.0 * v.spread_dof) : 0;
   html << "<h2>Validation on held-out sets (" << v.folds << " folds)</h2>\n"
@@ -146,9 +185,11 @@ void write_validation(std::ostream& html, const CrossValidation& v, const Calibr
        << fixed_decimals(v.held_out.rms_px, 4) << "</th><th>"
        << fixed_decimals(v.in_sample.rms_px > 0 ? v.held_out.rms_px / v.in_sample.rms_px : 0, 3)
        << "</th><th colspan=5></th></tr></table>\n";
-  save_png(dir / "validation.png", plot_ratios(labels, {held, spread}, 1 - 2 * sd, 1 + 2 * sd,
-                                               "Validation (band: 1 +- 2 sd)", "ratio"));
-  html << "<img src=\"validation.png\">\n";
+  const char* const title = "Validation (band: 1 +- 2 sd)";
+  plots.write(html, "validation.png",
+              plot_ratios(labels, {held, spread}, 1 - 2 * sd, 1 + 2 * sd, title, "ratio"),
+              ratios_json(labels, {held, spread}, 1 - 2 * sd, 1 + 2 * sd, title, "ratio"));
+  html << "\n";
 }
 
 std::string error_cells(const ErrorFigures& e) {
@@ -158,7 +199,7 @@ std::string error_cells(const ErrorFigures& e) {
 }
 
 // The 3D acceptance test (validation_3d.h, docs/measurement.md).
-void write_validation_3d(std::ostream& html, const Validation3dResult& v, const std::filesystem::path& dir) {
+void write_validation_3d(std::ostream& html, const Validation3dResult& v, PlotWriter& plots) {
   html << "<h2>3D acceptance test</h2>\n"
        << "<p>Each pair of cameras that saw a global set triangulates the board's corners (a back camera "
           "through the board's glass), and the result is compared with the board's nominal geometry. "
@@ -185,13 +226,14 @@ void write_validation_3d(std::ostream& html, const Validation3dResult& v, const 
   html << "</table>\n";
   std::vector<LineSeries> lines = {{"length error RMS, all pairs", v.all.nominal_mm, v.all.rms_mm, false},
                                    {"predicted", v.all.nominal_mm, v.all.predicted_rms_mm, true}};
-  save_png(dir / "length_error.png",
-           plot_lines(lines, "Length error against nominal length", "nominal length [mm]", "RMS error [mm]"));
-  html << "<img src=\"length_error.png\">\n";
+  const char* const title = "Length error against nominal length";
+  plots.write(html, "length_error.png", plot_lines(lines, title, "nominal length [mm]", "RMS error [mm]"),
+              lines_json(lines, title, "nominal length [mm]", "RMS error [mm]"));
+  html << "\n";
 }
 
 // Where the rig's uncertainty puts a measurement (uncertainty_map.h).
-void write_uncertainty_maps(std::ostream& html, const ReportInput& input, const std::filesystem::path& dir) {
+void write_uncertainty_maps(std::ostream& html, const ReportInput& input, PlotWriter& plots) {
   if (input.pair_maps.empty() && input.projection_maps.empty()) return;
   html
       << "<h2>Uncertainty where you measure</h2>\n"
@@ -206,6 +248,7 @@ void write_uncertainty_maps(std::ostream& html, const ReportInput& input, const 
          "Both are relative to the master camera's frame.</p>\n";
   for (const ReportInput::PairMaps& m : input.pair_maps) {
     std::vector<cv::Mat> panels;
+    std::vector<json> specs;
     for (std::size_t p = 0; p < m.planes.size(); ++p) {
       const PlaneMap& plane = m.planes[p];
       char title[96];
@@ -213,13 +256,14 @@ void write_uncertainty_maps(std::ostream& html, const ReportInput& input, const 
                     m.offsets_mm[p]);
       panels.push_back(plot_heatmap(plane.sigma_mm, plane.x0, plane.x1, plane.y0, plane.y1, title, "x [mm]",
                                     "y [mm]", "mm", false));
+      specs.push_back(heatmap_json(plane.sigma_mm, plane.x0, plane.x1, plane.y0, plane.y1, title, "x [mm]",
+                                   "y [mm]", "mm", false));
     }
     if (panels.empty()) continue;
     cv::Mat row;
     cv::hconcat(panels, row);
-    const std::string file = plot_file(m.a + "_" + m.b, "_sigma3d");
-    save_png(dir / file, row);
-    html << "<img src=\"" << file << "\">\n";
+    plots.write(html, {{plot_file(m.a + "_" + m.b, "_sigma3d"), row}}, specs);
+    html << "\n";
   }
   for (std::size_t k = 0; k < input.projection_maps.size() && k < input.calibration.cameras.size(); ++k) {
     const Eigen::MatrixXd& map = input.projection_maps[k];
@@ -228,15 +272,16 @@ void write_uncertainty_maps(std::ostream& html, const ReportInput& input, const 
     char title[96];
     std::snprintf(title, sizeof title, "%s projection 1 sigma at %.0f mm", c.name.c_str(),
                   k < input.projection_distance_mm.size() ? input.projection_distance_mm[k] : 0.0);
-    const std::string file = plot_file(c.name, "_projection_sigma");
-    save_png(dir / file, plot_heatmap(map, 0, c.width, 0, c.height, title, "u [px]", "v [px]", "px", true));
-    html << "<img src=\"" << file << "\">\n";
+    plots.write(html, plot_file(c.name, "_projection_sigma"),
+                plot_heatmap(map, 0, c.width, 0, c.height, title, "u [px]", "v [px]", "px", true),
+                heatmap_json(map, 0, c.width, 0, c.height, title, "u [px]", "v [px]", "px", true));
+    html << "\n";
   }
 }
 
 // rigcal-run --compare (calibration_difference.h, docs/method.md "Comparing calibrations").
 void write_comparison(std::ostream& html, const CalibrationDifference& d, const std::string& path,
-                      const std::filesystem::path& dir) {
+                      PlotWriter& plots) {
   html
       << "<h2>Beside " << html_escape(path) << "</h2>\n"
       << "<p>This calibration minus that one, per camera: the differences of the rotation vector and the "
@@ -270,19 +315,22 @@ void write_comparison(std::ostream& html, const CalibrationDifference& d, const 
          << fixed_decimals(std::pow(d.index / d.index_sigma, 2), 1) << " / 1</td></tr>\n";
   }
   html << "</table>\n";
-  save_png(dir / "comparison.png",
-           plot_ratios(labels, {z}, 0, 1.5, "Difference / its 1 sigma (RMS over the 6 components)", "ratio"));
-  html << "<img src=\"comparison.png\">\n";
+  const char* const title = "Difference / its 1 sigma (RMS over the 6 components)";
+  plots.write(html, "comparison.png", plot_ratios(labels, {z}, 0, 1.5, title, "ratio"),
+              ratios_json(labels, {z}, 0, 1.5, title, "ratio"));
+  html << "\n";
 }
 
+// The style, and report.js: it runs once the page is parsed, after Chart.js at its end.
 void write_head(std::ostream& html) {
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>rigcal report</title>\n"
        << "<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;"
           "margin:1em 0}"
        << "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}"
-       << "td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}img{margin:4px;border:1px solid "
-          "#ddd}</style>"
-       << "</head><body>\n";
+       << "td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}"
+       << ".plot{display:inline-block;position:relative;vertical-align:top;margin:4px;border:1px solid #ddd}"
+       << ".plot img{display:block;float:left}.plot button{margin:2px}</style>\n"
+       << "<script>" << kReportJs << "</script>\n</head><body>\n";
 }
 
 // The session, the master and the quality gate's verdict.
@@ -366,20 +414,21 @@ void write_cameras(std::ostream& html, const CalibrationResult& cal, bool sigma_
   }
 }
 
-void write_rig_views(std::ostream& html, const ReportInput& input, const std::filesystem::path& dir) {
+// The rig from above and from the side; with scripts, one view of it that turns with the mouse.
+void write_rig_views(std::ostream& html, const ReportInput& input, PlotWriter& plots) {
   const CalibrationResult& cal = input.calibration;
   html << "<h2>The rig</h2>\n";
-  save_png(dir / "rig_above.png",
-           plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, true));
-  save_png(dir / "rig_side.png",
-           plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, false));
-  html << "<img src=\"rig_above.png\"><img src=\"rig_side.png\">\n";
+  plots.write(
+      html,
+      {{"rig_above.png", plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, true)},
+       {"rig_side.png", plot_rig_view(cal, input.board_cols, input.board_rows, input.square_mm, false)}},
+      {{{"kind", "rig"}, {"title", "The rig (master frame): drag to turn it"}}});
+  html << "\n";
 }
 
 // Camera ci's residuals before and after the solve, their histogram and field over the image (the
 // outliers left out), and the coverage of the image by every corner it saw.
-void write_camera_plots(std::ostream& html, const ReportInput& input, size_t ci,
-                        const std::filesystem::path& dir) {
+void write_camera_plots(std::ostream& html, const ReportInput& input, size_t ci, PlotWriter& plots) {
   const CameraCalibration& c = input.calibration.cameras[ci];
   std::vector<Eigen::Vector2d> before, after, pixels;
   std::vector<double> norms;
@@ -395,24 +444,40 @@ void write_camera_plots(std::ostream& html, const ReportInput& input, size_t ci,
   const double lim_before = std::max(0.5, 1.2 * percentile(before_norms, 0.99));
   const double lim_after = std::max(0.1, 1.2 * percentile(norms, 0.99));
   const std::string n = c.name;
-  save_png(dir / plot_file(n, "_before"),
-           plot_residual_scatter(before, n + ": before optimisation", lim_before));
-  save_png(dir / plot_file(n, "_after"), plot_residual_scatter(after, n + ": after optimisation", lim_after));
-  save_png(dir / plot_file(n, "_hist"), plot_histogram(norms, 30, lim_after, n + ": |residual| after", "px"));
+  const int camera = static_cast<int>(ci);
+  html << "<h2>Camera " << html_escape(n) << " (" << to_string(c.side) << ")</h2>\n";
+  const std::string before_title = n + ": before optimisation", after_title = n + ": after optimisation";
+  plots.write(html, plot_file(n, "_before"), plot_residual_scatter(before, before_title, lim_before),
+              {{"kind", "residuals"},
+               {"camera", camera},
+               {"stage", "before"},
+               {"limit", lim_before},
+               {"title", before_title}});
+  plots.write(html, plot_file(n, "_after"), plot_residual_scatter(after, after_title, lim_after),
+              {{"kind", "residuals"},
+               {"camera", camera},
+               {"stage", "after"},
+               {"limit", lim_after},
+               {"title", after_title}});
+  const std::string hist_title = n + ": |residual| after";
+  plots.write(
+      html, plot_file(n, "_hist"), plot_histogram(norms, 30, lim_after, hist_title, "px"),
+      {{"kind", "histogram"}, {"camera", camera}, {"bins", 30}, {"limit", lim_after}, {"title", hist_title}});
   const double scale = 0.05 * std::max(c.width, c.height) / std::max(percentile(norms, 0.9), 1e-3);
-  save_png(dir / plot_file(n, "_vectors"),
-           plot_residual_vectors(pixels, after, c.width, c.height, scale,
-                                 n + ": residuals x" + fixed_decimals(scale, 0) + " over the image"));
+  const std::string vectors_title = n + ": residuals x" + fixed_decimals(scale, 0) + " over the image";
+  plots.write(html, plot_file(n, "_vectors"),
+              plot_residual_vectors(pixels, after, c.width, c.height, scale, vectors_title),
+              {{"kind", "vectors"}, {"camera", camera}, {"scale", scale}, {"title", vectors_title}});
   std::vector<Eigen::Vector2d> coverage = pixels;
   if (ci < input.intrinsic_corners.size()) {
     coverage.insert(coverage.end(), input.intrinsic_corners[ci].begin(), input.intrinsic_corners[ci].end());
   }
-  save_png(dir / plot_file(n, "_coverage"),
-           plot_coverage(coverage, c.width, c.height, 16, 12, n + ": corner coverage (all sets)"));
-  html << "<h2>Camera " << html_escape(n) << " (" << to_string(c.side) << ")</h2>\n";
-  for (const char* kind : {"_before", "_after", "_hist", "_vectors", "_coverage"}) {
-    html << "<img src=\"" << percent_encoded(plot_file(n, kind)) << "\">";
-  }
+  const std::string coverage_title = n + ": corner coverage (all sets)";
+  json coverage_spec = heatmap_json(coverage_counts(coverage, c.width, c.height, 16, 12), 0, c.width, 0,
+                                    c.height, coverage_title, "u [px]", "v [px]", "corners", true);
+  coverage_spec["blank_zero"] = true;  // a cell without corners is white, as in plot_coverage
+  plots.write(html, plot_file(n, "_coverage"),
+              plot_coverage(coverage, c.width, c.height, 16, 12, coverage_title), coverage_spec);
   html << "\n";
 }
 
@@ -642,6 +707,8 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
   try {
     const CalibrationResult& cal = input.calibration;
     const ImageLinks images = image_links(input.images, cal.inputs.session, final_dir);
+    const std::vector<ViewResiduals> views = views_worst_first(input.samples);
+    PlotWriter plots(tmp);
     std::ostringstream html;
     write_head(html);
     write_summary(html, cal, input.quality_verdict);
@@ -649,18 +716,35 @@ std::string write_report(const ReportInput& input, const std::string& report_dir
     write_glass(html, cal);
     write_residuals(html, cal);
     write_cameras(html, cal, input.sigma_includes_intrinsics);
-    if (input.validation_3d) write_validation_3d(html, *input.validation_3d, tmp);
-    write_uncertainty_maps(html, input, tmp);
-    if (input.validation) write_validation(html, *input.validation, cal, tmp);
-    if (input.comparison) write_comparison(html, *input.comparison, input.comparison_path, tmp);
-    write_rig_views(html, input, tmp);
-    for (size_t ci = 0; ci < cal.cameras.size(); ++ci) write_camera_plots(html, input, ci, tmp);
+    if (input.validation_3d) write_validation_3d(html, *input.validation_3d, plots);
+    write_uncertainty_maps(html, input, plots);
+    if (input.validation) write_validation(html, *input.validation, cal, plots);
+    if (input.comparison) write_comparison(html, *input.comparison, input.comparison_path, plots);
+    write_rig_views(html, input, plots);
+    for (size_t ci = 0; ci < cal.cameras.size(); ++ci) write_camera_plots(html, input, ci, plots);
     write_sets(html, cal);
-    write_views(html, cal, views_worst_first(input.samples), images);
+    write_views(html, cal, views, images);
     write_capture(html, input.captures);
     write_outliers(html, cal, input.samples, images);
     write_warnings(html, input.warnings);
-    html << "</body></html>\n";
+    json views_data = json::array();
+    for (const ViewResiduals& v : views) {
+      const auto image = images.find({v.set, v.camera});
+      views_data.push_back({{"set", v.set},
+                            {"camera", v.camera},
+                            {"rms", v.rms_px},
+                            {"count", v.count},
+                            {"worst_corner", v.worst_corner},
+                            {"worst", v.worst_px},
+                            {"image", image == images.end() ? "" : image->second.href}});
+    }
+    const json data = {{"cameras", cameras_json(cal)},
+                       {"sets", sets_json(cal, input.board_cols, input.board_rows, input.square_mm)},
+                       {"observations", observations_json(input.samples, cal.cameras.size())},
+                       {"views", views_data},
+                       {"plots", plots.specs()}};
+    html << "<script type=\"application/json\" id=\"rigcal-data\">" << script_json(data) << "</script>\n"
+         << "<script>" << kChartJs << "</script>\n</body></html>\n";
     write_file_atomically((tmp / "index.html").string(), html.str());
   } catch (...) {
     std::error_code ignored;

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "rigcal/calib/formats/atomic_file.h"
@@ -13,6 +15,7 @@
 #include "rigcal/calib/formats/sha256.h"
 #include "rigcal/calib/measure/validation_3d.h"
 #include "rigcal/calib/pipeline/camera_matching.h"
+#include "support/report_page.h"
 #include "support/scratch_dir.h"
 
 namespace rigcal {
@@ -188,6 +191,43 @@ TEST_F(BouguetSession, CalibratesToTheOpenCvReference) {
   ASSERT_EQ(back.validation_3d->pairs.size(), 1u);
   EXPECT_EQ(back.validation_3d->pairs[0].a, "left");
   EXPECT_EQ(back.validation_3d->pairs[0].b, "right");
+  // The report's data, what its plots show on hover, holds the residuals calibration.yaml sums up:
+  // every camera's and every set's RMS over the corners the outlier test kept, and the worst view
+  // first, linked to its image in the session.
+  const nlohmann::json data = test::report_page_data(read_file(r.report_path));
+  ASSERT_EQ(data["cameras"].size(), back.cameras.size());
+  std::map<int, std::pair<double, int>> set_sum2;
+  for (std::size_t k = 0; k < back.cameras.size(); ++k) {
+    EXPECT_EQ(data["cameras"][k]["name"], back.cameras[k].name);
+    const nlohmann::json& o = data["observations"][k];
+    const std::vector<int> outliers = o["outliers"];
+    double sum2 = 0;
+    int kept = 0;
+    for (std::size_t i = 0; i < o["du"].size(); ++i) {
+      if (std::find(outliers.begin(), outliers.end(), static_cast<int>(i)) != outliers.end()) continue;
+      const double r2 = std::pow(o["du"][i].get<double>(), 2) + std::pow(o["dv"][i].get<double>(), 2);
+      sum2 += r2;
+      ++kept;
+      set_sum2[o["set"][i]].first += r2;
+      ++set_sum2[o["set"][i]].second;
+    }
+    EXPECT_EQ(kept, back.cameras[k].residuals.count) << back.cameras[k].name;
+    EXPECT_EQ(outliers.size(), static_cast<std::size_t>(back.cameras[k].residuals.outliers));
+    EXPECT_NEAR(std::sqrt(sum2 / kept), back.cameras[k].residuals.rms_px, 1e-4) << back.cameras[k].name;
+  }
+  for (const SetResult& set : back.sets) {
+    const auto& [sum2, kept] = set_sum2[set.id];
+    EXPECT_NEAR(std::sqrt(sum2 / kept), set.rms_px, 1e-4) << "set " << set.id;
+  }
+  const nlohmann::json& worst = data["views"][0];
+  for (const nlohmann::json& view : data["views"])
+    EXPECT_LE(view["rms"].get<double>(), worst["rms"].get<double>());
+  const fs::path image =
+      (fs::path(r.report_path).parent_path() / worst["image"].get<std::string>()).lexically_normal();
+  EXPECT_EQ(image, (session() / "sets" / set_dir_name(worst["set"]) /
+                    (back.cameras[worst["camera"].get<int>()].name + ".png"))
+                       .lexically_normal());
+  EXPECT_TRUE(fs::exists(image));
 }
 
 // Real images measured: the board's corners triangulated by the stereo pair in every view, lengths

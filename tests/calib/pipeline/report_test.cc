@@ -1,16 +1,19 @@
 // write_report: what index.html states for a calibration of known figures, section by section,
-// and the plots it links.
+// the plots it links, the data its scripts draw them from and the images of the views it links.
 #include "rigcal/calib/pipeline/report.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/formats/camera_centre.h"
 #include "rigcal/calib/geometry/pose.h"
+#include "support/report_page.h"
 #include "support/scratch_dir.h"
 
 namespace rigcal {
@@ -340,6 +343,87 @@ TEST_F(Report, ViewsAreListedWorstFirstWithTheirImages) {
   EXPECT_EQ(r[3][2], "0.0539");
   EXPECT_EQ(r[3][3], "18");
   EXPECT_EQ(r[3][6], "2");
+}
+
+// The page's data for its scripts: every camera by its name (a hostile one too, unescaped once
+// parsed), every observation with its set, corner and residual, the views worst first with
+// their images, and a spec of every plot.
+TEST_F(Report, ThePageDataHoldsEveryCameraObservationAndView) {
+  ReportInput in = with_a_bad_view(known_input());
+  in.images = {image(5, 0)};
+  const std::string html = write(in);
+  const nlohmann::json data = test::report_page_data(html);
+  ASSERT_EQ(data["cameras"].size(), 2u);
+  EXPECT_EQ(data["cameras"][0]["name"], "front1");
+  EXPECT_EQ(data["cameras"][1]["name"], kHostile);
+  EXPECT_EQ(data["cameras"][1]["side"], "back");
+  const Eigen::Vector3d centre = camera_centre_mm(in.calibration.cameras[1]);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(data["cameras"][1]["centre"][k].get<double>(), centre(k), 1e-3);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(data["cameras"][1]["axes"][2][k].get<double>(), in.calibration.cameras[1].R(2, k), 1e-3);
+  }
+  ASSERT_EQ(data["sets"].size(), 3u);
+  EXPECT_EQ(data["sets"][1]["id"], 7);
+  EXPECT_EQ(data["sets"][1]["outline"][1], (nlohmann::json{160, 0, 150}));  // (8 x 20 mm, 0) at t
+  // front1: its 20 corners of set 3, then the four of set 5, the bad one third of them.
+  const nlohmann::json& front = data["observations"][0];
+  ASSERT_EQ(front["set"].size(), 24u);
+  EXPECT_EQ(front["set"][22], 5);
+  EXPECT_EQ(front["corner"][22], 2);
+  EXPECT_DOUBLE_EQ(front["du"][22].get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(front["dv"][22].get<double>(), -0.4);
+  EXPECT_DOUBLE_EQ(front["u"][22].get<double>(), 120);
+  EXPECT_DOUBLE_EQ(front["before_du"][0].get<double>(), 1.0);
+  EXPECT_TRUE(front["outliers"].empty());
+  EXPECT_EQ(data["observations"][1]["outliers"], (nlohmann::json{4, 11}));
+  const nlohmann::json& worst = data["views"][0];
+  EXPECT_EQ(worst["set"], 5);
+  EXPECT_EQ(worst["camera"], 0);
+  EXPECT_EQ(worst["worst_corner"], 2);
+  EXPECT_NEAR(worst["worst"].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(worst["rms"].get<double>(), std::sqrt((0.25 + 3 * 0.0029) / 4), 1e-12);
+  EXPECT_EQ(linked(worst["image"]), fs::path(in.images[0].path));
+  EXPECT_EQ(data["views"][1]["image"], "");  // no image given for it
+}
+
+// Every plot is a container holding its PNG, which shows where scripts are off and is written
+// beside the page, and the ids of its specs in the page's data; every spec is some container's.
+TEST_F(Report, EveryPlotHasItsImageAndItsSpec) {
+  const std::string html = write(known_input());
+  const nlohmann::json data = test::report_page_data(html);
+  std::multiset<std::string> kinds;
+  std::set<int> ids;
+  std::size_t containers = 0;
+  for (std::size_t at = html.find("<div class=\"plot\"", html.find("<body>")); at != std::string::npos;
+       at = html.find("<div class=\"plot\"", at + 1)) {
+    const std::string div = html.substr(at, html.find("</div>", at) - at);
+    ++containers;
+    const std::vector<std::string> images = between(div, "<img src=\"", "\">");
+    ASSERT_FALSE(images.empty()) << div;
+    for (const std::string& src : images)
+      EXPECT_TRUE(fs::exists(dir_.path() / "report" / percent_decoded(src)));
+    std::istringstream list(between(div, "data-plot=\"", "\"")[0]);
+    for (int id; list >> id;) {
+      EXPECT_TRUE(ids.insert(id).second) << id;
+      kinds.insert(data["plots"].at(id)["kind"].get<std::string>());
+    }
+  }
+  EXPECT_EQ(ids.size(), data["plots"].size());
+  EXPECT_EQ(containers, 1u + 2u * 5u);  // the rig, five plots per camera
+  EXPECT_EQ(kinds, (std::multiset<std::string>{"rig", "residuals", "residuals", "residuals", "residuals",
+                                               "histogram", "histogram", "vectors", "vectors", "heatmap",
+                                               "heatmap"}));
+}
+
+// index.html is the one file a browser needs for its scripts: Chart.js as Debian installs it and
+// report.js inline, no script or style from elsewhere.
+TEST_F(Report, ThePageCarriesItsScriptsInline) {
+  const std::string html = write(known_input());
+  EXPECT_NE(html.find(read_file("/usr/share/javascript/chart.js/chart.min.js")), std::string::npos);
+  EXPECT_NE(html.find(read_file(RIGCAL_SOURCE_DIR "/calib/pipeline/report/report.js")), std::string::npos);
+  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+  EXPECT_EQ(html.find("http://"), std::string::npos);
 }
 
 // A camera at the plot's right edge has its name on its left, inside the plot ("cam4 (back)" was

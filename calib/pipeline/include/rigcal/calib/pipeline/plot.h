@@ -38,6 +38,11 @@ cv::Mat plot_residual_vectors(const std::vector<Eigen::Vector2d>& pixels,
                               const std::vector<Eigen::Vector2d>& residuals, int image_width,
                               int image_height, double scale, const std::string& title);
 
+// How many of `pixels` fell in each of cells_x x cells_y cells of the image: counts(row, col), row 0
+// at the image's top.
+Eigen::MatrixXd coverage_counts(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height,
+                                int cells_x, int cells_y);
+
 // Heat map of how many corners fell in each of cells_x x cells_y cells of the image.
 cv::Mat plot_coverage(const std::vector<Eigen::Vector2d>& pixels, int image_width, int image_height,
                       int cells_x, int cells_y, const std::string& title);

@@ -1,6 +1,7 @@
 #pragma once
-// The HTML report an operator reads to decide whether to trust a calibration:
-// REPORT_DIR/index.html (self-contained, no scripts) with PNG plots beside it.
+// The HTML report an operator reads to decide whether to trust a calibration: REPORT_DIR/index.html,
+// one file that opens offline, its plots drawn by its scripts from the data it holds, and the same
+// plots as PNGs beside it, which it shows where scripts are off (docs/report.md).
 
 #include <Eigen/Core>
 #include <optional>

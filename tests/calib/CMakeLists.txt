@@ -81,6 +81,15 @@ rigcal_add_test(calib_predicted_covariance_test SOURCES guidance/predicted_covar
 rigcal_add_test(calib_next_pose_test SOURCES guidance/next_pose_test.cc LIBS rigcal_calib_guidance LABELS "calib;slow" TIMEOUT 900)
 rigcal_add_test(calib_report_test SOURCES pipeline/report_test.cc LIBS rigcal_calib_pipeline nlohmann_json::nlohmann_json LABELS "calib;unit")
 rigcal_add_test(calib_plot_test SOURCES pipeline/plot_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
+# The report in headless Chromium (Debian's chromium): its scripts run without an error and draw
+# every plot. Not "calib": the sanitizer pass would run a browser it does not instrument.
+find_program(RIGCAL_CHROMIUM chromium PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT RIGCAL_CHROMIUM)
+  message(FATAL_ERROR "chromium not found: install the Debian package 'chromium' (or run scripts/install-deps)")
+endif()
+rigcal_add_test(report_browser_test SOURCES pipeline/report_browser_test.cc LIBS rigcal_calib_pipeline opencv_imgcodecs
+  LABELS "browser;integration" TIMEOUT 120)
+target_compile_definitions(report_browser_test PRIVATE RIGCAL_CHROMIUM="${RIGCAL_CHROMIUM}")
 rigcal_add_test(calib_camera_matching_test SOURCES pipeline/camera_matching_test.cc LIBS rigcal_calib_pipeline LABELS "calib;unit")
 # The measurement component: triangulation against an independent ray tracer and its covariance
 # against Monte-Carlo scatter (the 40 calibrations are left to the release build: the same code

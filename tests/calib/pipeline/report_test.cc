@@ -1,16 +1,19 @@
 // write_report: what index.html states for a calibration of known figures, section by section,
-// and the plots it links.
+// the plots it links, the data its scripts draw them from and the images of the views it links.
 #include "rigcal/calib/pipeline/report.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "rigcal/calib/formats/atomic_file.h"
+#include "rigcal/calib/formats/camera_centre.h"
 #include "rigcal/calib/geometry/pose.h"
+#include "support/report_page.h"
 #include "support/scratch_dir.h"
 
 namespace rigcal {
@@ -133,12 +136,39 @@ std::vector<std::vector<std::string>> rows(const std::string& text) {
   return out;
 }
 
+// Every percent-escape of `href` decoded, the way a browser resolves a link.
+std::string percent_decoded(const std::string& href) {
+  std::string out;
+  for (std::size_t k = 0; k < href.size(); ++k) {
+    if (href[k] == '%' && k + 2 < href.size()) {
+      out += static_cast<char>(std::stoi(href.substr(k + 1, 2), nullptr, 16));
+      k += 2;
+    } else {
+      out += href[k];
+    }
+  }
+  return out;
+}
+
 class Report : public ::testing::Test {
  protected:
   std::string write(const ReportInput& input) {
     const std::string index = write_report(input, (dir_.path() / "report").string());
     EXPECT_EQ(index, (dir_.path() / "report" / "index.html").string());
     return read_file(index);
+  }
+  // An image file for camera's view of set in a session beside the report, as the pipeline
+  // names it (absolute).
+  ViewImage image(int set, int camera) {
+    const fs::path path = dir_.path() / "session & co" / "sets" / ("00000" + std::to_string(set)) /
+                          ("cam" + std::to_string(camera + 1) + ".png");
+    fs::create_directories(path.parent_path());
+    write_file_atomically(path.string(), "png");
+    return {set, camera, path.string()};
+  }
+  // The file a link of the report leads to.
+  fs::path linked(const std::string& href) const {
+    return (dir_.path() / "report" / percent_decoded(href)).lexically_normal();
   }
   test::ScratchDir dir_{"report-test"};
 };
@@ -257,12 +287,169 @@ TEST_F(Report, OutliersTableHasARowPerOutlierGiven) {
   auto r = rows(section(write(in), "Outliers removed"));
   ASSERT_EQ(r.size(), 3u);  // header and the two outliers
   const std::string back = "&lt;b&gt;back&amp;&quot;cam&quot;&lt;/b&gt;";
-  EXPECT_EQ(r[1], (std::vector<std::string>{"3", back, "4", "146.0, 104.0", "5.000"}));
-  EXPECT_EQ(r[2], (std::vector<std::string>{"3", back, "11", "349.0, 251.0", "5.000"}));
+  EXPECT_EQ(r[1], (std::vector<std::string>{"3", back, "4", "146.0, 104.0", "5.000", ""}));
+  EXPECT_EQ(r[2], (std::vector<std::string>{"3", back, "11", "349.0, 251.0", "5.000", ""}));
+  // With the session's images, each row links its view's.
+  in.images = {image(3, 0), image(3, 1)};
+  r = rows(section(write(in), "Outliers removed"));
+  ASSERT_EQ(r.size(), 3u);
+  // The session is "/data/session & co": the image, elsewhere, is named by its whole path.
+  const std::string path = in.images[1].path;
+  const std::size_t amp = path.find('&');
+  ASSERT_NE(amp, std::string::npos);
+  EXPECT_NE(r[1][5].find(">" + path.substr(0, amp) + "&amp;" + path.substr(amp + 1) + "</a>"),
+            std::string::npos)
+      << r[1][5];
+  const std::vector<std::string> href = between(r[1][5], "<a href=\"", "\">");
+  ASSERT_EQ(href.size(), 1u) << r[1][5];
+  EXPECT_EQ(href[0], "../session%20%26%20co/sets/000003/cam2.png");
+  EXPECT_EQ(linked(href[0]), fs::path(in.images[1].path));
   for (ResidualSample& s : in.samples) s.outlier = false;
   const std::string none = section(write(in), "Outliers removed");
   EXPECT_TRUE(rows(none).empty());
   EXPECT_NE(none.find("<p>None.</p>"), std::string::npos);
+}
+
+// One view far worse than the rest, set 5 of front1: one corner off by 0.5 px among three of
+// 0.0539 px. It heads the list with its RMS, its worst corner and the link to its image.
+ReportInput with_a_bad_view(const ReportInput& known) {
+  ReportInput in = known;
+  for (int k = 0; k < 4; ++k) {
+    ResidualSample s;
+    s.set_id = 5;
+    s.camera = 0;
+    s.corner = k;
+    s.pixel = Eigen::Vector2d(100 + 10 * k, 50);
+    s.after = k == 2 ? Eigen::Vector2d(0.3, -0.4) : Eigen::Vector2d(0.05, 0.02);
+    in.samples.push_back(s);
+  }
+  return in;
+}
+
+TEST_F(Report, ViewsAreListedWorstFirstWithTheirImages) {
+  ReportInput in = with_a_bad_view(known_input());
+  in.images = {image(3, 0), image(3, 1), image(5, 0)};
+  const auto r = rows(section(write(in), "Views, worst first"));
+  ASSERT_EQ(r.size(), 4u);           // header, (5, front1), (3, front1), (3, back)
+  const std::string rms = "0.2543";  // sqrt((0.5^2 + 3 x 0.0029) / 4)
+  EXPECT_EQ((std::vector<std::string>(r[1].begin(), r[1].end() - 1)),
+            (std::vector<std::string>{"5", "front1", rms, "4", "2", "0.5000", "0"}));
+  EXPECT_EQ(linked(between(r[1][7], "<a href=\"", "\">")[0]), fs::path(in.images[2].path));
+  // In the session the calibration names, an image is named as the session names it.
+  in.calibration.inputs.session = (dir_.path() / "session & co").string();
+  EXPECT_NE(section(write(in), "Views, worst first").find("\">sets/000005/cam1.png</a>"), std::string::npos);
+  // The other two views hold corners of 0.0539 px; the back camera's two outliers are not in its RMS.
+  EXPECT_EQ(r[2][2], "0.0539");
+  EXPECT_EQ(r[3][2], "0.0539");
+  EXPECT_EQ(r[3][3], "18");
+  EXPECT_EQ(r[3][6], "2");
+}
+
+// The page's data for its scripts: every camera by its name (a hostile one too, unescaped once
+// parsed), every observation with its set, corner and residual, the views worst first with
+// their images, and a spec of every plot.
+TEST_F(Report, ThePageDataHoldsEveryCameraObservationAndView) {
+  ReportInput in = with_a_bad_view(known_input());
+  in.images = {image(5, 0)};
+  const std::string html = write(in);
+  const nlohmann::json data = test::report_page_data(html);
+  ASSERT_EQ(data["cameras"].size(), 2u);
+  EXPECT_EQ(data["cameras"][0]["name"], "front1");
+  EXPECT_EQ(data["cameras"][1]["name"], kHostile);
+  EXPECT_EQ(data["cameras"][1]["side"], "back");
+  const Eigen::Vector3d centre = camera_centre_mm(in.calibration.cameras[1]);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(data["cameras"][1]["centre"][k].get<double>(), centre(k), 1e-3);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(data["cameras"][1]["axes"][2][k].get<double>(), in.calibration.cameras[1].R(2, k), 1e-3);
+  }
+  ASSERT_EQ(data["sets"].size(), 3u);
+  EXPECT_EQ(data["sets"][1]["id"], 7);
+  EXPECT_EQ(data["sets"][1]["outline"][1], (nlohmann::json{160, 0, 150}));  // (8 x 20 mm, 0) at t
+  // front1: its 20 corners of set 3, then the four of set 5, the bad one third of them.
+  const nlohmann::json& front = data["observations"][0];
+  ASSERT_EQ(front["set"].size(), 24u);
+  EXPECT_EQ(front["set"][22], 5);
+  EXPECT_EQ(front["corner"][22], 2);
+  EXPECT_DOUBLE_EQ(front["du"][22].get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(front["dv"][22].get<double>(), -0.4);
+  EXPECT_DOUBLE_EQ(front["u"][22].get<double>(), 120);
+  EXPECT_DOUBLE_EQ(front["before_du"][0].get<double>(), 1.0);
+  EXPECT_TRUE(front["outliers"].empty());
+  EXPECT_EQ(data["observations"][1]["outliers"], (nlohmann::json{4, 11}));
+  const nlohmann::json& worst = data["views"][0];
+  EXPECT_EQ(worst["set"], 5);
+  EXPECT_EQ(worst["camera"], 0);
+  EXPECT_EQ(worst["worst_corner"], 2);
+  EXPECT_NEAR(worst["worst"].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(worst["rms"].get<double>(), std::sqrt((0.25 + 3 * 0.0029) / 4), 1e-12);
+  EXPECT_EQ(linked(worst["image"]), fs::path(in.images[0].path));
+  EXPECT_EQ(data["views"][1]["image"], "");  // no image given for it
+}
+
+// Every plot is a container holding its PNG, which shows where scripts are off and is written
+// beside the page, and the ids of its specs in the page's data; every spec is some container's.
+TEST_F(Report, EveryPlotHasItsImageAndItsSpec) {
+  const std::string html = write(known_input());
+  const nlohmann::json data = test::report_page_data(html);
+  std::multiset<std::string> kinds;
+  std::set<int> ids;
+  std::size_t containers = 0;
+  for (std::size_t at = html.find("<div class=\"plot\"", html.find("<body>")); at != std::string::npos;
+       at = html.find("<div class=\"plot\"", at + 1)) {
+    const std::string div = html.substr(at, html.find("</div>", at) - at);
+    ++containers;
+    const std::vector<std::string> images = between(div, "<img src=\"", "\">");
+    ASSERT_FALSE(images.empty()) << div;
+    for (const std::string& src : images)
+      EXPECT_TRUE(fs::exists(dir_.path() / "report" / percent_decoded(src)));
+    std::istringstream list(between(div, "data-plot=\"", "\"")[0]);
+    for (int id; list >> id;) {
+      EXPECT_TRUE(ids.insert(id).second) << id;
+      kinds.insert(data["plots"].at(id)["kind"].get<std::string>());
+    }
+  }
+  EXPECT_EQ(ids.size(), data["plots"].size());
+  EXPECT_EQ(containers, 1u + 2u * 5u);  // the rig, five plots per camera
+  EXPECT_EQ(kinds, (std::multiset<std::string>{"rig", "residuals", "residuals", "residuals", "residuals",
+                                               "histogram", "histogram", "vectors", "vectors", "heatmap",
+                                               "heatmap"}));
+}
+
+// index.html is the one file a browser needs for its scripts: Chart.js as Debian installs it and
+// report.js inline, no script or style from elsewhere.
+TEST_F(Report, ThePageCarriesItsScriptsInline) {
+  const std::string html = write(known_input());
+  EXPECT_NE(html.find(read_file("/usr/share/javascript/chart.js/chart.min.js")), std::string::npos);
+  EXPECT_NE(html.find(read_file(RIGCAL_SOURCE_DIR "/calib/pipeline/report/report.js")), std::string::npos);
+  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+  EXPECT_EQ(html.find("http://"), std::string::npos);
+}
+
+// A camera at the plot's right edge has its name on its left, inside the plot ("cam4 (back)" was
+// cut at the edge of "Rig from the side"): nothing of a camera's colour right of the plot area.
+TEST(RigView, NamesStayInsideThePlot) {
+  CalibrationResult cal;
+  CameraCalibration master;
+  master.name = "cam1";
+  master.side = Side::kFront;
+  CameraCalibration right = master;
+  right.name = "cam4";
+  right.side = Side::kBack;
+  right.t_mm = Eigen::Vector3d(-400, 0, 0);  // its centre at x = +400 mm: the right edge
+  cal.cameras = {master, right};
+  for (const bool above : {true, false}) {
+    const cv::Mat img = plot_rig_view(cal, 9, 6, 20, above);
+    const int area_right = 64 + (img.cols - 84);  // make_plot's area
+    int coloured = 0;
+    for (int y = 0; y < img.rows; ++y) {
+      for (int x = area_right + 1; x < img.cols; ++x) {
+        const cv::Vec3b p = img.at<cv::Vec3b>(y, x);  // BGR: the back camera's green is (40, 140, 40)
+        coloured += p[1] > p[2] + 40 && p[1] > p[0] + 40;
+      }
+    }
+    EXPECT_EQ(coloured, 0) << (above ? "from above" : "from the side");
+  }
 }
 
 TEST_F(Report, WarningsAreListedEscapedAndOnlyWhenThereAreAny) {

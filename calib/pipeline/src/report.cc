@@ -404,6 +404,15 @@ void write_cameras(std::ostream& html, const CalibrationResult& cal, bool sigma_
                  : " come from " + html_escape(cal.inputs.intrinsics_file) + " and")
          << " are taken as exact: the 1&sigma; covers the corner noise of the global sets only.</p>\n";
   }
+  if (cal.covariance) {
+    html << "<p>Pixel errors in it (docs/method.md, section 5): the corners' noise, "
+         << fixed_decimals(cal.covariance->noise_px, 4)
+         << " px per coordinate, and each view's smooth error field, "
+         << fixed_decimals(cal.covariance->view_field_px, 4)
+         << " px per coefficient (rendered sessions: 0.001&ndash;0.004 px; far more points to a model error "
+            "such as a "
+            "glass wedge).</p>\n";
+  }
   if (!cal.correlations.empty()) {
     html << "<h3>Largest correlations</h3>\n<table><tr><th class=l>a</th><th class=l>b</th><th>r</th></tr>\n";
     for (const Correlation& c : cal.correlations) {

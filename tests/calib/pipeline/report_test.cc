@@ -260,6 +260,15 @@ TEST_F(Report, SaysWhatTheSigmaCovers) {
   in.calibration.inputs.intrinsics_file = "/x/<given>.yaml";
   EXPECT_NE(write(in).find("The intrinsics come from /x/&lt;given&gt;.yaml and are taken as exact"),
             std::string::npos);
+  EXPECT_EQ(write(in).find("Pixel errors in it"), std::string::npos);  // no covariance: nothing to say
+  ParameterCovariance cov;
+  cov.noise_px = 0.0142;
+  cov.view_field_px = 0.0021;
+  in.calibration.covariance = cov;
+  EXPECT_NE(
+      write(in).find("the corners' noise, 0.0142 px per coordinate, and each view's smooth error field, "
+                     "0.0021 px per coefficient"),
+      std::string::npos);
 }
 
 TEST_F(Report, CorrelationsAreListedWhenThereAreAny) {

@@ -29,7 +29,10 @@ rigcal_add_test(calib_rig_calibration_test SANITIZER_OPTIMIZED COST 45 SOURCES s
 rigcal_add_test(calib_cross_validation_test SANITIZER_OPTIMIZED SOURCES solve/cross_validation_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_view_consistency_test SANITIZER_OPTIMIZED SOURCES solve/view_consistency_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
 rigcal_add_test(calib_camera_move_detection_test SANITIZER_OPTIMIZED SOURCES solve/camera_move_detection_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
-rigcal_add_test(calib_view_error_field_test SANITIZER_OPTIMIZED SOURCES solve/view_error_field_test.cc LIBS rigcal_calib_solve LABELS "calib;unit")
+# Under the sanitizers the two cases that run the field's estimate and covariance once each; the
+# Monte Carlo case repeats that code 24 times for its figure (39 s under ASan).
+rigcal_add_test(calib_view_error_field_test SANITIZER_OPTIMIZED SOURCES solve/view_error_field_test.cc LIBS rigcal_calib_solve LABELS "calib;unit"
+  SANITIZER_SKIP ViewErrorField.TheCovarianceCarryingTheFieldsIsHonest)
 rigcal_add_test(calib_calibration_difference_test SOURCES pipeline/calibration_difference_test.cc LIBS rigcal::calib LABELS "calib;unit")
 # rigcal-run on the rendered 20-camera linear array, global sets only (100 full-size frames).
 rigcal_add_test(calib_rendered_linear_array_test COST 25 SOURCES pipeline/rendered_linear_array_test.cc LIBS rigcal::calib rigcal_calib_sim

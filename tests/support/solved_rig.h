@@ -75,10 +75,7 @@ inline SyntheticRigOptions distorted_four_camera_rig(double noise_px, unsigned s
   o.intrinsic_sets = 6;
   o.noise_px = noise_px;
   o.seed = seed;
-  o.intrinsics.p[kK1] = -0.08;
-  o.intrinsics.p[kK2] = 0.05;
-  o.intrinsics.p[kP1] = 0.0005;
-  o.intrinsics.p[kP2] = -0.0003;
+  o.intrinsics = distorted_paper_intrinsics();
   return o;
 }
 

@@ -23,6 +23,16 @@ inline CameraIntrinsics paper_intrinsics() {
   return c;
 }
 
+// The same camera with a real lens's distortion.
+inline CameraIntrinsics distorted_paper_intrinsics() {
+  CameraIntrinsics c = paper_intrinsics();
+  c.p[kK1] = -0.08;
+  c.p[kK2] = 0.05;
+  c.p[kP1] = 0.0005;
+  c.p[kP2] = -0.0003;
+  return c;
+}
+
 // Where a camera sits, in the nominal board frame: looking at the board centre from distance
 // `distance_mm`, from a direction `tilt_deg` away from the board normal (front: -z, back: +z) at
 // azimuth `azimuth_deg`.

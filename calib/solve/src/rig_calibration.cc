@@ -170,33 +170,22 @@ struct BlockRole {
 // touch, so the cost is linear in the number of poses. With a robust loss each residual block
 // (one corner) is weighted by sqrt(rho'), the weight of the final Gauss-Newton step.
 //
-// Also what the views' error fields (view_error_field.h) weigh, reduced the same way: a view's
-// field coefficients c_v enter the gradient through G_v = B_v^T J_v = [G_g G_b], which after the
-// elimination of its board pose b is G~_v = G_g - G_b A_b^-1 C_b, and M = sum_v G~_v^T G~_v, so
-// that the global parameters' covariance is sigma^2 H^-1 + tau^2 H^-1 M H^-1. The residual blocks
-// of one view share their parameter blocks; B_v needs the view's centre and RMS radius, so each
-// view keeps the sums of J over its x and y rows, plain and times the corner's x and y, from
-// which G_v follows once the view is complete.
+// With `view_fields`, also what the views' error fields (view_error_field.h) weigh, reduced the same
+// way: a view's field coefficients c_v enter the gradient through G_v = B_v^T J_v = [G_g G_b],
+// which after the elimination of its board pose b is G~_v = G_g - G_b A_b^-1 C_b, and
+// M = sum_v G~_v^T G~_v, so that the global parameters' covariance is sigma^2 H^-1 + tau^2 H^-1 M
+// H^-1. The residual blocks of one view share their parameter blocks.
 struct ReducedNormalEquations {
   Eigen::MatrixXd H;
   Eigen::MatrixXd B;
-  Eigen::MatrixXd M;
-  bool ok = true;  // false: an eliminated pose is not determined by its residuals
-};
-
-// A view's sums for G_v over [its eliminated pose (6), every global column].
-struct ViewFieldSums {
-  int eliminated = -1;
-  int corners = 0;
-  Eigen::Vector2d sum_p = Eigen::Vector2d::Zero();
-  double sum_p2 = 0;
-  // Rows: sum over x rows of J, of p_x J, of p_y J; the same over y rows.
-  Eigen::MatrixXd J;
+  Eigen::MatrixXd M;  // zero without view_fields
+  bool ok = true;     // false: an eliminated pose is not determined by its residuals
 };
 
 ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
                                                const std::map<const double*, BlockRole>& roles,
-                                               int num_eliminated, int num_global, int num_extra) {
+                                               int num_eliminated, int num_global, int num_extra,
+                                               bool view_fields) {
   using Mat = Eigen::MatrixXd;
   using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   // Per eliminated pose: A, and its coupling to every global / extra block it touches.
@@ -225,7 +214,14 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
   out.H = Mat::Zero(num_global, num_global);
   out.B = Mat::Zero(num_global, num_extra);
   out.M = Mat::Zero(num_global, num_global);
-  std::map<std::vector<double*>, ViewFieldSums> views;
+  // Per view, B_v^T J_v over [its eliminated pose (6), then its global blocks' columns in the order
+  // of `global`]: a view's residual blocks share their parameter blocks, so their columns.
+  struct ViewField {
+    int eliminated = -1;
+    std::vector<std::pair<int, Eigen::Index>> global;  // first column, width
+    ViewFieldProduct G;
+  };
+  std::map<std::vector<double*>, ViewField> views;
 
   std::vector<ceres::ResidualBlockId> residual_blocks;
   problem.GetResidualBlocks(&residual_blocks);
@@ -269,29 +265,30 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
         J_x.emplace_back(role.extra, weight * jac[b]);
       }
     }
-    if (const auto* closed_form = dynamic_cast<const ClosedFormReprojectionCost*>(cost)) {
-      ViewFieldSums& v = views[blocks];
-      if (v.J.size() == 0) v.J = Mat::Zero(6, 6 + num_global);
-      v.eliminated = e;
+    const auto* closed_form = dynamic_cast<const ClosedFormReprojectionCost*>(cost);
+    if (view_fields && closed_form) {
+      Eigen::Index width = 6;
+      std::vector<std::pair<int, Eigen::Index>> global;
+      for (const auto& [c, J] : J_g) {
+        global.emplace_back(c, J.cols());
+        width += J.cols();
+      }
+      ViewField& v = views.try_emplace(blocks, ViewField{e, global, ViewFieldProduct(width)}).first->second;
+      Eigen::RowVectorXd x_row = Eigen::RowVectorXd::Zero(width), y_row = x_row;
       const std::vector<Eigen::Vector2d>& pixels = closed_form->pixels();
       for (std::size_t j = 0; j < pixels.size(); ++j) {
-        const Eigen::Vector2d& p = pixels[j];
-        ++v.corners;
-        v.sum_p += p;
-        v.sum_p2 += p.squaredNorm();
-        for (int axis = 0; axis < 2; ++axis) {
-          const Eigen::Index row = static_cast<Eigen::Index>(2 * j) + axis;
-          auto add = [&](Eigen::Index col, const Eigen::MatrixXd& J) {
-            for (Eigen::Index k = 0; k < J.cols(); ++k) {
-              const double d = J(row, k);
-              v.J(3 * axis, col + k) += d;
-              v.J(3 * axis + 1, col + k) += p.x() * d;
-              v.J(3 * axis + 2, col + k) += p.y() * d;
-            }
-          };
-          if (e >= 0) add(0, J_e);
-          for (const auto& [c, J] : J_g) add(6 + c, J);
+        const Eigen::Index row = 2 * static_cast<Eigen::Index>(j);
+        if (e >= 0) {
+          x_row.head(6) = J_e.row(row);
+          y_row.head(6) = J_e.row(row + 1);
         }
+        Eigen::Index at = 6;
+        for (const auto& [c, J] : J_g) {
+          x_row.segment(at, J.cols()) = J.row(row);
+          y_row.segment(at, J.cols()) = J.row(row + 1);
+          at += J.cols();
+        }
+        v.G.add(pixels[j], x_row, y_row);
       }
     }
     for (const auto& [ci, Ji] : J_g) {
@@ -337,19 +334,14 @@ ReducedNormalEquations reduce_normal_equations(const ceres::Problem& problem,
     el.columns = gi;
   }
   for (const auto& [blocks, v] : views) {
-    if (v.corners < 2) continue;
-    const Eigen::Vector2d mean = v.sum_p / v.corners;
-    const double rho = std::sqrt(std::max(0.0, v.sum_p2 / v.corners - mean.squaredNorm()));
-    if (!(rho > 0)) continue;
-    // Rows: shift x, shift y, then x and y of (p - mean) / rho into x, then into y.
-    Mat G(6, 6 + num_global);
-    G.row(0) = v.J.row(0);
-    G.row(1) = v.J.row(3);
-    G.row(2) = (v.J.row(1) - mean.x() * v.J.row(0)) / rho;
-    G.row(3) = (v.J.row(2) - mean.y() * v.J.row(0)) / rho;
-    G.row(4) = (v.J.row(4) - mean.x() * v.J.row(3)) / rho;
-    G.row(5) = (v.J.row(5) - mean.y() * v.J.row(3)) / rho;
-    Mat reduced = G.rightCols(num_global);
+    const Mat G = v.G.product();
+    if (G.size() == 0) continue;
+    Mat reduced = Mat::Zero(6, num_global);
+    Eigen::Index at = 6;
+    for (const auto& [c, width] : v.global) {
+      reduced.middleCols(c, width) = G.middleCols(at, width);
+      at += width;
+    }
     if (v.eliminated >= 0) {
       const Eliminated& el = elim[static_cast<std::size_t>(v.eliminated)];
       if (!el.columns.empty()) reduced(Eigen::all, el.columns) -= G.leftCols(6) * el.A_inv_C;
@@ -1418,8 +1410,9 @@ void covariance_from_normal_equations(const RigSolveOptions& options, const Cova
                                       RigSolution* sol) {
   RigCovariance& cov = sol->covariance;
   const int dim = static_cast<int>(cov.names.size());
-  const ReducedNormalEquations normal = reduce_normal_equations(
-      ceres_problem, layout.roles, layout.num_eliminated, layout.tangent, layout.num_extra);
+  const ReducedNormalEquations normal =
+      reduce_normal_equations(ceres_problem, layout.roles, layout.num_eliminated, layout.tangent,
+                              layout.num_extra, cov.view_field_px > 0);
   bool regular = false;
   const Eigen::MatrixXd H_inv = symmetric_inverse(normal.H, &regular);
   // Tangent -> reported (ambient) layout.

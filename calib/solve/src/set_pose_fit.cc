@@ -19,7 +19,7 @@ struct FitView {
   bool free_camera = false;
   bool glass = false;
   std::array<double, 6> camera{};  // the fixed pose of another camera
-  Eigen::MatrixXd field;           // B_v of view_error_field.h, rows x rows as the residuals
+  Eigen::MatrixXd field;  // B_v of view_error_field.h (with a free camera only, whose covariance uses it)
 };
 
 // The fit's normal equations at params = [board (6), free camera (6)], or its cost alone.
@@ -64,6 +64,7 @@ Normal evaluate(std::vector<FitView>& views, const Eigen::VectorXd& params, doub
     if (v.free_camera) J.rightCols(6) = J_camera;
     out.H += J.transpose() * J;
     out.g += J.transpose() * r;
+    if (v.field.size() == 0) continue;
     const Eigen::MatrixXd G = v.field.transpose() * J;
     out.M += G.transpose() * G;
   }
@@ -96,7 +97,7 @@ SetPoseFit fit_set_pose(const RigProblem& problem, const RigState& state, bool m
     if (points.empty()) continue;
     FitView v;
     v.rows = 2 * static_cast<int>(points.size());
-    v.field = view_field_basis(pixels);
+    if (free_camera >= 0) v.field = view_field_basis(pixels);
     fit.corners += static_cast<int>(points.size());
     v.camera_block = obs.camera != problem.master;
     v.free_camera = v.camera_block && obs.camera == free_camera;

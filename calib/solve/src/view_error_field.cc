@@ -1,6 +1,7 @@
 #include "rigcal/calib/solve/view_error_field.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -29,6 +30,36 @@ Eigen::MatrixXd view_field_basis(const std::vector<Eigen::Vector2d>& pixels) {
     B(2 * k + 1, 5) = u.y();
   }
   return B;
+}
+
+void ViewFieldProduct::add(const Eigen::Vector2d& pixel, const Eigen::Ref<const Eigen::RowVectorXd>& x_row,
+                           const Eigen::Ref<const Eigen::RowVectorXd>& y_row) {
+  ++corners_;
+  sum_p_ += pixel;
+  sum_p2_ += pixel.squaredNorm();
+  sums_.row(0) += x_row;
+  sums_.row(1) += pixel.x() * x_row;
+  sums_.row(2) += pixel.y() * x_row;
+  sums_.row(3) += y_row;
+  sums_.row(4) += pixel.x() * y_row;
+  sums_.row(5) += pixel.y() * y_row;
+}
+
+Eigen::MatrixXd ViewFieldProduct::product() const {
+  if (corners_ < 2) return {};
+  const Eigen::Vector2d mean = sum_p_ / corners_;
+  const double rho = std::sqrt(std::max(0.0, sum_p2_ / corners_ - mean.squaredNorm()));
+  if (!(rho > 0)) return {};
+  // Rows as view_field_basis's columns: shift x, shift y, then x and y of (p - mean) / rho into x,
+  // then into y.
+  Eigen::MatrixXd G(6, sums_.cols());
+  G.row(0) = sums_.row(0);
+  G.row(1) = sums_.row(3);
+  G.row(2) = (sums_.row(1) - mean.x() * sums_.row(0)) / rho;
+  G.row(3) = (sums_.row(2) - mean.y() * sums_.row(0)) / rho;
+  G.row(4) = (sums_.row(4) - mean.x() * sums_.row(3)) / rho;
+  G.row(5) = (sums_.row(5) - mean.y() * sums_.row(3)) / rho;
+  return G;
 }
 
 double estimate_view_field_px(const RigProblem& problem, const std::vector<ObservationResiduals>& global,

@@ -427,10 +427,7 @@ testing::SyntheticRigOptions joint_rig(const JointCase& c, double noise_px, unsi
   o.intrinsic_sets = c.intrinsic_sets;
   o.noise_px = noise_px;
   o.seed = seed;
-  o.intrinsics.p[kK1] = -0.08;
-  o.intrinsics.p[kK2] = 0.05;
-  o.intrinsics.p[kP1] = 0.0005;
-  o.intrinsics.p[kP2] = -0.0003;
+  o.intrinsics = testing::distorted_paper_intrinsics();
   return o;
 }
 

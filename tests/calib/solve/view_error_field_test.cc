@@ -50,6 +50,23 @@ std::vector<double> pose_distances(const RigSolution& s, const SyntheticRig& rig
   return d2;
 }
 
+// The product accumulated a corner at a time is B_v^T X of the explicit basis.
+TEST(ViewErrorField, TheProductOfCornersAtATimeIsTheBasisTimesTheRows) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> pixel(0, 2000), value(-1, 1);
+  std::vector<Eigen::Vector2d> pixels(30);
+  for (Eigen::Vector2d& p : pixels) p = Eigen::Vector2d(pixel(rng), pixel(rng));
+  Eigen::MatrixXd X(60, 4);
+  for (Eigen::Index i = 0; i < X.size(); ++i) X(i) = value(rng);
+  ViewFieldProduct product(4);
+  for (std::size_t k = 0; k < pixels.size(); ++k) {
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(k);
+    product.add(pixels[k], X.row(row), X.row(row + 1));
+  }
+  const Eigen::MatrixXd expected = view_field_basis(pixels).transpose() * X;
+  EXPECT_LT((product.product() - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
+}
+
 TEST(ViewErrorField, TauIsRecoveredFromTheResiduals) {
   for (unsigned seed : {1u, 2u, 3u}) {
     const SyntheticRig rig = rig_with_fields(0.02, seed);

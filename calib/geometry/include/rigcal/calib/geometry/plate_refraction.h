@@ -35,20 +35,8 @@ bool plate_exit_point(const Eigen::Matrix<T, 3, 1>& C, const Eigen::Matrix<T, 3,
   const T dx = C(0) - P(0);
   const T dy = C(1) - P(1);
   const T rho2 = dx * dx + dy * dy;
-  double s0 = 0;
-  if (!solve_interface_fraction(scalar_value(rho2), scalar_value(h_air), scalar_value(d), scalar_value(n),
-                                &s0)) {
-    return false;
-  }
-  T s(s0);
-  if (s0 > 0) {
-    // One Newton step in T from the double root: the value stays, the derivatives become exact
-    // (the implicit-function theorem, as in refractive_interface_point).
-    double g0 = 0, dg = 0;
-    interface_equation_and_derivatives(s0, scalar_value(rho2), scalar_value(h_air), scalar_value(d),
-                                       scalar_value(n), &g0, &dg);
-    s = s - interface_equation(s, rho2, h_air, d, n) / dg;
-  }
+  T s;
+  if (!interface_fraction(rho2, h_air, d, n, &s)) return false;
   const T f = s + (T(1) - s) * h_below / h_air;
   (*Q)(0) = P(0) + f * dx;
   (*Q)(1) = P(1) + f * dy;

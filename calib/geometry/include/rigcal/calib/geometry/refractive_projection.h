@@ -61,6 +61,27 @@ inline void interface_equation_and_derivatives(double s, double rho2, double h_a
 // h_glass < 0, n <= 0, or non-finite values). h_glass == 0 gives s = 0 (the point is on the face).
 bool solve_interface_fraction(double rho2, double h_air, double h_glass, double n, double* s);
 
+// The root s of g in T: solved in double, then one implicit-function step in T, which keeps the
+// value (g(s0) = 0) and makes the derivatives exact, ds/dtheta = -(dg/dtheta) / g'. g' is needed
+// only as a number: its own derivative multiplies g(s0), which is zero to rounding. False as
+// solve_interface_fraction.
+template <typename T>
+bool interface_fraction(const T& rho2, const T& h_air, const T& h_glass, const T& n, T* s) {
+  double s0 = 0;
+  if (!solve_interface_fraction(scalar_value(rho2), scalar_value(h_air), scalar_value(h_glass),
+                                scalar_value(n), &s0)) {
+    return false;
+  }
+  *s = T(s0);
+  if (s0 > 0) {
+    double g0 = 0, dg = 0;
+    interface_equation_and_derivatives(s0, scalar_value(rho2), scalar_value(h_air), scalar_value(h_glass),
+                                       scalar_value(n), &g0, &dg);
+    *s = *s - interface_equation(*s, rho2, h_air, h_glass, n) / dg;
+  }
+  return true;
+}
+
 // The interface point Q on z = d of the ray from board point P (0 <= P_z <= d) to a camera centre
 // C at z > d, both in the board frame. False (Q untouched) when C is not above the glass.
 template <typename T>
@@ -71,21 +92,8 @@ bool refractive_interface_point(const Eigen::Matrix<T, 3, 1>& C, const Eigen::Ma
   const T dx = C(0) - P(0);
   const T dy = C(1) - P(1);
   const T rho2 = dx * dx + dy * dy;
-  double s0 = 0;
-  if (!solve_interface_fraction(scalar_value(rho2), scalar_value(h_air), scalar_value(h_glass),
-                                scalar_value(n), &s0)) {
-    return false;
-  }
-  T s(s0);
-  if (s0 > 0) {
-    // The implicit-function step: value unchanged (g(s0) = 0), derivatives exact,
-    // ds/dtheta = -(dg/dtheta) / g'. g' is needed only as a number: its own derivative multiplies
-    // g(s0), which is zero to rounding.
-    double g0 = 0, dg = 0;
-    interface_equation_and_derivatives(s0, scalar_value(rho2), scalar_value(h_air), scalar_value(h_glass),
-                                       scalar_value(n), &g0, &dg);
-    s = s - interface_equation(s, rho2, h_air, h_glass, n) / dg;
-  }
+  T s;
+  if (!interface_fraction(rho2, h_air, h_glass, n, &s)) return false;
   (*Q)(0) = P(0) + s * dx;
   (*Q)(1) = P(1) + s * dy;
   (*Q)(2) = d;

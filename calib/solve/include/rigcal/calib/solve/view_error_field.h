@@ -48,6 +48,26 @@ struct PixelErrorModel {
 // B_v (2N x 6, rows x0, y0, x1, y1, ...) of a view's pixels; zero when they have no extent.
 Eigen::MatrixXd view_field_basis(const std::vector<Eigen::Vector2d>& pixels);
 
+// B_v^T X for a view whose rows of X come a corner at a time (the solve's residual blocks, one per
+// corner under a robust loss), before the view's centre and radius are known: B_v is affine in the
+// pixel, so the sums over its x and y rows of X, plain and times the corner's x and y, give it once
+// the view is complete. The same B_v as view_field_basis.
+class ViewFieldProduct {
+ public:
+  explicit ViewFieldProduct(Eigen::Index cols) : sums_(Eigen::MatrixXd::Zero(6, cols)) {}
+  // One corner: its pixel and its x and y rows of X.
+  void add(const Eigen::Vector2d& pixel, const Eigen::Ref<const Eigen::RowVectorXd>& x_row,
+           const Eigen::Ref<const Eigen::RowVectorXd>& y_row);
+  // B_v^T X (6 x cols); empty when the corners have no extent.
+  Eigen::MatrixXd product() const;
+
+ private:
+  int corners_ = 0;
+  Eigen::Vector2d sum_p_ = Eigen::Vector2d::Zero();
+  double sum_p2_ = 0;
+  Eigen::MatrixXd sums_;  // rows: x rows, p_x x rows, p_y x rows; the same of the y rows
+};
+
 // tau from the global views' residuals at a solution (parallel to problem.observations; corners
 // that `excluded` marks, per corner, and views that `excluded_view` marks are left out) at noise
 // sigma. 0 when no view can tell or the fields are no larger than the noise makes them.

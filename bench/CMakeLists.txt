@@ -27,6 +27,12 @@ target_include_directories(board_detector_bench PRIVATE ${PROJECT_SOURCE_DIR}/te
 target_link_libraries(board_detector_bench PRIVATE rigcal_calib_detect rigcal_calib_sim benchmark::benchmark)
 rigcal_target_defaults(board_detector_bench)
 
+# The detector's own error on noise-free renders, per square size and tilt (prints a table).
+add_executable(detector_bias_bench detector_bias_bench.cc ${PROJECT_SOURCE_DIR}/tests/support/checkerboard_render.cc)
+target_include_directories(detector_bias_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(detector_bias_bench PRIVATE rigcal_calib_detect Eigen3::Eigen)
+rigcal_target_defaults(detector_bias_bench)
+
 # rigcal-acquire through rigcal-ctl: trigger-to-committed, preview latency, memory.
 add_executable(acquisition_daemon_bench acquisition_daemon_bench.cc)
 target_include_directories(acquisition_daemon_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

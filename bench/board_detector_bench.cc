@@ -4,7 +4,9 @@
 // each method over all the views (the figures quoted in docs/detection.md). Then the hard corpus
 // (detection_corpus.h), one row per class: found by ours / SB (EXHAUSTIVE | ACCURACY, full
 // resolution) / the classic detector (full resolution, CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_FAST_CHECK), the
-// mean corner error of ours and SB against the truth, and our median and worst time.
+// mean corner error of ours and SB against the truth, our median and worst time, SB's, and the ratios.
+// Then the real frames Debian ships (Bouguet's opencv-doc images, MRPT's stereo-calib pairs): the
+// same two detectors on each image in the same run, with the ratio per image.
 //
 //   board_detector_bench [--sb=0] [--corpus=0]   (--sb=0 skips the seconds-per-image SB runs,
 //                                                 --corpus=0 the hard corpus)
@@ -154,6 +156,16 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+double worst(const std::vector<double>& v) { return v.empty() ? 0 : *std::max_element(v.begin(), v.end()); }
+
+// "0.015x"; empty where there is nothing to divide by (SB not run).
+std::string ratio(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3fx", value);
+  return text;
+}
+std::string ratio(double ours, double sb) { return sb > 0 ? ratio(ours / sb) : ""; }
+
 void run_hard_corpus(bool with_sb) {
   struct Row {
     int views = 0, ours = 0, sb = 0, classic = 0;
@@ -161,7 +173,7 @@ void run_hard_corpus(bool with_sb) {
   };
   std::map<std::string, Row> rows;
   std::vector<std::string> order;
-  std::vector<double> all_ms;
+  std::vector<double> all_ms, all_sb_ms;
   for (const rigcal::CorpusCase& c : rigcal::render_detection_corpus(rigcal::CorpusOptions{})) {
     const rigcal::LoadedImage img = rigcal::test::decode_case(c);
     const cv::Mat gray = rigcal::to_gray8(img.image, "");
@@ -191,6 +203,7 @@ void run_hard_corpus(bool with_sb) {
       const bool found = cv::findChessboardCornersSB(gray, cv::Size(c.cols, c.rows), pts,
                                                      cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
       r.sb_ms.push_back(cpu_ms() - c0);
+      all_sb_ms.push_back(r.sb_ms.back());
       if (found) {
         ++r.sb;
         r.sb_err.push_back(rigcal::test::mean_nearest_error(pts, c.truth));
@@ -205,16 +218,86 @@ void run_hard_corpus(bool with_sb) {
   std::printf("\nhard corpus, per image on one core (thread CPU)\n");
   std::printf(
       "| class | found ours / SB / classic | mean error ours | mean error SB | ours median ms | ours worst "
-      "ms | SB median ms |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+      "ms | SB median ms | SB worst ms | ratio of medians | ratio of worsts |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& cls : order) {
     const Row& r = rows[cls];
-    std::printf("| %s | %d / %d / %d of %d | %.4f px | %.4f px | %.1f | %.1f | %.0f |\n", cls.c_str(), r.ours,
-                r.sb, r.classic, r.views, mean(r.ours_err), mean(r.sb_err), median(r.ours_ms),
-                *std::max_element(r.ours_ms.begin(), r.ours_ms.end()), median(r.sb_ms));
+    std::printf("| %s | %d / %d / %d of %d | %.4f px | %.4f px | %.1f | %.1f | %.0f | %.0f | %s | %s |\n",
+                cls.c_str(), r.ours, r.sb, r.classic, r.views, mean(r.ours_err), mean(r.sb_err),
+                median(r.ours_ms), worst(r.ours_ms), median(r.sb_ms), worst(r.sb_ms),
+                ratio(median(r.ours_ms), median(r.sb_ms)).c_str(),
+                ratio(worst(r.ours_ms), worst(r.sb_ms)).c_str());
   }
-  std::printf("hard corpus, detect_board over %zu images: median %.1f ms, worst %.1f ms\n", all_ms.size(),
-              median(all_ms), *std::max_element(all_ms.begin(), all_ms.end()));
+  std::printf("hard corpus, detect_board over %zu images: median %.1f ms, worst %.1f ms", all_ms.size(),
+              median(all_ms), worst(all_ms));
+  if (with_sb)
+    std::printf("; SB median %.0f ms, worst %.0f ms; ratio of medians %s, of worsts %s", median(all_sb_ms),
+                worst(all_sb_ms), ratio(median(all_ms), median(all_sb_ms)).c_str(),
+                ratio(worst(all_ms), worst(all_sb_ms)).c_str());
+  std::printf("\n");
+}
+
+// Real frames: every image of each set that exists on this machine, ours and SB on the same image.
+void run_real_frames(bool with_sb) {
+  struct Set {
+    const char* name;
+    std::vector<std::string> paths;
+  };
+  std::vector<Set> sets(2);
+  sets[0].name = "Bouguet (opencv-doc), 640x480, 9x6";
+  for (const char* side : {"left", "right"})
+    for (int k = 1; k <= 14; ++k) {
+      char path[96];
+      std::snprintf(path, sizeof path, "/usr/share/doc/opencv-doc/examples/data/%s%02d.jpg", side, k);
+      sets[0].paths.push_back(path);
+    }
+  sets[1].name = "MRPT stereo-calib (mrpt-common), 1024x768, 9x6";
+  for (int k = 0; k < 4; ++k)
+    for (const char* side : {"left", "right"})
+      sets[1].paths.push_back("/usr/share/mrpt/datasets/stereo-calib/" + std::to_string(k) + "_" + side +
+                              ".jpg");
+  std::printf("\nreal frames, per image on one core (thread CPU); ratio = ours / SB on the same image\n");
+  std::printf(
+      "| images | found ours / SB of n | ours median ms | ours worst ms | SB median ms | SB worst ms | ratio "
+      "median | ratio worst |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (const Set& set : sets) {
+    std::vector<double> ours_ms, sb_ms, ratios;
+    int n = 0, ours = 0, sb = 0;
+    for (const std::string& path : set.paths) {
+      const rigcal::LoadedImage img = rigcal::load_image(path);
+      if (!img.error.empty()) continue;
+      ++n;
+      rigcal::DetectorOptions o;
+      o.cols = 9;
+      o.rows = 6;
+      std::vector<double> repeats;
+      bool found = false;
+      for (int k = 0; k < 3; ++k) {
+        const double c0 = cpu_ms();
+        found = rigcal::detect_board(img.image, o).found;
+        repeats.push_back(cpu_ms() - c0);
+      }
+      ours += found;
+      ours_ms.push_back(median(repeats));
+      if (!with_sb) continue;
+      const cv::Mat gray = rigcal::to_gray8(img.image, "");
+      std::vector<cv::Point2f> pts;
+      const double c0 = cpu_ms();
+      sb += cv::findChessboardCornersSB(gray, cv::Size(9, 6), pts,
+                                        cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
+      sb_ms.push_back(cpu_ms() - c0);
+      ratios.push_back(ours_ms.back() / sb_ms.back());
+    }
+    if (n == 0) {
+      std::printf("| %s | not installed | | | | | | |\n", set.name);
+      continue;
+    }
+    std::printf("| %s | %d / %d of %d | %.1f | %.1f | %.0f | %.0f | %s | %s |\n", set.name, ours, sb, n,
+                median(ours_ms), worst(ours_ms), median(sb_ms), worst(sb_ms),
+                ratios.empty() ? "" : ratio(median(ratios)).c_str(),
+                ratios.empty() ? "" : ratio(worst(ratios)).c_str());
+  }
 }
 
 }  // namespace
@@ -255,6 +338,7 @@ int main(int argc, char** argv) {
                 method.c_str(), t.size(), t[t.size() / 2], t.back());
   }
   if (with_corpus) run_hard_corpus(with_sb);
+  run_real_frames(with_sb);
   benchmark::Shutdown();
   return 0;
 }

@@ -54,6 +54,10 @@ rigcal_add_test(calib_rigcal_run_corners_test SOURCES pipeline/rigcal_run_corner
 target_compile_definitions(calib_rigcal_run_corners_test PRIVATE
   RIGCAL_RUN_EXE="$<TARGET_FILE:rigcal-run>" RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")
 add_dependencies(calib_rigcal_run_corners_test rigcal-run rigcal-detect)
+# The full-size session frame is left out under the sanitizers: the corpus frames run the same code.
+rigcal_add_test(calib_png_decoder_test SOURCES detect/png_decoder_test.cc
+  LIBS rigcal_calib_detect rigcal_calib_sim PkgConfig::LIBDEFLATE LABELS "calib;unit"
+  SANITIZER_SKIP PngDecoder.SimulatorSessionFramesMatchOpenCv)
 rigcal_add_test(calib_corner_cache_test SOURCES detect/corner_cache_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;unit")
 rigcal_add_test(calib_rigcal_detect_test SOURCES detect/rigcal_detect_test.cc LIBS rigcal_test_checkerboard rigcal_calib_detect LABELS "calib;integration")
 target_compile_definitions(calib_rigcal_detect_test PRIVATE RIGCAL_DETECT_EXE="$<TARGET_FILE:rigcal-detect>")

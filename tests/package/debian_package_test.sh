@@ -30,7 +30,7 @@ arch=$(dpkg --print-architecture)
 depends=$(dpkg-deb -f "$deb" Depends)
 echo "Depends: $depends"
 # dpkg-shlibdeps' libraries (libc6 is in every one) beside the postinst's adduser.
-for dep in adduser libc6 libaravis-0.8-0 libopencv-core406 libsystemd0 python3 python3-numpy; do
+for dep in adduser libc6 libaravis-0.8-0 libdeflate0 libopencv-core406 libsystemd0 python3 python3-numpy; do
   grep -Eq "(^|, )$dep( |,|$)" <<< "$depends" || fail "Depends lacks $dep"
 done
 

@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "rigcal/calib/detect/board_locator.h"
+#include "rigcal/calib/detect/png_decoder.h"
 #include "rigcal/calib/formats/fixed_decimals.h"
 
 namespace rigcal {
@@ -570,14 +571,24 @@ LoadedImage read_image_file(const std::string& path) {
 
 void decode_image(LoadedImage* img) {
   if (!img->error.empty()) return;
+  // rigcal's own PNGs by the fast decoder (the same pixels); whatever it does not decode, a corrupt
+  // file included, by OpenCV, which accepts and refuses exactly the files it did before.
+  PngDecoding png;
   try {
-    img->image = cv::imdecode(cv::Mat(1, static_cast<int>(img->bytes.size()), CV_8U, img->bytes.data()),
-                              cv::IMREAD_UNCHANGED);
+    png = decode_png(reinterpret_cast<const unsigned char*>(img->bytes.data()), img->bytes.size());
+    img->image = png.status == PngDecoding::Status::kDecoded
+                     ? png.image
+                     : cv::imdecode(cv::Mat(1, static_cast<int>(img->bytes.size()), CV_8U, img->bytes.data()),
+                                    cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception&) {
     img->image.release();
   }
   if (img->image.empty()) {
-    img->error = std::string("corrupt ") + image_signature(img->bytes) + " file (decoder failed)";
+    // Null for bytes that did not come through read_image_file.
+    const char* format = image_signature(img->bytes);
+    img->error = format ? std::string("corrupt ") + format + " file (decoder failed" +
+                              (png.status == PngDecoding::Status::kCorrupt ? ": " + png.reason : "") + ")"
+                        : "not an image (unrecognised file format)";
     img->bytes.clear();
   }
 }

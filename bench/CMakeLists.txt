@@ -36,6 +36,12 @@ target_compile_definitions(acquisition_daemon_bench PRIVATE
 add_dependencies(acquisition_daemon_bench rigcal-acquire rigcal-ctl)
 rigcal_target_defaults(acquisition_daemon_bench)
 
+# A session's PNGs decoded by cv::imdecode and by rigcal's decode_png, per image on one thread.
+add_executable(png_decoder_bench png_decoder_bench.cc)
+target_link_libraries(png_decoder_bench PRIVATE rigcal_calib_detect rigcal_calib_sim CLI11::CLI11 opencv_imgcodecs)
+target_compile_definitions(png_decoder_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rigcal_target_defaults(png_decoder_bench)
+
 # rigcal-run's pipeline against decoding the same PNGs with the same threads.
 add_executable(rigcal_run_bench rigcal_run_bench.cc)
 target_link_libraries(rigcal_run_bench PRIVATE rigcal::calib CLI11::CLI11 TBB::tbb opencv_imgcodecs)

@@ -1,9 +1,12 @@
 // rigcal-run's whole pipeline against merely decoding the session's images, the floor any
-// calibration of stored PNGs has (the target: at most 1.5x the decoding): renders
-// (or takes) a session, decodes every PNG of it with the thread count the pipeline gets, then runs
-// the pipeline exactly as rigcal-run does (detection without a cache, intrinsics, initialisation,
-// the global solve with covariance, calibration.yaml, the report and the exports), and prints both
-// wall times, their ratio and the pipeline's time per stage.
+// calibration of stored PNGs has: renders (or takes) a session, decodes every PNG of it with the
+// thread count the pipeline gets, once with cv::imread (libpng and zlib) and once with rigcal's
+// load_image (the pipeline's own reader, libdeflate for rigcal's PNGs), then runs the pipeline
+// exactly as rigcal-run does (detection without a cache, intrinsics, initialisation, the global
+// solve with covariance, calibration.yaml, the report and the exports), and prints the wall
+// times, the pipeline's ratio to each decoding and its time per stage. The ratio to cv::imread's
+// decoding is issue 30's measure (target 1.2); the one to load_image's is what the pipeline adds
+// to its own decoding.
 //
 //   rigcal_run_bench [--rig config/paper-rig.yaml] [--session DIR] [--threads N] [--work DIR]
 
@@ -20,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/pipeline/calibration_pipeline.h"
 #include "rigcal/calib/sim/sim_session.h"
@@ -44,15 +48,16 @@ std::vector<std::string> session_images(const std::string& session_dir) {
   return paths;
 }
 
-// Wall time to decode every image with `threads` workers; the decoded pixels are counted so the
-// work cannot be skipped.
-double decode_all(const std::vector<std::string>& paths, int threads, long long* pixels) {
+// Wall time to read and decode every image with `threads` workers, by cv::imread or by rigcal's
+// load_image; the decoded pixels are counted so the work cannot be skipped.
+double decode_all(const std::vector<std::string>& paths, int threads, bool rigcal, long long* pixels) {
   std::atomic<long long> count{0};
   const auto t0 = Clock::now();
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_for(0, static_cast<int>(paths.size()), [&](int k) {
-      const cv::Mat m = cv::imread(paths[k], cv::IMREAD_UNCHANGED);
+      const cv::Mat m =
+          rigcal ? rigcal::load_image(paths[k]).image : cv::imread(paths[k], cv::IMREAD_UNCHANGED);
       count += static_cast<long long>(m.total());
     });
   });
@@ -95,10 +100,14 @@ int main(int argc, char** argv) {
 
   const std::vector<std::string> images = session_images(session);
   long long pixels = 0;
-  decode_all(images, threads, &pixels);  // warms the page cache for both timed runs
-  const double decode_s = decode_all(images, threads, &pixels);
+  decode_all(images, threads, false, &pixels);  // warms the page cache for the timed runs
+  const double decode_s = decode_all(images, threads, false, &pixels);
   std::printf("decode:     %zu images, %.1f Mpixel, %.2f s with %d threads (%.1f ms per image per thread)\n",
               images.size(), pixels / 1e6, decode_s, threads, 1e3 * decode_s * threads / images.size());
+  decode_all(images, threads, true, &pixels);  // the decoder's per-thread buffers, as the pipeline has them
+  const double own_decode_s = decode_all(images, threads, true, &pixels);
+  std::printf("decode (rigcal's load_image): %.2f s with %d threads (%.1f ms per image per thread)\n",
+              own_decode_s, threads, 1e3 * own_decode_s * threads / images.size());
 
   rigcal::PipelineOptions options;
   options.session_dir = session;
@@ -124,6 +133,7 @@ int main(int argc, char** argv) {
   std::printf("rigcal-run: %.2f s with %d threads (RMS %.4f px, %zu global sets)\n", run_s, threads,
               result.calibration.residuals.rms_px, result.calibration.sets.size());
   for (const std::string& s : order) std::printf("  %-10s %.2f s\n", s.c_str(), stage_s[s]);
-  std::printf("ratio rigcal-run / decode: %.2f (target <= 1.5)\n", run_s / decode_s);
+  std::printf("ratio rigcal-run / decode: %.2f (cv::imread; target <= 1.2)\n", run_s / decode_s);
+  std::printf("ratio rigcal-run / decode (rigcal's load_image): %.2f\n", run_s / own_decode_s);
   return 0;
 }

@@ -45,6 +45,7 @@ rigcal_target_defaults(acquisition_daemon_bench)
 # A session's PNGs decoded by cv::imdecode and by rigcal's decode_png, per image on one thread.
 add_executable(png_decoder_bench png_decoder_bench.cc)
 target_link_libraries(png_decoder_bench PRIVATE rigcal_calib_detect rigcal_calib_sim CLI11::CLI11 opencv_imgcodecs)
+target_include_directories(png_decoder_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(png_decoder_bench PRIVATE RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rigcal_target_defaults(png_decoder_bench)
 

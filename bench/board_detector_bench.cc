@@ -29,6 +29,7 @@
 #include "rigcal/calib/sim/detection_corpus.h"
 #include "support/checkerboard_render.h"
 #include "support/corpus_case_image.h"
+#include "support/thread_cpu_time.h"
 
 namespace {
 
@@ -101,13 +102,7 @@ const std::vector<Frame>& frames() {
 
 std::map<std::string, std::vector<double>> g_times;  // method -> per-image times (ms)
 
-// Thread CPU time: on a shared machine the wall time also counts other processes' turns, the
-// CPU time is what one core spends on this image.
-double cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) / 1e6;
-}
+using rigcal::test::thread_cpu_ms;
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -122,9 +117,9 @@ void BM_detect_board(benchmark::State& state) {
   bool found = false;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    const double c0 = cpu_ms();
+    const double c0 = thread_cpu_ms();
     const rigcal::BoardDetection d = rigcal::detect_board(f.image, o);
-    cpu.push_back(cpu_ms() - c0);
+    cpu.push_back(thread_cpu_ms() - c0);
     wall.push_back(ms_since(t0));
     found = !d.corners.empty();
     benchmark::DoNotOptimize(d);
@@ -142,9 +137,9 @@ void BM_findChessboardCornersSB_full(benchmark::State& state) {
   bool found = false;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    const double c0 = cpu_ms();
+    const double c0 = thread_cpu_ms();
     found = cv::findChessboardCornersSB(f.image, cv::Size(14, 13), corners, 0);
-    g_times["findChessboardCornersSB (cpu)"].push_back(cpu_ms() - c0);
+    g_times["findChessboardCornersSB (cpu)"].push_back(thread_cpu_ms() - c0);
     g_times["findChessboardCornersSB (wall)"].push_back(ms_since(t0));
   }
   state.SetLabel(f.name + (found ? " found" : " not found"));
@@ -185,9 +180,9 @@ void run_hard_corpus(bool with_sb) {
     if (!rows.count(c.cls)) order.push_back(c.cls);
     Row& r = rows[c.cls];
     ++r.views;
-    double c0 = cpu_ms();
+    double c0 = thread_cpu_ms();
     const rigcal::BoardDetection d = rigcal::detect_board(img.image, o);
-    r.ours_ms.push_back(cpu_ms() - c0);
+    r.ours_ms.push_back(thread_cpu_ms() - c0);
     all_ms.push_back(r.ours_ms.back());
     if (d.found) {
       ++r.ours;
@@ -199,10 +194,10 @@ void run_hard_corpus(bool with_sb) {
     r.classic += cv::findChessboardCorners(gray, cv::Size(c.cols, c.rows), pts,
                                            cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
     if (with_sb) {
-      c0 = cpu_ms();
+      c0 = thread_cpu_ms();
       const bool found = cv::findChessboardCornersSB(gray, cv::Size(c.cols, c.rows), pts,
                                                      cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
-      r.sb_ms.push_back(cpu_ms() - c0);
+      r.sb_ms.push_back(thread_cpu_ms() - c0);
       all_sb_ms.push_back(r.sb_ms.back());
       if (found) {
         ++r.sb;
@@ -274,19 +269,19 @@ void run_real_frames(bool with_sb) {
       std::vector<double> repeats;
       bool found = false;
       for (int k = 0; k < 3; ++k) {
-        const double c0 = cpu_ms();
+        const double c0 = thread_cpu_ms();
         found = rigcal::detect_board(img.image, o).found;
-        repeats.push_back(cpu_ms() - c0);
+        repeats.push_back(thread_cpu_ms() - c0);
       }
       ours += found;
       ours_ms.push_back(median(repeats));
       if (!with_sb) continue;
       const cv::Mat gray = rigcal::to_gray8(img.image, "");
       std::vector<cv::Point2f> pts;
-      const double c0 = cpu_ms();
+      const double c0 = thread_cpu_ms();
       sb += cv::findChessboardCornersSB(gray, cv::Size(9, 6), pts,
                                         cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
-      sb_ms.push_back(cpu_ms() - c0);
+      sb_ms.push_back(thread_cpu_ms() - c0);
       ratios.push_back(ours_ms.back() / sb_ms.back());
     }
     if (n == 0) {

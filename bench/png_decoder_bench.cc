@@ -6,42 +6,34 @@
 //
 //   png_decoder_bench [--session DIR] [--images N] [--repeats R] [--work DIR]
 
-#include <time.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <functional>
-#include <iterator>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
 
+#include "rigcal/calib/detect/board_detector.h"
 #include "rigcal/calib/detect/png_decoder.h"
 #include "rigcal/calib/formats/session.h"
 #include "rigcal/calib/sim/sim_session.h"
+#include "support/thread_cpu_time.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-double cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
-}
-
 // Best of `repeats` thread CPU times of f, in ms.
 double best_ms(int repeats, const std::function<void()>& f) {
   double best = 1e30;
   for (int r = 0; r < repeats; ++r) {
-    const double t0 = cpu_ms();
+    const double t0 = rigcal::test::thread_cpu_ms();
     f();
-    best = std::min(best, cpu_ms() - t0);
+    best = std::min(best, rigcal::test::thread_cpu_ms() - t0);
   }
   return best;
 }
@@ -74,13 +66,17 @@ int main(int argc, char** argv) {
     rigcal::render_session(sim);
     session = sim.out_dir;
   }
-  std::vector<std::vector<unsigned char>> files;
+  std::vector<std::string> files;
   for (int id : rigcal::list_set_ids(session)) {
     const fs::path set_dir = fs::path(session) / "sets" / rigcal::set_dir_name(id);
     for (const rigcal::FrameRecord& f : rigcal::load_set_record(set_dir.string()).frames) {
       if (images > 0 && static_cast<int>(files.size()) == images) break;
-      std::ifstream in(set_dir / f.file, std::ios::binary);
-      files.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      rigcal::LoadedImage file = rigcal::read_image_file((set_dir / f.file).string());
+      if (!file.error.empty()) {
+        std::fprintf(stderr, "png_decoder_bench: %s: %s\n", (set_dir / f.file).c_str(), file.error.c_str());
+        return 2;
+      }
+      files.push_back(std::move(file.bytes));
     }
   }
   if (files.empty()) {
@@ -90,12 +86,13 @@ int main(int argc, char** argv) {
 
   std::vector<double> opencv_ms, ours_ms;
   double megapixels = 0;
-  for (const std::vector<unsigned char>& f : files) {
-    const cv::Mat buffer(1, static_cast<int>(f.size()), CV_8U, const_cast<unsigned char*>(f.data()));
+  for (const std::string& f : files) {
+    const auto* data = reinterpret_cast<const unsigned char*>(f.data());
+    const cv::Mat buffer(1, static_cast<int>(f.size()), CV_8U, const_cast<unsigned char*>(data));
     cv::Mat theirs;
     rigcal::PngDecoding ours;
     opencv_ms.push_back(best_ms(repeats, [&] { theirs = cv::imdecode(buffer, cv::IMREAD_UNCHANGED); }));
-    ours_ms.push_back(best_ms(repeats, [&] { ours = rigcal::decode_png(f.data(), f.size()); }));
+    ours_ms.push_back(best_ms(repeats, [&] { ours = rigcal::decode_png(data, f.size()); }));
     if (ours.status != rigcal::PngDecoding::Status::kDecoded || ours.image.type() != theirs.type() ||
         ours.image.size() != theirs.size() ||
         std::memcmp(ours.image.data, theirs.data, theirs.total() * theirs.elemSize()) != 0) {
